@@ -1,0 +1,1 @@
+//! Continuous-time algebraic Riccati equation solver (to be written).

@@ -1,0 +1,1 @@
+//! Run metrics (to be written).

@@ -1,0 +1,1 @@
+//! Reference samples (to be written).
