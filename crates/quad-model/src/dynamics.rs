@@ -1,0 +1,185 @@
+//! The 6-DOF nonlinear model with the thesis's drag terms.
+//!
+//! With `R = Rz(psi) Ry(theta) Rx(phi)`, air-relative velocity
+//! `v_a = v - wind`, thrust `T`, torque `tau` about the centre of mass and
+//! net rotor angular momentum `h` along body z:
+//!
+//! ```text
+//! p'   = v
+//! m v' = R e3 T - T R (A_flap + A_ind) R' v_a - 1/2 rho C_drag S |v_a| v_a
+//!        - S_q (.) sign(v_a) v_a^2 + F_ext - m g e3            (thesis eq. 17; Beniak eq. 7-8)
+//! eta' = W^-1(phi, theta) omega                                 (thesis eq. 23)
+//! I omega' = tau + tau_ext - omega x (I omega + h e3)           (thesis eq. 32; Beniak eq. 8, 10)
+//! ```
+//!
+//! The rotational equation keeps the full inertia tensor (Beniak's
+//! asymmetric airframe has products of inertia) and the rotors' gyroscopic
+//! torque `omega x h e3` of Beniak eq. 10 and thesis eq. 28-31, with `h` the
+//! *signed* sum `sum_i s_i J_i w_i` (the thesis's eq. 28-31 sign pattern;
+//! Beniak's eq. 10 omits the signs, which would make counter-rotating rotors
+//! add up).
+
+use crate::error::ModelError;
+use crate::params::Params;
+use crate::rotation::{body_to_euler_rates, rotation};
+use crate::scalar::{all_finite, c, to_f64, Real};
+use crate::state::{Disturbance, State, Wrench};
+use nalgebra::{SVector, Vector3, Vector4};
+
+/// Below this `|cos(theta)|` the Euler kinematics are refused
+/// (|theta| within about 0.006 deg of 90 deg).
+pub const EULER_COS_MIN: f64 = 1e-4;
+
+/// The input the model is driven by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Input<T> {
+    /// Rotor speeds, rad/s, in the airframe's numbering.
+    Rotors(Vector4<T>),
+    /// A wrench about the centre of mass and the rotors' net angular
+    /// momentum along body z (for the gyroscopic term; use
+    /// [`Params::rotor_momentum`] of the trim speeds, or zero to ignore it).
+    Wrench {
+        /// Thrust and torque.
+        wrench: Wrench<T>,
+        /// Net rotor angular momentum, kg m^2/s.
+        rotor_momentum: T,
+    },
+}
+
+impl<T: Real> Input<T> {
+    /// The wrench and rotor momentum this input produces on `params`.
+    pub fn resolve(&self, params: &Params<T>) -> (Wrench<T>, T) {
+        match self {
+            Input::Rotors(w) => (params.mixer().wrench(w), params.rotor_momentum(w)),
+            Input::Wrench {
+                wrench,
+                rotor_momentum,
+            } => (*wrench, *rotor_momentum),
+        }
+    }
+}
+
+/// State derivative for rotor speeds `w` (rad/s), in the order of
+/// [`State::to_vector`].
+///
+/// Errors: [`ModelError::NonFiniteInput`] for NaN or infinity in any
+/// argument (or a derivative that overflows), and
+/// [`ModelError::EulerSingularity`] when `|cos(theta)| <` [`EULER_COS_MIN`].
+///
+/// ```
+/// use quad_model::{dynamics, Disturbance, Params, State};
+/// let p = Params::<f64>::belkheiri2012();
+/// let w = p.hover().unwrap();
+/// let xdot = dynamics(&p, &State::default(), &w, &Disturbance::none()).unwrap();
+/// assert!(xdot.norm() < 1e-12);
+/// ```
+pub fn dynamics<T: Real>(
+    params: &Params<T>,
+    state: &State<T>,
+    w: &Vector4<T>,
+    dist: &Disturbance<T>,
+) -> Result<SVector<T, 12>, ModelError> {
+    if !all_finite(w) {
+        return Err(ModelError::NonFiniteInput {
+            what: "rotor speeds",
+        });
+    }
+    let wrench = params.mixer().wrench(w);
+    dynamics_wrench(params, state, &wrench, params.rotor_momentum(w), dist)
+}
+
+/// State derivative for a wrench about the centre of mass, with net rotor
+/// angular momentum `rotor_momentum` along body z for the gyroscopic term.
+/// Same errors as [`dynamics`].
+pub fn dynamics_wrench<T: Real>(
+    params: &Params<T>,
+    state: &State<T>,
+    wrench: &Wrench<T>,
+    rotor_momentum: T,
+    dist: &Disturbance<T>,
+) -> Result<SVector<T, 12>, ModelError> {
+    check_inputs(state, wrench, rotor_momentum, dist)?;
+    let d = eval(params, state, wrench, rotor_momentum, dist);
+    if !all_finite(&d) {
+        return Err(ModelError::NonFiniteInput {
+            what: "state derivative (inputs too large)",
+        });
+    }
+    Ok(d)
+}
+
+pub(crate) fn check_inputs<T: Real>(
+    state: &State<T>,
+    wrench: &Wrench<T>,
+    rotor_momentum: T,
+    dist: &Disturbance<T>,
+) -> Result<(), ModelError> {
+    if !state.is_finite() {
+        return Err(ModelError::NonFiniteInput { what: "state" });
+    }
+    if !wrench.is_finite() || !rotor_momentum.is_finite() {
+        return Err(ModelError::NonFiniteInput { what: "input" });
+    }
+    if !dist.is_finite() {
+        return Err(ModelError::NonFiniteInput {
+            what: "disturbance",
+        });
+    }
+    if state.pitch().cos().abs() < c(EULER_COS_MIN) {
+        return Err(ModelError::EulerSingularity {
+            pitch: to_f64(state.pitch()),
+        });
+    }
+    Ok(())
+}
+
+/// The right-hand side without checks (callers have validated).
+#[inline]
+pub(crate) fn eval<T: Real>(
+    params: &Params<T>,
+    state: &State<T>,
+    wrench: &Wrench<T>,
+    h: T,
+    dist: &Disturbance<T>,
+) -> SVector<T, 12> {
+    let (phi, theta, psi) = (state.euler[0], state.euler[1], state.euler[2]);
+    let r = rotation(phi, theta, psi);
+    let m = params.mass();
+    let t = wrench.thrust;
+    let mut force = r.column(2) * t + drag_force(params, &r, t, &(state.velocity - dist.wind));
+    force += dist.force;
+    let mut acc = force / m;
+    acc[2] -= params.gravity();
+
+    let eta_dot = body_to_euler_rates(phi, theta) * state.rates;
+
+    let om = &state.rates;
+    let i = params.inertia();
+    let l = i * om + Vector3::new(T::zero(), T::zero(), h);
+    let om_dot = params.inertia_inv() * (wrench.torque + dist.torque - om.cross(&l));
+
+    let mut d = SVector::<T, 12>::zeros();
+    d.fixed_rows_mut::<3>(0).copy_from(&state.velocity);
+    d.fixed_rows_mut::<3>(3).copy_from(&acc);
+    d.fixed_rows_mut::<3>(6).copy_from(&eta_dot);
+    d.fixed_rows_mut::<3>(9).copy_from(&om_dot);
+    d
+}
+
+/// The aerodynamic force on the vehicle, world frame, for attitude `r`,
+/// thrust `t` and air-relative velocity `va` (see [`crate::Aero`]).
+#[inline]
+pub fn drag_force<T: Real>(
+    params: &Params<T>,
+    r: &nalgebra::Matrix3<T>,
+    t: T,
+    va: &Vector3<T>,
+) -> Vector3<T> {
+    let aero = params.aero();
+    let a = aero.rotor_drag_matrix();
+    let speed = va.norm();
+    let mut f = -(r * (a * (r.transpose() * va))) * t;
+    f -= va * (aero.parasitic_gain() * speed);
+    f -= Vector3::from_fn(|k, _| aero.quadratic[k] * va[k] * va[k].abs());
+    f
+}
