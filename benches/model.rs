@@ -1,1 +1,63 @@
-fn main(){}
+//! Latency of the plant model: one RK4 step and one analytic linearization.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use quad::model::{linearize, rk4_step, Disturbance, Input, Params, Real, State};
+use std::hint::black_box;
+
+fn tilted<T: Real>() -> State<T> {
+    let mut s = State::default();
+    s.euler = nalgebra::Vector3::new(
+        nalgebra::convert(0.1),
+        nalgebra::convert(-0.05),
+        nalgebra::convert(0.3),
+    );
+    s.velocity = nalgebra::Vector3::new(
+        nalgebra::convert(1.0),
+        nalgebra::convert(0.5),
+        nalgebra::convert(-0.2),
+    );
+    s.rates = nalgebra::Vector3::new(
+        nalgebra::convert(0.2),
+        nalgebra::convert(-0.1),
+        nalgebra::convert(0.05),
+    );
+    s
+}
+
+fn bench_rk4<T: Real>(c: &mut Criterion, name: &str) {
+    let p = Params::<T>::belkheiri2012_with_drag();
+    let w = p.hover().expect("hover");
+    let s = tilted::<T>();
+    let d = Disturbance::none();
+    let dt: T = nalgebra::convert(1e-3);
+    c.bench_function(name, |b| {
+        b.iter(|| rk4_step(black_box(&p), black_box(&s), black_box(&w), &d, dt))
+    });
+}
+
+fn bench_linearize(c: &mut Criterion) {
+    let p = Params::<f64>::beniak2016_hoverable();
+    let w = p.hover().expect("hover");
+    let s = tilted::<f64>();
+    let d = Disturbance::none();
+    c.bench_function("linearize/rotors/f64", |b| {
+        b.iter(|| linearize(black_box(&p), black_box(&s), &Input::Rotors(w), &d))
+    });
+    let (wrench, h) = Input::Rotors(w).resolve(&p);
+    let input = Input::Wrench {
+        wrench,
+        rotor_momentum: h,
+    };
+    c.bench_function("linearize/wrench/f64", |b| {
+        b.iter(|| linearize(black_box(&p), black_box(&s), black_box(&input), &d))
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    bench_rk4::<f64>(c, "rk4_step/f64");
+    bench_rk4::<f32>(c, "rk4_step/f32");
+    bench_linearize(c);
+}
+
+criterion_group!(model, benches);
+criterion_main!(model);
