@@ -1,1 +1,415 @@
-//! Continuous-time algebraic Riccati equation solver (to be written).
+//! Continuous-time algebraic Riccati equation (CARE).
+//!
+//! [`solve`] finds the stabilizing solution `P = P' >= 0` of
+//!
+//! ```text
+//! A'P + PA - P G P + Q = 0,      G = B R^-1 B',
+//! ```
+//!
+//! for `n = 1..=12` states and `m = 1..=4` inputs, together with the LQR gain
+//! `K = R^-1 B' P` for which the closed loop `A - B K` is Hurwitz. It needs
+//! `R = R' > 0`, `Q = Q' >= 0`, `(A, B)` stabilizable and no eigenvalue of the
+//! Hamiltonian
+//!
+//! ```text
+//!     H = [  A   -G  ]
+//!         [ -Q   -A' ]
+//! ```
+//!
+//! on the imaginary axis (equivalently: no mode on the imaginary axis that is
+//! uncontrollable or unobservable through `Q`); otherwise it says which
+//! condition fails instead of returning a `P`.
+//!
+//! # Algorithm
+//!
+//! 1. **Validation.** Non-finite entries, asymmetric `Q` or `R`, `R` not
+//!    positive definite (Cholesky `R = L L'`) and `Q` not positive
+//!    semidefinite (pivoted Cholesky, Higham 2002 sec. 10.3) are reported as
+//!    [`CareError`]s. `G = W W'` with `W = B L^-T`, so `G` is symmetric by
+//!    construction.
+//! 2. **Decoupling.** States and inputs are split into the connected
+//!    components of their coupling graph (`A[i][j]`, `A[j][i]` or `Q[i][j]`
+//!    nonzero joins states `i, j`; `B[i][k]` joins state `i` and input `k`;
+//!    `R[k][l]` joins inputs `k, l`). After the permutation all four matrices
+//!    are block diagonal with the same blocks, the stabilizing solution is
+//!    block diagonal too, and each block is solved alone. This is exact, and
+//!    zero blocks of `P` and `K` are exactly zero. The hover linearization of
+//!    a quadrotor splits into two 4-state and two 2-state blocks, i.e.
+//!    Hamiltonians of order 8, 8, 4, 4 instead of 24.
+//! 3. **Balancing.** With `P = s X` the equation becomes
+//!    `A'X + XA - X (sG) X + Q/s = 0`; `s`, the power of two nearest
+//!    `sqrt(||Q||_F / ||G||_F)`, gives both constant blocks of the
+//!    Hamiltonian the same norm (the imbalance Gardiner & Laub 1986, sec. 4,
+//!    warn about) without any rounding error.
+//! 4. **Sign of the Hamiltonian** by the scaled Newton iteration
+//!    `Z_{k+1} = (Z_k / c_k + c_k Z_k^-1) / 2`, `Z_0 = H` (Roberts 1980;
+//!    Byers 1987), which converges quadratically to `S = sign(H)`. The
+//!    scale is Byers' determinantal `c_k = |det Z_k|^(1/2n)` (Byers 1987,
+//!    sec. 3; the determinant comes free from the pivots of the Gauss-Jordan
+//!    elimination that forms `Z_k^-1`), or optionally the Frobenius-norm
+//!    scale of Kenney & Laub (1992). Scaling is switched off in the
+//!    quadratic phase. The iteration stops when the relative change
+//!    `||Z_{k+1} - Z_k||_F / ||Z_{k+1}||_F` is at most
+//!    [`CareOptions::sign_tol`] or, once below `1e-3`, stops decreasing: near
+//!    the imaginary axis `sign(H)` is ill-conditioned, rounding keeps the
+//!    change above any fixed tolerance, and a pure relative-change test would
+//!    run into the cap (Higham 2008, sec. 5.8). An iterate that is singular
+//!    to working precision means an eigenvalue on the imaginary axis.
+//! 5. **Extraction.** The stable invariant subspace of `H` is
+//!    `ker(S + I)`; when it is the graph of `P`, `(S + I) [I; P] = 0`, i.e.
+//!
+//!    ```text
+//!    [ S12     ]       [ S11 + I ]
+//!    [ S22 + I ] P = - [ S21     ]
+//!    ```
+//!
+//!    `2n` equations per column for `n` unknowns (Roberts 1980, eq. 32;
+//!    Byers 1987, sec. 4), solved in the least-squares sense by Householder
+//!    QR and symmetrized. A rank-deficient coefficient matrix or a gross
+//!    misfit means the stable subspace is no graph: `(A, B)` is not
+//!    stabilizable.
+//! 6. **Newton-Kleinman refinement** (Kleinman 1968). With the closed loop
+//!    `F = A - G P_k`, solve `F' D + D F = -(A'P_k + P_k A - P_k G P_k + Q)`
+//!    and set `P_{k+1} = P_k + D`; this is Kleinman's step
+//!    `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)` written for the correction,
+//!    so its rounding errors scale with the residual. Each Lyapunov equation
+//!    is solved by the sign iteration of Roberts (1980):
+//!    `F_{k+1} = (F_k / c_k + c_k F_k^-1) / 2`,
+//!    `C_{k+1} = (C_k / c_k + c_k F_k^-T C_k F_k^-1) / 2`, `F_k -> -I`,
+//!    `C_k -> 2 D`. Its convergence to `-I` certifies that the closed loop
+//!    is Hurwitz, so the first solve is always done; steps are kept only
+//!    while they lower the residual, and stop at
+//!    [`CareOptions::residual_target`].
+//! 7. **Gain and residual.** `K = L^-T (W' P)` and the relative residual
+//!
+//!    ```text
+//!    ||A'P + PA - PGP + Q||_F / (||Q||_F + 2 ||A||_F ||P||_F + ||G||_F ||P||_F^2)
+//!    ```
+//!
+//!    of the whole (undecoupled) problem.
+//!
+//! # Sizes: the `2n` problem
+//!
+//! The Hamiltonian has order `2n`, which stable Rust cannot write as a const
+//! generic expression (`SMatrix<T, {2 * N}, {2 * N}>` needs
+//! `generic_const_exprs`). The public API is typed (`SMatrix<T, N, N>` and
+//! friends), but everything behind it is a **fixed-capacity kernel on runtime
+//! sizes**: each block is copied into stack arrays sized for the largest
+//! problem (12 states, 4 inputs, a 24 x 24 Hamiltonian) and processed with
+//! runtime dimensions. This was chosen over a second const parameter or
+//! nalgebra's type-level `DimSum` because the decoupling step produces blocks
+//! whose sizes are only known at run time, and one kernel instance per scalar
+//! type serves every block of every problem size (no monomorphization per
+//! `N`). Matrices are row-major with the block's own width as stride, so
+//! rows are contiguous slices and the inner loops are bounds-check-free
+//! slice `zip`s. The limits `1 <= N <= 12` and `1 <= M <= 4` are checked at
+//! compile time:
+//!
+//! ```compile_fail
+//! use nalgebra::SMatrix;
+//! use quad_control::care::{self, CareOptions};
+//! let a = SMatrix::<f64, 13, 13>::zeros();
+//! let b = SMatrix::<f64, 13, 1>::zeros();
+//! let q = SMatrix::<f64, 13, 13>::identity();
+//! let r = SMatrix::<f64, 1, 1>::identity();
+//! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 13 > 12 states
+//! ```
+//!
+//! All work is bounded: the Hamiltonian iteration by
+//! [`CareOptions::max_sign_iterations`], each Lyapunov solve by
+//! [`CareOptions::max_lyapunov_iterations`], the refinement by
+//! [`CareOptions::max_refinement_steps`], everything else by the fixed
+//! capacities. Stack use is a few dozen kilobytes in `f64` (about half in
+//! `f32`); there is no heap.
+//!
+//! # Example
+//!
+//! The per-axis double integrator of Belkheiri et al. (2012), Table II:
+//! `Q = diag(100, 100)`, `R = 1` gives `K = (sqrt(q1), sqrt(q2 + 2 sqrt(q1)))
+//! = (10, 10.95)`.
+//!
+//! ```
+//! use nalgebra::{Matrix1, Matrix2, Vector2};
+//! use quad_control::care::{self, CareOptions};
+//!
+//! let a = Matrix2::new(0.0_f64, 1.0, 0.0, 0.0);
+//! let b = Vector2::new(0.0, 1.0);
+//! let q = Matrix2::new(100.0, 0.0, 0.0, 100.0);
+//! let r = Matrix1::new(1.0);
+//! let sol = care::solve(&a, &b, &q, &r, &CareOptions::default())?;
+//! assert!((sol.k[(0, 0)] - 10.0).abs() < 1e-12);
+//! assert!((sol.k[(0, 1)] - 120.0_f64.sqrt()).abs() < 1e-12);
+//! assert!(sol.residual < 1e-13);
+//! assert!(sol.sign_iterations <= 12);
+//!
+//! // An uncontrollable unstable mode is reported, not papered over.
+//! let a = Matrix2::new(1.0, 0.0, 0.0, -1.0);
+//! let b = Vector2::new(0.0, 1.0);
+//! let err = care::solve(&a, &b, &Matrix2::identity(), &r, &CareOptions::default());
+//! assert_eq!(err.unwrap_err(), care::CareError::NotStabilizable);
+//! # Ok::<(), care::CareError>(())
+//! ```
+//!
+//! # References
+//!
+//! - J. D. Roberts, "Linear model reduction and solution of the algebraic
+//!   Riccati equation by use of the sign function", Int. J. Control 32(4),
+//!   1980 (report 1971).
+//! - R. Byers, "Solving the algebraic Riccati equation with the matrix sign
+//!   function", Linear Algebra Appl. 85, 1987.
+//! - J. D. Gardiner and A. J. Laub, "A generalization of the matrix-sign-
+//!   function solution for algebraic Riccati equations", Int. J. Control
+//!   44(3), 1986.
+//! - C. Kenney and A. J. Laub, "Rational iterative methods for the matrix
+//!   sign function", SIAM J. Matrix Anal. Appl. 12(2), 1991; "On scaling
+//!   Newton's method for polar decomposition and the matrix sign function",
+//!   SIAM J. Matrix Anal. Appl. 13(3), 1992.
+//! - D. L. Kleinman, "On an iterative technique for Riccati equation
+//!   computations", IEEE Trans. Automat. Control 13(1), 1968.
+//! - N. J. Higham, "Functions of Matrices", SIAM 2008, ch. 5;
+//!   "Accuracy and Stability of Numerical Algorithms", SIAM 2002.
+//! - M. Belkheiri, A. Rabhi, A. El Hajjaji, C. Pégard, "Different
+//!   linearization control techniques for a quadrotor system", 2012.
+
+// NaN must fail every acceptance test, so comparisons are written as
+// `!(x <= tol)` rather than `x > tol`.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+mod block;
+mod dense;
+mod error;
+mod partition;
+mod sign;
+
+#[cfg(test)]
+mod tests;
+
+pub use error::{CareError, Operand, Stage};
+
+use block::{solve_block, BlockIn};
+use dense::{c, sqrt, MMAX, NMAX};
+use nalgebra::{RealField, SMatrix};
+
+/// Largest number of states [`solve`] accepts.
+pub const MAX_STATES: usize = NMAX;
+/// Largest number of inputs [`solve`] accepts.
+pub const MAX_INPUTS: usize = MMAX;
+
+/// How the Newton sign iteration is scaled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SignScaling {
+    /// Byers' determinantal scaling `c = |det Z|^(1/d)` (Byers 1987),
+    /// computed from the pivots of the inversion.
+    #[default]
+    Determinant,
+    /// `c = sqrt(||Z^-1||_F / ||Z||_F)` (Kenney & Laub 1992).
+    Frobenius,
+    /// Unscaled Newton: converges, but an eigenvalue of modulus `r` costs
+    /// about `log2(r)` extra steps.
+    None,
+}
+
+/// Caps and tolerances of [`solve`]. `Default` suits both `f32` and `f64`:
+/// the tolerances are multiples of the type's machine epsilon.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CareOptions<T> {
+    /// Cap on the Newton steps for the sign of each Hamiltonian (default 40;
+    /// well-conditioned problems need 5-10).
+    pub max_sign_iterations: u32,
+    /// Relative change of a sign iterate at which it is accepted. Newton
+    /// converges quadratically, so a change of `delta` leaves an error of
+    /// about `delta^2`; the default `sqrt(eps)` gives full accuracy.
+    pub sign_tol: T,
+    /// Scaling of both sign iterations.
+    pub scaling: SignScaling,
+    /// Scale `Q` and `G` to equal norms before the sign iteration (default
+    /// true).
+    pub balance: bool,
+    /// Solve the independent blocks of the coupling graph separately
+    /// (default true). Exact; turning it off only costs time.
+    pub decouple: bool,
+    /// Cap on Newton-Kleinman refinement steps (default 4). With 0 the
+    /// closed-loop Lyapunov solve that certifies stability is still done,
+    /// but its correction is not applied.
+    pub max_refinement_steps: u32,
+    /// Cap on the sign steps of each Lyapunov solve (default 40).
+    pub max_lyapunov_iterations: u32,
+    /// Relative residual at which refinement stops (default `16 eps`).
+    pub residual_target: T,
+    /// Largest relative residual accepted as a solution (default
+    /// `sqrt(eps)`); above it [`CareError::Inaccurate`] is returned.
+    pub max_residual: T,
+    /// Largest `|X[i][j] - X[j][i]|` accepted for `Q` and `R`, relative to
+    /// their largest entry (default `100 eps`). The solver uses
+    /// `(X + X') / 2`.
+    pub symmetry_tol: T,
+}
+
+impl<T: RealField + Copy> Default for CareOptions<T> {
+    fn default() -> Self {
+        let eps = T::default_epsilon();
+        CareOptions {
+            max_sign_iterations: 40,
+            sign_tol: sqrt(eps),
+            scaling: SignScaling::Determinant,
+            balance: true,
+            decouple: true,
+            max_refinement_steps: 4,
+            max_lyapunov_iterations: 40,
+            residual_target: eps * c(16.0),
+            max_residual: sqrt(eps),
+            symmetry_tol: eps * c(100.0),
+        }
+    }
+}
+
+/// The stabilizing solution of a CARE and how it was obtained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CareSolution<T, const N: usize, const M: usize> {
+    /// The stabilizing solution `P = P'`.
+    pub p: SMatrix<T, N, N>,
+    /// The optimal gain `K = R^-1 B' P`; `u = -K x` makes `A - B K` Hurwitz.
+    pub k: SMatrix<T, M, N>,
+    /// Newton steps of the Hamiltonian sign iteration (the largest over the
+    /// independent blocks).
+    pub sign_iterations: u32,
+    /// Newton-Kleinman refinement steps that were kept (the largest over the
+    /// blocks).
+    pub refinement_steps: u32,
+    /// Number of independent blocks the problem was split into.
+    pub blocks: usize,
+    /// `||A'P + PA - PGP + Q||_F / (||Q||_F + 2 ||A||_F ||P||_F + ||G||_F ||P||_F^2)`.
+    pub residual: T,
+}
+
+fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
+    x: &SMatrix<T, R, C>,
+    op: Operand,
+) -> Result<(), CareError> {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(CareError::NonFiniteInput(op))
+    }
+}
+
+fn symmetrized<T: RealField + Copy, const D: usize>(
+    x: &SMatrix<T, D, D>,
+    tol: T,
+    op: Operand,
+) -> Result<SMatrix<T, D, D>, CareError> {
+    let amax = x.iter().fold(T::zero(), |s, &v| s.max(dense::abs(v)));
+    let t = x.transpose();
+    if x.iter()
+        .zip(t.iter())
+        .any(|(&u, &v)| !(dense::abs(u - v) <= tol * amax))
+    {
+        return Err(CareError::NotSymmetric(op));
+    }
+    Ok((x + t) * c::<T>(0.5))
+}
+
+/// Solves `A'P + PA - P B R^-1 B' P + Q = 0` for the stabilizing `P`.
+///
+/// See the [module documentation](self) for the method and its sources.
+/// `N` (states) must be in `1..=12` and `M` (inputs) in `1..=4`; other sizes
+/// do not compile.
+///
+/// # Errors
+///
+/// [`CareError`] says which precondition fails (non-finite input, `Q` or `R`
+/// asymmetric or not semidefinite/definite, not stabilizable, a Hamiltonian
+/// eigenvalue on the imaginary axis) or which iteration ran out of its cap.
+pub fn solve<T, const N: usize, const M: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, M>,
+    q: &SMatrix<T, N, N>,
+    r: &SMatrix<T, M, M>,
+    opts: &CareOptions<T>,
+) -> Result<CareSolution<T, N, M>, CareError>
+where
+    T: RealField + Copy,
+{
+    const { assert!(N >= 1 && N <= MAX_STATES, "care::solve needs 1..=12 states") };
+    const { assert!(M >= 1 && M <= MAX_INPUTS, "care::solve needs 1..=4 inputs") };
+    check_finite(a, Operand::A)?;
+    check_finite(b, Operand::B)?;
+    check_finite(q, Operand::Q)?;
+    check_finite(r, Operand::R)?;
+    let q = symmetrized(q, opts.symmetry_tol, Operand::Q)?;
+    let r = symmetrized(r, opts.symmetry_tol, Operand::R)?;
+
+    let part = partition::partition(a, b, &q, &r, opts.decouple);
+    let mut sol = CareSolution {
+        p: SMatrix::<T, N, N>::zeros(),
+        k: SMatrix::<T, M, N>::zeros(),
+        sign_iterations: 0,
+        refinement_steps: 0,
+        blocks: part.count,
+        residual: T::zero(),
+    };
+    let (mut res2, mut g2, mut p2) = (T::zero(), T::zero(), T::zero());
+    for blk in 0..part.count {
+        let mut si = [0usize; NMAX];
+        let mut ns = 0;
+        for (i, &l) in part.state[..N].iter().enumerate() {
+            if usize::from(l) == blk {
+                si[ns] = i;
+                ns += 1;
+            }
+        }
+        let mut ii = [0usize; MMAX];
+        let mut mi = 0;
+        for (k, &l) in part.input[..M].iter().enumerate() {
+            if usize::from(l) == blk {
+                ii[mi] = k;
+                mi += 1;
+            }
+        }
+        let mut inp = BlockIn::zeroed(ns, mi);
+        for (x, &k) in ii[..mi].iter().enumerate() {
+            for (y, &l) in ii[..mi].iter().enumerate() {
+                inp.r[x * mi + y] = r[(k, l)];
+            }
+        }
+        if ns == 0 {
+            // An input that moves no state adds nothing to P or K, but its
+            // weight must still be valid.
+            dense::cholesky(&inp.r, mi).ok_or(CareError::RNotPositiveDefinite)?;
+            continue;
+        }
+        for (x, &i) in si[..ns].iter().enumerate() {
+            for (y, &j) in si[..ns].iter().enumerate() {
+                inp.a[x * ns + y] = a[(i, j)];
+                inp.q[x * ns + y] = q[(i, j)];
+            }
+            for (y, &k) in ii[..mi].iter().enumerate() {
+                inp.b[x * mi + y] = b[(i, k)];
+            }
+        }
+        let out = solve_block(&inp, opts)?;
+        for (x, &i) in si[..ns].iter().enumerate() {
+            for (y, &j) in si[..ns].iter().enumerate() {
+                sol.p[(i, j)] = out.p[x * ns + y];
+            }
+        }
+        for (x, &k) in ii[..mi].iter().enumerate() {
+            for (y, &j) in si[..ns].iter().enumerate() {
+                sol.k[(k, j)] = out.k[x * ns + y];
+            }
+        }
+        sol.sign_iterations = sol.sign_iterations.max(out.sign_iterations);
+        sol.refinement_steps = sol.refinement_steps.max(out.refinement_steps);
+        res2 += out.res2;
+        g2 += out.g2;
+        p2 += out.p2;
+    }
+    let pn = sqrt(p2);
+    let den = q.norm() + c::<T>(2.0) * a.norm() * pn + sqrt(g2) * pn * pn;
+    let rn = sqrt(res2);
+    sol.residual = if rn == T::zero() { T::zero() } else { rn / den };
+    if !sol.residual.is_finite() {
+        return Err(CareError::NumericalOverflow);
+    }
+    Ok(sol)
+}

@@ -1,0 +1,125 @@
+//! Why a CARE could not be solved.
+
+use core::fmt;
+
+/// One of the four input matrices of the Riccati equation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Operand {
+    /// The state matrix `A` (n x n).
+    A,
+    /// The input matrix `B` (n x m).
+    B,
+    /// The state weight `Q` (n x n).
+    Q,
+    /// The input weight `R` (m x m).
+    R,
+}
+
+impl fmt::Display for Operand {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Operand::A => "A",
+            Operand::B => "B",
+            Operand::Q => "Q",
+            Operand::R => "R",
+        })
+    }
+}
+
+/// Why [`solve`](super::solve) returned no solution.
+///
+/// Every variant means that no stabilizing `P` was returned: the solver never
+/// hands back a matrix it could not verify.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CareError {
+    /// An entry of the named input matrix is NaN or infinite.
+    NonFiniteInput(Operand),
+    /// `Q` or `R` differs from its transpose by more than
+    /// [`CareOptions::symmetry_tol`](super::CareOptions::symmetry_tol) (relative to its largest entry).
+    NotSymmetric(Operand),
+    /// `R` is not (numerically) positive definite, so `R^-1` does not exist
+    /// or is meaningless in the working precision.
+    RNotPositiveDefinite,
+    /// `Q` has a negative eigenvalue beyond rounding level.
+    QNotPositiveSemidefinite,
+    /// The Hamiltonian matrix has an eigenvalue on (or numerically on) the
+    /// imaginary axis: some mode on the imaginary axis is uncontrollable or
+    /// unobservable through `Q`, and no stabilizing solution exists.
+    ImaginaryAxisEigenvalue,
+    /// The stable invariant subspace of the Hamiltonian is not the graph of a
+    /// matrix, or the closed loop `A - B K` is not Hurwitz: `(A, B)` is not
+    /// stabilizable.
+    NotStabilizable,
+    /// An iteration did not meet its stopping test within its cap.
+    NoConvergence {
+        /// Which iteration ran out.
+        stage: Stage,
+        /// The cap that was reached.
+        iterations: u32,
+    },
+    /// The best `P` found leaves a relative residual above
+    /// [`CareOptions::max_residual`](super::CareOptions::max_residual): the
+    /// problem is too ill-conditioned for the working precision.
+    Inaccurate,
+    /// A non-finite number appeared inside the computation (the data are
+    /// scaled beyond the range of the floating-point type).
+    NumericalOverflow,
+}
+
+/// The iterative stage of the solver that an error refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// The Newton iteration for the sign of the Hamiltonian.
+    HamiltonianSign,
+    /// The sign iteration that solves the closed-loop Lyapunov equation of a
+    /// Newton-Kleinman refinement step.
+    Lyapunov,
+}
+
+impl fmt::Display for Stage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Stage::HamiltonianSign => "the Newton iteration for the sign of the Hamiltonian",
+            Stage::Lyapunov => "the sign iteration for the closed-loop Lyapunov equation",
+        })
+    }
+}
+
+impl fmt::Display for CareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CareError::NonFiniteInput(op) => {
+                write!(f, "input matrix {op} contains a NaN or infinite entry")
+            }
+            CareError::NotSymmetric(op) => write!(f, "weight matrix {op} is not symmetric"),
+            CareError::RNotPositiveDefinite => {
+                f.write_str("input weight R is not symmetric positive definite")
+            }
+            CareError::QNotPositiveSemidefinite => {
+                f.write_str("state weight Q is not symmetric positive semidefinite")
+            }
+            CareError::ImaginaryAxisEigenvalue => f.write_str(
+                "the Hamiltonian has an eigenvalue on the imaginary axis \
+                 (a mode on the imaginary axis is uncontrollable or unobservable); \
+                 no stabilizing solution exists",
+            ),
+            CareError::NotStabilizable => f.write_str(
+                "(A, B) is not stabilizable: the stable invariant subspace of the \
+                 Hamiltonian is not a graph and no stabilizing solution exists",
+            ),
+            CareError::NoConvergence { stage, iterations } => {
+                write!(f, "{stage} did not converge within {iterations} iterations")
+            }
+            CareError::Inaccurate => f.write_str(
+                "the best solution found has a relative residual above the accepted \
+                 maximum: the problem is too ill-conditioned for this precision",
+            ),
+            CareError::NumericalOverflow => f.write_str(
+                "a non-finite number appeared during the computation \
+                 (the data exceed the range of the floating-point type)",
+            ),
+        }
+    }
+}
+
+impl core::error::Error for CareError {}
