@@ -1,7 +1,26 @@
 #![no_std]
-//! quad-control: the `no_std` controller core of the quad workspace.
+#![warn(missing_docs)]
+// `!(x > 0)` is how this crate rejects NaN together with non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+//! quad-control: the `no_std`, allocation-free controller core of the quad
+//! workspace.
+//!
+//! - [`care`]: the algebraic Riccati equation by Hamiltonian sign iteration.
+//! - [`allocation`]: wrench to rotor speeds inside the motor limits.
+//! - [`controller`]: the [`Controller`] trait every controller implements.
+//! - [`reference`], [`trajectory`]: what the vehicle should do, analytically.
+//! - [`metrics`]: the papers' evaluation criteria over a run.
 
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod allocation;
 pub mod care;
+pub mod controller;
 pub mod metrics;
 pub mod reference;
 pub mod trajectory;
+
+pub use allocation::{Allocation, Allocator, Limits};
+pub use controller::{Command, ControlError, Controller, Diagnostics};
+pub use reference::Reference;

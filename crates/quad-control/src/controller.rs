@@ -1,0 +1,133 @@
+//! The one interface every controller implements, its output and its errors.
+
+use crate::allocation::{Allocation, Limits};
+use crate::care::CareError;
+use crate::reference::Reference;
+use core::fmt;
+use nalgebra::Vector4;
+use quad_model::{ModelError, Real, State, Wrench};
+
+/// What a controller commands at one update.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command<T> {
+    /// The wrench the control law asked for.
+    pub wrench: Wrench<T>,
+    /// The wrench the allocated rotor speeds actually produce.
+    pub achieved: Wrench<T>,
+    /// Rotor speeds inside their limits, rad/s.
+    pub rotor_speeds: Vector4<T>,
+    /// Which limits allocation ran into.
+    pub limits: Limits,
+}
+
+impl<T: Real> Command<T> {
+    /// The command that asks for `wrench` and got `allocation`.
+    pub fn from_allocation(wrench: Wrench<T>, allocation: &Allocation<T>) -> Self {
+        Self {
+            wrench,
+            achieved: allocation.achieved,
+            rotor_speeds: allocation.rotor_speeds,
+            limits: allocation.limits,
+        }
+    }
+}
+
+/// Solver diagnostics of the last update (zero for controllers that do not
+/// iterate).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Diagnostics<T> {
+    /// Iterations the last update used.
+    pub iterations: u32,
+    /// Whether it stopped at its iteration cap.
+    pub cap_hit: bool,
+    /// Cost before optimisation (warm start).
+    pub cost_before: T,
+    /// Cost after optimisation.
+    pub cost_after: T,
+    /// Norm of the (projected) gradient at the end.
+    pub gradient_norm: T,
+    /// Worst soft-constraint violation over the horizon, rad.
+    pub constraint_violation: T,
+}
+
+/// One update of a controller: time, measured state and reference sample in;
+/// wrench and allocated rotor speeds out. A controller's memory (warm start,
+/// integrators) lives in its struct, never in globals.
+pub trait Controller<T: Real> {
+    /// Computes the command at time `t` (s).
+    fn update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError>;
+
+    /// A short name, e.g. `"lqr"`.
+    fn name(&self) -> &'static str;
+
+    /// Forgets any memory (warm starts, integrators). Default: nothing to forget.
+    fn reset(&mut self) {}
+
+    /// Diagnostics of the last update. Default: all zero.
+    fn diagnostics(&self) -> Diagnostics<T> {
+        Diagnostics {
+            iterations: 0,
+            cap_hit: false,
+            cost_before: T::zero(),
+            cost_after: T::zero(),
+            gradient_norm: T::zero(),
+            constraint_violation: T::zero(),
+        }
+    }
+}
+
+/// Why a controller refused to produce a command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlError {
+    /// An input (state, reference, wrench, option) contains NaN or infinity.
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// The plant model refused its input (for example the Euler singularity).
+    Model(ModelError),
+    /// Gain synthesis failed.
+    Care(CareError),
+    /// A configuration value is out of range.
+    Config {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The control law produced a non-finite or otherwise unusable command.
+    Solver {
+        /// What went wrong.
+        reason: &'static str,
+    },
+}
+
+impl From<ModelError> for ControlError {
+    fn from(e: ModelError) -> Self {
+        ControlError::Model(e)
+    }
+}
+
+impl From<CareError> for ControlError {
+    fn from(e: CareError) -> Self {
+        ControlError::Care(e)
+    }
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::NonFinite { what } => write!(f, "{what} contains NaN or infinity"),
+            ControlError::Model(e) => write!(f, "model: {e}"),
+            ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
+            ControlError::Config { reason } => write!(f, "configuration: {reason}"),
+            ControlError::Solver { reason } => write!(f, "controller: {reason}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ControlError {}
