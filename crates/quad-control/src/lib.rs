@@ -17,6 +17,7 @@ extern crate std;
 pub mod allocation;
 pub mod care;
 pub mod controller;
+pub mod lqr;
 pub mod metrics;
 pub mod reference;
 pub mod trajectory;

@@ -1,0 +1,268 @@
+//! Linear-quadratic regulators on the hover linearization: centralized
+//! (thesis section 2.1; Belkheiri III.A) and decentralized (Belkheiri III.B).
+//!
+//! Both linearize the airframe's own model (quad-model's analytic Jacobians,
+//! gravity coupling included) at its hover trim with the wrench
+//! `u = [T, tau_x, tau_y, tau_z]` as input, solve the CARE with
+//! [`crate::care::solve`] at construction (so firmware computes its gains on
+//! the device), and apply
+//!
+//! ```text
+//! u = u_hover - K (x - x_ref),    x_ref = [p_ref, v_ref, 0, 0, psi_ref, 0, 0, psi_ref']
+//! ```
+//!
+//! with the yaw error wrapped to (-pi, pi]. The linearization at yaw `psi`
+//! equals the one at zero yaw with horizontal position and velocity errors
+//! expressed in the yaw-rotated frame, so the errors are rotated by
+//! `Rz(psi)'` first: the gain designed once holds at every heading.
+//!
+//! The thesis prints an `A` (eq. 46) without the gravity coupling of tilt
+//! into horizontal acceleration; with it missing, `x` and `y` would be
+//! uncontrollable, so our linearization keeps it (as Belkheiri's `A` does).
+
+use crate::allocation::Allocator;
+use crate::care::{self, CareOptions};
+use crate::controller::{Command, ControlError, Controller};
+use crate::reference::{wrap_angle, Reference};
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+use quad_model::scalar::{all_finite, c, Real};
+use quad_model::{linearize, Disturbance, Input, Linearization, Params, State, Wrench};
+
+/// State and input weights of an LQR, `J = integral x'Qx + u'Ru`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LqrWeights<T> {
+    /// State weight (12 x 12), order of [`State::to_vector`].
+    pub q: SMatrix<T, 12, 12>,
+    /// Input weight (4 x 4) on `[T, tau_x, tau_y, tau_z]`.
+    pub r: SMatrix<T, 4, 4>,
+}
+
+impl<T: Real> LqrWeights<T> {
+    /// The thesis's weights (section 2.1):
+    /// `Q = diag(10, 10, 30, 0, 0, 0, 10, 10, 10, 0, 0, 0)`, `R = I`.
+    pub fn thesis() -> Self {
+        let q = [
+            10.0, 10.0, 30.0, 0.0, 0.0, 0.0, 10.0, 10.0, 10.0, 0.0, 0.0, 0.0,
+        ];
+        Self {
+            q: SMatrix::from_diagonal(&SVector::from_fn(|i, _| c(q[i]))),
+            r: SMatrix::identity(),
+        }
+    }
+
+    /// Belkheiri's weights (section V): `Q = 0.1 I`, `R = diag(0.1, 10, 100, 10)`.
+    pub fn belkheiri() -> Self {
+        Self {
+            q: SMatrix::identity() * c::<T>(0.1),
+            r: SMatrix::from_diagonal(&Vector4::new(c(0.1), c(10.0), c(100.0), c(10.0))),
+        }
+    }
+}
+
+/// The hover linearization `(A, B)` of an airframe with the wrench as input,
+/// at its trim rotor speeds (whose net angular momentum enters the
+/// gyroscopic terms).
+pub fn hover_linearization<T: Real>(
+    params: &Params<T>,
+) -> Result<(Linearization<T>, Vector4<T>), ControlError> {
+    let trim = params.hover()?;
+    let input = Input::Wrench {
+        wrench: params.hover_wrench(),
+        rotor_momentum: params.rotor_momentum(&trim),
+    };
+    let lin = linearize(params, &State::default(), &input, &Disturbance::none())?;
+    Ok((lin, trim))
+}
+
+/// The tracking error `x - x_ref` of a hover controller, with horizontal
+/// position and velocity errors rotated into the current yaw frame and the
+/// yaw error wrapped to (-pi, pi].
+pub fn hover_error<T: Real>(
+    state: &State<T>,
+    reference: &Reference<T>,
+) -> Result<SVector<T, 12>, ControlError> {
+    if !state.is_finite() {
+        return Err(ControlError::NonFinite { what: "state" });
+    }
+    if !reference.is_finite() {
+        return Err(ControlError::NonFinite { what: "reference" });
+    }
+    let (s, co) = state.yaw().sin_cos();
+    let to_yaw = |v: Vector3<T>| Vector3::new(co * v.x + s * v.y, -s * v.x + co * v.y, v.z);
+    let mut e = SVector::<T, 12>::zeros();
+    e.fixed_rows_mut::<3>(0)
+        .copy_from(&to_yaw(state.position - reference.position));
+    e.fixed_rows_mut::<3>(3)
+        .copy_from(&to_yaw(state.velocity - reference.velocity));
+    e[6] = state.roll();
+    e[7] = state.pitch();
+    e[8] = wrap_angle(state.yaw() - reference.yaw);
+    e[9] = state.rates.x;
+    e[10] = state.rates.y;
+    e[11] = state.rates.z - reference.yaw_rate;
+    Ok(e)
+}
+
+fn apply<T: Real>(
+    k: &SMatrix<T, 4, 12>,
+    hover: &Wrench<T>,
+    allocator: &Allocator<T>,
+    e: &SVector<T, 12>,
+) -> Result<Command<T>, ControlError> {
+    let u = hover.to_vector() - k * e;
+    if !all_finite(&u) {
+        return Err(ControlError::Solver {
+            reason: "LQR produced a non-finite wrench",
+        });
+    }
+    let wrench = Wrench::from_vector(&u);
+    let alloc = allocator.allocate(&wrench)?;
+    Ok(Command::from_allocation(wrench, &alloc))
+}
+
+/// Centralized LQR on the full 12-state hover linearization.
+///
+/// ```
+/// use quad_control::lqr::{Lqr, LqrWeights};
+/// use quad_control::{Controller, Reference};
+/// use quad_model::{Params, State};
+///
+/// let p = Params::<f64>::belkheiri2012();
+/// let mut lqr = Lqr::new(&p, &LqrWeights::thesis())?;
+/// let cmd = lqr.update(0.0, &State::default(), &Reference::default())?;
+/// assert!((cmd.achieved.thrust - 9.81).abs() < 1e-9); // at the setpoint: hover
+/// # Ok::<(), quad_control::ControlError>(())
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Lqr<T> {
+    k: SMatrix<T, 4, 12>,
+    hover: Wrench<T>,
+    allocator: Allocator<T>,
+    residual: T,
+}
+
+impl<T: Real> Lqr<T> {
+    /// Linearizes `params` at hover and solves the CARE for `weights`.
+    pub fn new(params: &Params<T>, weights: &LqrWeights<T>) -> Result<Self, ControlError> {
+        let (lin, _) = hover_linearization(params)?;
+        let sol = care::solve(
+            &lin.a,
+            &lin.b,
+            &weights.q,
+            &weights.r,
+            &CareOptions::default(),
+        )?;
+        Ok(Self {
+            k: sol.k,
+            hover: params.hover_wrench(),
+            allocator: Allocator::new(params),
+            residual: sol.residual,
+        })
+    }
+
+    /// The gain `K` (4 x 12).
+    pub fn gain(&self) -> &SMatrix<T, 4, 12> {
+        &self.k
+    }
+
+    /// Relative residual of the Riccati solution behind the gain.
+    pub fn care_residual(&self) -> T {
+        self.residual
+    }
+}
+
+impl<T: Real> Controller<T> for Lqr<T> {
+    fn update(
+        &mut self,
+        _t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        apply(
+            &self.k,
+            &self.hover,
+            &self.allocator,
+            &hover_error(state, reference)?,
+        )
+    }
+
+    fn name(&self) -> &'static str {
+        "lqr"
+    }
+}
+
+/// State indices and input of each decoupled subsystem of Belkheiri
+/// eq. 15-18, in our state order: x-theta driven by `tau_y`, y-phi by
+/// `tau_x`, z by `T`, psi by `tau_z`. (Belkheiri's eq. 15 pairs x-theta with
+/// `U_2` and `1/I_x`; pitch is driven by `tau_theta = U_3` through `I_y`.)
+const SUBSYSTEMS4: [([usize; 4], usize); 2] = [([0, 3, 7, 10], 2), ([1, 4, 6, 9], 1)];
+const SUBSYSTEMS2: [([usize; 2], usize); 2] = [([2, 5], 0), ([8, 11], 3)];
+
+/// Decentralized LQR: four independent subsystems cut out of the hover
+/// linearization, each with its own CARE; cross-couplings (present on an
+/// asymmetric airframe) are ignored by design.
+#[derive(Clone, Copy, Debug)]
+pub struct DecentralizedLqr<T> {
+    k: SMatrix<T, 4, 12>,
+    hover: Wrench<T>,
+    allocator: Allocator<T>,
+}
+
+impl<T: Real> DecentralizedLqr<T> {
+    /// Solves the four subsystem CAREs with the diagonal blocks of `weights`.
+    pub fn new(params: &Params<T>, weights: &LqrWeights<T>) -> Result<Self, ControlError> {
+        let (lin, _) = hover_linearization(params)?;
+        let opts = CareOptions::default();
+        let mut k = SMatrix::<T, 4, 12>::zeros();
+        for (idx, input) in SUBSYSTEMS4 {
+            let a = SMatrix::<T, 4, 4>::from_fn(|i, j| lin.a[(idx[i], idx[j])]);
+            let b = SMatrix::<T, 4, 1>::from_fn(|i, _| lin.b[(idx[i], input)]);
+            let q = SMatrix::<T, 4, 4>::from_fn(|i, j| weights.q[(idx[i], idx[j])]);
+            let r = SMatrix::<T, 1, 1>::new(weights.r[(input, input)]);
+            let sol = care::solve(&a, &b, &q, &r, &opts)?;
+            for (i, &s) in idx.iter().enumerate() {
+                k[(input, s)] = sol.k[(0, i)];
+            }
+        }
+        for (idx, input) in SUBSYSTEMS2 {
+            let a = SMatrix::<T, 2, 2>::from_fn(|i, j| lin.a[(idx[i], idx[j])]);
+            let b = SMatrix::<T, 2, 1>::from_fn(|i, _| lin.b[(idx[i], input)]);
+            let q = SMatrix::<T, 2, 2>::from_fn(|i, j| weights.q[(idx[i], idx[j])]);
+            let r = SMatrix::<T, 1, 1>::new(weights.r[(input, input)]);
+            let sol = care::solve(&a, &b, &q, &r, &opts)?;
+            for (i, &s) in idx.iter().enumerate() {
+                k[(input, s)] = sol.k[(0, i)];
+            }
+        }
+        Ok(Self {
+            k,
+            hover: params.hover_wrench(),
+            allocator: Allocator::new(params),
+        })
+    }
+
+    /// The assembled block gain `K` (4 x 12).
+    pub fn gain(&self) -> &SMatrix<T, 4, 12> {
+        &self.k
+    }
+}
+
+impl<T: Real> Controller<T> for DecentralizedLqr<T> {
+    fn update(
+        &mut self,
+        _t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        apply(
+            &self.k,
+            &self.hover,
+            &self.allocator,
+            &hover_error(state, reference)?,
+        )
+    }
+
+    fn name(&self) -> &'static str {
+        "dlqr"
+    }
+}
