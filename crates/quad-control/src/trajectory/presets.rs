@@ -59,8 +59,10 @@
 //! h = 0.5 s) the position stays within 0.02 m of the printed circle and
 //! 0.06 m of the printed eight at every instant (checked by the tests), and
 //! the peak acceleration is 6.9 m/s^2 during the lift-off (the paper's hover
-//! lasts only 0.1 s) and 2.9 m/s^2 (circle) or 8.3 m/s^2 (eight) during the
-//! transition, against 6.3 m/s^2 on the printed eight's lap.
+//! lasts only 0.1 s) and 2.9 m/s^2 (circle) or 8.4 m/s^2 (eight) during the
+//! transition, against 1.6 m/s^2 and 6.4 m/s^2 on the printed laps (all
+//! checked by the tests). A longer transition lowers the peaks and raises the
+//! deviation roughly in proportion.
 
 use nalgebra::{RealField, Vector3};
 
@@ -564,6 +566,28 @@ mod tests {
                 worst > bound / 4.0,
                 "{shape:?}: the bound is not tight ({worst})"
             );
+
+            // The peak accelerations quoted in the module docs.
+            let peak = |tr: &Beniak<f64>, t0: f64, t1: f64| {
+                (0..=10_000)
+                    .map(|i| at(tr, t0 + (t1 - t0) * i as f64 / 1e4).acceleration.norm())
+                    .fold(0.0, f64::max)
+            };
+            let lift = peak(&tr, 0.0, 0.2);
+            assert!((6.8..6.95).contains(&lift), "{lift}");
+            let (trans, lap) = (peak(&tr, ts - 0.5, ts + 0.5), peak(&tr, ts + 0.5, ts + 5.5));
+            let printed_lap = peak(&Beniak::published(shape), ts, ts + 5.0);
+            assert!((printed_lap - lap).abs() < 1e-9);
+            match shape {
+                BeniakShape::Circle => {
+                    assert!((2.8..2.95).contains(&trans), "{trans}");
+                    assert!((lap - W * W).abs() < 1e-9);
+                }
+                BeniakShape::Eight => {
+                    assert!((8.25..8.45).contains(&trans), "{trans}");
+                    assert!((6.35..6.45).contains(&lap), "{lap}");
+                }
+            }
         }
     }
 
