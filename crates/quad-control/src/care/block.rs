@@ -244,7 +244,7 @@ pub(super) fn solve_block<T: RealField + Copy>(
     }
     let y_norm = sqrt(norm2(&ycol[..n * d]));
     let s_norm = sqrt(norm2(&mcol[..n * d]) + y_norm * y_norm);
-    let rank_tol = s_norm * eps * c((4 * d) as f64);
+    let rank_tol = s_norm * eps * c(d as f64);
     let mut p = [T::zero(); SQ];
     let (status, ls_res) = lstsq(&mut mcol, &mut ycol, &mut p, d, n, rank_tol);
     if matches!(status, Lstsq::RankDeficient) {

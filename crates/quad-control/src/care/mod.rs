@@ -202,7 +202,8 @@ pub enum SignScaling {
     /// computed from the pivots of the inversion.
     #[default]
     Determinant,
-    /// `c = sqrt(||Z^-1||_F / ||Z||_F)` (Kenney & Laub 1992).
+    /// `c = sqrt(||Z||_F / ||Z^-1||_F)` (Kenney & Laub 1992), where the
+    /// iterate is `(Z / c + c Z^-1) / 2`.
     Frobenius,
     /// Unscaled Newton: converges, but an eigenvalue of modulus `r` costs
     /// about `log2(r)` extra steps.

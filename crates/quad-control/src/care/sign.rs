@@ -5,7 +5,7 @@
 //! 1980). The scale `c_k` is Byers' determinantal one,
 //! `c_k = |det X_k|^(1/d)` (Byers 1987, sec. 3), read off the pivots of the
 //! same elimination that forms `X_k^-1`, or the Frobenius-norm scale
-//! `c_k = (||X_k^-1||_F / ||X_k||_F)^(1/2)` (Kenney & Laub 1992, "On scaling
+//! `c_k = (||X_k||_F / ||X_k^-1||_F)^(1/2)` (Kenney & Laub 1992, "On scaling
 //! Newton's method for polar decomposition and the matrix sign function").
 //! Scaling is switched off once the iteration is in its quadratic phase,
 //! where it can only slow the last steps down (Kenney & Laub 1991).
@@ -94,7 +94,7 @@ fn scale<T: RealField + Copy>(
         SignScaling::None => None,
         SignScaling::Determinant => det.root(d),
         SignScaling::Frobenius => {
-            let r = sqrt(sqrt(norm2(y) / norm2(x)));
+            let r = sqrt(sqrt(norm2(x) / norm2(y)));
             (r.is_finite() && r > T::zero()).then_some(r)
         }
     };

@@ -1,12 +1,863 @@
+//! Unit tests of the CARE solver: analytic cases, the papers' problems,
+//! random systems of every size, hard cases and every error.
+
+extern crate std;
+
 use super::*;
-use nalgebra::{Matrix1, Matrix2, Vector2};
+use nalgebra::{Matrix1, Matrix2, SMatrix, Vector2};
+use std::format;
+use std::string::ToString;
+
+/// A tiny deterministic generator (xorshift64, Marsaglia 2003), so the
+/// random tests need no dependency and always see the same systems.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        self.0 = x;
+        x
+    }
+
+    /// Uniform in [-1, 1).
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+
+    fn matrix<const R: usize, const C: usize>(&mut self) -> SMatrix<f64, R, C> {
+        SMatrix::from_fn(|_, _| self.uniform())
+    }
+}
+
+/// nalgebra's eigenvalue routines need a typenum dimension, which a generic
+/// `Const<N>` is not; this trait names them for each concrete size.
+trait Eig {
+    /// Largest real part of the eigenvalues.
+    fn abscissa(&self) -> f64;
+    /// Smallest `|Re|` of the eigenvalues.
+    fn axis_distance(&self) -> f64;
+    /// Smallest eigenvalue of the symmetric part.
+    fn min_sym_eig(&self) -> f64;
+}
+
+macro_rules! impl_eig {
+    ($($n:literal),*) => {$(
+        impl Eig for SMatrix<f64, $n, $n> {
+            fn abscissa(&self) -> f64 {
+                self.complex_eigenvalues()
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |s, z| s.max(z.re))
+            }
+            fn axis_distance(&self) -> f64 {
+                self.complex_eigenvalues()
+                    .iter()
+                    .fold(f64::INFINITY, |s, z| s.min(z.re.abs()))
+            }
+            fn min_sym_eig(&self) -> f64 {
+                ((self + self.transpose()) * 0.5).symmetric_eigenvalues().min()
+            }
+        }
+    )*};
+}
+impl_eig!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 24);
+
+fn spectral_abscissa<const N: usize>(m: &SMatrix<f64, N, N>) -> f64
+where
+    SMatrix<f64, N, N>: Eig,
+{
+    m.abscissa()
+}
+
+/// Smallest `|Re|` over the eigenvalues of the `2n x 2n` Hamiltonian,
+/// assembled densely here with nalgebra's own arithmetic.
+fn hamiltonian_axis_distance<const N: usize, const M: usize, const D: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> f64
+where
+    SMatrix<f64, D, D>: Eig,
+{
+    let g = b * r.try_inverse().unwrap() * b.transpose();
+    let mut h = SMatrix::<f64, D, D>::zeros();
+    h.view_mut((0, 0), (N, N)).copy_from(a);
+    h.view_mut((0, N), (N, N)).copy_from(&(-g));
+    h.view_mut((N, 0), (N, N)).copy_from(&(-q));
+    h.view_mut((N, N), (N, N)).copy_from(&(-a.transpose()));
+    h.axis_distance()
+}
+
+/// Residual recomputed independently with nalgebra.
+fn residual_f64<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+    p: &SMatrix<f64, N, N>,
+) -> f64 {
+    let g = b * r.try_inverse().unwrap() * b.transpose();
+    let res = a.transpose() * p + p * a - p * g * p + q;
+    if res.norm() == 0.0 {
+        return 0.0;
+    }
+    res.norm() / (q.norm() + 2.0 * a.norm() * p.norm() + g.norm() * p.norm() * p.norm())
+}
+
+/// Checks everything a solution promises and returns it.
+fn check<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+    opts: &CareOptions<f64>,
+    tol: f64,
+) -> CareSolution<f64, N, M>
+where
+    SMatrix<f64, N, N>: Eig,
+{
+    let sol = solve(a, b, q, r, opts).unwrap_or_else(|e| panic!("{e} for A = {a}"));
+    assert!(
+        sol.residual <= tol,
+        "residual {:e} for A = {a}",
+        sol.residual
+    );
+    let indep = residual_f64(a, b, q, r, &sol.p);
+    assert!(indep <= 4.0 * tol, "independent residual {indep:e}");
+    assert_eq!(sol.p, sol.p.transpose(), "P not symmetric");
+    let k = r.try_inverse().unwrap() * b.transpose() * sol.p;
+    assert!(
+        (k - sol.k).norm() <= 1e-9 * (1.0 + k.norm()),
+        "K != R^-1 B'P"
+    );
+    let abscissa = spectral_abscissa(&(a - b * sol.k));
+    assert!(abscissa < 0.0, "closed loop not Hurwitz: {abscissa}");
+    assert!(
+        sol.p.min_sym_eig() >= -1e-9 * sol.p.norm(),
+        "P not positive semidefinite"
+    );
+    sol
+}
+
+// ---------------------------------------------------------------- analytic
+
+/// Belkheiri et al. (2012), Table II: per-axis double integrators.
+fn double_integrator(q1: f64, q2: f64) -> CareSolution<f64, 2, 1> {
+    let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let b = Vector2::new(0.0, 1.0);
+    let q = Matrix2::new(q1, 0.0, 0.0, q2);
+    let r = Matrix1::new(1.0);
+    check(&a, &b, &q, &r, &CareOptions::default(), 1e-13)
+}
+
+fn assert_double_integrator_analytic(q1: f64, q2: f64, sol: &CareSolution<f64, 2, 1>) {
+    let k1 = q1.sqrt();
+    let k2 = (q2 + 2.0 * q1.sqrt()).sqrt();
+    assert!(
+        (sol.k[(0, 0)] - k1).abs() <= 1e-13 * k1,
+        "k1 {}",
+        sol.k[(0, 0)]
+    );
+    assert!(
+        (sol.k[(0, 1)] - k2).abs() <= 1e-13 * k2,
+        "k2 {}",
+        sol.k[(0, 1)]
+    );
+    // P = [[k1 k2, k1], [k1, k2]] for R = 1.
+    let p = Matrix2::new(k1 * k2, k1, k1, k2);
+    assert!((sol.p - p).norm() <= 1e-13 * p.norm());
+}
 
 #[test]
-fn belkheiri_smoke() {
-    let a = Matrix2::new(0.0_f64, 1.0, 0.0, 0.0);
-    let b = Vector2::new(0.0, 1.0);
-    let q = Matrix2::new(100.0, 0.0, 0.0, 100.0);
+fn belkheiri_table2_q100_gives_10_and_10_95() {
+    let sol = double_integrator(100.0, 100.0);
+    assert_double_integrator_analytic(100.0, 100.0, &sol);
+    assert_eq!(format!("{:.2}", sol.k[(0, 0)]), "10.00");
+    assert_eq!(format!("{:.2}", sol.k[(0, 1)]), "10.95");
+    assert!(sol.sign_iterations <= 12);
+}
+
+#[test]
+fn belkheiri_table2_q10_gives_3_16_and_4_04() {
+    let sol = double_integrator(10.0, 10.0);
+    assert_double_integrator_analytic(10.0, 10.0, &sol);
+    assert_eq!(format!("{:.2}", sol.k[(0, 0)]), "3.16");
+    assert_eq!(format!("{:.2}", sol.k[(0, 1)]), "4.04");
+}
+
+#[test]
+fn double_integrator_matches_closed_form_over_a_grid() {
+    for &q1 in &[1e-4, 0.5, 1.0, 37.0, 1e4] {
+        for &q2 in &[0.0, 1e-3, 2.0, 1e3] {
+            let sol = double_integrator(q1, q2);
+            assert_double_integrator_analytic(q1, q2, &sol);
+        }
+    }
+}
+
+#[test]
+fn scalar_care_matches_closed_form() {
+    // a p + p a - p^2 b^2 / r + q = 0  =>  p = r (a + sqrt(a^2 + b^2 q / r)) / b^2.
+    for &(a, b, q, r) in &[
+        (1.0_f64, 1.0_f64, 1.0_f64, 1.0_f64),
+        (1.0, 1.0, 1.0, 1.0),
+        (-3.0, 0.5, 2.0, 7.0),
+        (2.0, 1e-3, 1e3, 1e-2),
+        (0.0, 2.0, 5.0, 1.0),
+        (-1.0, 1.0, 0.0, 1.0),
+        (4.0, 1.0, 0.0, 1.0),
+    ] {
+        let p = r * (a + f64::sqrt(a * a + b * b * q / r)) / (b * b);
+        let sol = check(
+            &Matrix1::new(a),
+            &Matrix1::new(b),
+            &Matrix1::new(q),
+            &Matrix1::new(r),
+            &CareOptions::default(),
+            1e-13,
+        );
+        assert!(
+            (sol.p[(0, 0)] - p).abs() <= 1e-12 * p.abs().max(1e-300),
+            "{} vs {p}",
+            sol.p[(0, 0)]
+        );
+    }
+}
+
+// ---------------------------------------------------------------- quadrotor
+
+/// The 12-state hover linearization (design.md state order, wrench input).
+fn hover<T: RealField + Copy>() -> (SMatrix<T, 12, 12>, SMatrix<T, 12, 4>) {
+    let f = |x: f64| nalgebra::convert::<f64, T>(x);
+    let (m, ix, iy, iz, g) = (1.0, 8.1e-3, 8.1e-3, 14.2e-3, 9.81);
+    let mut a = SMatrix::<T, 12, 12>::zeros();
+    a[(0, 3)] = f(1.0);
+    a[(1, 4)] = f(1.0);
+    a[(2, 5)] = f(1.0);
+    a[(3, 7)] = f(g);
+    a[(4, 6)] = f(-g);
+    a[(6, 9)] = f(1.0);
+    a[(7, 10)] = f(1.0);
+    a[(8, 11)] = f(1.0);
+    let mut b = SMatrix::<T, 12, 4>::zeros();
+    b[(5, 0)] = f(1.0 / m);
+    b[(9, 1)] = f(1.0 / ix);
+    b[(10, 2)] = f(1.0 / iy);
+    b[(11, 3)] = f(1.0 / iz);
+    (a, b)
+}
+
+/// Thesis weights: `Q = diag(10,10,30,0,0,0,10,10,10,0,0,0)`, `R = I`.
+fn thesis_weights<T: RealField + Copy>() -> (SMatrix<T, 12, 12>, SMatrix<T, 4, 4>) {
+    let d = [
+        10.0, 10.0, 30.0, 0.0, 0.0, 0.0, 10.0, 10.0, 10.0, 0.0, 0.0, 0.0,
+    ];
+    let q =
+        SMatrix::<T, 12, 12>::from_fn(|i, j| nalgebra::convert(if i == j { d[i] } else { 0.0 }));
+    (q, SMatrix::identity())
+}
+
+/// Belkheiri et al. (2012), sec. V: `Q = 0.1 I`, `R = diag(0.1, 10, 100, 10)`.
+fn belkheiri_weights<T: RealField + Copy>() -> (SMatrix<T, 12, 12>, SMatrix<T, 4, 4>) {
+    let q = SMatrix::<T, 12, 12>::identity() * nalgebra::convert::<f64, T>(0.1);
+    let rd = [0.1, 10.0, 100.0, 10.0];
+    let r = SMatrix::<T, 4, 4>::from_fn(|i, j| nalgebra::convert(if i == j { rd[i] } else { 0.0 }));
+    (q, r)
+}
+
+fn check_hover(q: &SMatrix<f64, 12, 12>, r: &SMatrix<f64, 4, 4>) -> CareSolution<f64, 12, 4> {
+    let (a, b) = hover::<f64>();
+    let sol = check(&a, &b, q, r, &CareOptions::default(), 1e-13);
+    assert_eq!(sol.blocks, 4);
+    assert!(
+        sol.sign_iterations <= 12,
+        "{} sign iterations",
+        sol.sign_iterations
+    );
+    // Decoupling is exact: thrust acts on z only, tau_x on y/roll, tau_y on
+    // x/pitch, tau_z on yaw.
+    let pattern: [&[usize]; 4] = [&[2, 5], &[1, 4, 6, 9], &[0, 3, 7, 10], &[8, 11]];
+    for (u, states) in pattern.iter().enumerate() {
+        for s in 0..12 {
+            if !states.contains(&s) {
+                assert_eq!(sol.k[(u, s)], 0.0, "K[{u}][{s}] should be exactly zero");
+            }
+        }
+    }
+    // The same problem solved as one 24 x 24 Hamiltonian agrees.
+    let full = CareOptions {
+        decouple: false,
+        ..CareOptions::default()
+    };
+    let sol_full = check(&a, &b, q, r, &full, 1e-13);
+    assert_eq!(sol_full.blocks, 1);
+    assert!((sol_full.p - sol.p).norm() <= 1e-10 * sol.p.norm());
+    sol
+}
+
+#[test]
+fn hover_thesis_weights_f64() {
+    let (q, r) = thesis_weights::<f64>();
+    let sol = check_hover(&q, &r);
+    // z channel: a double integrator with q1 = 30, q2 = 0, b = 1/m = 1.
+    assert!((sol.k[(0, 2)] - 30f64.sqrt()).abs() < 1e-12);
+    assert!((sol.k[(0, 5)] - (2.0 * 30f64.sqrt()).sqrt()).abs() < 1e-12);
+    std::println!(
+        "hover thesis f64: residual {:e}, {} sign iterations, {} refinement steps",
+        sol.residual,
+        sol.sign_iterations,
+        sol.refinement_steps
+    );
+}
+
+#[test]
+fn hover_belkheiri_weights_f64() {
+    let (q, r) = belkheiri_weights::<f64>();
+    let sol = check_hover(&q, &r);
+    // z channel: q1 = q2 = 0.1, r = 0.1: K = (sqrt(q1/r), sqrt(q2/r + 2 sqrt(q1/r))).
+    assert!((sol.k[(0, 2)] - 1.0).abs() < 1e-12);
+    assert!((sol.k[(0, 5)] - 3f64.sqrt()).abs() < 1e-12);
+    std::println!(
+        "hover Belkheiri f64: residual {:e}, {} sign iterations, {} refinement steps",
+        sol.residual,
+        sol.sign_iterations,
+        sol.refinement_steps
+    );
+}
+
+fn check_hover_f32(q: &SMatrix<f32, 12, 12>, r: &SMatrix<f32, 4, 4>) -> CareSolution<f32, 12, 4> {
+    let (a, b) = hover::<f32>();
+    let sol = solve(&a, &b, q, r, &CareOptions::default()).unwrap();
+    assert!(sol.residual <= 1e-5, "f32 residual {:e}", sol.residual);
+    assert!(sol.sign_iterations <= 12);
+    let (a64, b64) = hover::<f64>();
+    let p64 = sol.p.map(f64::from);
+    let k64 = sol.k.map(f64::from);
+    let q64 = q.map(f64::from);
+    let r64 = r.map(f64::from);
+    assert!(residual_f64(&a64, &b64, &q64, &r64, &p64) <= 1e-5);
+    assert!(spectral_abscissa(&(a64 - b64 * k64)) < 0.0);
+    sol
+}
+
+#[test]
+fn hover_thesis_weights_f32() {
+    let (q, r) = thesis_weights::<f32>();
+    let sol = check_hover_f32(&q, &r);
+    std::println!(
+        "hover thesis f32: residual {:e}, {} sign iterations, {} refinement steps",
+        sol.residual,
+        sol.sign_iterations,
+        sol.refinement_steps
+    );
+}
+
+#[test]
+fn hover_belkheiri_weights_f32() {
+    let (q, r) = belkheiri_weights::<f32>();
+    let sol = check_hover_f32(&q, &r);
+    std::println!(
+        "hover Belkheiri f32: residual {:e}, {} sign iterations, {} refinement steps",
+        sol.residual,
+        sol.sign_iterations,
+        sol.refinement_steps
+    );
+}
+
+// ---------------------------------------------------------------- random
+
+/// A random dense stabilizable system: `A` uniform in [-1, 1) (generically
+/// with unstable eigenvalues), `B` uniform, `Q = C'C + 0.01 I`,
+/// `R = D'D + 0.1 I`.
+fn random_problem<const N: usize, const M: usize>(
+    rng: &mut Rng,
+) -> (
+    SMatrix<f64, N, N>,
+    SMatrix<f64, N, M>,
+    SMatrix<f64, N, N>,
+    SMatrix<f64, M, M>,
+) {
+    let a = rng.matrix::<N, N>() * 2.0;
+    let b = rng.matrix::<N, M>();
+    let cm = rng.matrix::<N, N>();
+    let q = cm.transpose() * cm + SMatrix::<f64, N, N>::identity() * 0.01;
+    let dm = rng.matrix::<M, M>();
+    let r = dm.transpose() * dm + SMatrix::<f64, M, M>::identity() * 0.1;
+    (a, b, q, r)
+}
+
+fn check_random<const N: usize, const M: usize>(
+    rng: &mut Rng,
+    max_its: &mut u32,
+    f32_refused: &mut u32,
+) where
+    SMatrix<f64, N, N>: Eig,
+{
+    for _ in 0..3 {
+        let (a, b, q, r) = random_problem::<N, M>(rng);
+        let sol = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+        *max_its = (*max_its).max(sol.sign_iterations);
+        // f32 on the same data. Random single-input systems are often weakly
+        // controllable, and P then spans more decades than f32 holds: such a
+        // problem may be refused, but never answered with a bad P.
+        let spread = sol.p.norm() * sol.p.try_inverse().map_or(f64::INFINITY, |pi| pi.norm());
+        let sol32 = solve(
+            &a.map(|x| x as f32),
+            &b.map(|x| x as f32),
+            &q.map(|x| x as f32),
+            &r.map(|x| x as f32),
+            &CareOptions::default(),
+        );
+        match sol32 {
+            Ok(s) => assert!(s.residual <= 1e-5, "f32 {N}x{M}: {:e}", s.residual),
+            Err(e) => assert!(spread > 1e3, "f32 {N}x{M}: {e} with spread {spread:e}"),
+        }
+        *f32_refused += u32::from(sol32.is_err());
+    }
+}
+
+macro_rules! all_sizes {
+    ($rng:ident, $its:ident, $refused:ident; $($n:literal),*) => {
+        $( all_sizes!(@m $rng, $its, $refused, $n; 1, 2, 3, 4); )*
+    };
+    (@m $rng:ident, $its:ident, $refused:ident, $n:literal; $($m:literal),*) => {
+        $( check_random::<$n, $m>(&mut $rng, &mut $its, &mut $refused); )*
+    };
+}
+
+#[test]
+fn random_dense_systems_of_every_size() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let (mut max_its, mut refused) = (0, 0);
+    all_sizes!(rng, max_its, refused; 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
+    assert!(max_its <= 12, "{max_its} sign iterations");
+    // 144 problems; f32 may refuse only a few ill-conditioned ones.
+    assert!(refused <= 10, "f32 refused {refused} problems");
+    std::println!("random: max {max_its} sign iterations, f32 refused {refused} of 144");
+}
+
+#[test]
+fn random_block_structure_is_found_and_exact() {
+    // Two hidden blocks, interleaved by a permutation.
+    let mut rng = Rng(42);
+    let (a1, b1, q1, r1) = random_problem::<5, 2>(&mut rng);
+    let (a2, b2, q2, r2) = random_problem::<4, 1>(&mut rng);
+    let s1 = [0, 2, 4, 6, 8];
+    let s2 = [1, 3, 5, 7];
+    let (u1, u2) = ([0, 2], [1]);
+    let mut a = SMatrix::<f64, 9, 9>::zeros();
+    let mut q = SMatrix::<f64, 9, 9>::zeros();
+    let mut b = SMatrix::<f64, 9, 3>::zeros();
+    let mut r = SMatrix::<f64, 3, 3>::zeros();
+    for i in 0..5 {
+        for j in 0..5 {
+            a[(s1[i], s1[j])] = a1[(i, j)];
+            q[(s1[i], s1[j])] = q1[(i, j)];
+        }
+        for k in 0..2 {
+            b[(s1[i], u1[k])] = b1[(i, k)];
+        }
+    }
+    for i in 0..4 {
+        for j in 0..4 {
+            a[(s2[i], s2[j])] = a2[(i, j)];
+            q[(s2[i], s2[j])] = q2[(i, j)];
+        }
+        b[(s2[i], u2[0])] = b2[(i, 0)];
+    }
+    for k in 0..2 {
+        for l in 0..2 {
+            r[(u1[k], u1[l])] = r1[(k, l)];
+        }
+    }
+    r[(1, 1)] = r2[(0, 0)];
+    let sol = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+    assert_eq!(sol.blocks, 2);
+    for &i in &s1 {
+        for &j in &s2 {
+            assert_eq!(sol.p[(i, j)], 0.0);
+        }
+        assert_eq!(sol.k[(1, i)], 0.0);
+    }
+    let full = CareOptions {
+        decouple: false,
+        ..CareOptions::default()
+    };
+    let sol_full = check(&a, &b, &q, &r, &full, 1e-13);
+    assert!((sol_full.p - sol.p).norm() <= 1e-10 * sol.p.norm());
+}
+
+#[test]
+fn input_that_moves_nothing_and_uncontrolled_stable_state() {
+    // State 2 has no input but is stable (a Lyapunov block); input 1 acts on
+    // no state. Its row of K is zero; its weight must still be valid.
+    let a = SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0);
+    let b = SMatrix::<f64, 3, 2>::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let q = SMatrix::<f64, 3, 3>::identity();
+    let r = SMatrix::<f64, 2, 2>::identity();
+    let sol = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+    assert_eq!(sol.blocks, 3);
+    assert_eq!(sol.k.row(1).norm(), 0.0);
+    // -2 p - 2 p + 1 = 0.
+    assert!((sol.p[(2, 2)] - 0.25).abs() < 1e-15);
+    let mut r_bad = r;
+    r_bad[(1, 1)] = -1.0;
+    assert_eq!(
+        solve(&a, &b, &q, &r_bad, &CareOptions::default()),
+        Err(CareError::RNotPositiveDefinite)
+    );
+}
+
+// ---------------------------------------------------------------- hard cases
+
+#[test]
+fn q_and_g_norms_differing_by_1e10() {
+    let mut rng = Rng(7);
+    for &(qs, rs) in &[(1e5, 1e5), (1e-5, 1e-5), (1e10, 1.0), (1.0, 1e10)] {
+        let (a, b, q, r) = random_problem::<6, 2>(&mut rng);
+        let (q, r) = (q * qs, r * rs);
+        let g = b * r.try_inverse().unwrap() * b.transpose();
+        let ratio = q.norm() / g.norm();
+        assert!(!(1e-9..=1e9).contains(&ratio), "ratio {ratio:e}");
+        let sol = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+        assert!(sol.sign_iterations <= 12);
+        // The 12-state hover problem too.
+        let (ha, hb) = hover::<f64>();
+        let (hq, hr) = belkheiri_weights::<f64>();
+        check(
+            &ha,
+            &hb,
+            &(hq * qs),
+            &(hr * rs),
+            &CareOptions::default(),
+            1e-13,
+        );
+    }
+}
+
+/// `k` lightly damped oscillators `x'' + 2 zeta w x' + w^2 x = u`, coupled
+/// through `A` by a random orthogonal-ish mixing, with a tiny state weight:
+/// the Hamiltonian eigenvalues stay within `1e-3` of the imaginary axis.
+fn near_axis_problem<const N: usize, const M: usize>(
+    rng: &mut Rng,
+    zeta: f64,
+) -> (
+    SMatrix<f64, N, N>,
+    SMatrix<f64, N, M>,
+    SMatrix<f64, N, N>,
+    SMatrix<f64, M, M>,
+) {
+    let mut a0 = SMatrix::<f64, N, N>::zeros();
+    for k in 0..N / 2 {
+        let w = 1.0 + k as f64 * 0.7;
+        a0[(2 * k, 2 * k + 1)] = w;
+        a0[(2 * k + 1, 2 * k)] = -w;
+        a0[(2 * k + 1, 2 * k + 1)] = -2.0 * zeta * w;
+    }
+    // A similarity by a well-conditioned random matrix keeps the spectrum
+    // and removes all structure the decoupling could use.
+    let t = SMatrix::<f64, N, N>::identity() + rng.matrix::<N, N>() * 0.2;
+    let a = t * a0 * t.try_inverse().unwrap();
+    let b = rng.matrix::<N, M>();
+    let q = SMatrix::<f64, N, N>::identity() * 1e-7;
+    let r = SMatrix::<f64, M, M>::identity();
+    (a, b, q, r)
+}
+
+#[test]
+fn hamiltonian_eigenvalues_within_1e_3_of_the_imaginary_axis() {
+    let mut rng = Rng(99);
+    for _ in 0..4 {
+        let (a, b, q, r) = near_axis_problem::<12, 2>(&mut rng, 2e-4);
+        let dist = hamiltonian_axis_distance::<12, 2, 24>(&a, &b, &q, &r);
+        assert!(dist < 1e-3 && dist > 0.0, "distance {dist:e}");
+        let sol = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+        std::println!(
+            "near axis: distance {dist:e}, residual {:e}, {} sign its, {} refinement steps",
+            sol.residual,
+            sol.sign_iterations,
+            sol.refinement_steps
+        );
+        let (a, b, q, r) = near_axis_problem::<4, 1>(&mut rng, 1e-4);
+        let dist = hamiltonian_axis_distance::<4, 1, 8>(&a, &b, &q, &r);
+        assert!(dist < 1e-3 && dist > 0.0, "distance {dist:e}");
+        check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+    }
+}
+
+#[test]
+fn scaling_is_needed_to_converge_within_the_cap() {
+    // A fast stable mode: the Hamiltonian eigenvalues are +-sqrt(1e12 + 1).
+    // Unscaled Newton first halves them about 20 times.
+    let a = Matrix2::new(-1e6, 0.0, 1.0, -1.0);
+    let b = Vector2::new(1.0, 1.0);
+    let q = Matrix2::identity();
     let r = Matrix1::new(1.0);
-    let sol = solve(&a, &b, &q, &r, &CareOptions::default()).unwrap();
-    assert!((sol.k[(0, 0)] - 10.0).abs() < 1e-12, "{:?}", sol);
+    let capped = |scaling| CareOptions {
+        max_sign_iterations: 12,
+        scaling,
+        ..CareOptions::default()
+    };
+    assert_eq!(
+        solve(&a, &b, &q, &r, &capped(SignScaling::None)),
+        Err(CareError::NoConvergence {
+            stage: Stage::HamiltonianSign,
+            iterations: 12
+        })
+    );
+    let uncapped = CareOptions {
+        max_sign_iterations: 40,
+        scaling: SignScaling::None,
+        ..CareOptions::default()
+    };
+    let slow = check(&a, &b, &q, &r, &uncapped, 1e-13);
+    assert!(slow.sign_iterations > 12);
+    for scaling in [SignScaling::Determinant, SignScaling::Frobenius] {
+        let sol = check(&a, &b, &q, &r, &capped(scaling), 1e-13);
+        assert!(sol.sign_iterations <= 12);
+        assert!((sol.p - slow.p).norm() <= 1e-10 * slow.p.norm());
+    }
+}
+
+// ---------------------------------------------------------------- errors
+
+fn opts() -> CareOptions<f64> {
+    CareOptions::default()
+}
+
+#[test]
+fn error_r_not_symmetric_positive_definite() {
+    let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let b = SMatrix::<f64, 2, 2>::identity();
+    let q = Matrix2::identity();
+    for r in [
+        Matrix2::new(1.0, 2.0, 2.0, 1.0),
+        Matrix2::new(1.0, 0.0, 0.0, 0.0),
+        Matrix2::new(-1.0, 0.0, 0.0, -1.0),
+        Matrix2::new(1.0, 1.0, 1.0, 1.0),
+    ] {
+        let e = solve(&a, &b, &q, &r, &opts()).unwrap_err();
+        assert_eq!(e, CareError::RNotPositiveDefinite);
+        assert!(e
+            .to_string()
+            .contains("R is not symmetric positive definite"));
+    }
+    let r = Matrix2::new(1.0, 0.5, 0.0, 1.0);
+    let e = solve(&a, &b, &q, &r, &opts()).unwrap_err();
+    assert_eq!(e, CareError::NotSymmetric(Operand::R));
+    assert_eq!(e.to_string(), "weight matrix R is not symmetric");
+}
+
+#[test]
+fn error_q_not_symmetric_positive_semidefinite() {
+    let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let b = Vector2::new(0.0, 1.0);
+    let r = Matrix1::new(1.0);
+    for q in [
+        Matrix2::new(1.0, 2.0, 2.0, 1.0),
+        Matrix2::new(0.0, 1.0, 1.0, 0.0),
+        Matrix2::new(-1e-6, 0.0, 0.0, 1.0),
+    ] {
+        let e = solve(&a, &b, &q, &r, &opts()).unwrap_err();
+        assert_eq!(e, CareError::QNotPositiveSemidefinite);
+        assert!(e
+            .to_string()
+            .contains("Q is not symmetric positive semidefinite"));
+    }
+    let q = Matrix2::new(1.0, 0.0, 1e-3, 1.0);
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()),
+        Err(CareError::NotSymmetric(Operand::Q))
+    );
+    // Rounding-level negativity of a singular Q is accepted.
+    let v = Vector2::new(0.1, 0.3);
+    let q = v * v.transpose();
+    assert!(solve(&a, &b, &q, &r, &opts()).is_ok());
+}
+
+#[test]
+fn error_non_finite_input() {
+    let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let b = Vector2::new(0.0, 1.0);
+    let q = Matrix2::identity();
+    let r = Matrix1::new(1.0);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut x = a;
+        x[(1, 0)] = bad;
+        assert_eq!(
+            solve(&x, &b, &q, &r, &opts()),
+            Err(CareError::NonFiniteInput(Operand::A))
+        );
+        let mut x = b;
+        x[0] = bad;
+        assert_eq!(
+            solve(&a, &x, &q, &r, &opts()),
+            Err(CareError::NonFiniteInput(Operand::B))
+        );
+        let mut x = q;
+        x[(1, 1)] = bad;
+        assert_eq!(
+            solve(&a, &b, &x, &r, &opts()),
+            Err(CareError::NonFiniteInput(Operand::Q))
+        );
+        let x = Matrix1::new(bad);
+        let e = solve(&a, &b, &q, &x, &opts()).unwrap_err();
+        assert_eq!(e, CareError::NonFiniteInput(Operand::R));
+        assert_eq!(
+            e.to_string(),
+            "input matrix R contains a NaN or infinite entry"
+        );
+    }
+}
+
+#[test]
+fn error_not_stabilizable() {
+    // Mode +1 is observable but not controllable.
+    let a = Matrix2::new(1.0, 0.0, 0.0, -1.0);
+    let b = Vector2::new(0.0, 1.0);
+    let q = Matrix2::identity();
+    let r = Matrix1::new(1.0);
+    let e = solve(&a, &b, &q, &r, &opts()).unwrap_err();
+    assert_eq!(e, CareError::NotStabilizable);
+    assert!(e.to_string().contains("not stabilizable"));
+    // The same, hidden by a dense change of coordinates (no decoupling).
+    let t = Matrix2::new(1.0, 0.3, -0.7, 2.0);
+    let ti = t.try_inverse().unwrap();
+    let (a2, b2, q2) = (t * a * ti, t * b, ti.transpose() * q * ti);
+    let e = solve(&a2, &b2, &q2, &r, &opts()).unwrap_err();
+    assert_eq!(e, CareError::NotStabilizable);
+    // In a 12-state system with other, healthy modes.
+    let mut rng = Rng(5);
+    let (mut a, mut b, q, r) = random_problem::<12, 3>(&mut rng);
+    for j in 0..12 {
+        a[(0, j)] = 0.0;
+        a[(j, 0)] = 0.0;
+    }
+    a[(0, 0)] = 0.5;
+    for k in 0..3 {
+        b[(0, k)] = 0.0;
+    }
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()),
+        Err(CareError::NotStabilizable)
+    );
+}
+
+#[test]
+fn error_hamiltonian_eigenvalue_on_the_imaginary_axis() {
+    let r = Matrix1::new(1.0);
+    // An undamped oscillator the input cannot reach: +-i is uncontrollable.
+    let a = SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0);
+    let b = SMatrix::<f64, 3, 1>::new(0.0, 0.0, 1.0);
+    let q = SMatrix::<f64, 3, 3>::identity();
+    let e = solve(&a, &b, &q, &r, &opts()).unwrap_err();
+    assert_eq!(e, CareError::ImaginaryAxisEigenvalue);
+    assert!(e.to_string().contains("imaginary axis"));
+    // An integrator that Q does not see: 0 is unobservable.
+    let e = solve(
+        &Matrix1::new(0.0),
+        &Matrix1::new(1.0),
+        &Matrix1::new(0.0),
+        &r,
+        &opts(),
+    )
+    .unwrap_err();
+    assert_eq!(e, CareError::ImaginaryAxisEigenvalue);
+    // The oscillator hidden in a dense 4-state system with other modes.
+    let a0 = SMatrix::<f64, 4, 4>::new(
+        0.0, 2.0, 0.0, 0.0, //
+        -2.0, 0.0, 0.0, 0.0, //
+        0.0, 0.0, 1.0, 1.0, //
+        0.0, 0.0, 0.0, -3.0,
+    );
+    let b0 = SMatrix::<f64, 4, 1>::new(0.0, 0.0, 1.0, 1.0);
+    let mut rng = Rng(11);
+    let t = SMatrix::<f64, 4, 4>::identity() + rng.matrix::<4, 4>() * 0.3;
+    let ti = t.try_inverse().unwrap();
+    let e = solve(
+        &(t * a0 * ti),
+        &(t * b0),
+        &SMatrix::<f64, 4, 4>::identity(),
+        &r,
+        &opts(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CareError::ImaginaryAxisEigenvalue
+                | CareError::NoConvergence {
+                    stage: Stage::HamiltonianSign,
+                    ..
+                }
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn error_no_convergence_within_the_cap() {
+    let mut rng = Rng(3);
+    let (a, b, q, r) = random_problem::<6, 2>(&mut rng);
+    let capped = CareOptions {
+        max_sign_iterations: 2,
+        ..CareOptions::default()
+    };
+    let e = solve(&a, &b, &q, &r, &capped).unwrap_err();
+    assert_eq!(
+        e,
+        CareError::NoConvergence {
+            stage: Stage::HamiltonianSign,
+            iterations: 2
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "the Newton iteration for the sign of the Hamiltonian did not converge within 2 iterations"
+    );
+    let capped = CareOptions {
+        max_lyapunov_iterations: 1,
+        ..CareOptions::default()
+    };
+    assert_eq!(
+        solve(&a, &b, &q, &r, &capped),
+        Err(CareError::NoConvergence {
+            stage: Stage::Lyapunov,
+            iterations: 1
+        })
+    );
+}
+
+#[test]
+fn huge_data_never_leak_non_finite_numbers() {
+    let mut rng = Rng(13);
+    for &s in &[1e150, 1e300, 1e-300] {
+        let (a, b, q, r) = random_problem::<4, 2>(&mut rng);
+        match solve(&(a * s), &b, &(q * s), &r, &opts()) {
+            Ok(sol) => {
+                assert!(sol.p.iter().chain(sol.k.iter()).all(|x| x.is_finite()));
+                assert!(sol.residual.is_finite());
+            }
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
+}
+
+#[test]
+fn zero_state_weight_on_a_stable_plant_gives_zero() {
+    let a = Matrix2::new(-1.0, 1.0, 0.0, -2.0);
+    let b = Vector2::new(0.0, 1.0);
+    let sol = check(
+        &a,
+        &b,
+        &Matrix2::zeros(),
+        &Matrix1::new(1.0),
+        &opts(),
+        1e-13,
+    );
+    assert!(sol.p.norm() < 1e-14);
+    assert_eq!(sol.residual, 0.0);
 }
