@@ -19,6 +19,7 @@ pub mod care;
 pub mod controller;
 pub mod lqr;
 pub mod metrics;
+pub mod nmpc;
 pub mod reference;
 pub mod trajectory;
 

@@ -1,0 +1,369 @@
+//! The optimal control problem: prediction by RK4, cost, and its exact
+//! gradient by the adjoint (reverse) sweep through the RK4 stages.
+
+use super::config::{AttitudeReference, Decision, NmpcConfig};
+use crate::reference::{wrap_angle, Reference};
+use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
+use quad_model::scalar::{c, Real};
+use quad_model::{
+    dynamics_wrench, linearize, rk4, Disturbance, Input, ModelError, Params, State, Wrench,
+};
+
+pub(crate) type X<T> = SVector<T, 12>;
+
+/// One predicted trajectory: the four RK4 stage points of every step
+/// (`stages[k][0]` is `x_k`) and the last state `x_N`. Keeping the stage
+/// points lets the adjoint sweep evaluate the stage Jacobians without
+/// integrating again.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Rollout<T, const N: usize> {
+    pub stages: [[X<T>; 4]; N],
+    pub end: X<T>,
+}
+
+impl<T: Real, const N: usize> Rollout<T, N> {
+    pub fn zeroed() -> Self {
+        Self {
+            stages: [[X::zeros(); 4]; N],
+            end: X::zeros(),
+        }
+    }
+
+    /// Predicted state `x_i`, `i = 0..=N`.
+    #[inline]
+    pub fn state(&self, i: usize) -> &X<T> {
+        if i < N {
+            &self.stages[i][0]
+        } else {
+            &self.end
+        }
+    }
+}
+
+/// The data of one optimal control problem besides the initial state and
+/// the references: model, weights and box.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Problem<T, const N: usize> {
+    pub params: Params<T>,
+    pub dist: Disturbance<T>,
+    pub rotors: bool,
+    /// Rotor momentum used in wrench mode (that of the hover trim).
+    pub momentum: T,
+    pub dt: T,
+    pub q: SMatrix<T, 12, 12>,
+    pub pf: SMatrix<T, 12, 12>,
+    pub r: Matrix4<T>,
+    pub s: Matrix4<T>,
+    pub rate_on: bool,
+    pub angle_limit: T,
+    pub angle_weight: T,
+    pub attitude: AttitudeReference,
+    pub lo: Vector4<T>,
+    pub hi: Vector4<T>,
+    pub hover: Vector4<T>,
+    /// Initial state.
+    pub x0: X<T>,
+    /// Target for `x_{k+1}`, `k = 0..N`.
+    pub targets: [X<T>; N],
+    /// Input applied before this horizon (`u_{-1}` of the rate term).
+    pub u_prev: Vector4<T>,
+}
+
+impl<T: Real, const N: usize> Problem<T, N> {
+    pub fn new(
+        params: &Params<T>,
+        cfg: &NmpcConfig<T>,
+        pf: SMatrix<T, 12, 12>,
+        hover: Vector4<T>,
+        momentum: T,
+    ) -> Self {
+        let (rotors, lo, hi) = match cfg.decision {
+            Decision::RotorSpeeds => (true, params.speed_min(), params.speed_max()),
+            Decision::Wrench { lo, hi } => (false, lo, hi),
+        };
+        let hover = hover.zip_zip_map(&lo, &hi, |h, l, u| h.clamp(l, u));
+        let mut p = Self {
+            params: *params,
+            dist: cfg.disturbance,
+            rotors,
+            momentum,
+            dt: cfg.dt,
+            q: cfg.q,
+            pf,
+            r: cfg.r,
+            s: cfg.rate,
+            rate_on: cfg.rate.iter().any(|&v| v != T::zero()),
+            angle_limit: cfg.angle_limit,
+            angle_weight: cfg.angle_weight,
+            attitude: cfg.attitude,
+            lo,
+            hi,
+            hover,
+            x0: X::zeros(),
+            targets: [X::zeros(); N],
+            u_prev: hover,
+        };
+        // Symmetrize once so that the gradient 2 W e is exact.
+        p.q = (p.q + p.q.transpose()) * c::<T>(0.5);
+        p.pf = (p.pf + p.pf.transpose()) * c::<T>(0.5);
+        p.r = (p.r + p.r.transpose()) * c::<T>(0.5);
+        p.s = (p.s + p.s.transpose()) * c::<T>(0.5);
+        p
+    }
+
+    /// The model input for decision `u`: wrench, rotor momentum and the
+    /// [`Input`] the Jacobians are taken with.
+    #[inline]
+    pub fn input(&self, u: &Vector4<T>) -> (Wrench<T>, T, Input<T>) {
+        if self.rotors {
+            let input = Input::Rotors(*u);
+            let (w, h) = input.resolve(&self.params);
+            (w, h, input)
+        } else {
+            let wrench = Wrench::from_vector(u);
+            (
+                wrench,
+                self.momentum,
+                Input::Wrench {
+                    wrench,
+                    rotor_momentum: self.momentum,
+                },
+            )
+        }
+    }
+
+    /// The state the reference asks for.
+    pub fn target(&self, r: &Reference<T>) -> X<T> {
+        let mut x = r.state_vector();
+        if self.attitude == AttitudeReference::Flat {
+            let g = self.params.gravity();
+            let (sp, cp) = r.yaw.sin_cos();
+            let (fx, fy, fz) = (r.acceleration.x, r.acceleration.y, r.acceleration.z + g);
+            // Thrust direction seen from the yawed frame: R e3 rotated by
+            // -psi is (sin theta cos phi, -sin phi, cos theta cos phi).
+            let bx = cp * fx + sp * fy;
+            let by = -sp * fx + cp * fy;
+            x[6] = (-by).atan2((bx * bx + fz * fz).sqrt());
+            x[7] = bx.atan2(fz);
+        }
+        x
+    }
+
+    /// Tracking error `x - target` with the yaw error wrapped to (-pi, pi].
+    #[inline]
+    fn error(&self, x: &X<T>, k: usize) -> X<T> {
+        let mut e = x - self.targets[k];
+        e[8] = wrap_angle(e[8]);
+        e
+    }
+
+    /// Soft roll/pitch penalty of one state, its gradient entries for roll
+    /// and pitch, and the worst excess.
+    #[inline]
+    fn soft(&self, x: &X<T>) -> (T, T, T, T) {
+        let mut cost = T::zero();
+        let mut g = [T::zero(); 2];
+        let mut worst = T::zero();
+        for (i, gi) in g.iter_mut().enumerate() {
+            let a = x[6 + i];
+            let v = a.abs() - self.angle_limit;
+            if v > T::zero() {
+                worst = worst.max(v);
+                cost += self.angle_weight * v * v;
+                let d = c::<T>(2.0) * self.angle_weight * v;
+                *gi = if a < T::zero() { -d } else { d };
+            }
+        }
+        (cost, g[0], g[1], worst)
+    }
+
+    /// Cost of the state term at `x_i`, `i = 1..=N`.
+    #[inline]
+    fn state_cost(&self, x: &X<T>, i: usize) -> T {
+        let e = self.error(x, i - 1);
+        let w = if i == N { &self.pf } else { &self.q };
+        let (s, _, _, _) = self.soft(x);
+        quad(w, &e) + s
+    }
+
+    /// Gradient of [`Self::state_cost`] with respect to `x_i`.
+    #[inline]
+    fn state_grad(&self, x: &X<T>, i: usize) -> X<T> {
+        let e = self.error(x, i - 1);
+        let w = if i == N { &self.pf } else { &self.q };
+        let mut g = w * e * c::<T>(2.0);
+        let (_, gr, gp, _) = self.soft(x);
+        g[6] += gr;
+        g[7] += gp;
+        g
+    }
+
+    /// Cost of the input terms at step `k`.
+    #[inline]
+    fn input_cost(&self, u: &[Vector4<T>; N], k: usize) -> T {
+        let du = u[k] - self.hover;
+        let mut j = quad(&self.r, &du);
+        if self.rate_on {
+            let prev = if k == 0 { self.u_prev } else { u[k - 1] };
+            j += quad(&self.s, &(u[k] - prev));
+        }
+        j
+    }
+
+    /// Simulates the horizon from `x0` under `u`, recording the stage
+    /// points in `out`, and returns the cost. A model error (Euler
+    /// singularity, overflow) is returned as is; the caller treats it as an
+    /// infinite cost.
+    pub fn rollout(&self, u: &[Vector4<T>; N], out: &mut Rollout<T, N>) -> Result<T, ModelError> {
+        let mut x = self.x0;
+        let mut cost = T::zero();
+        for k in 0..N {
+            let (wrench, h, _) = self.input(&u[k]);
+            let stages = &mut out.stages[k];
+            let mut n = 0;
+            // The shared RK4 of quad-model; the closure records where each
+            // stage evaluates the dynamics.
+            let next = rk4(
+                |_, xs: &X<T>| {
+                    stages[n & 3] = *xs;
+                    n += 1;
+                    dynamics_wrench(
+                        &self.params,
+                        &State::from_vector(xs),
+                        &wrench,
+                        h,
+                        &self.dist,
+                    )
+                },
+                T::zero(),
+                &x,
+                self.dt,
+            )?;
+            cost += self.input_cost(u, k) + self.state_cost(&next, k + 1);
+            x = next;
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFiniteInput {
+                what: "predicted state",
+            });
+        }
+        out.end = x;
+        Ok(cost)
+    }
+
+    /// The worst soft-limit excess over the predicted states `x_1..x_N`, rad.
+    pub fn violation(&self, ro: &Rollout<T, N>) -> T {
+        let mut worst = T::zero();
+        for i in 1..=N {
+            let a = ro.state(i);
+            let v = (a[6].abs().max(a[7].abs()) - self.angle_limit).max(T::zero());
+            worst = worst.max(v);
+        }
+        worst
+    }
+
+    /// The exact gradient of the cost of [`Self::rollout`] with respect to
+    /// `u`, by the discrete adjoint: `lambda_N = dl_N/dx_N`,
+    /// `lambda_k = dl_k/dx_k + Phi_x' lambda_{k+1}`,
+    /// `dJ/du_k = dl/du_k + Phi_u' lambda_{k+1}`, where the products with
+    /// the RK4 step's Jacobians are taken stage by stage in reverse.
+    pub fn gradient(
+        &self,
+        u: &[Vector4<T>; N],
+        ro: &Rollout<T, N>,
+        grad: &mut [Vector4<T>; N],
+    ) -> Result<(), ModelError> {
+        let two = c::<T>(2.0);
+        let mut lam = self.state_grad(&ro.end, N);
+        for k in (0..N).rev() {
+            let (_, _, input) = self.input(&u[k]);
+            let (gx, gu) = self.step_vjp(&ro.stages[k], &input, &lam)?;
+            let mut g = gu + self.r * (u[k] - self.hover) * two;
+            if self.rate_on {
+                let prev = if k == 0 { self.u_prev } else { u[k - 1] };
+                g += self.s * (u[k] - prev) * two;
+                if k + 1 < N {
+                    g -= self.s * (u[k + 1] - u[k]) * two;
+                }
+            }
+            grad[k] = g;
+            lam = if k >= 1 {
+                gx + self.state_grad(&ro.stages[k][0], k)
+            } else {
+                gx
+            };
+        }
+        if grad.iter().all(|g| g.iter().all(|v| v.is_finite())) {
+            Ok(())
+        } else {
+            Err(ModelError::NonFiniteInput {
+                what: "gradient (inputs too large)",
+            })
+        }
+    }
+
+    /// `(Phi_x' lam, Phi_u' lam)` for one RK4 step
+    /// `x+ = x + h/6 (k1 + 2 k2 + 2 k3 + k4)`, `k1 = f(x)`,
+    /// `k2 = f(x + h/2 k1)`, `k3 = f(x + h/2 k2)`, `k4 = f(x + h k3)`:
+    /// reverse-mode differentiation of exactly these operations with the
+    /// stage Jacobians `A_i`, `B_i` at the recorded stage points.
+    #[inline]
+    fn step_vjp(
+        &self,
+        stages: &[X<T>; 4],
+        input: &Input<T>,
+        lam: &X<T>,
+    ) -> Result<(X<T>, Vector4<T>), ModelError> {
+        let h = self.dt;
+        let half = h * c::<T>(0.5);
+        let sixth = h / c::<T>(6.0);
+        let third = h / c::<T>(3.0);
+        let mut gx = *lam;
+        let mut gu = Vector4::zeros();
+        // Adjoints of the stage derivatives, seeded by the RK4 weights.
+        let mut gk = [lam * sixth, lam * third, lam * third, lam * sixth];
+        // Each stage point is x + coeff * k_{i-1}.
+        let coeff = [T::zero(), half, half, h];
+        for i in (0..4).rev() {
+            let lin = linearize(
+                &self.params,
+                &State::from_vector(&stages[i]),
+                input,
+                &self.dist,
+            )?;
+            let s = lin.a.tr_mul(&gk[i]);
+            gu += lin.b.tr_mul(&gk[i]);
+            gx += s;
+            if i > 0 {
+                let add = s * coeff[i];
+                gk[i - 1] += add;
+            }
+        }
+        Ok((gx, gu))
+    }
+
+    /// Discrete-time Jacobians `(Phi_x, Phi_u)` of one RK4 step at an
+    /// equilibrium `(x, u)`, where every stage sees the same `A`, `B`:
+    /// `Phi_x = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24`,
+    /// `Phi_u = h (I + hA/2 + (hA)^2/6 + (hA)^3/24) B`.
+    pub fn equilibrium_step_jacobians(
+        a: &SMatrix<T, 12, 12>,
+        b: &SMatrix<T, 12, 4>,
+        h: T,
+    ) -> (SMatrix<T, 12, 12>, SMatrix<T, 12, 4>) {
+        let ha = a * h;
+        let i = SMatrix::<T, 12, 12>::identity();
+        let ha2 = ha * ha;
+        let ha3 = ha2 * ha;
+        let ha4 = ha3 * ha;
+        let ax = i + ha + ha2 / c::<T>(2.0) + ha3 / c::<T>(6.0) + ha4 / c::<T>(24.0);
+        let bx = (i + ha / c::<T>(2.0) + ha2 / c::<T>(6.0) + ha3 / c::<T>(24.0)) * b * h;
+        (ax, bx)
+    }
+}
+
+/// `v' W v`.
+#[inline]
+fn quad<T: Real, const D: usize>(w: &SMatrix<T, D, D>, v: &SVector<T, D>) -> T {
+    v.dot(&(w * v))
+}

@@ -1,0 +1,597 @@
+//! The bounded-iteration projected-gradient solver and its report.
+
+use super::config::{Decision, NmpcConfig, StepRule, Terminal};
+use super::problem::{Problem, Rollout};
+use crate::care::{self, CareOptions};
+use crate::controller::Diagnostics;
+use crate::reference::Reference;
+use crate::ControlError;
+use nalgebra::{SMatrix, Vector4};
+use quad_model::scalar::{c, Real};
+use quad_model::{linearize, Input, Params, State};
+
+/// Why a solve stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The scaled projected gradient fell below the tolerance.
+    Converged,
+    /// The iteration cap was reached.
+    Cap,
+    /// No trial step within the backtracking cap decreased the cost enough:
+    /// the iterate is stationary to working precision (or the model refused
+    /// every trial).
+    LineSearch,
+}
+
+/// What one solve did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveReport<T> {
+    /// Cost of the (shifted, projected) warm start.
+    pub cost_before: T,
+    /// Cost of the returned inputs.
+    pub cost_after: T,
+    /// Iterations (accepted or attempted steps).
+    pub iterations: u32,
+    /// Whether the iteration cap stopped the solve.
+    pub cap_hit: bool,
+    /// Why the solve stopped.
+    pub stop: Stop,
+    /// Norm of the scaled projected gradient `z - P(z - g_z)` at the
+    /// returned inputs (zero at a constrained stationary point).
+    pub gradient_norm: T,
+    /// Worst excess of |roll| or |pitch| over the soft limit along the
+    /// returned prediction, rad.
+    pub violation: T,
+    /// Cost evaluations (forward simulations of the horizon).
+    pub cost_evaluations: u32,
+    /// Gradient evaluations (adjoint sweeps).
+    pub gradient_evaluations: u32,
+    /// The last accepted step length (scaled variables).
+    pub step: T,
+}
+
+impl<T: Real> Default for SolveReport<T> {
+    fn default() -> Self {
+        Self {
+            cost_before: T::zero(),
+            cost_after: T::zero(),
+            iterations: 0,
+            cap_hit: false,
+            stop: Stop::Converged,
+            gradient_norm: T::zero(),
+            violation: T::zero(),
+            cost_evaluations: 0,
+            gradient_evaluations: 0,
+            step: T::zero(),
+        }
+    }
+}
+
+impl<T: Real> SolveReport<T> {
+    /// The report as the [`Diagnostics`] every controller exposes.
+    pub fn diagnostics(&self) -> Diagnostics<T> {
+        Diagnostics {
+            iterations: self.iterations,
+            cap_hit: self.cap_hit,
+            cost_before: self.cost_before,
+            cost_after: self.cost_after,
+            gradient_norm: self.gradient_norm,
+            constraint_violation: self.violation,
+        }
+    }
+}
+
+/// The NMPC solver for a horizon of `N` steps: the problem data, the warm
+/// start and every buffer, in fixed memory (see the module documentation
+/// for its size).
+#[derive(Clone, Debug)]
+pub struct NmpcSolver<T, const N: usize> {
+    prob: Problem<T, N>,
+    cfg: NmpcConfig<T>,
+    /// Diagonal scaling `u = D z` (the preconditioner).
+    scale: [Vector4<T>; N],
+    /// Current iterate (and, between solves, the warm start).
+    u: [Vector4<T>; N],
+    /// Trial iterate.
+    trial: [Vector4<T>; N],
+    /// Previous iterate / extrapolation point (BB and FISTA).
+    aux: [Vector4<T>; N],
+    grad: [Vector4<T>; N],
+    grad_aux: [Vector4<T>; N],
+    /// Two rollouts: the current iterate's and the trial's, swapped by index.
+    rollouts: [Rollout<T, N>; 2],
+    cur: usize,
+    step: T,
+    report: SolveReport<T>,
+}
+
+impl<T: Real, const N: usize> NmpcSolver<T, N> {
+    /// Builds the solver: validates the configuration, finds the hover trim,
+    /// solves the CARE for the terminal weight if asked to, and computes the
+    /// diagonal preconditioner.
+    ///
+    /// Errors: [`ControlError::Config`] / [`ControlError::NonFinite`] for a
+    /// bad configuration, [`ControlError::Model`] if the airframe cannot
+    /// hover (rotor mode), [`ControlError::Care`] if the Riccati equation has
+    /// no stabilizing solution.
+    pub fn new(params: &Params<T>, cfg: &NmpcConfig<T>) -> Result<Self, ControlError> {
+        const { assert!(N >= 1, "the horizon needs at least one step") };
+        cfg.validate()?;
+        let trim = params.hover();
+        let (hover, momentum, input) = match cfg.decision {
+            Decision::RotorSpeeds => {
+                let w = trim?;
+                (w, params.rotor_momentum(&w), Input::Rotors(w))
+            }
+            Decision::Wrench { .. } => {
+                // Gyroscopic momentum of the trim if it exists, else none.
+                let h = trim.map(|w| params.rotor_momentum(&w)).unwrap_or(T::zero());
+                let wrench = params.hover_wrench();
+                (
+                    wrench.to_vector(),
+                    h,
+                    Input::Wrench {
+                        wrench,
+                        rotor_momentum: h,
+                    },
+                )
+            }
+        };
+        let hover_state = State::default();
+        let lin = linearize(params, &hover_state, &input, &cfg.disturbance)?;
+        let pf = match cfg.terminal {
+            Terminal::Lqr => {
+                let sol = care::solve(&lin.a, &lin.b, &cfg.q, &cfg.r, &CareOptions::default())?;
+                sol.p / cfg.dt
+            }
+            Terminal::Stage => cfg.q,
+            Terminal::Matrix(p) => p,
+        };
+        let prob = Problem::new(params, cfg, pf, hover, momentum);
+        let scale = preconditioner(&prob, &lin.a, &lin.b);
+        let hover = prob.hover;
+        Ok(Self {
+            prob,
+            cfg: *cfg,
+            scale,
+            u: [hover; N],
+            trial: [hover; N],
+            aux: [hover; N],
+            grad: [Vector4::zeros(); N],
+            grad_aux: [Vector4::zeros(); N],
+            rollouts: [Rollout::zeroed(), Rollout::zeroed()],
+            cur: 0,
+            step: T::one(),
+            report: SolveReport::default(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &NmpcConfig<T> {
+        &self.cfg
+    }
+
+    /// The airframe of the prediction model.
+    pub fn params(&self) -> &Params<T> {
+        &self.prob.params
+    }
+
+    /// The terminal weight `P_f` in use.
+    pub fn terminal_weight(&self) -> &SMatrix<T, 12, 12> {
+        &self.prob.pf
+    }
+
+    /// The decision at hover (trim rotor speeds or the hover wrench),
+    /// clamped to the box.
+    pub fn hover_input(&self) -> Vector4<T> {
+        self.prob.hover
+    }
+
+    /// The box of each decision vector, `(lo, hi)`.
+    pub fn bounds(&self) -> (Vector4<T>, Vector4<T>) {
+        (self.prob.lo, self.prob.hi)
+    }
+
+    /// The diagonal preconditioner `D` (`u = D z`).
+    pub fn scaling(&self) -> &[Vector4<T>; N] {
+        &self.scale
+    }
+
+    /// The current decision sequence (after a solve: its result; between
+    /// solves: the warm start of the next).
+    pub fn inputs(&self) -> &[Vector4<T>; N] {
+        &self.u
+    }
+
+    /// The first decision of the last solve: what to apply now.
+    pub fn first_input(&self) -> Vector4<T> {
+        self.u[0]
+    }
+
+    /// The predicted state `x_i` (`i = 0..=N`) under [`Self::inputs`]
+    /// after the last solve (`i` past `N` gives `x_N`).
+    pub fn predicted(&self, i: usize) -> State<T> {
+        State::from_vector(self.rollouts[self.cur].state(i.min(N)))
+    }
+
+    /// The report of the last solve.
+    pub fn report(&self) -> &SolveReport<T> {
+        &self.report
+    }
+
+    /// Replaces the warm start (projected onto the box; NaN entries become
+    /// hover).
+    pub fn set_inputs(&mut self, u: &[Vector4<T>; N]) {
+        for k in 0..N {
+            self.u[k] = self.project(&u[k]);
+        }
+    }
+
+    /// The input assumed applied before the horizon (`u_{-1}` of the rate
+    /// penalty).
+    pub fn set_previous_input(&mut self, u: &Vector4<T>) {
+        self.prob.u_prev = self.project(u);
+    }
+
+    /// Forgets the warm start: hover inputs, unit step.
+    pub fn reset(&mut self) {
+        self.u = [self.prob.hover; N];
+        self.prob.u_prev = self.prob.hover;
+        self.step = T::one();
+        self.report = SolveReport::default();
+    }
+
+    /// Shifts the warm start by `steps` prediction steps (fractional steps
+    /// interpolate linearly; the tail repeats the last input) and records
+    /// the first input as the one applied (for the rate penalty). Call it
+    /// between solves when time has moved on by `steps * dt`; a non-finite
+    /// or non-positive `steps` leaves the warm start alone.
+    pub fn advance(&mut self, steps: T) {
+        if !(steps.is_finite() && steps > T::zero()) {
+            return;
+        }
+        self.prob.u_prev = self.u[0];
+        let nn: T = c(N as f64);
+        let s = steps.min(nn);
+        // s = whole + frac without a float-to-int cast that could misbehave.
+        let mut whole = 0usize;
+        let mut rest = s;
+        while whole < N && rest >= T::one() {
+            whole += 1;
+            rest -= T::one();
+        }
+        let old = self.u;
+        let at = |j: usize| old[j.min(N - 1)];
+        for k in 0..N {
+            let j = k + whole;
+            self.u[k] = at(j) + (at(j + 1) - at(j)) * rest;
+        }
+    }
+
+    /// Sets the initial state and the references (`refs[k]` is the target
+    /// of the predicted state `x_{k+1}`, i.e. at `t + (k + 1) dt`).
+    ///
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity in the state
+    /// or a reference.
+    pub fn set_problem(
+        &mut self,
+        x0: &State<T>,
+        refs: &[Reference<T>; N],
+    ) -> Result<(), ControlError> {
+        if !x0.is_finite() {
+            return Err(ControlError::NonFinite { what: "state" });
+        }
+        if !refs.iter().all(|r| r.is_finite()) {
+            return Err(ControlError::NonFinite { what: "reference" });
+        }
+        self.prob.x0 = x0.to_vector();
+        for k in 0..N {
+            self.prob.targets[k] = self.prob.target(&refs[k]);
+        }
+        Ok(())
+    }
+
+    /// Sets one reference (used by the controller to fill the horizon
+    /// without a buffer of references).
+    pub(crate) fn set_reference(&mut self, k: usize, r: &Reference<T>) -> Result<(), ControlError> {
+        if !r.is_finite() {
+            return Err(ControlError::NonFinite { what: "reference" });
+        }
+        if k < N {
+            self.prob.targets[k] = self.prob.target(r);
+        }
+        Ok(())
+    }
+
+    pub(crate) fn set_initial_state(&mut self, x0: &State<T>) -> Result<(), ControlError> {
+        if !x0.is_finite() {
+            return Err(ControlError::NonFinite { what: "state" });
+        }
+        self.prob.x0 = x0.to_vector();
+        Ok(())
+    }
+
+    /// The cost of the problem last set by [`Self::set_problem`] at `u`, and
+    /// its gradient into `grad` if given. `u` is used as is (not projected).
+    ///
+    /// Errors: [`ControlError::Model`] if the prediction fails (Euler
+    /// singularity, overflow).
+    pub fn cost_and_gradient(
+        &mut self,
+        u: &[Vector4<T>; N],
+        grad: Option<&mut [Vector4<T>; N]>,
+    ) -> Result<T, ControlError> {
+        let slot = 1 - self.cur;
+        let j = self.prob.rollout(u, &mut self.rollouts[slot])?;
+        if let Some(g) = grad {
+            self.prob.gradient(u, &self.rollouts[slot], g)?;
+        }
+        Ok(j)
+    }
+
+    /// Sets the problem and solves it from the current warm start.
+    pub fn solve(
+        &mut self,
+        x0: &State<T>,
+        refs: &[Reference<T>; N],
+    ) -> Result<SolveReport<T>, ControlError> {
+        self.set_problem(x0, refs)?;
+        self.solve_current()
+    }
+
+    /// Solves the problem last set, from the current warm start, within the
+    /// iteration cap.
+    ///
+    /// Errors: [`ControlError::Model`] when neither the warm start nor
+    /// hover inputs can be simulated from the initial state (e.g. pitch at
+    /// the Euler singularity), [`ControlError::Solver`] when their cost
+    /// overflows. Otherwise the inputs are finite, inside the box and cost
+    /// no more than the warm start.
+    pub fn solve_current(&mut self) -> Result<SolveReport<T>, ControlError> {
+        for k in 0..N {
+            self.u[k] = self.project(&self.u[k]);
+        }
+        let mut rep = SolveReport {
+            step: self.step,
+            ..SolveReport::default()
+        };
+        let mut j = match self.eval_current(&mut rep) {
+            Ok(j) => j,
+            Err(_) => {
+                // The warm start may be what fails (it was made for another
+                // state); hover is the neutral second try.
+                self.u = [self.prob.hover; N];
+                self.step = T::one();
+                self.eval_current(&mut rep)?
+            }
+        };
+        rep.cost_before = j;
+        if self
+            .prob
+            .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+            .is_err()
+        {
+            return self.finish(rep, j, T::zero(), Stop::LineSearch);
+        }
+        rep.gradient_evaluations += 1;
+        let stop = self.spg(&mut rep, &mut j);
+        let pg = self.projected_gradient_norm();
+        self.finish(rep, j, pg, stop)
+    }
+
+    fn finish(
+        &mut self,
+        mut rep: SolveReport<T>,
+        j: T,
+        pg: T,
+        stop: Stop,
+    ) -> Result<SolveReport<T>, ControlError> {
+        rep.cost_after = j;
+        rep.stop = stop;
+        rep.cap_hit = stop == Stop::Cap;
+        rep.gradient_norm = pg;
+        rep.violation = self.prob.violation(&self.rollouts[self.cur]);
+        rep.step = self.step;
+        self.report = rep;
+        Ok(rep)
+    }
+
+    fn eval_current(&mut self, rep: &mut SolveReport<T>) -> Result<T, ControlError> {
+        rep.cost_evaluations += 1;
+        let j = self.prob.rollout(&self.u, &mut self.rollouts[self.cur])?;
+        if j.is_finite() {
+            Ok(j)
+        } else {
+            Err(ControlError::Solver {
+                reason: "the cost of the warm start overflows",
+            })
+        }
+    }
+
+    /// Spectral projected gradient (Birgin, Martínez and Raydan 2000) in the
+    /// scaled variables, monotone: Armijo backtracking along the projection
+    /// arc from a BB or enlarged previous step.
+    fn spg(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+        let half = c::<T>(0.5);
+        for it in 0..self.cfg.max_iterations {
+            if self.projected_gradient_norm() <= self.cfg.tolerance {
+                return Stop::Converged;
+            }
+            rep.iterations = it + 1;
+            let mut alpha = self.first_step(it);
+            let mut accepted = None;
+            for _ in 0..self.cfg.max_backtracks {
+                self.trial_step(alpha);
+                let decrease = self.directional();
+                if decrease < T::zero() {
+                    if let Some(jt) = self.eval_trial(rep) {
+                        if jt <= *j + self.cfg.armijo * decrease {
+                            accepted = Some(jt);
+                            break;
+                        }
+                    }
+                } else {
+                    // The projected step does not move downhill: stationary.
+                    return Stop::LineSearch;
+                }
+                alpha = (alpha * half).max(self.cfg.step_min);
+            }
+            let Some(jt) = accepted else {
+                return Stop::LineSearch;
+            };
+            // Accept: trial becomes current; keep the old pair for BB.
+            self.aux = self.u;
+            self.grad_aux = self.grad;
+            self.u = self.trial;
+            self.cur = 1 - self.cur;
+            *j = jt;
+            self.step = alpha;
+            if self
+                .prob
+                .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+                .is_err()
+            {
+                return Stop::LineSearch;
+            }
+            rep.gradient_evaluations += 1;
+        }
+        Stop::Cap
+    }
+
+    /// The first trial step of iteration `it`.
+    fn first_step(&self, it: u32) -> T {
+        let alpha = match self.cfg.step_rule {
+            StepRule::Armijo => self.step * c::<T>(2.0),
+            StepRule::BarzilaiBorwein => {
+                if it == 0 {
+                    self.step
+                } else {
+                    // s = z - z_prev, y = g_z - g_z,prev in scaled variables.
+                    let (mut ss, mut sy) = (T::zero(), T::zero());
+                    for k in 0..N {
+                        for i in 0..4 {
+                            let d = self.scale[k][i];
+                            let s = (self.u[k][i] - self.aux[k][i]) / d;
+                            let y = (self.grad[k][i] - self.grad_aux[k][i]) * d;
+                            ss += s * s;
+                            sy += s * y;
+                        }
+                    }
+                    if sy > T::zero() {
+                        ss / sy
+                    } else {
+                        self.cfg.step_max
+                    }
+                }
+            }
+        };
+        if alpha.is_finite() {
+            alpha.clamp(self.cfg.step_min, self.cfg.step_max)
+        } else {
+            T::one()
+        }
+    }
+
+    /// `trial = P(u - alpha D^2 g)`: a step of length `alpha` along the
+    /// negative gradient in the scaled variables, projected on the box.
+    fn trial_step(&mut self, alpha: T) {
+        for k in 0..N {
+            let d = self.scale[k];
+            let v = self.u[k] - d.component_mul(&d).component_mul(&self.grad[k]) * alpha;
+            self.trial[k] = self.project(&v);
+        }
+    }
+
+    /// `g' (trial - u)`, the first-order change of the cost.
+    fn directional(&self) -> T {
+        let mut s = T::zero();
+        for k in 0..N {
+            s += self.grad[k].dot(&(self.trial[k] - self.u[k]));
+        }
+        s
+    }
+
+    fn eval_trial(&mut self, rep: &mut SolveReport<T>) -> Option<T> {
+        rep.cost_evaluations += 1;
+        let slot = 1 - self.cur;
+        match self.prob.rollout(&self.trial, &mut self.rollouts[slot]) {
+            Ok(j) if j.is_finite() => Some(j),
+            _ => None,
+        }
+    }
+
+    /// `|| z - P(z - g_z) ||` in the scaled variables.
+    fn projected_gradient_norm(&self) -> T {
+        let mut s = T::zero();
+        for k in 0..N {
+            for i in 0..4 {
+                let d = self.scale[k][i];
+                let u = self.u[k][i];
+                let v = (u - d * d * self.grad[k][i]).clamp(self.prob.lo[i], self.prob.hi[i]);
+                let e = (u - v) / d;
+                s += e * e;
+            }
+        }
+        s.sqrt()
+    }
+
+    /// Clamp into the box; a NaN entry becomes the hover value.
+    #[inline]
+    fn project(&self, u: &Vector4<T>) -> Vector4<T> {
+        Vector4::from_fn(|i, _| {
+            let v = u[i];
+            if v.is_finite() {
+                v.clamp(self.prob.lo[i], self.prob.hi[i])
+            } else {
+                self.prob.hover[i]
+            }
+        })
+    }
+}
+
+/// The Jacobi preconditioner: `D = diag(H)^(-1/2)` with `H` the Hessian of
+/// the cost at hover for the linearized (RK4-discretized) model,
+/// `H_(k,j),(k,j) = 2 (R_jj + S_jj c_k + sum_i g_ikj' W_i g_ikj)`, where
+/// `g_ikj = Phi_x^(i-k-1) Phi_u e_j` is the response of `x_i` to input `j`
+/// at step `k` and `W_i` is `Q` or `P_f`. In these variables every input
+/// has unit curvature, so one step length fits all of them.
+fn preconditioner<T: Real, const N: usize>(
+    prob: &Problem<T, N>,
+    a: &SMatrix<T, 12, 12>,
+    b: &SMatrix<T, 12, 4>,
+) -> [Vector4<T>; N] {
+    let (ad, bd) = Problem::<T, N>::equilibrium_step_jacobians(a, b, prob.dt);
+    // dq[m] = diag(G_m' Q G_m), dp[m] = diag(G_m' P_f G_m), G_m = Ad^m Bd.
+    let mut dq = [Vector4::zeros(); N];
+    let mut dp = [Vector4::zeros(); N];
+    let mut g = bd;
+    for m in 0..N {
+        let qg = prob.q * g;
+        let pg = prob.pf * g;
+        for j in 0..4 {
+            dq[m][j] = g.column(j).dot(&qg.column(j));
+            dp[m][j] = g.column(j).dot(&pg.column(j));
+        }
+        g = ad * g;
+    }
+    let mut out = [Vector4::repeat(T::one()); N];
+    let mut cum = Vector4::<T>::zeros(); // sum_{m <= N-k-2} dq[m]
+    for k in (0..N).rev() {
+        let m = N - k - 1;
+        let mut h = cum + dp[m];
+        for j in 0..4 {
+            let rate = if k + 1 < N { c::<T>(2.0) } else { T::one() };
+            h[j] += prob.r[(j, j)] + prob.s[(j, j)] * rate;
+        }
+        cum += dq[m];
+        out[k] = h.map(|v| {
+            let d = T::one() / (v * c::<T>(2.0)).sqrt();
+            if d.is_finite() && d > T::zero() {
+                d
+            } else {
+                T::one()
+            }
+        });
+    }
+    out
+}
