@@ -8,7 +8,7 @@
 //! - [`care`]: the algebraic Riccati equation by Hamiltonian sign iteration.
 //! - [`allocation`]: wrench to rotor speeds inside the motor limits.
 //! - [`controller`]: the [`Controller`] trait every controller implements.
-//! - [`reference`], [`trajectory`]: what the vehicle should do, analytically.
+//! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
 #[cfg(feature = "std")]
@@ -16,7 +16,10 @@ extern crate std;
 
 pub mod allocation;
 pub mod care;
+pub mod cascade;
 pub mod controller;
+pub mod feedback_linearization;
+pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
 pub mod nmpc;
