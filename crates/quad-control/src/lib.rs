@@ -22,6 +22,8 @@ pub mod feedback_linearization;
 pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
+#[cfg(feature = "std")]
+pub mod qp_allocation;
 pub mod nmpc;
 pub mod reference;
 pub mod trajectory;
