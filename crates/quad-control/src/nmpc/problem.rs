@@ -3,11 +3,12 @@
 
 use super::config::{AttitudeReference, Decision, NmpcConfig};
 use crate::reference::{wrap_angle, Reference};
-use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
-use quad_model::scalar::{c, Real};
-use quad_model::{
-    dynamics_wrench, linearize, rk4, Disturbance, Input, ModelError, Params, State, Wrench,
+use nalgebra::{Matrix4, SMatrix, SVector, Vector3, Vector4};
+use quad_model::rotation::{
+    body_to_euler_rates, body_to_euler_rates_partials, rotation, rotation_partials,
 };
+use quad_model::scalar::{c, Real};
+use quad_model::{dynamics_wrench, rk4, Disturbance, Input, ModelError, Params, State, Wrench};
 
 pub(crate) type X<T> = SVector<T, 12>;
 
@@ -324,22 +325,121 @@ impl<T: Real, const N: usize> Problem<T, N> {
         let mut gk = [lam * sixth, lam * third, lam * third, lam * sixth];
         // Each stage point is x + coeff * k_{i-1}.
         let coeff = [T::zero(), half, half, h];
+        let (wrench, momentum) = input.resolve(&self.params);
+        let rotors = match input {
+            Input::Rotors(w) => Some(w),
+            Input::Wrench { .. } => None,
+        };
         for i in (0..4).rev() {
-            let lin = linearize(
-                &self.params,
-                &State::from_vector(&stages[i]),
-                input,
-                &self.dist,
-            )?;
-            let s = lin.a.tr_mul(&gk[i]);
-            gu += lin.b.tr_mul(&gk[i]);
+            let (s, su) = self.stage_vjp(&stages[i], &wrench, momentum, rotors, &gk[i]);
+            gu += su;
             gx += s;
             if i > 0 {
                 let add = s * coeff[i];
                 gk[i - 1] += add;
             }
         }
-        Ok((gx, gu))
+        if gx.iter().chain(gu.iter()).all(|v| v.is_finite()) {
+            Ok((gx, gu))
+        } else {
+            Err(ModelError::NonFiniteInput {
+                what: "Jacobian (inputs too large)",
+            })
+        }
+    }
+
+    /// `(A' g, B' g)` for the continuous model at one state, with `A`, `B`
+    /// the Jacobians of [`quad_model::linearize`] (whose formulas are in its
+    /// documentation), without forming them. Writing `g = [g_p, g_v, g_eta,
+    /// g_omega]`, `g_m = g_v / m`, `g_b = R' g_m`, `b = A_r R' v_a`,
+    /// `y = I^-1 g_omega`, `L = I omega + h e3`:
+    ///
+    /// ```text
+    /// (A'g)_v     = g_p + (-T R A_r' R' g_v - k_p (|v_a| g_v + v_a (v_a.g_v)/|v_a|)
+    ///               - 2 S_q (.) |v_a| (.) g_v) / m
+    /// (A'g)_eta_k = T (g_m' dR_k (e3 - b) - v_a' dR_k A_r' g_b) + g_eta' dW^-1_k omega
+    /// (A'g)_omega = W^-T g_eta + I (omega x y) - L x y
+    /// (B'g)       = [g_b.(e3 - b), y]                (wrench inputs)
+    /// (B'g)_i     = 2 |w_i| (E' B_wrench' g)_i - s_i J_i y.(omega x e3)   (rotor speeds)
+    /// ```
+    ///
+    /// Twelve by twelve products with mostly zero blocks cost several times
+    /// more than this; the test `vjp_matches_model_jacobians` holds it to
+    /// the model's own `linearize` at random points.
+    #[inline]
+    pub(crate) fn stage_vjp(
+        &self,
+        x: &X<T>,
+        wrench: &Wrench<T>,
+        momentum: T,
+        rotors: Option<&Vector4<T>>,
+        g: &X<T>,
+    ) -> (X<T>, Vector4<T>) {
+        let p = &self.params;
+        let (phi, theta, psi) = (x[6], x[7], x[8]);
+        let r = rotation(phi, theta, psi);
+        let dr = rotation_partials(phi, theta, psi);
+        let dw = body_to_euler_rates_partials(phi, theta);
+        let winv = body_to_euler_rates(phi, theta);
+        let aero = p.aero();
+        let ar = aero.rotor_drag_matrix();
+        let t = wrench.thrust;
+        let inv_m = T::one() / p.mass();
+        let gp = Vector3::new(g[0], g[1], g[2]);
+        let gv = Vector3::new(g[3], g[4], g[5]);
+        let ge = Vector3::new(g[6], g[7], g[8]);
+        let gw = Vector3::new(g[9], g[10], g[11]);
+        let v = Vector3::new(x[3], x[4], x[5]);
+        let om = Vector3::new(x[9], x[10], x[11]);
+        let va = v - self.dist.wind;
+        let e3 = Vector3::new(T::zero(), T::zero(), T::one());
+
+        let gm = gv * inv_m;
+        let gb = r.transpose() * gm;
+        let b = ar * (r.transpose() * va);
+        let e3b = e3 - b;
+        let cvec = ar.transpose() * gb;
+
+        // Velocity block.
+        let mut out_v = gp - r * cvec * t;
+        let speed = va.norm();
+        let kp = aero.parasitic_gain();
+        if speed > T::zero() {
+            out_v -= (gm * speed + va * (va.dot(&gm) / speed)) * kp;
+        }
+        for k in 0..3 {
+            out_v[k] -= c::<T>(2.0) * aero.quadratic[k] * va[k].abs() * gm[k];
+        }
+        // Attitude block.
+        let mut out_e = Vector3::zeros();
+        for k in 0..3 {
+            out_e[k] = t * (gm.dot(&(dr[k] * e3b)) - va.dot(&(dr[k] * cvec)));
+        }
+        out_e[0] += ge.dot(&(dw[0] * om));
+        out_e[1] += ge.dot(&(dw[1] * om));
+        // Rate block.
+        let inertia = p.inertia();
+        let y = p.inertia_inv() * gw;
+        let l = inertia * om + e3 * momentum;
+        let out_w = winv.transpose() * ge + inertia * om.cross(&y) - l.cross(&y);
+
+        let mut gx = X::zeros();
+        gx.fixed_rows_mut::<3>(3).copy_from(&out_v);
+        gx.fixed_rows_mut::<3>(6).copy_from(&out_e);
+        gx.fixed_rows_mut::<3>(9).copy_from(&out_w);
+        let gwr = Vector4::new(gb.dot(&e3b), y[0], y[1], y[2]);
+        let gu = match rotors {
+            None => gwr,
+            Some(w) => {
+                let e = p.mixer().effectiveness();
+                let dh = -y.dot(&om.cross(&e3));
+                let ge = e.tr_mul(&gwr);
+                Vector4::from_fn(|i, _| {
+                    ge[i] * c::<T>(2.0) * w[i].abs() + dh * p.rotors()[i].momentum(T::one())
+                })
+            }
+        };
+        (gx, gu)
     }
 
     /// Discrete-time Jacobians `(Phi_x, Phi_u)` of one RK4 step at an

@@ -86,7 +86,7 @@ impl<T: Real> SolveReport<T> {
 /// for its size).
 #[derive(Clone, Debug)]
 pub struct NmpcSolver<T, const N: usize> {
-    prob: Problem<T, N>,
+    pub(super) prob: Problem<T, N>,
     cfg: NmpcConfig<T>,
     /// Diagonal scaling `u = D z` (the preconditioner).
     scale: [Vector4<T>; N],
@@ -413,6 +413,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// arc from a BB or enlarged previous step.
     fn spg(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
         let half = c::<T>(0.5);
+        let tenth = c::<T>(0.1);
         for it in 0..self.cfg.max_iterations {
             if self.projected_gradient_norm() <= self.cfg.tolerance {
                 return Stop::Converged;
@@ -423,18 +424,33 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             for _ in 0..self.cfg.max_backtracks {
                 self.trial_step(alpha);
                 let decrease = self.directional();
-                if decrease < T::zero() {
-                    if let Some(jt) = self.eval_trial(rep) {
-                        if jt <= *j + self.cfg.armijo * decrease {
-                            accepted = Some(jt);
-                            break;
-                        }
-                    }
-                } else {
+                if !(decrease < T::zero()) {
                     // The projected step does not move downhill: stationary.
                     return Stop::LineSearch;
                 }
-                alpha = (alpha * half).max(self.cfg.step_min);
+                let jt = self.eval_trial(rep);
+                if let Some(jt) = jt {
+                    if jt <= *j + self.cfg.armijo * decrease {
+                        accepted = Some(jt);
+                        break;
+                    }
+                }
+                // Minimiser of the quadratic through J, the slope
+                // decrease / alpha at 0 and J(alpha) (Nocedal and Wright 2006,
+                // eq. 3.57), kept in [0.1, 0.5] alpha so that a wild trial
+                // shrinks fast and a near miss does not stall.
+                let shrink = match jt {
+                    Some(jt) => {
+                        let curv = jt - *j - decrease;
+                        if curv > T::zero() {
+                            (-decrease / (curv * c::<T>(2.0))).clamp(tenth, half)
+                        } else {
+                            half
+                        }
+                    }
+                    None => tenth,
+                };
+                alpha = (alpha * shrink).max(self.cfg.step_min);
             }
             let Some(jt) = accepted else {
                 return Stop::LineSearch;
@@ -477,10 +493,12 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                             sy += s * y;
                         }
                     }
+                    // Negative curvature along s: BB has no answer, so
+                    // try a longer step than the last accepted one.
                     if sy > T::zero() {
                         ss / sy
                     } else {
-                        self.cfg.step_max
+                        self.step * c::<T>(2.0)
                     }
                 }
             }
