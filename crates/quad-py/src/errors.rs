@@ -1,0 +1,106 @@
+//! Rust errors as Python exceptions.
+//!
+//! - quad-model, trajectory, configuration and simulation-setup errors:
+//!   `ValueError` with the Rust message (`str(e)` is the `Display` text).
+//! - CARE failures (also inside a controller's gain synthesis):
+//!   `quadctl.CareError`, a subclass of `ValueError` (the data admit no
+//!   stabilizing solution, which is a property of the arguments), with an
+//!   attribute `kind` naming the variant (`"not_stabilizable"`, ...).
+//! - A control law that produced a non-finite command: `ArithmeticError`.
+//! - File errors while writing a log: `OSError`.
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyArithmeticError, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use quad_control::care::CareError as RustCareError;
+use quad_control::metrics::MetricsError;
+use quad_control::trajectory::TrajectoryError;
+use quad_control::ControlError;
+use quad_model::ModelError;
+use quad_sim::SimError;
+
+create_exception!(
+    quadctl,
+    CareError,
+    PyValueError,
+    "The continuous algebraic Riccati equation has no (computable) stabilizing\n\
+solution for the given data.\n\n\
+Subclass of ValueError. The attribute ``kind`` names the reason:\n\
+``non_finite_input``, ``not_symmetric``, ``r_not_positive_definite``,\n\
+``q_not_positive_semidefinite``, ``imaginary_axis_eigenvalue``,\n\
+``not_stabilizable``, ``no_convergence``, ``inaccurate`` or\n\
+``numerical_overflow``.\n\n\
+>>> import numpy as np, quadctl\n\
+>>> A = np.diag([1.0, -1.0]); B = np.array([[0.0], [1.0]])\n\
+>>> try:\n\
+...     quadctl.care(A, B, np.eye(2), np.eye(1))\n\
+... except quadctl.CareError as e:\n\
+...     print(e.kind)\n\
+not_stabilizable"
+);
+
+/// The `kind` attribute of a [`CareError`].
+pub fn care_kind(e: &RustCareError) -> &'static str {
+    match e {
+        RustCareError::NonFiniteInput(_) => "non_finite_input",
+        RustCareError::NotSymmetric(_) => "not_symmetric",
+        RustCareError::RNotPositiveDefinite => "r_not_positive_definite",
+        RustCareError::QNotPositiveSemidefinite => "q_not_positive_semidefinite",
+        RustCareError::ImaginaryAxisEigenvalue => "imaginary_axis_eigenvalue",
+        RustCareError::NotStabilizable => "not_stabilizable",
+        RustCareError::NoConvergence { .. } => "no_convergence",
+        RustCareError::Inaccurate => "inaccurate",
+        RustCareError::NumericalOverflow => "numerical_overflow",
+    }
+}
+
+/// A `quadctl.CareError` with message `msg` and `kind` set.
+pub fn care_error(e: &RustCareError, msg: String) -> PyErr {
+    let err = CareError::new_err(msg);
+    Python::attach(|py| {
+        let _ = err.value(py).setattr("kind", care_kind(e));
+    });
+    err
+}
+
+/// quad-model errors.
+pub fn model(e: ModelError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// CARE errors.
+pub fn care(e: RustCareError) -> PyErr {
+    care_error(&e, e.to_string())
+}
+
+/// Controller errors.
+pub fn control(e: ControlError) -> PyErr {
+    match e {
+        ControlError::Care(c) => care_error(&c, e.to_string()),
+        ControlError::Solver { .. } => PyArithmeticError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// Trajectory errors.
+pub fn trajectory(e: TrajectoryError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// Metrics errors.
+#[allow(dead_code)]
+pub fn metrics(e: MetricsError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// Simulation setup errors.
+pub fn sim(e: SimError) -> PyErr {
+    match &e {
+        SimError::ControllerSetup {
+            error: ControlError::Care(c),
+            ..
+        } => care_error(c, e.to_string()),
+        SimError::Io { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
