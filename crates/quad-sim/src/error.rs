@@ -1,0 +1,291 @@
+//! The crate's error type: every way a simulation, a log or the CLI can
+//! refuse its input or stop.
+
+use quad_control::metrics::MetricsError;
+use quad_control::trajectory::TrajectoryError;
+use quad_control::ControlError;
+use quad_model::ModelError;
+use std::fmt;
+
+/// Why quad-sim refused a request or why a run stopped early.
+///
+/// Setup errors (unknown names, bad numbers, unwritable paths) are returned
+/// before anything runs. Envelope errors ([`SimError::Crashed`],
+/// [`SimError::EulerSingularity`], [`SimError::NonFinite`],
+/// [`SimError::Diverged`]) and errors raised inside the loop end a run
+/// early: the [`crate::Run`] keeps everything up to that instant and carries
+/// the error in [`crate::End::Stopped`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// No shipped scenario has this name.
+    UnknownScenario {
+        /// The name asked for.
+        name: String,
+        /// The names that exist.
+        available: Vec<String>,
+    },
+    /// No registered controller has this name (or it has not landed yet).
+    UnknownController {
+        /// The name asked for.
+        name: String,
+        /// The names that are registered.
+        available: Vec<String>,
+    },
+    /// The controller exists but the scenario does not list it as applicable.
+    NotApplicable {
+        /// The controller asked for.
+        controller: String,
+        /// The scenario.
+        scenario: String,
+        /// The controllers the scenario lists.
+        applicable: Vec<String>,
+    },
+    /// A scenario setting is out of range (rate, duration, fault, noise...).
+    InvalidScenario {
+        /// What is wrong.
+        reason: String,
+    },
+    /// A command-line or configuration number is not usable.
+    BadNumber {
+        /// Which setting.
+        what: String,
+        /// The value given.
+        value: String,
+        /// What it must be.
+        expected: String,
+    },
+    /// quad-model refused an airframe while the scenario was being set up.
+    Airframe(ModelError),
+    /// The controller could not be constructed (for example gain synthesis
+    /// failed on the believed airframe).
+    ControllerSetup {
+        /// The controller's name.
+        controller: String,
+        /// Why.
+        error: ControlError,
+    },
+    /// The controller refused to produce a command during the run.
+    Controller {
+        /// Simulation time, s.
+        time: f64,
+        /// Why.
+        error: ControlError,
+    },
+    /// The trajectory could not be sampled.
+    Trajectory {
+        /// Simulation time, s.
+        time: f64,
+        /// Why.
+        error: TrajectoryError,
+    },
+    /// The vehicle went below the scenario's floor.
+    Crashed {
+        /// Simulation time, s.
+        time: f64,
+        /// Altitude of the centre of mass, m.
+        z: f64,
+        /// The floor, m.
+        floor: f64,
+    },
+    /// |pitch| reached the Euler-angle singularity at +-90 deg.
+    EulerSingularity {
+        /// Simulation time, s.
+        time: f64,
+        /// Pitch, rad.
+        pitch: f64,
+    },
+    /// The plant state became NaN or infinite (or its inputs did).
+    NonFinite {
+        /// Simulation time, s.
+        time: f64,
+        /// What was not finite.
+        what: String,
+    },
+    /// The vehicle strayed farther from the reference than the envelope allows.
+    Diverged {
+        /// Simulation time, s.
+        time: f64,
+        /// Distance from the reference position, m.
+        distance: f64,
+        /// The allowed distance, m.
+        limit: f64,
+    },
+    /// Another quad-model error during a plant step.
+    Plant {
+        /// Simulation time, s.
+        time: f64,
+        /// Why.
+        error: ModelError,
+    },
+    /// The metrics accumulator refused a sample.
+    Metrics(MetricsError),
+    /// A file could not be created, written or read.
+    Io {
+        /// The path.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The MCAP library reported an error.
+    Mcap {
+        /// The path (or `"<memory>"`).
+        path: String,
+        /// Its message.
+        message: String,
+    },
+    /// An MCAP file is readable but lacks what quad-sim needs.
+    LogFormat {
+        /// What is missing or malformed.
+        reason: String,
+    },
+    /// A plot could not be drawn.
+    Plot {
+        /// Why.
+        reason: String,
+    },
+}
+
+impl SimError {
+    /// `true` for the errors that end a run early because the plant left its
+    /// valid envelope (crash, Euler singularity, NaN, divergence).
+    pub fn is_envelope(&self) -> bool {
+        matches!(
+            self,
+            SimError::Crashed { .. }
+                | SimError::EulerSingularity { .. }
+                | SimError::NonFinite { .. }
+                | SimError::Diverged { .. }
+        )
+    }
+
+    /// A short machine-friendly tag (`"crashed"`, `"controller"`, ...), used
+    /// in tables and logs.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SimError::UnknownScenario { .. } => "unknown-scenario",
+            SimError::UnknownController { .. } => "unknown-controller",
+            SimError::NotApplicable { .. } => "not-applicable",
+            SimError::InvalidScenario { .. } => "invalid-scenario",
+            SimError::BadNumber { .. } => "bad-number",
+            SimError::Airframe(_) => "airframe",
+            SimError::ControllerSetup { .. } => "controller-setup",
+            SimError::Controller { .. } => "controller",
+            SimError::Trajectory { .. } => "trajectory",
+            SimError::Crashed { .. } => "crashed",
+            SimError::EulerSingularity { .. } => "euler-singularity",
+            SimError::NonFinite { .. } => "non-finite",
+            SimError::Diverged { .. } => "diverged",
+            SimError::Plant { .. } => "plant",
+            SimError::Metrics(_) => "metrics",
+            SimError::Io { .. } => "io",
+            SimError::Mcap { .. } => "mcap",
+            SimError::LogFormat { .. } => "log-format",
+            SimError::Plot { .. } => "plot",
+        }
+    }
+
+    pub(crate) fn io(path: &std::path::Path, e: &std::io::Error) -> Self {
+        SimError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    pub(crate) fn invalid(reason: impl Into<String>) -> Self {
+        SimError::InvalidScenario {
+            reason: reason.into(),
+        }
+    }
+}
+
+fn list(names: &[String]) -> String {
+    if names.is_empty() {
+        "none".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::UnknownScenario { name, available } => write!(
+                f,
+                "unknown scenario `{name}`; available: {}",
+                list(available)
+            ),
+            SimError::UnknownController { name, available } => write!(
+                f,
+                "unknown or not yet available controller `{name}`; available: {}",
+                list(available)
+            ),
+            SimError::NotApplicable {
+                controller,
+                scenario,
+                applicable,
+            } => write!(
+                f,
+                "controller `{controller}` does not apply to scenario `{scenario}`; it lists: {}",
+                list(applicable)
+            ),
+            SimError::InvalidScenario { reason } => write!(f, "invalid scenario: {reason}"),
+            SimError::BadNumber {
+                what,
+                value,
+                expected,
+            } => write!(f, "bad value `{value}` for {what}: expected {expected}"),
+            SimError::Airframe(e) => write!(f, "airframe: {e}"),
+            SimError::ControllerSetup { controller, error } => {
+                write!(f, "controller `{controller}` could not be built: {error}")
+            }
+            SimError::Controller { time, error } => {
+                write!(f, "controller failed at t = {time:.3} s: {error}")
+            }
+            SimError::Trajectory { time, error } => {
+                write!(f, "trajectory failed at t = {time:.3} s: {error}")
+            }
+            SimError::Crashed { time, z, floor } => write!(
+                f,
+                "crashed at t = {time:.3} s: altitude {z:.3} m is below the floor {floor} m"
+            ),
+            SimError::EulerSingularity { time, pitch } => write!(
+                f,
+                "Euler-angle singularity at t = {time:.3} s: pitch {:.1} deg",
+                pitch.to_degrees()
+            ),
+            SimError::NonFinite { time, what } => {
+                write!(f, "non-finite {what} at t = {time:.3} s")
+            }
+            SimError::Diverged {
+                time,
+                distance,
+                limit,
+            } => write!(
+                f,
+                "diverged at t = {time:.3} s: {distance:.2} m from the reference (limit {limit} m)"
+            ),
+            SimError::Plant { time, error } => {
+                write!(f, "plant step failed at t = {time:.3} s: {error}")
+            }
+            SimError::Metrics(e) => write!(f, "metrics: {e}"),
+            SimError::Io { path, message } => write!(f, "{path}: {message}"),
+            SimError::Mcap { path, message } => write!(f, "{path}: MCAP: {message}"),
+            SimError::LogFormat { reason } => write!(f, "log format: {reason}"),
+            SimError::Plot { reason } => write!(f, "plot: {reason}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<ModelError> for SimError {
+    fn from(e: ModelError) -> Self {
+        SimError::Airframe(e)
+    }
+}
+
+impl From<MetricsError> for SimError {
+    fn from(e: MetricsError) -> Self {
+        SimError::Metrics(e)
+    }
+}

@@ -1,0 +1,208 @@
+//! Reading a quad-sim MCAP log back: channels, message counts, the run's
+//! facts, its samples and its final metrics. `quad-sim plot` draws from this.
+
+use super::messages::*;
+use super::topics;
+use crate::engine::RunInfo;
+use crate::error::SimError;
+use crate::series::{Sample, Series};
+use nalgebra::Vector4;
+use quad_control::{Diagnostics, Limits, Reference};
+use quad_model::{Disturbance, State, Wrench};
+use serde::de::DeserializeOwned;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A channel of the file, as its summary lists it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChannelInfo {
+    /// Topic.
+    pub topic: String,
+    /// Schema name (e.g. `foxglove.PoseInFrame`).
+    pub schema: String,
+    /// Schema encoding (`jsonschema`).
+    pub schema_encoding: String,
+    /// Message encoding (`json`).
+    pub message_encoding: String,
+    /// Messages on it.
+    pub messages: u64,
+}
+
+/// A log read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Log {
+    /// Channels by topic, sorted.
+    pub channels: Vec<ChannelInfo>,
+    /// The `/run_info` message, if present.
+    pub info: Option<RunInfo>,
+    /// The samples rebuilt from the per-sample channels.
+    pub series: Series,
+    /// The `/metrics` message, if present.
+    pub metrics: Option<MetricsMsg>,
+    /// Number of chunks (a chunked file has at least one).
+    pub chunks: usize,
+    /// Compression of the chunks (`"lz4"`, `"zstd"` or `""`).
+    pub compression: String,
+}
+
+impl Log {
+    /// The channel on `topic`.
+    pub fn channel(&self, topic: &str) -> Option<&ChannelInfo> {
+        self.channels.iter().find(|c| c.topic == topic)
+    }
+}
+
+fn blank(t: f64) -> Sample {
+    Sample {
+        t,
+        state: State::default(),
+        measured: State::default(),
+        reference: Reference::default(),
+        demanded: Wrench::default(),
+        achieved: Wrench::default(),
+        applied: Wrench::default(),
+        rotor_command: Vector4::zeros(),
+        rotor_speeds: Vector4::zeros(),
+        limits: Limits::default(),
+        diagnostics: Diagnostics::default(),
+        solve_time: 0.0,
+        disturbance: Disturbance::none(),
+    }
+}
+
+/// Reads the MCAP file at `path`.
+pub fn read_log(path: impl AsRef<Path>) -> Result<Log, SimError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| SimError::io(path, &e))?;
+    read_log_bytes(&bytes, &path.display().to_string())
+}
+
+/// Reads an MCAP file held in memory (`name` is for messages).
+pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
+    let mcap_err = |e: mcap::McapError| SimError::Mcap {
+        path: name.to_string(),
+        message: e.to_string(),
+    };
+    let summary = mcap::Summary::read(bytes)
+        .map_err(mcap_err)?
+        .ok_or_else(|| SimError::LogFormat {
+            reason: format!("{name} has no summary section (not finished?)"),
+        })?;
+    let counts = summary
+        .stats
+        .as_ref()
+        .map(|s| s.channel_message_counts.clone())
+        .unwrap_or_default();
+    let mut channels: Vec<ChannelInfo> = summary
+        .channels
+        .values()
+        .map(|c| ChannelInfo {
+            topic: c.topic.clone(),
+            schema: c
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
+            schema_encoding: c
+                .schema
+                .as_ref()
+                .map(|s| s.encoding.clone())
+                .unwrap_or_default(),
+            message_encoding: c.message_encoding.clone(),
+            messages: counts.get(&c.id).copied().unwrap_or(0),
+        })
+        .collect();
+    channels.sort_by(|a, b| a.topic.cmp(&b.topic));
+    let compression = summary
+        .chunk_indexes
+        .first()
+        .map(|c| c.compression.clone())
+        .unwrap_or_default();
+
+    let mut info = None;
+    let mut metrics = None;
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut index: HashMap<u64, usize> = HashMap::new();
+    for m in mcap::MessageStream::new(bytes).map_err(mcap_err)? {
+        let m = m.map_err(mcap_err)?;
+        fn parse<T: DeserializeOwned>(topic: &str, data: &[u8]) -> Result<T, SimError> {
+            serde_json::from_slice(data).map_err(|e| SimError::LogFormat {
+                reason: format!("bad message on {topic}: {e}"),
+            })
+        }
+        let topic = m.channel.topic.as_str();
+        match topic {
+            topics::RUN_INFO => {
+                info = Some(parse::<RunInfo>(topic, &m.data)?);
+                continue;
+            }
+            topics::METRICS => {
+                metrics = Some(parse::<MetricsMsg>(topic, &m.data)?);
+                continue;
+            }
+            topics::STATE
+            | topics::MEASURED
+            | topics::REFERENCE
+            | topics::COMMAND
+            | topics::ROTORS
+            | topics::DISTURBANCE
+            | topics::DIAGNOSTICS => {}
+            _ => continue,
+        }
+        let i = *index.entry(m.log_time).or_insert_with(|| {
+            samples.push(blank(m.log_time as f64 * 1e-9));
+            samples.len() - 1
+        });
+        let s = &mut samples[i];
+        match topic {
+            topics::STATE => {
+                let v: StateMsg = parse(topic, &m.data)?;
+                s.t = v.t;
+                s.state = v.state();
+            }
+            topics::MEASURED => s.measured = parse::<StateMsg>(topic, &m.data)?.state(),
+            topics::REFERENCE => s.reference = parse::<ReferenceMsg>(topic, &m.data)?.reference(),
+            topics::COMMAND => {
+                let v: CommandMsg = parse(topic, &m.data)?;
+                s.demanded = v.demanded.into();
+                s.achieved = v.achieved.into();
+                s.applied = v.applied.into();
+                s.limits = v.limits.into();
+            }
+            topics::ROTORS => {
+                let v: RotorsMsg = parse(topic, &m.data)?;
+                s.rotor_command = v.command.into();
+                s.rotor_speeds = v.speed.into();
+            }
+            topics::DISTURBANCE => {
+                let v: DisturbanceMsg = parse(topic, &m.data)?;
+                s.disturbance = Disturbance {
+                    force: v.force.into(),
+                    torque: v.torque.into(),
+                    wind: v.wind.into(),
+                };
+            }
+            _ => {
+                let v: DiagnosticsMsg = parse(topic, &m.data)?;
+                s.diagnostics = Diagnostics {
+                    iterations: v.iterations,
+                    cap_hit: v.cap_hit,
+                    cost_before: v.cost_before,
+                    cost_after: v.cost_after,
+                    gradient_norm: v.gradient_norm,
+                    constraint_violation: v.constraint_violation,
+                };
+                s.solve_time = v.solve_time_us * 1e-6;
+            }
+        }
+    }
+    samples.sort_by(|a, b| a.t.total_cmp(&b.t));
+    Ok(Log {
+        channels,
+        info,
+        series: Series { samples },
+        metrics,
+        chunks: summary.chunk_indexes.len(),
+        compression,
+    })
+}

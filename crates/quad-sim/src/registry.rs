@@ -1,0 +1,230 @@
+//! The controller registry: a name to a constructor from the scenario, the
+//! airframe the controller believes and the trajectory.
+//!
+//! [`Registry::builtin`] holds every controller of quad-control that exists
+//! in this build. A name that is not registered (unknown, or not landed yet)
+//! gives [`SimError::UnknownController`] listing the ones that are.
+//! Library users add their own with [`Registry::register`].
+
+use crate::error::SimError;
+use crate::scenario::SharedTrajectory;
+use crate::scenario::{Scenario, Tuning};
+use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
+use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
+use quad_control::nmpc::{Nmpc, NmpcConfig};
+use quad_control::trajectory::{Trajectory, TrajectoryError};
+use quad_control::{ControlError, Controller, Reference};
+use quad_model::Params;
+
+/// What a constructor gets.
+pub struct ControllerSetup<'a> {
+    /// The scenario being run (its tuning, rates, duration).
+    pub scenario: &'a Scenario,
+    /// The airframe the controller is designed for (may differ from the plant).
+    pub believed: &'a Params<f64>,
+    /// The trajectory it will track (time-varying designs precompute along it).
+    pub trajectory: &'a dyn Trajectory<f64>,
+    /// The controller's update period, s (zero-order hold in between).
+    pub period: f64,
+}
+
+/// A constructor.
+pub type BuildFn = fn(&ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError>;
+
+/// One registered controller.
+#[derive(Clone, Copy)]
+pub struct ControllerEntry {
+    /// The name used on the command line and in tables.
+    pub name: &'static str,
+    /// One line on what it is.
+    pub summary: &'static str,
+    /// Update rate used when the scenario does not set one, Hz.
+    pub default_rate: f64,
+    /// The constructor.
+    pub build: BuildFn,
+}
+
+impl std::fmt::Debug for ControllerEntry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ControllerEntry")
+            .field("name", &self.name)
+            .field("default_rate", &self.default_rate)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Name -> constructor.
+#[derive(Clone, Debug, Default)]
+pub struct Registry {
+    entries: Vec<ControllerEntry>,
+}
+
+fn lqr_weights(tuning: Tuning) -> LqrWeights<f64> {
+    match tuning {
+        Tuning::Belkheiri => LqrWeights::belkheiri(),
+        Tuning::Thesis | Tuning::Beniak => LqrWeights::thesis(),
+    }
+}
+
+fn build_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    Ok(Box::new(Lqr::new(
+        s.believed,
+        &lqr_weights(s.scenario.tuning),
+    )?))
+}
+
+fn build_dlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    Ok(Box::new(DecentralizedLqr::new(
+        s.believed,
+        &lqr_weights(s.scenario.tuning),
+    )?))
+}
+
+fn build_fl_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    let gains = match s.scenario.tuning {
+        Tuning::Belkheiri => FlLqrGains::belkheiri()?,
+        Tuning::Thesis | Tuning::Beniak => FlLqrGains::thesis()?,
+    };
+    Ok(Box::new(FlLqr::new(s.believed, gains)?))
+}
+
+fn build_id(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    Ok(Box::new(InverseDynamics::new(
+        s.believed,
+        InverseDynamicsGains::published(),
+    )?))
+}
+
+/// The scenario's trajectory as an owned [`Trajectory`] for controllers
+/// that keep one (the NMPC samples it over its horizon).
+#[derive(Clone)]
+pub struct OwnedTrajectory(pub SharedTrajectory);
+
+impl Trajectory<f64> for OwnedTrajectory {
+    fn sample(&self, t: f64) -> Result<Reference<f64>, TrajectoryError> {
+        self.0.sample(t)
+    }
+    fn duration(&self) -> Option<f64> {
+        self.0.duration()
+    }
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+}
+
+/// Prediction steps of the registered NMPC (20 x 0.05 s = 1 s ahead).
+pub const NMPC_HORIZON: usize = 20;
+
+fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    let cfg = NmpcConfig::standard(s.believed);
+    let tr = OwnedTrajectory(s.scenario.trajectory.clone());
+    Ok(Box::new(Nmpc::<f64, NMPC_HORIZON, _>::tracking(
+        s.believed, &cfg, tr,
+    )?))
+}
+
+impl Registry {
+    /// No controllers (add some with [`Registry::register`]).
+    pub fn empty() -> Self {
+        Self::default()
+    }
+
+    /// Every controller of quad-control available in this build:
+    ///
+    /// - `lqr`: centralized LQR on the hover linearization (thesis 2.1,
+    ///   Belkheiri III.A); Belkheiri's weights on Belkheiri scenarios, the
+    ///   thesis's elsewhere;
+    /// - `dlqr`: Belkheiri's decentralized LQR (III.B), same weights;
+    /// - `fl-lqr`: feedback linearization with LQR outer loops (thesis 2.2,
+    ///   Belkheiri III.C); Belkheiri's Table II gains on Belkheiri scenarios,
+    ///   the thesis's elsewhere;
+    /// - `id`: Beniak and Gudzenko's inverse dynamics with the published
+    ///   coefficients;
+    /// - `nmpc`: the thesis's nonlinear MPC (section 2.3) with the
+    ///   workspace's standard problem, a 20-step horizon of 0.05 s sampled
+    ///   from the trajectory, re-solved at 100 Hz.
+    pub fn builtin() -> Self {
+        let mut r = Self::empty();
+        r.register(ControllerEntry {
+            name: "lqr",
+            summary: "centralized LQR on the hover linearization (thesis 2.1, Belkheiri III.A)",
+            default_rate: 1000.0,
+            build: build_lqr,
+        });
+        r.register(ControllerEntry {
+            name: "dlqr",
+            summary: "decentralized LQR, four decoupled subsystems (Belkheiri III.B)",
+            default_rate: 1000.0,
+            build: build_dlqr,
+        });
+        r.register(ControllerEntry {
+            name: "fl-lqr",
+            summary: "feedback linearization with LQR outer loops (thesis 2.2, Belkheiri III.C)",
+            default_rate: 1000.0,
+            build: build_fl_lqr,
+        });
+        r.register(ControllerEntry {
+            name: "id",
+            summary: "inverse dynamics with the published coefficients (Beniak and Gudzenko)",
+            default_rate: 1000.0,
+            build: build_id,
+        });
+        r.register(ControllerEntry {
+            name: "nmpc",
+            summary: "nonlinear MPC by projected gradient, soft roll/pitch limits (thesis 2.3)",
+            default_rate: 100.0,
+            build: build_nmpc,
+        });
+        r
+    }
+
+    /// Adds `entry`, replacing a registered one of the same name.
+    pub fn register(&mut self, entry: ControllerEntry) {
+        match self.entries.iter_mut().find(|e| e.name == entry.name) {
+            Some(e) => *e = entry,
+            None => self.entries.push(entry),
+        }
+    }
+
+    /// The registered names, in registration order.
+    pub fn names(&self) -> Vec<String> {
+        self.entries.iter().map(|e| e.name.to_string()).collect()
+    }
+
+    /// Every entry.
+    pub fn entries(&self) -> &[ControllerEntry] {
+        &self.entries
+    }
+
+    /// The entry called `name`, or [`SimError::UnknownController`].
+    pub fn get(&self, name: &str) -> Result<&ControllerEntry, SimError> {
+        self.entries
+            .iter()
+            .find(|e| e.name == name)
+            .ok_or_else(|| SimError::UnknownController {
+                name: name.to_string(),
+                available: self.names(),
+            })
+    }
+
+    /// Builds controller `name` for `scenario` at `rate` Hz.
+    pub fn build(
+        &self,
+        name: &str,
+        scenario: &Scenario,
+        rate: f64,
+    ) -> Result<Box<dyn Controller<f64>>, SimError> {
+        let entry = self.get(name)?;
+        let setup = ControllerSetup {
+            scenario,
+            believed: &scenario.believed,
+            trajectory: &*scenario.trajectory,
+            period: 1.0 / rate,
+        };
+        (entry.build)(&setup).map_err(|error| SimError::ControllerSetup {
+            controller: name.to_string(),
+            error,
+        })
+    }
+}

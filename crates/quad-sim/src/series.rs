@@ -1,0 +1,91 @@
+//! The time series of a run: one [`Sample`] per recorded instant.
+
+use nalgebra::{Vector3, Vector4};
+use quad_control::{Diagnostics, Limits, Reference};
+use quad_model::{Disturbance, State, Wrench};
+
+/// Everything known about the closed loop at one instant `t`.
+///
+/// The command fields are those in force from `t` until the next plant step
+/// (the latest controller update, held).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Simulation time, s.
+    pub t: f64,
+    /// The plant's true state.
+    pub state: State<f64>,
+    /// The state the controller last saw (with sensor noise, if any).
+    pub measured: State<f64>,
+    /// The reference at `t`.
+    pub reference: Reference<f64>,
+    /// The wrench the control law demanded.
+    pub demanded: Wrench<f64>,
+    /// The wrench the allocated rotor speeds give on the believed airframe.
+    pub achieved: Wrench<f64>,
+    /// The wrench the plant's rotors actually produce at `t` (after motor lag
+    /// and any rotor fault).
+    pub applied: Wrench<f64>,
+    /// Commanded rotor speeds, rad/s.
+    pub rotor_command: Vector4<f64>,
+    /// Actual rotor speeds, rad/s.
+    pub rotor_speeds: Vector4<f64>,
+    /// Limits the allocation ran into.
+    pub limits: Limits,
+    /// Controller diagnostics of the last update.
+    pub diagnostics: Diagnostics<f64>,
+    /// Wall-clock time of the last controller update, s. The only field that
+    /// is not reproducible from the seed.
+    pub solve_time: f64,
+    /// The external disturbance acting on the plant.
+    pub disturbance: Disturbance<f64>,
+}
+
+impl Sample {
+    /// Reference position minus actual position, m.
+    pub fn position_error(&self) -> Vector3<f64> {
+        self.reference.position - self.state.position
+    }
+
+    /// This sample with the solve time zeroed: what two runs with the same
+    /// scenario and seed must agree on bit for bit.
+    pub fn reproducible(&self) -> Self {
+        Self {
+            solve_time: 0.0,
+            ..*self
+        }
+    }
+}
+
+/// The recorded samples of a run, in time order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Series {
+    /// The samples.
+    pub samples: Vec<Sample>,
+}
+
+impl Series {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The times, s.
+    pub fn times(&self) -> Vec<f64> {
+        self.samples.iter().map(|s| s.t).collect()
+    }
+
+    /// The last sample.
+    pub fn last(&self) -> Option<&Sample> {
+        self.samples.last()
+    }
+
+    /// Iterates over the samples.
+    pub fn iter(&self) -> std::slice::Iter<'_, Sample> {
+        self.samples.iter()
+    }
+}
