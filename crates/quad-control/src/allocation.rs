@@ -10,23 +10,27 @@
 //! Otherwise the wrench is desaturated in a fixed order of priority, in the
 //! spirit of PX4's sequential mixer desaturation (roll and pitch first,
 //! because they keep the vehicle upright; then collective thrust; yaw last,
-//! because it is the weakest axis and the least urgent), solving this
-//! lexicographic problem exactly:
+//! because it is the weakest axis and the least urgent). With
+//! `u = c_T T + s r + k y` (`r` the roll/pitch part of the demand, `y` the
+//! yaw part, `s, k` in `[0, 1]` the fractions delivered), this lexicographic
+//! problem is solved exactly:
 //!
-//! 1. the largest fraction `s` in `[0, 1]` of the demanded roll and pitch
-//!    torque (direction kept) for which *some* thrust fits the box;
-//! 2. with that, the thrust closest to the demand that fits;
-//! 3. with both fixed, the largest fraction `k` in `[0, 1]` of the demanded
-//!    yaw torque that fits.
+//! 1. the largest `s` for which some thrust `T` and some `k` fit the box;
+//! 2. with that `s`, the thrust closest to the demand for which some `k` fits;
+//! 3. with both fixed, the largest `k` that fits.
 //!
-//! Each stage is a one-dimensional linear feasibility problem, solved in
-//! closed form: constraint `i` reads `lo_i <= c_i T + s r_i <= hi_i`, which
-//! bounds `T` between two lines in `s`; the largest feasible `s` is the
-//! smallest crossing of a lower line above an upper line (at most 16 pairs).
-//! No iteration, so the worst-case time is fixed. If even `s = 0` leaves no
-//! thrust that fits (limits that cannot all be met at once, e.g. a lower
-//! limit so high that zero torque is impossible), the squared speeds of the
-//! unscaled demand are clipped to the box and the result says so.
+//! (When the whole demand fits, the answer is `s = k = 1` and the demanded
+//! thrust, which is why the exact inverse is tried first.) The feasible set
+//! is a polytope in `(T, s, k)` given by ten inequalities (the box rows and
+//! `0 <= k <= 1`). Stage 1 eliminates `k` and then `T` by Fourier-Motzkin
+//! elimination (Dantzig and Eaves, "Fourier-Motzkin elimination and its
+//! dual", 1973), leaving bounds on `s` alone; stage 2 reads the thrust
+//! interval off the `k`-free inequalities at that `s`; stage 3 is a ratio
+//! test. At most 35 inequalities are formed and about 300 pairs combined: no
+//! iteration, so the worst-case time is fixed. If even `s = 0` admits no
+//! thrust (limits that cannot all be met, e.g. lower speed limits so high
+//! that zero torque is impossible), the squared speeds of the demand are
+//! clipped to the box and the result says so.
 //!
 //! ```
 //! use quad_control::allocation::Allocator;
@@ -134,9 +138,32 @@ impl<T: Real> Allocator<T> {
         }
 
         let mut limits = Limits::default();
-        // Stage 1: largest roll/pitch fraction with some feasible thrust.
-        // (None: the limits exclude every thrust even without torque.)
-        let s = match self.max_scale(&ct, &r) {
+        // Constraints a_t T + a_s s + a_k k <= b.
+        let z = T::zero();
+        let mut rows = [Ineq::new(z, z, z, z); 10];
+        for i in 0..4 {
+            rows[2 * i] = Ineq::new(ct[i], r[i], y[i], self.hi[i]);
+            rows[2 * i + 1] = Ineq::new(-ct[i], -r[i], -y[i], -self.lo[i]);
+        }
+        rows[8] = Ineq::new(T::zero(), T::zero(), T::one(), T::one());
+        rows[9] = Ineq::new(T::zero(), T::zero(), -T::one(), T::zero());
+        // Eliminate k: the inequalities on (T, s) that some k satisfies.
+        let mut ts = [Ineq::new(z, z, z, z); 35];
+        let mut n = 0;
+        for a in rows.iter() {
+            if a.k == T::zero() {
+                ts[n] = *a;
+                n += 1;
+            } else if a.k > T::zero() {
+                for b in rows.iter().filter(|b| b.k < T::zero()) {
+                    ts[n] = a.eliminate_k(b);
+                    n += 1;
+                }
+            }
+        }
+        let ts = &ts[..n];
+        // Stage 1: eliminate T, leaving bounds on s in [0, 1].
+        let s = match max_scale(ts) {
             Some(s) => s,
             None => {
                 limits.clipped = true;
@@ -145,12 +172,20 @@ impl<T: Real> Allocator<T> {
             }
         };
         limits.roll_pitch_scaled = s < T::one();
-        // Stage 2: the thrust closest to the demand at that fraction.
-        let rs = r * s;
-        let (t_lo, t_hi) = self.thrust_interval(&ct, &rs);
+        // Stage 2: the thrust interval at that s, and the demand clamped to it.
+        let big = T::max_value().unwrap_or_else(|| c(1e300));
+        let (mut t_lo, mut t_hi) = (-big, big);
+        for a in ts {
+            let rhs = a.b - a.s * s;
+            if a.t > T::zero() {
+                t_hi = t_hi.min(rhs / a.t);
+            } else if a.t < T::zero() {
+                t_lo = t_lo.max(rhs / a.t);
+            }
+        }
         let t = wrench.thrust.clamp(t_lo, t_hi.max(t_lo));
         limits.thrust_shifted = t != wrench.thrust;
-        let base = ct * t + rs;
+        let base = ct * t + r * s;
         // Stage 3: the largest yaw fraction that still fits.
         let mut k = T::one();
         for i in 0..4 {
@@ -169,78 +204,6 @@ impl<T: Real> Allocator<T> {
     #[inline]
     fn inside(&self, u: &Vector4<T>) -> bool {
         (0..4).all(|i| u[i] >= self.lo[i] && u[i] <= self.hi[i])
-    }
-
-    /// Bounds on thrust from constraint `i` at roll/pitch contribution `rs`:
-    /// `(lower, upper)`, infinite where the constraint does not bound it.
-    fn thrust_interval(&self, ct: &Vector4<T>, rs: &Vector4<T>) -> (T, T) {
-        let big = T::max_value().unwrap_or_else(|| c(1e300));
-        let (mut lo, mut hi) = (-big, big);
-        for i in 0..4 {
-            let (a, b) = ((self.lo[i] - rs[i]) / ct[i], (self.hi[i] - rs[i]) / ct[i]);
-            if ct[i] > T::zero() {
-                lo = lo.max(a);
-                hi = hi.min(b);
-            } else if ct[i] < T::zero() {
-                lo = lo.max(b);
-                hi = hi.min(a);
-            }
-        }
-        (lo, hi)
-    }
-
-    /// The largest `s` in `[0, 1]` such that some thrust satisfies
-    /// `lo <= ct T + s r <= hi`, or `None` if not even `s = 0` does.
-    ///
-    /// Constraint `i` with `ct_i != 0` bounds `T` by the lines
-    /// `(lo_i - s r_i) / ct_i` and `(hi_i - s r_i) / ct_i`; a rotor with
-    /// `ct_i = 0` bounds `s` directly. Feasibility is "every lower line below
-    /// every upper line", each a linear inequality `a s <= b`.
-    fn max_scale(&self, ct: &Vector4<T>, r: &Vector4<T>) -> Option<T> {
-        let (mut s_min, mut s_max) = (T::zero(), T::one());
-        // a s <= b
-        let mut bound = |a: T, b: T| -> bool {
-            if a > T::zero() {
-                s_max = s_max.min(b / a);
-            } else if a < T::zero() {
-                s_min = s_min.max(b / a);
-            } else if b < T::zero() {
-                return false;
-            }
-            true
-        };
-        // Each bound on T as (offset, slope): bound(s) = offset + slope * s.
-        let mut lower = [(T::zero(), T::zero()); 4];
-        let mut upper = [(T::zero(), T::zero()); 4];
-        let mut n = 0;
-        for i in 0..4 {
-            if ct[i] == T::zero() {
-                // lo_i <= s r_i <= hi_i bounds s alone.
-                if !(bound(r[i], self.hi[i]) && bound(-r[i], -self.lo[i])) {
-                    return None;
-                }
-                continue;
-            }
-            let a = (self.lo[i] / ct[i], -r[i] / ct[i]);
-            let b = (self.hi[i] / ct[i], -r[i] / ct[i]);
-            let (l, u) = if ct[i] > T::zero() { (a, b) } else { (b, a) };
-            lower[n] = l;
-            upper[n] = u;
-            n += 1;
-        }
-        for l in lower.iter().take(n) {
-            for u in upper.iter().take(n) {
-                // l.0 + l.1 s <= u.0 + u.1 s  <=>  (l.1 - u.1) s <= u.0 - l.0
-                if !bound(l.1 - u.1, u.0 - l.0) {
-                    return None;
-                }
-            }
-        }
-        if s_min <= s_max {
-            Some(s_max)
-        } else {
-            None
-        }
     }
 
     fn finish(&self, u: Vector4<T>, s: T, k: T, mut limits: Limits) -> Allocation<T> {
@@ -263,6 +226,85 @@ impl<T: Real> Allocator<T> {
             yaw_scale: k,
             limits,
         }
+    }
+}
+
+/// One linear inequality `t T + s S + k K <= b` in the thrust `T` and the
+/// fractions `S` (roll/pitch) and `K` (yaw).
+#[derive(Clone, Copy, Debug)]
+struct Ineq<T> {
+    t: T,
+    s: T,
+    k: T,
+    b: T,
+}
+
+impl<T: Real> Ineq<T> {
+    fn new(t: T, s: T, k: T, b: T) -> Self {
+        Self { t, s, k, b }
+    }
+
+    /// Fourier-Motzkin combination of `self` (`k > 0`) and `other`
+    /// (`k < 0`): the inequality without `k` that both imply.
+    fn eliminate_k(&self, other: &Self) -> Self {
+        let (p, q) = (-other.k, self.k);
+        Self::new(
+            combine(self.t, p, other.t, q),
+            combine(self.s, p, other.s, q),
+            T::zero(),
+            self.b * p + other.b * q,
+        )
+    }
+}
+
+/// `x p + y q`, set to exactly zero when it is rounding noise of a
+/// cancellation: rotors that share a thrust and yaw column (opposite rotors
+/// of one arm) give pairs whose thrust coefficient cancels in exact
+/// arithmetic; a leftover of 1e-16 relative would otherwise be read as a
+/// thrust bound with a meaningless value.
+#[inline]
+fn combine<T: Real>(x: T, p: T, y: T, q: T) -> T {
+    let v = x * p + y * q;
+    if v.abs() <= c::<T>(64.0) * T::default_epsilon() * ((x * p).abs() + (y * q).abs()) {
+        T::zero()
+    } else {
+        v
+    }
+}
+
+/// The largest `s` in `[0, 1]` for which some `T` satisfies every
+/// inequality (all free of `k`), or `None` if no `s` in `[0, 1]` does:
+/// `T` is eliminated pairwise, leaving `a s <= b` bounds.
+fn max_scale<T: Real>(rows: &[Ineq<T>]) -> Option<T> {
+    let (mut s_min, mut s_max) = (T::zero(), T::one());
+    let mut bound = |a: T, b: T| -> bool {
+        if a > T::zero() {
+            s_max = s_max.min(b / a);
+        } else if a < T::zero() {
+            s_min = s_min.max(b / a);
+        } else if b < T::zero() {
+            return false;
+        }
+        true
+    };
+    for a in rows {
+        if a.t == T::zero() {
+            if !bound(a.s, a.b) {
+                return None;
+            }
+        } else if a.t > T::zero() {
+            for b in rows.iter().filter(|b| b.t < T::zero()) {
+                let (p, q) = (-b.t, a.t);
+                if !bound(combine(a.s, p, b.s, q), a.b * p + b.b * q) {
+                    return None;
+                }
+            }
+        }
+    }
+    if s_min <= s_max {
+        Some(s_max)
+    } else {
+        None
     }
 }
 
@@ -298,19 +340,23 @@ mod tests {
         [Params::belkheiri2012(), Params::beniak2016_hoverable()]
     }
 
-    /// Is there a thrust with `lo <= ct T + r s <= hi` (checked directly on a
-    /// fine grid of thrusts around the interval the constraints allow)?
-    fn some_thrust_fits(a: &Allocator<f64>, r: &Vector4<f64>, s: f64) -> bool {
+    /// Is there a thrust and a yaw fraction `k` (on a grid of 1001 values)
+    /// with `lo <= ct T + r s + k y <= hi`? Computed directly, without the
+    /// elimination the allocator uses.
+    fn some_thrust_fits(a: &Allocator<f64>, r: &Vector4<f64>, y: &Vector4<f64>, s: f64) -> bool {
         let ct = a.e_inv.column(0).into_owned();
-        let mut lo = f64::NEG_INFINITY;
-        let mut hi = f64::INFINITY;
-        for i in 0..4 {
-            let x = (a.lo[i] - s * r[i]) / ct[i];
-            let y = (a.hi[i] - s * r[i]) / ct[i];
-            lo = lo.max(x.min(y));
-            hi = hi.min(x.max(y));
-        }
-        lo <= hi
+        (0..=1000).any(|j| {
+            let k = j as f64 / 1000.0;
+            let mut lo = f64::NEG_INFINITY;
+            let mut hi = f64::INFINITY;
+            for i in 0..4 {
+                let x = (a.lo[i] - s * r[i] - k * y[i]) / ct[i];
+                let z = (a.hi[i] - s * r[i] - k * y[i]) / ct[i];
+                lo = lo.max(x.min(z));
+                hi = hi.min(x.max(z));
+            }
+            lo <= hi
+        })
     }
 
     #[test]
@@ -349,12 +395,13 @@ mod tests {
                 assert!(within_limits(&p, &out.rotor_speeds), "{}", out.rotor_speeds);
                 let col = |j: usize| a.e_inv.column(j).into_owned();
                 let r = col(1) * wrench.torque[0] + col(2) * wrench.torque[1];
+                let y = col(3) * wrench.torque[2];
                 // Roll/pitch: the fraction delivered is the largest that fits.
                 let s = out.roll_pitch_scale;
                 if s < 1.0 {
                     scaled += 1;
                     assert!(
-                        !some_thrust_fits(&a, &r, s + 1e-6),
+                        !some_thrust_fits(&a, &r, &y, s + 1e-6),
                         "s = {s} is not maximal"
                     );
                 }
@@ -372,6 +419,32 @@ mod tests {
             }
             assert!(scaled > 500, "the sample should saturate often ({scaled})");
         }
+    }
+
+    /// Regression: rotors 1 and 2 of the asymmetric airframe share their
+    /// thrust and yaw columns of `E^-1`, so eliminating `k` from their pair
+    /// cancels the thrust coefficient; a 4e-12 leftover used to be read as a
+    /// thrust bound and pinned the thrust at 6.93 N. The Clarabel reference
+    /// (tests/qp_allocation.rs) found it: at the largest roll/pitch fraction
+    /// the feasible thrusts run from 6.93 N (full yaw) to 8.72 N (no yaw),
+    /// and a demand of 28 N must get 8.72 N.
+    #[test]
+    fn cancelling_rotor_pair_does_not_bound_thrust() {
+        let p = Params::<f64>::beniak2016_hoverable();
+        let a = Allocator::new(&p);
+        let w = Wrench::new(
+            27.994010372662274,
+            0.906426216679594,
+            1.6329126130134997,
+            -0.3583347040326839,
+        );
+        let out = a.allocate(&w).unwrap();
+        assert!(
+            (out.achieved.thrust - 8.72).abs() < 1e-6,
+            "{}",
+            out.achieved.thrust
+        );
+        assert!(out.yaw_scale < 1e-9);
     }
 
     #[test]

@@ -7,14 +7,15 @@
 //! allocates, and takes tens of microseconds. The stages, in squared speeds
 //! `u = c_T T + s r + k y` with the box `lo <= u <= hi`:
 //!
-//! 1. LP: maximise `s` in `[0, 1]` over `(u, T, s)` with `k = 0`;
-//! 2. QP: minimise `(T - T_d)^2` over `(u, T)` with `s` fixed;
-//! 3. LP: maximise `k` in `[0, 1]` over `(u, k)` with `s, T` fixed.
+//! 1. LP: maximise `s` in `[0, 1]` over `(T, s, k)`, `k` in `[0, 1]`;
+//! 2. QP: minimise `(T - T_d)^2` over `(T, k)` with `s` fixed;
+//! 3. LP: maximise `k` in `[0, 1]` with `s, T` fixed.
 //!
-//! Squared speeds are scaled by `hi` so every variable is of order one, and
-//! each stage backs off the previous optimum by `1e-9` (relative) so that an
-//! interior-point solution on the boundary does not make the next stage
-//! infeasible.
+//! The squared speeds are eliminated (`u` is affine in the stage's
+//! variables), the box rows are scaled by `1 / hi` so every row is of order
+//! one, and each stage backs off the previous optimum by `1e-7` and widens
+//! the box by `1e-7 hi`, so that an optimum on the boundary does not leave
+//! the next stage without an interior (where interior-point methods fail).
 
 use crate::allocation::Allocator;
 use crate::ControlError;
@@ -27,6 +28,11 @@ use nalgebra::Vector4;
 use quad_model::{Params, Wrench};
 use std::vec;
 use std::vec::Vec;
+
+/// How far each stage backs off the previous stage's optimum and widens the
+/// boxes, so that an optimum on the boundary of the feasible set leaves the
+/// next stage a feasible interior; tried in turn until Clarabel succeeds.
+const epsS: [f64; 3] = [1e-8, 1e-7, 1e-6];
 
 /// The three stage optima of the prioritized allocation problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,32 +72,53 @@ impl QpAllocator {
         if !wrench.is_finite() {
             return Err(ControlError::NonFinite { what: "wrench" });
         }
+        let mut last = ControlError::Solver {
+            reason: "Clarabel did not solve an allocation stage",
+        };
+        for eps in epsS {
+            match self.allocate_with(wrench, eps) {
+                Ok(a) => return Ok(a),
+                Err(e) => last = e,
+            }
+        }
+        Err(last)
+    }
+
+    fn allocate_with(&self, wrench: &Wrench<f64>, eps: f64) -> Result<QpAllocation, ControlError> {
         let ct = self.e_inv.column(0).into_owned();
         let r = self.e_inv.column(1) * wrench.torque[0] + self.e_inv.column(2) * wrench.torque[1];
         let y = self.e_inv.column(3) * wrench.torque[2];
         let t_scale = wrench.thrust.abs().max(1.0);
 
-        // Stage 1: variables (v1..v4, T/t_scale, s); maximise s.
+        // Stage 1: variables (T / t_scale, s, k); maximise s.
+        let unit = Some((0.0, 1.0));
         let x = self.stage(
-            &[(ct * t_scale, None), (r, Some((0.0, 1.0)))],
+            &[(ct * t_scale, None), (r, unit), (y, unit)],
             &Vector4::zeros(),
-            &[0.0, -1.0],
+            &[0.0, -1.0, 0.0],
             None,
+            eps,
         )?;
-        let s = (x[5] - 1e-9).clamp(0.0, 1.0);
+        let s = (x[1] - eps).clamp(0.0, 1.0);
 
-        // Stage 2: variables (v, T/t_scale); minimise (T - T_d)^2.
+        // Stage 2: variables (T / t_scale, k); minimise (T - T_d)^2.
         let td = wrench.thrust / t_scale;
-        let x = self.stage(&[(ct * t_scale, None)], &(r * s), &[-2.0 * td], Some(2.0))?;
-        let thrust = x[4] * t_scale;
+        let x = self.stage(
+            &[(ct * t_scale, None), (y, unit)],
+            &(r * s),
+            &[-2.0 * td, 0.0],
+            Some(2.0),
+            eps,
+        )?;
+        let thrust = x[0] * t_scale;
 
-        // Stage 3: variables (v, k); maximise k.
+        // Stage 3: variable k; maximise k.
         let base = ct * thrust + r * s;
         let k = if y.iter().all(|&v| v == 0.0) {
             1.0
         } else {
-            let x = self.stage(&[(y, Some((0.0, 1.0)))], &base, &[-1.0], None)?;
-            x[4].clamp(0.0, 1.0)
+            let x = self.stage(&[(y, Some((0.0, 1.0)))], &base, &[-1.0], None, eps)?;
+            x[0].clamp(0.0, 1.0)
         };
         Ok(QpAllocation {
             roll_pitch_scale: s,
@@ -101,70 +128,72 @@ impl QpAllocator {
         })
     }
 
-    /// One stage: `u = offset + sum_j col_j z_j` with `lo <= u <= hi`,
-    /// variables `(v = u / hi, z)`, objective `1/2 p z_0^2 + q' z` (p on
-    /// the first extra variable only); each `z_j` optionally boxed.
+    /// One stage over the variables `z`: `u = offset + sum_j col_j z_j`
+    /// must satisfy `lo <= u <= hi` (rows scaled by `1 / hi`), each `z_j`
+    /// optionally boxed; objective `1/2 p z_0^2 + q' z`.
     fn stage(
         &self,
         cols: &[(Vector4<f64>, Option<(f64, f64)>)],
         offset: &Vector4<f64>,
-        q_extra: &[f64],
+        q: &[f64],
         p_first: Option<f64>,
+        eps: f64,
     ) -> Result<Vec<f64>, ControlError> {
-        let nz = cols.len();
-        let n = 4 + nz;
+        let n = cols.len();
+        // Each variable is solved for as z'_j = sigma_j z_j, with sigma_j the
+        // largest entry of its scaled column, so every column of the
+        // constraint matrix is of order one (a small yaw demand would
+        // otherwise stall the interior-point iteration).
+        let sigma: Vec<f64> = cols
+            .iter()
+            .map(|(col, _)| {
+                let m = (0..4).fold(0.0_f64, |m, i| m.max((col[i] / self.hi[i]).abs()));
+                if m > 0.0 {
+                    m
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let cols: Vec<(Vector4<f64>, Option<(f64, f64)>)> = cols
+            .iter()
+            .zip(sigma.iter())
+            .map(|((col, bounds), &sg)| (col / sg, bounds.map(|(l, h)| (l * sg, h * sg))))
+            .collect();
+        let q: Vec<f64> = q.iter().zip(sigma.iter()).map(|(qj, sg)| qj / sg).collect();
         let mut p = vec![vec![0.0; n]; n];
         if let Some(pf) = p_first {
-            p[4][4] = pf;
+            p[0][0] = pf / (sigma[0] * sigma[0]);
         }
-        let mut q = vec![0.0; n];
-        q[4..].copy_from_slice(q_extra);
-        // Equalities: v_i - sum_j (col_j,i / hi_i) z_j = offset_i / hi_i.
         let mut a = Vec::new();
         let mut b = Vec::new();
         for i in 0..4 {
-            let mut row = vec![0.0; n];
-            row[i] = 1.0;
-            for (j, (col, _)) in cols.iter().enumerate() {
-                row[4 + j] = -col[i] / self.hi[i];
-            }
-            a.push(row);
-            b.push(offset[i] / self.hi[i]);
-        }
-        // Inequalities: v <= 1, -v <= -lo/hi, box on z.
-        let mut n_ineq = 0;
-        for i in 0..4 {
-            let mut row = vec![0.0; n];
-            row[i] = 1.0;
-            a.push(row);
-            b.push(1.0);
-            let mut row = vec![0.0; n];
-            row[i] = -1.0;
-            a.push(row);
-            b.push(-self.lo[i] / self.hi[i]);
-            n_ineq += 2;
+            let row: Vec<f64> = cols.iter().map(|(col, _)| col[i] / self.hi[i]).collect();
+            a.push(row.clone());
+            b.push(1.0 + eps - offset[i] / self.hi[i]);
+            a.push(row.iter().map(|x| -x).collect());
+            b.push(offset[i] / self.hi[i] - self.lo[i] / self.hi[i] + eps);
         }
         for (j, (_, bounds)) in cols.iter().enumerate() {
             if let Some((l, h)) = bounds {
                 let mut row = vec![0.0; n];
-                row[4 + j] = 1.0;
+                row[j] = 1.0;
+                a.push(row.clone());
+                b.push(*h + eps * h.abs().max(l.abs()));
+                row[j] = -1.0;
                 a.push(row);
-                b.push(*h);
-                let mut row = vec![0.0; n];
-                row[4 + j] = -1.0;
-                a.push(row);
-                b.push(-l);
-                n_ineq += 2;
+                b.push(-l + eps * h.abs().max(l.abs()));
             }
         }
+        let m = b.len();
         let p = CscMatrix::from(&p);
         let a = CscMatrix::from(&a);
-        let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(4), NonnegativeConeT(n_ineq)];
+        let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(m)];
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
-            .tol_gap_abs(1e-11)
-            .tol_gap_rel(1e-11)
-            .tol_feas(1e-11)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
             .build()
             .map_err(|_| ControlError::Solver {
                 reason: "Clarabel settings",
@@ -176,7 +205,13 @@ impl QpAllocator {
         })?;
         solver.solve();
         match solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver
+                .solution
+                .x
+                .iter()
+                .zip(sigma.iter())
+                .map(|(z, sg)| z / sg)
+                .collect()),
             _ => Err(ControlError::Solver {
                 reason: "Clarabel did not solve an allocation stage",
             }),

@@ -3,9 +3,12 @@
 //! random wrenches, feasible and saturating, on a symmetric and the
 //! asymmetric airframe.
 //!
-//! Stated tolerance: the roll/pitch and yaw fractions agree to 1e-6 and the
-//! thrust to 1e-5 m g (the interior-point solver stops at 1e-11 gaps; each
-//! stage backs off the previous optimum by 1e-9).
+//! Compared per stage, in wrench units: the delivered roll/pitch torque
+//! `s |tau_rp|`, the thrust and the delivered yaw torque `k |tau_z|` agree to
+//! 1e-5 N m, 1e-5 m g and 1e-5 N m. (The interior-point solver stops at
+//! 1e-10 gaps, and each of its stages backs off the previous optimum and
+//! widens the boxes by 1e-8 to 1e-6, which moves the next stage's optimum by
+//! up to a few 1e-6 in these units; the closed form has no such slack.)
 
 use quad_control::qp_allocation::pair;
 use quad_model::{Params, Wrench};
@@ -51,14 +54,15 @@ fn closed_form_inverter_matches_the_clarabel_reference() {
             if a.limits.any() {
                 saturated += 1;
             }
-            let ds = (a.roll_pitch_scale - b.roll_pitch_scale).abs();
+            let rp = wrench.torque.xy().norm();
+            let ds = (a.roll_pitch_scale - b.roll_pitch_scale).abs() * rp;
             let dt = (a.achieved.thrust - b.thrust).abs() / mg;
-            let dk = (a.yaw_scale - b.yaw_scale).abs();
+            let dk = (a.yaw_scale - b.yaw_scale).abs() * wrench.torque.z.abs();
             worst_s = worst_s.max(ds);
             worst_t = worst_t.max(dt);
             worst_k = worst_k.max(dk);
             assert!(
-                ds < 1e-6,
+                ds < 1e-5,
                 "{name} #{i} {wrench:?}: s {} vs qp {}",
                 a.roll_pitch_scale,
                 b.roll_pitch_scale
@@ -70,14 +74,14 @@ fn closed_form_inverter_matches_the_clarabel_reference() {
                 b.thrust
             );
             assert!(
-                dk < 1e-6,
+                dk < 1e-5,
                 "{name} #{i} {wrench:?}: k {} vs qp {}",
                 a.yaw_scale,
                 b.yaw_scale
             );
         }
         println!(
-            "{name}: {n} wrenches, {saturated} saturating; worst |ds| {worst_s:.1e}, |dT|/mg {worst_t:.1e}, |dk| {worst_k:.1e}"
+            "{name}: {n} wrenches, {saturated} saturating; worst roll/pitch torque gap {worst_s:.1e} N m, thrust gap {worst_t:.1e} m g, yaw torque gap {worst_k:.1e} N m"
         );
         assert!(
             saturated > n / 4,
