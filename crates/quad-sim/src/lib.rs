@@ -1,19 +1,65 @@
 //! quad-sim: closed-loop simulation of the quad workspace's controllers on
-//! the seed papers' scenarios.
+//! the seed papers' scenarios, with metrics, MCAP logs, plots and a CLI.
+//!
+//! - [`Scenario`] ([`scenario`]): plant airframe and the airframe the
+//!   controller believes, trajectory, initial state, plant rate (1 kHz RK4
+//!   by default), controller rate (zero-order hold), motor lag, disturbances
+//!   and faults ([`disturbance`]: wind with gusts and turbulence, force and
+//!   torque pulses, sensor noise, a rotor losing thrust), envelope, seed.
+//! - [`catalog`]: the scenarios shipped by name (hover recovery, 1 m step,
+//!   Belkheiri's task, Beniak's circle and eight, wind gust, motor fault...).
+//! - [`Registry`] ([`registry`]): controller name -> constructor.
+//! - [`simulate`] ([`engine`]): runs a scenario to a [`Run`]: the
+//!   [`Series`] of [`Sample`]s, the [`Metrics`] (Beniak's Table 4 criteria
+//!   from quad-control, saturation share, solve times) and how it
+//!   [`End`]ed. Leaving the envelope (NaN, Euler singularity, crash below
+//!   the floor, divergence) stops the run with a typed [`SimError`] and
+//!   keeps everything up to that instant.
+//! - [`log`]: streams a run to MCAP (JSON + JSON Schema channels, Foxglove
+//!   pose and transform) and reads it back; [`plot`]: PNG plots;
+//!   [`report`]: comparison tables; [`sweep`]: Monte Carlo; [`cli`]: the
+//!   `quad-sim` command.
+//!
+//! Everything is deterministic: the same scenario and seed give bit-identical
+//! runs (only the wall-clock solve times differ).
+//!
+//! ```
+//! use quad_sim::{catalog, log::McapSink, simulate, simulate_logged, Registry};
+//!
+//! let registry = Registry::builtin();
+//! let scenario = catalog::scenario("step-1m")?.with_duration(2.0);
+//! let run = simulate(&scenario, "lqr", &registry)?;
+//! assert!(run.end.is_completed());
+//! let m = run.metrics.unwrap();
+//! assert!(m.max_deviation <= 1.0 + 1e-9 && m.max_tilt < 1.0);
+//!
+//! // The same run streamed to an MCAP file, read back.
+//! let path = std::env::temp_dir().join("quad-sim-doc-example.mcap");
+//! let mut sink = McapSink::create(&path)?;
+//! let logged = simulate_logged(&scenario, "lqr", &registry, Some(&mut sink))?;
+//! let log = quad_sim::log::read_log(&path)?;
+//! assert_eq!(log.series.len(), logged.series.len());
+//! # std::fs::remove_file(&path).ok();
+//! # Ok::<(), quad_sim::SimError>(())
+//! ```
 #![warn(missing_docs)]
 // `!(x > 0)` is how this crate rejects NaN together with out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod catalog;
+pub mod cli;
 pub mod disturbance;
 pub mod engine;
 mod error;
 pub mod log;
+pub mod plot;
 pub mod registry;
+pub mod report;
 pub mod rng;
 pub mod run;
 pub mod scenario;
 pub mod series;
+pub mod sweep;
 
 pub use engine::{simulate, simulate_logged, simulate_with, RunInfo, Sink};
 pub use error::SimError;

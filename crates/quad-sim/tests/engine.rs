@@ -54,3 +54,21 @@ fn registered_controllers_timing() {
         }
     }
 }
+
+#[test]
+fn plot_smoke() {
+    let s = catalog::scenario("beniak-eight-smooth").unwrap();
+    let run = quad_sim::simulate(&s, "lqr", &quad_sim::Registry::builtin()).unwrap();
+    let dir = std::env::temp_dir().join("quad-sim-plot-smoke");
+    let t0 = std::time::Instant::now();
+    let files = quad_sim::plot::plot_series(
+        &run.series,
+        &quad_sim::plot::PlotLabels {
+            title: "beniak-eight-smooth / lqr".into(),
+            speed_limits: Some(([150.0; 4], [500.0; 4])),
+        },
+        &dir,
+    )
+    .unwrap();
+    eprintln!("plots in {:?}: {:?}", t0.elapsed(), files);
+}

@@ -1,0 +1,583 @@
+//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`, `plot`.
+//!
+//! [`main`] parses the arguments, runs the command and returns the process
+//! exit code: 0 on success (a run that ends in a reported crash is a
+//! result, not a failure), 1 when the request cannot be carried out
+//! (unknown name, bad value, unwritable path), 2 for a malformed command
+//! line.
+
+use crate::catalog;
+use crate::engine::{simulate_logged, Sink};
+use crate::error::SimError;
+use crate::log::{read_log, McapSink};
+use crate::plot::{plot_series, PlotLabels};
+use crate::registry::Registry;
+use crate::report::{format_number, table, Column, Format};
+use crate::run::{End, Run, CRITERIA};
+use crate::scenario::Scenario;
+use crate::sweep::{sweep, Dispersion, SweepConfig};
+use clap::{Args, Parser, Subcommand};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Closed-loop quadrotor simulation of the seed papers' scenarios.
+#[derive(Parser, Debug)]
+#[command(
+    name = "quad-sim",
+    version,
+    about = "Closed-loop quadrotor simulation: the seed papers' scenarios, every controller, MCAP logs and plots",
+    after_help = "Examples:\n  quad-sim list\n  quad-sim run --scenario step-1m --controller lqr --out step.mcap\n  quad-sim compare --out out\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim plot step.mcap --out plots"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List the shipped scenarios and the registered controllers.
+    #[command(after_help = "Example:\n  quad-sim list")]
+    List,
+    /// Run one scenario with one controller and print its metrics.
+    #[command(
+        after_help = "Examples:\n  quad-sim run --scenario hover-recovery --controller lqr\n  quad-sim run --scenario beniak-eight --controller id --out eight.mcap --json\n  quad-sim run --scenario motor-fault --controller lqr --duration 4 --plots fault"
+    )]
+    Run(RunArgs),
+    /// Run a grid of scenarios x controllers and print a Table-4-style comparison.
+    #[command(
+        after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown"
+    )]
+    Compare(CompareArgs),
+    /// Monte Carlo over mass, inertia, drag and wind dispersions.
+    #[command(
+        after_help = "Examples:\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim sweep --scenario step-1m --controller id --runs 50 --seed 1 --mass 0.2 --format json"
+    )]
+    Sweep(SweepArgs),
+    /// Draw PNG plots from an MCAP log written by `run` or `compare`.
+    #[command(after_help = "Example:\n  quad-sim plot step.mcap --out plots")]
+    Plot(PlotArgs),
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive, finite number")),
+    }
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a finite number >= 0")),
+    }
+}
+
+fn format_arg(s: &str) -> Result<Format, String> {
+    s.parse::<Format>().map_err(|e| e.to_string())
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Scenario name (see `quad-sim list`).
+    #[arg(long, short)]
+    scenario: String,
+    /// Controller name: lqr, dlqr, fl-lqr, id, tvlqr or nmpc (those registered).
+    #[arg(long, short)]
+    controller: String,
+    /// Stream the run to this MCAP file.
+    #[arg(long, short, value_name = "FILE.mcap")]
+    out: Option<PathBuf>,
+    /// Override the scenario's duration, s.
+    #[arg(long, value_parser = positive, value_name = "S")]
+    duration: Option<f64>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Override the scenario's seed (noise, turbulence).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Controller rate, Hz (must divide the plant rate).
+    #[arg(long, value_parser = positive, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Recording and logging rate, Hz (must divide the plant rate).
+    #[arg(long, value_parser = positive, value_name = "HZ")]
+    log_rate: Option<f64>,
+    /// Also write PNG plots into this folder.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+    /// Run even if the scenario does not list the controller.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// Scenarios, comma-separated (default: all shipped).
+    #[arg(long, value_delimiter = ',')]
+    scenarios: Vec<String>,
+    /// Controllers, comma-separated (default: all registered). Each scenario
+    /// runs the ones it lists as applicable.
+    #[arg(long, value_delimiter = ',')]
+    controllers: Vec<String>,
+    /// Write one MCAP per run and its plots into this folder, plus the table.
+    #[arg(long, short, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Table format: text, markdown, csv or json.
+    #[arg(long, short, default_value = "text", value_parser = format_arg)]
+    format: Format,
+    /// Override every scenario's duration, s.
+    #[arg(long, value_parser = positive, value_name = "S")]
+    duration: Option<f64>,
+    /// With --out: write the MCAP logs but no plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Args, Debug)]
+struct SweepArgs {
+    /// Scenario name.
+    #[arg(long, short)]
+    scenario: String,
+    /// Controller name.
+    #[arg(long, short)]
+    controller: String,
+    /// Number of runs.
+    #[arg(long, short = 'n', default_value_t = 100)]
+    runs: usize,
+    /// Seed of the sweep.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Relative half-width of the plant mass dispersion.
+    #[arg(long, value_parser = fraction, default_value_t = 0.10)]
+    mass: f64,
+    /// Relative half-width of the inertia dispersion.
+    #[arg(long, value_parser = fraction, default_value_t = 0.15)]
+    inertia: f64,
+    /// Relative half-width of the drag dispersion.
+    #[arg(long, value_parser = fraction, default_value_t = 0.30)]
+    drag: f64,
+    /// Standard deviation of the horizontal wind, m/s.
+    #[arg(long, value_parser = fraction, default_value_t = 1.0)]
+    wind: f64,
+    /// Override the scenario's duration, s.
+    #[arg(long, value_parser = positive, value_name = "S")]
+    duration: Option<f64>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output: text or json.
+    #[arg(long, short, default_value = "text", value_parser = format_arg)]
+    format: Format,
+}
+
+#[derive(Args, Debug)]
+struct PlotArgs {
+    /// An MCAP file written by `quad-sim run --out` or `compare --out`.
+    #[arg(value_name = "RUN.mcap")]
+    log: PathBuf,
+    /// Folder for the PNG files (created if missing).
+    #[arg(long, short, value_name = "DIR")]
+    out: PathBuf,
+}
+
+/// Parses `args` (program name first), runs the command and returns the
+/// exit code. Output goes to stdout, errors to stderr.
+pub fn main<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let registry = Registry::builtin();
+    let mut out = std::io::stdout().lock();
+    let result = match cli.command {
+        Command::List => list(&registry, &mut out),
+        Command::Run(a) => run(&registry, a, &mut out),
+        Command::Compare(a) => compare(&registry, a, &mut out),
+        Command::Sweep(a) => sweep_cmd(&registry, a, &mut out),
+        Command::Plot(a) => plot(a, &mut out),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            let _ = out.flush();
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+fn w(out: &mut dyn Write, s: &str) -> Result<(), SimError> {
+    out.write_all(s.as_bytes()).map_err(|e| SimError::Io {
+        path: "<stdout>".to_string(),
+        message: e.to_string(),
+    })
+}
+
+fn list(registry: &Registry, out: &mut dyn Write) -> Result<(), SimError> {
+    let mut s = String::from("Scenarios:\n");
+    let width = catalog::SCENARIOS
+        .iter()
+        .map(|e| e.name.len())
+        .max()
+        .unwrap_or(0);
+    for e in catalog::SCENARIOS {
+        let sc = catalog::scenario(e.name)?;
+        s.push_str(&format!(
+            "  {:<width$}  {}\n  {:<width$}  [{:.1} s; controllers: {}]\n",
+            e.name,
+            e.summary,
+            "",
+            sc.duration,
+            sc.controllers.join(", ")
+        ));
+    }
+    s.push_str("\nControllers registered in this build:\n");
+    for e in registry.entries() {
+        s.push_str(&format!(
+            "  {:<8} {} ({} Hz)\n",
+            e.name, e.summary, e.default_rate
+        ));
+    }
+    let missing: Vec<&str> = crate::scenario::ALL_CONTROLLERS
+        .iter()
+        .filter(|c| registry.get(c).is_err())
+        .copied()
+        .collect();
+    if !missing.is_empty() {
+        s.push_str(&format!("  not yet available: {}\n", missing.join(", ")));
+    }
+    w(out, &s)
+}
+
+fn load_scenario(
+    name: &str,
+    duration: Option<f64>,
+    seed: Option<u64>,
+) -> Result<Scenario, SimError> {
+    let mut s = catalog::scenario(name)?;
+    if let Some(d) = duration {
+        s.duration = d;
+    }
+    if let Some(seed) = seed {
+        s.seed = seed;
+    }
+    Ok(s)
+}
+
+fn check_applicable(s: &Scenario, controller: &str, registry: &Registry) -> Result<(), SimError> {
+    registry.get(controller)?;
+    if s.applies_to(controller) {
+        Ok(())
+    } else {
+        Err(SimError::NotApplicable {
+            controller: controller.to_string(),
+            scenario: s.name.clone(),
+            applicable: s.controllers.clone(),
+        })
+    }
+}
+
+fn labels(s: &Scenario, controller: &str) -> PlotLabels {
+    PlotLabels {
+        title: format!("{} / {controller}", s.name),
+        speed_limits: Some((s.plant.speed_min().into(), s.plant.speed_max().into())),
+    }
+}
+
+/// Runs one cell, streaming to `log` when given.
+fn run_one(
+    s: &Scenario,
+    controller: &str,
+    registry: &Registry,
+    log: Option<&Path>,
+) -> Result<Run, SimError> {
+    let Some(path) = log else {
+        return simulate_logged(s, controller, registry, None);
+    };
+    // Refuse what can be refused before a file is created.
+    let entry = registry.get(controller)?;
+    s.validate(s.controller_rate.unwrap_or(entry.default_rate))?;
+    let mut sink = McapSink::create(path)?;
+    let r = simulate_logged(s, controller, registry, Some(&mut sink as &mut dyn Sink));
+    if r.is_err() {
+        // The controller could not be built: no run, so no log.
+        let _ = sink.finish();
+        let _ = std::fs::remove_file(path);
+    }
+    r
+}
+
+fn metrics_text(run: &Run) -> String {
+    let mut s = format!(
+        "{} / {}: {}",
+        run.scenario,
+        run.controller,
+        match &run.end {
+            End::Completed => "completed".to_string(),
+            End::Stopped { error, .. } => format!("stopped: {error}"),
+        }
+    );
+    s.push_str(&format!(
+        " ({} steps, {:.0}x real time)\n",
+        run.steps,
+        run.real_time_factor()
+    ));
+    if let Some(m) = &run.metrics {
+        let wd = CRITERIA.iter().map(|k| k.label.len()).max().unwrap_or(0);
+        for k in CRITERIA {
+            s.push_str(&format!(
+                "  {:<wd$}  {}\n",
+                k.label,
+                format_number((k.value)(m))
+            ));
+        }
+    }
+    s
+}
+
+fn run(registry: &Registry, a: RunArgs, out: &mut dyn Write) -> Result<(), SimError> {
+    let mut s = load_scenario(&a.scenario, a.duration, a.seed)?;
+    if !a.force {
+        check_applicable(&s, &a.controller, registry)?;
+    }
+    if let Some(r) = a.rate {
+        s.controller_rate = Some(r);
+    }
+    if let Some(r) = a.log_rate {
+        s.record_rate = r;
+    }
+    let run = run_one(&s, &a.controller, registry, a.out.as_deref())?;
+    let mut plots = Vec::new();
+    if let Some(dir) = &a.plots {
+        plots = plot_series(&run.series, &labels(&s, &a.controller), dir)?;
+    }
+    if a.json {
+        let v = serde_json::json!({
+            "scenario": run.scenario,
+            "controller": run.controller,
+            "end": run.end.label(),
+            "error": run.result().err().map(|e| e.to_string()),
+            "stop_time": match &run.end { End::Stopped { time, .. } => Some(*time), End::Completed => None },
+            "steps": run.steps,
+            "wall_time": run.wall_time,
+            "real_time_factor": run.real_time_factor(),
+            "metrics": run.metrics,
+            "log": a.out.as_ref().map(|p| p.display().to_string()),
+            "plots": plots.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        });
+        w(
+            out,
+            &format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()),
+        )
+    } else {
+        let mut t = metrics_text(&run);
+        if let Some(p) = &a.out {
+            t.push_str(&format!("log: {}\n", p.display()));
+        }
+        if let Some(d) = &a.plots {
+            t.push_str(&format!("plots: {}\n", d.display()));
+        }
+        w(out, &t)
+    }
+}
+
+fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(), SimError> {
+    let names = if a.scenarios.is_empty() {
+        catalog::names()
+    } else {
+        a.scenarios.clone()
+    };
+    let mut scenarios = Vec::new();
+    for n in &names {
+        scenarios.push(load_scenario(n, a.duration, None)?);
+    }
+    let controllers = if a.controllers.is_empty() {
+        registry.names()
+    } else {
+        for c in &a.controllers {
+            registry.get(c)?;
+        }
+        a.controllers.clone()
+    };
+    let mut cells: Vec<(usize, String)> = Vec::new();
+    for (i, s) in scenarios.iter().enumerate() {
+        for c in &controllers {
+            if s.applies_to(c) {
+                cells.push((i, c.clone()));
+            }
+        }
+    }
+    if cells.is_empty() {
+        return Err(SimError::invalid(
+            "no scenario lists any of the requested controllers",
+        ));
+    }
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, &e))?;
+    }
+    let threads = a
+        .threads
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .min(cells.len());
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<Column, SimError>>>> = Mutex::new(vec![None; cells.len()]);
+    let bar = progress(cells.len() as u64);
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= cells.len() {
+                    break;
+                }
+                let (i, c) = &cells[k];
+                let s = &scenarios[*i];
+                let res = compare_cell(s, c, registry, a.out.as_deref(), !a.no_plots);
+                if let Ok(mut v) = results.lock() {
+                    v[k] = Some(res);
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut columns = Vec::new();
+    for (k, r) in results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .enumerate()
+    {
+        match r {
+            Some(Ok(c)) => columns.push(c),
+            // An I/O failure (unwritable folder) stops the whole command.
+            Some(Err(
+                e @ (SimError::Io { .. } | SimError::Mcap { .. } | SimError::Plot { .. }),
+            )) => return Err(e),
+            Some(Err(e)) => {
+                let (i, c) = &cells[k];
+                columns.push(Column::failed(&scenarios[*i].name, c, &e));
+            }
+            None => {}
+        }
+    }
+    let text = table(&columns, a.format);
+    if let Some(dir) = &a.out {
+        for (name, f) in [
+            ("table.md", Format::Markdown),
+            ("table.csv", Format::Csv),
+            ("table.json", Format::Json),
+        ] {
+            let p = dir.join(name);
+            std::fs::write(&p, table(&columns, f)).map_err(|e| SimError::io(&p, &e))?;
+        }
+    }
+    w(out, &text)?;
+    if let Some(dir) = &a.out {
+        if a.format == Format::Text {
+            w(
+                out,
+                &format!(
+                    "\n{} runs; MCAP logs{} and tables in {}\n",
+                    columns.len(),
+                    if a.no_plots { "" } else { ", plots" },
+                    dir.display()
+                ),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn compare_cell(
+    s: &Scenario,
+    controller: &str,
+    registry: &Registry,
+    dir: Option<&Path>,
+    plots: bool,
+) -> Result<Column, SimError> {
+    let stem = format!("{}__{}", s.name, controller);
+    let log = dir.map(|d| d.join(format!("{stem}.mcap")));
+    let run = run_one(s, controller, registry, log.as_deref())?;
+    if let (Some(d), true) = (dir, plots) {
+        if run.series.len() >= 2 {
+            plot_series(&run.series, &labels(s, controller), d.join(&stem))?;
+        }
+    }
+    Ok(Column::of(&run))
+}
+
+fn progress(n: u64) -> indicatif::ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(n), target);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} runs (eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+fn sweep_cmd(registry: &Registry, a: SweepArgs, out: &mut dyn Write) -> Result<(), SimError> {
+    let s = load_scenario(&a.scenario, a.duration, None)?;
+    check_applicable(&s, &a.controller, registry)?;
+    let config = SweepConfig {
+        runs: a.runs,
+        seed: a.seed,
+        dispersion: Dispersion {
+            mass: a.mass,
+            inertia: a.inertia,
+            drag: a.drag,
+            wind: a.wind,
+        },
+        threads: a.threads.unwrap_or(0),
+    };
+    let bar = progress(a.runs as u64);
+    let result = sweep(&s, &a.controller, registry, &config, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
+    match a.format {
+        Format::Json => w(
+            out,
+            &format!(
+                "{}\n",
+                serde_json::to_string_pretty(&result).unwrap_or_default()
+            ),
+        ),
+        _ => w(out, &result.text()),
+    }
+}
+
+fn plot(a: PlotArgs, out: &mut dyn Write) -> Result<(), SimError> {
+    let log = read_log(&a.log)?;
+    let labels = match &log.info {
+        Some(i) => PlotLabels {
+            title: format!("{} / {}", i.scenario, i.controller),
+            speed_limits: Some((i.speed_min, i.speed_max)),
+        },
+        None => PlotLabels::default(),
+    };
+    let files = plot_series(&log.series, &labels, &a.out)?;
+    let mut s = String::new();
+    for f in files {
+        s.push_str(&format!("{}\n", f.display()));
+    }
+    w(out, &s)
+}
