@@ -220,11 +220,6 @@ pub fn vec_out<'py, const N: usize>(
     PyArray1::from_slice(py, v.as_slice())
 }
 
-/// A `(len,)` float64 array from a slice.
-pub fn slice_out<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
-    PyArray1::from_slice(py, v)
-}
-
 /// A `(R, C)` float64 array from a matrix.
 pub fn mat_out<'py, const R: usize, const C: usize>(
     py: Python<'py>,

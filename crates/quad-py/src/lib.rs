@@ -2,13 +2,18 @@
 //!
 //! The module is a thin layer over the Rust crates: numpy arrays in and
 //! out, Rust errors as Python exceptions (see [`errors`]), and no Rust
-//! panic reaches Python (every entry point runs under [`convert::guarded`]).
-//! The Python package `quadctl` re-exports this extension module
-//! (`quadctl._quadctl`) and ships the type stubs.
+//! panic reaches Python (every entry point that runs library code does so
+//! under [`convert::guarded`]). The Python package `quadctl` re-exports
+//! this extension module (`quadctl._quadctl`) and ships the type stubs.
 
+mod care;
+mod control;
 mod convert;
 mod errors;
 mod model;
+mod nmpc;
+mod sim;
+mod trajectory;
 
 use pyo3::prelude::*;
 
@@ -19,6 +24,9 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CareError", py.get_type::<errors::CareError>())?;
+    m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
+    m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
+    // Model.
     m.add_class::<model::Rotor>()?;
     m.add_class::<model::Aero>()?;
     m.add_class::<model::Params>()?;
@@ -32,5 +40,28 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::hover, m)?)?;
     m.add_function(wrap_pyfunction!(model::hover_linearization, m)?)?;
     m.add_function(wrap_pyfunction!(model::state_at_rest, m)?)?;
+    // Riccati.
+    m.add_class::<care::CareResult>()?;
+    m.add_function(wrap_pyfunction!(care::care, m)?)?;
+    m.add_function(wrap_pyfunction!(care::lqr, m)?)?;
+    // References and trajectories.
+    m.add_class::<trajectory::Reference>()?;
+    m.add_class::<trajectory::Trajectory>()?;
+    // Control.
+    m.add_class::<control::Limits>()?;
+    m.add_class::<control::Command>()?;
+    m.add_class::<control::Allocation>()?;
+    m.add_class::<control::Allocator>()?;
+    m.add_function(wrap_pyfunction!(control::allocate, m)?)?;
+    m.add_class::<control::Controller>()?;
+    m.add_class::<control::Lqr>()?;
+    m.add_class::<control::DecentralizedLqr>()?;
+    m.add_class::<control::FlLqr>()?;
+    m.add_class::<control::InverseDynamics>()?;
+    m.add_class::<nmpc::Nmpc>()?;
+    // Simulation.
+    m.add_class::<sim::Scenario>()?;
+    m.add_class::<sim::SimResult>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     Ok(())
 }

@@ -1,0 +1,549 @@
+//! Controllers, their command, and the allocator.
+//!
+//! Every controller is a subclass of the base class `Controller`, which
+//! holds the Rust controller and implements `update`, `reset`, `name` and
+//! `diagnostics` once; `quadctl.simulate` runs any of them in Rust.
+
+use crate::convert::{guarded, mat_out, matrix, value_error, vec_out, vector};
+use crate::errors;
+use crate::model::{state_arg, Params};
+use crate::nmpc::NmpcDyn;
+use crate::trajectory::reference_arg;
+use nalgebra::{SMatrix, Vector4};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use quad_control::allocation::{Allocation as RAlloc, Allocator as RAllocator, Limits as RLimits};
+use quad_control::cascade::TiltLimits;
+use quad_control::feedback_linearization::{AxisWeights, FlLqr as RFlLqr, FlLqrGains};
+use quad_control::inverse_dynamics::{InverseDynamics as RId, InverseDynamicsGains};
+use quad_control::lqr::{DecentralizedLqr as RDlqr, Lqr as RLqr, LqrWeights};
+use quad_control::{Command as RCommand, Controller as RController, Diagnostics};
+use quad_model::Wrench;
+
+/// Which limits an allocation ran into.
+///
+/// ``low[i]``/``high[i]``: rotor ``i`` ended at its lower/upper speed limit;
+/// ``roll_pitch_scaled``, ``thrust_shifted``, ``yaw_scaled``: the demand
+/// was desaturated in that priority; ``clipped``: no thrust fitted even
+/// without torque and the speeds were clipped; ``any``: any of these.
+#[pyclass(module = "quadctl", frozen)]
+#[derive(Clone)]
+pub struct Limits {
+    pub inner: RLimits,
+}
+
+#[pymethods]
+impl Limits {
+    #[getter]
+    fn low(&self) -> [bool; 4] {
+        self.inner.low
+    }
+    #[getter]
+    fn high(&self) -> [bool; 4] {
+        self.inner.high
+    }
+    #[getter]
+    fn roll_pitch_scaled(&self) -> bool {
+        self.inner.roll_pitch_scaled
+    }
+    #[getter]
+    fn thrust_shifted(&self) -> bool {
+        self.inner.thrust_shifted
+    }
+    #[getter]
+    fn yaw_scaled(&self) -> bool {
+        self.inner.yaw_scaled
+    }
+    #[getter]
+    fn clipped(&self) -> bool {
+        self.inner.clipped
+    }
+    #[getter]
+    fn any(&self) -> bool {
+        self.inner.any()
+    }
+    fn __bool__(&self) -> bool {
+        self.inner.any()
+    }
+    fn __repr__(&self) -> String {
+        let l = &self.inner;
+        format!(
+            "Limits(low={:?}, high={:?}, roll_pitch_scaled={}, thrust_shifted={}, yaw_scaled={}, clipped={})",
+            l.low, l.high, l.roll_pitch_scaled, l.thrust_shifted, l.yaw_scaled, l.clipped
+        )
+        .replace("true", "True")
+        .replace("false", "False")
+    }
+}
+
+/// What a controller commands at one update: the demanded ``wrench``
+/// ``[T, tau_x, tau_y, tau_z]``, the wrench ``achieved`` by the allocated
+/// ``rotor_speeds`` (rad/s, inside their limits), and the :class:`Limits`
+/// the allocation hit.
+#[pyclass(module = "quadctl", frozen)]
+pub struct Command {
+    pub inner: RCommand<f64>,
+}
+
+#[pymethods]
+impl Command {
+    /// Demanded wrench (4,).
+    #[getter]
+    fn wrench<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.wrench.to_vector())
+    }
+    /// Achieved wrench (4,).
+    #[getter]
+    fn achieved<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.achieved.to_vector())
+    }
+    /// Rotor speeds (4,), rad/s.
+    #[getter]
+    fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.rotor_speeds)
+    }
+    /// The limits hit.
+    #[getter]
+    fn limits(&self) -> Limits {
+        Limits {
+            inner: self.inner.limits,
+        }
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Command(wrench={:?}, achieved={:?}, rotor_speeds={:?}, saturated={})",
+            self.inner.wrench.to_vector().as_slice(),
+            self.inner.achieved.to_vector().as_slice(),
+            self.inner.rotor_speeds.as_slice(),
+            if self.inner.limits.any() {
+                "True"
+            } else {
+                "False"
+            }
+        )
+    }
+}
+
+/// The result of :meth:`Allocator.allocate`: ``rotor_speeds`` (4,),
+/// ``achieved`` wrench (4,), the fractions ``roll_pitch_scale`` and
+/// ``yaw_scale`` of the demanded torques delivered, and the ``limits``.
+#[pyclass(module = "quadctl", frozen)]
+pub struct Allocation {
+    inner: RAlloc<f64>,
+}
+
+#[pymethods]
+impl Allocation {
+    #[getter]
+    fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.rotor_speeds)
+    }
+    #[getter]
+    fn achieved<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.achieved.to_vector())
+    }
+    #[getter]
+    fn roll_pitch_scale(&self) -> f64 {
+        self.inner.roll_pitch_scale
+    }
+    #[getter]
+    fn yaw_scale(&self) -> f64 {
+        self.inner.yaw_scale
+    }
+    #[getter]
+    fn limits(&self) -> Limits {
+        Limits {
+            inner: self.inner.limits,
+        }
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Allocation(rotor_speeds={:?}, achieved={:?}, roll_pitch_scale={:?}, yaw_scale={:?})",
+            self.inner.rotor_speeds.as_slice(),
+            self.inner.achieved.to_vector().as_slice(),
+            self.inner.roll_pitch_scale,
+            self.inner.yaw_scale
+        )
+    }
+}
+
+/// Wrench to rotor speeds inside the limits, for one airframe: the exact
+/// inverse when it fits, else roll/pitch first, then thrust, then yaw.
+///
+/// >>> import quadctl
+/// >>> a = quadctl.Allocator(quadctl.Params.belkheiri2012())
+/// >>> out = a.allocate([9.81, 50.0, 0.0, 0.0])   # far too much roll torque
+/// >>> out.limits.roll_pitch_scaled, round(float(out.achieved[0]), 2)
+/// (True, 9.81)
+#[pyclass(module = "quadctl", frozen)]
+pub struct Allocator {
+    inner: RAllocator<f64>,
+}
+
+#[pymethods]
+impl Allocator {
+    #[new]
+    fn new(params: &Params) -> Self {
+        Self {
+            inner: RAllocator::new(&params.inner),
+        }
+    }
+    /// Rotor speeds for ``wrench`` ``[T, tau_x, tau_y, tau_z]``.
+    fn allocate(&self, wrench: &Bound<'_, PyAny>) -> PyResult<Allocation> {
+        guarded(|| {
+            let w = Wrench::from_vector(&vector::<4>(wrench, "wrench")?);
+            let a = self.inner.allocate(&w).map_err(errors::control)?;
+            Ok(Allocation { inner: a })
+        })
+    }
+}
+
+/// Allocates ``wrench`` on ``params`` (see :class:`Allocator`).
+#[pyfunction]
+pub fn allocate(params: &Params, wrench: &Bound<'_, PyAny>) -> PyResult<Allocation> {
+    Allocator::new(params).allocate(wrench)
+}
+
+/// The Rust controller behind a Python controller object.
+pub enum Ctl {
+    Plain(Box<dyn RController<f64> + Send + Sync>),
+    Nmpc(Box<dyn NmpcDyn>),
+}
+
+impl Ctl {
+    pub fn as_dyn(&mut self) -> &mut dyn RController<f64> {
+        self.as_dyn_send()
+    }
+    pub fn as_dyn_send(&mut self) -> &mut (dyn RController<f64> + Send + Sync) {
+        match self {
+            Ctl::Plain(c) => &mut **c,
+            Ctl::Nmpc(n) => n.controller(),
+        }
+    }
+    pub fn as_ref_dyn(&self) -> &dyn RController<f64> {
+        match self {
+            Ctl::Plain(c) => &**c,
+            Ctl::Nmpc(n) => n.controller_ref(),
+        }
+    }
+}
+
+pub fn diagnostics_dict<'py>(
+    py: Python<'py>,
+    d: &Diagnostics<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("iterations", d.iterations)?;
+    out.set_item("cap_hit", d.cap_hit)?;
+    out.set_item("cost_before", d.cost_before)?;
+    out.set_item("cost_after", d.cost_after)?;
+    out.set_item("gradient_norm", d.gradient_norm)?;
+    out.set_item("constraint_violation", d.constraint_violation)?;
+    Ok(out)
+}
+
+/// Base class of every controller: a stateful object whose
+/// :meth:`update` maps time, measured state and reference to a
+/// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
+/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`Nmpc`.
+/// Not constructible itself.
+#[pyclass(module = "quadctl", subclass)]
+pub struct Controller {
+    pub ctl: Ctl,
+}
+
+#[pymethods]
+impl Controller {
+    /// The command at time ``t`` (s) for the measured ``state`` (12,) and
+    /// ``reference`` (a :class:`Reference`, a position (3,) to hover at, or
+    /// None for the origin).
+    #[pyo3(signature = (t, state, reference = None))]
+    fn update(
+        &mut self,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Command> {
+        guarded(|| {
+            let x = state_arg(state, "state")?;
+            let r = reference_arg(reference, "reference")?;
+            let c = self
+                .ctl
+                .as_dyn()
+                .update(t, &x, &r)
+                .map_err(errors::control)?;
+            Ok(Command { inner: c })
+        })
+    }
+
+    /// Forgets the controller's memory (warm starts, integrators).
+    fn reset(&mut self) {
+        self.ctl.as_dyn().reset();
+    }
+
+    /// Short name (``"lqr"``, ``"nmpc"``, ...).
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.ctl.as_ref_dyn().name()
+    }
+
+    /// Solver diagnostics of the last update (iterations, costs, ...).
+    #[getter]
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        diagnostics_dict(py, &self.ctl.as_ref_dyn().diagnostics())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<quadctl controller {:?}>", self.ctl.as_ref_dyn().name())
+    }
+}
+
+fn plain(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
+    Controller {
+        ctl: Ctl::Plain(Box::new(c)),
+    }
+}
+
+fn weights(
+    preset: &str,
+    q: Option<&Bound<'_, PyAny>>,
+    r: Option<&Bound<'_, PyAny>>,
+) -> PyResult<LqrWeights<f64>> {
+    let mut w = match preset {
+        "thesis" => LqrWeights::thesis(),
+        "belkheiri" => LqrWeights::belkheiri(),
+        _ => {
+            return Err(value_error(format!(
+                "weights must be \"thesis\" or \"belkheiri\", got {preset:?}"
+            )))
+        }
+    };
+    if let Some(q) = q {
+        w.q = matrix::<12, 12>(q, "Q")?;
+    }
+    if let Some(r) = r {
+        w.r = matrix::<4, 4>(r, "R")?;
+    }
+    Ok(w)
+}
+
+/// Centralized LQR on the 12-state hover linearization (thesis 2.1,
+/// Belkheiri III.A), wrench input, ``u = u_hover - K (x - x_ref)``.
+///
+/// ``weights``: ``"thesis"`` (Q = diag(10, 10, 30, 0, 0, 0, 10, 10, 10, 0,
+/// 0, 0), R = I) or ``"belkheiri"`` (Q = 0.1 I, R = diag(0.1, 10, 100,
+/// 10)); ``Q`` (12, 12) and ``R`` (4, 4) override them.
+///
+/// >>> import numpy as np, quadctl
+/// >>> c = quadctl.Lqr(quadctl.Params.belkheiri2012())
+/// >>> c.gain.shape
+/// (4, 12)
+/// >>> cmd = c.update(0.0, np.zeros(12), [0.0, 0.0, 0.0])
+/// >>> round(float(cmd.achieved[0]), 2)   # at the set point: hover thrust
+/// 9.81
+#[pyclass(module = "quadctl", extends = Controller)]
+pub struct Lqr {
+    gain: SMatrix<f64, 4, 12>,
+    residual: f64,
+}
+
+#[pymethods]
+impl Lqr {
+    #[new]
+    #[pyo3(signature = (params, Q = None, R = None, *, weights = "thesis"))]
+    #[allow(non_snake_case)]
+    fn new(
+        params: &Params,
+        Q: Option<&Bound<'_, PyAny>>,
+        R: Option<&Bound<'_, PyAny>>,
+        weights: &str,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        guarded(|| {
+            let w = self::weights(weights, Q, R)?;
+            let c = RLqr::new(&params.inner, &w).map_err(errors::control)?;
+            let me = Lqr {
+                gain: *c.gain(),
+                residual: c.care_residual(),
+            };
+            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+        })
+    }
+    /// The gain K (4, 12).
+    #[getter]
+    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat_out(py, &self.gain)
+    }
+    /// Relative residual of the Riccati solution behind the gain.
+    #[getter]
+    fn care_residual(&self) -> f64 {
+        self.residual
+    }
+}
+
+/// Belkheiri's decentralized LQR (III.B): four decoupled subsystems
+/// (x-theta, y-phi, z, psi), one CARE each, with the diagonal blocks of
+/// the weights (same ``weights``, ``Q``, ``R`` as :class:`Lqr`).
+#[pyclass(module = "quadctl", extends = Controller)]
+pub struct DecentralizedLqr {
+    gain: SMatrix<f64, 4, 12>,
+}
+
+#[pymethods]
+impl DecentralizedLqr {
+    #[new]
+    #[pyo3(signature = (params, Q = None, R = None, *, weights = "thesis"))]
+    #[allow(non_snake_case)]
+    fn new(
+        params: &Params,
+        Q: Option<&Bound<'_, PyAny>>,
+        R: Option<&Bound<'_, PyAny>>,
+        weights: &str,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        guarded(|| {
+            let w = self::weights(weights, Q, R)?;
+            let c = RDlqr::new(&params.inner, &w).map_err(errors::control)?;
+            let me = DecentralizedLqr { gain: *c.gain() };
+            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+        })
+    }
+    /// The assembled block gain K (4, 12).
+    #[getter]
+    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat_out(py, &self.gain)
+    }
+}
+
+fn tilt_limits(max_tilt: f64, min_lift: f64) -> TiltLimits<f64> {
+    TiltLimits { max_tilt, min_lift }
+}
+
+/// LQR with feedback linearization (thesis 2.2, Belkheiri IV): six
+/// double-integrator LQRs (x, y, z, roll, pitch, yaw) behind an exact
+/// inversion of thrust and torque.
+///
+/// ``gains``: ``"belkheiri"`` (Table II), ``"thesis"``, or a (6, 2) array
+/// of ``(k1, k2)`` per axis; or ``weights``, a (6, 3) array of
+/// ``(q_pos, q_vel, r)`` per axis whose CAREs give the gains.
+/// ``max_tilt`` (rad) and ``min_lift`` (fraction of g) limit the inversion.
+#[pyclass(module = "quadctl", extends = Controller)]
+pub struct FlLqr {
+    gains: [(f64, f64); 6],
+}
+
+#[pymethods]
+impl FlLqr {
+    #[new]
+    #[pyo3(signature = (params, gains = None, *, weights = None, max_tilt = 0.6, min_lift = 0.1))]
+    fn new(
+        params: &Params,
+        gains: Option<&Bound<'_, PyAny>>,
+        weights: Option<&Bound<'_, PyAny>>,
+        max_tilt: f64,
+        min_lift: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        guarded(|| {
+            let mut g = match (gains, weights) {
+                (Some(_), Some(_)) => {
+                    return Err(value_error("give gains or weights, not both"));
+                }
+                (None, Some(w)) => {
+                    let m = matrix::<6, 3>(w, "weights")?;
+                    let aw: [AxisWeights<f64>; 6] = std::array::from_fn(|i| AxisWeights {
+                        q_pos: m[(i, 0)],
+                        q_vel: m[(i, 1)],
+                        r: m[(i, 2)],
+                    });
+                    FlLqrGains::from_weights(&aw).map_err(errors::control)?
+                }
+                (Some(g), None) => {
+                    if let Ok(s) = g.extract::<String>() {
+                        match s.as_str() {
+                            "belkheiri" => FlLqrGains::belkheiri().map_err(errors::control)?,
+                            "thesis" => FlLqrGains::thesis().map_err(errors::control)?,
+                            _ => {
+                                return Err(value_error(format!(
+                                    "gains must be \"belkheiri\", \"thesis\" or a (6, 2) array, got {s:?}"
+                                )))
+                            }
+                        }
+                    } else {
+                        let m = matrix::<6, 2>(g, "gains")?;
+                        FlLqrGains {
+                            k: std::array::from_fn(|i| (m[(i, 0)], m[(i, 1)])),
+                            limits: TiltLimits::default(),
+                        }
+                    }
+                }
+                (None, None) => FlLqrGains::belkheiri().map_err(errors::control)?,
+            };
+            g.limits = tilt_limits(max_tilt, min_lift);
+            let c = RFlLqr::new(&params.inner, g).map_err(errors::control)?;
+            let me = FlLqr { gains: g.k };
+            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+        })
+    }
+    /// The per-axis gains (6, 2): rows x, y, z, roll, pitch, yaw; columns
+    /// ``(k1, k2)``.
+    #[getter]
+    fn gains<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let m = SMatrix::<f64, 6, 2>::from_fn(|i, j| {
+            if j == 0 {
+                self.gains[i].0
+            } else {
+                self.gains[i].1
+            }
+        });
+        mat_out(py, &m)
+    }
+}
+
+/// Inverse-dynamics control (Beniak and Gudzenko 3.1) with gains ``c1``
+/// (position), ``c2`` (velocity), ``c3`` (angle), ``c4`` (rate); defaults as
+/// published (16, 16, 225, 40).
+#[pyclass(module = "quadctl", extends = Controller)]
+pub struct InverseDynamics {
+    c: [f64; 4],
+}
+
+#[pymethods]
+impl InverseDynamics {
+    #[new]
+    #[pyo3(signature = (params, c1 = 16.0, c2 = 16.0, c3 = 225.0, c4 = 40.0, *, max_tilt = 0.6, min_lift = 0.1))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: &Params,
+        c1: f64,
+        c2: f64,
+        c3: f64,
+        c4: f64,
+        max_tilt: f64,
+        min_lift: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        guarded(|| {
+            let g = InverseDynamicsGains {
+                c1,
+                c2,
+                c3,
+                c4,
+                limits: tilt_limits(max_tilt, min_lift),
+            };
+            let c = RId::new(&params.inner, g).map_err(errors::control)?;
+            Ok(
+                PyClassInitializer::from(plain(c)).add_subclass(InverseDynamics {
+                    c: [c1, c2, c3, c4],
+                }),
+            )
+        })
+    }
+    /// The gains ``[c1, c2, c3, c4]``.
+    #[getter]
+    fn gains(&self) -> [f64; 4] {
+        self.c
+    }
+}
+
+#[allow(dead_code)]
+pub fn vec4(v: &Vector4<f64>) -> [f64; 4] {
+    [v[0], v[1], v[2], v[3]]
+}
