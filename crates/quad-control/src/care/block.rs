@@ -1,43 +1,40 @@
-//! The CARE of one decoupled block, on runtime sizes inside stack buffers.
+//! The CARE of one decoupled block of `N` states (Hamiltonian order
+//! `H = 2 N`) and `m <= 4` inputs.
 
-use super::dense::{
-    c, cholesky, is_psd, lstsq, matmul, matmul_tn, norm2, sqrt, symmetrize, Lstsq, HMAX, HSQ, MMAX,
-    NMAX, SQ,
-};
-use super::sign::{lyapunov, sign, SignCfg, SignFail};
+use super::dense::{c, cholesky, is_psd, lstsq, matmul, norm2, sqrt, symmetrize, MMAX, NMAX};
+use super::sign::{hamiltonian_sign, lyapunov, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
 
-/// One block of the problem: `n <= 12` states, `m <= 4` inputs, row-major.
-pub(super) struct BlockIn<T> {
+/// The whole problem as nalgebra stores it (column-major slices), so that
+/// the kernels are generic over the block size only, not over the caller's
+/// `N` and `M` as well.
+pub(super) struct Source<'a, T> {
+    pub a: &'a [T],
+    pub b: &'a [T],
+    pub q: &'a [T],
+    pub r: &'a [T],
+    /// Number of states of the whole problem (column stride of `a`, `b`, `q`).
     pub n: usize,
+    /// Number of inputs of the whole problem (column stride of `r`).
     pub m: usize,
-    pub a: [T; SQ],
-    pub b: [T; NMAX * MMAX],
-    pub q: [T; SQ],
-    pub r: [T; MMAX * MMAX],
 }
 
-impl<T: RealField + Copy> BlockIn<T> {
-    pub fn zeroed(n: usize, m: usize) -> Self {
-        BlockIn {
-            n,
-            m,
-            a: [T::zero(); SQ],
-            b: [T::zero(); NMAX * MMAX],
-            q: [T::zero(); SQ],
-            r: [T::zero(); MMAX * MMAX],
-        }
-    }
+/// Where the block sits in the whole problem.
+pub(super) struct Indices {
+    pub states: [usize; NMAX],
+    pub inputs: [usize; MMAX],
+    pub m: usize,
 }
 
-/// The solution of one block and the squared norms the caller needs to
-/// assemble the relative residual of the whole problem.
-pub(super) struct BlockOut<T> {
-    /// `P`, `n x n` row-major.
-    pub p: [T; SQ],
-    /// `K = R^-1 B' P`, `m x n` row-major.
-    pub k: [T; MMAX * NMAX],
+/// The whole problem's solution, column-major, written block by block.
+pub(super) struct Sink<'a, T> {
+    pub p: &'a mut [T],
+    pub k: &'a mut [T],
+}
+
+/// What a block reports for the statistics and the global residual.
+pub(super) struct BlockStats<T> {
     pub sign_iterations: u32,
     pub refinement_steps: u32,
     /// `||A'P + PA - PGP + Q||_F^2`.
@@ -49,169 +46,245 @@ pub(super) struct BlockOut<T> {
 }
 
 /// `G = B R^-1 B'` through the Cholesky factor `R = L L'`: with
-/// `W = B L^-T`, `G = W W'`, symmetric by construction, and
-/// `K = L^-T (W' P)` later reuses `W`.
-struct Gain<T> {
-    l: [T; MMAX * MMAX],
-    /// `W`, `n x m` row-major.
-    w: [T; NMAX * MMAX],
+/// `W = B L^-T`, `G = W W'` is symmetric by construction, and
+/// `K = L^-T (W' P)` reuses `W`.
+struct Gain<T, const N: usize> {
+    m: usize,
+    l: [[T; MMAX]; MMAX],
+    /// `W`, `N x m`.
+    w: [[T; MMAX]; N],
 }
 
-impl<T: RealField + Copy> Gain<T> {
-    fn new(inp: &BlockIn<T>) -> Result<Self, CareError> {
-        let (n, m) = (inp.n, inp.m);
-        let l = cholesky(&inp.r, m).ok_or(CareError::RNotPositiveDefinite)?;
-        let mut w = [T::zero(); NMAX * MMAX];
+impl<T: RealField + Copy, const N: usize> Gain<T, N> {
+    fn new(b: &[[T; MMAX]; N], r: &[[T; MMAX]; MMAX], m: usize) -> Result<Self, CareError> {
+        let l = cholesky(r, m).ok_or(CareError::RNotPositiveDefinite)?;
+        let mut w = [[T::zero(); MMAX]; N];
         // Row i of W solves L w_i' = b_i' (forward substitution).
-        for i in 0..n {
+        for (wrow, brow) in w.iter_mut().zip(b) {
             for j in 0..m {
-                let mut s = inp.b[i * m + j];
+                let mut s = brow[j];
                 for k in 0..j {
-                    s -= l[j * MMAX + k] * w[i * m + k];
+                    s -= l[j][k] * wrow[k];
                 }
-                w[i * m + j] = s / l[j * MMAX + j];
+                wrow[j] = s / l[j][j];
             }
         }
-        Ok(Gain { l, w })
+        Ok(Gain { m, l, w })
     }
 
-    /// `out = W' P` (`m x n`).
-    fn wtp(&self, p: &[T], out: &mut [T], n: usize, m: usize) {
-        matmul_tn(out, &self.w, p, m, n, n);
-    }
-
-    /// `K = L^-T V` with `V = W' P` (`m x n`), by back substitution on `L'`.
-    fn gain(&self, v: &[T], n: usize, m: usize) -> [T; MMAX * NMAX] {
-        let mut k = [T::zero(); MMAX * NMAX];
-        for j in 0..n {
-            for i in (0..m).rev() {
-                let mut s = v[i * n + j];
-                for l in i + 1..m {
-                    s -= self.l[l * MMAX + i] * k[l * n + j];
+    /// `W' P` (`m x N`, rows beyond `m` zero).
+    fn wtp(&self, p: &[[T; N]; N]) -> [[T; N]; MMAX] {
+        let mut v = [[T::zero(); N]; MMAX];
+        for (wrow, prow) in self.w.iter().zip(p) {
+            for (vrow, &f) in v.iter_mut().zip(&wrow[..self.m]) {
+                for (x, &pv) in vrow.iter_mut().zip(prow) {
+                    *x += f * pv;
                 }
-                k[i * n + j] = s / self.l[i * MMAX + i];
             }
+        }
+        v
+    }
+
+    /// `K = L^-T V` by back substitution on `L'`.
+    fn gain(&self, v: &[[T; N]; MMAX]) -> [[T; N]; MMAX] {
+        let mut k = [[T::zero(); N]; MMAX];
+        for i in (0..self.m).rev() {
+            let mut row = v[i];
+            for l in i + 1..self.m {
+                let f = self.l[l][i];
+                for (x, &kv) in row.iter_mut().zip(&k[l]) {
+                    *x -= f * kv;
+                }
+            }
+            let d = T::one() / self.l[i][i];
+            for x in row.iter_mut() {
+                *x *= d;
+            }
+            k[i] = row;
         }
         k
     }
 }
 
-/// The Riccati residual of a candidate `P` and the closed loop it gives.
-struct Eval<T> {
+/// A candidate `P` with its Riccati residual and closed loop.
+#[derive(Clone, Copy)]
+struct Eval<T, const N: usize> {
+    p: [[T; N]; N],
     /// `A'P + PA - PGP + Q`.
-    res: [T; SQ],
+    res: [[T; N]; N],
     /// `A - G P`.
-    ac: [T; SQ],
+    ac: [[T; N]; N],
     /// `||res||_F / (||Q||_F + 2 ||A||_F ||P||_F + ||G||_F ||P||_F^2)`.
     rel: T,
     res2: T,
     p2: T,
 }
 
-struct Norms<T> {
-    a: T,
-    q: T,
-    g: T,
+struct Data<T, const N: usize> {
+    a: [[T; N]; N],
+    q: [[T; N]; N],
+    gain: Gain<T, N>,
+    na: T,
+    nq: T,
+    ng: T,
 }
 
-fn evaluate<T: RealField + Copy>(
-    inp: &BlockIn<T>,
-    gain: &Gain<T>,
-    nrm: &Norms<T>,
-    p: &[T],
-) -> Eval<T> {
-    let (n, m) = (inp.n, inp.m);
-    let mut v = [T::zero(); MMAX * NMAX];
-    gain.wtp(p, &mut v, n, m);
-    let mut ac = [T::zero(); SQ];
-    // G P = W (W' P): 2 n^2 m multiply-adds instead of n^3.
-    matmul(&mut ac, &gain.w, &v, n, m, n);
-    for (x, &a) in ac[..n * n].iter_mut().zip(&inp.a[..n * n]) {
-        *x = a - *x;
-    }
-    let mut pa = [T::zero(); SQ];
-    matmul(&mut pa, p, &inp.a, n, n, n);
-    let mut pgp = [T::zero(); SQ];
-    // P G P = V' V.
-    matmul_tn(&mut pgp, &v, &v, n, m, n);
-    let mut res = [T::zero(); SQ];
-    for i in 0..n {
-        for j in i..n {
-            let x = pa[i * n + j] + pa[j * n + i] + inp.q[i * n + j] - pgp[i * n + j];
-            res[i * n + j] = x;
-            res[j * n + i] = x;
+impl<T: RealField + Copy, const N: usize> Data<T, N> {
+    fn evaluate(&self, p: [[T; N]; N]) -> Eval<T, N> {
+        let m = self.gain.m;
+        let v = self.gain.wtp(&p);
+        // G P = W (W' P) and P G P = V' V: 2 N^2 m multiply-adds each
+        // instead of N^3.
+        let mut ac = self.a;
+        for (acrow, wrow) in ac.iter_mut().zip(&self.gain.w) {
+            for (&f, vrow) in wrow[..m].iter().zip(&v) {
+                for (x, &vv) in acrow.iter_mut().zip(vrow) {
+                    *x -= f * vv;
+                }
+            }
+        }
+        let mut pa = [[T::zero(); N]; N];
+        matmul(&mut pa, &p, &self.a);
+        let mut res = [[T::zero(); N]; N];
+        for i in 0..N {
+            for j in i..N {
+                let mut pgp = T::zero();
+                for vrow in &v[..m] {
+                    pgp += vrow[i] * vrow[j];
+                }
+                let x = pa[i][j] + pa[j][i] + self.q[i][j] - pgp;
+                res[i][j] = x;
+                res[j][i] = x;
+            }
+        }
+        let res2 = norm2(&res);
+        let p2 = norm2(&p);
+        let pn = sqrt(p2);
+        let den = self.nq + c::<T>(2.0) * self.na * pn + self.ng * pn * pn;
+        let rn = sqrt(res2);
+        let rel = if rn == T::zero() { T::zero() } else { rn / den };
+        Eval {
+            p,
+            res,
+            ac,
+            rel,
+            res2,
+            p2,
         }
     }
-    let res2 = norm2(&res[..n * n]);
-    let p2 = norm2(&p[..n * n]);
-    let pn = sqrt(p2);
-    let den = nrm.q + c::<T>(2.0) * nrm.a * pn + nrm.g * pn * pn;
-    let rn = sqrt(res2);
-    let rel = if rn == T::zero() { T::zero() } else { rn / den };
-    Eval {
-        res,
-        ac,
-        rel,
-        res2,
-        p2,
-    }
 }
 
-/// Solves the block CARE: validation, balancing, sign of the Hamiltonian,
-/// least-squares extraction, Newton-Kleinman refinement, gain.
-pub(super) fn solve_block<T: RealField + Copy>(
-    inp: &BlockIn<T>,
+/// Solves the CARE of one block: gather, validation, balancing, sign of the
+/// Hamiltonian, least-squares extraction, Newton-Kleinman refinement, gain,
+/// scatter.
+pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
+    src: &Source<'_, T>,
+    idx: &Indices,
+    out: &mut Sink<'_, T>,
     opts: &CareOptions<T>,
-) -> Result<BlockOut<T>, CareError> {
-    let (n, m) = (inp.n, inp.m);
+) -> Result<BlockStats<T>, CareError> {
+    const { assert!(H == 2 * N && N <= NMAX) };
     let eps = T::default_epsilon();
-    let gain = Gain::new(inp)?;
-    if !is_psd(&inp.q, n) {
+    let m = idx.m.min(MMAX);
+    let st = &idx.states[..N];
+    let inp = &idx.inputs[..m];
+    let (sn, sm) = (src.n, src.m);
+    let mut a = [[T::zero(); N]; N];
+    let mut q = [[T::zero(); N]; N];
+    let mut b = [[T::zero(); MMAX]; N];
+    let mut r = [[T::zero(); MMAX]; MMAX];
+    for (x, &i) in st.iter().enumerate() {
+        for (y, &j) in st.iter().enumerate() {
+            a[x][y] = src.a[j * sn + i];
+            q[x][y] = src.q[j * sn + i];
+        }
+        for (y, &k) in inp.iter().enumerate() {
+            b[x][y] = src.b[k * sn + i];
+        }
+    }
+    for (x, &k) in inp.iter().enumerate() {
+        for (y, &l) in inp.iter().enumerate() {
+            r[x][y] = src.r[l * sm + k];
+        }
+    }
+
+    let gain = Gain::new(&b, &r, m)?;
+    if !is_psd(&q) {
         return Err(CareError::QNotPositiveSemidefinite);
     }
-    let mut g = [T::zero(); SQ];
-    for i in 0..n {
-        for j in i..n {
-            let wi = &gain.w[i * m..i * m + m];
-            let wj = &gain.w[j * m..j * m + m];
-            let s = wi.iter().zip(wj).fold(T::zero(), |s, (&x, &y)| s + x * y);
-            g[i * n + j] = s;
-            g[j * n + i] = s;
+    let mut g = [[T::zero(); N]; N];
+    for i in 0..N {
+        for j in i..N {
+            let s = gain.w[i][..m]
+                .iter()
+                .zip(&gain.w[j][..m])
+                .fold(T::zero(), |s, (&x, &y)| s + x * y);
+            g[i][j] = s;
+            g[j][i] = s;
         }
     }
-    let g2 = norm2(&g[..n * n]);
-    let nrm = Norms {
-        a: sqrt(norm2(&inp.a[..n * n])),
-        q: sqrt(norm2(&inp.q[..n * n])),
-        g: sqrt(g2),
+    let g2 = norm2(&g);
+    let data = Data {
+        na: sqrt(norm2(&a)),
+        nq: sqrt(norm2(&q)),
+        ng: sqrt(g2),
+        a,
+        q,
+        gain,
     };
 
-    // With P = s X the CARE becomes A'X + XA - X (sG) X + Q/s = 0; choosing
-    // s = sqrt(||Q|| / ||G||) gives both quadratic-form terms the norm
-    // sqrt(||Q|| ||G||), which keeps the Hamiltonian's off-diagonal blocks
-    // commensurate (Gardiner & Laub 1986, sec. 4 balance the same blocks).
-    // A power of two makes the scaling exact.
-    let s = if opts.balance && nrm.q > T::zero() && nrm.g > T::zero() {
-        let t = sqrt(nrm.q / nrm.g);
-        let s = t.log2().round().exp2();
-        if s.is_finite() && s > T::zero() {
-            s
-        } else {
-            T::one()
+    let lcfg = SignCfg {
+        max_iter: opts.max_lyapunov_iterations,
+        tol: opts.lyapunov_tol,
+        scaling: opts.scaling,
+    };
+    if data.nq == T::zero() {
+        // Res(0) = Q = 0: P = 0 solves the CARE, and it is the stabilizing
+        // solution exactly when A is Hurwitz. Returning it exactly matters:
+        // any rounding-level P != 0 would have a relative residual of order
+        // one, because with Q = 0 that measure is invariant under scaling P.
+        let mut f = data.a;
+        if let Ok(Some(_)) = lyapunov(&mut f, None, &lcfg) {
+            return Ok(BlockStats {
+                sign_iterations: 0,
+                refinement_steps: 0,
+                res2: T::zero(),
+                g2,
+                p2: T::zero(),
+            });
         }
+    }
+
+    // With P = s X the CARE becomes A'X + XA - X (sG) X + Q/s = 0; choosing
+    // s = sqrt(||Q|| / ||G||) gives both constant blocks of the Hamiltonian
+    // the norm sqrt(||Q|| ||G||) (the imbalance Gardiner & Laub 1986 warn
+    // about). A power of two makes the scaling exact.
+    let s = if opts.balance && data.nq > T::zero() && data.ng > T::zero() {
+        nalgebra::try_convert::<T, f64>(sqrt(data.nq / data.ng))
+            .and_then(|t| {
+                let l = super::dense::log2_approx(t) + 0.5;
+                let mut e = l as i64;
+                if e as f64 > l {
+                    e -= 1;
+                }
+                super::dense::exp2_int(e)
+            })
+            .map(c::<T>)
+            .filter(|t| t.is_finite() && *t > T::zero())
+            .unwrap_or(T::one())
     } else {
         T::one()
     };
 
-    // H = [A, -sG; -Q/s, -A'].
-    let d = 2 * n;
-    let mut h = [T::zero(); HSQ];
-    for i in 0..n {
-        for j in 0..n {
-            h[i * d + j] = inp.a[i * n + j];
-            h[i * d + n + j] = -(s * g[i * n + j]);
-            h[(n + i) * d + j] = -(inp.q[i * n + j] / s);
-            h[(n + i) * d + n + j] = -inp.a[j * n + i];
+    // Z = J H = [-Q/s, -A'; -A, sG], upper triangle.
+    let mut z = [[T::zero(); H]; H];
+    for i in 0..N {
+        for j in i..N {
+            z[i][j] = -(data.q[i][j] / s);
+            z[N + i][N + j] = s * g[i][j];
+        }
+        for j in 0..N {
+            z[i][N + j] = -data.a[j][i];
         }
     }
     let cfg = SignCfg {
@@ -219,7 +292,7 @@ pub(super) fn solve_block<T: RealField + Copy>(
         tol: opts.sign_tol,
         scaling: opts.scaling,
     };
-    let sign_iterations = sign(&mut h, d, &cfg).map_err(|e| match e {
+    let sign_iterations = hamiltonian_sign::<T, N, H>(&mut z, &cfg).map_err(|e| match e {
         SignFail::Singular => CareError::ImaginaryAxisEigenvalue,
         SignFail::NonFinite => CareError::NumericalOverflow,
         SignFail::NoConvergence => CareError::NoConvergence {
@@ -228,103 +301,111 @@ pub(super) fn solve_block<T: RealField + Copy>(
         },
     })?;
 
-    // The stable invariant subspace is ker(S + I); if it is the graph of P,
-    // (S + I) [I; P] = 0, i.e. [S12; S22 + I] P = -[S11 + I; S21]: 2n
-    // equations for n unknowns per column, solved in the least-squares sense
-    // (Roberts 1980, eq. 32; Byers 1987, sec. 4; Gardiner & Laub 1986).
-    let mut mcol = [T::zero(); HMAX * NMAX];
-    let mut ycol = [T::zero(); HMAX * NMAX];
-    for j in 0..n {
-        for i in 0..d {
-            let id = if i == n + j { T::one() } else { T::zero() };
-            mcol[j * d + i] = h[i * d + n + j] + id;
+    // The stable invariant subspace is ker(S + I); if it is the graph of X,
+    // (S + I) [I; X] = 0, i.e. [S12; S22 + I] X = -[S11 + I; S21]: 2N
+    // equations for N unknowns per column, solved in the least-squares sense
+    // (Roberts 1980, eq. 32; Byers 1987, sec. 4). With S = -J Z:
+    // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
+    let mut mcol = [[T::zero(); H]; N];
+    let mut ycol = [[T::zero(); H]; N];
+    for j in 0..N {
+        for i in 0..N {
             let id = if i == j { T::one() } else { T::zero() };
-            ycol[j * d + i] = -(h[i * d + j] + id);
+            mcol[j][i] = -z[N + i][N + j];
+            mcol[j][N + i] = z[i][N + j] + id;
+            ycol[j][i] = z[N + i][j] - id;
+            ycol[j][N + i] = -z[i][j];
         }
     }
-    let y_norm = sqrt(norm2(&ycol[..n * d]));
-    let s_norm = sqrt(norm2(&mcol[..n * d]) + y_norm * y_norm);
-    let rank_tol = s_norm * eps * c(d as f64);
-    let mut p = [T::zero(); SQ];
-    let (status, ls_res) = lstsq(&mut mcol, &mut ycol, &mut p, d, n, rank_tol);
-    if matches!(status, Lstsq::RankDeficient) {
-        return Err(CareError::NotStabilizable);
-    }
+    let y_norm = sqrt(norm2(&ycol));
+    let s_norm = sqrt(norm2(&mcol) + y_norm * y_norm);
+    let mut x = [[T::zero(); N]; N];
+    let ls_res = lstsq(&mut mcol, &mut ycol, &mut x, s_norm * eps * c(H as f64))
+        .ok_or(CareError::NotStabilizable)?;
     // A graph basis fits the null space to rounding level; a gross misfit
     // means there is no graph basis. The decisive test is the closed-loop
     // Lyapunov solve below.
-    if !(ls_res <= sqrt(sqrt(eps)) * y_norm) {
+    if !(ls_res <= sqrt(sqrt(eps)) * s_norm) {
         return Err(CareError::NotStabilizable);
     }
-    symmetrize(&mut p, n);
-    for v in p[..n * n].iter_mut() {
+    symmetrize(&mut x);
+    for v in x.iter_mut().flatten() {
         *v *= s;
     }
 
     // Newton-Kleinman (Kleinman 1968) in defect-correction form: with
     // F = A - G P_k, F' D + D F = -Res(P_k) and P_{k+1} = P_k + D is the
     // same step as F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k), but solves
-    // for the small correction, so rounding errors scale with the residual.
-    // The first Lyapunov solve also certifies that F is Hurwitz.
-    let lcfg = SignCfg {
-        max_iter: opts.max_lyapunov_iterations,
-        tol: opts.sign_tol,
-        scaling: opts.scaling,
-    };
-    let mut ev = evaluate(inp, &gain, &nrm, &p);
+    // for the small correction, so rounding errors scale with the residual,
+    // and the Lyapunov solve only needs a few correct digits. Its sign
+    // iteration also certifies that F is Hurwitz; Kleinman (1968) shows that
+    // the later iterates stay stabilizing.
+    let mut ev = data.evaluate(x);
     let mut refinement_steps = 0;
-    for step in 0..opts.max_refinement_steps.max(1) {
-        if step > 0 && ev.rel <= opts.residual_target {
+    let mut certified = false;
+    let fail = |step_fail: SignFail| match step_fail {
+        SignFail::Singular => CareError::NotStabilizable,
+        SignFail::NonFinite => CareError::NumericalOverflow,
+        SignFail::NoConvergence => CareError::NoConvergence {
+            stage: Stage::Lyapunov,
+            iterations: opts.max_lyapunov_iterations,
+        },
+    };
+    // A step cannot lower a residual that is already at rounding level.
+    for _ in 0..opts.max_refinement_steps {
+        if ev.rel <= opts.residual_target {
             break;
         }
         let mut f = ev.ac;
         let mut corr = ev.res;
-        match lyapunov(&mut f, &mut corr, n, &lcfg) {
-            Ok(Some(_)) => {}
-            Ok(None) | Err(SignFail::Singular) => {
-                if step == 0 {
-                    return Err(CareError::NotStabilizable);
-                }
-                break;
-            }
-            Err(SignFail::NoConvergence) => {
-                if step == 0 {
-                    return Err(CareError::NoConvergence {
-                        stage: Stage::Lyapunov,
-                        iterations: opts.max_lyapunov_iterations,
-                    });
-                }
-                break;
-            }
-            Err(SignFail::NonFinite) => return Err(CareError::NumericalOverflow),
+        match lyapunov(&mut f, Some(&mut corr), &lcfg) {
+            Ok(Some(_)) => certified = true,
+            Ok(None) if !certified => return Err(CareError::NotStabilizable),
+            Err(e) if !certified => return Err(fail(e)),
+            Ok(None) | Err(_) => break,
         }
-        if opts.max_refinement_steps == 0 {
-            break;
-        }
-        let mut pn = p;
-        for (x, &dlt) in pn[..n * n].iter_mut().zip(&corr[..n * n]) {
+        let mut pn = ev.p;
+        for (x, &dlt) in pn.iter_mut().flatten().zip(corr.iter().flatten()) {
             *x += dlt;
         }
-        let evn = evaluate(inp, &gain, &nrm, &pn);
+        let evn = data.evaluate(pn);
         if !(evn.rel < ev.rel) {
             break;
         }
-        p = pn;
         ev = evn;
         refinement_steps += 1;
+    }
+    if !certified {
+        // No refinement was needed (or allowed): certify the closed loop
+        // with the sign iteration of F alone.
+        let mut f = ev.ac;
+        match lyapunov(&mut f, None, &lcfg) {
+            Ok(Some(_)) => {}
+            Ok(None) => return Err(CareError::NotStabilizable),
+            Err(e) => return Err(fail(e)),
+        }
     }
     if !(ev.rel <= opts.max_residual) {
         return Err(CareError::Inaccurate);
     }
-    let mut v = [T::zero(); MMAX * NMAX];
-    gain.wtp(&p, &mut v, n, m);
-    let k = gain.gain(&v, n, m);
-    if p[..n * n].iter().chain(&k[..m * n]).any(|x| !x.is_finite()) || !ev.rel.is_finite() {
+    let k = data.gain.gain(&data.gain.wtp(&ev.p));
+    if ev.p.iter().flatten().any(|v| !v.is_finite())
+        || k[..m].iter().flatten().any(|v| !v.is_finite())
+        || !ev.rel.is_finite()
+    {
         return Err(CareError::NumericalOverflow);
     }
-    Ok(BlockOut {
-        p,
-        k,
+    for (x, &i) in st.iter().enumerate() {
+        for (y, &j) in st.iter().enumerate() {
+            out.p[j * sn + i] = ev.p[x][y];
+        }
+    }
+    for (x, &kk) in inp.iter().enumerate() {
+        for (y, &j) in st.iter().enumerate() {
+            out.k[j * sm + kk] = k[x][y];
+        }
+    }
+    Ok(BlockStats {
         sign_iterations,
         refinement_steps,
         res2: ev.res2,

@@ -1,10 +1,9 @@
-//! Fixed-capacity dense kernels on runtime-sized, row-major matrices.
+//! Dense kernels on fixed-size arrays.
 //!
-//! A matrix of dimension `r x c` lives in the first `r * c` entries of a stack
-//! array with row stride `c`, so every row is a contiguous slice and the inner
-//! loops are plain `zip`s over slices that the compiler vectorizes without
-//! bounds checks. Capacities are the largest sizes the solver accepts, so
-//! every loop is bounded by a compile-time constant.
+//! The kernels are generic over the exact matrix order (`[[T; D]; D]`), so
+//! after monomorphization every loop has a compile-time trip count and the
+//! compiler unrolls and vectorizes it without bounds checks, and a small
+//! block touches only as much memory as it needs.
 
 use nalgebra::{ComplexField, RealField};
 
@@ -12,12 +11,6 @@ use nalgebra::{ComplexField, RealField};
 pub(super) const NMAX: usize = 12;
 /// Largest number of inputs.
 pub(super) const MMAX: usize = 4;
-/// Largest Hamiltonian dimension.
-pub(super) const HMAX: usize = 2 * NMAX;
-/// Capacity of an `n x n` buffer.
-pub(super) const SQ: usize = NMAX * NMAX;
-/// Capacity of a Hamiltonian buffer.
-pub(super) const HSQ: usize = HMAX * HMAX;
 
 #[inline(always)]
 pub(super) fn abs<T: RealField + Copy>(x: T) -> T {
@@ -34,13 +27,13 @@ pub(super) fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert::<f64, T>(x)
 }
 
-/// Squared Frobenius norm of a slice.
+/// Squared Frobenius norm.
 #[inline]
-pub(super) fn norm2<T: RealField + Copy>(a: &[T]) -> T {
-    a.iter().fold(T::zero(), |s, &v| s + v * v)
+pub(super) fn norm2<T: RealField + Copy, const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
+    a.iter().flatten().fold(T::zero(), |s, &v| s + v * v)
 }
 
-/// `|det|` of a factorized matrix as `mant * 2^(32 exp)`, so that the product
+/// `|det|` of a factorized matrix as `mant * 2^(32 exp)`, so that a product
 /// of up to 24 pivots cannot overflow or underflow before its root is taken.
 #[derive(Clone, Copy)]
 pub(super) struct AbsDet<T> {
@@ -69,37 +62,72 @@ impl<T: RealField + Copy> AbsDet<T> {
         }
     }
 
-    /// `|det|^(1/d)`, or `None` when it is not a usable positive number.
+    /// `|det|^(1/d)` to within about 1 %, or `None` when it is not a usable
+    /// positive number.
+    ///
+    /// Any positive scale leaves the sign iteration exact; the scale only
+    /// steers its speed, and a percent off Byers' value changes nothing
+    /// measurable. So the root is taken with the bit-level approximations
+    /// below instead of two libm calls per step, which on small blocks cost
+    /// more than the step's arithmetic.
     pub(super) fn root(&self, d: usize) -> Option<T> {
-        let ln_big: T = c(32.0 * core::f64::consts::LN_2);
-        let e: T = c(f64::from(self.exp));
-        let d: T = c(d as f64);
-        let r = ((self.mant.ln() + e * ln_big) / d).exp();
+        let m: f64 = nalgebra::try_convert(self.mant)?;
+        if !(m > 0.0 && m.is_finite()) {
+            return None;
+        }
+        let l2 = log2_approx(m) + 32.0 * f64::from(self.exp);
+        let r: T = c(exp2_approx(l2 / d as f64)?);
         (r.is_finite() && r > T::zero()).then_some(r)
     }
 }
 
-/// Inverts the `d x d` matrix in `a[..d*d]` in place by Gauss-Jordan
-/// elimination with partial pivoting and returns `|det a|`.
+/// `log2 x` for a positive normal `x`, within 0.01: the exponent field plus
+/// a quadratic in the mantissa `1 + t` that is exact at `t = 0, 1`.
+pub(super) fn log2_approx(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let t = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000) - 1.0;
+    e as f64 + t * (1.3465 - 0.3465 * t)
+}
+
+/// Exact `2^e` for an integer exponent in the normal range.
+pub(super) fn exp2_int(e: i64) -> Option<f64> {
+    (-1022..=1023)
+        .contains(&e)
+        .then(|| f64::from_bits(((e + 1023) as u64) << 52))
+}
+
+/// `2^y` within 0.3 %: `2^floor(y)` from the exponent field times a
+/// quadratic for `2^f`, `0 <= f < 1`, that is exact at `f = 0, 1`.
+fn exp2_approx(y: f64) -> Option<f64> {
+    if !(y.abs() < 1000.0) {
+        return None;
+    }
+    let mut fl = y as i64;
+    if fl as f64 > y {
+        fl -= 1;
+    }
+    let f = y - fl as f64;
+    Some(exp2_int(fl)? * (1.0 + f * (0.6565 + 0.3435 * f)))
+}
+
+/// Inverts `a` in place by Gauss-Jordan elimination with partial pivoting
+/// and returns `|det a|`.
 ///
-/// Gauss-Jordan rather than LU + two triangular solves: the same `d^3`
-/// multiply-adds, but each as a contiguous row update, and one pass.
-/// Fails when a pivot is not above `piv_tol` (numerically singular or NaN).
-pub(super) fn invert<T: RealField + Copy>(
-    a: &mut [T],
-    d: usize,
+/// Gauss-Jordan rather than LU and two triangular solves: the same `d^3`
+/// multiply-adds, but each as a contiguous row update, in one pass. Fails
+/// when a pivot is not above `piv_tol` (numerically singular, or NaN).
+pub(super) fn invert<T: RealField + Copy, const D: usize>(
+    a: &mut [[T; D]; D],
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
-    let a = &mut a[..d * d];
-    let mut perm = [0usize; HMAX];
+    let mut perm = [0usize; D];
     let mut det = AbsDet::one();
-    let mut prow = [T::zero(); HMAX];
-    let prow = &mut prow[..d];
-    for k in 0..d {
+    for k in 0..D {
         let mut p = k;
-        let mut best = abs(a[k * d + k]);
-        for i in k + 1..d {
-            let v = abs(a[i * d + k]);
+        let mut best = abs(a[k][k]);
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            let v = abs(row[k]);
             if v > best {
                 best = v;
                 p = i;
@@ -109,24 +137,19 @@ pub(super) fn invert<T: RealField + Copy>(
         if !(best > piv_tol) {
             return Err(());
         }
-        if p != k {
-            for j in 0..d {
-                a.swap(k * d + j, p * d + j);
-            }
-        }
+        a.swap(k, p);
         perm[k] = p;
         det.mul(best);
-        let row = &mut a[k * d..k * d + d];
-        let inv = T::one() / row[k];
-        row[k] = T::one();
-        for v in row.iter_mut() {
+        let inv = T::one() / a[k][k];
+        a[k][k] = T::one();
+        for v in a[k].iter_mut() {
             *v *= inv;
         }
-        prow.copy_from_slice(row);
-        for (i, row) in a.chunks_exact_mut(d).enumerate() {
+        let prow = a[k];
+        for (i, row) in a.iter_mut().enumerate() {
             let f = row[k];
-            // Hamiltonians of decoupled and hover-like systems are sparse in
-            // the first iterations; skipping zero multipliers is exact.
+            // Hamiltonians of hover-like systems are sparse in the first
+            // iterations; skipping zero multipliers is exact.
             if i == k || f == T::zero() {
                 continue;
             }
@@ -136,10 +159,10 @@ pub(super) fn invert<T: RealField + Copy>(
             }
         }
     }
-    for k in (0..d).rev() {
+    for k in (0..D).rev() {
         let p = perm[k];
         if p != k {
-            for row in a.chunks_exact_mut(d) {
+            for row in a.iter_mut() {
                 row.swap(k, p);
             }
         }
@@ -147,212 +170,395 @@ pub(super) fn invert<T: RealField + Copy>(
     Ok(det)
 }
 
-/// `out (r x c) = a (r x k) * b (k x c)`, all row-major with their own widths.
-pub(super) fn matmul<T: RealField + Copy>(
-    out: &mut [T],
-    a: &[T],
-    b: &[T],
-    r: usize,
-    k: usize,
-    c: usize,
-) {
-    if c == 0 {
-        return;
-    }
-    for (orow, arow) in out[..r * c]
-        .chunks_exact_mut(c)
-        .zip(a[..r * k].chunks_exact(k.max(1)))
-    {
-        orow.fill(T::zero());
-        if k == 0 {
-            continue;
-        }
-        for (&f, brow) in arow.iter().zip(b[..k * c].chunks_exact(c)) {
-            if f == T::zero() {
-                continue;
-            }
-            for (o, &bv) in orow.iter_mut().zip(brow) {
-                *o += f * bv;
-            }
-        }
+/// Entry `(i, j)` of a symmetric matrix of which only the upper triangle is
+/// stored.
+#[inline(always)]
+fn sym<T: Copy, const D: usize>(a: &[[T; D]; D], i: usize, j: usize) -> T {
+    if i <= j {
+        a[i][j]
+    } else {
+        a[j][i]
     }
 }
 
-/// `out (r x c) = a' * b` with `a (k x r)` and `b (k x c)`.
-pub(super) fn matmul_tn<T: RealField + Copy>(
-    out: &mut [T],
-    a: &[T],
-    b: &[T],
-    r: usize,
-    k: usize,
-    c: usize,
-) {
-    if c == 0 || r == 0 {
-        return;
+/// Overwrites the upper triangle of the symmetric `a` with that of `-a^-1`
+/// and returns `|det a|`; the strict lower triangle is neither read nor
+/// written.
+///
+/// The symmetric Gauss-Jordan sweep (Goodnight 1979, "A tutorial on the
+/// SWEEP operator"): sweeping pivot `k` maps `a_kk -> -1/a_kk`,
+/// `a_ik -> a_ik / a_kk` and `a_ij -> a_ij - a_ik a_kj / a_kk`, which keeps
+/// the matrix symmetric, so only the upper triangle is updated: `d^3 / 2`
+/// multiply-adds instead of `d^3`. Sweeps commute, so pivots can be taken in
+/// any order; they are chosen by the Bunch-Kaufman rule (Bunch & Kaufman
+/// 1977, "Some stable methods for calculating inertia and solving symmetric
+/// linear systems"), with 2 x 2 pivot blocks where every diagonal entry is
+/// small, as in the indefinite `J H`.
+pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
+    a: &mut [[T; D]; D],
+    piv_tol: T,
+) -> Result<AbsDet<T>, ()> {
+    let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
+    let mut swept = [false; D];
+    let mut det = AbsDet::one();
+    let mut v1 = [T::zero(); D];
+    let mut v2 = [T::zero(); D];
+    let mut done = 0;
+    // Each pass sweeps one or two indices.
+    for _ in 0..D {
+        if done == D {
+            break;
+        }
+        // r: the unswept index with the largest diagonal entry.
+        let mut r = D;
+        let mut arr = T::zero();
+        for i in 0..D {
+            if !swept[i] && (r == D || abs(a[i][i]) > arr) {
+                r = i;
+                arr = abs(a[i][i]);
+            }
+        }
+        if r == D {
+            return Err(());
+        }
+        // lambda: the largest off-diagonal entry in column r of the
+        // unswept block, at row s.
+        let mut s = D;
+        let mut lambda = T::zero();
+        for i in 0..D {
+            if !swept[i] && i != r {
+                let v = abs(sym(a, i, r));
+                if s == D || v > lambda {
+                    s = i;
+                    lambda = v;
+                }
+            }
+        }
+        let mut pivot2 = None;
+        let mut k = r;
+        if s != D && arr < alpha * lambda {
+            let mut sigma = T::zero();
+            for i in 0..D {
+                if !swept[i] && i != s {
+                    sigma = sigma.max(abs(sym(a, i, s)));
+                }
+            }
+            if arr * sigma >= alpha * lambda * lambda {
+                k = r;
+            } else if abs(a[s][s]) >= alpha * sigma {
+                k = s;
+            } else {
+                pivot2 = Some((r.min(s), r.max(s)));
+            }
+        }
+        match pivot2 {
+            None => {
+                let d = a[k][k];
+                if !(abs(d) > piv_tol) {
+                    return Err(());
+                }
+                det.mul(abs(d));
+                for (i, v) in v1.iter_mut().enumerate() {
+                    *v = if i == k { T::zero() } else { sym(a, i, k) };
+                }
+                let f = T::one() / d;
+                for (i, row) in a.iter_mut().enumerate() {
+                    if i == k {
+                        continue;
+                    }
+                    let w = v1[i] * f;
+                    if w == T::zero() {
+                        continue;
+                    }
+                    for (x, &v) in row[i..].iter_mut().zip(&v1[i..]) {
+                        *x -= w * v;
+                    }
+                }
+                for i in 0..D {
+                    if i < k {
+                        a[i][k] = v1[i] * f;
+                    } else if i > k {
+                        a[k][i] = v1[i] * f;
+                    }
+                }
+                a[k][k] = -f;
+                swept[k] = true;
+                done += 1;
+            }
+            Some((k, l)) => {
+                if !(lambda > piv_tol) {
+                    return Err(());
+                }
+                let (e11, e12, e22) = (a[k][k], a[k][l], a[l][l]);
+                let de = e11 * e22 - e12 * e12;
+                if !(abs(de) > T::zero()) {
+                    return Err(());
+                }
+                det.mul(abs(de));
+                let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
+                for i in 0..D {
+                    let skip = i == k || i == l;
+                    v1[i] = if skip { T::zero() } else { sym(a, i, k) };
+                    v2[i] = if skip { T::zero() } else { sym(a, i, l) };
+                }
+                for (i, row) in a.iter_mut().enumerate() {
+                    if i == k || i == l {
+                        continue;
+                    }
+                    let w1 = v1[i] * f11 + v2[i] * f12;
+                    let w2 = v1[i] * f12 + v2[i] * f22;
+                    for ((x, &p), &q) in row[i..].iter_mut().zip(&v1[i..]).zip(&v2[i..]) {
+                        *x -= w1 * p + w2 * q;
+                    }
+                }
+                for i in 0..D {
+                    if i == k || i == l {
+                        continue;
+                    }
+                    let w1 = v1[i] * f11 + v2[i] * f12;
+                    let w2 = v1[i] * f12 + v2[i] * f22;
+                    if i < k {
+                        a[i][k] = w1;
+                    } else {
+                        a[k][i] = w1;
+                    }
+                    if i < l {
+                        a[i][l] = w2;
+                    } else {
+                        a[l][i] = w2;
+                    }
+                }
+                a[k][k] = -f11;
+                a[k][l] = -f12;
+                a[l][l] = -f22;
+                swept[k] = true;
+                swept[l] = true;
+                done += 2;
+            }
+        }
     }
-    let out = &mut out[..r * c];
-    out.fill(T::zero());
-    for (arow, brow) in a[..k * r].chunks_exact(r).zip(b[..k * c].chunks_exact(c)) {
-        for (&f, orow) in arow.iter().zip(out.chunks_exact_mut(c)) {
-            if f == T::zero() {
-                continue;
-            }
-            for (o, &bv) in orow.iter_mut().zip(brow) {
-                *o += f * bv;
-            }
+    if done == D {
+        Ok(det)
+    } else {
+        Err(())
+    }
+}
+
+/// Copies the upper triangle of `a` into its lower triangle.
+pub(super) fn mirror_upper<T: Copy, const D: usize>(a: &mut [[T; D]; D]) {
+    for i in 0..D {
+        for j in 0..i {
+            a[i][j] = a[j][i];
         }
     }
 }
 
 /// Replaces the square `a` by `(a + a') / 2`.
-pub(super) fn symmetrize<T: RealField + Copy>(a: &mut [T], n: usize) {
+pub(super) fn symmetrize<T: RealField + Copy, const D: usize>(a: &mut [[T; D]; D]) {
     let half: T = c(0.5);
-    for i in 0..n {
-        for j in i + 1..n {
-            let v = (a[i * n + j] + a[j * n + i]) * half;
-            a[i * n + j] = v;
-            a[j * n + i] = v;
+    for i in 0..D {
+        for j in i + 1..D {
+            let v = (a[i][j] + a[j][i]) * half;
+            a[i][j] = v;
+            a[j][i] = v;
         }
     }
 }
 
-/// Cholesky factor `L` (lower, row-major) of the `m x m` matrix `r`, or
-/// `None` when `r` is not numerically positive definite: a pivot at or
-/// below `m * eps * max|r_ii|` would make `R^-1` meaningless.
-pub(super) fn cholesky<T: RealField + Copy>(r: &[T], m: usize) -> Option<[T; MMAX * MMAX]> {
-    let mut l = [T::zero(); MMAX * MMAX];
-    let dmax = (0..m).fold(T::zero(), |s, i| s.max(r[i * m + i]));
+/// `out = a * b`.
+pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const C: usize>(
+    out: &mut [[T; C]; R],
+    a: &[[T; K]; R],
+    b: &[[T; C]; K],
+) {
+    for (orow, arow) in out.iter_mut().zip(a) {
+        *orow = [T::zero(); C];
+        for (&f, brow) in arow.iter().zip(b) {
+            if f == T::zero() {
+                continue;
+            }
+            for (o, &bv) in orow.iter_mut().zip(brow) {
+                *o += f * bv;
+            }
+        }
+    }
+}
+
+/// Cholesky factor `L` (lower) of the leading `m x m` block of `r`, or
+/// `None` when it is not numerically positive definite: a pivot at or below
+/// `m eps max r_ii` would make `R^-1` meaningless.
+pub(super) fn cholesky<T: RealField + Copy>(
+    r: &[[T; MMAX]; MMAX],
+    m: usize,
+) -> Option<[[T; MMAX]; MMAX]> {
+    let mut l = [[T::zero(); MMAX]; MMAX];
+    let m = m.min(MMAX);
+    let dmax = (0..m).fold(T::zero(), |s, i| s.max(r[i][i]));
     let tol = dmax * T::default_epsilon() * c(m as f64);
     for j in 0..m {
-        let mut s = r[j * m + j];
+        let mut s = r[j][j];
         for k in 0..j {
-            s -= l[j * MMAX + k] * l[j * MMAX + k];
+            s -= l[j][k] * l[j][k];
         }
         if !(s > tol) {
             return None;
         }
         let ljj = sqrt(s);
-        l[j * MMAX + j] = ljj;
+        l[j][j] = ljj;
         for i in j + 1..m {
-            let mut s = r[i * m + j];
+            let mut s = r[i][j];
             for k in 0..j {
-                s -= l[i * MMAX + k] * l[j * MMAX + k];
+                s -= l[i][k] * l[j][k];
             }
-            l[i * MMAX + j] = s / ljj;
+            l[i][j] = s / ljj;
         }
     }
     Some(l)
 }
 
-/// Whether the symmetric `n x n` matrix `q` is positive semidefinite up to
-/// rounding: a Cholesky factorization with diagonal pivoting (the pivoted
-/// Cholesky of Higham, "Accuracy and Stability of Numerical Algorithms",
-/// sec. 10.3) that stops when the remaining diagonal is at rounding level and
-/// then requires the whole remaining Schur complement to be at rounding level.
-pub(super) fn is_psd<T: RealField + Copy>(q: &[T], n: usize) -> bool {
-    let mut w = [T::zero(); SQ];
-    w[..n * n].copy_from_slice(&q[..n * n]);
-    let qmax = w[..n * n].iter().fold(T::zero(), |s, &v| s.max(abs(v)));
-    let tol = qmax * T::default_epsilon() * c(100.0 * n as f64);
-    for k in 0..n {
+/// Whether the symmetric `q` is positive semidefinite up to rounding: a
+/// Cholesky factorization with diagonal pivoting (Higham, "Accuracy and
+/// Stability of Numerical Algorithms", 2002, sec. 10.3) that stops when the
+/// remaining diagonal is at rounding level and then requires the whole
+/// remaining Schur complement to be at rounding level.
+pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bool {
+    let mut w = *q;
+    let qmax = w.iter().flatten().fold(T::zero(), |s, &v| s.max(abs(v)));
+    let tol = qmax * T::default_epsilon() * c(100.0 * N as f64);
+    for k in 0..N {
         let mut p = k;
-        for i in k + 1..n {
-            if w[i * n + i] > w[p * n + p] {
+        for i in k + 1..N {
+            if w[i][i] > w[p][p] {
                 p = i;
             }
         }
-        let piv = w[p * n + p];
+        let piv = w[p][p];
         if piv <= tol {
-            for i in k..n {
-                for j in k..n {
-                    if !(abs(w[i * n + j]) <= tol) {
-                        return false;
-                    }
-                }
-            }
-            return true;
+            return w[k..]
+                .iter()
+                .all(|row| row[k..].iter().all(|&v| abs(v) <= tol));
         }
-        if p != k {
-            for j in 0..n {
-                w.swap(k * n + j, p * n + j);
-            }
-            for i in 0..n {
-                w.swap(i * n + k, i * n + p);
-            }
+        w.swap(k, p);
+        for row in w.iter_mut() {
+            row.swap(k, p);
         }
-        for i in k + 1..n {
-            let f = w[i * n + k] / piv;
-            for j in k + 1..n {
-                w[i * n + j] -= f * w[k * n + j];
+        let prow = w[k];
+        for row in w[k + 1..].iter_mut() {
+            let f = row[k] / piv;
+            for (x, &pv) in row[k + 1..].iter_mut().zip(&prow[k + 1..]) {
+                *x -= f * pv;
             }
         }
     }
     true
 }
 
-/// Outcome of [`lstsq`].
-pub(super) enum Lstsq {
-    Ok,
-    /// The coefficient matrix is numerically rank deficient.
-    RankDeficient,
-}
-
-/// Least-squares solution of the `h x n` system `M X = Y` (`n` right-hand
-/// sides) by Householder QR (Golub & Van Loan, "Matrix Computations", 5.3).
+/// Least-squares solution of the `H x N` system `M X = Y` (`N` right-hand
+/// sides) by Householder QR (Golub & Van Loan, "Matrix Computations",
+/// sec. 5.3).
 ///
-/// `m` and `y` are column-major with column stride `h` and are overwritten;
-/// `x` receives the `n x n` solution row-major. `rank_tol` is the absolute
-/// size below which a diagonal entry of `R` counts as zero. Returns the
-/// Frobenius norm of the residual `M X - Y`.
-pub(super) fn lstsq<T: RealField + Copy>(
-    m: &mut [T],
-    y: &mut [T],
-    x: &mut [T],
-    h: usize,
-    n: usize,
+/// `m` and `y` hold the columns (`m[j]` is column `j`) and are overwritten;
+/// `x` receives the `N x N` solution. A diagonal entry of `R` not above
+/// `rank_tol` means numerical rank deficiency (`None`); otherwise returns
+/// the Frobenius norm of the residual `M X - Y`.
+pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
+    m: &mut [[T; H]; N],
+    y: &mut [[T; H]; N],
+    x: &mut [[T; N]; N],
     rank_tol: T,
-) -> (Lstsq, T) {
-    let mut rdiag = [T::zero(); NMAX];
-    for k in 0..n {
-        let (done, rest) = m.split_at_mut((k + 1) * h);
-        let v = &mut done[k * h + k..k * h + h];
-        let nrm = sqrt(norm2(v));
+) -> Option<T> {
+    let mut rdiag = [T::zero(); N];
+    for k in 0..N {
+        let (done, rest) = m.split_at_mut(k + 1);
+        let v = &mut done[k][k..];
+        let nrm = sqrt(v.iter().fold(T::zero(), |s, &a| s + a * a));
         if !(nrm > rank_tol) {
-            return (Lstsq::RankDeficient, T::zero());
+            return None;
         }
         let alpha = if v[0] > T::zero() { -nrm } else { nrm };
         v[0] -= alpha;
         // H = I - tau v v' with tau = 2 / v'v = -1 / (alpha v0).
         let tau = -T::one() / (alpha * v[0]);
         rdiag[k] = alpha;
-        let apply = |col: &mut [T]| {
-            let col = &mut col[k..h];
-            let s = col
-                .iter()
-                .zip(v.iter())
-                .fold(T::zero(), |s, (&a, &b)| s + a * b)
-                * tau;
-            for (cv, &vv) in col.iter_mut().zip(v.iter()) {
+        let v: &[T] = v;
+        let apply = |col: &mut [T; H]| {
+            let col = &mut col[k..];
+            let s = col.iter().zip(v).fold(T::zero(), |s, (&a, &b)| s + a * b) * tau;
+            for (cv, &vv) in col.iter_mut().zip(v) {
                 *cv -= s * vv;
             }
         };
-        for col in rest[..(n - k - 1) * h].chunks_exact_mut(h) {
-            apply(col);
-        }
-        for col in y[..n * h].chunks_exact_mut(h) {
-            apply(col);
-        }
+        rest.iter_mut().for_each(apply);
+        y.iter_mut().for_each(apply);
     }
     let mut res2 = T::zero();
-    for (j, col) in y[..n * h].chunks_exact(h).enumerate() {
-        res2 += norm2(&col[n..h]);
-        for i in (0..n).rev() {
+    for (j, col) in y.iter().enumerate() {
+        res2 += col[N..].iter().fold(T::zero(), |s, &a| s + a * a);
+        for i in (0..N).rev() {
             let mut s = col[i];
-            for l in i + 1..n {
-                s -= m[l * h + i] * x[l * n + j];
+            for l in i + 1..N {
+                s -= m[l][i] * x[l][j];
             }
-            x[i * n + j] = s / rdiag[i];
+            x[i][j] = s / rdiag[i];
         }
     }
-    (Lstsq::Ok, sqrt(res2))
+    Some(sqrt(res2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_inverts_symmetric_indefinite_matrices() {
+        // Zero diagonal forces 2 x 2 pivots; the rest is a generic
+        // indefinite matrix.
+        let mut s = 0x1234_5678_9abc_def1u64;
+        let mut u = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..20 {
+            let mut a = [[0.0f64; 8]; 8];
+            for i in 0..8 {
+                for j in i..8 {
+                    let v = u();
+                    a[i][j] = v;
+                    a[j][i] = v;
+                }
+                if case % 2 == 0 {
+                    a[i][i] = 0.0;
+                }
+            }
+            let mut w = a;
+            let det = sweep_inverse(&mut w, 1e-14).unwrap();
+            mirror_upper(&mut w);
+            let mut prod = [[0.0; 8]; 8];
+            matmul(&mut prod, &a, &w);
+            for (i, row) in prod.iter().enumerate() {
+                for (j, &v) in row.iter().enumerate() {
+                    let want = if i == j { -1.0 } else { 0.0 };
+                    assert!((v - want).abs() < 1e-10, "case {case}: {v} at {i},{j}");
+                }
+            }
+            let mut g = a;
+            let det_gj = invert(&mut g, 1e-14).unwrap();
+            let (r1, r2) = (det.root(8).unwrap(), det_gj.root(8).unwrap());
+            assert!((r1 - r2).abs() < 1e-12 * r2);
+        }
+    }
+
+    #[test]
+    fn singular_matrices_are_refused() {
+        let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
+        assert!(sweep_inverse(&mut a, 1e-14).is_err());
+        let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
+        assert!(invert(&mut a, 1e-14).is_err());
+        let mut a = [[0.0f64, 0.0], [0.0, 0.0]];
+        assert!(sweep_inverse(&mut a, 1e-14).is_err());
+        let mut a = [[f64::NAN, 0.0], [0.0, 1.0]];
+        assert!(invert(&mut a, 1e-14).is_err());
+    }
 }

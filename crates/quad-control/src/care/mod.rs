@@ -186,7 +186,7 @@ mod tests;
 
 pub use error::{CareError, Operand, Stage};
 
-use block::{solve_block, BlockIn};
+use block::{solve_block, Indices, Sink, Source};
 use dense::{c, sqrt, MMAX, NMAX};
 use nalgebra::{RealField, SMatrix};
 
@@ -229,12 +229,17 @@ pub struct CareOptions<T> {
     /// Solve the independent blocks of the coupling graph separately
     /// (default true). Exact; turning it off only costs time.
     pub decouple: bool,
-    /// Cap on Newton-Kleinman refinement steps (default 4). With 0 the
-    /// closed-loop Lyapunov solve that certifies stability is still done,
-    /// but its correction is not applied.
+    /// Cap on Newton-Kleinman refinement steps (default 4). Steps are only
+    /// taken while the residual is above `residual_target` and kept only if
+    /// they lower it. The closed loop is certified Hurwitz in every case.
     pub max_refinement_steps: u32,
     /// Cap on the sign steps of each Lyapunov solve (default 40).
     pub max_lyapunov_iterations: u32,
+    /// Relative change at which a Lyapunov sign iterate is accepted
+    /// (default `eps^(1/4)`). A refinement step only needs a correction with
+    /// a few correct digits: an error `eta` in the correction leaves a
+    /// residual about `eta` times the previous one.
+    pub lyapunov_tol: T,
     /// Relative residual at which refinement stops (default `16 eps`).
     pub residual_target: T,
     /// Largest relative residual accepted as a solution (default
@@ -257,6 +262,7 @@ impl<T: RealField + Copy> Default for CareOptions<T> {
             decouple: true,
             max_refinement_steps: 4,
             max_lyapunov_iterations: 40,
+            lyapunov_tol: sqrt(sqrt(eps)),
             residual_target: eps * c(16.0),
             max_residual: sqrt(eps),
             symmetry_tol: eps * c(100.0),
@@ -287,7 +293,7 @@ fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
     x: &SMatrix<T, R, C>,
     op: Operand,
 ) -> Result<(), CareError> {
-    if x.iter().all(|v| v.is_finite()) {
+    if x.as_slice().iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
         Err(CareError::NonFiniteInput(op))
@@ -299,15 +305,36 @@ fn symmetrized<T: RealField + Copy, const D: usize>(
     tol: T,
     op: Operand,
 ) -> Result<SMatrix<T, D, D>, CareError> {
-    let amax = x.iter().fold(T::zero(), |s, &v| s.max(dense::abs(v)));
-    let t = x.transpose();
-    if x.iter()
-        .zip(t.iter())
-        .any(|(&u, &v)| !(dense::abs(u - v) <= tol * amax))
-    {
-        return Err(CareError::NotSymmetric(op));
+    let mut s = *x;
+    let (mut amax, mut dmax) = (T::zero(), T::zero());
+    let half: T = c(0.5);
+    for j in 0..D {
+        let d = dense::abs(x[(j, j)]);
+        if d > amax {
+            amax = d;
+        }
+        for i in 0..j {
+            let (u, v) = (x[(i, j)], x[(j, i)]);
+            let (au, av, dv) = (dense::abs(u), dense::abs(v), dense::abs(u - v));
+            if au > amax {
+                amax = au;
+            }
+            if av > amax {
+                amax = av;
+            }
+            if dv > dmax {
+                dmax = dv;
+            }
+            let m = (u + v) * half;
+            s[(i, j)] = m;
+            s[(j, i)] = m;
+        }
     }
-    Ok((x + t) * c::<T>(0.5))
+    if dmax <= tol * amax {
+        Ok(s)
+    } else {
+        Err(CareError::NotSymmetric(op))
+    }
 }
 
 /// Solves `A'P + PA - P B R^-1 B' P + Q = 0` for the stabilizing `P`.
@@ -341,76 +368,87 @@ where
     let r = symmetrized(r, opts.symmetry_tol, Operand::R)?;
 
     let part = partition::partition(a, b, &q, &r, opts.decouple);
-    let mut sol = CareSolution {
-        p: SMatrix::<T, N, N>::zeros(),
-        k: SMatrix::<T, M, N>::zeros(),
-        sign_iterations: 0,
-        refinement_steps: 0,
-        blocks: part.count,
-        residual: T::zero(),
+    let mut p = SMatrix::<T, N, N>::zeros();
+    let mut k = SMatrix::<T, M, N>::zeros();
+    let src = Source {
+        a: a.as_slice(),
+        b: b.as_slice(),
+        q: q.as_slice(),
+        r: r.as_slice(),
+        n: N,
+        m: M,
     };
+    let mut sink = Sink {
+        p: p.as_mut_slice(),
+        k: k.as_mut_slice(),
+    };
+    let (mut sign_iterations, mut refinement_steps) = (0, 0);
     let (mut res2, mut g2, mut p2) = (T::zero(), T::zero(), T::zero());
     for blk in 0..part.count {
-        let mut si = [0usize; NMAX];
+        let mut idx = Indices {
+            states: [0; NMAX],
+            inputs: [0; MMAX],
+            m: 0,
+        };
         let mut ns = 0;
         for (i, &l) in part.state[..N].iter().enumerate() {
             if usize::from(l) == blk {
-                si[ns] = i;
+                idx.states[ns] = i;
                 ns += 1;
             }
         }
-        let mut ii = [0usize; MMAX];
-        let mut mi = 0;
-        for (k, &l) in part.input[..M].iter().enumerate() {
+        for (i, &l) in part.input[..M].iter().enumerate() {
             if usize::from(l) == blk {
-                ii[mi] = k;
-                mi += 1;
+                idx.inputs[idx.m] = i;
+                idx.m += 1;
             }
         }
-        let mut inp = BlockIn::zeroed(ns, mi);
-        for (x, &k) in ii[..mi].iter().enumerate() {
-            for (y, &l) in ii[..mi].iter().enumerate() {
-                inp.r[x * mi + y] = r[(k, l)];
-            }
-        }
-        if ns == 0 {
+        let stats = match ns {
             // An input that moves no state adds nothing to P or K, but its
             // weight must still be valid.
-            dense::cholesky(&inp.r, mi).ok_or(CareError::RNotPositiveDefinite)?;
-            continue;
-        }
-        for (x, &i) in si[..ns].iter().enumerate() {
-            for (y, &j) in si[..ns].iter().enumerate() {
-                inp.a[x * ns + y] = a[(i, j)];
-                inp.q[x * ns + y] = q[(i, j)];
+            0 => {
+                let mut rb = [[T::zero(); MMAX]; MMAX];
+                for (x, &i) in idx.inputs[..idx.m].iter().enumerate() {
+                    for (y, &j) in idx.inputs[..idx.m].iter().enumerate() {
+                        rb[x][y] = r[(i, j)];
+                    }
+                }
+                dense::cholesky(&rb, idx.m).ok_or(CareError::RNotPositiveDefinite)?;
+                continue;
             }
-            for (y, &k) in ii[..mi].iter().enumerate() {
-                inp.b[x * mi + y] = b[(i, k)];
-            }
-        }
-        let out = solve_block(&inp, opts)?;
-        for (x, &i) in si[..ns].iter().enumerate() {
-            for (y, &j) in si[..ns].iter().enumerate() {
-                sol.p[(i, j)] = out.p[x * ns + y];
-            }
-        }
-        for (x, &k) in ii[..mi].iter().enumerate() {
-            for (y, &j) in si[..ns].iter().enumerate() {
-                sol.k[(k, j)] = out.k[x * ns + y];
-            }
-        }
-        sol.sign_iterations = sol.sign_iterations.max(out.sign_iterations);
-        sol.refinement_steps = sol.refinement_steps.max(out.refinement_steps);
-        res2 += out.res2;
-        g2 += out.g2;
-        p2 += out.p2;
+            1 => solve_block::<T, 1, 2>(&src, &idx, &mut sink, opts),
+            2 => solve_block::<T, 2, 4>(&src, &idx, &mut sink, opts),
+            3 => solve_block::<T, 3, 6>(&src, &idx, &mut sink, opts),
+            4 => solve_block::<T, 4, 8>(&src, &idx, &mut sink, opts),
+            5 => solve_block::<T, 5, 10>(&src, &idx, &mut sink, opts),
+            6 => solve_block::<T, 6, 12>(&src, &idx, &mut sink, opts),
+            7 => solve_block::<T, 7, 14>(&src, &idx, &mut sink, opts),
+            8 => solve_block::<T, 8, 16>(&src, &idx, &mut sink, opts),
+            9 => solve_block::<T, 9, 18>(&src, &idx, &mut sink, opts),
+            10 => solve_block::<T, 10, 20>(&src, &idx, &mut sink, opts),
+            11 => solve_block::<T, 11, 22>(&src, &idx, &mut sink, opts),
+            // ns <= N <= 12 by construction.
+            _ => solve_block::<T, 12, 24>(&src, &idx, &mut sink, opts),
+        }?;
+        sign_iterations = stats.sign_iterations.max(sign_iterations);
+        refinement_steps = stats.refinement_steps.max(refinement_steps);
+        res2 += stats.res2;
+        g2 += stats.g2;
+        p2 += stats.p2;
     }
     let pn = sqrt(p2);
     let den = q.norm() + c::<T>(2.0) * a.norm() * pn + sqrt(g2) * pn * pn;
     let rn = sqrt(res2);
-    sol.residual = if rn == T::zero() { T::zero() } else { rn / den };
-    if !sol.residual.is_finite() {
+    let residual = if rn == T::zero() { T::zero() } else { rn / den };
+    if !residual.is_finite() {
         return Err(CareError::NumericalOverflow);
     }
-    Ok(sol)
+    Ok(CareSolution {
+        p,
+        k,
+        sign_iterations,
+        refinement_steps,
+        blocks: part.count,
+        residual,
+    })
 }
