@@ -26,6 +26,8 @@ pub mod metrics;
 pub mod qp_allocation;
 pub mod nmpc;
 pub mod reference;
+pub mod supervisor;
+pub mod selftest;
 pub mod trajectory;
 
 pub use allocation::{Allocation, Allocator, Limits};

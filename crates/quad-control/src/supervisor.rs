@@ -1,0 +1,374 @@
+//! A safety supervisor that wraps any controller, checks every command and
+//! falls back to a simpler controller when the primary fails.
+//!
+//! Each update the primary (for example the NMPC) is asked first. Its
+//! command is rejected, and the fallback (for example the hover LQR) used
+//! instead, when
+//! - the primary returns an error;
+//! - any wrench or rotor-speed component is NaN or infinite;
+//! - a rotor speed lies outside its limits;
+//! - the vehicle's tilt (`acos(cos phi cos theta)`) exceeds the envelope:
+//!   a primary that let the vehicle get there is not trusted with it.
+//!
+//! After a switch the supervisor stays on the fallback for at least
+//! `dwell` seconds and until the tilt is back under `recover_tilt`, then
+//! returns to the primary (if `return_to_primary`), so a marginal primary
+//! does not chatter. Every switch is counted and the last one is reported
+//! with its time and reason. If the fallback fails too, the update is an
+//! error: the supervisor never invents a command.
+//!
+//! ```
+//! use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
+//! use quad_control::supervisor::{Active, Envelope, Supervisor};
+//! use quad_control::{Controller, Reference};
+//! use quad_model::{Params, State};
+//!
+//! let p = Params::<f64>::belkheiri2012();
+//! let primary = Lqr::new(&p, &LqrWeights::thesis())?;
+//! let fallback = DecentralizedLqr::new(&p, &LqrWeights::belkheiri())?;
+//! let mut sup = Supervisor::new(&p, primary, fallback, Envelope::default())?;
+//! let mut tilted = State::default();
+//! tilted.euler[0] = 1.2; // beyond the default 1.0 rad envelope
+//! sup.update(0.0, &tilted, &Reference::default())?;
+//! assert_eq!(sup.status().active, Active::Fallback);
+//! assert_eq!(sup.status().switches, 1);
+//! # Ok::<(), quad_control::ControlError>(())
+//! ```
+
+use crate::allocation::within_limits;
+use crate::controller::{Command, ControlError, Controller, Diagnostics};
+use crate::reference::Reference;
+use nalgebra::Vector4;
+use quad_model::scalar::{all_finite, c, Real};
+use quad_model::{Params, State};
+
+/// The state envelope and the switching policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope<T> {
+    /// Tilt beyond which the primary is abandoned, rad (default 1.0).
+    pub max_tilt: T,
+    /// Tilt under which the primary may take over again, rad (default 0.3).
+    pub recover_tilt: T,
+    /// Least time on the fallback before returning, s (default 1.0).
+    pub dwell: T,
+    /// Whether to return to the primary at all (default true).
+    pub return_to_primary: bool,
+}
+
+impl<T: Real> Default for Envelope<T> {
+    fn default() -> Self {
+        Self {
+            max_tilt: T::one(),
+            recover_tilt: c(0.3),
+            dwell: T::one(),
+            return_to_primary: true,
+        }
+    }
+}
+
+/// Which controller is in charge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Active {
+    /// The primary controller.
+    Primary,
+    /// The fallback controller.
+    Fallback,
+}
+
+/// Why the supervisor switched.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SwitchReason {
+    /// The primary returned an error.
+    PrimaryError(ControlError),
+    /// The primary's command contained NaN or infinity.
+    NonFiniteCommand,
+    /// The primary commanded a rotor speed outside its limits.
+    OutOfLimits,
+    /// The vehicle's tilt left the envelope.
+    TiltEnvelope,
+    /// Back to the primary after the dwell time, inside the envelope.
+    Recovered,
+}
+
+/// What the supervisor reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupervisorStatus<T> {
+    /// The controller whose command was used last.
+    pub active: Active,
+    /// Number of switches so far (both directions).
+    pub switches: u32,
+    /// Time and reason of the last switch.
+    pub last_switch: Option<(T, SwitchReason)>,
+}
+
+/// The supervisor around a primary `P` and a fallback `F`.
+#[derive(Clone, Debug)]
+pub struct Supervisor<T, P, F> {
+    primary: P,
+    fallback: F,
+    envelope: Envelope<T>,
+    speed_min: Vector4<T>,
+    speed_max: Vector4<T>,
+    params: Params<T>,
+    status: SupervisorStatus<T>,
+    since: T,
+}
+
+impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
+    /// Wraps `primary` and `fallback` for the airframe `params`.
+    pub fn new(
+        params: &Params<T>,
+        primary: P,
+        fallback: F,
+        envelope: Envelope<T>,
+    ) -> Result<Self, ControlError> {
+        let e = &envelope;
+        if !(e.max_tilt.is_finite() && e.recover_tilt.is_finite() && e.dwell.is_finite()) {
+            return Err(ControlError::NonFinite { what: "envelope" });
+        }
+        if !(e.max_tilt > T::zero() && e.recover_tilt > T::zero() && e.recover_tilt <= e.max_tilt) {
+            return Err(ControlError::Config {
+                reason: "envelope needs 0 < recover_tilt <= max_tilt",
+            });
+        }
+        if !(e.dwell >= T::zero()) {
+            return Err(ControlError::Config {
+                reason: "dwell must not be negative",
+            });
+        }
+        Ok(Self {
+            primary,
+            fallback,
+            envelope,
+            speed_min: params.speed_min(),
+            speed_max: params.speed_max(),
+            params: *params,
+            status: SupervisorStatus {
+                active: Active::Primary,
+                switches: 0,
+                last_switch: None,
+            },
+            since: T::zero(),
+        })
+    }
+
+    /// The switching status.
+    pub fn status(&self) -> SupervisorStatus<T> {
+        self.status
+    }
+
+    /// The primary controller.
+    pub fn primary(&self) -> &P {
+        &self.primary
+    }
+
+    /// The fallback controller.
+    pub fn fallback(&self) -> &F {
+        &self.fallback
+    }
+
+    fn switch(&mut self, t: T, to: Active, reason: SwitchReason) {
+        if self.status.active != to {
+            self.status.active = to;
+            self.status.switches = self.status.switches.saturating_add(1);
+            self.status.last_switch = Some((t, reason));
+            self.since = t;
+        }
+    }
+
+    fn check(&self, cmd: &Command<T>) -> Result<(), SwitchReason> {
+        if !(cmd.wrench.is_finite() && cmd.achieved.is_finite() && all_finite(&cmd.rotor_speeds)) {
+            return Err(SwitchReason::NonFiniteCommand);
+        }
+        let inside = (0..4).all(|i| {
+            cmd.rotor_speeds[i] >= self.speed_min[i] && cmd.rotor_speeds[i] <= self.speed_max[i]
+        });
+        if !inside {
+            return Err(SwitchReason::OutOfLimits);
+        }
+        Ok(())
+    }
+}
+
+impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T, P, F> {
+    fn update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        if !state.is_finite() {
+            return Err(ControlError::NonFinite { what: "state" });
+        }
+        let tilt = state.tilt();
+        if self.status.active == Active::Fallback
+            && self.envelope.return_to_primary
+            && t - self.since >= self.envelope.dwell
+            && tilt < self.envelope.recover_tilt
+        {
+            self.primary.reset();
+            self.switch(t, Active::Primary, SwitchReason::Recovered);
+        }
+        if self.status.active == Active::Primary {
+            if tilt > self.envelope.max_tilt {
+                self.switch(t, Active::Fallback, SwitchReason::TiltEnvelope);
+            } else {
+                match self.primary.update(t, state, reference) {
+                    Ok(cmd) => match self.check(&cmd) {
+                        Ok(()) => return Ok(cmd),
+                        Err(reason) => self.switch(t, Active::Fallback, reason),
+                    },
+                    Err(e) => self.switch(t, Active::Fallback, SwitchReason::PrimaryError(e)),
+                }
+            }
+        }
+        let cmd = self.fallback.update(t, state, reference)?;
+        if self.check(&cmd).is_err() || !within_limits(&self.params, &cmd.rotor_speeds) {
+            return Err(ControlError::Solver {
+                reason: "the fallback controller's command failed the supervisor's checks",
+            });
+        }
+        Ok(cmd)
+    }
+
+    fn name(&self) -> &'static str {
+        "supervised"
+    }
+
+    fn reset(&mut self) {
+        self.primary.reset();
+        self.fallback.reset();
+        self.status = SupervisorStatus {
+            active: Active::Primary,
+            switches: 0,
+            last_switch: None,
+        };
+        self.since = T::zero();
+    }
+
+    fn diagnostics(&self) -> Diagnostics<T> {
+        match self.status.active {
+            Active::Primary => self.primary.diagnostics(),
+            Active::Fallback => self.fallback.diagnostics(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lqr::{Lqr, LqrWeights};
+    use quad_model::Wrench;
+
+    /// A primary that misbehaves on demand.
+    struct Faulty {
+        mode: u8,
+        inner: Lqr<f64>,
+    }
+
+    impl Controller<f64> for Faulty {
+        fn update(
+            &mut self,
+            t: f64,
+            s: &State<f64>,
+            r: &Reference<f64>,
+        ) -> Result<Command<f64>, ControlError> {
+            let mut cmd = self.inner.update(t, s, r)?;
+            match self.mode {
+                1 => {
+                    return Err(ControlError::Solver {
+                        reason: "test fault",
+                    })
+                }
+                2 => cmd.rotor_speeds[1] = f64::NAN,
+                3 => cmd.rotor_speeds[2] = 1e6,
+                4 => cmd.wrench = Wrench::new(f64::INFINITY, 0.0, 0.0, 0.0),
+                _ => {}
+            }
+            Ok(cmd)
+        }
+        fn name(&self) -> &'static str {
+            "faulty"
+        }
+    }
+
+    fn sup(mode: u8) -> Supervisor<f64, Faulty, Lqr<f64>> {
+        let p = Params::<f64>::belkheiri2012();
+        let inner = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        Supervisor::new(&p, Faulty { mode, inner }, inner, Envelope::default()).unwrap()
+    }
+
+    #[test]
+    fn every_fault_switches_to_the_fallback_with_its_reason() {
+        let r = Reference::default();
+        let s = State::default();
+        for (mode, check) in [
+            (
+                1u8,
+                &(|x: &SwitchReason| matches!(x, SwitchReason::PrimaryError(_)))
+                    as &dyn Fn(&SwitchReason) -> bool,
+            ),
+            (2, &|x| *x == SwitchReason::NonFiniteCommand),
+            (3, &|x| *x == SwitchReason::OutOfLimits),
+            (4, &|x| *x == SwitchReason::NonFiniteCommand),
+        ] {
+            let mut sv = sup(mode);
+            let cmd = sv.update(0.0, &s, &r).unwrap();
+            assert!(within_limits(&Params::belkheiri2012(), &cmd.rotor_speeds));
+            let st = sv.status();
+            assert_eq!(st.active, Active::Fallback, "mode {mode}");
+            assert_eq!(st.switches, 1);
+            let (t, reason) = st.last_switch.unwrap();
+            assert_eq!(t, 0.0);
+            assert!(check(&reason), "mode {mode}: {reason:?}");
+        }
+    }
+
+    #[test]
+    fn healthy_primary_is_kept_and_recovery_waits_for_dwell_and_envelope() {
+        let r = Reference::default();
+        let mut sv = sup(0);
+        sv.update(0.0, &State::default(), &r).unwrap();
+        assert_eq!(sv.status().active, Active::Primary);
+        let mut tilted = State::default();
+        tilted.euler[1] = 1.1;
+        sv.update(0.1, &tilted, &r).unwrap();
+        assert_eq!(
+            sv.status().last_switch.unwrap().1,
+            SwitchReason::TiltEnvelope
+        );
+        // Level again, but before the dwell time: stays on the fallback.
+        sv.update(0.5, &State::default(), &r).unwrap();
+        assert_eq!(sv.status().active, Active::Fallback);
+        // Still tilted after the dwell: stays.
+        let mut half = State::default();
+        half.euler[0] = 0.5;
+        sv.update(1.5, &half, &r).unwrap();
+        assert_eq!(sv.status().active, Active::Fallback);
+        // Dwell over and inside the envelope: back to the primary.
+        sv.update(1.6, &State::default(), &r).unwrap();
+        assert_eq!(sv.status().active, Active::Primary);
+        assert_eq!(sv.status().switches, 2);
+        assert_eq!(sv.status().last_switch.unwrap().1, SwitchReason::Recovered);
+    }
+
+    #[test]
+    fn non_finite_state_and_bad_envelopes_are_refused() {
+        let mut sv = sup(0);
+        let mut s = State::default();
+        s.rates.z = f64::NAN;
+        assert!(sv.update(0.0, &s, &Reference::default()).is_err());
+        let p = Params::<f64>::belkheiri2012();
+        let l = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let bad = Envelope {
+            recover_tilt: 2.0,
+            ..Envelope::default()
+        };
+        assert!(Supervisor::new(&p, l, l, bad).is_err());
+        let bad = Envelope {
+            dwell: f64::NAN,
+            ..Envelope::default()
+        };
+        assert!(Supervisor::new(&p, l, l, bad).is_err());
+    }
+}
