@@ -53,6 +53,24 @@ pub enum StepRule {
     BarzilaiBorwein,
 }
 
+/// The iteration: which projected-gradient variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Spectral projected gradient (Birgin, Martínez and Raydan 2000) in
+    /// the diagonally scaled variables, with the [`StepRule`] and the
+    /// (non-)monotone Armijo rule of memory [`NmpcConfig::memory`].
+    Spg,
+    /// FISTA momentum (Beck and Teboulle 2009) with backtracking and the
+    /// function-value restart of O'Donoghue and Candès (2015), kept
+    /// monotone; the [`StepRule`] is not used.
+    Fista,
+    /// Two-metric projection (Bertsekas 1982): the gradient scaled by the
+    /// inverse hover Hessian on the free inputs (a Riccati sweep) and by the
+    /// diagonal on the inputs held at a bound, then projected, with Armijo
+    /// backtracking on the projected arc.
+    TwoMetric,
+}
+
 /// What roll and pitch the tracking error is taken against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AttitudeReference {
@@ -107,6 +125,13 @@ pub struct NmpcConfig<T> {
     pub tolerance: T,
     /// Initial-step rule.
     pub step_rule: StepRule,
+    /// The iteration.
+    pub method: Method,
+    /// Memory `M` of the non-monotone line search (Grippo, Lampariello and
+    /// Lucidi 1986): a trial is accepted against the worst of the last `M`
+    /// costs; 1 is the monotone Armijo rule. At most
+    /// [`super::solver::MAX_MEMORY`]. The best iterate is returned either way.
+    pub memory: u32,
     /// Armijo constant `sigma` in `(0, 1)`.
     pub armijo: T,
     /// Smallest trial step.
@@ -160,6 +185,8 @@ impl<T: Real> NmpcConfig<T> {
             max_backtracks: 8,
             tolerance: c(1e-6),
             step_rule: StepRule::BarzilaiBorwein,
+            method: Method::TwoMetric,
+            memory: 1,
             armijo: c(1e-4),
             step_min: c(1e-8),
             step_max: c(1e4),
@@ -232,6 +259,9 @@ impl<T: Real> NmpcConfig<T> {
         }
         if self.max_backtracks == 0 {
             return cfg("max_backtracks must be at least 1");
+        }
+        if self.memory == 0 || self.memory as usize > super::solver::MAX_MEMORY {
+            return cfg("memory must be in 1..=16");
         }
         if !(self.tolerance.is_finite() && self.tolerance >= T::zero()) {
             return cfg("tolerance must be non-negative and finite");

@@ -24,12 +24,13 @@
 //! ```
 
 mod config;
+mod metric;
 mod problem;
 mod solver;
 #[cfg(test)]
 mod tests;
 
-pub use config::{AttitudeReference, Decision, NmpcConfig, StepRule, Terminal};
+pub use config::{AttitudeReference, Decision, Method, NmpcConfig, StepRule, Terminal};
 pub use solver::{NmpcSolver, SolveReport, Stop};
 
 use crate::allocation::Allocator;

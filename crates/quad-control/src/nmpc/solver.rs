@@ -1,6 +1,7 @@
 //! The bounded-iteration projected-gradient solver and its report.
 
-use super::config::{Decision, NmpcConfig, StepRule, Terminal};
+use super::config::{Decision, Method, NmpcConfig, StepRule, Terminal};
+use super::metric::HoverMetric;
 use super::problem::{Problem, Rollout};
 use crate::care::{self, CareOptions};
 use crate::controller::Diagnostics;
@@ -9,6 +10,9 @@ use crate::ControlError;
 use nalgebra::{SMatrix, Vector4};
 use quad_model::scalar::{c, Real};
 use quad_model::{linearize, Input, Params, State};
+
+/// Longest memory of the non-monotone line search.
+pub const MAX_MEMORY: usize = 16;
 
 /// Why a solve stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,10 +102,20 @@ pub struct NmpcSolver<T, const N: usize> {
     aux: [Vector4<T>; N],
     grad: [Vector4<T>; N],
     grad_aux: [Vector4<T>; N],
-    /// Two rollouts: the current iterate's and the trial's, swapped by index.
-    rollouts: [Rollout<T, N>; 2],
+    /// Extrapolated point (FISTA), best iterate (SPG).
+    ybuf: [Vector4<T>; N],
+    /// Search direction (two-metric).
+    dir: [Vector4<T>; N],
+    /// Inputs held at their bounds (two-metric).
+    held: [[bool; 4]; N],
+    /// The hover metric (two-metric).
+    metric: HoverMetric<T, N>,
+    /// Rollouts of the current iterate (`cur`), the trial and the
+    /// extrapolated point, rotated by index instead of copied.
+    rollouts: [Rollout<T, N>; 3],
     cur: usize,
     step: T,
+    best_cost: T,
     report: SolveReport<T>,
 }
 
@@ -149,6 +163,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         };
         let prob = Problem::new(params, cfg, pf, hover, momentum);
         let scale = preconditioner(&prob, &lin.a, &lin.b);
+        let metric = HoverMetric::new(&prob, &lin.a, &lin.b);
         let hover = prob.hover;
         Ok(Self {
             prob,
@@ -159,9 +174,14 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             aux: [hover; N],
             grad: [Vector4::zeros(); N],
             grad_aux: [Vector4::zeros(); N],
-            rollouts: [Rollout::zeroed(), Rollout::zeroed()],
+            ybuf: [hover; N],
+            dir: [Vector4::zeros(); N],
+            held: [[false; 4]; N],
+            metric,
+            rollouts: [Rollout::zeroed(), Rollout::zeroed(), Rollout::zeroed()],
             cur: 0,
             step: T::one(),
+            best_cost: T::zero(),
             report: SolveReport::default(),
         })
     }
@@ -321,7 +341,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         u: &[Vector4<T>; N],
         grad: Option<&mut [Vector4<T>; N]>,
     ) -> Result<T, ControlError> {
-        let slot = 1 - self.cur;
+        let slot = (self.cur + 1) % 3;
         let j = self.prob.rollout(u, &mut self.rollouts[slot])?;
         if let Some(g) = grad {
             self.prob.gradient(u, &self.rollouts[slot], g)?;
@@ -374,7 +394,11 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             return self.finish(rep, j, T::zero(), Stop::LineSearch);
         }
         rep.gradient_evaluations += 1;
-        let stop = self.spg(&mut rep, &mut j);
+        let stop = match self.cfg.method {
+            Method::Spg => self.spg(&mut rep, &mut j),
+            Method::Fista => self.fista(&mut rep, &mut j),
+            Method::TwoMetric => self.two_metric(&mut rep, &mut j),
+        };
         let pg = self.projected_gradient_norm();
         self.finish(rep, j, pg, stop)
     }
@@ -412,13 +436,41 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// scaled variables, monotone: Armijo backtracking along the projection
     /// arc from a BB or enlarged previous step.
     fn spg(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+        let stop = self.spg_iterate(rep, j);
+        // A non-monotone run may end above the best iterate it visited;
+        // return the best (its rollout and gradient are recomputed).
+        if self.best_cost < *j {
+            self.u = self.ybuf;
+            rep.cost_evaluations += 1;
+            if let Ok(jb) = self.prob.rollout(&self.u, &mut self.rollouts[self.cur]) {
+                *j = jb;
+                if self
+                    .prob
+                    .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+                    .is_ok()
+                {
+                    rep.gradient_evaluations += 1;
+                }
+            }
+        }
+        stop
+    }
+
+    fn spg_iterate(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
         let half = c::<T>(0.5);
         let tenth = c::<T>(0.1);
+        let memory = (self.cfg.memory as usize).clamp(1, MAX_MEMORY);
+        let mut recent = [*j; MAX_MEMORY];
+        self.best_cost = *j;
+        self.ybuf = self.u;
         for it in 0..self.cfg.max_iterations {
             if self.projected_gradient_norm() <= self.cfg.tolerance {
                 return Stop::Converged;
             }
             rep.iterations = it + 1;
+            // Grippo-Lampariello-Lucidi reference: the worst of the last
+            // `memory` costs (the current cost when memory = 1).
+            let jref = recent[..memory].iter().fold(*j, |m, &v| m.max(v));
             let mut alpha = self.first_step(it);
             let mut accepted = None;
             for _ in 0..self.cfg.max_backtracks {
@@ -430,7 +482,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                 }
                 let jt = self.eval_trial(rep);
                 if let Some(jt) = jt {
-                    if jt <= *j + self.cfg.armijo * decrease {
+                    if jt <= jref + self.cfg.armijo * decrease {
                         accepted = Some(jt);
                         break;
                     }
@@ -459,7 +511,238 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             self.aux = self.u;
             self.grad_aux = self.grad;
             self.u = self.trial;
-            self.cur = 1 - self.cur;
+            self.cur = (self.cur + 1) % 3;
+            *j = jt;
+            recent[(it as usize) % memory] = jt;
+            if jt < self.best_cost {
+                self.best_cost = jt;
+                self.ybuf = self.u;
+            }
+            self.step = alpha;
+            if self
+                .prob
+                .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+                .is_err()
+            {
+                return Stop::LineSearch;
+            }
+            rep.gradient_evaluations += 1;
+        }
+        Stop::Cap
+    }
+
+    /// FISTA (Beck and Teboulle 2009) in the scaled variables, monotone
+    /// (the returned iterate never costs more than the previous one), with
+    /// backtracking on the step `1/L` and the function-value restart of
+    /// O'Donoghue and Candès (2015): whenever the step from the
+    /// extrapolated point does not improve on the current iterate, the
+    /// momentum is dropped and a plain projected-gradient step is taken.
+    fn fista(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+        let half = c::<T>(0.5);
+        let two = c::<T>(2.0);
+        let mut t = T::one();
+        let mut beta = T::zero();
+        // Whether self.grad is the gradient at self.u (else at ybuf).
+        let mut grad_at_x = true;
+        let mut alpha = self.step;
+        let mut stop = Stop::Cap;
+        for it in 0..self.cfg.max_iterations {
+            rep.iterations = it + 1;
+            let yslot = (self.cur + 2) % 3;
+            let jy = if beta > T::zero() {
+                for k in 0..N {
+                    let y = self.u[k] + (self.u[k] - self.aux[k]) * beta;
+                    self.ybuf[k] = self.project(&y);
+                }
+                rep.cost_evaluations += 1;
+                match self.prob.rollout(&self.ybuf, &mut self.rollouts[yslot]) {
+                    Ok(jy) if jy.is_finite() => {
+                        if self
+                            .prob
+                            .gradient(&self.ybuf, &self.rollouts[yslot], &mut self.grad)
+                            .is_err()
+                        {
+                            None
+                        } else {
+                            rep.gradient_evaluations += 1;
+                            grad_at_x = false;
+                            Some(jy)
+                        }
+                    }
+                    _ => None,
+                }
+            } else {
+                None
+            };
+            let jy = match jy {
+                Some(v) => v,
+                None => {
+                    // Step from x itself.
+                    beta = T::zero();
+                    self.ybuf = self.u;
+                    if !grad_at_x {
+                        if self
+                            .prob
+                            .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+                            .is_err()
+                        {
+                            return Stop::LineSearch;
+                        }
+                        rep.gradient_evaluations += 1;
+                        grad_at_x = true;
+                    }
+                    if self.projected_gradient_norm() <= self.cfg.tolerance {
+                        stop = Stop::Converged;
+                        break;
+                    }
+                    *j
+                }
+            };
+            // Backtracking on the quadratic upper model at y.
+            let mut accepted = None;
+            let zslot = (self.cur + 1) % 3;
+            for _ in 0..self.cfg.max_backtracks {
+                let mut lin = T::zero();
+                let mut sq = T::zero();
+                for k in 0..N {
+                    let d = self.scale[k];
+                    let v = self.ybuf[k] - d.component_mul(&d).component_mul(&self.grad[k]) * alpha;
+                    self.trial[k] = self.project(&v);
+                    let dz = self.trial[k] - self.ybuf[k];
+                    lin += self.grad[k].dot(&dz);
+                    sq += dz.component_div(&d).norm_squared();
+                }
+                if sq == T::zero() {
+                    break;
+                }
+                rep.cost_evaluations += 1;
+                if let Ok(jz) = self.prob.rollout(&self.trial, &mut self.rollouts[zslot]) {
+                    if jz.is_finite() && jz <= jy + lin + sq / (two * alpha) {
+                        accepted = Some(jz);
+                        break;
+                    }
+                }
+                alpha = (alpha * half).max(self.cfg.step_min);
+            }
+            match accepted {
+                Some(jz) if jz < *j => {
+                    self.aux = self.u;
+                    self.u = self.trial;
+                    self.cur = zslot;
+                    *j = jz;
+                    grad_at_x = false;
+                    self.step = alpha;
+                    let tn = (T::one() + (T::one() + t * t * c::<T>(4.0)).sqrt()) * half;
+                    beta = (t - T::one()) / tn;
+                    t = tn;
+                    // Let the step grow again (backtracking only shrinks).
+                    alpha = (alpha * c::<T>(1.25)).min(self.cfg.step_max);
+                }
+                _ => {
+                    if beta == T::zero() {
+                        // Even the plain step failed: stationary.
+                        stop = Stop::LineSearch;
+                        break;
+                    }
+                    // Restart.
+                    t = T::one();
+                    beta = T::zero();
+                }
+            }
+        }
+        if !grad_at_x
+            && self
+                .prob
+                .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
+                .is_ok()
+        {
+            rep.gradient_evaluations += 1;
+        }
+        stop
+    }
+
+    /// Two-metric projection (Bertsekas 1982; Gafni and Bertsekas 1984):
+    /// inputs within `eps` of a bound that the gradient pushes outward are
+    /// held and moved by the diagonal metric; the others get the
+    /// hover-Hessian direction `-H_FF^-1 g_F` ([`HoverMetric`]). Keeping
+    /// the two groups uncoupled is what makes the projected arc a descent
+    /// path; Armijo backtracking on that arc.
+    fn two_metric(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+        let half = c::<T>(0.5);
+        let tenth = c::<T>(0.1);
+        for it in 0..self.cfg.max_iterations {
+            let pg = self.projected_gradient_norm();
+            if pg <= self.cfg.tolerance {
+                return Stop::Converged;
+            }
+            rep.iterations = it + 1;
+            let eps = pg.min(c(0.1));
+            for k in 0..N {
+                for i in 0..4 {
+                    let d = self.scale[k][i];
+                    let (u, g) = (self.u[k][i], self.grad[k][i]);
+                    self.held[k][i] = ((u - self.prob.lo[i]) / d <= eps && g > T::zero())
+                        || ((self.prob.hi[i] - u) / d <= eps && g < T::zero());
+                }
+            }
+            let ok =
+                self.metric
+                    .direction(&self.grad, &self.held, &mut self.grad_aux, &mut self.dir);
+            for k in 0..N {
+                let d2 = self.scale[k].component_mul(&self.scale[k]);
+                for i in 0..4 {
+                    if !ok || self.held[k][i] {
+                        self.dir[k][i] = -d2[i] * self.grad[k][i];
+                    }
+                }
+            }
+            // The full step is the Newton step of the hover model. (Starting
+            // from a multiple of the last accepted step instead saves
+            // backtracks far from hover but tracks worse in closed loop.)
+            let mut alpha = T::one();
+            let mut accepted = None;
+            for _ in 0..self.cfg.max_backtracks {
+                let mut decrease = T::zero();
+                for k in 0..N {
+                    let v = self.u[k] + self.dir[k] * alpha;
+                    self.trial[k] = self.project(&v);
+                    for i in 0..4 {
+                        let g = self.grad[k][i];
+                        decrease += if self.held[k][i] {
+                            g * (self.trial[k][i] - self.u[k][i])
+                        } else {
+                            g * self.dir[k][i] * alpha
+                        };
+                    }
+                }
+                if !(decrease < T::zero()) {
+                    return Stop::LineSearch;
+                }
+                let jt = self.eval_trial(rep);
+                if let Some(jt) = jt {
+                    if jt <= *j + self.cfg.armijo * decrease {
+                        accepted = Some(jt);
+                        break;
+                    }
+                }
+                let shrink = match jt {
+                    Some(jt) => {
+                        let curv = jt - *j - decrease;
+                        if curv > T::zero() {
+                            (-decrease / (curv * c::<T>(2.0))).clamp(tenth, half)
+                        } else {
+                            half
+                        }
+                    }
+                    None => tenth,
+                };
+                alpha = (alpha * shrink).max(self.cfg.step_min);
+            }
+            let Some(jt) = accepted else {
+                return Stop::LineSearch;
+            };
+            self.u = self.trial;
+            self.cur = (self.cur + 1) % 3;
             *j = jt;
             self.step = alpha;
             if self
@@ -531,7 +814,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
 
     fn eval_trial(&mut self, rep: &mut SolveReport<T>) -> Option<T> {
         rep.cost_evaluations += 1;
-        let slot = 1 - self.cur;
+        let slot = (self.cur + 1) % 3;
         match self.prob.rollout(&self.trial, &mut self.rollouts[slot]) {
             Ok(j) if j.is_finite() => Some(j),
             _ => None,

@@ -8,7 +8,7 @@ use crate::allocation::within_limits;
 use crate::trajectory::{beniak_circle_smooth, Beniak, Setpoint};
 use nalgebra::{Vector3, Vector4};
 use quad_model::{plant_step, Disturbance, Params, State};
-use std::println;
+use std::{print, println};
 
 /// xorshift64 (Marsaglia 2003): deterministic and dependency-free.
 struct Rng(u64);
@@ -214,23 +214,40 @@ fn closed_loop<H: Horizon<f64>, const N: usize>(
 fn explore_standard() {
     let params = Params::<f64>::belkheiri2012();
     let target = Vector3::new(1.0, 1.0, 1.0);
-    for cap in [5u32, 10, 20, 50, 200] {
-        let mut cfg = NmpcConfig::standard(&params);
-        cfg.max_iterations = cap;
-        let mut ctrl =
-            Nmpc::<f64, 20, _>::tracking(&params, &cfg, Setpoint::new(target, 0.0).unwrap())
-                .unwrap();
-        let t0 = std::time::Instant::now();
-        let run = closed_loop(
-            &params,
-            &mut ctrl,
-            State::default(),
-            |_| Reference::hover_at(target, 0.0),
-            5.0,
-            0.05,
-            3.0,
-        );
-        println!("cap {cap}: {run:?} {:?}", t0.elapsed());
+    for (acc, mem) in [
+        (Method::Spg, 10),
+        (Method::Fista, 1),
+        (Method::TwoMetric, 1),
+    ] {
+        for cap in [5u32, 10, 20, 50, 500] {
+            let mut cfg = NmpcConfig::standard(&params);
+            cfg.max_iterations = cap;
+            cfg.method = acc;
+            cfg.memory = mem;
+            print!("mem {mem} ");
+            let mut ctrl =
+                Nmpc::<f64, 20, _>::tracking(&params, &cfg, Setpoint::new(target, 0.0).unwrap())
+                    .unwrap();
+            let t0 = std::time::Instant::now();
+            let run = closed_loop(
+                &params,
+                &mut ctrl,
+                State::default(),
+                |_| Reference::hover_at(target, 0.0),
+                5.0,
+                0.05,
+                0.0,
+            );
+            println!(
+                "{acc:?} cap {cap}: rms {:.5} final {:.2e} angle {:.3} iters {:.1} capped {} {:?}",
+                run.rms_err,
+                run.final_err,
+                run.max_angle,
+                run.mean_iters,
+                run.capped,
+                t0.elapsed()
+            );
+        }
     }
 }
 
@@ -240,29 +257,38 @@ fn explore_single() {
     let target = Vector3::new(1.0, 1.0, 1.0);
     let mut cfg = NmpcConfig::standard(&params);
     cfg.max_iterations = 2000;
+    cfg.tolerance = 0.0;
     let mut s = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
-    println!("scale {:?}", s.scaling());
     println!("pf diag {:?}", s.terminal_weight().diagonal());
     let refs = [Reference::hover_at(target, 0.0); 20];
     let rep = s.solve(&State::default(), &refs).unwrap();
     println!("{rep:?}");
     println!("u0 {:?}", s.first_input());
-    for cap in [1u32, 2, 5, 10, 20, 50, 100, 200, 500] {
-        s.reset();
-        let mut c2 = cfg;
-        c2.max_iterations = cap;
-        let mut s2 = NmpcSolver::<f64, 20>::new(&params, &c2).unwrap();
-        let rep = s2.solve(&State::default(), &refs).unwrap();
-        println!(
-            "cap {cap}: J {:.4} -> {:.4} stop {:?} pg {:.2e} it {} evals {} step {:.3e}",
-            rep.cost_before,
-            rep.cost_after,
-            rep.stop,
-            rep.gradient_norm,
-            rep.iterations,
-            rep.cost_evaluations,
-            rep.step
-        );
+    for (acc, mem) in [
+        (Method::Spg, 10),
+        (Method::Fista, 1),
+        (Method::TwoMetric, 1),
+    ] {
+        for cap in [1u32, 5, 20, 100, 500, 2000, 5000] {
+            let mut c2 = cfg;
+            c2.max_iterations = cap;
+            c2.method = acc;
+            c2.memory = mem;
+            print!("mem {mem} ");
+            let mut s2 = NmpcSolver::<f64, 20>::new(&params, &c2).unwrap();
+            let rep = s2.solve(&State::default(), &refs).unwrap();
+            println!(
+                "{acc:?} cap {cap}: J {:.4} -> {:.4} stop {:?} pg {:.2e} it {} evals {} grads {} step {:.3e}",
+                rep.cost_before,
+                rep.cost_after,
+                rep.stop,
+                rep.gradient_norm,
+                rep.iterations,
+                rep.cost_evaluations,
+                rep.gradient_evaluations,
+                rep.step
+            );
+        }
     }
 }
 
