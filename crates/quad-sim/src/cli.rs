@@ -90,7 +90,7 @@ struct RunArgs {
     #[arg(long, short, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
     /// Override the scenario's duration, s.
-    #[arg(long, value_parser = positive, value_name = "S")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
     duration: Option<f64>,
     /// Print the result as JSON.
     #[arg(long)]
@@ -99,10 +99,10 @@ struct RunArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Controller rate, Hz (must divide the plant rate).
-    #[arg(long, value_parser = positive, value_name = "HZ")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
     rate: Option<f64>,
     /// Recording and logging rate, Hz (must divide the plant rate).
-    #[arg(long, value_parser = positive, value_name = "HZ")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
     log_rate: Option<f64>,
     /// Also write PNG plots into this folder.
     #[arg(long, value_name = "DIR")]
@@ -128,7 +128,7 @@ struct CompareArgs {
     #[arg(long, short, default_value = "text", value_parser = format_arg)]
     format: Format,
     /// Override every scenario's duration, s.
-    #[arg(long, value_parser = positive, value_name = "S")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
     duration: Option<f64>,
     /// With --out: write the MCAP logs but no plots.
     #[arg(long)]
@@ -153,19 +153,19 @@ struct SweepArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Relative half-width of the plant mass dispersion.
-    #[arg(long, value_parser = fraction, default_value_t = 0.10)]
+    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.10)]
     mass: f64,
     /// Relative half-width of the inertia dispersion.
-    #[arg(long, value_parser = fraction, default_value_t = 0.15)]
+    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.15)]
     inertia: f64,
     /// Relative half-width of the drag dispersion.
-    #[arg(long, value_parser = fraction, default_value_t = 0.30)]
+    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.30)]
     drag: f64,
     /// Standard deviation of the horizontal wind, m/s.
-    #[arg(long, value_parser = fraction, default_value_t = 1.0)]
+    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 1.0)]
     wind: f64,
     /// Override the scenario's duration, s.
-    #[arg(long, value_parser = positive, value_name = "S")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
     duration: Option<f64>,
     /// Worker threads (default: one per core).
     #[arg(long)]

@@ -1,74 +1,56 @@
+//! The engine with a test-only controller, independent of which of
+//! quad-control's controllers have landed.
+
 mod common;
 
 use common::Pd;
+use quad_sim::plot::{plot_series, PlotLabels, PLOT_FILES};
 use quad_sim::{catalog, simulate_with, End};
 
 #[test]
-fn pd_flies_every_scenario() {
+fn pd_flies_the_gentle_scenarios_and_ends_every_other_cleanly() {
     for s in catalog::all().unwrap() {
         let mut pd = Pd::new(&s.believed);
-        let t0 = std::time::Instant::now();
         let run = simulate_with(&s, &mut pd, None, None).unwrap();
-        let m = run.metrics.unwrap();
-        eprintln!(
-            "{:22} {:>10} rms {:.3} max {:.3} tilt {:.1} sat {:.2} rt {:.0}x {:?}",
-            s.name,
-            run.end.label(),
-            m.distance_rms,
-            m.max_deviation,
-            m.max_tilt.to_degrees(),
-            m.saturation_share,
-            run.real_time_factor(),
-            t0.elapsed()
-        );
+        assert!(run.metrics.is_some(), "{}", s.name);
+        assert_eq!(run.controller, "test-pd");
         // The test PD is crude (no tilt limit): it must fly the gentle
         // scenarios; elsewhere it only has to end cleanly.
         if ["hover-recovery", "step-1m", "belkheiri-smooth"].contains(&s.name.as_str()) {
             assert_eq!(run.end, End::Completed, "{}", s.name);
-        }
-    }
-}
-
-#[test]
-fn registered_controllers_timing() {
-    let reg = quad_sim::Registry::builtin();
-    for s in catalog::all().unwrap() {
-        for c in reg.names() {
-            if !s.applies_to(&c) {
-                continue;
-            }
-            let run = quad_sim::simulate(&s, &c, &reg).unwrap();
             let m = run.metrics.unwrap();
-            eprintln!(
-                "{:22} {:7} {:>18} rms {:.3} max {:.3} tilt {:5.1} sat {:.2} solve {:6.1}us rt {:6.0}x",
-                s.name,
-                c,
-                run.end.label(),
-                m.distance_rms,
-                m.max_deviation,
-                m.max_tilt.to_degrees(),
-                m.saturation_share,
-                m.mean_solve_time * 1e6,
-                run.real_time_factor(),
-            );
+            assert!(m.distance_rms < 0.35, "{}: {}", s.name, m.distance_rms);
         }
     }
 }
 
 #[test]
-fn plot_smoke() {
-    let s = catalog::scenario("beniak-eight-smooth").unwrap();
-    let run = quad_sim::simulate(&s, "lqr", &quad_sim::Registry::builtin()).unwrap();
-    let dir = std::env::temp_dir().join("quad-sim-plot-smoke");
-    let t0 = std::time::Instant::now();
-    let files = quad_sim::plot::plot_series(
-        &run.series,
-        &quad_sim::plot::PlotLabels {
-            title: "beniak-eight-smooth / lqr".into(),
-            speed_limits: Some(([150.0; 4], [500.0; 4])),
-        },
-        &dir,
-    )
-    .unwrap();
-    eprintln!("plots in {:?}: {:?}", t0.elapsed(), files);
+fn recording_rate_and_final_sample() {
+    let mut s = catalog::scenario("step-1m").unwrap().with_duration(1.0);
+    s.record_rate = 50.0;
+    let run = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    // t = 0, 0.02, ..., 1.0.
+    assert_eq!(run.series.len(), 51);
+    assert_eq!(run.series.samples[0].t, 0.0);
+    assert!((run.series.last().unwrap().t - 1.0).abs() < 1e-12);
+    assert_eq!(run.metrics.unwrap().controller_updates, 1000);
+}
+
+#[test]
+fn plots_are_written_as_png() {
+    let s = catalog::scenario("beniak-circle-smooth").unwrap();
+    let run = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    let dir = std::env::temp_dir().join(format!("quad-sim-plots-{}", std::process::id()));
+    let labels = PlotLabels {
+        title: "beniak-circle-smooth / test-pd".into(),
+        speed_limits: Some(([150.0; 4], [500.0; 4])),
+    };
+    let files = plot_series(&run.series, &labels, &dir).unwrap();
+    assert_eq!(files.len(), PLOT_FILES.len());
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f:?}");
+        assert!(bytes.len() > 10_000, "{f:?} looks empty");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

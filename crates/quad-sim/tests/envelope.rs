@@ -1,0 +1,212 @@
+//! Leaving the valid envelope stops a run cleanly with a typed error and
+//! keeps everything up to that instant; bad settings are refused up front.
+
+mod common;
+
+use common::Pd;
+use nalgebra::Vector3;
+use quad_control::{Command, ControlError, Controller, Reference};
+use quad_model::State;
+use quad_sim::disturbance::RotorFault;
+use quad_sim::{catalog, simulate, simulate_with, End, Registry, SimError};
+
+/// Commands the lowest rotor speeds: the vehicle falls.
+struct Idle;
+impl Controller<f64> for Idle {
+    fn update(
+        &mut self,
+        _: f64,
+        _: &State<f64>,
+        _: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        Ok(Command {
+            wrench: Default::default(),
+            achieved: Default::default(),
+            rotor_speeds: nalgebra::Vector4::zeros(),
+            limits: Default::default(),
+        })
+    }
+    fn name(&self) -> &'static str {
+        "idle"
+    }
+}
+
+/// Fails at t >= 0.5 s.
+struct Quitter(Pd);
+impl Controller<f64> for Quitter {
+    fn update(
+        &mut self,
+        t: f64,
+        x: &State<f64>,
+        r: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        if t >= 0.5 {
+            return Err(ControlError::Solver { reason: "gave up" });
+        }
+        self.0.update(t, x, r)
+    }
+    fn name(&self) -> &'static str {
+        "quitter"
+    }
+}
+
+/// Returns NaN rotor speeds.
+struct Nan;
+impl Controller<f64> for Nan {
+    fn update(
+        &mut self,
+        _: f64,
+        _: &State<f64>,
+        _: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        Ok(Command {
+            wrench: Default::default(),
+            achieved: Default::default(),
+            rotor_speeds: nalgebra::Vector4::repeat(f64::NAN),
+            limits: Default::default(),
+        })
+    }
+    fn name(&self) -> &'static str {
+        "nan"
+    }
+}
+
+#[test]
+fn falling_crashes_below_the_floor() {
+    let s = catalog::scenario("step-1m").unwrap();
+    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    let End::Stopped { time, error } = &run.end else {
+        panic!("did not stop: {:?}", run.end)
+    };
+    assert!(matches!(error, SimError::Crashed { floor, .. } if *floor == 0.0));
+    assert!(error.is_envelope());
+    // Free fall from 1 m takes sqrt(2 / 9.81) = 0.45 s.
+    assert!((time - 0.4515).abs() < 0.01, "{time}");
+    let last = run.series.last().unwrap();
+    assert_eq!(last.t, *time);
+    assert!(last.state.position.z < 0.0);
+    assert!(run.metrics.is_some());
+    assert!(error.to_string().contains("crashed at t = 0.45"));
+}
+
+#[test]
+fn severe_rotor_fault_ends_in_a_reported_crash() {
+    let mut s = catalog::scenario("motor-fault").unwrap();
+    s.fault = Some(RotorFault {
+        rotor: 0,
+        time: 0.5,
+        thrust_scale: 0.02,
+    });
+    let run = simulate(&s, "lqr", &Registry::builtin()).unwrap();
+    let err = run.result().unwrap_err();
+    assert!(err.is_envelope(), "{err}");
+    assert!(run.series.last().unwrap().t > 0.5);
+    // After the fault the plant produces less thrust than allocated.
+    let after = run.series.iter().find(|x| x.t > 0.6).unwrap();
+    assert!(after.applied.thrust < after.achieved.thrust);
+}
+
+#[test]
+fn controller_errors_stop_the_run_and_keep_the_series() {
+    let s = catalog::scenario("hover-recovery").unwrap();
+    let mut q = Quitter(Pd::new(&s.believed));
+    let run = simulate_with(&s, &mut q, None, None).unwrap();
+    match &run.end {
+        End::Stopped {
+            time,
+            error: SimError::Controller { error, .. },
+        } => {
+            assert_eq!(*time, 0.5);
+            assert_eq!(*error, ControlError::Solver { reason: "gave up" });
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(run.series.last().unwrap().t, 0.5);
+    assert_eq!(run.series.len(), 51);
+
+    let run = simulate_with(&s, &mut Nan, None, None).unwrap();
+    assert!(matches!(run.result(), Err(SimError::NonFinite { .. })));
+}
+
+#[test]
+fn euler_singularity_is_typed() {
+    let mut s = catalog::scenario("hover-recovery").unwrap();
+    s.initial.euler = Vector3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0);
+    let run = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    assert!(
+        matches!(run.result(), Err(SimError::EulerSingularity { .. })),
+        "{:?}",
+        run.end
+    );
+}
+
+#[test]
+fn divergence_is_typed() {
+    let mut s = catalog::scenario("hover-recovery").unwrap();
+    s.envelope.max_distance = 0.2;
+    s.envelope.floor = None;
+    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    assert!(matches!(run.result(), Err(SimError::Diverged { limit, .. }) if *limit == 0.2));
+}
+
+#[test]
+fn bad_settings_are_refused_before_running() {
+    let reg = Registry::builtin();
+    let s = catalog::scenario("step-1m").unwrap();
+    let mut bad = s.clone();
+    bad.controller_rate = Some(300.0);
+    assert!(matches!(
+        simulate(&bad, "lqr", &reg),
+        Err(SimError::InvalidScenario { .. })
+    ));
+    for d in [0.0, -1.0, f64::NAN] {
+        let bad = s.clone().with_duration(d);
+        assert!(matches!(
+            simulate(&bad, "lqr", &reg),
+            Err(SimError::InvalidScenario { .. })
+        ));
+    }
+    let mut bad = s.clone();
+    bad.fault = Some(RotorFault {
+        rotor: 7,
+        time: 1.0,
+        thrust_scale: 0.5,
+    });
+    assert!(simulate(&bad, "lqr", &reg).is_err());
+    let mut bad = s.clone();
+    bad.noise = Some(quad_sim::disturbance::SensorNoise {
+        position: -1.0,
+        ..Default::default()
+    });
+    assert!(simulate(&bad, "lqr", &reg).is_err());
+    match simulate(&s, "no-such-controller", &reg) {
+        Err(e @ SimError::UnknownController { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("no-such-controller") && msg.contains("lqr"),
+                "{msg}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        catalog::scenario("nope"),
+        Err(SimError::UnknownScenario { .. })
+    ));
+}
+
+#[test]
+fn zero_order_hold_between_controller_updates() {
+    let mut s = catalog::scenario("step-1m").unwrap().with_duration(1.0);
+    s.controller_rate = Some(50.0);
+    s.record_rate = 1000.0;
+    let run = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    assert_eq!(run.metrics.unwrap().controller_updates, 50);
+    // The command is constant within each 20 ms hold.
+    for w in run.series.samples.windows(2) {
+        let same_hold = (w[0].t * 50.0 + 1e-9).floor() == (w[1].t * 50.0 + 1e-9).floor();
+        if same_hold {
+            assert_eq!(w[0].rotor_command, w[1].rotor_command);
+        }
+    }
+}
