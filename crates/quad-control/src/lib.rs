@@ -29,6 +29,8 @@ pub mod reference;
 pub mod supervisor;
 pub mod selftest;
 pub mod trajectory;
+#[cfg(feature = "std")]
+pub mod tvlqr;
 
 pub use allocation::{Allocation, Allocator, Limits};
 pub use controller::{Command, ControlError, Controller, Diagnostics};
