@@ -174,6 +174,40 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
     }
 }
 
+/// Whether `sign(H)` certifies that `F = A - G P` is Hurwitz.
+///
+/// When `P` solves the CARE, `H [I; X] = [I; X] F` for the balanced
+/// `X = P / s`, hence `sign(H) [I; X] = [I; X] sign(F)` and
+/// `sign(F) + I = S11 + I + S12 X`, which with `S = -J Z` is
+/// `I - Z21 - Z22 X`. `sign(F) + I` is zero for a Hurwitz `F` and has an
+/// eigenvalue 2 otherwise; so a norm below 1/2 certifies `F`, with a wide
+/// margin for the rounding errors in `S` and `P` (a tiny residual makes `P`
+/// the exact solution of a nearby CARE). This costs one `N x N` product,
+/// instead of a sign iteration of `F`.
+fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize>(
+    z: &[[T; H]; H],
+    p: &[[T; N]; N],
+    s: T,
+) -> bool {
+    let mut t2 = T::zero();
+    for i in 0..N {
+        let zrow = &z[N + i];
+        let mut row = [T::zero(); N];
+        for (l, prow) in p.iter().enumerate() {
+            let f = zrow[N + l] / s;
+            for (x, &pv) in row.iter_mut().zip(prow) {
+                *x += f * pv;
+            }
+        }
+        for j in 0..N {
+            let id = if i == j { T::one() } else { T::zero() };
+            let t = id - zrow[j] - row[j];
+            t2 += t * t;
+        }
+    }
+    t2 < c(0.25)
+}
+
 /// Solves the CARE of one block: gather, validation, balancing, sign of the
 /// Hamiltonian, least-squares extraction, Newton-Kleinman refinement, gain,
 /// scatter.
@@ -276,15 +310,14 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         T::one()
     };
 
-    // Z = J H = [-Q/s, -A'; -A, sG], upper triangle.
+    // Z = J H = [-Q/s, -A'; -A, sG].
     let mut z = [[T::zero(); H]; H];
     for i in 0..N {
-        for j in i..N {
+        for j in 0..N {
             z[i][j] = -(data.q[i][j] / s);
             z[N + i][N + j] = s * g[i][j];
-        }
-        for j in 0..N {
             z[i][N + j] = -data.a[j][i];
+            z[N + i][j] = -data.a[i][j];
         }
     }
     let cfg = SignCfg {
@@ -375,9 +408,9 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         ev = evn;
         refinement_steps += 1;
     }
-    if !certified {
-        // No refinement was needed (or allowed): certify the closed loop
-        // with the sign iteration of F alone.
+    if !certified && !sign_certifies(&z, &ev.p, s) {
+        // The cheap certificate was inconclusive: decide with the sign
+        // iteration of the closed loop itself.
         let mut f = ev.ac;
         match lyapunov(&mut f, None, &lcfg) {
             Ok(Some(_)) => {}

@@ -172,8 +172,9 @@
 //!   linearization control techniques for a quadrotor system", 2012.
 
 // NaN must fail every acceptance test, so comparisons are written as
-// `!(x <= tol)` rather than `x > tol`.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// `!(x <= tol)` rather than `x > tol`; and index loops that mirror the
+// matrix formulas read better than iterator chains over several arrays.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 mod block;
 mod dense;

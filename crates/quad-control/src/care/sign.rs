@@ -10,7 +10,7 @@
 //! Scaling is switched off once the iteration is in its quadratic phase,
 //! where it can only slow the last steps down (Kenney & Laub 1991).
 
-use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, AbsDet};
+use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, symmetrize, AbsDet};
 use super::SignScaling;
 use nalgebra::RealField;
 
@@ -103,31 +103,19 @@ fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
     sqrt(nx2) * T::default_epsilon() * c(d as f64)
 }
 
-/// Squared Frobenius norm of a symmetric matrix stored as its upper
-/// triangle.
-fn sym_norm2<T: RealField + Copy, const D: usize>(a: &[[T; D]; D]) -> T {
-    let mut s = T::zero();
-    for (i, row) in a.iter().enumerate() {
-        s += row[i] * row[i];
-        let off = row[i + 1..].iter().fold(T::zero(), |s, &v| s + v * v);
-        s += off + off;
-    }
-    s
-}
-
 /// Sign of a Hamiltonian `H` (order `D = 2 N`), iterated in Byers'
 /// symmetric form.
 ///
 /// For `J = [0, I; -I, 0]`, `Z = J H` is symmetric exactly when `H` is
 /// Hamiltonian, and the Newton step becomes
-/// `Z_{k+1} = (Z_k / c_k + c_k J Z_k^-1 J) / 2` (Byers 1987, sec. 3), which
-/// stays symmetric: only the upper triangle is carried, and `Z_k^-1` comes
-/// from the symmetric sweep at half the cost of a general inverse. `J Y J`
-/// only permutes blocks: with `Y = Z^-1`,
+/// `Z_{k+1} = (Z_k / c_k + c_k J Z_k^-1 J) / 2` (Byers 1987, sec. 3): the
+/// iterates stay symmetric, i.e. every `J^-1 Z_k` stays Hamiltonian, and
+/// `Z_k^-1` comes from the pivoted symmetric sweep, which needs no row
+/// interchanges. `J Y J` only moves blocks: with `Y = Z^-1`,
 /// `J Y J = [-Y22, Y21; Y12, -Y11]`.
 ///
-/// On entry `z` holds `J H` (upper triangle read); on success it holds
-/// `J sign(H)` in full and the result is the number of Newton steps.
+/// On entry `z` holds `J H`; on success it holds `J sign(H)` (symmetrized)
+/// and the result is the number of Newton steps.
 pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usize>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
@@ -135,52 +123,46 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
     const { assert!(D == 2 * N) };
     let half: T = c(0.5);
     let mut stop = Stop::new(cfg);
-    let mut nz2 = sym_norm2(z);
+    let mut nz2 = norm2(z);
     for k in 0..cfg.max_iter {
-        // w = -Z^-1 (upper triangle).
+        // w = -Z^-1.
         let mut w = *z;
         let det = sweep_inverse(&mut w, piv_tol(nz2, D)).map_err(|()| SignFail::Singular)?;
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
-            sym_norm2(&w)
+            norm2(&w)
         } else {
             T::one()
         };
         let ck = stop.scale(cfg.scaling, det, nz2, nw2, D);
         let (fz, fw) = (half / ck, half * ck);
-        // J Y J with Y = -W is [W22, -W21; -W12, W11]; in the upper
-        // triangle of W, W21[i][j] = W[N + i][j] = W[j][N + i].
-        let (mut dd, mut dn, mut od, mut on) = (T::zero(), T::zero(), T::zero(), T::zero());
-        let mut upd = |x: &mut T, t: T, diag: bool| {
-            let new = fz * *x + fw * t;
-            let dv = new - *x;
-            if diag {
-                dd += dv * dv;
-                dn += new * new;
-            } else {
-                od += dv * dv;
-                on += new * new;
+        // J Y J with Y = -W is [W22, -W21; -W12, W11]: row i < N of it is
+        // [W[N+i][N..], -W[N+i][..N]], row N+i is [-W[i][N..], W[i][..N]].
+        // One accumulator per column: a single running sum would make the
+        // update latency-bound on its additions.
+        let mut dacc = [T::zero(); N];
+        let mut nacc = [T::zero(); N];
+        let mut upd = |zrow: &mut [T], wrow: &[T], g: T| {
+            for (((x, &t), da), na) in zrow.iter_mut().zip(wrow).zip(&mut dacc).zip(&mut nacc) {
+                let new = fz * *x + g * t;
+                let dv = new - *x;
+                *da += dv * dv;
+                *na += new * new;
+                *x = new;
             }
-            *x = new;
         };
         for i in 0..N {
-            let (zi, wi) = (&mut z[i], &w[N + i]);
-            for j in i..N {
-                upd(&mut zi[j], wi[N + j], i == j);
-            }
-            for (j, wrow) in w[..N].iter().enumerate() {
-                upd(&mut zi[N + j], -wrow[N + i], false);
-            }
+            let (top, bottom) = w.split_at(N);
+            let (zl, zr) = z[i].split_at_mut(N);
+            upd(zl, &bottom[i][N..], fw);
+            upd(zr, &bottom[i][..N], -fw);
+            let (zl, zr) = z[N + i].split_at_mut(N);
+            upd(zl, &top[i][N..], -fw);
+            upd(zr, &top[i][..N], fw);
         }
-        for i in N..D {
-            let (zi, wi) = (&mut z[i], &w[i - N]);
-            for j in i..D {
-                upd(&mut zi[j], wi[j - N], i == j);
-            }
-        }
-        let diff2 = dd + od + od;
-        nz2 = dn + on + on;
+        let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
+        nz2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
         if stop.done(sqrt(diff2 / nz2))? {
-            super::dense::mirror_upper(z);
+            symmetrize(z);
             return Ok(k + 1);
         }
     }
@@ -245,17 +227,19 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
             }
             super::dense::mirror_upper(cm);
         }
-        let mut diff2 = T::zero();
-        nf2 = T::zero();
+        let mut dacc = [T::zero(); N];
+        let mut nacc = [T::zero(); N];
         for (frow, erow) in f.iter_mut().zip(e.iter()) {
-            for (fv, &ev) in frow.iter_mut().zip(erow) {
+            for (((fv, &ev), da), na) in frow.iter_mut().zip(erow).zip(&mut dacc).zip(&mut nacc) {
                 let xn = fx * *fv + fy * ev;
                 let dv = xn - *fv;
-                diff2 += dv * dv;
-                nf2 += xn * xn;
+                *da += dv * dv;
+                *na += xn * xn;
                 *fv = xn;
             }
         }
+        let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
+        nf2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
         if stop.done(sqrt(diff2 / nf2))? {
             let mut dev2 = T::zero();
             for (i, frow) in f.iter().enumerate() {

@@ -818,8 +818,10 @@ fn error_no_convergence_within_the_cap() {
         e.to_string(),
         "the Newton iteration for the sign of the Hamiltonian did not converge within 2 iterations"
     );
+    // residual_target = 0 makes the solver attempt a refinement step.
     let capped = CareOptions {
         max_lyapunov_iterations: 1,
+        residual_target: 0.0,
         ..CareOptions::default()
     };
     assert_eq!(
