@@ -15,42 +15,85 @@ fn test_duration(full: f64, controller: &str) -> f64 {
     }
 }
 
-#[test]
-fn every_scenario_with_every_applicable_controller() {
+/// Flies every shipped scenario that lists `controller`; skips (and says
+/// so) when the controller has not landed in quad-control yet.
+fn every_scenario_with(controller: &str) {
     let registry = Registry::builtin();
+    if registry.get(controller).is_err() {
+        eprintln!("{controller} is not registered yet: skipped");
+        return;
+    }
     let mut ran = 0;
     for full in catalog::all().unwrap() {
-        for c in registry.names() {
-            if !full.applies_to(&c) {
-                continue;
-            }
-            let d = test_duration(full.duration, &c);
-            let s = full.clone().with_duration(d);
-            let run = simulate(&s, &c, &registry)
-                .unwrap_or_else(|e| panic!("{} / {c} did not start: {e}", s.name));
-            let m = run
-                .metrics
-                .unwrap_or_else(|| panic!("{} / {c}: no metrics", s.name));
-            assert!(m.phi.is_finite() && m.distance_rms.is_finite());
-            assert!(!run.series.is_empty());
-            match &run.end {
-                End::Completed => {
-                    assert_eq!(run.steps as f64, (s.duration * s.plant_rate).round());
-                    assert!((m.duration - run.steps as f64 / s.plant_rate).abs() < 1e-9);
-                }
-                End::Stopped { error, time } => {
-                    assert!(
-                        s.fault.is_some() && error.is_envelope(),
-                        "{} / {c} stopped at {time}: {error}",
-                        s.name
-                    );
-                    assert_eq!(run.series.last().unwrap().t, *time);
-                }
-            }
-            ran += 1;
+        if !full.applies_to(controller) {
+            continue;
         }
+        let c = controller;
+        let s = full.clone().with_duration(test_duration(full.duration, c));
+        let run = simulate(&s, c, &registry)
+            .unwrap_or_else(|e| panic!("{} / {c} did not start: {e}", s.name));
+        let m = run
+            .metrics
+            .unwrap_or_else(|| panic!("{} / {c}: no metrics", s.name));
+        assert!(m.phi.is_finite() && m.distance_rms.is_finite());
+        assert!(!run.series.is_empty());
+        match &run.end {
+            End::Completed => {
+                assert_eq!(run.steps as f64, (s.duration * s.plant_rate).round());
+                assert!((m.duration - run.steps as f64 / s.plant_rate).abs() < 1e-9);
+            }
+            End::Stopped { error, time } => {
+                assert!(
+                    s.fault.is_some() && error.is_envelope(),
+                    "{} / {c} stopped at {time}: {error}",
+                    s.name
+                );
+                assert_eq!(run.series.last().unwrap().t, *time);
+            }
+        }
+        ran += 1;
     }
-    assert!(ran >= catalog::SCENARIOS.len(), "only {ran} runs");
+    assert!(ran >= 7, "{controller}: only {ran} scenarios");
+}
+
+#[test]
+fn every_scenario_with_lqr() {
+    every_scenario_with("lqr");
+}
+
+#[test]
+fn every_scenario_with_dlqr() {
+    every_scenario_with("dlqr");
+}
+
+#[test]
+fn every_scenario_with_fl_lqr() {
+    every_scenario_with("fl-lqr");
+}
+
+#[test]
+fn every_scenario_with_id() {
+    every_scenario_with("id");
+}
+
+#[test]
+fn every_scenario_with_tvlqr() {
+    every_scenario_with("tvlqr");
+}
+
+#[test]
+fn every_scenario_with_nmpc() {
+    every_scenario_with("nmpc");
+}
+
+#[test]
+fn every_registered_controller_is_tested_here() {
+    for name in Registry::builtin().names() {
+        assert!(
+            quad_sim::scenario::ALL_CONTROLLERS.contains(&name.as_str()),
+            "{name} has no test above"
+        );
+    }
 }
 
 #[test]
