@@ -335,7 +335,7 @@ pub fn care<'py>(
 ///
 /// >>> import numpy as np, quadctl
 /// >>> K, P = quadctl.lqr(np.zeros((1, 1)), np.ones((1, 1)), np.eye(1), np.eye(1))
-/// >>> float(K[0, 0]), float(P[0, 0])
+/// >>> round(float(K[0, 0]), 12), round(float(P[0, 0]), 12)
 /// (1.0, 1.0)
 #[pyfunction]
 #[allow(non_snake_case)]

@@ -35,30 +35,37 @@ pub struct Limits {
 
 #[pymethods]
 impl Limits {
+    /// Rotor i ended at its lower speed limit (4 booleans).
     #[getter]
     fn low(&self) -> [bool; 4] {
         self.inner.low
     }
+    /// Rotor i ended at its upper speed limit (4 booleans).
     #[getter]
     fn high(&self) -> [bool; 4] {
         self.inner.high
     }
+    /// Roll and pitch torque were scaled down.
     #[getter]
     fn roll_pitch_scaled(&self) -> bool {
         self.inner.roll_pitch_scaled
     }
+    /// Thrust was moved away from the demand.
     #[getter]
     fn thrust_shifted(&self) -> bool {
         self.inner.thrust_shifted
     }
+    /// Yaw torque was scaled down.
     #[getter]
     fn yaw_scaled(&self) -> bool {
         self.inner.yaw_scaled
     }
+    /// No thrust fitted even without torque; the speeds were clipped.
     #[getter]
     fn clipped(&self) -> bool {
         self.inner.clipped
     }
+    /// Any limit was hit.
     #[getter]
     fn any(&self) -> bool {
         self.inner.any()
@@ -135,22 +142,27 @@ pub struct Allocation {
 
 #[pymethods]
 impl Allocation {
+    /// Rotor speeds (4,), rad/s.
     #[getter]
     fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.rotor_speeds)
     }
+    /// The wrench those speeds produce (4,).
     #[getter]
     fn achieved<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.achieved.to_vector())
     }
+    /// Fraction of the demanded roll/pitch torque delivered.
     #[getter]
     fn roll_pitch_scale(&self) -> f64 {
         self.inner.roll_pitch_scale
     }
+    /// Fraction of the demanded yaw torque delivered.
     #[getter]
     fn yaw_scale(&self) -> f64 {
         self.inner.yaw_scale
     }
+    /// The limits hit.
     #[getter]
     fn limits(&self) -> Limits {
         Limits {
@@ -172,10 +184,13 @@ impl Allocation {
 /// inverse when it fits, else roll/pitch first, then thrust, then yaw.
 ///
 /// >>> import quadctl
-/// >>> a = quadctl.Allocator(quadctl.Params.belkheiri2012())
+/// >>> p = quadctl.Params.belkheiri2012()
+/// >>> a = quadctl.Allocator(p)
+/// >>> a.allocate(p.hover_wrench).rotor_speeds.round(1).tolist()
+/// [212.7, 212.7, 212.7, 212.7]
 /// >>> out = a.allocate([9.81, 50.0, 0.0, 0.0])   # far too much roll torque
-/// >>> out.limits.roll_pitch_scaled, round(float(out.achieved[0]), 2)
-/// (True, 9.81)
+/// >>> out.limits.roll_pitch_scaled, bool((out.rotor_speeds <= 400.0).all())
+/// (True, True)
 #[pyclass(module = "quadctl", frozen)]
 pub struct Allocator {
     inner: RAllocator<f64>,

@@ -203,34 +203,42 @@ impl Aero {
         }
     }
 
+    /// Longitudinal blade-flapping coefficient, s/m.
     #[getter]
     fn c_a(&self) -> f64 {
         self.inner.c_a
     }
+    /// Lateral blade-flapping coefficient, s/m.
     #[getter]
     fn c_b(&self) -> f64 {
         self.inner.c_b
     }
+    /// Induced-drag coefficient along body x, s/m.
     #[getter]
     fn c_dx(&self) -> f64 {
         self.inner.c_dx
     }
+    /// Induced-drag coefficient along body y, s/m.
     #[getter]
     fn c_dy(&self) -> f64 {
         self.inner.c_dy
     }
+    /// Air density, kg/m^3.
     #[getter]
     fn rho(&self) -> f64 {
         self.inner.rho
     }
+    /// Parasitic drag coefficient (dimensionless).
     #[getter]
     fn c_drag(&self) -> f64 {
         self.inner.c_drag
     }
+    /// Reference area for parasitic drag, m^2.
     #[getter]
     fn area(&self) -> f64 {
         self.inner.area
     }
+    /// Beniak's per-axis quadratic resistance (3,), kg/m.
     #[getter]
     fn quadratic<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.quadratic)
@@ -660,14 +668,17 @@ impl Disturbance {
             },
         })
     }
+    /// External force (3,), world frame, N.
     #[getter]
     fn force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.force)
     }
+    /// External torque (3,), body frame, N m.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.torque)
     }
+    /// Wind velocity (3,), world frame, m/s.
     #[getter]
     fn wind<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, &self.inner.wind)

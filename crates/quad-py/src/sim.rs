@@ -207,6 +207,7 @@ impl Scenario {
         Registry::builtin().names()
     }
 
+    /// Short identifier.
     #[getter]
     fn name(&self) -> String {
         self.inner.name.clone()
@@ -215,6 +216,7 @@ impl Scenario {
     fn set_name(&mut self, v: String) {
         self.inner.name = v;
     }
+    /// One-line description.
     #[getter]
     fn description(&self) -> String {
         self.inner.description.clone()

@@ -1,0 +1,192 @@
+"""Controllers: LQR gains against python-control, the controller objects,
+the allocator, trajectories."""
+
+import control
+import numpy as np
+import pytest
+
+import quadctl
+from conftest import BELKHEIRI_Q, BELKHEIRI_R, THESIS_Q, THESIS_R
+
+WEIGHTS = {"thesis": (THESIS_Q, THESIS_R), "belkheiri": (BELKHEIRI_Q, BELKHEIRI_R)}
+FRAMES = ["belkheiri2012", "beniak2016_hoverable", "belkheiri2012_with_drag"]
+
+
+def rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("weights", sorted(WEIGHTS))
+def test_lqr_gain_matches_python_control(frame, weights):
+    p = getattr(quadctl.Params, frame)()
+    q, r = WEIGHTS[weights]
+    a, b, _ = quadctl.hover_linearization(p)
+    k_ref, s_ref, e_ref = control.lqr(a, b, q, r)
+    c = quadctl.Lqr(p, weights=weights)
+    err = rel(c.gain, k_ref)
+    print(f"{frame}/{weights}: |K - K_control| / |K| = {err:.1e}")
+    assert err < 1e-8
+    assert c.care_residual < 1e-12
+    # Explicit Q, R give the same controller as the preset name.
+    np.testing.assert_array_equal(quadctl.Lqr(p, q, r).gain, c.gain)
+    k, s = quadctl.lqr(a, b, q, r)
+    assert rel(s, s_ref) < 1e-8
+    # Same closed-loop spectrum (python-control reports it in float32 here).
+    for e in np.linalg.eigvals(a - b @ k):
+        assert e.real < 0
+        assert np.abs(e_ref - e).min() < 1e-5 * max(1.0, abs(e))
+
+
+SUBSYSTEMS = [([0, 3, 7, 10], 2), ([1, 4, 6, 9], 1), ([2, 5], 0), ([8, 11], 3)]
+
+
+@pytest.mark.parametrize("weights", sorted(WEIGHTS))
+def test_decentralized_lqr_matches_python_control_per_subsystem(weights):
+    p = quadctl.Params.belkheiri2012()
+    q, r = WEIGHTS[weights]
+    a, b, _ = quadctl.hover_linearization(p)
+    k = quadctl.DecentralizedLqr(p, weights=weights).gain
+    want = np.zeros((4, 12))
+    for idx, u in SUBSYSTEMS:
+        ks, _, _ = control.lqr(a[np.ix_(idx, idx)], b[idx, u : u + 1], q[np.ix_(idx, idx)], r[u : u + 1, u : u + 1])
+        want[u, idx] = ks[0]
+    assert rel(k, want) < 1e-8
+    # On the symmetric airframe with diagonal weights the subsystems are
+    # exactly the blocks of the centralized problem.
+    assert rel(k, quadctl.Lqr(p, weights=weights).gain) < 1e-8
+
+
+def test_feedback_linearization_gains_match_python_control():
+    p = quadctl.Params.belkheiri2012()
+    a = np.array([[0.0, 1.0], [0.0, 0.0]])
+    b = np.array([[0.0], [1.0]])
+    c = quadctl.FlLqr(p)  # Belkheiri Table II
+    g = c.gains
+    for i, (qp, qv) in enumerate([(10, 10)] * 3 + [(100, 100)] * 3):
+        k, _, _ = control.lqr(a, b, np.diag([qp, qv]), np.eye(1))
+        np.testing.assert_allclose(g[i], k[0], rtol=1e-10)
+    np.testing.assert_allclose(g[0], [np.sqrt(10), np.sqrt(10 + 2 * np.sqrt(10))], rtol=1e-12)
+    np.testing.assert_allclose(g[3], [10.0, 10.954], atol=1e-3)
+    w = np.array([[4.0, 1.0, 2.0]] * 6)
+    g2 = quadctl.FlLqr(p, weights=w).gains
+    k, _, _ = control.lqr(a, b, np.diag([4.0, 1.0]), 2.0 * np.eye(1))
+    np.testing.assert_allclose(g2[2], k[0], rtol=1e-10)
+    np.testing.assert_array_equal(quadctl.FlLqr(p, [[5.0, 10.0]] * 6).gains, [[5.0, 10.0]] * 6)
+
+
+def all_controllers(p):
+    return [
+        quadctl.Lqr(p),
+        quadctl.DecentralizedLqr(p),
+        quadctl.FlLqr(p),
+        quadctl.InverseDynamics(p),
+        quadctl.Nmpc(p, 10),
+    ]
+
+
+def test_every_controller_holds_hover_at_the_set_point(belkheiri):
+    x = quadctl.state_at_rest([0.0, 0.0, 1.0])
+    for c in all_controllers(belkheiri):
+        assert isinstance(c, quadctl.Controller)
+        cmd = c.update(0.0, x, [0.0, 0.0, 1.0])
+        np.testing.assert_allclose(cmd.achieved, [9.81, 0, 0, 0], atol=1e-6, err_msg=c.name)
+        np.testing.assert_allclose(cmd.rotor_speeds, belkheiri.hover(), rtol=1e-6, err_msg=c.name)
+        assert not cmd.limits.any
+        assert set(c.diagnostics) >= {"iterations", "cost_after"}
+        c.reset()
+
+
+def test_controllers_are_stateful_and_step_towards_the_reference(belkheiri):
+    """Closing the loop from Python: every controller brings the vehicle
+    towards a set point 0.5 m away."""
+    target = quadctl.Reference([0.5, 0.0, 1.0])
+    for c in all_controllers(belkheiri):
+        x = quadctl.state_at_rest([0.0, 0.0, 1.0])
+        dt = 0.01
+        for k in range(300):
+            cmd = c.update(k * dt, x, target)
+            x = quadctl.rk4_step(belkheiri, x, cmd.rotor_speeds, dt)
+        assert abs(x[0] - 0.5) < 0.1, (c.name, x[:3])
+        assert abs(x[2] - 1.0) < 0.1, (c.name, x[:3])
+
+
+def test_controller_errors(belkheiri):
+    c = quadctl.Lqr(belkheiri)
+    with pytest.raises(ValueError, match=r"state must have shape \(12,\)"):
+        c.update(0.0, np.zeros(3))
+    with pytest.raises(ValueError, match="reference must be a quadctl.Reference or a position"):
+        c.update(0.0, np.zeros(12), [1.0, 2.0])
+    with pytest.raises(ValueError, match="state contains NaN"):
+        c.update(0.0, np.full(12, np.nan))
+    with pytest.raises(ValueError, match="hover infeasible"):
+        quadctl.Lqr(quadctl.Params.beniak2016())
+    with pytest.raises(quadctl.CareError) as info:
+        quadctl.Lqr(belkheiri, R=-np.eye(4))
+    assert info.value.kind == "r_not_positive_definite"
+    with pytest.raises(ValueError, match="weights must be"):
+        quadctl.Lqr(belkheiri, weights="mine")
+    with pytest.raises(ValueError, match=r"Q must have shape \(12, 12\)"):
+        quadctl.Lqr(belkheiri, Q=np.eye(4))
+    with pytest.raises(ValueError, match="max_tilt"):
+        quadctl.FlLqr(belkheiri, max_tilt=2.0)
+    with pytest.raises(ValueError, match="gains must be positive"):
+        quadctl.InverseDynamics(belkheiri, c1=-1.0)
+    with pytest.raises(TypeError):
+        quadctl.Controller()
+
+
+def test_allocator(belkheiri):
+    a = quadctl.Allocator(belkheiri)
+    trim = belkheiri.hover()
+    out = a.allocate(belkheiri.hover_wrench)
+    np.testing.assert_allclose(out.rotor_speeds, trim, rtol=1e-12)
+    assert not out.limits and out.roll_pitch_scale == 1.0
+    w = belkheiri.wrench(trim * [1.1, 0.9, 1.05, 0.95])
+    np.testing.assert_allclose(quadctl.allocate(belkheiri, w).achieved, w, rtol=1e-9)
+    big = a.allocate([9.81, 0.0, 0.0, 5.0])
+    assert big.limits.yaw_scaled and np.all(big.rotor_speeds <= 400.0)
+    with pytest.raises(ValueError, match="wrench contains NaN"):
+        a.allocate([np.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"wrench must have shape \(4,\)"):
+        a.allocate([1.0, 2.0])
+
+
+def test_trajectories():
+    c = quadctl.Trajectory.circle([0, 0, 1], 2.0, 0.5, ramp=3.0)
+    r = c.sample(10.0)
+    assert np.linalg.norm(r.velocity) == pytest.approx(1.0)
+    assert c.duration is None and c.name == "circle"
+    s = c.sample_many(np.linspace(0, 20, 101))
+    assert s["position"].shape == (101, 3) and s["yaw"].shape == (101,)
+    np.testing.assert_allclose(np.linalg.norm(s["position"][:, :2], axis=1), 2.0, rtol=1e-12)
+    steps = quadctl.Trajectory.steps([(0.0, [0, 0, 1]), (1.0, [1, 0, 1], 0.5)], end_time=3.0)
+    assert steps.sample(2.0).position.tolist() == [1.0, 0.0, 1.0] and steps.sample(2.0).yaw == 0.5
+    assert steps.duration == 3.0
+    mj = quadctl.Trajectory.min_jerk([(0, [0, 0, 0]), (2, [1, 0, 0])])
+    assert mj.sample(1.0).position[0] == pytest.approx(0.5)
+    for t in (
+        quadctl.Trajectory.setpoint([0, 0, 1]),
+        quadctl.Trajectory.lemniscate([0, 0, 1], 1.0, 0.5, 8.0, "xz"),
+        quadctl.Trajectory.belkheiri_steps(),
+        quadctl.Trajectory.belkheiri_smooth(),
+        quadctl.Trajectory.beniak_circle(),
+        quadctl.Trajectory.beniak_eight(smooth=True),
+    ):
+        assert np.all(np.isfinite(t.sample(1.0).position)), t
+    # Beniak's published circle has a velocity jump at t_s, the smoothed one not.
+    ts = quadctl.Trajectory.beniak_lap_end() - 5.0
+    pub = quadctl.Trajectory.beniak_circle()
+    assert pub.sample(ts).velocity[2] == pytest.approx(2 * pub.sample(ts - 1e-6).velocity[2])
+    sm = quadctl.Trajectory.beniak_circle(smooth=True)
+    assert np.linalg.norm(sm.sample(ts + 1e-6).velocity - sm.sample(ts - 1e-6).velocity) < 1e-4
+    with pytest.raises(ValueError, match="radius"):
+        quadctl.Trajectory.circle([0, 0, 0], -1.0, 0.5)
+    with pytest.raises(ValueError, match="increase strictly"):
+        quadctl.Trajectory.steps([(1.0, [0, 0, 0]), (0.5, [1, 0, 0])])
+    with pytest.raises(ValueError, match="capacity is 64"):
+        quadctl.Trajectory.min_jerk([(float(i), [0, 0, 0]) for i in range(65)])
+    with pytest.raises(ValueError, match="non-finite time"):
+        c.sample(float("nan"))
+    with pytest.raises(ValueError, match="plane"):
+        quadctl.Trajectory.circle([0, 0, 0], 1.0, 0.5, "xw")
