@@ -13,12 +13,13 @@ import quadctl
 settings.register_profile(
     "ci",
     derandomize=True,
+    database=None,
     deadline=None,
     max_examples=int(os.environ.get("QUADCTL_HYPOTHESIS_EXAMPLES", "60")),
     suppress_health_check=[HealthCheck.too_slow],
     print_blob=True,
 )
-settings.register_profile("dev", deadline=None, max_examples=300)
+settings.register_profile("dev", deadline=None, max_examples=300, database=None)
 settings.load_profile(os.environ.get("QUADCTL_HYPOTHESIS", "ci"))
 
 # The thesis's and Belkheiri's LQR weights (quad_control::lqr::LqrWeights).
