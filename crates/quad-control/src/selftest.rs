@@ -1,0 +1,609 @@
+//! Closed-loop self-test: a hover recovery of any [`Controller`] against the
+//! quad-model plant, in fixed memory and with bounded loops, so that firmware
+//! can run it on the device (in `f32`) and a host test can run the very same
+//! code in `f64` and compare.
+//!
+//! The plant is [`plant_step`] (RK4 with the first-order motor lag and the
+//! motor limits) at `plant_dt`; the controller is called every
+//! `control_every` plant steps and its rotor speeds are held in between
+//! (zero-order hold), the rotors starting at the hover trim. The report
+//! holds the final errors, the largest tilt, the settling time, a few
+//! checkpoints of the trajectory and the controller's solver statistics;
+//! [`Bounds`] turns it into a verdict.
+//!
+//! ```
+//! use quad_control::lqr::{Lqr, LqrWeights};
+//! use quad_control::selftest::{Bounds, HoverRecovery};
+//! use quad_model::Params;
+//!
+//! let params = Params::<f32>::belkheiri2012();
+//! let mut lqr = Lqr::new(&params, &LqrWeights::thesis())?;
+//! let report = HoverRecovery::standard().run(&params, &mut lqr)?;
+//! assert!(report.final_position_error < 0.1);
+//! assert_eq!(report.violation(&Bounds::standard()), None);
+//! # Ok::<(), quad_control::ControlError>(())
+//! ```
+
+use crate::care::{self, CareOptions};
+use crate::controller::{ControlError, Controller};
+use crate::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
+use crate::lqr::{hover_linearization, Lqr, LqrWeights};
+use crate::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use crate::reference::{wrap_angle, Reference};
+use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2, Vector3};
+use quad_model::scalar::{c, to_f64, Real};
+use quad_model::{plant_step, Disturbance, Params, State};
+
+/// Number of evenly spaced trajectory samples in a [`RecoveryReport`] (the
+/// last one is the final state).
+pub const CHECKPOINTS: usize = 5;
+
+/// Largest number of plant steps [`hover_recovery`] accepts: the bound on
+/// its loop (1000 s at 1 kHz).
+pub const MAX_PLANT_STEPS: u32 = 1_000_000;
+
+/// Position error (m) within which the vehicle counts as settled.
+pub const SETTLE_RADIUS: f64 = 0.05;
+
+/// What one hover recovery did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecoveryReport<T> {
+    /// The state at the end of the run.
+    pub final_state: State<T>,
+    /// `|p - p_ref|` at the end, m.
+    pub final_position_error: T,
+    /// `|v - v_ref|` at the end, m/s.
+    pub final_velocity_error: T,
+    /// Largest of `|roll|`, `|pitch|` and the wrapped yaw error at the end, rad.
+    pub final_attitude_error: T,
+    /// Largest tilt of the body z axis over the run (initial state
+    /// included), rad.
+    pub max_tilt: T,
+    /// Time after which the position error stayed within
+    /// [`SETTLE_RADIUS`], s (the duration if it never settled, zero if it
+    /// never left).
+    pub settle_time: T,
+    /// Whether the position error was within [`SETTLE_RADIUS`] at the end.
+    pub settled: bool,
+    /// The state at `k / CHECKPOINTS` of the duration, `k = 1..=CHECKPOINTS`.
+    pub checkpoints: [State<T>; CHECKPOINTS],
+    /// Plant steps taken.
+    pub plant_steps: u32,
+    /// Controller updates made.
+    pub control_updates: u32,
+    /// Updates whose allocation ran into a rotor limit.
+    pub saturated_updates: u32,
+    /// Largest iteration count an update reported (0 for non-iterative
+    /// controllers).
+    pub max_iterations: u32,
+    /// Updates that stopped at their iteration cap.
+    pub cap_hits: u32,
+}
+
+/// Pass/fail bounds on a [`RecoveryReport`] and a CARE residual.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds<T> {
+    /// Largest acceptable final position error, m.
+    pub final_position_error: T,
+    /// Largest acceptable final attitude error, rad.
+    pub final_attitude_error: T,
+    /// Largest acceptable tilt over the run, rad.
+    pub max_tilt: T,
+    /// Largest acceptable relative CARE residual.
+    pub care_residual: T,
+}
+
+impl<T: Real> Bounds<T> {
+    /// The bounds of the standard recovery ([`HoverRecovery::standard`])
+    /// for every controller of the firmware self-test: within 5 cm and
+    /// 0.05 rad of the set point after 5 s, never tilted beyond 0.6 rad
+    /// (the start is tilted by 0.42), and a relative CARE residual of at
+    /// most `1e-4` (`f32` gives about `1e-7`; the solver itself rejects
+    /// residuals above `sqrt(eps)`, about `3.5e-4` in `f32`).
+    pub fn standard() -> Self {
+        Self {
+            final_position_error: c(0.05),
+            final_attitude_error: c(0.05),
+            max_tilt: c(0.6),
+            care_residual: c(1e-4),
+        }
+    }
+}
+
+impl<T: Real> RecoveryReport<T> {
+    /// The first bound the run violates, or `None` when it passes. NaN
+    /// violates every bound.
+    pub fn violation(&self, b: &Bounds<T>) -> Option<&'static str> {
+        if !(self.final_position_error <= b.final_position_error) {
+            Some("final position error")
+        } else if !(self.final_attitude_error <= b.final_attitude_error) {
+            Some("final attitude error")
+        } else if !(self.max_tilt <= b.max_tilt) {
+            Some("max tilt")
+        } else {
+            None
+        }
+    }
+}
+
+/// A hover-recovery scenario: start, set point, duration and rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoverRecovery<T> {
+    /// Initial state.
+    pub x0: State<T>,
+    /// The set point (held constant).
+    pub reference: Reference<T>,
+    /// Simulated time, s.
+    pub duration: T,
+    /// Plant step, s.
+    pub plant_dt: T,
+    /// Plant steps per controller update.
+    pub control_every: u32,
+}
+
+impl<T: Real> HoverRecovery<T> {
+    /// The firmware's scenario: hover at `(0, 0, 2)` m with yaw 0.5 rad,
+    /// starting at rest 1 m off in x, y and z with roll 0.3, pitch -0.3 and
+    /// yaw 0.8 rad (0.3 off); 5 s with the plant at 1 kHz and the controller
+    /// at 200 Hz. (The same start as `tests/closed_loop_lqr.rs`, shorter.)
+    pub fn standard() -> Self {
+        let reference = Reference::hover_at(Vector3::new(T::zero(), T::zero(), c(2.0)), c(0.5));
+        let mut x0 = State::at_rest(
+            reference.position + Vector3::new(T::one(), -T::one(), T::one()),
+            reference.yaw + c(0.3),
+        );
+        x0.euler[0] = c(0.3);
+        x0.euler[1] = c(-0.3);
+        Self {
+            x0,
+            reference,
+            duration: c(5.0),
+            plant_dt: c(1e-3),
+            control_every: 5,
+        }
+    }
+
+    /// This scenario with the controller updated every `n` plant steps.
+    #[must_use]
+    pub fn with_control_every(mut self, n: u32) -> Self {
+        self.control_every = n;
+        self
+    }
+
+    /// Runs the scenario with `controller` on `params`; see
+    /// [`hover_recovery`].
+    pub fn run<C: Controller<T> + ?Sized>(
+        &self,
+        params: &Params<T>,
+        controller: &mut C,
+    ) -> Result<RecoveryReport<T>, ControlError> {
+        hover_recovery(
+            params,
+            controller,
+            &self.x0,
+            &self.reference,
+            self.duration,
+            self.plant_dt,
+            self.control_every,
+        )
+    }
+}
+
+/// Flies `controller` from `x0` towards the constant set point `reference`
+/// for `duration` seconds: the plant ([`plant_step`], no disturbance) at
+/// `plant_dt`, the controller every `control_every` plant steps with
+/// zero-order hold, the rotors starting at the hover trim.
+///
+/// The number of plant steps is `duration / plant_dt` rounded to the
+/// nearest integer. The controller is not reset first.
+///
+/// # Errors
+///
+/// [`ControlError::Config`] if `duration` or `plant_dt` is not positive and
+/// finite, the run would take no step or more than [`MAX_PLANT_STEPS`], or
+/// `control_every` is zero; [`ControlError::NonFinite`] for a non-finite
+/// initial state or reference; [`ControlError::Model`] if the airframe
+/// cannot hover or the plant refuses a step (for example at the Euler
+/// singularity); any error of the controller's update.
+// Not inlined: its locals then never share a frame with a controller
+// being built, which keeps the firmware's peak stack down.
+#[inline(never)]
+pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
+    params: &Params<T>,
+    controller: &mut C,
+    x0: &State<T>,
+    reference: &Reference<T>,
+    duration: T,
+    plant_dt: T,
+    control_every: u32,
+) -> Result<RecoveryReport<T>, ControlError> {
+    if !(duration.is_finite() && duration > T::zero()) {
+        return Err(ControlError::Config {
+            reason: "duration must be positive and finite",
+        });
+    }
+    if !(plant_dt.is_finite() && plant_dt > T::zero()) {
+        return Err(ControlError::Config {
+            reason: "plant_dt must be positive and finite",
+        });
+    }
+    if control_every == 0 {
+        return Err(ControlError::Config {
+            reason: "control_every must be at least 1",
+        });
+    }
+    if !x0.is_finite() {
+        return Err(ControlError::NonFinite {
+            what: "initial state",
+        });
+    }
+    if !reference.is_finite() {
+        return Err(ControlError::NonFinite { what: "reference" });
+    }
+    let ratio = to_f64(duration) / to_f64(plant_dt);
+    if !(ratio >= 0.5 && ratio < f64::from(MAX_PLANT_STEPS) + 0.5) {
+        return Err(ControlError::Config {
+            reason: "duration / plant_dt must round to 1..=MAX_PLANT_STEPS steps",
+        });
+    }
+    // In range and positive by the check above, so the cast is exact.
+    let steps = (ratio + 0.5) as u32;
+
+    let settle_radius: T = c(SETTLE_RADIUS);
+    let trim = params.hover()?;
+    let mut x = *x0;
+    let mut w = trim;
+    let mut cmd = trim;
+    let mut report = RecoveryReport {
+        final_state: x,
+        final_position_error: T::zero(),
+        final_velocity_error: T::zero(),
+        final_attitude_error: T::zero(),
+        max_tilt: x.tilt(),
+        settle_time: T::zero(),
+        settled: false,
+        checkpoints: [x; CHECKPOINTS],
+        plant_steps: 0,
+        control_updates: 0,
+        saturated_updates: 0,
+        max_iterations: 0,
+        cap_hits: 0,
+    };
+    if (x.position - reference.position).norm() > settle_radius {
+        report.settle_time = plant_dt;
+    }
+    let mut next_checkpoint = 0usize;
+    let dist = Disturbance::none();
+    for k in 0..steps {
+        let t = plant_dt * c::<T>(f64::from(k));
+        if k % control_every == 0 {
+            let command = controller.update(t, &x, reference)?;
+            cmd = command.rotor_speeds;
+            report.control_updates += 1;
+            if command.limits.any() {
+                report.saturated_updates += 1;
+            }
+            let d = controller.diagnostics();
+            report.max_iterations = report.max_iterations.max(d.iterations);
+            if d.cap_hit {
+                report.cap_hits += 1;
+            }
+        }
+        let (x2, w2) = plant_step(params, &x, &w, &cmd, &dist, plant_dt)?;
+        x = x2;
+        w = w2;
+        report.plant_steps = k + 1;
+        let t_next = plant_dt * c::<T>(f64::from(k + 1));
+        report.max_tilt = report.max_tilt.max(x.tilt());
+        if (x.position - reference.position).norm() > settle_radius {
+            report.settle_time = t_next;
+        }
+        // Checkpoint j (1-based) is at step round(j * steps / CHECKPOINTS).
+        while next_checkpoint < CHECKPOINTS && checkpoint_step(next_checkpoint + 1, steps) <= k + 1
+        {
+            report.checkpoints[next_checkpoint] = x;
+            next_checkpoint += 1;
+        }
+    }
+    report.final_state = x;
+    report.final_position_error = (x.position - reference.position).norm();
+    report.final_velocity_error = (x.velocity - reference.velocity).norm();
+    report.final_attitude_error = x
+        .roll()
+        .abs()
+        .max(x.pitch().abs())
+        .max(wrap_angle(x.yaw() - reference.yaw).abs());
+    report.settled = report.final_position_error <= settle_radius;
+    if !(x.is_finite() && report.max_tilt.is_finite()) {
+        return Err(ControlError::NonFinite {
+            what: "closed-loop state",
+        });
+    }
+    Ok(report)
+}
+
+fn checkpoint_step(j: usize, steps: u32) -> u32 {
+    // j <= CHECKPOINTS and steps <= MAX_PLANT_STEPS, so this fits in u64.
+    let s = (u64::from(steps) * j as u64 + CHECKPOINTS as u64 / 2) / CHECKPOINTS as u64;
+    s.max(1) as u32
+}
+
+/// The relative CARE residual of the centralized hover LQR problem of
+/// `params` with weights `q`, `r` (the problem [`crate::lqr::Lqr::new`]
+/// solves, and the one behind the NMPC's [`crate::nmpc::Terminal::Lqr`]),
+/// together with its solution `P`.
+///
+/// # Errors
+///
+/// As [`hover_linearization`] and [`care::solve`].
+pub fn hover_care<T: Real>(
+    params: &Params<T>,
+    q: &SMatrix<T, 12, 12>,
+    r: &Matrix4<T>,
+) -> Result<(T, SMatrix<T, 12, 12>), ControlError> {
+    let (lin, _) = hover_linearization(params)?;
+    let sol = care::solve(&lin.a, &lin.b, q, r, &CareOptions::default())?;
+    Ok((sol.residual, sol.p))
+}
+
+/// The relative CARE residual of one axis of the feedback-linearization
+/// LQR: the double integrator `A = [[0, 1], [0, 0]]`, `B = [0; 1]` with the
+/// weights `w` (the problem [`AxisWeights::gain`] solves).
+///
+/// # Errors
+///
+/// As [`care::solve`].
+pub fn axis_care_residual<T: Real>(w: &AxisWeights<T>) -> Result<T, ControlError> {
+    let a = Matrix2::new(T::zero(), T::one(), T::zero(), T::zero());
+    let b = Vector2::new(T::zero(), T::one());
+    let q = Matrix2::from_diagonal(&Vector2::new(w.q_pos, w.q_vel));
+    let sol = care::solve(&a, &b, &q, &Matrix1::new(w.r), &CareOptions::default())?;
+    Ok(sol.residual)
+}
+
+/// Horizon of the NMPC in the self-test suite.
+pub const NMPC_HORIZON: usize = 10;
+
+/// The NMPC of the self-test suite.
+pub type SuiteNmpc<T> = Nmpc<T, NMPC_HORIZON, HoldReference>;
+
+/// The controllers of the self-test suite, each built on the device from the
+/// airframe (gains by the CARE solver at construction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Subject {
+    /// Centralized hover LQR, [`LqrWeights::thesis`].
+    Lqr,
+    /// Feedback-linearization LQR with [`Subject::fl_lqr_weights`].
+    FlLqr,
+    /// NMPC, [`NmpcConfig::standard`], horizon [`NMPC_HORIZON`], set point
+    /// held over the horizon.
+    Nmpc,
+}
+
+impl Subject {
+    /// Every subject, in the order the firmware runs them.
+    pub const ALL: [Subject; 3] = [Subject::Lqr, Subject::FlLqr, Subject::Nmpc];
+
+    /// The controller's [`Controller::name`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Subject::Lqr => "lqr",
+            Subject::FlLqr => "fl-lqr",
+            Subject::Nmpc => "nmpc",
+        }
+    }
+
+    /// The pass/fail bounds: [`Bounds::standard`], except that the LQR
+    /// with the thesis's weights may tilt to 1.2 rad. It has no tilt limit
+    /// and, from the standard start, peaks at 1.06 rad while its torque
+    /// saturates; the FL-LQR's inversion limits the tilt to 0.6 rad and the
+    /// NMPC's soft limit to about 0.57.
+    pub fn bounds<T: Real>(self) -> Bounds<T> {
+        let b = Bounds::standard();
+        match self {
+            Subject::Lqr => Bounds {
+                max_tilt: c(1.2),
+                ..b
+            },
+            Subject::FlLqr | Subject::Nmpc => b,
+        }
+    }
+
+    /// The FL-LQR's per-axis weights (x, y, z, roll, pitch, yaw):
+    /// Belkheiri's position weights `Q = diag(10, 10)`, `R = 1`, and the
+    /// attitude weights `Q = diag(1e4, 100)`, `R = 1` of
+    /// `tests/tracking.rs`. With Belkheiri's own attitude weights
+    /// ([`FlLqrGains::belkheiri`]) the attitude loop has a pole at -1 rad/s,
+    /// as slow as the position loop, and from the standard start the
+    /// cascade swings through metres instead of settling (1.2 m off after
+    /// 5 s, 2.4 m after 10 s).
+    pub fn fl_lqr_weights<T: Real>() -> [AxisWeights<T>; 6] {
+        let pos = AxisWeights::new(10.0, 10.0, 1.0);
+        let att = AxisWeights::new(1e4, 100.0, 1.0);
+        [pos, pos, pos, att, att, att]
+    }
+
+    /// Plant steps (1 kHz) per controller update: 5 (200 Hz) for the
+    /// explicit control laws, 10 (100 Hz) for the NMPC, whose prediction
+    /// step is 50 ms and whose solve costs far more.
+    pub fn control_every(self) -> u32 {
+        match self {
+            Subject::Lqr | Subject::FlLqr => 5,
+            Subject::Nmpc => 10,
+        }
+    }
+
+    /// The subject's scenario: [`HoverRecovery::standard`] at its
+    /// [`Subject::control_every`].
+    pub fn scenario<T: Real>(self) -> HoverRecovery<T> {
+        HoverRecovery::standard().with_control_every(self.control_every())
+    }
+
+    /// `core::mem::size_of` of the subject's controller for scalar `T`:
+    /// all the memory it keeps between updates.
+    pub fn controller_size<T: Real>(self) -> usize {
+        match self {
+            Subject::Lqr => core::mem::size_of::<Lqr<T>>(),
+            Subject::FlLqr => core::mem::size_of::<FlLqr<T>>(),
+            Subject::Nmpc => core::mem::size_of::<SuiteNmpc<T>>(),
+        }
+    }
+}
+
+/// What [`run_subject`] found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubjectReport<T> {
+    /// Which controller.
+    pub subject: Subject,
+    /// The closed-loop run.
+    pub recovery: RecoveryReport<T>,
+    /// Relative residual of the CARE behind the controller's gains (the
+    /// largest over the FL-LQR's axes; the NMPC's terminal weight).
+    pub care_residual: T,
+    /// `core::mem::size_of` of the controller.
+    pub controller_size: usize,
+    /// The bounds it was judged by.
+    pub bounds: Bounds<T>,
+}
+
+impl<T: Real> SubjectReport<T> {
+    /// The first bound violated (CARE residual included), or `None`.
+    pub fn violation(&self) -> Option<&'static str> {
+        if !(self.care_residual <= self.bounds.care_residual) {
+            return Some("CARE residual");
+        }
+        self.recovery.violation(&self.bounds)
+    }
+}
+
+/// Builds `subject`'s controller for `params` (solving its CAREs) and flies
+/// its [`Subject::scenario`].
+///
+/// # Errors
+///
+/// Any error of the controller's construction, of the CARE or of
+/// [`hover_recovery`].
+pub fn run_subject<T: Real>(
+    params: &Params<T>,
+    subject: Subject,
+) -> Result<SubjectReport<T>, ControlError> {
+    let scenario = subject.scenario();
+    // One frame per controller (not inlined together), so the stack needed
+    // is that of the largest controller, not of all three.
+    let (recovery, care_residual) = match subject {
+        Subject::Lqr => run_lqr(params, &scenario)?,
+        Subject::FlLqr => run_fl_lqr(params, &scenario)?,
+        Subject::Nmpc => run_nmpc(params, &scenario)?,
+    };
+    Ok(SubjectReport {
+        subject,
+        recovery,
+        care_residual,
+        controller_size: subject.controller_size::<T>(),
+        bounds: subject.bounds(),
+    })
+}
+
+#[inline(never)]
+fn run_lqr<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let mut ctrl = Lqr::new(params, &LqrWeights::thesis())?;
+    Ok((scenario.run(params, &mut ctrl)?, ctrl.care_residual()))
+}
+
+#[inline(never)]
+fn run_fl_lqr<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let w = Subject::fl_lqr_weights();
+    let mut ctrl = FlLqr::new(params, FlLqrGains::from_weights(&w)?)?;
+    let mut res = T::zero();
+    for wi in &w {
+        res = res.max(axis_care_residual(wi)?);
+    }
+    Ok((scenario.run(params, &mut ctrl)?, res))
+}
+
+#[inline(never)]
+fn run_nmpc<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let cfg = NmpcConfig::standard(params);
+    let (res, _) = hover_care(params, &cfg.q, &cfg.r)?;
+    // The controller is used where it was built, inside the `Result`:
+    // moving it out would cost another copy of it on the stack.
+    let mut built = build_nmpc(params, &cfg);
+    let ctrl = match &mut built {
+        Ok(c) => c,
+        Err(e) => return Err(*e),
+    };
+    Ok((scenario.run(params, ctrl)?, res))
+}
+
+/// Construction in a frame of its own, so its temporaries are gone before
+/// the closed loop runs.
+#[inline(never)]
+fn build_nmpc<T: Real>(
+    params: &Params<T>,
+    cfg: &NmpcConfig<T>,
+) -> Result<SuiteNmpc<T>, ControlError> {
+    SuiteNmpc::holding(params, cfg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_arguments_are_typed_errors() {
+        let p = Params::<f64>::belkheiri2012();
+        let mut lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let s = HoverRecovery::<f64>::standard();
+        let run = |lqr: &mut Lqr<f64>, d: f64, dt: f64, every: u32| {
+            hover_recovery(&p, lqr, &s.x0, &s.reference, d, dt, every)
+        };
+        for (d, dt, every) in [
+            (0.0, 1e-3, 5),
+            (f64::NAN, 1e-3, 5),
+            (1.0, 0.0, 5),
+            (1.0, -1e-3, 5),
+            (1.0, f64::INFINITY, 5),
+            (1.0, 1e-3, 0),
+            (1e4, 1e-3, 5),
+            (1e-4, 1e-3, 5),
+        ] {
+            assert!(
+                matches!(
+                    run(&mut lqr, d, dt, every),
+                    Err(ControlError::Config { .. })
+                ),
+                "{d} {dt} {every}"
+            );
+        }
+        let mut x0 = s.x0;
+        x0.velocity.x = f64::NAN;
+        let e = hover_recovery(&p, &mut lqr, &x0, &s.reference, 1.0, 1e-3, 5);
+        assert!(matches!(e, Err(ControlError::NonFinite { .. })));
+    }
+
+    #[test]
+    fn checkpoints_are_evenly_spaced_and_the_last_is_final() {
+        assert_eq!(checkpoint_step(1, 5000), 1000);
+        assert_eq!(checkpoint_step(5, 5000), 5000);
+        assert_eq!(checkpoint_step(1, 1), 1);
+        let p = Params::<f64>::belkheiri2012();
+        let mut lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let s = HoverRecovery::<f64>::standard();
+        let r = hover_recovery(&p, &mut lqr, &s.x0, &s.reference, 0.003, 1e-3, 1).unwrap();
+        assert_eq!(r.plant_steps, 3);
+        assert_eq!(r.control_updates, 3);
+        assert_eq!(r.checkpoints[CHECKPOINTS - 1], r.final_state);
+        let r = s.run(&p, &mut lqr).unwrap();
+        assert_eq!((r.plant_steps, r.control_updates), (5000, 1000));
+        assert_eq!(r.checkpoints[CHECKPOINTS - 1], r.final_state);
+    }
+}

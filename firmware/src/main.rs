@@ -1,0 +1,252 @@
+//! Proof of embedding: the quad controllers on a Cortex-M4F, in `f32`.
+//!
+//! Runs under QEMU (`mps2-an386`) with semihosting. On the device it builds
+//! the Belkheiri airframe, computes each controller's gains with the CARE
+//! solver, flies the 5 s hover recovery of `quad_control::selftest` against
+//! the quad-model plant integrated on the device (RK4 with motor lag at
+//! 1 kHz; LQR and FL-LQR at 200 Hz, NMPC with N = 10 at 100 Hz, zero-order
+//! hold), prints per controller the final errors, the largest tilt and the
+//! CARE residual, and exits through semihosting with success only if every
+//! controller meets its bounds (`Subject::bounds`) and the stack stayed in
+//! its region.
+//!
+//! No allocator, no `alloc`, no `std`: all memory is the stack and the
+//! controllers' own structs, whose sizes are printed. The stack is painted
+//! by cortex-m-rt (`paint-stack`) before `main` and repainted before each
+//! controller, so each peak is measured separately.
+
+#![no_std]
+#![no_main]
+
+use core::fmt::Write as _;
+use core::panic::PanicInfo;
+use cortex_m_rt::{entry, exception, ExceptionFrame};
+use cortex_m_semihosting::{debug, hio, hprintln};
+use quad_control::selftest::{run_subject, Bounds, Subject, SubjectReport};
+use quad_model::{Params, State};
+
+/// The value cortex-m-rt paints the stack with (`STACK_PAINT_VALUE`).
+const PAINT: u32 = cortex_m_rt::STACK_PAINT_VALUE;
+
+extern "C" {
+    /// Top of the stack (highest address + 1), from cortex-m-rt's `link.x`.
+    static _stack_start: u32;
+    /// Lowest address of the stack region: the end of .data, .bss, .uninit.
+    static _stack_end: u32;
+    static __sdata: u32;
+    static __edata: u32;
+    static __sbss: u32;
+    static __ebss: u32;
+}
+
+fn stack_region() -> (usize, usize) {
+    (
+        core::ptr::addr_of!(_stack_end) as usize,
+        core::ptr::addr_of!(_stack_start) as usize,
+    )
+}
+
+/// Repaints the unused part of the stack, from its lowest address up to
+/// just below the current stack pointer. Interrupts are off and nothing
+/// else runs, so no live data is below the stack pointer.
+#[inline(never)]
+fn repaint() {
+    let (lo, _) = stack_region();
+    let sp = cortex_m::register::msp::read() as usize;
+    let hi = sp.saturating_sub(64) & !3;
+    let mut p = lo;
+    while p < hi {
+        // SAFETY: [lo, hi) is inside the stack region and below the stack
+        // pointer (minus a margin for this leaf function's own frame).
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
+/// Bytes of stack used since the last paint: from the top down to the
+/// lowest word that is no longer the paint value. Also says whether the
+/// lowest word was overwritten, i.e. the stack may have overflowed into the
+/// static RAM below it.
+fn stack_peak() -> (usize, bool) {
+    let (lo, hi) = stack_region();
+    let mut p = lo;
+    while p < hi {
+        // SAFETY: reads inside the stack region.
+        if unsafe { core::ptr::read_volatile(p as *const u32) } != PAINT {
+            break;
+        }
+        p += 4;
+    }
+    (hi - p, p == lo)
+}
+
+fn print_state(label: &str, x: &State<f32>) {
+    hprintln!(
+        "    {}: p = ({:+.5}, {:+.5}, {:+.5}) m, euler = ({:+.5}, {:+.5}, {:+.5}) rad",
+        label,
+        x.position.x,
+        x.position.y,
+        x.position.z,
+        x.euler.x,
+        x.euler.y,
+        x.euler.z
+    );
+}
+
+fn print_report(r: &SubjectReport<f32>, stack: usize) {
+    let rec = &r.recovery;
+    let b: &Bounds<f32> = &r.bounds;
+    hprintln!(
+        "  final position error  {:.3e} m    (bound {:.3e})",
+        rec.final_position_error,
+        b.final_position_error
+    );
+    hprintln!(
+        "  final attitude error  {:.3e} rad  (bound {:.3e})",
+        rec.final_attitude_error,
+        b.final_attitude_error
+    );
+    hprintln!(
+        "  max tilt              {:.4} rad   (bound {:.4})",
+        rec.max_tilt,
+        b.max_tilt
+    );
+    hprintln!(
+        "  CARE residual         {:.3e}      (bound {:.1e})",
+        r.care_residual,
+        b.care_residual
+    );
+    hprintln!(
+        "  settled (5 cm) at     {:.3} s; final speed error {:.3e} m/s",
+        rec.settle_time,
+        rec.final_velocity_error
+    );
+    hprintln!(
+        "  {} plant steps, {} updates, {} saturated, max {} iterations, {} at cap",
+        rec.plant_steps,
+        rec.control_updates,
+        rec.saturated_updates,
+        rec.max_iterations,
+        rec.cap_hits
+    );
+    print_state("final", &rec.final_state);
+    hprintln!(
+        "  size_of controller    {} B; peak stack {} B",
+        r.controller_size,
+        stack
+    );
+}
+
+/// `run_subject` in a frame of its own (not inlined into the caller, so the
+/// stack it needs is not mixed with `run`'s), after repainting the stack.
+#[inline(never)]
+fn measured(
+    params: &Params<f32>,
+    s: Subject,
+) -> Result<SubjectReport<f32>, quad_control::ControlError> {
+    repaint();
+    run_subject(params, s)
+}
+
+/// Runs the suite; `true` when everything passed.
+#[inline(never)]
+fn run() -> bool {
+    hprintln!("quad firmware self-test: Cortex-M4F (thumbv7em-none-eabihf), f32, no alloc");
+    let params = Params::<f32>::belkheiri2012();
+    hprintln!(
+        "airframe belkheiri2012: mass {} kg, size_of Params<f32> {} B",
+        params.mass(),
+        core::mem::size_of::<Params<f32>>()
+    );
+    for s in Subject::ALL {
+        hprintln!("size_of {:7} {:6} B", s.name(), s.controller_size::<f32>());
+    }
+    let (lo, hi) = stack_region();
+    hprintln!("stack region 0x{:08x}..0x{:08x} ({} B)", lo, hi, hi - lo);
+
+    let mut ok = true;
+    let mut overall_peak = 0usize;
+    for s in Subject::ALL {
+        hprintln!(
+            "[{}] hover recovery, 5 s, plant 1 kHz, controller {} Hz",
+            s.name(),
+            1000 / s.control_every()
+        );
+        let result = measured(&params, s);
+        let (stack, overflow) = stack_peak();
+        overall_peak = overall_peak.max(stack);
+        match result {
+            Ok(r) => {
+                print_report(&r, stack);
+                match r.violation() {
+                    None => hprintln!("  PASS"),
+                    Some(what) => {
+                        hprintln!("  FAIL: {} out of bounds", what);
+                        ok = false;
+                    }
+                }
+            }
+            Err(e) => {
+                hprintln!("  FAIL: {}", e);
+                ok = false;
+            }
+        }
+        if overflow {
+            hprintln!("  FAIL: the stack reached the bottom of its region");
+            ok = false;
+        }
+    }
+    let (data, bss) = (
+        core::ptr::addr_of!(__edata) as usize - core::ptr::addr_of!(__sdata) as usize,
+        core::ptr::addr_of!(__ebss) as usize - core::ptr::addr_of!(__sbss) as usize,
+    );
+    let (total_peak, _) = stack_peak();
+    hprintln!(
+        "static RAM: .data {} B, .bss {} B; peak stack {} B (over the whole run {} B)",
+        data,
+        bss,
+        overall_peak,
+        total_peak.max(overall_peak)
+    );
+    hprintln!(
+        "RAM in use: {} B of 65536",
+        data + bss + total_peak.max(overall_peak)
+    );
+    hprintln!("{}", if ok { "SELFTEST PASS" } else { "SELFTEST FAIL" });
+    ok
+}
+
+#[entry]
+fn main() -> ! {
+    let ok = run();
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+#[panic_handler]
+fn panic(info: &PanicInfo) -> ! {
+    if let Ok(mut out) = hio::hstderr() {
+        let _ = writeln!(out, "PANIC: {info}");
+    }
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+#[exception]
+unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+    if let Ok(mut out) = hio::hstderr() {
+        let _ = writeln!(out, "HARD FAULT: {frame:?}");
+    }
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
