@@ -14,6 +14,7 @@ use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{Nmpc, NmpcConfig};
 use quad_control::trajectory::{Trajectory, TrajectoryError};
+use quad_control::tvlqr::{TvLqr, TvLqrConfig};
 use quad_control::{ControlError, Controller, Reference};
 use quad_model::Params;
 
@@ -124,6 +125,25 @@ fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, Contr
     )?))
 }
 
+/// How far past the scenario's end the time-varying LQR plans: its
+/// Riccati recursion ends with `R(T) = 0`, so the gains fade over the last
+/// few tenths of a second of a plan, and it refuses to command past it.
+pub const TVLQR_PLAN_MARGIN: f64 = 0.5;
+
+fn build_tvlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    let mut cfg = TvLqrConfig::new(s.believed)?;
+    // The schedule's grid is the rate the engine runs the controller at.
+    cfg.control_period = s.period;
+    let (c, _report) = TvLqr::synthesize(
+        s.believed,
+        s.trajectory,
+        &s.scenario.initial,
+        s.scenario.duration + TVLQR_PLAN_MARGIN,
+        &cfg,
+    )?;
+    Ok(Box::new(c))
+}
+
 impl Registry {
     /// No controllers (add some with [`Registry::register`]).
     pub fn empty() -> Self {
@@ -141,6 +161,10 @@ impl Registry {
     ///   the thesis's elsewhere;
     /// - `id`: Beniak and Gudzenko's inverse dynamics with the published
     ///   coefficients;
+    /// - `tvlqr`: Beniak and Gudzenko's time-varying LQR along the
+    ///   scenario's trajectory, synthesised at construction by iterative
+    ///   LQR from the inverse-dynamics run on the believed airframe, planned
+    ///   [`TVLQR_PLAN_MARGIN`] past the scenario's end, at 200 Hz;
     /// - `nmpc`: the thesis's nonlinear MPC (section 2.3) with the
     ///   workspace's standard problem, a 20-step horizon of 0.05 s sampled
     ///   from the trajectory, re-solved at 100 Hz.
@@ -169,6 +193,13 @@ impl Registry {
             summary: "inverse dynamics with the published coefficients (Beniak and Gudzenko)",
             default_rate: 1000.0,
             build: build_id,
+        });
+        r.register(ControllerEntry {
+            name: "tvlqr",
+            summary:
+                "time-varying LQR along the trajectory, by iterative LQR (Beniak and Gudzenko 3.2)",
+            default_rate: 200.0,
+            build: build_tvlqr,
         });
         r.register(ControllerEntry {
             name: "nmpc",

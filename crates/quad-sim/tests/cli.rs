@@ -207,6 +207,32 @@ fn bad_path_is_a_clear_error() {
 }
 
 #[test]
+fn unwritable_compare_folder_is_a_clear_error() {
+    // A folder below a regular file cannot be created, even by root.
+    let dir = temp_dir("unwritable");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("plain-file");
+    std::fs::write(&file, b"x").unwrap();
+    let out = file.join("out");
+    quad_sim()
+        .args([
+            "compare",
+            "--scenarios",
+            "step-1m",
+            "--controllers",
+            "lqr",
+            "--duration",
+            "0.5",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(out.display().to_string()));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn bad_numbers_are_refused() {
     quad_sim()
         .args([

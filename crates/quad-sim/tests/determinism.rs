@@ -42,7 +42,7 @@ fn registered_controllers_are_deterministic() {
     let full = catalog::scenario("wind-gust").unwrap();
     for name in registry.names() {
         // The NMPC is slow in a debug build.
-        let d = if cfg!(debug_assertions) && name == "nmpc" {
+        let d = if cfg!(debug_assertions) && (name == "nmpc" || name == "tvlqr") {
             0.2
         } else {
             2.0

@@ -4,11 +4,12 @@
 use quad_sim::{catalog, simulate, End, Registry};
 
 /// The NMPC costs hundreds of microseconds per solve when optimised and
-/// some milliseconds in a debug build: there it flies the first 0.3 s of
-/// each scenario (30 solves), the others the whole of it. `cargo test
-/// --release` flies everything in full.
+/// some milliseconds in a debug build, and the time-varying LQR's synthesis
+/// (iterative LQR over the whole plan) some seconds: in a debug build they
+/// fly the first 0.3 s of each scenario, the others the whole of it.
+/// `cargo test --release` flies everything in full.
 fn test_duration(full: f64, controller: &str) -> f64 {
-    if cfg!(debug_assertions) && controller == "nmpc" {
+    if cfg!(debug_assertions) && (controller == "nmpc" || controller == "tvlqr") {
         full.min(0.3)
     } else {
         full
