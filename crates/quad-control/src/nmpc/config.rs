@@ -147,7 +147,7 @@ impl<T: Real> NmpcConfig<T> {
     /// `R = diag(0.1, 1, 1, 1)` on the wrench deviation from hover, the
     /// wrench box `0 <= T <= 2 m g`, `|tau| <= 0.5 N m`, soft roll/pitch
     /// limit 0.5 rad with weight 1e3, terminal from the CARE, level attitude
-    /// reference, Barzilai-Borwein steps, 20 iterations of at most 8 trials.
+    /// reference, two-metric projected steps, 8 iterations of at most 8 trials.
     pub fn standard(params: &Params<T>) -> Self {
         let q =
             SMatrix::<T, 12, 12>::from_diagonal(&nalgebra::SVector::<T, 12>::from_column_slice(&[
@@ -181,9 +181,11 @@ impl<T: Real> NmpcConfig<T> {
             },
             attitude: AttitudeReference::Level,
             disturbance: Disturbance::none(),
-            max_iterations: 20,
+            max_iterations: 8,
             max_backtracks: 8,
-            tolerance: c(1e-6),
+            // 1e-6 in f64; in f32 rounding of the cost keeps the projected
+            // gradient above that, so stop at a few sqrt(eps) instead.
+            tolerance: c::<T>(1e-6).max(T::default_epsilon().sqrt() * c(3.0)),
             step_rule: StepRule::BarzilaiBorwein,
             method: Method::TwoMetric,
             memory: 1,
@@ -196,7 +198,9 @@ impl<T: Real> NmpcConfig<T> {
     /// This configuration with rotor speeds as decision variables and the
     /// wrench weights `R`, `S` carried over to rotor speeds at hover,
     /// `J' R J` with `J = d wrench / d w = E diag(2 w_hover)`, so that the
-    /// cost is the same to first order around hover.
+    /// cost is the same to first order around hover. A
+    /// [`Method::TwoMetric`] configuration switches to [`Method::Spg`] with
+    /// memory 10 (see the module documentation for why).
     ///
     /// Errors: [`ControlError::Model`] if the airframe cannot hover.
     pub fn to_rotor_speeds(mut self, params: &Params<T>) -> Result<Self, ControlError> {
@@ -206,6 +210,15 @@ impl<T: Real> NmpcConfig<T> {
             self.r = j.transpose() * self.r * j;
             self.rate = j.transpose() * self.rate * j;
             self.decision = Decision::RotorSpeeds;
+            if self.method == Method::TwoMetric {
+                // The hover metric is a Gauss-Newton model in which the
+                // inputs enter linearly; rotor speeds enter squared, and far
+                // from hover the curvature it leaves out (thrust ~ w^2 times
+                // a large adjoint) makes its steps poor. The diagonally
+                // scaled, non-monotone SPG does not rely on it.
+                self.method = Method::Spg;
+                self.memory = 10;
+            }
         }
         Ok(self)
     }

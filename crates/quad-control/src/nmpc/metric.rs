@@ -27,9 +27,84 @@ use quad_model::scalar::{c, Real};
 type M12<T> = SMatrix<T, 12, 12>;
 type M4x12<T> = SMatrix<T, 4, 12>;
 
+/// The nonzeros of a 12 x 12 matrix (the hover `Phi_x` has about a third
+/// of its entries nonzero: kinematic chains and the gravity coupling).
+#[derive(Clone, Copy, Debug)]
+struct Sparse12<T> {
+    idx: [(u8, u8); 144],
+    val: [T; 144],
+    nnz: usize,
+}
+
+impl<T: Real> Sparse12<T> {
+    fn new(m: &M12<T>) -> Self {
+        let mut s = Self {
+            idx: [(0, 0); 144],
+            val: [T::zero(); 144],
+            nnz: 0,
+        };
+        for j in 0..12 {
+            for i in 0..12 {
+                if m[(i, j)] != T::zero() {
+                    s.idx[s.nnz] = (i as u8, j as u8);
+                    s.val[s.nnz] = m[(i, j)];
+                    s.nnz += 1;
+                }
+            }
+        }
+        s
+    }
+
+    /// `P A` for a dense `P`.
+    fn right_mul(&self, p: &M12<T>) -> M12<T> {
+        let mut out = M12::zeros();
+        for n in 0..self.nnz {
+            let (i, j) = (self.idx[n].0 as usize, self.idx[n].1 as usize);
+            let a = self.val[n];
+            for r in 0..12 {
+                out[(r, j)] += p[(r, i)] * a;
+            }
+        }
+        out
+    }
+
+    /// `A' X` for a dense `X`.
+    fn tr_left_mul(&self, x: &M12<T>) -> M12<T> {
+        let mut out = M12::zeros();
+        for n in 0..self.nnz {
+            let (i, j) = (self.idx[n].0 as usize, self.idx[n].1 as usize);
+            let a = self.val[n];
+            for col in 0..12 {
+                out[(j, col)] += a * x[(i, col)];
+            }
+        }
+        out
+    }
+
+    /// `A x`.
+    fn mul_vec(&self, x: &SVector<T, 12>) -> SVector<T, 12> {
+        let mut out = SVector::zeros();
+        for n in 0..self.nnz {
+            let (i, j) = (self.idx[n].0 as usize, self.idx[n].1 as usize);
+            out[i] += self.val[n] * x[j];
+        }
+        out
+    }
+
+    /// `A' x`.
+    fn tr_mul_vec(&self, x: &SVector<T, 12>) -> SVector<T, 12> {
+        let mut out = SVector::zeros();
+        for n in 0..self.nnz {
+            let (i, j) = (self.idx[n].0 as usize, self.idx[n].1 as usize);
+            out[j] += self.val[n] * x[i];
+        }
+        out
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct HoverMetric<T, const N: usize> {
-    ad: M12<T>,
+    ad: Sparse12<T>,
     bd: SMatrix<T, 12, 4>,
     q: M12<T>,
     pf: M12<T>,
@@ -48,7 +123,7 @@ impl<T: Real, const N: usize> HoverMetric<T, N> {
             re[(i, i)] += prob.s[(i, i)] * c::<T>(2.0);
         }
         Self {
-            ad,
+            ad: Sparse12::new(&ad),
             bd,
             q: prob.q,
             pf: prob.pf,
@@ -71,7 +146,7 @@ impl<T: Real, const N: usize> HoverMetric<T, N> {
         let mut p = self.pf;
         for k in (0..N).rev() {
             let pb = p * self.bd;
-            let pa = p * self.ad;
+            let pa = self.ad.right_mul(&p);
             let mut m = self.re + self.bd.transpose() * pb;
             let mut kk = self.bd.transpose() * pa;
             for i in 0..4 {
@@ -91,7 +166,7 @@ impl<T: Real, const N: usize> HoverMetric<T, N> {
             };
             let minv = ch.inverse();
             if k > 0 {
-                let next = self.q + self.ad.transpose() * pa - kk.transpose() * (minv * kk);
+                let next = self.q + self.ad.tr_left_mul(&pa) - kk.transpose() * (minv * kk);
                 p = (next + next.transpose()) * c::<T>(0.5);
             }
             self.minv[k] = minv;
@@ -126,14 +201,14 @@ impl<T: Real, const N: usize> HoverMetric<T, N> {
             }
             e[k] = ek;
             if k > 0 {
-                p = self.ad.tr_mul(&p) - self.k[k].tr_mul(&(self.minv[k] * ek));
+                p = self.ad.tr_mul_vec(&p) - self.k[k].tr_mul(&(self.minv[k] * ek));
             }
         }
         let mut x = SVector::<T, 12>::zeros();
         for k in 0..N {
             let d = -(self.minv[k] * (self.k[k] * x + e[k]));
             out[k] = d;
-            x = self.ad * x + self.bd * d;
+            x = self.ad.mul_vec(&x) + self.bd * d;
         }
         out.iter().all(|d| d.iter().all(|v| v.is_finite()))
     }

@@ -1,7 +1,148 @@
 //! Nonlinear MPC minimised by a bounded number of projected-gradient steps
 //! (thesis section 2.3, eq. 59-62, with its soft limits on roll and pitch).
 //!
-//! DOCS
+//! # The optimal control problem
+//!
+//! With decisions `u_0 .. u_{N-1}` (rotor speeds or wrenches, see
+//! [`Decision`]), the initial state `x_0`, references `r_1 .. r_N` (`r_i`
+//! for `t + i dt`) and `x_{i+1} = Phi(x_i, u_i)` one classical RK4 step of
+//! length `dt` of the full quad-model dynamics (drag, gyroscopic term and
+//! any airframe included; [`quad_model::rk4`] with
+//! [`quad_model::dynamics_wrench`]):
+//!
+//! ```text
+//! min  J(u) = sum_{k=0}^{N-1} [ du_k' R du_k + (u_k - u_{k-1})' S (u_k - u_{k-1}) ]
+//!           + sum_{i=1}^{N-1} e_i' Q e_i  +  e_N' P_f e_N
+//!           + w sum_{i=1}^{N} [ (|phi_i| - a)_+^2 + (|theta_i| - a)_+^2 ]
+//! s.t. lo <= u_k <= hi   (a box: exact input limits by projection)
+//! ```
+//!
+//! `e_i = x_i - x_ref(r_i)` (yaw error wrapped to (-pi, pi]; roll and pitch
+//! references level or from the reference acceleration, [`AttitudeReference`]),
+//! `du_k = u_k - u_hover`, `u_{-1}` the input applied before (hover at first),
+//! `P_f` the terminal weight ([`Terminal::Lqr`]: `P / dt` with `P` from
+//! [`crate::care::solve`] on the hover linearization). The last line is the
+//! thesis's soft limit on roll and pitch, a squared hinge beyond the angle
+//! `a` with weight `w` (continuously differentiable).
+//!
+//! This is the thesis's eq. 59-61 with three departures: `e_0` is dropped
+//! (it does not depend on `u`) and `e_N` is weighted by `P_f` (the tail of the
+//! infinite-horizon cost, so a short horizon still stabilizes); the input
+//! penalty is on the deviation from hover, not on `u` (penalizing `u` itself
+//! would pull the thrust towards zero); and the state box of eq. 61 is kept
+//! only for roll and pitch, as the soft limit the thesis describes.
+//!
+//! # Exact gradient: the discrete adjoint
+//!
+//! ```text
+//! lambda_N = dl_N/dx_N
+//! lambda_i = dl_i/dx_i + Phi_x(x_i, u_i)' lambda_{i+1}      i = N-1 .. 1
+//! dJ/du_k  = dl/du_k   + Phi_u(x_k, u_k)' lambda_{k+1}      k = N-1 .. 0
+//! ```
+//!
+//! (Bryson and Ho, "Applied Optimal Control", 1975, sec. 2.2; Betts,
+//! "Practical Methods for Optimal Control", 2010, sec. 4.10). The products
+//! with the RK4 step's Jacobians are reverse-mode differentiation of the
+//! step itself: with stage points `s_1 = x`, `s_2 = x + h/2 k_1`,
+//! `s_3 = x + h/2 k_2`, `s_4 = x + h k_3`, stage Jacobians `A_j, B_j` of the
+//! model at `s_j`, and the adjoint `lambda` of `x+`:
+//!
+//! ```text
+//! g_4 = h/6 lambda, g_3 = h/3 lambda, g_2 = h/3 lambda, g_1 = h/6 lambda
+//! for j = 4, 3, 2, 1:  v = A_j' g_j;  Phi_x' lambda += v;  Phi_u' lambda += B_j' g_j;
+//!                      g_{j-1} += c_j v   (c_4 = h, c_3 = c_2 = h/2)
+//! Phi_x' lambda starts at lambda.
+//! ```
+//!
+//! So the gradient is exact to rounding for the discretized problem (no
+//! finite differences, no continuous-time adjoint approximation). The
+//! stage points are recorded by the forward simulation; the products
+//! `A_j' g`, `B_j' g` are evaluated in closed form without forming the
+//! 12 x 12 Jacobians (same formulas as [`quad_model::linearize`], to which
+//! a test holds them at 1e-12; the whole gradient matches central
+//! differences of `J` to about 4e-9 relative).
+//!
+//! # Minimisation
+//!
+//! The thesis minimises by plain gradient descent, `U <- U - grad J(U)`
+//! (eq. 62). Here the same idea is made robust and fast:
+//!
+//! - **Scaling.** Variables are scaled by `D = diag(H0)^(-1/2)`, the inverse
+//!   square root of the diagonal of the cost's Hessian for the hover
+//!   linearization (computed once), so thrust, torques and rotor speeds
+//!   and early and late inputs get comparable curvature.
+//! - **Projection.** Every iterate is clamped into the box, so the input
+//!   limits hold exactly at every iteration (projected gradient: Bertsekas,
+//!   "Nonlinear Programming", 1999, sec. 2.3; Nocedal and Wright, "Numerical
+//!   Optimization", 2006, sec. 16.7).
+//! - **Step rule.** Armijo backtracking along the projection arc
+//!   `P(u - alpha D^2 g)` (Bertsekas 1976), the sufficient decrease measured
+//!   by `g'(u(alpha) - u)`, at most [`NmpcConfig::max_backtracks`] trials,
+//!   each shrinking by the minimiser of the interpolating quadratic kept in
+//!   `[0.1, 0.5]` (Nocedal and Wright, sec. 3.5).
+//! - **Methods** ([`Method`]):
+//!   [`Method::TwoMetric`] (default) scales the gradient by the inverse of
+//!   the hover Hessian on the free inputs and by `D^2` on inputs held at a
+//!   bound (two-metric projection, Bertsekas 1982, "Projected Newton methods
+//!   for optimization problems with simple constraints", SIAM J. Control
+//!   Optim. 20(2)); the inverse is applied by a Riccati sweep over the
+//!   horizon, refactored only when the held set changes. Its unit step is the
+//!   Newton step of the hover model, which the closed loop mostly accepts.
+//!   [`Method::Spg`] uses the Barzilai-Borwein step (Barzilai and Borwein
+//!   1988, "Two-point step size gradient methods", IMA J. Numer. Anal. 8)
+//!   with the non-monotone Armijo rule of Grippo, Lampariello and Lucidi
+//!   (1986), i.e. the spectral projected gradient of Birgin, Martínez and
+//!   Raydan (2000). [`Method::Fista`] adds Nesterov momentum (Beck and
+//!   Teboulle 2009, "A fast iterative shrinkage-thresholding algorithm",
+//!   SIAM J. Imaging Sci. 2(1)) with backtracking and the function-value
+//!   restart of O'Donoghue and Candès (2015), kept monotone.
+//! - **Warm start** by shifting the previous solution ([`NmpcSolver::advance`];
+//!   the controller shifts by the time elapsed, fractional steps interpolated,
+//!   the tail repeating the last input).
+//! - **Hard caps**: [`NmpcConfig::max_iterations`] iterations of at most
+//!   [`NmpcConfig::max_backtracks`] trials, so one solve costs at most
+//!   `1 + cap * (backtracks + 1)` forward simulations and `cap + 2` adjoint
+//!   sweeps. Every loop is bounded by `N` or a cap.
+//!
+//! [`Decision::RotorSpeeds`] configurations made by
+//! [`NmpcConfig::to_rotor_speeds`] use [`Method::Spg`]: the hover metric is a
+//! Gauss-Newton model in which the inputs enter linearly, but thrust grows
+//! with the square of the rotor speed, and far from hover the curvature this
+//! leaves out (twice the thrust coefficient times the adjoint) made its steps
+//! poor and the closed loop of the hover-recovery test unstable at small
+//! caps.
+//!
+//! # Guarantees
+//!
+//! Deterministic (no randomness, fixed evaluation order: same input, same
+//! output bit for bit). Returned inputs are finite, inside the box, and cost
+//! no more than the (projected) warm start; a trial that the model refuses
+//! (Euler singularity, overflow) counts as infinitely expensive. NaN or
+//! infinity in the state, a reference or the time is refused with
+//! [`ControlError::NonFinite`]; a state the model cannot simulate even with
+//! hover inputs gives [`ControlError::Model`]. The controller's rotor speeds
+//! are inside the motor limits: clamped in rotor mode, allocated by the
+//! [`Allocator`] in wrench mode.
+//!
+//! # Memory
+//!
+//! Everything lives in the struct; nothing is allocated. `size_of` (bytes,
+//! measured by the test `memory_footprint`):
+//!
+//! | `NmpcSolver<T, N>` | N = 10 | N = 20 | N = 40 |
+//! |--------------------|-------:|-------:|-------:|
+//! | `f32`              | 15 632 | 25 792 | 46 112 |
+//! | `f64`              | 31 136 | 51 376 | 91 856 |
+//!
+//! About half is the three recorded rollouts (four stage points per step,
+//! kept so that the adjoint sweep needs no re-integration) and a quarter the
+//! Riccati factors of the hover metric. For N = 40 in `f64` it is 90 KiB:
+//! comfortable on a desktop thread, but keep it in a `static` rather than on
+//! a small firmware stack.
+//!
+//! # Performance
+//!
+//! PERF
 //!
 //! ```
 //! use nalgebra::Vector3;

@@ -616,13 +616,29 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                     break;
                 }
                 rep.cost_evaluations += 1;
-                if let Ok(jz) = self.prob.rollout(&self.trial, &mut self.rollouts[zslot]) {
-                    if jz.is_finite() && jz <= jy + lin + sq / (two * alpha) {
+                let jz = match self.prob.rollout(&self.trial, &mut self.rollouts[zslot]) {
+                    Ok(jz) if jz.is_finite() => Some(jz),
+                    _ => None,
+                };
+                // Shrink to the minimiser of the quadratic through J(y), the
+                // slope and J(z) (kept in [0.1, 0.5] alpha), or by ten when
+                // the trial could not be simulated.
+                let shrink = match jz {
+                    Some(jz) if jz <= jy + lin + sq / (two * alpha) => {
                         accepted = Some(jz);
                         break;
                     }
-                }
-                alpha = (alpha * half).max(self.cfg.step_min);
+                    Some(jz) => {
+                        let curv = jz - jy - lin;
+                        if curv > T::zero() && lin < T::zero() {
+                            (-lin / (curv * two)).clamp(c(0.1), half)
+                        } else {
+                            half
+                        }
+                    }
+                    None => c(0.1),
+                };
+                alpha = (alpha * shrink).max(self.cfg.step_min);
             }
             match accepted {
                 Some(jz) if jz < *j => {
@@ -639,8 +655,8 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                     alpha = (alpha * c::<T>(1.25)).min(self.cfg.step_max);
                 }
                 _ => {
-                    if beta == T::zero() {
-                        // Even the plain step failed: stationary.
+                    if beta == T::zero() && (accepted.is_some() || alpha <= self.cfg.step_min) {
+                        // The plain step from x does not improve: stationary.
                         stop = Stop::LineSearch;
                         break;
                     }
@@ -836,13 +852,19 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         s.sqrt()
     }
 
-    /// Clamp into the box; a NaN entry becomes the hover value.
+    /// Clamp into the box (an infinite entry goes to its bound); a NaN
+    /// entry becomes the hover value.
     #[inline]
     fn project(&self, u: &Vector4<T>) -> Vector4<T> {
         Vector4::from_fn(|i, _| {
             let v = u[i];
+            let (lo, hi) = (self.prob.lo[i], self.prob.hi[i]);
             if v.is_finite() {
-                v.clamp(self.prob.lo[i], self.prob.hi[i])
+                v.clamp(lo, hi)
+            } else if v > T::zero() {
+                hi
+            } else if v < T::zero() {
+                lo
             } else {
                 self.prob.hover[i]
             }

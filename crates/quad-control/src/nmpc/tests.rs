@@ -155,6 +155,9 @@ struct Run {
     /// Solves that hit the cap.
     capped: u32,
     solves: u32,
+    /// Largest excursion past the final reference along the direction
+    /// from the start to it, m.
+    overshoot: f64,
 }
 
 /// Runs the nonlinear plant at 1 kHz (RK4 via `plant_step`) with the
@@ -178,6 +181,10 @@ fn closed_loop<H: Horizon<f64>, const N: usize>(
     let mut run = Run::default();
     let (mut se, mut ne) = (0.0, 0usize);
     let mut iters = 0u64;
+    let goal = reference(t_end).position;
+    let dir = (goal - x0.position)
+        .try_normalize(1e-9)
+        .unwrap_or(Vector3::zeros());
     for i in 0..=steps {
         let t = i as f64 * plant_dt;
         let r = reference(t);
@@ -197,6 +204,7 @@ fn closed_loop<H: Horizon<f64>, const N: usize>(
             ne += 1;
         }
         run.final_err = e;
+        run.overshoot = run.overshoot.max((x.position - goal).dot(&dir));
         run.max_angle = run.max_angle.max(x.euler[0].abs()).max(x.euler[1].abs());
         if i < steps {
             let (xn, wn) =
@@ -210,8 +218,11 @@ fn closed_loop<H: Horizon<f64>, const N: usize>(
     run
 }
 
+/// The closed-loop table of the module documentation (release build:
+/// `cargo test --release -p quad-control --lib nmpc::tests::cap_sweep -- --ignored --nocapture`).
 #[test]
-fn explore_standard() {
+#[ignore]
+fn cap_sweep() {
     let params = Params::<f64>::belkheiri2012();
     let target = Vector3::new(1.0, 1.0, 1.0);
     for (acc, mem) in [
@@ -251,8 +262,10 @@ fn explore_standard() {
     }
 }
 
+/// Cold-start convergence of the three methods on the standard problem.
 #[test]
-fn explore_single() {
+#[ignore]
+fn convergence_sweep() {
     let params = Params::<f64>::belkheiri2012();
     let target = Vector3::new(1.0, 1.0, 1.0);
     let mut cfg = NmpcConfig::standard(&params);
@@ -293,58 +306,6 @@ fn explore_single() {
 }
 
 #[test]
-fn explore_timing() {
-    use quad_model::{dynamics_wrench, linearize, Input};
-    let params = Params::<f64>::belkheiri2012();
-    let mut rng = Rng(3);
-    let x = random_state(&mut rng, 0.3);
-    let w = params.hover_wrench();
-    let n = 200_000;
-    let t0 = std::time::Instant::now();
-    let mut acc = 0.0;
-    for i in 0..n {
-        let mut s = x;
-        s.position[0] += i as f64 * 1e-9;
-        acc += dynamics_wrench(&params, &s, &w, 0.0, &Disturbance::none()).unwrap()[3];
-    }
-    println!("dynamics {:?}/call {acc}", t0.elapsed() / n);
-    let t0 = std::time::Instant::now();
-    for i in 0..n {
-        let mut s = x;
-        s.position[0] += i as f64 * 1e-9;
-        acc += linearize(
-            &params,
-            &s,
-            &Input::Wrench {
-                wrench: w,
-                rotor_momentum: 0.0,
-            },
-            &Disturbance::none(),
-        )
-        .unwrap()
-        .a[(3, 7)];
-    }
-    println!("linearize {:?}/call {acc}", t0.elapsed() / n);
-    let cfg = NmpcConfig::standard(&params);
-    let mut s = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
-    let refs = [Reference::hover_at(Vector3::new(1.0, 1.0, 1.0), 0.0); 20];
-    s.set_problem(&x, &refs).unwrap();
-    let u = [params.hover_wrench().to_vector(); 20];
-    let mut g = [Vector4::zeros(); 20];
-    let m = 2000;
-    let t0 = std::time::Instant::now();
-    for _ in 0..m {
-        acc += s.cost_and_gradient(&u, None).unwrap();
-    }
-    println!("cost N=20 {:?}", t0.elapsed() / m);
-    let t0 = std::time::Instant::now();
-    for _ in 0..m {
-        acc += s.cost_and_gradient(&u, Some(&mut g)).unwrap();
-    }
-    println!("cost+grad N=20 {:?} {acc}", t0.elapsed() / m);
-}
-
-#[test]
 fn vjp_matches_model_jacobians() {
     use quad_model::{linearize, Input};
     let mut rng = Rng(99);
@@ -380,4 +341,565 @@ fn vjp_matches_model_jacobians() {
     }
     println!("stage VJP vs linearize: worst relative error {worst:.2e}");
     assert!(worst < 1e-12, "{worst:e}");
+}
+
+fn standard_ctrl<const N: usize>(
+    params: &Params<f64>,
+    cfg: &NmpcConfig<f64>,
+    target: Vector3<f64>,
+) -> Nmpc<f64, N, Tracking<Setpoint<f64>>> {
+    Nmpc::tracking(params, cfg, Setpoint::new(target, 0.0).unwrap()).unwrap()
+}
+
+#[test]
+fn hover_recovery_on_the_nonlinear_plant() {
+    // Drag on, tilted, moving and spinning; both decision modes.
+    let params = Params::<f64>::belkheiri2012_with_drag();
+    let mut x0 = State::default();
+    x0.euler = Vector3::new(0.3, -0.25, 0.4);
+    x0.velocity = Vector3::new(1.0, -0.8, 0.5);
+    x0.rates = Vector3::new(0.5, -0.5, 0.3);
+    for rotors in [false, true] {
+        let mut cfg = NmpcConfig::standard(&params);
+        if rotors {
+            cfg = cfg.to_rotor_speeds(&params).unwrap();
+        }
+        let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::zeros());
+        let run = closed_loop(
+            &params,
+            &mut ctrl,
+            x0,
+            |_| Reference::default(),
+            4.0,
+            0.02,
+            3.0,
+        );
+        println!("hover recovery (rotors={rotors}): {run:?}");
+        assert!(run.max_err < 0.02, "{run:?}");
+        assert!(run.final_err < 0.01, "{run:?}");
+        // The soft limit (0.5 rad) lets the start's own tilt and rates
+        // carry a little past it.
+        assert!(run.max_angle < 0.6, "{run:?}");
+    }
+}
+
+#[test]
+fn one_metre_step() {
+    let params = Params::<f64>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let target = Vector3::new(1.0, 0.0, 0.0);
+    let mut ctrl = standard_ctrl::<20>(&params, &cfg, target);
+    let run = closed_loop(
+        &params,
+        &mut ctrl,
+        State::default(),
+        |_| Reference::hover_at(target, 0.0),
+        4.0,
+        0.02,
+        2.5,
+    );
+    println!("1 m step: {run:?}");
+    assert!(run.max_err < 0.01, "{run:?}");
+    assert!(run.overshoot < 0.05, "{run:?}");
+}
+
+#[test]
+fn beniak_circle_is_tracked() {
+    // The asymmetric airframe, exact motor limits (rotor-speed decisions),
+    // flatness attitude references; one lap after the climb.
+    let params = Params::<f64>::beniak2016_hoverable();
+    let cfg = NmpcConfig {
+        attitude: AttitudeReference::Flat,
+        ..NmpcConfig::standard(&params)
+    }
+    .to_rotor_speeds(&params)
+    .unwrap();
+    let traj = beniak_circle_smooth::<f64>();
+    let mut ctrl = Nmpc::<f64, 20, _>::tracking(&params, &cfg, traj).unwrap();
+    let x0 = State::at_rest(traj.sample(0.0).unwrap().position, 0.0);
+    let run = closed_loop(
+        &params,
+        &mut ctrl,
+        x0,
+        |t| traj.sample(t).unwrap(),
+        Beniak::<f64>::lap_end(),
+        0.02,
+        1.0,
+    );
+    println!("Beniak circle: {run:?}");
+    assert!(run.max_err < 0.05, "{run:?}");
+    assert!(run.rms_err < 0.025, "{run:?}");
+}
+
+#[test]
+fn soft_limit_holds_roll_and_pitch_near_the_limit() {
+    let params = Params::<f64>::belkheiri2012();
+    let target = Vector3::new(3.0, -3.0, 0.0);
+    let limit = 0.25;
+    let mut worst = [0.0; 2];
+    for (n, weight) in [1e4, 0.0].into_iter().enumerate() {
+        // Stage terminal weight: the LQR cost-to-go of a 4 m offset is that
+        // of an unconstrained LQR which tilts far past the limit beyond the
+        // horizon, where the soft limit cannot act, and it outweighs any
+        // moderate penalty inside the horizon.
+        let cfg = NmpcConfig {
+            angle_limit: limit,
+            angle_weight: weight,
+            terminal: Terminal::Stage,
+            ..NmpcConfig::standard(&params)
+        };
+        let mut ctrl = standard_ctrl::<20>(&params, &cfg, target);
+        let run = closed_loop(
+            &params,
+            &mut ctrl,
+            State::default(),
+            |_| Reference::hover_at(target, 0.0),
+            5.0,
+            0.02,
+            4.0,
+        );
+        println!("aggressive step, soft weight {weight}: {run:?}");
+        worst[n] = run.max_angle;
+    }
+    assert!(worst[0] < limit + 0.05, "with the penalty: {}", worst[0]);
+    assert!(worst[1] > limit + 0.15, "without: {}", worst[1]);
+}
+
+#[test]
+#[ignore]
+fn explore_issues() {
+    let params = Params::<f64>::belkheiri2012_with_drag();
+    let mut x0 = State::default();
+    x0.euler = Vector3::new(0.3, -0.25, 0.4);
+    x0.velocity = Vector3::new(1.0, -0.8, 0.5);
+    x0.rates = Vector3::new(0.5, -0.5, 0.3);
+    for m in [Method::Spg] {
+        for cap in [5u32, 10, 20, 100] {
+            let mut cfg = NmpcConfig::standard(&params)
+                .to_rotor_speeds(&params)
+                .unwrap();
+            cfg.method = m;
+            cfg.max_iterations = cap;
+            let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::zeros());
+            let run = closed_loop(
+                &params,
+                &mut ctrl,
+                x0,
+                |_| Reference::default(),
+                4.0,
+                0.02,
+                3.0,
+            );
+            println!("rotors {m:?} cap {cap}: {run:?}");
+        }
+    }
+    let params = Params::<f64>::belkheiri2012();
+    let target = Vector3::new(3.0, -3.0, 0.0);
+    for m in [Method::Spg, Method::Fista, Method::TwoMetric] {
+        for cap in [10u32, 100, 1000] {
+            let cfg = NmpcConfig {
+                angle_limit: 0.25,
+                angle_weight: 1e4,
+                method: m,
+                max_iterations: cap,
+                terminal: Terminal::Stage,
+                ..NmpcConfig::standard(&params)
+            };
+            let mut ctrl = standard_ctrl::<20>(&params, &cfg, target);
+            let run = closed_loop(
+                &params,
+                &mut ctrl,
+                State::default(),
+                |_| Reference::hover_at(target, 0.0),
+                5.0,
+                0.02,
+                4.0,
+            );
+            println!("soft {m:?} cap {cap}: {run:?}");
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn explore_rotor() {
+    let params = Params::<f64>::belkheiri2012_with_drag();
+    let mut x = State::default();
+    x.euler = Vector3::new(0.3, -0.25, 0.4);
+    x.velocity = Vector3::new(1.0, -0.8, 0.5);
+    x.rates = Vector3::new(0.5, -0.5, 0.3);
+    let mut cfg = NmpcConfig::standard(&params)
+        .to_rotor_speeds(&params)
+        .unwrap();
+    cfg.max_iterations = 5;
+    cfg.terminal = Terminal::Stage;
+    let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::zeros());
+    let mut w = params.hover().unwrap();
+    for i in 0..2000 {
+        if i % 20 == 0 {
+            match ctrl.update(i as f64 * 1e-3, &x, &Reference::default()) {
+                Ok(c) => w = c.rotor_speeds,
+                Err(e) => {
+                    println!("{e:?}");
+                    break;
+                }
+            }
+            let r = ctrl.report();
+            println!("t {:.2} J {:.3} -> {:.3} it {} {:?} pg {:.2e} step {:.2e} w {:.1} {:.1} {:.1} {:.1} eul {:.2} {:.2} {:.2}", i as f64 * 1e-3, r.cost_before, r.cost_after, r.iterations, r.stop, r.gradient_norm, r.step, w[0], w[1], w[2], w[3], x.euler[0], x.euler[1], x.euler[2]);
+        }
+        x = plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3)
+            .unwrap()
+            .0;
+    }
+}
+
+/// The standard problem at its start: hover at the origin, (1, 1, 1) ahead.
+fn standard_problem() -> (Params<f64>, NmpcConfig<f64>, [Reference<f64>; 20]) {
+    let params = Params::<f64>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let refs = [Reference::hover_at(Vector3::new(1.0, 1.0, 1.0), 0.0); 20];
+    (params, cfg, refs)
+}
+
+/// Best cost over long runs of every method from `starts`.
+fn converged_cost(
+    params: &Params<f64>,
+    cfg: &NmpcConfig<f64>,
+    x0: &State<f64>,
+    refs: &[Reference<f64>; 20],
+    starts: &[[Vector4<f64>; 20]],
+) -> (f64, [Vector4<f64>; 20]) {
+    let mut best = (f64::INFINITY, starts[0]);
+    for start in starts {
+        for (method, iters) in [(Method::Fista, 3000), (Method::TwoMetric, 500)] {
+            let c = NmpcConfig {
+                method,
+                max_iterations: iters,
+                tolerance: 1e-9,
+                ..*cfg
+            };
+            let mut s = NmpcSolver::<f64, 20>::new(params, &c).unwrap();
+            s.set_inputs(start);
+            let r = s.solve(x0, refs).unwrap();
+            if r.cost_after < best.0 {
+                best = (r.cost_after, *s.inputs());
+            }
+        }
+    }
+    // Polish the best with the other method.
+    let c = NmpcConfig {
+        method: Method::Fista,
+        max_iterations: 2000,
+        tolerance: 1e-9,
+        ..*cfg
+    };
+    let mut s = NmpcSolver::<f64, 20>::new(params, &c).unwrap();
+    s.set_inputs(&best.1);
+    let r = s.solve(x0, refs).unwrap();
+    if r.cost_after < best.0 {
+        best = (r.cost_after, *s.inputs());
+    }
+    best
+}
+
+#[test]
+fn optimality_gap() {
+    let (params, cfg, refs) = standard_problem();
+    let x0 = State::default();
+    let solver = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
+    let (lo, hi) = solver.bounds();
+    let mut rng = Rng(17);
+    let random: [Vector4<f64>; 20] =
+        core::array::from_fn(|_| Vector4::from_fn(|i, _| rng.range(lo[i], hi[i])));
+    let (jstar, _) = converged_cost(
+        &params,
+        &cfg,
+        &x0,
+        &refs,
+        &[[solver.hover_input(); 20], random],
+    );
+
+    // The default method with a large cap, from hover.
+    let big = NmpcConfig {
+        max_iterations: 400,
+        ..cfg
+    };
+    let mut s = NmpcSolver::<f64, 20>::new(&params, &big).unwrap();
+    let r = s.solve(&x0, &refs).unwrap();
+    let gap_big = r.cost_after / jstar - 1.0;
+    // The default cap, cold.
+    let mut s = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
+    let r0 = s.solve(&x0, &refs).unwrap();
+    let gap_cold = r0.cost_after / jstar - 1.0;
+    println!(
+        "standard problem: J* = {jstar:.4}; cap {}: {:.4} (+{:.3}%); default cap {} cold: {:.4} (+{:.1}%) from {:.1}",
+        big.max_iterations,
+        r.cost_after,
+        100.0 * gap_big,
+        cfg.max_iterations,
+        r0.cost_after,
+        100.0 * gap_cold,
+        r0.cost_before
+    );
+    assert!(gap_big < 0.01, "{gap_big}");
+    assert!(r0.cost_after < r0.cost_before);
+
+    // The default cap warm-started in closed loop: the gap of each solve
+    // against the converged solution of the same problem, sampled.
+    let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::new(1.0, 1.0, 1.0));
+    let mut x = x0;
+    let mut w = params.hover().unwrap();
+    let mut worst: f64 = 0.0;
+    let mut sum = 0.0;
+    let mut n = 0;
+    for i in 0..2000 {
+        let t = i as f64 * 1e-3;
+        if i % 20 == 0 {
+            w = ctrl
+                .update(t, &x, &Reference::default())
+                .unwrap()
+                .rotor_speeds;
+            if i % 200 == 0 && i > 0 {
+                let got = ctrl.report().cost_after;
+                let warm = *ctrl.solver().inputs();
+                let (j, _) = converged_cost(&params, &cfg, &x, &refs, &[warm]);
+                let gap = got / j - 1.0;
+                worst = worst.max(gap);
+                sum += gap;
+                n += 1;
+            }
+        }
+        x = plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3)
+            .unwrap()
+            .0;
+    }
+    println!(
+        "closed loop, default cap, warm start: mean gap {:.2}%, worst {:.2}% over {n} samples",
+        100.0 * sum / n as f64,
+        100.0 * worst
+    );
+    assert!(worst < 0.5, "{worst}");
+}
+
+#[test]
+fn limits_hold_and_bad_input_is_refused() {
+    let mut rng = Rng(0xbad);
+    for params in [
+        Params::<f64>::belkheiri2012(),
+        Params::beniak2016_hoverable(),
+    ] {
+        for rotors in [false, true] {
+            let mut cfg = NmpcConfig {
+                max_iterations: 3,
+                ..NmpcConfig::standard(&params)
+            };
+            if rotors {
+                cfg = cfg.to_rotor_speeds(&params).unwrap();
+            }
+            let mut ctrl = Nmpc::<f64, 6, _>::holding(&params, &cfg).unwrap();
+            for trial in 0..300 {
+                let mut x = random_state(&mut rng, 3.0);
+                let scale = [1.0, 10.0, 1e3, 1e8][trial % 4];
+                x.velocity *= scale;
+                x.rates *= scale;
+                x.position *= scale;
+                let mut r = Reference::hover_at(
+                    Vector3::new(rng.range(-5.0, 5.0), 0.0, 1.0) * scale,
+                    rng.range(-10.0, 10.0),
+                )
+                .with_velocity(Vector3::new(1.0, -1.0, 0.5) * scale);
+                let bad = trial % 7;
+                match bad {
+                    1 => x.euler[0] = f64::NAN,
+                    2 => x.velocity[2] = f64::INFINITY,
+                    3 => r.position[1] = f64::NAN,
+                    4 => r.yaw = f64::NEG_INFINITY,
+                    5 => x.euler[1] = core::f64::consts::FRAC_PI_2,
+                    _ => {}
+                }
+                let t = if trial % 11 == 10 {
+                    f64::NAN
+                } else {
+                    trial as f64 * 0.02
+                };
+                match ctrl.update(t, &x, &r) {
+                    Ok(c) => {
+                        assert!(
+                            within_limits(&params, &c.rotor_speeds),
+                            "{}",
+                            c.rotor_speeds
+                        );
+                        assert!(c.wrench.is_finite() && c.achieved.is_finite());
+                        let d = ctrl.diagnostics();
+                        assert!(d.cost_after <= d.cost_before);
+                        assert!(d.cost_after.is_finite() && d.gradient_norm.is_finite());
+                        assert!(matches!(bad, 0 | 5 | 6), "accepted bad input {bad}");
+                    }
+                    Err(e) => {
+                        assert!(
+                            matches!(
+                                e,
+                                ControlError::NonFinite { .. }
+                                    | ControlError::Model(_)
+                                    | ControlError::Solver { .. }
+                            ),
+                            "{e:?}"
+                        );
+                        if matches!(bad, 1..=4) || t.is_nan() {
+                            assert!(matches!(e, ControlError::NonFinite { .. }), "{e:?}");
+                        }
+                    }
+                }
+                // After any failure the next good update works again.
+                let c = ctrl
+                    .update(
+                        trial as f64 * 0.02 + 0.01,
+                        &State::default(),
+                        &Reference::default(),
+                    )
+                    .unwrap();
+                assert!(within_limits(&params, &c.rotor_speeds));
+            }
+        }
+    }
+    // Bad configurations are refused with a typed error.
+    let p = Params::<f64>::belkheiri2012();
+    let base = NmpcConfig::standard(&p);
+    let bad = [
+        NmpcConfig { dt: 0.0, ..base },
+        NmpcConfig {
+            dt: f64::NAN,
+            ..base
+        },
+        NmpcConfig {
+            angle_limit: -0.1,
+            ..base
+        },
+        NmpcConfig {
+            angle_weight: f64::INFINITY,
+            ..base
+        },
+        NmpcConfig {
+            max_backtracks: 0,
+            ..base
+        },
+        NmpcConfig { memory: 0, ..base },
+        NmpcConfig {
+            r: nalgebra::Matrix4::zeros(),
+            ..base
+        },
+        NmpcConfig {
+            armijo: 1.0,
+            ..base
+        },
+        NmpcConfig {
+            decision: Decision::Wrench {
+                lo: Vector4::repeat(1.0),
+                hi: Vector4::zeros(),
+            },
+            ..base
+        },
+    ];
+    for c in bad {
+        assert!(NmpcSolver::<f64, 5>::new(&p, &c).is_err());
+    }
+    let mut q = base;
+    q.q[(0, 0)] = f64::NAN;
+    assert_eq!(
+        NmpcSolver::<f64, 5>::new(&p, &q).err(),
+        Some(ControlError::NonFinite { what: "weights" })
+    );
+}
+
+#[test]
+fn deterministic() {
+    let (params, cfg, refs) = standard_problem();
+    let mut a = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
+    let mut b = a.clone();
+    let mut rng = Rng(5);
+    for _ in 0..5 {
+        let x = random_state(&mut rng, 0.3);
+        let ra = a.solve(&x, &refs).unwrap();
+        let rb = b.solve(&x, &refs).unwrap();
+        assert_eq!(ra, rb);
+        assert_eq!(a.inputs(), b.inputs());
+        a.advance(1.0);
+        b.advance(1.0);
+    }
+}
+
+#[test]
+fn f32_hover_recovery() {
+    let params = Params::<f32>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let mut ctrl =
+        Nmpc::<f32, 10, _>::tracking(&params, &cfg, Setpoint::new(Vector3::zeros(), 0.0).unwrap())
+            .unwrap();
+    let mut x = State::<f32>::default();
+    x.euler = Vector3::new(0.2, -0.2, 0.1);
+    x.velocity = Vector3::new(0.5, 0.5, -0.5);
+    let mut w = params.hover().unwrap();
+    for i in 0..3000 {
+        if i % 20 == 0 {
+            let c = ctrl
+                .update(i as f32 * 1e-3, &x, &Reference::default())
+                .unwrap();
+            assert!(within_limits(&params, &c.rotor_speeds));
+            w = c.rotor_speeds;
+        }
+        x = plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3)
+            .unwrap()
+            .0;
+    }
+    println!(
+        "f32 hover recovery: final position error {:.2e} m",
+        x.position.norm()
+    );
+    assert!(x.position.norm() < 0.02, "{}", x.position);
+}
+
+#[test]
+fn hold_reference_extrapolates_and_warm_start_shifts() {
+    let r = Reference::hover_at(Vector3::new(1.0, 0.0, 0.0), 0.0_f64)
+        .with_velocity(Vector3::new(1.0, 0.0, 0.0))
+        .with_acceleration(Vector3::new(0.0, 2.0, 0.0));
+    let h = HoldReference.reference(0.0, 1, 0.1, &r).unwrap();
+    assert!((h.position - Vector3::new(1.2, 0.04, 0.0)).norm() < 1e-12);
+    assert!((h.velocity - Vector3::new(1.0, 0.4, 0.0)).norm() < 1e-12);
+
+    let (params, cfg, refs) = standard_problem();
+    let mut s = NmpcSolver::<f64, 20>::new(&params, &cfg).unwrap();
+    s.solve(&State::default(), &refs).unwrap();
+    let u = *s.inputs();
+    s.advance(1.5);
+    let v = s.inputs();
+    assert!((v[0] - (u[1] + u[2]) * 0.5).norm() < 1e-9);
+    assert_eq!(v[19], u[19]);
+}
+
+#[test]
+fn memory_footprint() {
+    use core::mem::size_of;
+    println!("size_of NmpcSolver (bytes):");
+    println!(
+        "  N=10 f32 {:6}  f64 {:6}",
+        size_of::<NmpcSolver<f32, 10>>(),
+        size_of::<NmpcSolver<f64, 10>>()
+    );
+    println!(
+        "  N=20 f32 {:6}  f64 {:6}",
+        size_of::<NmpcSolver<f32, 20>>(),
+        size_of::<NmpcSolver<f64, 20>>()
+    );
+    println!(
+        "  N=40 f32 {:6}  f64 {:6}",
+        size_of::<NmpcSolver<f32, 40>>(),
+        size_of::<NmpcSolver<f64, 40>>()
+    );
+    // The controller adds the allocator, the trajectory and a time stamp.
+    println!(
+        "  Nmpc<f64, 20, Tracking<Setpoint>> {}",
+        size_of::<Nmpc<f64, 20, Tracking<Setpoint<f64>>>>()
+    );
+    assert!(size_of::<NmpcSolver<f64, 40>>() < 128 * 1024);
 }
