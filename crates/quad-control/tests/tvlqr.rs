@@ -112,10 +112,10 @@ fn print_case(name: &str, c: &Case) {
     let r = &c.report;
     println!(
         "{name}: {} iterations, stop {:?}, {} rollouts, {:.2} s; Phi per iteration {:.3?}",
-        r.iterations.len() - 1,
-        r.stop,
-        r.rollouts,
-        r.elapsed.as_secs_f64(),
+        r.accepted(),
+        r.stop(),
+        r.rollouts(),
+        r.elapsed().as_secs_f64(),
         r.functional()
     );
     for (who, s) in [("tvlqr", &c.tvlqr), ("id", &c.id)] {
@@ -327,7 +327,7 @@ fn short_climb_improves_on_inverse_dynamics() {
     let phi = report.functional();
     println!(
         "short climb: Phi per iteration {phi:.4?}, stop {:?}",
-        report.stop
+        report.stop()
     );
     assert!(
         phi.len() >= 2 && phi.windows(2).all(|w| w[1] <= w[0]),

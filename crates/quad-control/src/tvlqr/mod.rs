@@ -170,7 +170,7 @@ use crate::reference::Reference;
 use crate::trajectory::Trajectory;
 
 pub use config::TvLqrConfig;
-pub use synthesis::{Iteration, StopReason, SynthesisReport, MAX_STEPS};
+pub use synthesis::{Iteration, StopReason, SynthesisReport, MAX_PLANT_STEPS, MAX_STEPS};
 
 use rollout::{clip, deviation};
 
@@ -193,7 +193,7 @@ impl TvLqr {
     /// # Errors
     /// [`ControlError::Config`] for a bad configuration or horizon (not
     /// finite, shorter than two control periods, or more than
-    /// [`MAX_STEPS`]); the first guess's errors (for example
+    /// [`MAX_STEPS`] control or [`MAX_PLANT_STEPS`] plant steps); the first guess's errors (for example
     /// [`ControlError::Model`] when the airframe cannot hover); and
     /// [`ControlError::NonFinite`] for a non-finite initial state or
     /// trajectory sample.

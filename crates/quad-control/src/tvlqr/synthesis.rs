@@ -15,9 +15,14 @@ use crate::controller::{ControlError, Controller};
 use crate::metrics::MetricsSummary;
 use crate::trajectory::Trajectory;
 
-/// Longest plan, in control steps (one hour at 200 Hz): bounds memory and
-/// time.
-pub const MAX_STEPS: usize = 720_000;
+/// Longest plan, in control steps (200 s at 200 Hz). The synthesis keeps
+/// the Jacobians of every step (1.5 kB each), so this bounds its memory
+/// and time.
+pub const MAX_STEPS: usize = 40_000;
+
+/// Most plant steps of a plan (200 s at 1 kHz); the reference is sampled
+/// at each of them once.
+pub const MAX_PLANT_STEPS: usize = 200_000;
 
 /// Factor by which the regularization changes (Tassa et al. 2012 use 1.6).
 const MU_FACTOR: f64 = 2.0;
@@ -61,23 +66,30 @@ pub struct Iteration {
     pub predicted_decrease: f64,
 }
 
-/// What the synthesis did.
+/// What the synthesis did. Built only by the synthesis, so it always holds
+/// the first guess.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthesisReport {
-    /// The first guess and every accepted iteration; the functional
-    /// `summary.phi` is non-increasing along it.
-    pub iterations: Vec<Iteration>,
-    /// Backward passes run (accepted or not).
-    pub backward_passes: usize,
-    /// Closed-loop simulations run, the first guess included.
-    pub rollouts: usize,
-    /// Why it stopped.
-    pub stop: StopReason,
-    /// Wall-clock time of the synthesis.
-    pub elapsed: Duration,
+    // Never empty: the first guess comes first.
+    iterations: Vec<Iteration>,
+    backward_passes: usize,
+    rollouts: usize,
+    stop: StopReason,
+    elapsed: Duration,
 }
 
 impl SynthesisReport {
+    /// The first guess (iteration 0) followed by every accepted iteration;
+    /// the functional `summary.phi` is non-increasing along it.
+    pub fn iterations(&self) -> &[Iteration] {
+        &self.iterations
+    }
+
+    /// Accepted iLQR iterations (not counting the first guess).
+    pub fn accepted(&self) -> usize {
+        self.iterations.len() - 1
+    }
+
     /// The first guess's criteria.
     pub fn first_guess(&self) -> &MetricsSummary<f64> {
         &self.iterations[0].summary
@@ -91,6 +103,26 @@ impl SynthesisReport {
     /// The functional (eq. 18) per iteration, first guess first.
     pub fn functional(&self) -> Vec<f64> {
         self.iterations.iter().map(|i| i.summary.phi).collect()
+    }
+
+    /// Backward passes run (accepted or not).
+    pub fn backward_passes(&self) -> usize {
+        self.backward_passes
+    }
+
+    /// Closed-loop simulations run, the first guess included.
+    pub fn rollouts(&self) -> usize {
+        self.rollouts
+    }
+
+    /// Why the iteration stopped.
+    pub fn stop(&self) -> StopReason {
+        self.stop
+    }
+
+    /// Wall-clock time of the synthesis.
+    pub fn elapsed(&self) -> Duration {
+        self.elapsed
     }
 }
 
@@ -130,6 +162,11 @@ pub(crate) fn synthesize(
     }
     // Round up to the grid, tolerating the rounding of horizon / period.
     let steps = (steps - 1e-9).ceil() as usize;
+    if steps * config.plant_substeps > MAX_PLANT_STEPS {
+        return Err(ControlError::Config {
+            reason: "horizon longer than MAX_PLANT_STEPS plant steps",
+        });
+    }
     let mut problem = Problem::new(
         params,
         trajectory,

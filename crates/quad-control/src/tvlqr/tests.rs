@@ -74,9 +74,10 @@ fn setpoint() -> Setpoint<f64> {
 #[test]
 fn synthesis_decreases_the_functional_and_reproduces_it() {
     let p = hoverable();
-    let cfg = TvLqrConfig::new(&p).unwrap();
+    // A few iterations keep this quick in debug builds.
+    let cfg = TvLqrConfig::new(&p).unwrap().with_max_iterations(4);
     let (mut c, rep) = TvLqr::synthesize(&p, &setpoint(), &State::default(), 1.5, &cfg).unwrap();
-    let phi: Vec<f64> = rep.iterations.iter().map(|i| i.summary.phi).collect();
+    let phi = rep.functional();
     assert!(phi.len() >= 2, "{rep:?}");
     assert!(phi.windows(2).all(|w| w[1] <= w[0]), "{phi:?}");
     assert!(phi[phi.len() - 1] < 0.9 * phi[0], "{phi:?}");
@@ -122,11 +123,23 @@ fn bad_configuration_and_horizon_are_refused() {
             "{h}"
         );
     }
+    let mut fine = cfg;
+    fine.plant_substeps = 10;
+    assert!(matches!(
+        run(&fine, 150.0),
+        Err(ControlError::Config { .. })
+    ));
     let mut bad = cfg;
     bad.control_period = 0.0;
     assert!(run(&bad, 1.0).is_err());
     let mut bad = cfg;
     bad.plant_substeps = 0;
+    assert!(run(&bad, 1.0).is_err());
+    let mut bad = cfg;
+    bad.speed_margin = 0.5;
+    assert!(run(&bad, 1.0).is_err());
+    let mut bad = cfg;
+    bad.regularization = -1.0;
     assert!(run(&bad, 1.0).is_err());
     let mut bad = cfg;
     bad.tolerance = f64::NAN;
@@ -203,8 +216,9 @@ fn zero_iterations_replays_the_first_guess() {
     let mut cfg = TvLqrConfig::new(&p).unwrap();
     cfg.max_iterations = 0;
     let (c, rep) = TvLqr::synthesize(&p, &setpoint(), &State::default(), 0.5, &cfg).unwrap();
-    assert_eq!(rep.iterations.len(), 1);
-    assert_eq!(rep.stop, StopReason::IterationCap);
+    assert_eq!(rep.accepted(), 0);
+    assert_eq!(rep.iterations().len(), 1);
+    assert_eq!(rep.stop(), StopReason::IterationCap);
     assert!(c.gain(0).unwrap().amax() == 0.0);
     assert!(c.nominal(99).is_some() && c.nominal(100).is_none());
 }
