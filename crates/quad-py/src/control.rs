@@ -261,7 +261,7 @@ pub fn diagnostics_dict<'py>(
 /// Base class of every controller: a stateful object whose
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
-/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`Nmpc`.
+/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -312,6 +312,11 @@ impl Controller {
     fn __repr__(&self) -> String {
         format!("<quadctl controller {:?}>", self.ctl.as_ref_dyn().name())
     }
+}
+
+/// The base-class part of a controller object.
+pub fn plain_controller(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
+    plain(c)
 }
 
 fn plain(c: impl RController<f64> + Send + Sync + 'static) -> Controller {

@@ -14,6 +14,7 @@ mod model;
 mod nmpc;
 mod sim;
 mod trajectory;
+mod tvlqr;
 
 use pyo3::prelude::*;
 
@@ -58,6 +59,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::DecentralizedLqr>()?;
     m.add_class::<control::FlLqr>()?;
     m.add_class::<control::InverseDynamics>()?;
+    m.add_class::<tvlqr::TvLqr>()?;
     m.add_class::<nmpc::Nmpc>()?;
     // Simulation.
     m.add_class::<sim::Scenario>()?;

@@ -14,8 +14,8 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::nmpc::{
-    AttitudeReference, Decision, HoldReference, Horizon, Nmpc as RNmpc, NmpcConfig, SolveReport,
-    StepRule, Stop, Terminal, Tracking,
+    AttitudeReference, Decision, HoldReference, Horizon, Method, Nmpc as RNmpc, NmpcConfig,
+    SolveReport, StepRule, Stop, Terminal, Tracking,
 };
 use quad_control::reference::Reference as RRef;
 use quad_control::{ControlError, Controller as RController};
@@ -207,9 +207,13 @@ fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py
 /// (``"wrench"`` or ``"rotor_speeds"``; with rotor speeds the default R is
 /// carried over to rotor speeds at hover), ``wrench_lo``/``wrench_hi`` (4,),
 /// ``attitude`` (``"level"`` or ``"flat"``), ``max_iterations``,
-/// ``max_backtracks``, ``tolerance``, ``step_rule`` (``"bb"`` or
-/// ``"armijo"``), ``armijo``, ``step_min``, ``step_max``, ``disturbance``
-/// (assumed by the prediction model).
+/// ``max_backtracks``, ``tolerance``, ``method`` (``"two_metric"``, the
+/// default: the gradient scaled by the inverse hover Hessian on the free
+/// inputs; ``"spg"``: spectral projected gradient; ``"fista"``),
+/// ``step_rule`` (``"bb"`` or ``"armijo"``, for SPG), ``memory``
+/// (non-monotone line-search memory; 1 is monotone), ``armijo``,
+/// ``step_min``, ``step_max``, ``disturbance`` (assumed by the prediction
+/// model).
 ///
 /// >>> import numpy as np, quadctl
 /// >>> p = quadctl.Params.belkheiri2012()
@@ -296,8 +300,8 @@ impl Nmpc {
         params, horizon = 20, trajectory = None, *, dt = None, Q = None, R = None, rate = None,
         terminal = None, angle_limit = None, angle_weight = None, decision = "wrench",
         wrench_lo = None, wrench_hi = None, attitude = "level", max_iterations = None,
-        max_backtracks = None, tolerance = None, step_rule = None, armijo = None,
-        step_min = None, step_max = None, disturbance = None
+        max_backtracks = None, tolerance = None, method = None, step_rule = None, memory = None,
+        armijo = None, step_min = None, step_max = None, disturbance = None
     ))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
@@ -318,7 +322,9 @@ impl Nmpc {
         max_iterations: Option<u32>,
         max_backtracks: Option<u32>,
         tolerance: Option<f64>,
+        method: Option<&str>,
         step_rule: Option<&str>,
+        memory: Option<u32>,
         armijo: Option<f64>,
         step_min: Option<f64>,
         step_max: Option<f64>,
@@ -402,6 +408,21 @@ impl Nmpc {
             }
             if let Some(v) = tolerance {
                 cfg.tolerance = v;
+            }
+            if let Some(m) = method {
+                cfg.method = match m {
+                    "two_metric" => Method::TwoMetric,
+                    "spg" => Method::Spg,
+                    "fista" => Method::Fista,
+                    _ => {
+                        return Err(value_error(format!(
+                            "method must be \"two_metric\", \"spg\" or \"fista\", got {m:?}"
+                        )))
+                    }
+                };
+            }
+            if let Some(v) = memory {
+                cfg.memory = v;
             }
             if let Some(s) = step_rule {
                 cfg.step_rule = match s {
@@ -487,6 +508,15 @@ impl Nmpc {
         d.set_item("max_iterations", c.max_iterations)?;
         d.set_item("max_backtracks", c.max_backtracks)?;
         d.set_item("tolerance", c.tolerance)?;
+        d.set_item(
+            "method",
+            match c.method {
+                Method::TwoMetric => "two_metric",
+                Method::Spg => "spg",
+                Method::Fista => "fista",
+            },
+        )?;
+        d.set_item("memory", c.memory)?;
         d.set_item(
             "attitude",
             match c.attitude {

@@ -190,3 +190,27 @@ def test_trajectories():
         c.sample(float("nan"))
     with pytest.raises(ValueError, match="plane"):
         quadctl.Trajectory.circle([0, 0, 0], 1.0, 0.5, "xw")
+
+
+def test_time_varying_lqr():
+    p = quadctl.Params.beniak2016_hoverable()
+    circle = quadctl.Trajectory.beniak_circle(smooth=True)
+    c = quadctl.TvLqr(p, circle, quadctl.state_at_rest([0.0, 0.0, -1.0]), horizon=2.0, max_iterations=3)
+    rep = c.report
+    phi = rep["functional"]
+    assert all(b <= a for a, b in zip(phi, phi[1:])) and len(phi) == rep["accepted"] + 1
+    assert rep["stop"] in {"converged", "no_predicted_decrease", "line_search_failed", "iteration_cap"}
+    n = round(c.horizon / c.control_period)
+    assert c.gains.shape == (n, 4, 12) and c.nominal_states.shape == (n, 12) and c.nominal_wrenches.shape == (n, 4)
+    assert c.control_period == 0.005 and c.name == "tvlqr"
+    cmd = c.update(0.0, c.nominal_states[0], None)
+    np.testing.assert_allclose(cmd.wrench, c.nominal_wrenches[0], rtol=1e-12)
+    with pytest.raises(ValueError, match="outside the synthesized horizon"):
+        c.update(c.horizon + 1.0, c.nominal_states[0])
+    # Flown by the simulator at its design rate, it follows the plan.
+    s = quadctl.Scenario("circle", p, circle, quadctl.state_at_rest([0.0, 0.0, -1.0]), 1.9, controller_rate=200.0)
+    r = quadctl.simulate(s, c)
+    assert r.completed, r.error
+    assert r.metrics["distance_rms"] < 0.1
+    with pytest.raises(ValueError, match=r"Q must have shape \(12,\)"):
+        quadctl.TvLqr(p, circle, horizon=1.0, Q=np.eye(3))

@@ -45,6 +45,7 @@ __all__ = [
     "Scenario",
     "SimResult",
     "Trajectory",
+    "TvLqr",
     "allocate",
     "care",
     "dynamics",
@@ -529,6 +530,38 @@ class InverseDynamics(Controller):
     @property
     def gains(self) -> List[float]: ...
 
+class TvLqr(Controller):
+    def __init__(
+        self,
+        params: Params,
+        trajectory: Trajectory,
+        initial: Optional[ArrayLike] = None,
+        horizon: float = 5.0,
+        *,
+        Q: Optional[ArrayLike] = None,
+        P: Optional[ArrayLike] = None,
+        control_period: Optional[float] = None,
+        plant_substeps: Optional[int] = None,
+        max_iterations: Optional[int] = None,
+        max_backtracks: Optional[int] = None,
+        regularization: Optional[float] = None,
+        max_regularization_increases: Optional[int] = None,
+        speed_margin: Optional[float] = None,
+        tolerance: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def control_period(self) -> float: ...
+    @property
+    def horizon(self) -> float: ...
+    @property
+    def gains(self) -> F64: ...
+    @property
+    def nominal_states(self) -> F64: ...
+    @property
+    def nominal_wrenches(self) -> F64: ...
+    @property
+    def report(self) -> Dict[str, Any]: ...
+
 References = Union[Trajectory, Reference, Sequence[Reference], ArrayLike]
 
 class Nmpc(Controller):
@@ -552,7 +585,9 @@ class Nmpc(Controller):
         max_iterations: Optional[int] = None,
         max_backtracks: Optional[int] = None,
         tolerance: Optional[float] = None,
+        method: Optional[Literal["two_metric", "spg", "fista"]] = None,
         step_rule: Optional[Literal["bb", "barzilai_borwein", "armijo"]] = None,
+        memory: Optional[int] = None,
         armijo: Optional[float] = None,
         step_min: Optional[float] = None,
         step_max: Optional[float] = None,
