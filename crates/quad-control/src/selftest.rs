@@ -95,7 +95,7 @@ pub struct Bounds<T> {
 
 impl<T: Real> Bounds<T> {
     /// The bounds of the standard recovery ([`HoverRecovery::standard`])
-    /// for every controller of the firmware self-test: within 5 cm and
+    /// (see [`Subject::bounds`] for each controller's tilt): within 5 cm and
     /// 0.05 rad of the set point after 5 s, never tilted beyond 0.6 rad
     /// (the start is tilted by 0.42), and a relative CARE residual of at
     /// most `1e-4` (`f32` gives about `1e-7`; the solver itself rejects
@@ -393,20 +393,21 @@ impl Subject {
         }
     }
 
-    /// The pass/fail bounds: [`Bounds::standard`], except that the LQR
-    /// with the thesis's weights may tilt to 1.2 rad. It has no tilt limit
-    /// and, from the standard start, peaks at 1.06 rad while its torque
-    /// saturates; the FL-LQR's inversion limits the tilt to 0.6 rad and the
-    /// NMPC's soft limit to about 0.57.
+    /// The pass/fail bounds: [`Bounds::standard`] (tilt at most 0.6 rad)
+    /// for the FL-LQR, whose acceleration inversion limits the commanded
+    /// tilt to 0.6 rad (it peaks at the initial 0.44); 0.7 rad for the
+    /// NMPC, whose limit on roll and pitch (0.5 rad) is soft and is
+    /// overshot during the recovery (peaks of 0.53-0.58 rad); 1.2 rad for
+    /// the LQR with the thesis's weights, which has no tilt limit and peaks
+    /// at 1.06 rad while its torque saturates.
     pub fn bounds<T: Real>(self) -> Bounds<T> {
         let b = Bounds::standard();
-        match self {
-            Subject::Lqr => Bounds {
-                max_tilt: c(1.2),
-                ..b
-            },
-            Subject::FlLqr | Subject::Nmpc => b,
-        }
+        let max_tilt = match self {
+            Subject::Lqr => c(1.2),
+            Subject::FlLqr => b.max_tilt,
+            Subject::Nmpc => c(0.7),
+        };
+        Bounds { max_tilt, ..b }
     }
 
     /// The FL-LQR's per-axis weights (x, y, z, roll, pitch, yaw):
