@@ -54,3 +54,40 @@ fn plots_are_written_as_png() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_force_pulse_pushes_and_is_recorded() {
+    use nalgebra::Vector3;
+    use quad_sim::disturbance::Pulse;
+    let mut s = catalog::scenario("step-1m").unwrap().with_duration(3.0);
+    s.trajectory = std::sync::Arc::new(
+        quad_control::trajectory::Setpoint::new(Vector3::new(0.0, 0.0, 1.0), 0.0).unwrap(),
+    );
+    let calm = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    s.disturbances.pulses.push(Pulse {
+        start: 1.0,
+        duration: 0.2,
+        force: Vector3::new(0.0, 3.0, 0.0),
+        torque: Vector3::zeros(),
+    });
+    let pushed = simulate_with(&s, &mut Pd::new(&s.believed), None, None).unwrap();
+    assert!(calm.metrics.unwrap().max_deviation < 1e-9);
+    let m = pushed.metrics.unwrap();
+    // 3 N on 1 kg for 0.2 s: 0.6 m/s of sideways speed to recover from.
+    assert!(
+        m.max_deviation > 0.05 && m.max_deviation < 0.5,
+        "{}",
+        m.max_deviation
+    );
+    let at = |t: f64| {
+        pushed
+            .series
+            .iter()
+            .find(|x| (x.t - t).abs() < 1e-9)
+            .unwrap()
+    };
+    assert_eq!(at(1.1).disturbance.force, Vector3::new(0.0, 3.0, 0.0));
+    assert_eq!(at(1.5).disturbance.force, Vector3::zeros());
+    assert!(at(1.3).state.position.y > 0.0);
+    assert!(at(3.0).state.position.y.abs() < 0.05);
+}
