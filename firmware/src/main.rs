@@ -148,6 +148,16 @@ fn measured(
     run_subject(params, s)
 }
 
+fn describe(s: Subject) -> &'static str {
+    match s {
+        Subject::Lqr => "gain by CARE on the hover linearization, thesis weights",
+        Subject::FlLqr => {
+            "axis gains by CARE: position Q = diag(10, 10), attitude Q = diag(1e4, 100), R = 1"
+        }
+        Subject::Nmpc => "NmpcConfig::standard, N = 10 x 50 ms, terminal weight by CARE",
+    }
+}
+
 /// Runs the suite; `true` when everything passed.
 #[inline(never)]
 fn run() -> bool {
@@ -172,6 +182,7 @@ fn run() -> bool {
             s.name(),
             1000 / s.control_every()
         );
+        hprintln!("  {}", describe(s));
         let result = measured(&params, s);
         let (stack, overflow) = stack_peak();
         overall_peak = overall_peak.max(stack);

@@ -11,16 +11,26 @@
 //! checkpoints of the trajectory and the controller's solver statistics;
 //! [`Bounds`] turns it into a verdict.
 //!
+//! [`Subject`] and [`run_subject`] are the firmware's suite: each
+//! controller built from the airframe (its gains from the CARE solver),
+//! flown through the standard recovery and judged by its bounds.
+//!
 //! ```
 //! use quad_control::lqr::{Lqr, LqrWeights};
-//! use quad_control::selftest::{Bounds, HoverRecovery};
+//! use quad_control::selftest::{run_subject, HoverRecovery, Subject};
 //! use quad_model::Params;
 //!
 //! let params = Params::<f32>::belkheiri2012();
 //! let mut lqr = Lqr::new(&params, &LqrWeights::thesis())?;
+//! // From 1 m and 0.3 rad off, 5 s at 1 kHz with the LQR at 200 Hz.
 //! let report = HoverRecovery::standard().run(&params, &mut lqr)?;
-//! assert!(report.final_position_error < 0.1);
-//! assert_eq!(report.violation(&Bounds::standard()), None);
+//! assert!(report.final_position_error < 1e-3 && report.settled);
+//! assert_eq!(report.violation(&Subject::Lqr.bounds()), None);
+//!
+//! // The same through the suite, CARE residual included.
+//! let r = run_subject(&params, Subject::Lqr)?;
+//! assert_eq!(r.violation(), None);
+//! assert!(r.care_residual < 1e-6);
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
