@@ -214,6 +214,9 @@ where
         Err(e) => {
             let _ = out.flush();
             eprintln!("error: {e}");
+            if matches!(e, SimError::NotApplicable { .. }) {
+                eprintln!("hint: `quad-sim run --force` runs it anyway");
+            }
             1
         }
     }

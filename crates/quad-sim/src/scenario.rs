@@ -173,6 +173,24 @@ impl Scenario {
         self
     }
 
+    /// This scenario with every rotor of both the plant and the believed
+    /// airframe limited to `min..=max` rad/s (the same motors, known to the
+    /// controller). To give only the plant other motors, edit
+    /// [`Scenario::plant`] instead.
+    pub fn with_speed_limits(mut self, min: f64, max: f64) -> Result<Self, SimError> {
+        let limit = |p: &Params<f64>| -> Result<Params<f64>, SimError> {
+            let mut frame = *p.airframe();
+            for r in frame.rotors.iter_mut() {
+                r.speed_min = min;
+                r.speed_max = max;
+            }
+            Ok(Params::new(frame)?)
+        };
+        self.plant = limit(&self.plant)?;
+        self.believed = limit(&self.believed)?;
+        Ok(self)
+    }
+
     /// Whether the scenario lists `controller` as applicable.
     pub fn applies_to(&self, controller: &str) -> bool {
         self.controllers.iter().any(|c| c == controller)

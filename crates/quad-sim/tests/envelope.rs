@@ -210,3 +210,26 @@ fn zero_order_hold_between_controller_updates() {
         }
     }
 }
+
+#[test]
+fn speed_limits_bind_the_plant_and_the_controller() {
+    let s = catalog::scenario("step-1m")
+        .unwrap()
+        .with_duration(2.0)
+        .with_speed_limits(100.0, 260.0)
+        .unwrap();
+    assert_eq!(s.plant.speed_max()[2], 260.0);
+    assert_eq!(s.believed.speed_min()[0], 100.0);
+    let run = simulate(&s, "lqr", &Registry::builtin()).unwrap();
+    let m = run.metrics.unwrap();
+    assert!(m.saturation_share > 0.0);
+    for x in run.series.iter() {
+        assert!(x.rotor_speeds.iter().all(|w| (100.0..=260.0).contains(w)));
+    }
+    assert!(matches!(
+        catalog::scenario("step-1m")
+            .unwrap()
+            .with_speed_limits(300.0, 200.0),
+        Err(SimError::Airframe(_))
+    ));
+}
