@@ -74,6 +74,7 @@ fn fly(
 
 /// The synthesis and both plant runs of one trajectory.
 struct Case {
+    ctrl: TvLqr,
     report: SynthesisReport,
     tvlqr: MetricsSummary<f64>,
     id: MetricsSummary<f64>,
@@ -87,7 +88,12 @@ fn run_case(traj: &dyn Trajectory<f64>, config: &TvLqrConfig) -> Case {
     let tvlqr = fly(&p, &mut ctrl, traj, steps, config.weights);
     let mut id = InverseDynamics::new(&p, InverseDynamicsGains::published()).unwrap();
     let id = fly(&p, &mut id, traj, steps, config.weights);
-    Case { report, tvlqr, id }
+    Case {
+        ctrl,
+        report,
+        tvlqr,
+        id,
+    }
 }
 
 fn config() -> TvLqrConfig {
@@ -192,7 +198,7 @@ fn tvlqr_tracks_the_beniak_circle() {
 /// not.
 ///
 /// On this airframe inverse dynamics loses the eight (RMS 0.81 m, worst
-/// 2.0 m smoothed; 0.78 / 1.7 m published): in the low-thrust half of each
+/// 2.0 m smoothed; 0.97 / 2.1 m published): in the low-thrust half of each
 /// loop the rotors saturate on every update (see
 /// `inverse_dynamics_on_the_beniak_eight_is_limited_by_the_airframe` in
 /// `tracking.rs`). The eight is not impossible, only nearly so. By
@@ -202,8 +208,8 @@ fn tvlqr_tracks_the_beniak_circle() {
 /// needs 1.18 N m and a negative squared speed (infeasible), and the
 /// published one an infinite torque. The time-varying LQR, knowing the
 /// whole trajectory and the rotor limits (box-constrained steps), flies
-/// through: from inverse dynamics' Phi 295 (smooth) / 289 (published) it
-/// reaches 22.5 in about 17 iterations, RMS 6.9 / 6.8 cm, worst 12.7 cm
+/// through: from inverse dynamics' Phi 294 (smooth) / 404 (published) it
+/// reaches 22.5 in 15 / 20 iterations, RMS 6.9 / 6.8 cm, worst 12.7 cm
 /// (smooth, at the end of the horizon, where R(T) = 0 lets the gains fade)
 /// and 15.6 cm (published, at t_s). Paper, Table 4: LQR 0.10 m standard
 /// deviation and 0.38 m worst, ID 0.14 and 0.65. Bounds: RMS 8 cm, worst
@@ -308,6 +314,51 @@ fn with_the_default_metric_weights_tracking_is_traded_for_thrust() {
         check_common(name, &c);
         if name.starts_with("circle") {
             assert!(c.tvlqr.distance_rms > 0.1, "{}", c.tvlqr.distance_rms);
+        }
+    }
+}
+
+/// The plan is made for the believed airframe; the plant here is not quite
+/// it: 5% heavier or lighter, or with a 20 ms first-order motor lag the
+/// synthesis ignored. Observed RMS (worst): circle 3.9 cm (8.8) heavier,
+/// 3.6 (7.7) lighter, 1.4 (3.8) with the lag; eight 7.7 cm (21) heavier,
+/// 7.9 (16) lighter, 6.0 (12) with the lag. The feedback holds the plan;
+/// the time-varying LQR has no integral action, so a mass error shows as a
+/// steady offset of a few centimetres. Bounds: circle 5 cm RMS / 10 cm
+/// worst, eight 10 / 25 cm.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "slow in debug builds; run with --release")]
+fn the_plan_survives_a_wrong_mass_and_an_unmodelled_motor_lag() {
+    let p = Params::<f64>::beniak2016_hoverable();
+    for (name, traj, rms, max) in [
+        ("circle smooth", presets::beniak_circle_smooth(), 0.05, 0.10),
+        ("eight smooth", presets::beniak_eight_smooth(), 0.10, 0.25),
+    ] {
+        let c = case(name);
+        for (label, mass, lag) in [
+            ("mass +5%", 1.05, None),
+            ("mass -5%", 0.95, None),
+            ("motor lag 20 ms", 1.0, Some(0.02)),
+        ] {
+            let mut frame = *p.airframe();
+            frame.mass *= mass;
+            for r in frame.rotors.iter_mut() {
+                r.time_constant = lag;
+            }
+            let plant = Params::new(frame).unwrap();
+            let mut ctrl = c.ctrl.clone();
+            let steps = ctrl.len();
+            let s = fly(&plant, &mut ctrl, &traj, steps, config().weights);
+            println!(
+                "{name}, {label}: rms {:.4} m, max {:.4} m, Phi {:.3}",
+                s.distance_rms, s.max_deviation, s.phi
+            );
+            assert!(
+                s.distance_rms < rms && s.max_deviation < max,
+                "{name}, {label}: rms {} max {}",
+                s.distance_rms,
+                s.max_deviation
+            );
         }
     }
 }
