@@ -112,7 +112,8 @@
 //! `x_k`, the nominal (commanded) wrench `u_k` of the last accepted run and
 //! the gain `K_k`, and commands `u = u(t) - K(t) (x - x(t))` with all three
 //! interpolated linearly between grid points (exact on the grid, where a
-//! controller running at the design rate samples them). Rotor speeds come
+//! controller running at the design rate samples them; the last sample is
+//! held over the last period). Rotor speeds come
 //! from clipping each squared speed `(E^-1 u)_i` to its limits, the
 //! saturation the synthesis modelled (a rotor at its limit stops
 //! responding; see the [`crate::allocation`] fallback), rather than the
@@ -129,7 +130,9 @@
 //! is far off (inverse dynamics losing the Beniak eight on the hoverable
 //! airframe) it needs tens of iterations. `R(T) = 0` means the last few
 //! tenths of a second are flown with fading gains (the cost of the future
-//! beyond `T` is not counted); plan past the interval you care about.
+//! beyond `T` is not counted); plan past the interval you care about. There
+//! is no integral action: a wrong mass shows as an offset (on the Beniak
+//! circle, 5% of mass costs about 2.5 cm RMS; see the tests).
 //!
 //! ```
 //! use nalgebra::Vector3;
@@ -193,8 +196,9 @@ impl TvLqr {
     /// # Errors
     /// [`ControlError::Config`] for a bad configuration or horizon (not
     /// finite, shorter than two control periods, or more than
-    /// [`MAX_STEPS`] control or [`MAX_PLANT_STEPS`] plant steps); the first guess's errors (for example
-    /// [`ControlError::Model`] when the airframe cannot hover); and
+    /// [`MAX_STEPS`] control or [`MAX_PLANT_STEPS`] plant steps); the first
+    /// guess's errors (for example [`ControlError::Model`] when the airframe
+    /// cannot hover); and
     /// [`ControlError::NonFinite`] for a non-finite initial state or
     /// trajectory sample.
     pub fn synthesize(
