@@ -1,9 +1,9 @@
 //! quadctl: the Python module of the quad workspace (built by maturin).
 //!
 //! The module is a thin layer over the Rust crates: numpy arrays in and
-//! out, Rust errors as Python exceptions (see [`errors`]), and no Rust
+//! out, Rust errors as Python exceptions (module `errors`), and no Rust
 //! panic reaches Python (every entry point that runs library code does so
-//! under [`convert::guarded`]). The Python package `quadctl` re-exports
+//! under `convert::guarded`). The Python package `quadctl` re-exports
 //! this extension module (`quadctl._quadctl`) and ships the type stubs.
 
 mod care;

@@ -698,6 +698,14 @@ pub fn dist_arg(d: Option<&Disturbance>) -> RDist<f64> {
     d.map(|d| d.inner).unwrap_or_else(RDist::none)
 }
 
+/// A `(N,)` float64 array.
+pub type Arr1<'py> = Bound<'py, PyArray1<f64>>;
+/// A 2-D float64 array.
+pub type Arr2<'py> = Bound<'py, PyArray2<f64>>;
+/// Rows of two batched arguments and the batch length.
+type BatchPair<const A: usize, const B: usize> =
+    (Vec<SVector<f64, A>>, Vec<SVector<f64, B>>, Option<usize>);
+
 pub fn state_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<State<f64>> {
     Ok(State::from_vector(&vector::<12>(obj, name)?))
 }
@@ -707,7 +715,7 @@ fn batch_pair<const A: usize, const B: usize>(
     xn: &str,
     u: &Bound<'_, PyAny>,
     un: &str,
-) -> PyResult<(Vec<SVector<f64, A>>, Vec<SVector<f64, B>>, Option<usize>)> {
+) -> PyResult<BatchPair<A, B>> {
     let (xs, xb) = vector_or_batch::<A>(x, xn)?;
     let (us, ub) = vector_or_batch::<B>(u, un)?;
     let k = match (xb, ub) {
@@ -899,7 +907,7 @@ pub fn plant_step<'py>(
     command: &Bound<'py, PyAny>,
     dt: f64,
     disturbance: Option<&Disturbance>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
     guarded(|| {
         let x = state_arg(state, "state")?;
         let w = vector::<4>(rotor_speeds, "rotor_speeds")?;
@@ -930,7 +938,7 @@ pub fn linearize<'py>(
     wrench: Option<&Bound<'py, PyAny>>,
     rotor_momentum: f64,
     disturbance: Option<&Disturbance>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<(Arr2<'py>, Arr2<'py>)> {
     guarded(|| {
         let x = state_arg(state, "state")?;
         let input = match (rotor_speeds, wrench) {
@@ -960,11 +968,7 @@ pub fn hover<'py>(py: Python<'py>, params: &Params) -> PyResult<Bound<'py, PyArr
 pub fn hover_linearization<'py>(
     py: Python<'py>,
     params: &Params,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-)> {
+) -> PyResult<(Arr2<'py>, Arr2<'py>, Arr1<'py>)> {
     guarded(|| {
         let (lin, trim) =
             quad_control::lqr::hover_linearization(&params.inner).map_err(errors::control)?;

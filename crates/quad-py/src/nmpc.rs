@@ -270,14 +270,14 @@ fn refs_arg(obj: &Bound<'_, PyAny>, n: usize, dt: f64, t0: f64) -> PyResult<Vec<
     }
     if let Ok(list) = obj.cast::<pyo3::types::PyList>() {
         if list.len() == n && list.iter().all(|x| x.cast::<Reference>().is_ok()) {
-            return Ok(list
+            return list
                 .iter()
                 .map(|x| {
                     x.cast::<Reference>()
                         .map(|r| r.get().inner)
                         .map_err(PyErr::from)
                 })
-                .collect::<Result<_, _>>()?);
+                .collect();
         }
     }
     let (shape, data) = array_any(obj, "references")?;
@@ -660,7 +660,7 @@ impl Nmpc {
     fn bounds<'py>(
         slf: PyRef<'py, Self>,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<(crate::model::Arr1<'py>, crate::model::Arr1<'py>)> {
         let (lo, hi) = nmpc_ref(&slf)?.bounds();
         Ok((vec_out(py, &lo), vec_out(py, &hi)))
     }
