@@ -198,44 +198,43 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
     let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
-    let mut swept = [false; D];
+    // The unswept indices; sweeping one swap-removes it.
+    let mut rem = [0usize; D];
+    for (i, r) in rem.iter_mut().enumerate() {
+        *r = i;
+    }
+    let mut nrem = D;
     let mut det = AbsDet::one();
-    let mut done = 0;
     // Each pass sweeps one or two indices.
     for _ in 0..D {
-        if done == D {
+        if nrem == 0 {
             break;
         }
-        // r: the unswept index with the largest diagonal entry; lambda: the
-        // largest off-diagonal entry in its row of the unswept block, at s.
-        let mut r = D;
-        let mut arr = T::zero();
-        for i in 0..D {
-            if !swept[i] && (r == D || abs(a[i][i]) > arr) {
-                r = i;
-                arr = abs(a[i][i]);
-            }
-        }
-        if r == D {
-            return Err(());
-        }
+        // Bunch-Kaufman: r is the next unswept index; lambda the largest
+        // off-diagonal entry in its row of the unswept block, at s.
+        let r = rem[0];
+        let arr = abs(a[r][r]);
+        // Usually r is the pivot: start the division now so that its
+        // latency overlaps the search below.
+        let fr = T::one() / a[r][r];
         let mut s = D;
+        let mut si = 0;
         let mut lambda = T::zero();
-        for i in 0..D {
-            if !swept[i] && i != r {
-                let v = abs(a[r][i]);
-                if s == D || v > lambda {
-                    s = i;
-                    lambda = v;
-                }
+        for (t, &i) in rem[..nrem].iter().enumerate().skip(1) {
+            let v = abs(a[r][i]);
+            if s == D || v > lambda {
+                s = i;
+                si = t;
+                lambda = v;
             }
         }
         let mut pivot2 = None;
         let mut k = r;
+        let mut kpos = 0;
         if s != D && arr < alpha * lambda {
             let mut sigma = T::zero();
-            for i in 0..D {
-                if !swept[i] && i != s {
+            for &i in &rem[..nrem] {
+                if i != s {
                     sigma = sigma.max(abs(a[s][i]));
                 }
             }
@@ -243,6 +242,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 k = r;
             } else if abs(a[s][s]) >= alpha * sigma {
                 k = s;
+                kpos = si;
             } else {
                 pivot2 = Some((r, s));
             }
@@ -255,11 +255,13 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                     return Err(());
                 }
                 det.mul(abs(d));
-                let f = T::one() / d;
+                let f = if k == r { fr } else { T::one() / d };
                 let mut v = a[k];
                 v[k] = T::zero();
                 for (i, row) in a.iter_mut().enumerate() {
                     let w = v[i] * f;
+                    // Hamiltonians of hover-like systems are sparse in the
+                    // first steps; skipping zero multipliers is exact.
                     if i == k || w == T::zero() {
                         continue;
                     }
@@ -272,8 +274,8 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                     *x = vv * f;
                 }
                 a[k][k] = -f;
-                swept[k] = true;
-                done += 1;
+                nrem -= 1;
+                rem[kpos] = rem[nrem];
             }
             Some((k, l)) => {
                 if !(lambda > piv_tol) {
@@ -313,13 +315,16 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 a[k][l] = -f12;
                 a[l][k] = -f12;
                 a[l][l] = -f22;
-                swept[k] = true;
-                swept[l] = true;
-                done += 2;
+                // r = rem[0], s = rem[si] with si >= 1: remove the later one
+                // first so that the earlier position stays valid.
+                nrem -= 1;
+                rem[si] = rem[nrem];
+                nrem -= 1;
+                rem[0] = rem[nrem];
             }
         }
     }
-    if done == D {
+    if nrem == 0 {
         Ok(det)
     } else {
         Err(())
@@ -473,6 +478,10 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
         rest.iter_mut().for_each(apply);
         y.iter_mut().for_each(apply);
     }
+    let mut rinv = [T::zero(); N];
+    for (ri, &d) in rinv.iter_mut().zip(&rdiag) {
+        *ri = T::one() / d;
+    }
     let mut res2 = T::zero();
     for (j, col) in y.iter().enumerate() {
         res2 += col[N..].iter().fold(T::zero(), |s, &a| s + a * a);
@@ -481,7 +490,7 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
             for l in i + 1..N {
                 s -= m[l][i] * x[l][j];
             }
-            x[i][j] = s / rdiag[i];
+            x[i][j] = s * rinv[i];
         }
     }
     Some(sqrt(res2))

@@ -66,17 +66,20 @@ impl<T: RealField + Copy> Stop<T> {
         }
     }
 
-    /// `Ok(true)` when converged, `Ok(false)` to go on.
-    fn done(&mut self, delta: T) -> Result<bool, SignFail> {
-        if !delta.is_finite() {
+    /// `Ok(true)` when converged, `Ok(false)` to go on, given the squared
+    /// norms of the change and of the new iterate. Squared quantities are
+    /// compared so that no square root sits on the critical path.
+    fn done(&mut self, diff2: T, new2: T) -> Result<bool, SignFail> {
+        let d2 = diff2 / new2;
+        if !d2.is_finite() {
             return Err(SignFail::NonFinite);
         }
-        if delta < c(SCALING_OFF) {
+        if d2 < c(SCALING_OFF * SCALING_OFF) {
             self.scaling_on = false;
         }
-        let stagnated = delta < c(STAGNATION) && delta >= self.prev;
-        self.prev = delta;
-        Ok(delta <= self.tol || stagnated)
+        let stagnated = d2 < c(STAGNATION * STAGNATION) && d2 >= self.prev;
+        self.prev = d2;
+        Ok(d2 <= self.tol * self.tol || stagnated)
     }
 
     /// The scale `c_k`; `nx2`, `ny2` are the squared Frobenius norms of the
@@ -161,7 +164,7 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
         }
         let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
         nz2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
-        if stop.done(sqrt(diff2 / nz2))? {
+        if stop.done(diff2, nz2)? {
             symmetrize(z);
             return Ok(k + 1);
         }
@@ -240,7 +243,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
         }
         let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
         nf2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
-        if stop.done(sqrt(diff2 / nf2))? {
+        if stop.done(diff2, nf2)? {
             let mut dev2 = T::zero();
             for (i, frow) in f.iter().enumerate() {
                 for (j, &v) in frow.iter().enumerate() {
