@@ -32,8 +32,16 @@ fn bench_update<T: Real>(c: &mut Criterion, name: &str, ctrl: &mut dyn Controlle
 fn benches(c: &mut Criterion) {
     let p64 = Params::<f64>::belkheiri2012();
     let p32 = Params::<f32>::belkheiri2012();
-    bench_update(c, "lqr_update+alloc/f64", &mut Lqr::new(&p64, &LqrWeights::thesis()).unwrap());
-    bench_update(c, "lqr_update+alloc/f32", &mut Lqr::new(&p32, &LqrWeights::thesis()).unwrap());
+    bench_update(
+        c,
+        "lqr_update+alloc/f64",
+        &mut Lqr::new(&p64, &LqrWeights::thesis()).unwrap(),
+    );
+    bench_update(
+        c,
+        "lqr_update+alloc/f32",
+        &mut Lqr::new(&p32, &LqrWeights::thesis()).unwrap(),
+    );
     bench_update(
         c,
         "fl_lqr_update+alloc/f64",
@@ -49,7 +57,9 @@ fn benches(c: &mut Criterion) {
     let alloc = Allocator::new(&p64);
     let feasible = Wrench::new(10.0, 0.05, -0.03, 0.01);
     let saturating = Wrench::new(12.0, 3.0, -2.0, 0.8);
-    c.bench_function("allocate/feasible/f64", |b| b.iter(|| alloc.allocate(black_box(&feasible))));
+    c.bench_function("allocate/feasible/f64", |b| {
+        b.iter(|| alloc.allocate(black_box(&feasible)))
+    });
     c.bench_function("allocate/saturating/f64", |b| {
         b.iter(|| alloc.allocate(black_box(&saturating)))
     });

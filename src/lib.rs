@@ -1,9 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
-/// The plant model (`quad-model`).
-pub use quad_model as model;
 /// The controllers (`quad-control`).
 pub use quad_control as control;
+/// The plant model (`quad-model`).
+pub use quad_model as model;
 /// The simulator (`quad-sim`).
 pub use quad_sim as sim;

@@ -107,10 +107,26 @@ impl<T: Real> FlLqrGains<T> {
         Self::from_weights(&[pos, pos, pos, ang, ang, ang])
     }
 
+    /// Belkheiri's position weights with a fast attitude loop,
+    /// `Q = diag(1e4, 100)`, `R = 1` for roll, pitch and yaw (gains
+    /// `(100, 17.3)`, poles `-8.7 +- 5i`). Ours, for manoeuvres faster than
+    /// Belkheiri's task: with Table II's attitude gains `(10, 10.95)` the
+    /// attitude loop has a pole at -1 rad/s, as slow as the position loop,
+    /// and the cascade loses Beniak's circle; see `tests/tracking.rs`.
+    pub fn agile() -> Result<Self, ControlError> {
+        let pos = AxisWeights::new(10.0, 10.0, 1.0);
+        let ang = AxisWeights::new(1e4, 100.0, 1.0);
+        Self::from_weights(&[pos, pos, pos, ang, ang, ang])
+    }
+
     /// The thesis's printed gains (section 2.2): x, y `(5, 10)`, z `(3, 3)`,
     /// roll and pitch `(141, 1000)`, from `Q = diag(k1^2, k2^2 - 2 k1)`,
     /// `R = 1`. The thesis prints `(0, 0)` for yaw, which leaves yaw
     /// uncontrolled; Belkheiri's attitude weights are used for yaw instead.
+    /// Reproduced for reference, not for flying: the attitude gains
+    /// `(141, 1000)` put a closed-loop pole at -0.14 rad/s, and in closed
+    /// loop on the nonlinear model the vehicle drifts away (quad-sim's
+    /// hover recovery: 22 m in 10 s).
     pub fn thesis() -> Result<Self, ControlError> {
         let w = |k1: f64, k2: f64| AxisWeights::new(k1 * k1, k2 * k2 - 2.0 * k1, 1.0);
         Self::from_weights(&[

@@ -85,7 +85,9 @@ fn build_dlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, Contr
 fn build_fl_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
     let gains = match s.scenario.tuning {
         Tuning::Belkheiri => FlLqrGains::belkheiri()?,
-        Tuning::Thesis | Tuning::Beniak => FlLqrGains::thesis()?,
+        // The thesis's printed FL gains leave a -0.14 rad/s attitude pole
+        // and drift away in closed loop; fly the agile preset instead.
+        Tuning::Thesis | Tuning::Beniak => FlLqrGains::agile()?,
     };
     Ok(Box::new(FlLqr::new(s.believed, gains)?))
 }
@@ -158,7 +160,8 @@ impl Registry {
     /// - `dlqr`: Belkheiri's decentralized LQR (III.B), same weights;
     /// - `fl-lqr`: feedback linearization with LQR outer loops (thesis 2.2,
     ///   Belkheiri III.C); Belkheiri's Table II gains on Belkheiri scenarios,
-    ///   the thesis's elsewhere;
+    ///   [`FlLqrGains::agile`] elsewhere (the thesis's printed gains drift
+    ///   away in closed loop);
     /// - `id`: Beniak and Gudzenko's inverse dynamics with the published
     ///   coefficients;
     /// - `tvlqr`: Beniak and Gudzenko's time-varying LQR along the
