@@ -109,12 +109,14 @@ pub struct NmpcSolver<T, const N: usize> {
     /// Inputs held at their bounds (two-metric).
     held: [[bool; 4]; N],
     /// The hover metric (two-metric).
-    metric: HoverMetric<T, N>,
+    pub(super) metric: HoverMetric<T, N>,
     /// Rollouts of the current iterate (`cur`), the trial and the
     /// extrapolated point, rotated by index instead of copied.
     rollouts: [Rollout<T, N>; 3],
     cur: usize,
     step: T,
+    /// Last step of the diagonal fallback (two-metric).
+    diag_step: T,
     best_cost: T,
     report: SolveReport<T>,
 }
@@ -181,6 +183,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             rollouts: [Rollout::zeroed(), Rollout::zeroed(), Rollout::zeroed()],
             cur: 0,
             step: T::one(),
+            diag_step: c(0.1),
             best_cost: T::zero(),
             report: SolveReport::default(),
         })
@@ -258,6 +261,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         self.u = [self.prob.hover; N];
         self.prob.u_prev = self.prob.hover;
         self.step = T::one();
+        self.diag_step = c(0.1);
         self.report = SolveReport::default();
     }
 
@@ -396,7 +400,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         rep.gradient_evaluations += 1;
         let stop = match self.cfg.method {
             Method::Spg => self.spg(&mut rep, &mut j),
-            Method::Fista => self.fista(&mut rep, &mut j),
+            Method::Fista => self.fista(&mut rep, &mut j, 0),
             Method::TwoMetric => self.two_metric(&mut rep, &mut j),
         };
         let pg = self.projected_gradient_norm();
@@ -436,9 +440,14 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// scaled variables, monotone: Armijo backtracking along the projection
     /// arc from a BB or enlarged previous step.
     fn spg(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
-        let stop = self.spg_iterate(rep, j);
-        // A non-monotone run may end above the best iterate it visited;
-        // return the best (its rollout and gradient are recomputed).
+        let stop = self.spg_iterate(rep, j, 0, self.cfg.memory);
+        self.restore_best(rep, j);
+        stop
+    }
+
+    /// A non-monotone run may end above the best iterate it visited;
+    /// return the best (its rollout and gradient are recomputed).
+    fn restore_best(&mut self, rep: &mut SolveReport<T>, j: &mut T) {
         if self.best_cost < *j {
             self.u = self.ybuf;
             rep.cost_evaluations += 1;
@@ -453,17 +462,23 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                 }
             }
         }
-        stop
     }
 
-    fn spg_iterate(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+    /// SPG iterations `first..max_iterations`.
+    fn spg_iterate(
+        &mut self,
+        rep: &mut SolveReport<T>,
+        j: &mut T,
+        first: u32,
+        memory: u32,
+    ) -> Stop {
         let half = c::<T>(0.5);
         let tenth = c::<T>(0.1);
-        let memory = (self.cfg.memory as usize).clamp(1, MAX_MEMORY);
+        let memory = (memory as usize).clamp(1, MAX_MEMORY);
         let mut recent = [*j; MAX_MEMORY];
         self.best_cost = *j;
         self.ybuf = self.u;
-        for it in 0..self.cfg.max_iterations {
+        for it in first..self.cfg.max_iterations {
             if self.projected_gradient_norm() <= self.cfg.tolerance {
                 return Stop::Converged;
             }
@@ -471,7 +486,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             // Grippo-Lampariello-Lucidi reference: the worst of the last
             // `memory` costs (the current cost when memory = 1).
             let jref = recent[..memory].iter().fold(*j, |m, &v| m.max(v));
-            let mut alpha = self.first_step(it);
+            let mut alpha = self.first_step(it - first);
             let mut accepted = None;
             for _ in 0..self.cfg.max_backtracks {
                 self.trial_step(alpha);
@@ -513,7 +528,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             self.u = self.trial;
             self.cur = (self.cur + 1) % 3;
             *j = jt;
-            recent[(it as usize) % memory] = jt;
+            recent[((it - first) as usize) % memory] = jt;
             if jt < self.best_cost {
                 self.best_cost = jt;
                 self.ybuf = self.u;
@@ -537,7 +552,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// O'Donoghue and Candès (2015): whenever the step from the
     /// extrapolated point does not improve on the current iterate, the
     /// momentum is dropped and a plain projected-gradient step is taken.
-    fn fista(&mut self, rep: &mut SolveReport<T>, j: &mut T) -> Stop {
+    fn fista(&mut self, rep: &mut SolveReport<T>, j: &mut T, first: u32) -> Stop {
         let half = c::<T>(0.5);
         let two = c::<T>(2.0);
         let mut t = T::one();
@@ -546,7 +561,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         let mut grad_at_x = true;
         let mut alpha = self.step;
         let mut stop = Stop::Cap;
-        for it in 0..self.cfg.max_iterations {
+        for it in first..self.cfg.max_iterations {
             rep.iterations = it + 1;
             let yslot = (self.cur + 2) % 3;
             let jy = if beta > T::zero() {
@@ -715,9 +730,23 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             // The full step is the Newton step of the hover model. (Starting
             // from a multiple of the last accepted step instead saves
             // backtracks far from hover but tracks worse in closed loop.)
+            // Angle test in the scaled variables: a direction nearly
+            // orthogonal to the gradient goes straight to the fallback.
+            let (mut gd, mut gg, mut dd) = (T::zero(), T::zero(), T::zero());
+            for k in 0..N {
+                for i in 0..4 {
+                    let sc = self.scale[k][i];
+                    let (gz, dz) = (self.grad[k][i] * sc, self.dir[k][i] / sc);
+                    gd += gz * dz;
+                    gg += gz * gz;
+                    dd += dz * dz;
+                }
+            }
+            let aligned = -gd > c::<T>(1e-4) * (gg * dd).sqrt();
             let mut alpha = T::one();
             let mut accepted = None;
-            for _ in 0..self.cfg.max_backtracks {
+            let trials = if aligned { self.cfg.max_backtracks } else { 0 };
+            for _ in 0..trials {
                 let mut decrease = T::zero();
                 for k in 0..N {
                     let v = self.u[k] + self.dir[k] * alpha;
@@ -732,7 +761,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                     }
                 }
                 if !(decrease < T::zero()) {
-                    return Stop::LineSearch;
+                    break;
                 }
                 let jt = self.eval_trial(rep);
                 if let Some(jt) = jt {
@@ -754,13 +783,26 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                 };
                 alpha = (alpha * shrink).max(self.cfg.step_min);
             }
+            let mut poor = accepted.is_none();
+            let accepted = match accepted {
+                Some(jt) => {
+                    self.step = alpha;
+                    // The hover model predicted this step badly.
+                    poor = alpha < c(0.01);
+                    Some(jt)
+                }
+                // Far from hover the hover model can point almost across
+                // the gradient (over long horizons in particular); then
+                // take a diagonally scaled projected-gradient step instead,
+                // so an iteration never does worse than plain SPG.
+                None => self.diagonal_step(rep, *j),
+            };
             let Some(jt) = accepted else {
                 return Stop::LineSearch;
             };
             self.u = self.trial;
             self.cur = (self.cur + 1) % 3;
             *j = jt;
-            self.step = alpha;
             if self
                 .prob
                 .gradient(&self.u, &self.rollouts[self.cur], &mut self.grad)
@@ -769,8 +811,55 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
                 return Stop::LineSearch;
             }
             rep.gradient_evaluations += 1;
+            if poor {
+                // Away from hover (long horizons, large errors) the hover
+                // model can be a poor guide; finish this solve with the
+                // non-monotone SPG (memory 10), whose steps do not rely on
+                // it. The next solve tries the hover metric again.
+                self.step = self.diag_step;
+                let stop = self.spg_iterate(rep, j, it + 1, 10);
+                self.restore_best(rep, j);
+                return stop;
+            }
         }
         Stop::Cap
+    }
+
+    /// One Armijo-backtracked projected-gradient step in the diagonal
+    /// metric from `self.u` (the fallback of the two-metric iteration),
+    /// starting from the last such step. Leaves the accepted point in
+    /// `self.trial` (rollout in the trial slot).
+    fn diagonal_step(&mut self, rep: &mut SolveReport<T>, j: T) -> Option<T> {
+        let mut alpha = self.diag_step;
+        for _ in 0..self.cfg.max_backtracks {
+            self.trial_step(alpha);
+            let decrease = self.directional();
+            if !(decrease < T::zero()) {
+                return None;
+            }
+            let jt = self.eval_trial(rep);
+            if let Some(jt) = jt {
+                if jt <= j + self.cfg.armijo * decrease {
+                    // Let it grow again next time.
+                    self.diag_step = (alpha * c::<T>(2.0)).min(self.cfg.step_max);
+                    return Some(jt);
+                }
+            }
+            let shrink = match jt {
+                Some(jt) => {
+                    let curv = jt - j - decrease;
+                    if curv > T::zero() {
+                        (-decrease / (curv * c::<T>(2.0))).clamp(c(0.1), c(0.5))
+                    } else {
+                        c(0.5)
+                    }
+                }
+                None => c(0.1),
+            };
+            alpha = (alpha * shrink).max(self.cfg.step_min);
+        }
+        self.diag_step = alpha;
+        None
     }
 
     /// The first trial step of iteration `it`.

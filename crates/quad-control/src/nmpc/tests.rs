@@ -621,7 +621,7 @@ fn optimality_gap() {
 
     // The default method with a large cap, from hover.
     let big = NmpcConfig {
-        max_iterations: 400,
+        max_iterations: 2000,
         ..cfg
     };
     let mut s = NmpcSolver::<f64, 20>::new(&params, &big).unwrap();
@@ -902,4 +902,108 @@ fn memory_footprint() {
         size_of::<Nmpc<f64, 20, Tracking<Setpoint<f64>>>>()
     );
     assert!(size_of::<NmpcSolver<f64, 40>>() < 128 * 1024);
+}
+
+#[test]
+#[ignore]
+fn explore_n40() {
+    let params = Params::<f64>::belkheiri2012();
+    let target = Vector3::new(1.0, 1.0, 1.0);
+    for m in [Method::TwoMetric, Method::Spg] {
+        let cfg = NmpcConfig {
+            method: m,
+            memory: 10,
+            ..NmpcConfig::standard(&params)
+        };
+        let mut ctrl = standard_ctrl::<40>(&params, &cfg, target);
+        let mut x = State::default();
+        let mut w = params.hover().unwrap();
+        for i in 0..5000 {
+            if i % 50 == 0 {
+                match ctrl.update(i as f64 * 1e-3, &x, &Reference::default()) {
+                    Ok(c) => w = c.rotor_speeds,
+                    Err(e) => {
+                        println!("{e:?}");
+                        break;
+                    }
+                }
+                let r = ctrl.report();
+                if i % 250 == 0 {
+                    println!("{m:?} t {:.2} J {:.3} -> {:.3} it {} {:?} pg {:.2e} step {:.2e} pos {:.2} {:.2} {:.2} eul {:.2} {:.2}", i as f64 * 1e-3, r.cost_before, r.cost_after, r.iterations, r.stop, r.gradient_norm, r.step, x.position[0], x.position[1], x.position[2], x.euler[0], x.euler[1]);
+                }
+            }
+            match plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3) {
+                Ok(v) => x = v.0,
+                Err(e) => {
+                    println!("plant {e:?}");
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// `H0 v` for the hover model by a forward and an adjoint sweep.
+fn hover_hessian_times<const N: usize>(
+    s: &NmpcSolver<f64, N>,
+    ad: &nalgebra::SMatrix<f64, 12, 12>,
+    bd: &nalgebra::SMatrix<f64, 12, 4>,
+    v: &[Vector4<f64>; N],
+) -> [Vector4<f64>; N] {
+    let p = &s.prob;
+    let mut xs = [nalgebra::SVector::<f64, 12>::zeros(); N];
+    let mut x = nalgebra::SVector::<f64, 12>::zeros();
+    for k in 0..N {
+        x = ad * x + bd * v[k];
+        xs[k] = x; // x_{k+1}
+    }
+    let mut out = [Vector4::zeros(); N];
+    let mut lam = p.pf * xs[N - 1] * 2.0;
+    for k in (0..N).rev() {
+        out[k] = p.r * v[k] * 2.0 + bd.transpose() * lam;
+        if k > 0 {
+            lam = p.q * xs[k - 1] * 2.0 + ad.transpose() * lam;
+        }
+    }
+    out
+}
+
+fn check_metric<const N: usize>() -> f64 {
+    let (params, cfg, _) = standard_problem();
+    let mut s = NmpcSolver::<f64, N>::new(&params, &cfg).unwrap();
+    let lin = quad_model::linearize(
+        &params,
+        &State::default(),
+        &quad_model::Input::Wrench {
+            wrench: params.hover_wrench(),
+            rotor_momentum: 0.0,
+        },
+        &Disturbance::none(),
+    )
+    .unwrap();
+    let (ad, bd) =
+        super::problem::Problem::<f64, N>::equilibrium_step_jacobians(&lin.a, &lin.b, cfg.dt);
+    let mut rng = Rng(4);
+    let g: [Vector4<f64>; N] =
+        core::array::from_fn(|_| Vector4::from_fn(|_, _| rng.range(-1.0, 1.0)));
+    let held = [[false; 4]; N];
+    let mut e = [Vector4::zeros(); N];
+    let mut d = [Vector4::zeros(); N];
+    assert!(s.metric.direction(&g, &held, &mut e, &mut d));
+    let hd = hover_hessian_times(&s, &ad, &bd, &d);
+    let num: f64 = (0..N)
+        .map(|k| (hd[k] + g[k]).norm_squared())
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = (0..N).map(|k| g[k].norm_squared()).sum::<f64>().sqrt();
+    num / den
+}
+
+#[test]
+fn hover_metric_inverts_the_hover_hessian() {
+    let e10 = check_metric::<10>();
+    let e20 = check_metric::<20>();
+    let e40 = check_metric::<40>();
+    println!("|H0 d + g| / |g|: N=10 {e10:.1e}, N=20 {e20:.1e}, N=40 {e40:.1e}");
+    assert!(e10.max(e20).max(e40) < 1e-6);
 }
