@@ -422,8 +422,8 @@ impl Subject {
 
     /// The FL-LQR's per-axis weights (x, y, z, roll, pitch, yaw):
     /// Belkheiri's position weights `Q = diag(10, 10)`, `R = 1`, and the
-    /// attitude weights `Q = diag(1e4, 100)`, `R = 1` of
-    /// `tests/tracking.rs`. With Belkheiri's own attitude weights
+    /// attitude weights `Q = diag(1e4, 100)`, `R = 1`: the weights of
+    /// [`FlLqrGains::agile`] (kept here too, for the CARE residuals). With Belkheiri's own attitude weights
     /// ([`FlLqrGains::belkheiri`]) the attitude loop has a pole at -1 rad/s,
     /// as slow as the position loop, and from the standard start the
     /// cascade swings through metres instead of settling (1.2 m off after
@@ -599,6 +599,15 @@ mod tests {
         x0.velocity.x = f64::NAN;
         let e = hover_recovery(&p, &mut lqr, &x0, &s.reference, 1.0, 1e-3, 5);
         assert!(matches!(e, Err(ControlError::NonFinite { .. })));
+    }
+
+    #[test]
+    fn fl_lqr_weights_are_the_agile_preset() {
+        let w = Subject::fl_lqr_weights::<f64>();
+        assert_eq!(
+            FlLqrGains::from_weights(&w).unwrap(),
+            FlLqrGains::agile().unwrap()
+        );
     }
 
     #[test]
