@@ -318,8 +318,10 @@ fn inertia_arg(obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
 
 impl Params {
     fn build(frame: qm::Airframe<f64>) -> PyResult<Self> {
-        Ok(Self {
-            inner: RParams::new(frame).map_err(errors::model)?,
+        guarded(|| {
+            Ok(Self {
+                inner: RParams::new(frame).map_err(errors::model)?,
+            })
         })
     }
 }
@@ -460,6 +462,87 @@ impl Params {
         ))
     }
 
+    /// An asymmetric airframe from Beniak and Gudzenko's component table:
+    /// mass, centre of mass and inertia tensor computed from the geometry
+    /// (their Tables 1 and 2, with the corrections documented in
+    /// quad-model's ``asymmetric`` module), rotors numbered and spinning as
+    /// in their eq. 9.
+    ///
+    /// ``geometry`` overrides entries of the published table (section 4):
+    /// ``a``, ``b``, ``h1`` (platform), ``c``, ``d``, ``h2`` (equipment
+    /// unit), ``l``, ``l1``, ``ls``, ``dl``, ``h3`` (arms), ``r``, ``h5``
+    /// (motors), ``alpha`` (angle between the arms, rad), masses ``m1``,
+    /// ``m2``, ``m3``, ``m5`` and motor inertias ``am``, ``cm``. With the
+    /// defaults this is :meth:`beniak2016_hoverable`.
+    ///
+    /// >>> import quadctl
+    /// >>> p = quadctl.Params.asymmetric(alpha=1.4)
+    /// >>> round(p.mass, 3), bool(p.com[1] != 0.0)
+    /// (0.7, True)
+    /// >>> quadctl.Params.asymmetric(ls=0.5)
+    /// Traceback (most recent call last):
+    /// ...
+    /// ValueError: airframe geometry: hub inset l_s must be shorter than l, l_1 and l_2 = 2 l - l_1
+    #[staticmethod]
+    #[pyo3(signature = (k_thrust = 1.6e-5, k_torque = 3.2e-6, speed_min = 150.0, speed_max = 500.0, rotor_inertia = 0.001, *, gravity = 9.8, aero = None, **geometry))]
+    #[allow(clippy::too_many_arguments)]
+    fn asymmetric(
+        k_thrust: f64,
+        k_torque: f64,
+        speed_min: f64,
+        speed_max: f64,
+        rotor_inertia: f64,
+        gravity: f64,
+        aero: Option<&Aero>,
+        geometry: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut g = qm::BeniakGeometry::<f64>::published();
+        if let Some(d) = geometry {
+            for (k, v) in d.iter() {
+                let key: String = k.extract()?;
+                let val: f64 = v
+                    .extract()
+                    .map_err(|_| type_error(format!("geometry {key} must be a number")))?;
+                let slot = match key.as_str() {
+                    "a" => &mut g.a,
+                    "b" => &mut g.b,
+                    "h1" => &mut g.h1,
+                    "c" => &mut g.c,
+                    "d" => &mut g.d,
+                    "h2" => &mut g.h2,
+                    "l" => &mut g.l,
+                    "l1" => &mut g.l1,
+                    "ls" => &mut g.ls,
+                    "dl" => &mut g.dl,
+                    "h3" => &mut g.h3,
+                    "r" => &mut g.r,
+                    "h5" => &mut g.h5,
+                    "alpha" => &mut g.alpha,
+                    "m1" => &mut g.m1,
+                    "m2" => &mut g.m2,
+                    "m3" => &mut g.m3,
+                    "m5" => &mut g.m5,
+                    "am" => &mut g.am,
+                    "cm" => &mut g.cm,
+                    _ => {
+                        return Err(type_error(format!(
+                            "asymmetric() got an unexpected keyword argument '{key}'"
+                        )))
+                    }
+                };
+                *slot = val;
+            }
+        }
+        let frame = guarded(|| {
+            g.airframe(k_thrust, k_torque, speed_min, speed_max, rotor_inertia)
+                .map_err(errors::model)
+        })?;
+        let mut frame = frame;
+        frame.gravity = gravity;
+        frame.aero = aero.map(|a| a.inner).unwrap_or_else(qm::Aero::beniak2016);
+        Self::build(frame)
+    }
+
     /// A copy with some fields replaced (``mass``, ``inertia``, ``com``,
     /// ``gravity``, ``rotors``, ``aero``), validated again.
     ///
@@ -558,7 +641,7 @@ impl Params {
     /// Trim rotor speeds (4,) that hold the airframe still; raises
     /// ``ValueError`` naming the rotor that would leave its limits.
     fn hover<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let w = self.inner.hover().map_err(errors::model)?;
+        let w = guarded(|| self.inner.hover().map_err(errors::model))?;
         Ok(vec_out(py, &w))
     }
 

@@ -190,8 +190,10 @@ impl Scenario {
     /// A shipped scenario by name (see :meth:`names`).
     #[staticmethod]
     fn builtin(name: &str) -> PyResult<Self> {
-        Ok(Self {
-            inner: catalog::scenario(name).map_err(errors::sim)?,
+        guarded(|| {
+            Ok(Self {
+                inner: catalog::scenario(name).map_err(errors::sim)?,
+            })
         })
     }
 

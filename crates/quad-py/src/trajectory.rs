@@ -384,7 +384,7 @@ impl Trajectory {
 
     /// The reference at time ``t`` (s).
     fn sample(&self, t: f64) -> PyResult<Reference> {
-        let r = self.inner.sample(t).map_err(errors::trajectory)?;
+        let r = guarded(|| self.inner.sample(t).map_err(errors::trajectory))?;
         Ok(Reference { inner: r })
     }
 

@@ -114,13 +114,23 @@ def test_stubs_cover_the_module():
             assert name in functions, name
 
 
+def stub_names(f):
+    a = f.args
+    names = [x.arg for x in a.posonlyargs + a.args]
+    if a.vararg:
+        names.append(a.vararg.arg)
+    names += [x.arg for x in a.kwonlyargs]
+    if a.kwarg:
+        names.append(a.kwarg.arg)
+    return names
+
+
 def test_stub_signatures_match_runtime():
     tree = stub_tree()
     for node in tree.body:
         if isinstance(node, ast.FunctionDef) and hasattr(quadctl._ext, node.name):
             rt = inspect.signature(getattr(quadctl._ext, node.name))
-            names = [a.arg for a in node.args.args + node.args.kwonlyargs]
-            assert names == list(rt.parameters), node.name
+            assert stub_names(node) == list(rt.parameters), node.name
         if isinstance(node, ast.ClassDef) and hasattr(quadctl._ext, node.name):
             cls = getattr(quadctl._ext, node.name)
             for f in node.body:
@@ -135,7 +145,7 @@ def test_stub_signatures_match_runtime():
                     rt = inspect.signature(target)
                 except ValueError:
                     continue
-                names = [a.arg for a in f.args.args + f.args.kwonlyargs if a.arg != "self"]
+                names = [n for n in stub_names(f) if n != "self"]
                 assert names == [p for p in rt.parameters if p != "self"], (node.name, f.name)
 
 

@@ -57,6 +57,20 @@ def test_params_round_trip_and_custom_airframes(belkheiri):
     assert drag == quadctl.Params.belkheiri2012_with_drag()
 
 
+def test_asymmetric_builder():
+    assert quadctl.Params.asymmetric() == quadctl.Params.beniak2016_hoverable()
+    p = quadctl.Params.asymmetric(alpha=np.pi / 2, l1=0.3)  # arms square and centred
+    assert abs(p.com[0]) < 1e-12 and abs(p.com[1]) < 1e-12
+    published = quadctl.Params.asymmetric(1.485e-7, 7.426e-7)
+    assert published == quadctl.Params.beniak2016()
+    with pytest.raises(ValueError, match="must not be negative"):
+        quadctl.Params.asymmetric(m1=-0.1)
+    with pytest.raises(ValueError, match="arms are parallel"):
+        quadctl.Params.asymmetric(alpha=0.0)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'wings'"):
+        quadctl.Params.asymmetric(wings=2.0)
+
+
 @pytest.mark.parametrize(
     "edit, message",
     [

@@ -184,6 +184,18 @@ class Params:
         rotor_inertia: float = 0.0,
         time_constant: Optional[float] = None,
     ) -> Params: ...
+    @staticmethod
+    def asymmetric(
+        k_thrust: float = 1.6e-5,
+        k_torque: float = 3.2e-6,
+        speed_min: float = 150.0,
+        speed_max: float = 500.0,
+        rotor_inertia: float = 0.001,
+        *,
+        gravity: float = 9.8,
+        aero: Optional[Aero] = None,
+        **geometry: float,
+    ) -> Params: ...
     def replace(
         self,
         *,
