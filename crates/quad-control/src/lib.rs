@@ -22,12 +22,12 @@ pub mod feedback_linearization;
 pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
+pub mod nmpc;
 #[cfg(feature = "std")]
 pub mod qp_allocation;
-pub mod nmpc;
 pub mod reference;
-pub mod supervisor;
 pub mod selftest;
+pub mod supervisor;
 pub mod trajectory;
 #[cfg(feature = "std")]
 pub mod tvlqr;
