@@ -5,23 +5,13 @@ use quad::model::{linearize, rk4_step, Disturbance, Input, Params, Real, State};
 use std::hint::black_box;
 
 fn tilted<T: Real>() -> State<T> {
-    let mut s = State::default();
-    s.euler = nalgebra::Vector3::new(
-        nalgebra::convert(0.1),
-        nalgebra::convert(-0.05),
-        nalgebra::convert(0.3),
-    );
-    s.velocity = nalgebra::Vector3::new(
-        nalgebra::convert(1.0),
-        nalgebra::convert(0.5),
-        nalgebra::convert(-0.2),
-    );
-    s.rates = nalgebra::Vector3::new(
-        nalgebra::convert(0.2),
-        nalgebra::convert(-0.1),
-        nalgebra::convert(0.05),
-    );
-    s
+    let c = |x: f64| -> T { nalgebra::convert(x) };
+    State {
+        position: nalgebra::Vector3::zeros(),
+        velocity: nalgebra::Vector3::new(c(1.0), c(0.5), c(-0.2)),
+        euler: nalgebra::Vector3::new(c(0.1), c(-0.05), c(0.3)),
+        rates: nalgebra::Vector3::new(c(0.2), c(-0.1), c(0.05)),
+    }
 }
 
 fn bench_rk4<T: Real>(c: &mut Criterion, name: &str) {

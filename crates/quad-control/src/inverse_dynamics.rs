@@ -90,9 +90,10 @@ impl<T: Real> InverseDynamics<T> {
                 reason: "inverse-dynamics gains must be positive",
             });
         }
-        if !(gains.limits.max_tilt > T::zero() && gains.limits.max_tilt < c(1.5))
-            || !(gains.limits.min_lift > T::zero() && gains.limits.min_lift <= T::one())
-        {
+        let lim = &gains.limits;
+        let tilt_ok = lim.max_tilt > T::zero() && lim.max_tilt < c(1.5);
+        let lift_ok = lim.min_lift > T::zero() && lim.min_lift <= T::one();
+        if !(tilt_ok && lift_ok) {
             return Err(ControlError::Config {
                 reason: "tilt limits out of range",
             });

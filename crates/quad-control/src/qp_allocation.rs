@@ -21,8 +21,7 @@ use crate::allocation::Allocator;
 use crate::ControlError;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-    SupportedConeT, ZeroConeT,
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
 };
 use nalgebra::Vector4;
 use quad_model::{Params, Wrench};
@@ -32,7 +31,10 @@ use std::vec::Vec;
 /// How far each stage backs off the previous stage's optimum and widens the
 /// boxes, so that an optimum on the boundary of the feasible set leaves the
 /// next stage a feasible interior; tried in turn until Clarabel succeeds.
-const epsS: [f64; 3] = [1e-8, 1e-7, 1e-6];
+const BACK_OFFS: [f64; 3] = [1e-8, 1e-7, 1e-6];
+
+/// A stage variable: its column of squared-speed coefficients and its box.
+type Column = (Vector4<f64>, Option<(f64, f64)>);
 
 /// The three stage optima of the prioritized allocation problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,7 +77,7 @@ impl QpAllocator {
         let mut last = ControlError::Solver {
             reason: "Clarabel did not solve an allocation stage",
         };
-        for eps in epsS {
+        for eps in BACK_OFFS {
             match self.allocate_with(wrench, eps) {
                 Ok(a) => return Ok(a),
                 Err(e) => last = e,
@@ -133,7 +135,7 @@ impl QpAllocator {
     /// optionally boxed; objective `1/2 p z_0^2 + q' z`.
     fn stage(
         &self,
-        cols: &[(Vector4<f64>, Option<(f64, f64)>)],
+        cols: &[Column],
         offset: &Vector4<f64>,
         q: &[f64],
         p_first: Option<f64>,
@@ -155,7 +157,7 @@ impl QpAllocator {
                 }
             })
             .collect();
-        let cols: Vec<(Vector4<f64>, Option<(f64, f64)>)> = cols
+        let cols: Vec<Column> = cols
             .iter()
             .zip(sigma.iter())
             .map(|((col, bounds), &sg)| (col / sg, bounds.map(|(l, h)| (l * sg, h * sg))))

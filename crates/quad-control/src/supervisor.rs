@@ -255,6 +255,7 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T
 }
 
 #[cfg(test)]
+#[allow(clippy::field_reassign_with_default)]
 mod tests {
     use super::*;
     use crate::lqr::{Lqr, LqrWeights};

@@ -1,3 +1,4 @@
+#![allow(clippy::field_reassign_with_default)]
 //! Closed-loop behaviour of the hover LQRs on the nonlinear model.
 
 use nalgebra::Vector3;

@@ -1,3 +1,4 @@
+#![allow(clippy::field_reassign_with_default)]
 //! Tracking of the papers' trajectories by the cascaded controllers on the
 //! nonlinear model (plant RK4 at 1 kHz, controller at 200 Hz, zero-order hold).
 
