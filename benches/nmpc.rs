@@ -249,7 +249,7 @@ fn panoc_comparison(c: &mut Criterion) {
     eprintln!("\nPANOC comparison, standard problem, N = {N}, f64 (times: best of 20 runs)");
     eprintln!(
         "{:>5} {:>10} {:>10} {:>9} | {:>12} {:>8} | {:>10} {:>10} | {:>9}",
-        "t", "J* ", "ours J", "ours us", "PANOC J@=t", "gap %", "PANOC it", "PANOC us", "ratio"
+        "t", "J*", "ours J", "ours us", "PANOC J@=t", "gap %", "PANOC it", "PANOC us", "ratio"
     );
     let mut eq_iters = Vec::new();
     for s in &snaps {
@@ -278,17 +278,26 @@ fn panoc_comparison(c: &mut Criterion) {
         let (kit, tp) = found.unwrap_or((0, Duration::ZERO));
         eq_iters.push((s.t, kit));
         let gap = 100.0 * (jp / jstar - 1.0);
+        let (it_s, tp_s, ratio_s) = if kit > 0 {
+            (
+                format!("{kit}"),
+                format!("{:.1}", tp.as_secs_f64() * 1e6),
+                format!("{:.2}", tp.as_secs_f64() / t_ours.as_secs_f64()),
+            )
+        } else {
+            ("none<=4000".into(), "-".into(), "-".into())
+        };
         eprintln!(
-            "{:5.2} {:10.4} {:10.4} {:9.1} | {:12.4} {:8.2} | {:>10} {:10.1} | {:9.2}",
+            "{:5.2} {:10.4} {:10.4} {:9.1} | {:12.4} {:8.2} | {:>10} {:>10} | {:>9}",
             s.t,
             jstar,
             j,
             t_ours.as_secs_f64() * 1e6,
             jp,
             gap,
-            kit,
-            tp.as_secs_f64() * 1e6,
-            tp.as_secs_f64() / t_ours.as_secs_f64()
+            it_s,
+            tp_s,
+            ratio_s
         );
     }
     // Timed, side by side: ours at the default cap and PANOC at the
@@ -299,14 +308,23 @@ fn panoc_comparison(c: &mut Criterion) {
     pb.set_problem(&s.x, &refs).expect("problem");
     let mut g = c.benchmark_group("standard_t1s");
     g.bench_function("nmpc_default_cap", |b| {
-        b.iter(|| {
-            let mut sv = base.clone();
-            sv.set_inputs(&s.warm);
-            black_box(sv.solve(&s.x, &refs).expect("solve"))
-        })
+        b.iter_batched(
+            || {
+                let mut sv = base.clone();
+                sv.set_inputs(&s.warm);
+                sv
+            },
+            |mut sv| black_box(sv.solve(&s.x, &refs).expect("solve")),
+            criterion::BatchSize::SmallInput,
+        )
     });
+    // PANOC's own solve time only (problem set-up and caches excluded).
     g.bench_function(format!("panoc_{kit}_iterations_same_cost"), |b| {
-        b.iter(|| black_box(panoc_run(&pb, &s.warm, kit, None)))
+        b.iter_custom(|iters| {
+            (0..iters)
+                .map(|_| panoc_run(&pb, &s.warm, kit, None).2)
+                .sum::<Duration>()
+        })
     });
     g.finish();
 }

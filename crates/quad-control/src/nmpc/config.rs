@@ -130,7 +130,7 @@ pub struct NmpcConfig<T> {
     /// Memory `M` of the non-monotone line search (Grippo, Lampariello and
     /// Lucidi 1986): a trial is accepted against the worst of the last `M`
     /// costs; 1 is the monotone Armijo rule. At most
-    /// [`super::solver::MAX_MEMORY`]. The best iterate is returned either way.
+    /// [`super::MAX_MEMORY`]. The best iterate is returned either way.
     pub memory: u32,
     /// Armijo constant `sigma` in `(0, 1)`.
     pub armijo: T,

@@ -164,6 +164,11 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
+// The solver walks several arrays of the horizon in step (inputs, scales,
+// gradients, rollouts) by the step index; iterator chains over four zips
+// would hide that they are aligned.
+#![allow(clippy::needless_range_loop)]
+
 mod config;
 mod metric;
 mod problem;
@@ -172,7 +177,7 @@ mod solver;
 mod tests;
 
 pub use config::{AttitudeReference, Decision, Method, NmpcConfig, StepRule, Terminal};
-pub use solver::{NmpcSolver, SolveReport, Stop};
+pub use solver::{NmpcSolver, SolveReport, Stop, MAX_MEMORY};
 
 use crate::allocation::Allocator;
 use crate::controller::{Command, ControlError, Controller, Diagnostics};

@@ -230,7 +230,7 @@ fn cap_sweep() {
         (Method::Fista, 1),
         (Method::TwoMetric, 1),
     ] {
-        for cap in [5u32, 10, 20, 50, 500] {
+        for cap in [5u32, 8, 10, 20, 50, 500, 2000] {
             let mut cfg = NmpcConfig::standard(&params);
             cfg.max_iterations = cap;
             cfg.method = acc;
@@ -355,10 +355,12 @@ fn standard_ctrl<const N: usize>(
 fn hover_recovery_on_the_nonlinear_plant() {
     // Drag on, tilted, moving and spinning; both decision modes.
     let params = Params::<f64>::belkheiri2012_with_drag();
-    let mut x0 = State::default();
-    x0.euler = Vector3::new(0.3, -0.25, 0.4);
-    x0.velocity = Vector3::new(1.0, -0.8, 0.5);
-    x0.rates = Vector3::new(0.5, -0.5, 0.3);
+    let x0 = State {
+        euler: Vector3::new(0.3, -0.25, 0.4),
+        velocity: Vector3::new(1.0, -0.8, 0.5),
+        rates: Vector3::new(0.5, -0.5, 0.3),
+        ..State::default()
+    };
     for rotors in [false, true] {
         let mut cfg = NmpcConfig::standard(&params);
         if rotors {
@@ -463,94 +465,6 @@ fn soft_limit_holds_roll_and_pitch_near_the_limit() {
     }
     assert!(worst[0] < limit + 0.05, "with the penalty: {}", worst[0]);
     assert!(worst[1] > limit + 0.15, "without: {}", worst[1]);
-}
-
-#[test]
-#[ignore]
-fn explore_issues() {
-    let params = Params::<f64>::belkheiri2012_with_drag();
-    let mut x0 = State::default();
-    x0.euler = Vector3::new(0.3, -0.25, 0.4);
-    x0.velocity = Vector3::new(1.0, -0.8, 0.5);
-    x0.rates = Vector3::new(0.5, -0.5, 0.3);
-    for m in [Method::Spg] {
-        for cap in [5u32, 10, 20, 100] {
-            let mut cfg = NmpcConfig::standard(&params)
-                .to_rotor_speeds(&params)
-                .unwrap();
-            cfg.method = m;
-            cfg.max_iterations = cap;
-            let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::zeros());
-            let run = closed_loop(
-                &params,
-                &mut ctrl,
-                x0,
-                |_| Reference::default(),
-                4.0,
-                0.02,
-                3.0,
-            );
-            println!("rotors {m:?} cap {cap}: {run:?}");
-        }
-    }
-    let params = Params::<f64>::belkheiri2012();
-    let target = Vector3::new(3.0, -3.0, 0.0);
-    for m in [Method::Spg, Method::Fista, Method::TwoMetric] {
-        for cap in [10u32, 100, 1000] {
-            let cfg = NmpcConfig {
-                angle_limit: 0.25,
-                angle_weight: 1e4,
-                method: m,
-                max_iterations: cap,
-                terminal: Terminal::Stage,
-                ..NmpcConfig::standard(&params)
-            };
-            let mut ctrl = standard_ctrl::<20>(&params, &cfg, target);
-            let run = closed_loop(
-                &params,
-                &mut ctrl,
-                State::default(),
-                |_| Reference::hover_at(target, 0.0),
-                5.0,
-                0.02,
-                4.0,
-            );
-            println!("soft {m:?} cap {cap}: {run:?}");
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn explore_rotor() {
-    let params = Params::<f64>::belkheiri2012_with_drag();
-    let mut x = State::default();
-    x.euler = Vector3::new(0.3, -0.25, 0.4);
-    x.velocity = Vector3::new(1.0, -0.8, 0.5);
-    x.rates = Vector3::new(0.5, -0.5, 0.3);
-    let mut cfg = NmpcConfig::standard(&params)
-        .to_rotor_speeds(&params)
-        .unwrap();
-    cfg.max_iterations = 5;
-    cfg.terminal = Terminal::Stage;
-    let mut ctrl = standard_ctrl::<20>(&params, &cfg, Vector3::zeros());
-    let mut w = params.hover().unwrap();
-    for i in 0..2000 {
-        if i % 20 == 0 {
-            match ctrl.update(i as f64 * 1e-3, &x, &Reference::default()) {
-                Ok(c) => w = c.rotor_speeds,
-                Err(e) => {
-                    println!("{e:?}");
-                    break;
-                }
-            }
-            let r = ctrl.report();
-            println!("t {:.2} J {:.3} -> {:.3} it {} {:?} pg {:.2e} step {:.2e} w {:.1} {:.1} {:.1} {:.1} eul {:.2} {:.2} {:.2}", i as f64 * 1e-3, r.cost_before, r.cost_after, r.iterations, r.stop, r.gradient_norm, r.step, w[0], w[1], w[2], w[3], x.euler[0], x.euler[1], x.euler[2]);
-        }
-        x = plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3)
-            .unwrap()
-            .0;
-    }
 }
 
 /// The standard problem at its start: hover at the origin, (1, 1, 1) ahead.
@@ -835,9 +749,11 @@ fn f32_hover_recovery() {
     let mut ctrl =
         Nmpc::<f32, 10, _>::tracking(&params, &cfg, Setpoint::new(Vector3::zeros(), 0.0).unwrap())
             .unwrap();
-    let mut x = State::<f32>::default();
-    x.euler = Vector3::new(0.2, -0.2, 0.1);
-    x.velocity = Vector3::new(0.5, 0.5, -0.5);
+    let mut x = State::<f32> {
+        euler: Vector3::new(0.2, -0.2, 0.1),
+        velocity: Vector3::new(0.5, 0.5, -0.5),
+        ..State::default()
+    };
     let mut w = params.hover().unwrap();
     for i in 0..3000 {
         if i % 20 == 0 {
@@ -904,43 +820,25 @@ fn memory_footprint() {
     assert!(size_of::<NmpcSolver<f64, 40>>() < 128 * 1024);
 }
 
+/// A 2 s horizon (N = 40): far from hover the hover metric is a poor guide
+/// over so long a horizon, and the solver must notice and fall back.
 #[test]
-#[ignore]
-fn explore_n40() {
+fn long_horizon_step() {
     let params = Params::<f64>::belkheiri2012();
     let target = Vector3::new(1.0, 1.0, 1.0);
-    for m in [Method::TwoMetric, Method::Spg] {
-        let cfg = NmpcConfig {
-            method: m,
-            memory: 10,
-            ..NmpcConfig::standard(&params)
-        };
-        let mut ctrl = standard_ctrl::<40>(&params, &cfg, target);
-        let mut x = State::default();
-        let mut w = params.hover().unwrap();
-        for i in 0..5000 {
-            if i % 50 == 0 {
-                match ctrl.update(i as f64 * 1e-3, &x, &Reference::default()) {
-                    Ok(c) => w = c.rotor_speeds,
-                    Err(e) => {
-                        println!("{e:?}");
-                        break;
-                    }
-                }
-                let r = ctrl.report();
-                if i % 250 == 0 {
-                    println!("{m:?} t {:.2} J {:.3} -> {:.3} it {} {:?} pg {:.2e} step {:.2e} pos {:.2} {:.2} {:.2} eul {:.2} {:.2}", i as f64 * 1e-3, r.cost_before, r.cost_after, r.iterations, r.stop, r.gradient_norm, r.step, x.position[0], x.position[1], x.position[2], x.euler[0], x.euler[1]);
-                }
-            }
-            match plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3) {
-                Ok(v) => x = v.0,
-                Err(e) => {
-                    println!("plant {e:?}");
-                    break;
-                }
-            }
-        }
-    }
+    let cfg = NmpcConfig::standard(&params);
+    let mut ctrl = standard_ctrl::<40>(&params, &cfg, target);
+    let run = closed_loop(
+        &params,
+        &mut ctrl,
+        State::default(),
+        |_| Reference::hover_at(target, 0.0),
+        4.0,
+        0.05,
+        3.5,
+    );
+    println!("N = 40 step: {run:?}");
+    assert!(run.max_err < 0.05, "{run:?}");
 }
 
 /// `H0 v` for the hover model by a forward and an adjoint sweep.
