@@ -142,7 +142,53 @@
 //!
 //! # Performance
 //!
-//! PERF
+//! Measured on the 2-core development machine (`cargo bench --bench nmpc`,
+//! criterion medians, one solve at the default cap of 8 iterations,
+//! warm-started in the closed loop of the standard problem, the plant not
+//! timed):
+//!
+//! | median      | N = 10 | N = 20 | N = 40 |
+//! |-------------|-------:|-------:|-------:|
+//! | `f64`       |  54 us | 138 us | 346 us |
+//! | `f32`       |  33 us |  73 us | 254 us |
+//!
+//! One iteration costs a forward simulation (4N model evaluations, about
+//! 6 us for N = 20 in `f64`) and an adjoint sweep (about 8 us), plus a
+//! Riccati refactorization of the hover metric when the held set changes.
+//!
+//! Closed loop, standard problem at 20 Hz (test `cap_sweep`): the RMS
+//! position error over the 5 s step is 0.515 m at cap 5, 0.518 m at cap 8,
+//! 0.505 m at cap 20 and 0.481 m at cap 500, against 0.480 m for solves
+//! run to convergence (2000 FISTA iterations): the default cap stays
+//! within 8 % of the converged controller. Diagonal SPG and FISTA need
+//! 500 iterations for the same (0.498 m, 0.491 m at cap 500; 0.63 m at cap 8).
+//!
+//! Optimality (test `optimality_gap`): on the standard problem from hover
+//! (cold start, `J* = 444.74`), 2000 iterations end 0.3 % above `J*`; the
+//! default cap ends 72 % above it (765 from 1419). Warm-started in closed
+//! loop at the default cap, solves end on average 5 % (at worst 19 %, early
+//! in the transient) above the converged cost of the same problem.
+//!
+//! Against optimization-engine's PANOC (L-BFGS on the forward-backward
+//! envelope, memory 10) handed the same cost, exact gradient and box, from
+//! the same warm starts (bench `nmpc`, problems recorded along our closed
+//! loop, `f64`, N = 20):
+//!
+//! | t (s) | `J*`    | ours at cap 8 (time) | PANOC at equal time | PANOC to reach ours |
+//! |------:|--------:|---------------------:|--------------------:|--------------------:|
+//! | 0.0   | 444.74  | 765.0 (203 us)       | 1249.5              | 79 it, 2378 us      |
+//! | 0.5   | 77.159  | 78.70 (243 us)       | 77.85               | 1 it, 149 us        |
+//! | 1.0   | 4.9613  | 5.405 (210 us)       | 5.224               | 1 it, 147 us        |
+//! | 1.5   | 0.2192  | 0.2192 (156 us)      | 0.2193              | not in 4000 it      |
+//! | 2.0   | 0.0095  | 0.0095 (98 us)       | 0.0095              | not in 4000 it      |
+//!
+//! From a cold start our solver reaches its cost 12 times faster than PANOC;
+//! near convergence both end at `J*` but PANOC does not get within 1e-9
+//! of our (converged) cost. In the middle of the transient PANOC is 1.4 to
+//! 1.6 times faster to our suboptimality: there the vehicle is tilted and
+//! moving, the hover metric describes the curvature poorly (our iterations
+//! fall back to scaled-gradient steps), while PANOC's L-BFGS learns the
+//! curvature of the actual problem within its first iteration.
 //!
 //! ```
 //! use nalgebra::Vector3;
