@@ -371,6 +371,20 @@ impl<T: Real, const N: usize, H: Horizon<T>> Nmpc<T, N, H> {
         self.solver.report()
     }
 
+    /// The lower-level entry point: one solve from `x0` against the given
+    /// horizon of references (`refs[k]` for `t + (k + 1) dt`), from the
+    /// current warm start, bypassing the reference source and the time
+    /// bookkeeping of [`Controller::update`] (shift the warm start with
+    /// [`NmpcSolver::advance`] through [`Self::solver_mut`] between calls).
+    /// The decision to apply is [`NmpcSolver::first_input`].
+    pub fn solve(
+        &mut self,
+        x0: &State<T>,
+        refs: &[Reference<T>; N],
+    ) -> Result<SolveReport<T>, ControlError> {
+        self.solver.solve(x0, refs)
+    }
+
     fn command(&self, u: &Vector4<T>) -> Result<Command<T>, ControlError> {
         let p = self.solver.params();
         match self.solver.config().decision {
