@@ -905,3 +905,42 @@ fn hover_metric_inverts_the_hover_hessian() {
     println!("|H0 d + g| / |g|: N=10 {e10:.1e}, N=20 {e20:.1e}, N=40 {e40:.1e}");
     assert!(e10.max(e20).max(e40) < 1e-6);
 }
+
+#[test]
+fn f32_and_one_step_horizon_refuse_bad_input() {
+    let params = Params::<f32>::belkheiri2012();
+    for rotors in [false, true] {
+        let mut cfg = NmpcConfig::standard(&params);
+        if rotors {
+            cfg = cfg.to_rotor_speeds(&params).unwrap();
+        }
+        let mut one = Nmpc::<f32, 1, _>::holding(&params, &cfg).unwrap();
+        let mut ten = Nmpc::<f32, 10, _>::holding(&params, &cfg).unwrap();
+        let mut x = State::<f32>::default();
+        let r = Reference::hover_at(Vector3::new(1.0, -1.0, 2.0), 0.3);
+        for t in 0..20 {
+            let t = t as f32 * 0.05;
+            for c in [one.update(t, &x, &r), ten.update(t, &x, &r)] {
+                assert!(within_limits(&params, &c.unwrap().rotor_speeds));
+            }
+        }
+        x.rates[1] = f32::NAN;
+        assert_eq!(
+            ten.update(1.0, &x, &r),
+            Err(ControlError::NonFinite { what: "state" })
+        );
+        x.rates[1] = 1e30;
+        match one.update(1.0, &x, &r) {
+            Ok(c) => assert!(within_limits(&params, &c.rotor_speeds)),
+            Err(e) => assert!(matches!(
+                e,
+                ControlError::Model(_) | ControlError::Solver { .. }
+            )),
+        }
+        let bad = Reference::hover_at(Vector3::new(f32::INFINITY, 0.0, 0.0), 0.0);
+        assert_eq!(
+            one.update(1.1, &State::default(), &bad),
+            Err(ControlError::NonFinite { what: "reference" })
+        );
+    }
+}
