@@ -18,6 +18,9 @@ use quad_control::cascade::TiltLimits;
 use quad_control::feedback_linearization::{AxisWeights, FlLqr as RFlLqr, FlLqrGains};
 use quad_control::inverse_dynamics::{InverseDynamics as RId, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr as RDlqr, Lqr as RLqr, LqrWeights};
+use quad_control::supervisor::{
+    Active, Envelope as REnvelope, Supervisor as RSupervisor, SwitchReason,
+};
 use quad_control::{Command as RCommand, Controller as RController, Diagnostics};
 use quad_model::Wrench;
 
@@ -224,6 +227,50 @@ pub fn allocate(params: &Params, wrench: &Bound<'_, PyAny>) -> PyResult<Allocati
 pub enum Ctl {
     Plain(Box<dyn RController<f64> + Send + Sync>),
     Nmpc(Box<dyn NmpcDyn>),
+    Supervised(Box<RSupervisor<f64, Owned, Owned>>),
+}
+
+/// A controller moved out of its Python object into a [`Supervisor`].
+pub struct Owned(Ctl);
+
+impl RController<f64> for Owned {
+    fn update(
+        &mut self,
+        t: f64,
+        state: &quad_model::State<f64>,
+        reference: &quad_control::Reference<f64>,
+    ) -> Result<RCommand<f64>, quad_control::ControlError> {
+        self.0.as_dyn().update(t, state, reference)
+    }
+    fn name(&self) -> &'static str {
+        self.0.as_ref_dyn().name()
+    }
+    fn reset(&mut self) {
+        self.0.as_dyn().reset()
+    }
+    fn diagnostics(&self) -> Diagnostics<f64> {
+        self.0.as_ref_dyn().diagnostics()
+    }
+}
+
+/// What is left in a Python controller object whose controller was moved
+/// into a supervisor.
+struct Moved;
+
+impl RController<f64> for Moved {
+    fn update(
+        &mut self,
+        _t: f64,
+        _state: &quad_model::State<f64>,
+        _reference: &quad_control::Reference<f64>,
+    ) -> Result<RCommand<f64>, quad_control::ControlError> {
+        Err(quad_control::ControlError::Config {
+            reason: "this controller was moved into a Supervisor; use the supervisor",
+        })
+    }
+    fn name(&self) -> &'static str {
+        "moved"
+    }
 }
 
 impl Ctl {
@@ -234,12 +281,14 @@ impl Ctl {
         match self {
             Ctl::Plain(c) => &mut **c,
             Ctl::Nmpc(n) => n.controller(),
+            Ctl::Supervised(s) => &mut **s,
         }
     }
     pub fn as_ref_dyn(&self) -> &dyn RController<f64> {
         match self {
             Ctl::Plain(c) => &**c,
             Ctl::Nmpc(n) => n.controller_ref(),
+            Ctl::Supervised(s) => &**s,
         }
     }
 }
@@ -261,7 +310,8 @@ pub fn diagnostics_dict<'py>(
 /// Base class of every controller: a stateful object whose
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
-/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`.
+/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
+/// :class:`Supervisor`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -566,4 +616,113 @@ impl InverseDynamics {
 #[allow(dead_code)]
 pub fn vec4(v: &Vector4<f64>) -> [f64; 4] {
     [v[0], v[1], v[2], v[3]]
+}
+
+fn take(obj: &Bound<'_, Controller>, name: &str) -> PyResult<Ctl> {
+    let mut c = obj
+        .try_borrow_mut()
+        .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
+    if c.ctl.as_ref_dyn().name() == "moved" {
+        return Err(value_error(format!(
+            "{name} was already moved into another Supervisor"
+        )));
+    }
+    Ok(std::mem::replace(&mut c.ctl, Ctl::Plain(Box::new(Moved))))
+}
+
+/// A safety supervisor: runs ``primary`` and falls back to ``fallback``
+/// when the primary errs, commands NaN or out-of-limit speeds, or lets the
+/// tilt exceed ``max_tilt`` (rad); returns to the primary after ``dwell``
+/// seconds once the tilt is under ``recover_tilt`` (if
+/// ``return_to_primary``). Both controllers are *moved* into the
+/// supervisor: the objects passed in can no longer be used on their own.
+///
+/// >>> import numpy as np, quadctl
+/// >>> p = quadctl.Params.belkheiri2012()
+/// >>> sup = quadctl.Supervisor(p, quadctl.Nmpc(p, 10), quadctl.Lqr(p))
+/// >>> x = np.zeros(12); x[6] = 1.2          # tilted beyond 1 rad
+/// >>> _ = sup.update(0.0, x)
+/// >>> sup.status["active"], sup.status["switches"]
+/// ('fallback', 1)
+#[pyclass(module = "quadctl", extends = Controller)]
+pub struct Supervisor {}
+
+#[pymethods]
+impl Supervisor {
+    #[new]
+    #[pyo3(signature = (params, primary, fallback, *, max_tilt = 1.0, recover_tilt = 0.3, dwell = 1.0, return_to_primary = true))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: &Params,
+        primary: &Bound<'_, Controller>,
+        fallback: &Bound<'_, Controller>,
+        max_tilt: f64,
+        recover_tilt: f64,
+        dwell: f64,
+        return_to_primary: bool,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        guarded(|| {
+            if primary.is(fallback) {
+                return Err(value_error(
+                    "primary and fallback must be different objects",
+                ));
+            }
+            let env = REnvelope {
+                max_tilt,
+                recover_tilt,
+                dwell,
+                return_to_primary,
+            };
+            // Validate before moving anything out of the Python objects.
+            RSupervisor::new(&params.inner, Moved, Moved, env).map_err(errors::control)?;
+            for (obj, name) in [(primary, "primary"), (fallback, "fallback")] {
+                let c = obj
+                    .try_borrow()
+                    .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
+                if c.ctl.as_ref_dyn().name() == "moved" {
+                    return Err(value_error(format!(
+                        "{name} was already moved into another Supervisor"
+                    )));
+                }
+            }
+            let p = Owned(take(primary, "primary")?);
+            let f = Owned(take(fallback, "fallback")?);
+            let s = RSupervisor::new(&params.inner, p, f, env).map_err(errors::control)?;
+            Ok(PyClassInitializer::from(Controller {
+                ctl: Ctl::Supervised(Box::new(s)),
+            })
+            .add_subclass(Supervisor {}))
+        })
+    }
+
+    /// The switching status: ``active`` (``"primary"`` or ``"fallback"``),
+    /// ``switches`` and ``last_switch`` (``(time, reason)`` or None).
+    #[getter]
+    fn status<'py>(slf: PyRef<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let Ctl::Supervised(s) = &slf.as_super().ctl else {
+            return Err(value_error("not a supervisor"));
+        };
+        let st = s.status();
+        let d = PyDict::new(py);
+        d.set_item(
+            "active",
+            match st.active {
+                Active::Primary => "primary",
+                Active::Fallback => "fallback",
+            },
+        )?;
+        d.set_item("switches", st.switches)?;
+        let last = st.last_switch.map(|(t, r)| {
+            let reason = match r {
+                SwitchReason::PrimaryError(e) => format!("primary error: {e}"),
+                SwitchReason::NonFiniteCommand => "non-finite command".to_string(),
+                SwitchReason::OutOfLimits => "rotor speed out of limits".to_string(),
+                SwitchReason::TiltEnvelope => "tilt envelope".to_string(),
+                SwitchReason::Recovered => "recovered".to_string(),
+            };
+            (t, reason)
+        });
+        d.set_item("last_switch", last)?;
+        Ok(d)
+    }
 }

@@ -61,6 +61,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::InverseDynamics>()?;
     m.add_class::<tvlqr::TvLqr>()?;
     m.add_class::<nmpc::Nmpc>()?;
+    m.add_class::<control::Supervisor>()?;
     // Simulation.
     m.add_class::<sim::Scenario>()?;
     m.add_class::<sim::SimResult>()?;

@@ -229,14 +229,18 @@ pub struct Nmpc {
 fn nmpc_mut<'a>(slf: &'a mut PyRefMut<'_, Nmpc>) -> PyResult<&'a mut Box<dyn NmpcDyn>> {
     match &mut slf.as_super().ctl {
         Ctl::Nmpc(n) => Ok(n),
-        Ctl::Plain(_) => Err(value_error("not an NMPC")),
+        _ => Err(value_error(
+            "this NMPC's solver was moved into a Supervisor; use the supervisor",
+        )),
     }
 }
 
 fn nmpc_ref<'a>(slf: &'a PyRef<'_, Nmpc>) -> PyResult<&'a dyn NmpcDyn> {
     match &slf.as_super().ctl {
         Ctl::Nmpc(n) => Ok(&**n),
-        Ctl::Plain(_) => Err(value_error("not an NMPC")),
+        _ => Err(value_error(
+            "this NMPC's solver was moved into a Supervisor; use the supervisor",
+        )),
     }
 }
 

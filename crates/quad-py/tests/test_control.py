@@ -214,3 +214,37 @@ def test_time_varying_lqr():
     assert r.metrics["distance_rms"] < 0.1
     with pytest.raises(ValueError, match=r"Q must have shape \(12,\)"):
         quadctl.TvLqr(p, circle, horizon=1.0, Q=np.eye(3))
+
+
+def test_supervisor_moves_its_controllers_and_falls_back(belkheiri):
+    primary = quadctl.Nmpc(belkheiri, 10)
+    fallback = quadctl.Lqr(belkheiri)
+    sup = quadctl.Supervisor(belkheiri, primary, fallback, dwell=0.5)
+    assert sup.status == {"active": "primary", "switches": 0, "last_switch": None}
+    x = quadctl.state_at_rest([0.0, 0.0, 1.0])
+    cmd = sup.update(0.0, x, [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(cmd.achieved, [9.81, 0, 0, 0], atol=1e-6)
+    tilted = x.copy()
+    tilted[6] = 1.2
+    sup.update(0.01, tilted)
+    st = sup.status
+    assert st["active"] == "fallback" and st["switches"] == 1 and st["last_switch"] == (0.01, "tilt envelope")
+    # The objects passed in were moved into the supervisor.
+    with pytest.raises(ValueError, match="moved into a Supervisor"):
+        primary.update(0.0, x)
+    with pytest.raises(ValueError, match="moved into a Supervisor"):
+        _ = primary.inputs
+    with pytest.raises(ValueError, match="already moved"):
+        quadctl.Supervisor(belkheiri, primary, quadctl.Lqr(belkheiri))
+    c = quadctl.Lqr(belkheiri)
+    with pytest.raises(ValueError, match="different objects"):
+        quadctl.Supervisor(belkheiri, c, c)
+    with pytest.raises(ValueError, match="recover_tilt"):
+        quadctl.Supervisor(belkheiri, quadctl.Lqr(belkheiri), c, recover_tilt=2.0)
+    assert c.update(0.0, x).rotor_speeds.shape == (4,)  # a failed construction moves nothing
+    # It flies in the simulator like any controller.
+    s = quadctl.Scenario.builtin("hover-recovery")
+    s.duration = 2.0
+    s.controller_rate = 100.0
+    r = quadctl.simulate(s, quadctl.Supervisor(s.believed, quadctl.Nmpc(s.believed, 20), quadctl.Lqr(s.believed)))
+    assert r.completed, r.error

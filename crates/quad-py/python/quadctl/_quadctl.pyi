@@ -44,6 +44,7 @@ __all__ = [
     "SCHEDULE_CAPACITY",
     "Scenario",
     "SimResult",
+    "Supervisor",
     "Trajectory",
     "TvLqr",
     "allocate",
@@ -634,6 +635,21 @@ class Nmpc(Controller):
     def scaling(self) -> F64: ...
     @property
     def last_diagnostics(self) -> Dict[str, Any]: ...
+
+class Supervisor(Controller):
+    def __init__(
+        self,
+        params: Params,
+        primary: Controller,
+        fallback: Controller,
+        *,
+        max_tilt: float = 1.0,
+        recover_tilt: float = 0.3,
+        dwell: float = 1.0,
+        return_to_primary: bool = True,
+    ) -> None: ...
+    @property
+    def status(self) -> Dict[str, Any]: ...
 
 # --- simulation -------------------------------------------------------------------
 
