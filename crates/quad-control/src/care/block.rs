@@ -43,6 +43,10 @@ pub(super) struct BlockStats<T> {
     pub g2: T,
     /// `||P||_F^2`.
     pub p2: T,
+    /// `||A||_F^2` and `||Q||_F^2` of the block: all nonzeros of `A` and
+    /// `Q` lie inside blocks, so these add up to the whole problem's.
+    pub a2: T,
+    pub q2: T,
 }
 
 /// `G = B R^-1 B'` through the Cholesky factor `R = L L'`: with
@@ -59,6 +63,10 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
     fn new(b: &[[T; MMAX]; N], r: &[[T; MMAX]; MMAX], m: usize) -> Result<Self, CareError> {
         let l = cholesky(r, m).ok_or(CareError::RNotPositiveDefinite)?;
         let mut w = [[T::zero(); MMAX]; N];
+        let mut dinv = [T::zero(); MMAX];
+        for j in 0..m {
+            dinv[j] = T::one() / l[j][j];
+        }
         // Row i of W solves L w_i' = b_i' (forward substitution).
         for (wrow, brow) in w.iter_mut().zip(b) {
             for j in 0..m {
@@ -66,7 +74,7 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
                 for k in 0..j {
                     s -= l[j][k] * wrow[k];
                 }
-                wrow[j] = s / l[j][j];
+                wrow[j] = s * dinv[j];
             }
         }
         Ok(Gain { m, l, w })
@@ -285,6 +293,8 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
                 res2: T::zero(),
                 g2,
                 p2: T::zero(),
+                a2: data.na * data.na,
+                q2: T::zero(),
             });
         }
     }
@@ -444,5 +454,7 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         res2: ev.res2,
         g2,
         p2: ev.p2,
+        a2: data.na * data.na,
+        q2: data.nq * data.nq,
     })
 }

@@ -69,21 +69,18 @@ impl<T: RealField + Copy> AbsDet<T> {
         }
     }
 
-    /// `|det|^(1/d)` to within about 1 %, or `None` when it is not a usable
-    /// positive number.
+    /// `|det|^(1/d)`, or `None` when it is not a usable positive number.
     ///
-    /// Any positive scale leaves the sign iteration exact; the scale only
-    /// steers its speed, and a percent off Byers' value changes nothing
-    /// measurable. So the root is taken with the bit-level approximations
-    /// below instead of two libm calls per step, which on small blocks cost
-    /// more than the step's arithmetic.
+    /// Any positive scale keeps the iteration exact, but the root is taken
+    /// in full precision all the same: when all eigenvalues share one
+    /// modulus (Butterworth patterns, common in LQR) Byers' exact scale makes
+    /// the iteration land on the sign in a few steps, and a scale off by
+    /// even 1e-6 costs a whole extra step.
     pub(super) fn root(&self, d: usize) -> Option<T> {
-        let m: f64 = nalgebra::try_convert(self.mant)?;
-        if !(m > 0.0 && m.is_finite()) {
-            return None;
-        }
-        let l2 = log2_approx(m) + 32.0 * f64::from(self.exp);
-        let r: T = c(exp2_approx(l2 / d as f64)?);
+        let ln_big: T = c(32.0 * core::f64::consts::LN_2);
+        let e: T = c(f64::from(self.exp));
+        let d: T = c(d as f64);
+        let r = ((self.mant.ln() + e * ln_big) / d).exp();
         (r.is_finite() && r > T::zero()).then_some(r)
     }
 }
@@ -102,20 +99,6 @@ pub(super) fn exp2_int(e: i64) -> Option<f64> {
     (-1022..=1023)
         .contains(&e)
         .then(|| f64::from_bits(((e + 1023) as u64) << 52))
-}
-
-/// `2^y` within 0.3 %: `2^floor(y)` from the exponent field times a
-/// quadratic for `2^f`, `0 <= f < 1`, that is exact at `f = 0, 1`.
-fn exp2_approx(y: f64) -> Option<f64> {
-    if !(y.abs() < 1000.0) {
-        return None;
-    }
-    let mut fl = y as i64;
-    if fl as f64 > y {
-        fl -= 1;
-    }
-    let f = y - fl as f64;
-    Some(exp2_int(fl)? * (1.0 + f * (0.6565 + 0.3435 * f)))
 }
 
 /// Inverts `a` in place by Gauss-Jordan elimination with partial pivoting

@@ -294,7 +294,8 @@ fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
     x: &SMatrix<T, R, C>,
     op: Operand,
 ) -> Result<(), CareError> {
-    if x.as_slice().iter().all(|v| v.is_finite()) {
+    // Non-short-circuiting, so the loop vectorizes.
+    if x.as_slice().iter().fold(true, |ok, v| ok & v.is_finite()) {
         Ok(())
     } else {
         Err(CareError::NonFiniteInput(op))
@@ -306,33 +307,14 @@ fn symmetrized<T: RealField + Copy, const D: usize>(
     tol: T,
     op: Operand,
 ) -> Result<SMatrix<T, D, D>, CareError> {
-    let mut s = *x;
+    let xt = x.transpose();
     let (mut amax, mut dmax) = (T::zero(), T::zero());
-    let half: T = c(0.5);
-    for j in 0..D {
-        let d = dense::abs(x[(j, j)]);
-        if d > amax {
-            amax = d;
-        }
-        for i in 0..j {
-            let (u, v) = (x[(i, j)], x[(j, i)]);
-            let (au, av, dv) = (dense::abs(u), dense::abs(v), dense::abs(u - v));
-            if au > amax {
-                amax = au;
-            }
-            if av > amax {
-                amax = av;
-            }
-            if dv > dmax {
-                dmax = dv;
-            }
-            let m = (u + v) * half;
-            s[(i, j)] = m;
-            s[(j, i)] = m;
-        }
+    for (&u, &v) in x.as_slice().iter().zip(xt.as_slice()) {
+        amax = amax.max(dense::abs(u));
+        dmax = dmax.max(dense::abs(u - v));
     }
     if dmax <= tol * amax {
-        Ok(s)
+        Ok((x + xt) * c::<T>(0.5))
     } else {
         Err(CareError::NotSymmetric(op))
     }
@@ -385,6 +367,7 @@ where
     };
     let (mut sign_iterations, mut refinement_steps) = (0, 0);
     let (mut res2, mut g2, mut p2) = (T::zero(), T::zero(), T::zero());
+    let (mut a2, mut q2) = (T::zero(), T::zero());
     for blk in 0..part.count {
         let mut idx = Indices {
             states: [0; NMAX],
@@ -436,9 +419,11 @@ where
         res2 += stats.res2;
         g2 += stats.g2;
         p2 += stats.p2;
+        a2 += stats.a2;
+        q2 += stats.q2;
     }
     let pn = sqrt(p2);
-    let den = q.norm() + c::<T>(2.0) * a.norm() * pn + sqrt(g2) * pn * pn;
+    let den = sqrt(q2) + c::<T>(2.0) * sqrt(a2) * pn + sqrt(g2) * pn * pn;
     let rn = sqrt(res2);
     let residual = if rn == T::zero() { T::zero() } else { rn / den };
     if !residual.is_finite() {

@@ -62,15 +62,24 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     }
     if decouple {
         let z = T::zero();
+        // Nonzero patterns first, as bit masks built without branches, so
+        // that the unions only visit the few nonzeros.
+        let mut rows = [0u32; NMAX];
         for i in 0..N {
+            let mut mask = 0u32;
             for j in 0..N {
-                if i != j && (a[(i, j)] != z || q[(i, j)] != z) {
-                    union(&mut parent, i, j);
-                }
+                let nz = a[(i, j)] != z || a[(j, i)] != z || q[(i, j)] != z || q[(j, i)] != z;
+                mask |= u32::from(nz) << j;
             }
             for k in 0..M {
-                if b[(i, k)] != z {
-                    union(&mut parent, i, NMAX + k);
+                mask |= u32::from(b[(i, k)] != z) << (NMAX + k);
+            }
+            rows[i] = mask & !(1 << i);
+        }
+        for (i, &mask) in rows[..N].iter().enumerate() {
+            for v in 0..NODES {
+                if mask & (1 << v) != 0 {
+                    union(&mut parent, i, v);
                 }
             }
         }

@@ -106,6 +106,49 @@ fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
     sqrt(nx2) * T::default_epsilon() * c(d as f64)
 }
 
+/// Largest order for which [`is_involution`] is tried.
+const INVOLUTION_MAX: usize = 8;
+
+/// Whether `X = J^-1 Z` already satisfies `X^2 = I` to rounding level, tried
+/// once the change is below 1/4.
+///
+/// An `X_k` with `X_k^2 = I` is `sign(H)`: it is a function of `H` that maps
+/// each eigenvalue to `+-1` with the sign of its real part (the Newton map
+/// keeps each half-plane). Newton's test sees this only one step later, and
+/// for small orders the product costs a fraction of that step. It pays off
+/// where convergence is faster than quadratic: when all eigenvalues of `H`
+/// have one modulus, as for LQR of integrator chains with a position weight
+/// (Butterworth closed-loop poles), the scaled iteration lands on the sign
+/// exactly after a few steps.
+fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
+    z: &[[T; D]; D],
+    nz2: T,
+    diff2: T,
+) -> bool {
+    if !(diff2 < nz2 * c(1.0 / 16.0)) {
+        return false;
+    }
+    // Y = J Z = [Z21, Z22; -Z11, -Z12] and Y^2 = X^2.
+    let mut y = [[T::zero(); D]; D];
+    for i in 0..N {
+        y[i] = z[N + i];
+        for j in 0..D {
+            y[N + i][j] = -z[i][j];
+        }
+    }
+    let mut y2 = [[T::zero(); D]; D];
+    matmul(&mut y2, &y, &y);
+    let mut e2 = T::zero();
+    for (i, row) in y2.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            let t = if i == j { v - T::one() } else { v };
+            e2 += t * t;
+        }
+    }
+    let tol = T::default_epsilon() * c(4.0 * D as f64);
+    e2 <= tol * tol * nz2 * nz2
+}
+
 /// Sign of a Hamiltonian `H` (order `D = 2 N`), iterated in Byers'
 /// symmetric form.
 ///
@@ -164,7 +207,9 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
         }
         let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
         nz2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
-        if stop.done(diff2, nz2)? {
+        if stop.done(diff2, nz2)?
+            || (D <= INVOLUTION_MAX && is_involution::<T, N, D>(z, nz2, diff2))
+        {
             symmetrize(z);
             return Ok(k + 1);
         }
