@@ -127,6 +127,11 @@ pub struct NmpcConfig<T> {
     pub step_rule: StepRule,
     /// The iteration.
     pub method: Method,
+    /// [`Method::TwoMetric`] only: re-linearize its model at the current
+    /// state and first warm-start input at every solve (one linearization
+    /// and one Riccati factorization per solve) instead of keeping the
+    /// hover linearization.
+    pub relinearize: bool,
     /// Memory `M` of the non-monotone line search (Grippo, Lampariello and
     /// Lucidi 1986): a trial is accepted against the worst of the last `M`
     /// costs; 1 is the monotone Armijo rule. At most
@@ -188,6 +193,7 @@ impl<T: Real> NmpcConfig<T> {
             tolerance: c::<T>(1e-6).max(T::default_epsilon().sqrt() * c(3.0)),
             step_rule: StepRule::BarzilaiBorwein,
             method: Method::TwoMetric,
+            relinearize: true,
             memory: 1,
             armijo: c(1e-4),
             step_min: c(1e-8),

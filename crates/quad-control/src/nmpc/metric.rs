@@ -135,6 +135,16 @@ impl<T: Real, const N: usize> HoverMetric<T, N> {
         }
     }
 
+    /// Replaces the model by the RK4 step Jacobians of `(a, b)` (a
+    /// linearization somewhere else than hover); the factors are redone at
+    /// the next direction.
+    pub fn relinearize(&mut self, a: &M12<T>, b: &SMatrix<T, 12, 4>, dt: T) {
+        let (ad, bd) = Problem::<T, N>::equilibrium_step_jacobians(a, b, dt);
+        self.ad = Sparse12::new(&ad);
+        self.bd = bd;
+        self.valid = false;
+    }
+
     /// Refactors for the held set if it changed. Returns `false` when a
     /// block `M_k` is not positive definite (then the caller falls back to
     /// the diagonal metric).

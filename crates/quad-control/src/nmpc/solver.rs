@@ -398,6 +398,21 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
             return self.finish(rep, j, T::zero(), Stop::LineSearch);
         }
         rep.gradient_evaluations += 1;
+        if self.cfg.method == Method::TwoMetric && self.cfg.relinearize {
+            // The metric's model at the current state and first input: away
+            // from hover (tilted, moving) it describes the curvature of the
+            // next solve far better than the hover model. A failure (e.g.
+            // overflow) keeps the previous model.
+            let (_, _, input) = self.prob.input(&self.u[0]);
+            if let Ok(lin) = quad_model::linearize(
+                &self.prob.params,
+                &State::from_vector(&self.prob.x0),
+                &input,
+                &self.prob.dist,
+            ) {
+                self.metric.relinearize(&lin.a, &lin.b, self.prob.dt);
+            }
+        }
         let stop = match self.cfg.method {
             Method::Spg => self.spg(&mut rep, &mut j),
             Method::Fista => self.fista(&mut rep, &mut j, 0),
