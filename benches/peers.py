@@ -83,12 +83,14 @@ def machine():
                 break
     except OSError:
         pass
+    from importlib import metadata
+
     vers = {}
-    for mod in ("numpy", "scipy", "slycot", "control", "casadi", "rotorpy"):
+    for dist in ("numpy", "scipy", "slycot", "control", "casadi", "rotorpy"):
         try:
-            vers[mod] = __import__(mod).__version__
-        except Exception:  # noqa: BLE001
-            vers[mod] = None
+            vers[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            vers[dist] = None
     try:
         rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
     except OSError:
