@@ -301,8 +301,9 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
 
     // With P = s X the CARE becomes A'X + XA - X (sG) X + Q/s = 0; choosing
     // s = sqrt(||Q|| / ||G||) gives both constant blocks of the Hamiltonian
-    // the norm sqrt(||Q|| ||G||) (the imbalance Gardiner & Laub 1986 warn
-    // about). A power of two makes the scaling exact.
+    // the norm sqrt(||Q|| ||G||), so that neither is lost in rounding against
+    // the other. A power of two (from the exponent bits; it need not be the
+    // nearest one) makes the scaling exact.
     let s = if opts.balance && data.nq > T::zero() && data.ng > T::zero() {
         nalgebra::try_convert::<T, f64>(sqrt(data.nq / data.ng))
             .and_then(|t| {
@@ -347,7 +348,7 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     // The stable invariant subspace is ker(S + I); if it is the graph of X,
     // (S + I) [I; X] = 0, i.e. [S12; S22 + I] X = -[S11 + I; S21]: 2N
     // equations for N unknowns per column, solved in the least-squares sense
-    // (Roberts 1980, eq. 32; Byers 1987, sec. 4). With S = -J Z:
+    // (Roberts 1980; Byers 1987; Gardiner & Laub 1986). With S = -J Z:
     // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
     let mut mcol = [[T::zero(); H]; N];
     let mut ycol = [[T::zero(); H]; N];

@@ -388,7 +388,7 @@ pub(super) fn cholesky<T: RealField + Copy>(
 
 /// Whether the symmetric `q` is positive semidefinite up to rounding: a
 /// Cholesky factorization with diagonal pivoting (Higham, "Accuracy and
-/// Stability of Numerical Algorithms", 2002, sec. 10.3) that stops when the
+/// Stability of Numerical Algorithms", 2002, ch. 10) that stops when the
 /// remaining diagonal is at rounding level and then requires the whole
 /// remaining Schur complement to be at rounding level.
 pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bool {
@@ -425,7 +425,7 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
 
 /// Least-squares solution of the `H x N` system `M X = Y` (`N` right-hand
 /// sides) by Householder QR (Golub & Van Loan, "Matrix Computations",
-/// sec. 5.3).
+/// ch. 5).
 ///
 /// `m` and `y` hold the columns (`m[j]` is column `j`) and are overwritten;
 /// `x` receives the `N x N` solution. A diagonal entry of `R` not above

@@ -24,86 +24,107 @@
 //!
 //! 1. **Validation.** Non-finite entries, asymmetric `Q` or `R`, `R` not
 //!    positive definite (Cholesky `R = L L'`) and `Q` not positive
-//!    semidefinite (pivoted Cholesky, Higham 2002 sec. 10.3) are reported as
-//!    [`CareError`]s. `G = W W'` with `W = B L^-T`, so `G` is symmetric by
-//!    construction.
+//!    semidefinite (Cholesky with diagonal pivoting, Higham 2002, ch. 10)
+//!    are reported as [`CareError`]s. `G = W W'` with `W = B L^-T` is
+//!    symmetric by construction.
 //! 2. **Decoupling.** States and inputs are split into the connected
 //!    components of their coupling graph (`A[i][j]`, `A[j][i]` or `Q[i][j]`
 //!    nonzero joins states `i, j`; `B[i][k]` joins state `i` and input `k`;
 //!    `R[k][l]` joins inputs `k, l`). After the permutation all four matrices
-//!    are block diagonal with the same blocks, the stabilizing solution is
-//!    block diagonal too, and each block is solved alone. This is exact, and
-//!    zero blocks of `P` and `K` are exactly zero. The hover linearization of
-//!    a quadrotor splits into two 4-state and two 2-state blocks, i.e.
-//!    Hamiltonians of order 8, 8, 4, 4 instead of 24.
+//!    are block diagonal with the same blocks; the stabilizing solution is
+//!    unique, so it is block diagonal too, and each block is solved alone.
+//!    This is exact, and zero blocks of `P` and `K` are exactly zero. The
+//!    hover linearization of a quadrotor splits into two 4-state and two
+//!    2-state blocks: Hamiltonians of order 8, 8, 4, 4 instead of 24.
 //! 3. **Balancing.** With `P = s X` the equation becomes
 //!    `A'X + XA - X (sG) X + Q/s = 0`; `s`, the power of two nearest
 //!    `sqrt(||Q||_F / ||G||_F)`, gives both constant blocks of the
-//!    Hamiltonian the same norm (the imbalance Gardiner & Laub 1986, sec. 4,
-//!    warn about) without any rounding error.
+//!    Hamiltonian the same norm without any rounding error, so problems
+//!    whose `Q` and `G` differ by many decades behave like balanced ones.
 //! 4. **Sign of the Hamiltonian** by the scaled Newton iteration
-//!    `Z_{k+1} = (Z_k / c_k + c_k Z_k^-1) / 2`, `Z_0 = H` (Roberts 1980;
-//!    Byers 1987), which converges quadratically to `S = sign(H)`. The
-//!    scale is Byers' determinantal `c_k = |det Z_k|^(1/2n)` (Byers 1987,
-//!    sec. 3; the determinant comes free from the pivots of the Gauss-Jordan
-//!    elimination that forms `Z_k^-1`), or optionally the Frobenius-norm
-//!    scale of Kenney & Laub (1992). Scaling is switched off in the
-//!    quadratic phase. The iteration stops when the relative change
-//!    `||Z_{k+1} - Z_k||_F / ||Z_{k+1}||_F` is at most
-//!    [`CareOptions::sign_tol`] or, once below `1e-3`, stops decreasing: near
-//!    the imaginary axis `sign(H)` is ill-conditioned, rounding keeps the
-//!    change above any fixed tolerance, and a pure relative-change test would
-//!    run into the cap (Higham 2008, sec. 5.8). An iterate that is singular
-//!    to working precision means an eigenvalue on the imaginary axis.
+//!    `X_{k+1} = (X_k / c_k + c_k X_k^-1) / 2`, `X_0 = H`, which converges
+//!    quadratically to `S = sign(H)` (Roberts 1980; Byers 1987). It runs in
+//!    Byers' symmetric form: `Z = J H` with `J = [0, I; -I, 0]` is symmetric
+//!    because `H` is Hamiltonian, and the step becomes
+//!    `Z_{k+1} = (Z_k / c_k + c_k J Z_k^-1 J) / 2`, so every iterate stays
+//!    Hamiltonian and `Z_k^-1` comes from a symmetric Gauss-Jordan sweep
+//!    (Goodnight 1979) with Bunch-Kaufman pivoting (1977), which needs no
+//!    row interchanges. The scale is Byers' determinantal
+//!    `c_k = |det X_k|^(1/2n)`, read off the pivots of that sweep, or
+//!    optionally the Frobenius-norm scale of Kenney & Laub (1992); it is
+//!    switched off once the iteration is in its quadratic phase (Higham
+//!    2008, ch. 5). The iteration stops when the relative change
+//!    `||X_{k+1} - X_k||_F / ||X_{k+1}||_F` is at most
+//!    [`CareOptions::sign_tol`] or, once below `1e-3`, stops decreasing:
+//!    near the imaginary axis `sign(H)` is ill-conditioned, rounding keeps
+//!    the change above any fixed tolerance, and a pure relative-change test
+//!    would run into the cap. For orders up to 8 it also stops as soon as
+//!    `X_k^2 = I` to rounding level, which saves a step when Byers' scale
+//!    lands on the sign exactly (all eigenvalues of one modulus, as for
+//!    integrator chains). An iterate that is singular to working precision
+//!    means an eigenvalue on the imaginary axis.
 //! 5. **Extraction.** The stable invariant subspace of `H` is
-//!    `ker(S + I)`; when it is the graph of `P`, `(S + I) [I; P] = 0`, i.e.
+//!    `ker(S + I)`; when it is the graph of `X`, `(S + I) [I; X] = 0`, i.e.
 //!
 //!    ```text
 //!    [ S12     ]       [ S11 + I ]
-//!    [ S22 + I ] P = - [ S21     ]
+//!    [ S22 + I ] X = - [ S21     ]
 //!    ```
 //!
-//!    `2n` equations per column for `n` unknowns (Roberts 1980, eq. 32;
-//!    Byers 1987, sec. 4), solved in the least-squares sense by Householder
-//!    QR and symmetrized. A rank-deficient coefficient matrix or a gross
-//!    misfit means the stable subspace is no graph: `(A, B)` is not
-//!    stabilizable.
-//! 6. **Newton-Kleinman refinement** (Kleinman 1968). With the closed loop
-//!    `F = A - G P_k`, solve `F' D + D F = -(A'P_k + P_k A - P_k G P_k + Q)`
-//!    and set `P_{k+1} = P_k + D`; this is Kleinman's step
-//!    `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)` written for the correction,
-//!    so its rounding errors scale with the residual. Each Lyapunov equation
+//!    `2n` equations per column for `n` unknowns (Roberts 1980; Byers 1987;
+//!    Gardiner & Laub 1986), solved in the least-squares sense by Householder
+//!    QR, symmetrized, and scaled back to `P = s X`. A numerically
+//!    rank-deficient coefficient matrix or a gross misfit means the stable
+//!    subspace is no graph: `(A, B)` is not stabilizable.
+//! 6. **Newton-Kleinman refinement** (Kleinman 1968), while the relative
+//!    residual is above [`CareOptions::residual_target`]. With the closed
+//!    loop `F = A - G P_k`, solve `F' D + D F = -(A'P_k + P_k A - P_k G P_k + Q)`
+//!    and set `P_{k+1} = P_k + D`: Kleinman's step
+//!    `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)` written for the
+//!    correction, so its rounding errors scale with the residual and the
+//!    Lyapunov solve needs only a few correct digits. Each Lyapunov equation
 //!    is solved by the sign iteration of Roberts (1980):
 //!    `F_{k+1} = (F_k / c_k + c_k F_k^-1) / 2`,
 //!    `C_{k+1} = (C_k / c_k + c_k F_k^-T C_k F_k^-1) / 2`, `F_k -> -I`,
-//!    `C_k -> 2 D`. Its convergence to `-I` certifies that the closed loop
-//!    is Hurwitz, so the first solve is always done; steps are kept only
-//!    while they lower the residual, and stop at
-//!    [`CareOptions::residual_target`].
-//! 7. **Gain and residual.** `K = L^-T (W' P)` and the relative residual
+//!    `C_k -> 2 D`. A step is kept only if it lowers the residual; with the
+//!    sign function's accuracy the first one usually reaches rounding level,
+//!    and on well-conditioned problems none is needed.
+//! 7. **Certificate.** The closed loop is verified Hurwitz before anything
+//!    is returned. A Lyapunov solve of step 6 does that on the way
+//!    (`F_k -> -I`); otherwise one product suffices: `H [I; X] = [I; X] F`
+//!    gives `sign(F) + I = S11 + I + S12 X`, which vanishes for a Hurwitz
+//!    `F` and has an eigenvalue 2 otherwise, so a norm below 1/2 certifies
+//!    `F`. Only if that test is inconclusive is the sign iteration of `F`
+//!    run.
+//! 8. **Gain and residual.** `K = L^-T (W' P)` and the relative residual
 //!
 //!    ```text
 //!    ||A'P + PA - PGP + Q||_F / (||Q||_F + 2 ||A||_F ||P||_F + ||G||_F ||P||_F^2)
 //!    ```
 //!
-//!    of the whole (undecoupled) problem.
+//!    of the whole problem. A block with `Q = 0` and a Hurwitz `A` has
+//!    `P = 0` exactly; it is recognized first, because any rounding-level
+//!    `P != 0` would have a relative residual of order one there.
 //!
 //! # Sizes: the `2n` problem
 //!
 //! The Hamiltonian has order `2n`, which stable Rust cannot write as a const
 //! generic expression (`SMatrix<T, {2 * N}, {2 * N}>` needs
 //! `generic_const_exprs`). The public API is typed (`SMatrix<T, N, N>` and
-//! friends), but everything behind it is a **fixed-capacity kernel on runtime
-//! sizes**: each block is copied into stack arrays sized for the largest
-//! problem (12 states, 4 inputs, a 24 x 24 Hamiltonian) and processed with
-//! runtime dimensions. This was chosen over a second const parameter or
-//! nalgebra's type-level `DimSum` because the decoupling step produces blocks
-//! whose sizes are only known at run time, and one kernel instance per scalar
-//! type serves every block of every problem size (no monomorphization per
-//! `N`). Matrices are row-major with the block's own width as stride, so
-//! rows are contiguous slices and the inner loops are bounds-check-free
-//! slice `zip`s. The limits `1 <= N <= 12` and `1 <= M <= 4` are checked at
-//! compile time:
+//! friends). Behind it, the decoupling produces blocks whose sizes are only
+//! known at run time, so the block solver is **monomorphized per block
+//! order with a second const parameter**: `solve_block::<T, NB, HB>` works
+//! on `[[T; NB]; NB]` and `[[T; HB]; HB]` arrays, `HB = 2 NB` being checked
+//! at compile time by an inline `const { assert!(HB == 2 * NB) }`, and a
+//! `match` on the block size picks one of the twelve instances. Every loop
+//! then has a compile-time trip count, the compiler unrolls and vectorizes
+//! it without bounds checks, and a 2-state block touches 4 x 4 arrays, not
+//! 24 x 24 ones (a runtime-sized kernel in fixed 24 x 24 buffers was tried
+//! first and spent a fifth of the hover solve clearing and copying them).
+//! The kernels depend only on the block order, not on the caller's `N` and
+//! `M`, so each scalar type gets twelve instances in all (about 115 KB of
+//! Thumb-2 code for `f32` at `opt-level = "s"`). The limits `1 <= N <= 12`
+//! and `1 <= M <= 4` are checked at compile time:
 //!
 //! ```compile_fail
 //! use nalgebra::SMatrix;
@@ -115,12 +136,22 @@
 //! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 13 > 12 states
 //! ```
 //!
+//! ```compile_fail
+//! use nalgebra::SMatrix;
+//! use quad_control::care::{self, CareOptions};
+//! let a = SMatrix::<f64, 2, 2>::zeros();
+//! let b = SMatrix::<f64, 2, 5>::zeros();
+//! let q = SMatrix::<f64, 2, 2>::identity();
+//! let r = SMatrix::<f64, 5, 5>::identity();
+//! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 5 > 4 inputs
+//! ```
+//!
 //! All work is bounded: the Hamiltonian iteration by
 //! [`CareOptions::max_sign_iterations`], each Lyapunov solve by
 //! [`CareOptions::max_lyapunov_iterations`], the refinement by
-//! [`CareOptions::max_refinement_steps`], everything else by the fixed
-//! capacities. Stack use is a few dozen kilobytes in `f64` (about half in
-//! `f32`); there is no heap.
+//! [`CareOptions::max_refinement_steps`], everything else by the block
+//! order. There is no heap; the largest block (12 states) keeps about
+//! 20 KB of arrays on the stack in `f64`, half that in `f32`.
 //!
 //! # Example
 //!
@@ -220,7 +251,8 @@ pub struct CareOptions<T> {
     pub max_sign_iterations: u32,
     /// Relative change of a sign iterate at which it is accepted. Newton
     /// converges quadratically, so a change of `delta` leaves an error of
-    /// about `delta^2`; the default `sqrt(eps)` gives full accuracy.
+    /// about `delta^2`; the default `sqrt(eps)` gives full accuracy, so
+    /// that well-conditioned problems need no refinement step.
     pub sign_tol: T,
     /// Scaling of both sign iterations.
     pub scaling: SignScaling,
@@ -232,7 +264,8 @@ pub struct CareOptions<T> {
     pub decouple: bool,
     /// Cap on Newton-Kleinman refinement steps (default 4). Steps are only
     /// taken while the residual is above `residual_target` and kept only if
-    /// they lower it. The closed loop is certified Hurwitz in every case.
+    /// they lower it. The closed loop is certified Hurwitz in every case;
+    /// with 0 the sign-function solution is returned unrefined.
     pub max_refinement_steps: u32,
     /// Cap on the sign steps of each Lyapunov solve (default 40).
     pub max_lyapunov_iterations: u32,
@@ -241,7 +274,8 @@ pub struct CareOptions<T> {
     /// a few correct digits: an error `eta` in the correction leaves a
     /// residual about `eta` times the previous one.
     pub lyapunov_tol: T,
-    /// Relative residual at which refinement stops (default `16 eps`).
+    /// Relative residual at which refinement stops (default `16 eps`); 0
+    /// tries a refinement step on every problem.
     pub residual_target: T,
     /// Largest relative residual accepted as a solution (default
     /// `sqrt(eps)`); above it [`CareError::Inaccurate`] is returned.
@@ -279,10 +313,11 @@ pub struct CareSolution<T, const N: usize, const M: usize> {
     /// The optimal gain `K = R^-1 B' P`; `u = -K x` makes `A - B K` Hurwitz.
     pub k: SMatrix<T, M, N>,
     /// Newton steps of the Hamiltonian sign iteration (the largest over the
-    /// independent blocks).
+    /// independent blocks; 0 for a problem whose `P` is exactly zero).
     pub sign_iterations: u32,
     /// Newton-Kleinman refinement steps that were kept (the largest over the
-    /// blocks).
+    /// blocks); 0 when the sign-function solution was already at
+    /// [`CareOptions::residual_target`].
     pub refinement_steps: u32,
     /// Number of independent blocks the problem was split into.
     pub blocks: usize,

@@ -3,12 +3,12 @@
 //! `X_{k+1} = (X_k / c_k + c_k X_k^-1) / 2` converges quadratically to
 //! `sign(X_0)` when `X_0` has no eigenvalue on the imaginary axis (Roberts
 //! 1980). The scale `c_k` is Byers' determinantal one,
-//! `c_k = |det X_k|^(1/d)` (Byers 1987, sec. 3), read off the pivots of the
+//! `c_k = |det X_k|^(1/d)` (Byers 1987), read off the pivots of the
 //! same elimination that forms `X_k^-1`, or the Frobenius-norm scale
 //! `c_k = (||X_k||_F / ||X_k^-1||_F)^(1/2)` (Kenney & Laub 1992, "On scaling
 //! Newton's method for polar decomposition and the matrix sign function").
 //! Scaling is switched off once the iteration is in its quadratic phase,
-//! where it can only slow the last steps down (Kenney & Laub 1991).
+//! where it has nothing left to gain (Higham 2008, ch. 5).
 
 use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, symmetrize, AbsDet};
 use super::SignScaling;
@@ -42,7 +42,7 @@ const STAGNATION: f64 = 1e-3;
 
 /// Decides after each step whether the iteration has finished.
 ///
-/// Two tests (Higham, "Functions of Matrices", 2008, sec. 5.8): the relative
+/// Two tests (after Higham, "Functions of Matrices", 2008, ch. 5): the relative
 /// change `delta_k = ||X_{k+1} - X_k||_F / ||X_{k+1}||_F` falls below
 /// `tol`, or it is already small and stopped decreasing. The second test
 /// catches stagnation: when an eigenvalue is close to the imaginary axis the
@@ -154,7 +154,7 @@ fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
 ///
 /// For `J = [0, I; -I, 0]`, `Z = J H` is symmetric exactly when `H` is
 /// Hamiltonian, and the Newton step becomes
-/// `Z_{k+1} = (Z_k / c_k + c_k J Z_k^-1 J) / 2` (Byers 1987, sec. 3): the
+/// `Z_{k+1} = (Z_k / c_k + c_k J Z_k^-1 J) / 2` (Byers 1987): the
 /// iterates stay symmetric, i.e. every `J^-1 Z_k` stays Hamiltonian, and
 /// `Z_k^-1` comes from the pivoted symmetric sweep, which needs no row
 /// interchanges. `J Y J` only moves blocks: with `Y = Z^-1`,
@@ -311,4 +311,78 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
         }
     }
     Err(SignFail::NoConvergence)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stop(tol: f64) -> Stop<f64> {
+        Stop::new(&SignCfg {
+            max_iter: 50,
+            tol,
+            scaling: SignScaling::Determinant,
+        })
+    }
+
+    /// Feeds relative changes `delta` and returns the step at which the
+    /// test fires.
+    fn fires_at(tol: f64, deltas: &[f64]) -> Option<usize> {
+        let mut s = stop(tol);
+        deltas.iter().position(|&d| s.done(d * d, 1.0).unwrap())
+    }
+
+    #[test]
+    fn stagnation_at_rounding_level_stops_the_iteration() {
+        // Near the imaginary axis the change settles at ~1e-10, far above
+        // the tolerance: a pure relative-change test never fires.
+        let deltas = [1.0, 0.3, 2e-2, 4e-5, 3e-10, 5e-10, 2e-10];
+        assert!(deltas.iter().all(|&d| d > 1e-14));
+        assert_eq!(fires_at(1e-14, &deltas), Some(5));
+    }
+
+    #[test]
+    fn linear_phase_is_not_mistaken_for_stagnation() {
+        // An unscaled iteration halving a large eigenvalue: the change is
+        // large and decreasing, so neither test may fire.
+        let deltas = [0.9999, 0.9998, 0.9996, 0.9992, 0.998];
+        assert_eq!(fires_at(1e-8, &deltas), None);
+        // Small but still decreasing changes do not fire either.
+        let deltas = [1e-4, 5e-5, 2.5e-5, 1.2e-5];
+        assert_eq!(fires_at(1e-12, &deltas), None);
+    }
+
+    #[test]
+    fn convergence_and_overflow() {
+        assert_eq!(fires_at(1e-8, &[1.0, 0.1, 1e-3, 1e-9]), Some(3));
+        let mut s = stop(1e-8);
+        assert_eq!(s.done(f64::INFINITY, 1.0), Err(SignFail::NonFinite));
+        assert_eq!(s.done(1.0, 0.0), Err(SignFail::NonFinite));
+    }
+
+    #[test]
+    fn lyapunov_solves_and_detects_unstable_matrices() {
+        // F = [[-1, 2], [0, -3]], C = I: check F'X + XF + C = 0.
+        let f0 = [[-1.0, 2.0], [0.0, -3.0]];
+        let cfg = SignCfg {
+            max_iter: 40,
+            tol: 1e-8,
+            scaling: SignScaling::Determinant,
+        };
+        let mut f = f0;
+        let mut cm = [[1.0, 0.0], [0.0, 1.0]];
+        assert!(lyapunov(&mut f, Some(&mut cm), &cfg).unwrap().is_some());
+        for i in 0..2 {
+            for j in 0..2 {
+                let mut r: f64 = if i == j { 1.0 } else { 0.0 };
+                for k in 0..2 {
+                    r += f0[k][i] * cm[k][j] + cm[i][k] * f0[k][j];
+                }
+                assert!(r.abs() < 1e-12, "residual {r} at {i},{j}");
+            }
+        }
+        // One eigenvalue in the right half-plane.
+        let mut f = [[1.0, 2.0], [0.0, -3.0]];
+        assert_eq!(lyapunov(&mut f, None, &cfg), Ok(None));
+    }
 }
