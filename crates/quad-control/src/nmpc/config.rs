@@ -205,8 +205,9 @@ impl<T: Real> NmpcConfig<T> {
     /// wrench weights `R`, `S` carried over to rotor speeds at hover,
     /// `J' R J` with `J = d wrench / d w = E diag(2 w_hover)`, so that the
     /// cost is the same to first order around hover. A
-    /// [`Method::TwoMetric`] configuration switches to [`Method::Spg`] with
-    /// memory 10 (see the module documentation for why).
+    /// [`Method::TwoMetric`] configuration without
+    /// [`NmpcConfig::relinearize`] switches to [`Method::Spg`] with memory 10
+    /// (see the module documentation for why).
     ///
     /// Errors: [`ControlError::Model`] if the airframe cannot hover.
     pub fn to_rotor_speeds(mut self, params: &Params<T>) -> Result<Self, ControlError> {
@@ -216,12 +217,12 @@ impl<T: Real> NmpcConfig<T> {
             self.r = j.transpose() * self.r * j;
             self.rate = j.transpose() * self.rate * j;
             self.decision = Decision::RotorSpeeds;
-            if self.method == Method::TwoMetric {
-                // The hover metric is a Gauss-Newton model in which the
-                // inputs enter linearly; rotor speeds enter squared, and far
-                // from hover the curvature it leaves out (thrust ~ w^2 times
-                // a large adjoint) makes its steps poor. The diagonally
-                // scaled, non-monotone SPG does not rely on it.
+            if self.method == Method::TwoMetric && !self.relinearize {
+                // A metric kept at hover is a Gauss-Newton model in which
+                // the inputs enter linearly; rotor speeds enter squared, and
+                // far from hover the curvature it leaves out (thrust ~ w^2
+                // times a large adjoint) makes its steps poor. The
+                // diagonally scaled, non-monotone SPG does not rely on it.
                 self.method = Method::Spg;
                 self.memory = 10;
             }

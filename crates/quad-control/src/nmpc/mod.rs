@@ -86,8 +86,14 @@
 //!   bound (two-metric projection, Bertsekas 1982, "Projected Newton methods
 //!   for optimization problems with simple constraints", SIAM J. Control
 //!   Optim. 20(2)); the inverse is applied by a Riccati sweep over the
-//!   horizon, refactored only when the held set changes. Its unit step is the
-//!   Newton step of the hover model, which the closed loop mostly accepts.
+//!   horizon. The model is the RK4 step linearized at the current state and
+//!   first input ([`NmpcConfig::relinearize`]; at hover otherwise), so its
+//!   unit step is a Newton step of the problem linearized there, which the
+//!   closed loop mostly accepts. A step the model predicts badly (accepted
+//!   length below 1 %, or a direction nearly orthogonal to the gradient)
+//!   falls back to a diagonally scaled projected-gradient step and finishes
+//!   the solve with the non-monotone SPG, so a poor model costs speed, not
+//!   robustness.
 //!   [`Method::Spg`] uses the Barzilai-Borwein step (Barzilai and Borwein
 //!   1988, "Two-point step size gradient methods", IMA J. Numer. Anal. 8)
 //!   with the non-monotone Armijo rule of Grippo, Lampariello and Lucidi
@@ -104,13 +110,16 @@
 //!   `1 + cap * (backtracks + 1)` forward simulations and `cap + 2` adjoint
 //!   sweeps. Every loop is bounded by `N` or a cap.
 //!
-//! [`Decision::RotorSpeeds`] configurations made by
-//! [`NmpcConfig::to_rotor_speeds`] use [`Method::Spg`]: the hover metric is a
-//! Gauss-Newton model in which the inputs enter linearly, but thrust grows
-//! with the square of the rotor speed, and far from hover the curvature this
-//! leaves out (twice the thrust coefficient times the adjoint) made its steps
-//! poor and the closed loop of the hover-recovery test unstable at small
-//! caps.
+//! In [`Decision::RotorSpeeds`] mode the metric must be re-linearized
+//! (the default): a metric kept at hover is a Gauss-Newton model in which
+//! the inputs enter linearly, but thrust grows with the square of the rotor
+//! speed, and far from hover the curvature this leaves out (twice the
+//! thrust coefficient times the adjoint) made its steps poor and the
+//! hover-recovery closed loop unstable at small caps; so
+//! [`NmpcConfig::to_rotor_speeds`] switches such a configuration to
+//! [`Method::Spg`]. Re-linearized, the two-metric iteration tracks the
+//! Beniak circle with half the RMS error of SPG at the same cap (0.009 m
+//! against 0.018 m).
 //!
 //! # Guarantees
 //!
@@ -149,46 +158,50 @@
 //!
 //! | median      | N = 10 | N = 20 | N = 40 |
 //! |-------------|-------:|-------:|-------:|
-//! | `f64`       |  54 us | 138 us | 346 us |
-//! | `f32`       |  33 us |  73 us | 254 us |
+//! | `f64`       |  48 us | 162 us | 270 us |
+//! | `f32`       |  31 us |  73 us | 209 us |
 //!
 //! One iteration costs a forward simulation (4N model evaluations, about
-//! 6 us for N = 20 in `f64`) and an adjoint sweep (about 8 us), plus a
-//! Riccati refactorization of the hover metric when the held set changes.
+//! 6 us for N = 20 in `f64`) and an adjoint sweep (about 8 us); each solve
+//! adds one linearization and Riccati factorization of the two-metric model
+//! (and another whenever the held set changes).
 //!
 //! Closed loop, standard problem at 20 Hz (test `cap_sweep`): the RMS
-//! position error over the 5 s step is 0.515 m at cap 5, 0.518 m at cap 8,
-//! 0.505 m at cap 20 and 0.481 m at cap 500, against 0.480 m for solves
+//! position error over the 5 s step is 0.512 m at cap 5, 0.527 m at cap 8,
+//! 0.506 m at cap 20 and 0.486 m at cap 500, against 0.480 m for solves
 //! run to convergence (2000 FISTA iterations): the default cap stays
-//! within 8 % of the converged controller. Diagonal SPG and FISTA need
-//! 500 iterations for the same (0.498 m, 0.491 m at cap 500; 0.63 m at cap 8).
+//! within 10 % of the converged controller. Diagonal SPG and FISTA need
+//! about 500 iterations for that (0.498 m and 0.491 m at cap 500, 0.63 m at
+//! cap 8).
 //!
 //! Optimality (test `optimality_gap`): on the standard problem from hover
-//! (cold start, `J* = 444.74`), 2000 iterations end 0.3 % above `J*`; the
-//! default cap ends 72 % above it (765 from 1419). Warm-started in closed
-//! loop at the default cap, solves end on average 5 % (at worst 19 %, early
-//! in the transient) above the converged cost of the same problem.
+//! (cold start, `J* = 444.74`), 2000 iterations end 0.25 % above `J*`; the
+//! default cap ends 72 % above it (765 from 1419: the cold start is far
+//! from the solution). Warm-started in closed loop at the default cap,
+//! solves end on average 0.45 % (at worst 2.5 %) above the converged cost
+//! of the same problem.
 //!
 //! Against optimization-engine's PANOC (L-BFGS on the forward-backward
 //! envelope, memory 10) handed the same cost, exact gradient and box, from
 //! the same warm starts (bench `nmpc`, problems recorded along our closed
-//! loop, `f64`, N = 20):
+//! loop, `f64`, N = 20, best of 20 runs):
 //!
-//! | t (s) | `J*`    | ours at cap 8 (time) | PANOC at equal time | PANOC to reach ours |
-//! |------:|--------:|---------------------:|--------------------:|--------------------:|
-//! | 0.0   | 444.74  | 765.0 (203 us)       | 1249.5              | 79 it, 2378 us      |
-//! | 0.5   | 77.159  | 78.70 (243 us)       | 77.85               | 1 it, 149 us        |
-//! | 1.0   | 4.9613  | 5.405 (210 us)       | 5.224               | 1 it, 147 us        |
-//! | 1.5   | 0.2192  | 0.2192 (156 us)      | 0.2193              | not in 4000 it      |
-//! | 2.0   | 0.0095  | 0.0095 (98 us)       | 0.0095              | not in 4000 it      |
+//! | t (s) | `J*`    | ours at cap 8 (time) | PANOC at equal time | PANOC to reach ours  |
+//! |------:|--------:|---------------------:|--------------------:|---------------------:|
+//! | 0.0   | 444.74  | 765.0 (205 us)       | 1249.5              | 66 it, 1982 us       |
+//! | 0.5   | 85.385  | 85.402 (224 us)      | 85.430              | 79 it, 2338 us       |
+//! | 1.0   | 4.7533  | 4.7537 (199 us)      | 4.7539              | 1890 it, 93 ms       |
+//! | 1.5   | 0.1295  | 0.1295 (158 us)      | 0.1296              | not in 4000 it       |
+//! | 2.0   | 0.0067  | 0.0067 (67 us)       | 0.0067              | not in 4000 it       |
 //!
-//! From a cold start our solver reaches its cost 12 times faster than PANOC;
-//! near convergence both end at `J*` but PANOC does not get within 1e-9
-//! of our (converged) cost. In the middle of the transient PANOC is 1.4 to
-//! 1.6 times faster to our suboptimality: there the vehicle is tilted and
-//! moving, the hover metric describes the curvature poorly (our iterations
-//! fall back to scaled-gradient steps), while PANOC's L-BFGS learns the
-//! curvature of the actual problem within its first iteration.
+//! At equal time our solver ends lower on every problem; to the same
+//! suboptimality PANOC takes 10 times longer or more (it does not reach our
+//! converged values within 1e-9 in 4000 iterations near the end of the
+//! step). The difference is the metric: the two-metric step uses the
+//! Riccati solution of the problem linearized at the current state, a
+//! Newton-like step on the free inputs, whereas PANOC's L-BFGS has to learn
+//! the badly conditioned curvature (inputs early and late in the horizon
+//! are strongly coupled) from gradients within one solve.
 //!
 //! ```
 //! use nalgebra::Vector3;

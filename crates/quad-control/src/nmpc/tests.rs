@@ -429,8 +429,8 @@ fn beniak_circle_is_tracked() {
         1.0,
     );
     println!("Beniak circle: {run:?}");
-    assert!(run.max_err < 0.05, "{run:?}");
-    assert!(run.rms_err < 0.025, "{run:?}");
+    assert!(run.max_err < 0.04, "{run:?}");
+    assert!(run.rms_err < 0.015, "{run:?}");
 }
 
 #[test]
