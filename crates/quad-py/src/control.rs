@@ -492,8 +492,10 @@ fn tilt_limits(max_tilt: f64, min_lift: f64) -> TiltLimits<f64> {
 /// double-integrator LQRs (x, y, z, roll, pitch, yaw) behind an exact
 /// inversion of thrust and torque.
 ///
-/// ``gains``: ``"belkheiri"`` (Table II), ``"thesis"``, or a (6, 2) array
-/// of ``(k1, k2)`` per axis; or ``weights``, a (6, 3) array of
+/// ``gains``: ``"belkheiri"`` (Table II), ``"thesis"``, ``"agile"``
+/// (Belkheiri's position weights with a fast attitude loop, for manoeuvres
+/// faster than Belkheiri's task), or a (6, 2) array of ``(k1, k2)`` per
+/// axis; or ``weights``, a (6, 3) array of
 /// ``(q_pos, q_vel, r)`` per axis whose CAREs give the gains.
 /// ``max_tilt`` (rad) and ``min_lift`` (fraction of g) limit the inversion.
 #[pyclass(module = "quadctl", extends = Controller)]
@@ -531,9 +533,10 @@ impl FlLqr {
                         match s.as_str() {
                             "belkheiri" => FlLqrGains::belkheiri().map_err(errors::control)?,
                             "thesis" => FlLqrGains::thesis().map_err(errors::control)?,
+                            "agile" => FlLqrGains::agile().map_err(errors::control)?,
                             _ => {
                                 return Err(value_error(format!(
-                                    "gains must be \"belkheiri\", \"thesis\" or a (6, 2) array, got {s:?}"
+                                    "gains must be \"belkheiri\", \"thesis\", \"agile\" or a (6, 2) array, got {s:?}"
                                 )))
                             }
                         }

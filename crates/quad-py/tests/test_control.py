@@ -73,6 +73,10 @@ def test_feedback_linearization_gains_match_python_control():
     k, _, _ = control.lqr(a, b, np.diag([4.0, 1.0]), 2.0 * np.eye(1))
     np.testing.assert_allclose(g2[2], k[0], rtol=1e-10)
     np.testing.assert_array_equal(quadctl.FlLqr(p, [[5.0, 10.0]] * 6).gains, [[5.0, 10.0]] * 6)
+    agile = quadctl.FlLqr(p, "agile").gains
+    k, _, _ = control.lqr(a, b, np.diag([1e4, 100.0]), np.eye(1))
+    np.testing.assert_allclose(agile[3], k[0], rtol=1e-10)
+    np.testing.assert_allclose(agile[0], g[0], rtol=1e-12)
 
 
 def all_controllers(p):

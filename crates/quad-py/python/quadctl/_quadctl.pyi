@@ -519,7 +519,7 @@ class FlLqr(Controller):
     def __init__(
         self,
         params: Params,
-        gains: Union[Literal["belkheiri", "thesis"], ArrayLike, None] = None,
+        gains: Union[Literal["belkheiri", "thesis", "agile"], ArrayLike, None] = None,
         *,
         weights: Optional[ArrayLike] = None,
         max_tilt: float = 0.6,
