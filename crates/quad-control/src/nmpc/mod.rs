@@ -140,8 +140,8 @@
 //!
 //! | `NmpcSolver<T, N>` | N = 10 | N = 20 | N = 40 |
 //! |--------------------|-------:|-------:|-------:|
-//! | `f32`              | 15 632 | 25 792 | 46 112 |
-//! | `f64`              | 31 136 | 51 376 | 91 856 |
+//! | `f32`              | 15 936 | 26 096 | 46 416 |
+//! | `f64`              | 31 440 | 51 680 | 92 160 |
 //!
 //! About half is the three recorded rollouts (four stage points per step,
 //! kept so that the adjoint sweep needs no re-integration) and a quarter the
