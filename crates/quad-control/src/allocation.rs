@@ -38,11 +38,14 @@
 //!
 //! let p = Params::<f64>::belkheiri2012();
 //! let alloc = Allocator::new(&p);
-//! // Far more roll torque than the rotors can give: roll is scaled down,
-//! // thrust kept, and every speed is inside 0..=400 rad/s.
+//! // Far more roll torque than the rotors can give: roll is scaled down to
+//! // the most they deliver with zero yaw torque (2.08 N m, rotor 2 stopped
+//! // and rotor 4 at 400 rad/s), which takes 17.3 N of thrust: roll and
+//! // pitch outrank thrust. Every speed stays inside 0..=400 rad/s.
 //! let a = alloc.allocate(&Wrench::new(9.81, 50.0, 0.0, 0.0)).unwrap();
-//! assert!(a.limits.roll_pitch_scaled && !a.limits.thrust_shifted);
-//! assert!((a.achieved.thrust - 9.81).abs() < 1e-9);
+//! assert!(a.limits.roll_pitch_scaled && a.limits.thrust_shifted);
+//! assert!((a.achieved.torque.x - 2.08128).abs() < 1e-6);
+//! assert!((a.achieved.thrust - 17.344).abs() < 1e-6);
 //! assert!(a.rotor_speeds.iter().all(|&w| (0.0..=400.0).contains(&w)));
 //! ```
 

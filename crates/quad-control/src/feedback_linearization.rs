@@ -25,7 +25,7 @@
 //! use quad_model::{Params, State};
 //!
 //! let p = Params::<f64>::belkheiri2012();
-//! let gains = FlLqrGains::belkheiri()?;
+//! let gains = FlLqrGains::<f64>::belkheiri()?;
 //! // Belkheiri Table II: attitude (10, 10.95), position (3.16, 4.04).
 //! assert!((gains.k[3].0 - 10.0).abs() < 1e-9 && (gains.k[3].1 - 10.954).abs() < 1e-3);
 //! let mut ctrl = FlLqr::new(&p, gains)?;
