@@ -386,15 +386,41 @@ pub(super) fn cholesky<T: RealField + Copy>(
     Some(l)
 }
 
+/// Whether the unpivoted Cholesky factorization of `q` finds every pivot
+/// above `tol` (then `q` is positive definite).
+fn is_pd_plain<T: RealField + Copy, const N: usize>(q: &[[T; N]; N], tol: T) -> bool {
+    let mut w = *q;
+    for k in 0..N {
+        let piv = w[k][k];
+        if !(piv > tol) {
+            return false;
+        }
+        let inv = T::one() / piv;
+        let prow = w[k];
+        for row in w[k + 1..].iter_mut() {
+            let f = row[k] * inv;
+            for (x, &pv) in row[k + 1..].iter_mut().zip(&prow[k + 1..]) {
+                *x -= f * pv;
+            }
+        }
+    }
+    true
+}
+
 /// Whether the symmetric `q` is positive semidefinite up to rounding: a
 /// Cholesky factorization with diagonal pivoting (Higham, "Accuracy and
 /// Stability of Numerical Algorithms", 2002, ch. 10) that stops when the
 /// remaining diagonal is at rounding level and then requires the whole
 /// remaining Schur complement to be at rounding level.
 pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bool {
-    let mut w = *q;
-    let qmax = w.iter().flatten().fold(T::zero(), |s, &v| s.max(abs(v)));
+    let qmax = q.iter().flatten().fold(T::zero(), |s, &v| s.max(abs(v)));
     let tol = qmax * T::default_epsilon() * c(100.0 * N as f64);
+    // A definite Q (the common case) passes a plain Cholesky factorization,
+    // which needs neither the pivot search nor the interchanges.
+    if is_pd_plain(q, tol) {
+        return true;
+    }
+    let mut w = *q;
     for k in 0..N {
         let mut p = k;
         for i in k + 1..N {
@@ -423,6 +449,23 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
     true
 }
 
+/// `x . y` with four partial sums, so that the additions do not form one
+/// latency-bound chain.
+fn dot<T: RealField + Copy>(x: &[T], y: &[T]) -> T {
+    let mut acc = [T::zero(); 4];
+    let split = x.len() - x.len() % 4;
+    for (xs, ys) in x[..split].chunks_exact(4).zip(y.chunks_exact(4)) {
+        for ((a, &p), &q) in acc.iter_mut().zip(xs).zip(ys) {
+            *a += p * q;
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (&p, &q) in x[split..].iter().zip(y.get(split..).unwrap_or(&[])) {
+        s += p * q;
+    }
+    s
+}
+
 /// Least-squares solution of the `H x N` system `M X = Y` (`N` right-hand
 /// sides) by Householder QR (Golub & Van Loan, "Matrix Computations",
 /// ch. 5).
@@ -441,7 +484,7 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
     for k in 0..N {
         let (done, rest) = m.split_at_mut(k + 1);
         let v = &mut done[k][k..];
-        let nrm = sqrt(v.iter().fold(T::zero(), |s, &a| s + a * a));
+        let nrm = sqrt(dot(v, v));
         if !(nrm > rank_tol) {
             return None;
         }
@@ -453,7 +496,7 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
         let v: &[T] = v;
         let apply = |col: &mut [T; H]| {
             let col = &mut col[k..];
-            let s = col.iter().zip(v).fold(T::zero(), |s, (&a, &b)| s + a * b) * tau;
+            let s = dot(col, v) * tau;
             for (cv, &vv) in col.iter_mut().zip(v) {
                 *cv -= s * vv;
             }

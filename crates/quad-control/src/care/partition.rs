@@ -23,30 +23,6 @@ pub(super) struct Partition {
     pub input: [u8; MMAX],
 }
 
-fn find(parent: &mut [u8; NODES], mut x: usize) -> usize {
-    // Path halving; a tree over NODES nodes is never deeper than NODES.
-    for _ in 0..NODES {
-        let p = usize::from(parent[x]);
-        if p == x {
-            break;
-        }
-        let gp = parent[p];
-        parent[x] = gp;
-        x = usize::from(gp);
-    }
-    x
-}
-
-fn union(parent: &mut [u8; NODES], a: usize, b: usize) {
-    let (ra, rb) = (find(parent, a), find(parent, b));
-    // The smaller root wins, so a root is always its component's lowest node.
-    if ra < rb {
-        parent[rb] = ra as u8;
-    } else if rb < ra {
-        parent[ra] = rb as u8;
-    }
-}
-
 /// The coupling components of `(A, B, Q, R)`; a single block when
 /// `decouple` is false.
 pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
@@ -56,60 +32,73 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     r: &SMatrix<T, M, M>,
     decouple: bool,
 ) -> Partition {
-    let mut parent = [0u8; NODES];
-    for (i, p) in parent.iter_mut().enumerate() {
-        *p = if decouple { i as u8 } else { 0 };
-    }
-    if decouple {
-        let z = T::zero();
-        // Nonzero patterns first, as bit masks built without branches, so
-        // that the unions only visit the few nonzeros.
-        let mut rows = [0u32; NMAX];
-        for i in 0..N {
-            let mut mask = 0u32;
-            for j in 0..N {
-                let nz = a[(i, j)] != z || a[(j, i)] != z || q[(i, j)] != z || q[(j, i)] != z;
-                mask |= u32::from(nz) << j;
-            }
-            for k in 0..M {
-                mask |= u32::from(b[(i, k)] != z) << (NMAX + k);
-            }
-            rows[i] = mask & !(1 << i);
-        }
-        for (i, &mask) in rows[..N].iter().enumerate() {
-            for v in 0..NODES {
-                if mask & (1 << v) != 0 {
-                    union(&mut parent, i, v);
-                }
-            }
+    // Adjacency as bit masks over the NODES nodes, then a breadth-first
+    // search per component on whole masks: at most NODES rounds each.
+    let mut adj = [0u32; NODES];
+    let z = T::zero();
+    for i in 0..N {
+        let mut mask = 0u32;
+        for j in 0..N {
+            let nz = a[(i, j)] != z || a[(j, i)] != z || q[(i, j)] != z || q[(j, i)] != z;
+            mask |= u32::from(nz) << j;
         }
         for k in 0..M {
-            for l in 0..M {
-                if k != l && r[(k, l)] != z {
-                    union(&mut parent, NMAX + k, NMAX + l);
-                }
-            }
+            let nz = b[(i, k)] != z;
+            mask |= u32::from(nz) << (NMAX + k);
+            adj[NMAX + k] |= u32::from(nz) << i;
+        }
+        adj[i] |= mask;
+    }
+    for k in 0..M {
+        for l in 0..M {
+            let nz = r[(k, l)] != z || r[(l, k)] != z;
+            adj[NMAX + k] |= u32::from(nz) << (NMAX + l);
         }
     }
-    let mut label = [u8::MAX; NODES];
-    let mut count = 0usize;
+    let nodes: u32 = ((1u32 << N) - 1) | (((1u32 << M) - 1) << NMAX);
+    if !decouple {
+        for a in adj.iter_mut() {
+            *a = nodes;
+        }
+    }
     let mut out = Partition {
         count: 0,
         state: [0; NMAX],
         input: [0; MMAX],
     };
-    let nodes = (0..N).chain(NMAX..NMAX + M);
-    for v in nodes {
-        let root = find(&mut parent, v);
-        if label[root] == u8::MAX {
-            label[root] = count as u8;
-            count += 1;
+    let mut seen = 0u32;
+    let mut count = 0usize;
+    for v in 0..NODES {
+        if nodes & (1 << v) == 0 || seen & (1 << v) != 0 {
+            continue;
         }
-        if v < NMAX {
-            out.state[v] = label[root];
-        } else {
-            out.input[v - NMAX] = label[root];
+        let mut comp = 1u32 << v;
+        let mut frontier = comp;
+        for _ in 0..NODES {
+            let mut next = 0u32;
+            for (u, &au) in adj.iter().enumerate() {
+                if frontier & (1 << u) != 0 {
+                    next |= au;
+                }
+            }
+            next &= nodes & !comp;
+            if next == 0 {
+                break;
+            }
+            comp |= next;
+            frontier = next;
         }
+        seen |= comp;
+        for u in 0..NODES {
+            if comp & (1 << u) != 0 {
+                if u < NMAX {
+                    out.state[u] = count as u8;
+                } else {
+                    out.input[u - NMAX] = count as u8;
+                }
+            }
+        }
+        count += 1;
     }
     out.count = count;
     out
