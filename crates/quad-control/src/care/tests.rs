@@ -863,3 +863,98 @@ fn zero_state_weight_on_a_stable_plant_gives_zero() {
     assert!(sol.p.norm() < 1e-14);
     assert_eq!(sol.residual, 0.0);
 }
+
+#[test]
+fn random_sparse_structures_decouple_exactly() {
+    // Random sparsity patterns give every mix of block sizes, inputs that
+    // act on nothing and states that no input reaches. Whatever the
+    // decoupled solve returns, the single-block solve must agree: the same
+    // P (to rounding) or an error too.
+    let mut rng = Rng(0x5eed_5eed_5eed_5eed);
+    let full = CareOptions {
+        decouple: false,
+        ..CareOptions::default()
+    };
+    let (mut solved, mut refused) = (0, 0);
+    for _ in 0..300 {
+        let mut a = SMatrix::<f64, 9, 9>::zeros();
+        let mut b = SMatrix::<f64, 9, 3>::zeros();
+        let mut q = SMatrix::<f64, 9, 9>::zeros();
+        let mut r = SMatrix::<f64, 3, 3>::identity();
+        for i in 0..9 {
+            for j in 0..9 {
+                if rng.uniform() > 0.75 {
+                    a[(i, j)] = rng.uniform() * 2.0;
+                }
+            }
+            // Keep most states stable on their own so that many problems
+            // are stabilizable even where no input reaches.
+            a[(i, i)] -= 1.5 * (rng.uniform() + 1.0);
+            for k in 0..3 {
+                if rng.uniform() > 0.7 {
+                    b[(i, k)] = rng.uniform();
+                }
+            }
+            q[(i, i)] = if rng.uniform() > 0.3 {
+                rng.uniform() + 1.0
+            } else {
+                0.0
+            };
+        }
+        if rng.uniform() > 0.5 {
+            r[(0, 2)] = 0.3;
+            r[(2, 0)] = 0.3;
+        }
+        let dec = solve(&a, &b, &q, &r, &CareOptions::default());
+        let one = solve(&a, &b, &q, &r, &full);
+        match (dec, one) {
+            (Ok(d), Ok(o)) => {
+                assert!(d.residual <= 1e-13, "residual {:e}", d.residual);
+                assert!(
+                    (d.p - o.p).norm() <= 1e-9 * (1.0 + o.p.norm()),
+                    "decoupled and single-block P differ for A = {a}"
+                );
+                assert!(spectral_abscissa(&(a - b * d.k)) < 0.0);
+                solved += 1;
+            }
+            (Err(_), Err(_)) => refused += 1,
+            (d, o) => panic!("decoupled {d:?} vs single block {o:?} for A = {a}"),
+        }
+    }
+    assert!(solved > 200, "only {solved} solved, {refused} refused");
+}
+
+#[test]
+fn odd_options_and_scales_never_panic_or_leak_non_finite_numbers() {
+    let mut rng = Rng(77);
+    let tols = [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300, 0.5];
+    for case in 0..200 {
+        let (a, b, q, r) = random_problem::<5, 2>(&mut rng);
+        let sa = [1e-8, 1.0, 1e8][case % 3];
+        let sr = [1e-12, 1.0, 1e12][(case / 3) % 3];
+        let opts = CareOptions {
+            max_sign_iterations: (case % 7) as u32 * 3,
+            sign_tol: tols[case % tols.len()],
+            lyapunov_tol: tols[(case / 2) % tols.len()],
+            residual_target: tols[(case / 3) % tols.len()],
+            max_residual: if case % 5 == 0 { f64::NAN } else { 1e-8 },
+            max_refinement_steps: (case % 3) as u32,
+            max_lyapunov_iterations: (case % 4) as u32 * 5,
+            scaling: [
+                SignScaling::Determinant,
+                SignScaling::Frobenius,
+                SignScaling::None,
+            ][case % 3],
+            balance: case % 2 == 0,
+            decouple: case % 4 < 2,
+            symmetry_tol: 1e-12,
+        };
+        match solve(&(a * sa), &b, &q, &(r * sr), &opts) {
+            Ok(s) => {
+                assert!(s.p.iter().chain(s.k.iter()).all(|x| x.is_finite()));
+                assert!(s.residual.is_finite() && s.residual <= 1e-8);
+            }
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
+}
