@@ -366,10 +366,11 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     let mut x = [[T::zero(); N]; N];
     let ls_res = lstsq(&mut mcol, &mut ycol, &mut x, s_norm * eps * c(H as f64))
         .ok_or(CareError::NotStabilizable)?;
-    // A graph basis fits the null space to rounding level; a gross misfit
+    // A graph basis fits the null space as well as S is known (to rounding
+    // level, or to the square of a loose sign_tol); a misfit of order one
     // means there is no graph basis. The decisive test is the closed-loop
-    // Lyapunov solve below.
-    if !(ls_res <= sqrt(sqrt(eps)) * s_norm) {
+    // certificate below.
+    if !(ls_res <= c::<T>(1e-2) * s_norm * (T::one() + sqrt(norm2(&x)))) {
         return Err(CareError::NotStabilizable);
     }
     symmetrize(&mut x);

@@ -958,3 +958,50 @@ fn odd_options_and_scales_never_panic_or_leak_non_finite_numbers() {
         }
     }
 }
+
+#[test]
+fn newton_kleinman_refinement_repairs_a_coarse_sign_solution() {
+    // Stopping the sign iteration early leaves P with a large residual; the
+    // refinement steps (Lyapunov solves on the closed loop) bring it to
+    // rounding level, each step kept only because it lowered the residual.
+    let mut rng = Rng(2024);
+    let coarse = CareOptions {
+        sign_tol: 1e-2,
+        max_refinement_steps: 0,
+        max_residual: 1.0,
+        ..CareOptions::default()
+    };
+    let refined = CareOptions {
+        sign_tol: 1e-2,
+        ..CareOptions::default()
+    };
+    for case in 0..4 {
+        let (a, b, q, r) = if case % 2 == 0 {
+            random_problem::<12, 4>(&mut rng)
+        } else {
+            let (a, b, q, r) = near_axis_problem::<12, 2>(&mut rng, 2e-4);
+            let mut b4 = SMatrix::<f64, 12, 4>::zeros();
+            b4.columns_mut(0, 2).copy_from(&b);
+            b4[(0, 2)] = 1.0;
+            b4[(5, 3)] = 1.0;
+            let mut r4 = SMatrix::<f64, 4, 4>::identity();
+            r4.view_mut((0, 0), (2, 2)).copy_from(&r);
+            (a, b4, q, r4)
+        };
+        let c = solve(&a, &b, &q, &r, &coarse).unwrap();
+        assert_eq!(c.refinement_steps, 0);
+        assert!(c.residual > 1e-12, "coarse residual {:e}", c.residual);
+        let s = check(&a, &b, &q, &r, &refined, 1e-13);
+        assert!(
+            (1..=4).contains(&s.refinement_steps),
+            "{} refinement steps",
+            s.refinement_steps
+        );
+        std::println!(
+            "refinement: residual {:e} -> {:e} in {} steps",
+            c.residual,
+            s.residual,
+            s.refinement_steps
+        );
+    }
+}
