@@ -785,17 +785,7 @@ fn error_hamiltonian_eigenvalue_on_the_imaginary_axis() {
         &opts(),
     )
     .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            CareError::ImaginaryAxisEigenvalue
-                | CareError::NoConvergence {
-                    stage: Stage::HamiltonianSign,
-                    ..
-                }
-        ),
-        "{e:?}"
-    );
+    assert_eq!(e, CareError::ImaginaryAxisEigenvalue);
 }
 
 #[test]
