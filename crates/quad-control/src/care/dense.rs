@@ -174,8 +174,9 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
 /// Both triangles are stored and updated: updating only one would halve the
 /// multiply-adds, but rows of varying length cost more in loop overhead than
 /// the saved arithmetic for these orders, while full rows of compile-time
-/// length vectorize completely (measured: 24 x 24 in 2.9 us full, 3.3 us
-/// upper triangle). Symmetry is kept to rounding level.
+/// length vectorize completely (measured on 24 x 24: 2.9 us for full rows
+/// against 3.3 us for the upper triangle alone). Symmetry is kept to
+/// rounding level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
     piv_tol: T,
