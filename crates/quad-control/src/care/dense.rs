@@ -453,6 +453,9 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
 /// `x . y` with four partial sums, so that the additions do not form one
 /// latency-bound chain.
 fn dot<T: RealField + Copy>(x: &[T], y: &[T]) -> T {
+    if x.len() < 8 {
+        return x.iter().zip(y).fold(T::zero(), |s, (&p, &q)| s + p * q);
+    }
     let mut acc = [T::zero(); 4];
     let split = x.len() - x.len() % 4;
     for (xs, ys) in x[..split].chunks_exact(4).zip(y.chunks_exact(4)) {

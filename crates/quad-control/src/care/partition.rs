@@ -23,6 +23,20 @@ pub(super) struct Partition {
     pub input: [u8; MMAX],
 }
 
+/// Calls `f` with the index of every set bit of `mask` below `NODES`.
+fn for_each_bit(mut mask: u32, mut f: impl FnMut(usize)) {
+    for _ in 0..NODES {
+        if mask == 0 {
+            break;
+        }
+        let u = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        if u < NODES {
+            f(u);
+        }
+    }
+}
+
 /// The coupling components of `(A, B, Q, R)`; a single block when
 /// `decouple` is false.
 pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
@@ -32,34 +46,35 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     r: &SMatrix<T, M, M>,
     decouple: bool,
 ) -> Partition {
-    // Adjacency as bit masks over the NODES nodes, then a breadth-first
-    // search per component on whole masks: at most NODES rounds each.
+    // Adjacency as bit masks over the NODES nodes, built branch-free from
+    // the column-major storage, then a breadth-first search per component
+    // on whole masks.
     let mut adj = [0u32; NODES];
     let z = T::zero();
-    for i in 0..N {
+    // Column j's nonzero rows as a mask: entry (i, j) joins i and j both
+    // ways, so the column mask goes to node j and bit j to each row node.
+    let mut link = |col: &[T], j: usize, row0: usize| {
         let mut mask = 0u32;
-        for j in 0..N {
-            let nz = a[(i, j)] != z || a[(j, i)] != z || q[(i, j)] != z || q[(j, i)] != z;
-            mask |= u32::from(nz) << j;
+        for (i, &v) in col.iter().enumerate() {
+            mask |= u32::from(v != z) << (row0 + i);
         }
-        for k in 0..M {
-            let nz = b[(i, k)] != z;
-            mask |= u32::from(nz) << (NMAX + k);
-            adj[NMAX + k] |= u32::from(nz) << i;
+        adj[j] |= mask;
+        for_each_bit(mask, |i| adj[i] |= 1 << j);
+    };
+    for m in [a, q] {
+        for (j, col) in m.as_slice().chunks_exact(N).enumerate() {
+            link(col, j, 0);
         }
-        adj[i] |= mask;
     }
-    for k in 0..M {
-        for l in 0..M {
-            let nz = r[(k, l)] != z || r[(l, k)] != z;
-            adj[NMAX + k] |= u32::from(nz) << (NMAX + l);
-        }
+    for (k, col) in b.as_slice().chunks_exact(N).enumerate() {
+        link(col, NMAX + k, 0);
+    }
+    for (l, col) in r.as_slice().chunks_exact(M).enumerate() {
+        link(col, NMAX + l, NMAX);
     }
     let nodes: u32 = ((1u32 << N) - 1) | (((1u32 << M) - 1) << NMAX);
     if !decouple {
-        for a in adj.iter_mut() {
-            *a = nodes;
-        }
+        adj = [nodes; NODES];
     }
     let mut out = Partition {
         count: 0,
@@ -76,11 +91,7 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
         let mut frontier = comp;
         for _ in 0..NODES {
             let mut next = 0u32;
-            for (u, &au) in adj.iter().enumerate() {
-                if frontier & (1 << u) != 0 {
-                    next |= au;
-                }
-            }
+            for_each_bit(frontier, |u| next |= adj[u]);
             next &= nodes & !comp;
             if next == 0 {
                 break;
@@ -89,15 +100,14 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
             frontier = next;
         }
         seen |= comp;
-        for u in 0..NODES {
-            if comp & (1 << u) != 0 {
-                if u < NMAX {
-                    out.state[u] = count as u8;
-                } else {
-                    out.input[u - NMAX] = count as u8;
-                }
+        let label = count as u8;
+        for_each_bit(comp, |u| {
+            if u < NMAX {
+                out.state[u] = label;
+            } else {
+                out.input[u - NMAX] = label;
             }
-        }
+        });
         count += 1;
     }
     out.count = count;
