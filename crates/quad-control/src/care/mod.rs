@@ -122,7 +122,7 @@
 //! 24 x 24 ones (a runtime-sized kernel in fixed 24 x 24 buffers was tried
 //! first and spent a fifth of the hover solve clearing and copying them).
 //! The kernels depend only on the block order, not on the caller's `N` and
-//! `M`, so each scalar type gets twelve instances in all (about 115 KB of
+//! `M`, so each scalar type gets twelve instances in all (about 120 KB of
 //! Thumb-2 code for `f32` at `opt-level = "s"`). The limits `1 <= N <= 12`
 //! and `1 <= M <= 4` are checked at compile time:
 //!
