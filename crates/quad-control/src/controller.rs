@@ -48,6 +48,12 @@ pub struct Diagnostics<T> {
     pub gradient_norm: T,
     /// Worst soft-constraint violation over the horizon, rad.
     pub constraint_violation: T,
+    /// A [`crate::supervisor::Supervisor`]'s fallback is in charge.
+    pub on_fallback: bool,
+    /// Supervisor switches so far (zero for a bare controller).
+    pub switches: u32,
+    /// Supervisor updates answered with a held command so far.
+    pub held: u32,
 }
 
 /// One update of a controller: time, measured state and reference sample in;
@@ -77,6 +83,9 @@ pub trait Controller<T: Real> {
             cost_after: T::zero(),
             gradient_norm: T::zero(),
             constraint_violation: T::zero(),
+            on_fallback: false,
+            switches: 0,
+            held: 0,
         }
     }
 }

@@ -10,6 +10,15 @@
 //! - the vehicle's tilt (`acos(cos phi cos theta)`) exceeds the envelope:
 //!   a primary that let the vehicle get there is not trusted with it.
 //!
+//! A state estimate that is not finite (an estimator glitch, a dropped
+//! packet decoded as NaN) cannot be given to either controller. For at most
+//! `max_hold` seconds after the last good update the supervisor answers with
+//! that update's command, counting each such answer in
+//! [`SupervisorStatus::held`]; beyond that it returns
+//! [`ControlError::NonFinite`], leaving the failsafe to the caller. Holding a
+//! hover-like command for a few control periods is what keeps a vehicle
+//! level through a short glitch; holding it for long flies blind.
+//!
 //! After a switch the supervisor stays on the fallback for at least
 //! `dwell` seconds and until the tilt is back under `recover_tilt`, then
 //! returns to the primary (if `return_to_primary`), so a marginal primary
@@ -53,6 +62,9 @@ pub struct Envelope<T> {
     pub dwell: T,
     /// Whether to return to the primary at all (default true).
     pub return_to_primary: bool,
+    /// Longest time the last good command is held while the state is not
+    /// finite, s (default 0.1; zero never holds).
+    pub max_hold: T,
 }
 
 impl<T: Real> Default for Envelope<T> {
@@ -62,6 +74,7 @@ impl<T: Real> Default for Envelope<T> {
             recover_tilt: c(0.3),
             dwell: T::one(),
             return_to_primary: true,
+            max_hold: c(0.1),
         }
     }
 }
@@ -99,6 +112,9 @@ pub struct SupervisorStatus<T> {
     pub switches: u32,
     /// Time and reason of the last switch.
     pub last_switch: Option<(T, SwitchReason)>,
+    /// Updates answered with the held last good command because the state
+    /// was not finite.
+    pub held: u32,
 }
 
 /// The supervisor around a primary `P` and a fallback `F`.
@@ -112,6 +128,7 @@ pub struct Supervisor<T, P, F> {
     params: Params<T>,
     status: SupervisorStatus<T>,
     since: T,
+    last_good: Option<(T, Command<T>)>,
 }
 
 impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
@@ -123,7 +140,11 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
         envelope: Envelope<T>,
     ) -> Result<Self, ControlError> {
         let e = &envelope;
-        if !(e.max_tilt.is_finite() && e.recover_tilt.is_finite() && e.dwell.is_finite()) {
+        if !(e.max_tilt.is_finite()
+            && e.recover_tilt.is_finite()
+            && e.dwell.is_finite()
+            && e.max_hold.is_finite())
+        {
             return Err(ControlError::NonFinite { what: "envelope" });
         }
         if !(e.max_tilt > T::zero() && e.recover_tilt > T::zero() && e.recover_tilt <= e.max_tilt) {
@@ -134,6 +155,11 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
         if !(e.dwell >= T::zero()) {
             return Err(ControlError::Config {
                 reason: "dwell must not be negative",
+            });
+        }
+        if !(e.max_hold >= T::zero()) {
+            return Err(ControlError::Config {
+                reason: "max_hold must not be negative",
             });
         }
         Ok(Self {
@@ -147,8 +173,10 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
                 active: Active::Primary,
                 switches: 0,
                 last_switch: None,
+                held: 0,
             },
             since: T::zero(),
+            last_good: None,
         })
     }
 
@@ -198,8 +226,60 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
         if !state.is_finite() {
+            if let Some((t0, cmd)) = self.last_good {
+                // False for a NaN time or one before the last good update.
+                if t >= t0 && t - t0 <= self.envelope.max_hold {
+                    self.status.held = self.status.held.saturating_add(1);
+                    return Ok(cmd);
+                }
+            }
             return Err(ControlError::NonFinite { what: "state" });
         }
+        let cmd = self.checked_update(t, state, reference)?;
+        self.last_good = Some((t, cmd));
+        Ok(cmd)
+    }
+
+    fn name(&self) -> &'static str {
+        "supervised"
+    }
+
+    fn reset(&mut self) {
+        self.primary.reset();
+        self.fallback.reset();
+        self.status = SupervisorStatus {
+            active: Active::Primary,
+            switches: 0,
+            last_switch: None,
+            held: 0,
+        };
+        self.since = T::zero();
+        self.last_good = None;
+    }
+
+    /// The active controller's diagnostics with the supervisor's counts.
+    fn diagnostics(&self) -> Diagnostics<T> {
+        let d = match self.status.active {
+            Active::Primary => self.primary.diagnostics(),
+            Active::Fallback => self.fallback.diagnostics(),
+        };
+        Diagnostics {
+            on_fallback: self.status.active == Active::Fallback,
+            switches: self.status.switches,
+            held: self.status.held,
+            ..d
+        }
+    }
+}
+
+impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
+    /// One update with a finite state: primary if trusted, else fallback.
+    fn checked_update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
         let tilt = state.tilt();
         if self.status.active == Active::Fallback
             && self.envelope.return_to_primary
@@ -229,28 +309,6 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T
             });
         }
         Ok(cmd)
-    }
-
-    fn name(&self) -> &'static str {
-        "supervised"
-    }
-
-    fn reset(&mut self) {
-        self.primary.reset();
-        self.fallback.reset();
-        self.status = SupervisorStatus {
-            active: Active::Primary,
-            switches: 0,
-            last_switch: None,
-        };
-        self.since = T::zero();
-    }
-
-    fn diagnostics(&self) -> Diagnostics<T> {
-        match self.status.active {
-            Active::Primary => self.primary.diagnostics(),
-            Active::Fallback => self.fallback.diagnostics(),
-        }
     }
 }
 
@@ -354,6 +412,40 @@ mod tests {
     }
 
     #[test]
+    fn last_good_command_is_held_through_a_short_glitch_only() {
+        let r = Reference::default();
+        let mut sv = sup(0);
+        let mut s = State::default();
+        s.position.x = 0.2;
+        let good = sv.update(1.0, &s, &r).unwrap();
+        let mut glitch = s;
+        glitch.velocity.y = f64::NAN;
+        for t in [1.05, 1.09] {
+            assert_eq!(sv.update(t, &glitch, &r).unwrap(), good);
+        }
+        assert_eq!(sv.status().held, 2);
+        // Past max_hold (0.1 s) after the last good update: an error.
+        assert!(matches!(
+            sv.update(1.1001, &glitch, &r),
+            Err(ControlError::NonFinite { what: "state" })
+        ));
+        assert!(sv.update(f64::NAN, &glitch, &r).is_err());
+        // A good state renews the hold window; zero max_hold never holds.
+        sv.update(2.0, &s, &r).unwrap();
+        assert!(sv.update(2.05, &glitch, &r).is_ok());
+        let p = Params::<f64>::belkheiri2012();
+        let l = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let env = Envelope {
+            max_hold: 0.0,
+            ..Envelope::default()
+        };
+        let mut strict = Supervisor::new(&p, l, l, env).unwrap();
+        strict.update(0.0, &s, &r).unwrap();
+        assert!(strict.update(0.005, &glitch, &r).is_err());
+        assert_eq!(strict.status().held, 0);
+    }
+
+    #[test]
     fn non_finite_state_and_bad_envelopes_are_refused() {
         let mut sv = sup(0);
         let mut s = State::default();
@@ -366,10 +458,21 @@ mod tests {
             ..Envelope::default()
         };
         assert!(Supervisor::new(&p, l, l, bad).is_err());
-        let bad = Envelope {
-            dwell: f64::NAN,
-            ..Envelope::default()
-        };
-        assert!(Supervisor::new(&p, l, l, bad).is_err());
+        for bad in [
+            Envelope {
+                dwell: f64::NAN,
+                ..Envelope::default()
+            },
+            Envelope {
+                max_hold: -0.1,
+                ..Envelope::default()
+            },
+            Envelope {
+                max_hold: f64::INFINITY,
+                ..Envelope::default()
+            },
+        ] {
+            assert!(Supervisor::new(&p, l, l, bad).is_err());
+        }
     }
 }

@@ -304,6 +304,9 @@ pub fn diagnostics_dict<'py>(
     out.set_item("cost_after", d.cost_after)?;
     out.set_item("gradient_norm", d.gradient_norm)?;
     out.set_item("constraint_violation", d.constraint_violation)?;
+    out.set_item("on_fallback", d.on_fallback)?;
+    out.set_item("switches", d.switches)?;
+    out.set_item("held", d.held)?;
     Ok(out)
 }
 
@@ -637,7 +640,9 @@ fn take(obj: &Bound<'_, Controller>, name: &str) -> PyResult<Ctl> {
 /// when the primary errs, commands NaN or out-of-limit speeds, or lets the
 /// tilt exceed ``max_tilt`` (rad); returns to the primary after ``dwell``
 /// seconds once the tilt is under ``recover_tilt`` (if
-/// ``return_to_primary``). Both controllers are *moved* into the
+/// ``return_to_primary``). A state with NaN or infinity is answered with
+/// the last good command for at most ``max_hold`` seconds, then raises
+/// ``ValueError``. Both controllers are *moved* into the
 /// supervisor: the objects passed in can no longer be used on their own.
 ///
 /// >>> import numpy as np, quadctl
@@ -653,7 +658,7 @@ pub struct Supervisor {}
 #[pymethods]
 impl Supervisor {
     #[new]
-    #[pyo3(signature = (params, primary, fallback, *, max_tilt = 1.0, recover_tilt = 0.3, dwell = 1.0, return_to_primary = true))]
+    #[pyo3(signature = (params, primary, fallback, *, max_tilt = 1.0, recover_tilt = 0.3, dwell = 1.0, return_to_primary = true, max_hold = 0.1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
@@ -663,6 +668,7 @@ impl Supervisor {
         recover_tilt: f64,
         dwell: f64,
         return_to_primary: bool,
+        max_hold: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
         guarded(|| {
             if primary.is(fallback) {
@@ -675,6 +681,7 @@ impl Supervisor {
                 recover_tilt,
                 dwell,
                 return_to_primary,
+                max_hold,
             };
             // Validate before moving anything out of the Python objects.
             RSupervisor::new(&params.inner, Moved, Moved, env).map_err(errors::control)?;
@@ -699,7 +706,9 @@ impl Supervisor {
     }
 
     /// The switching status: ``active`` (``"primary"`` or ``"fallback"``),
-    /// ``switches`` and ``last_switch`` (``(time, reason)`` or None).
+    /// ``switches``, ``last_switch`` (``(time, reason)`` or None) and
+    /// ``held`` (updates answered with the last good command because the
+    /// state was not finite).
     #[getter]
     fn status<'py>(slf: PyRef<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let Ctl::Supervised(s) = &slf.as_super().ctl else {
@@ -726,6 +735,7 @@ impl Supervisor {
             (t, reason)
         });
         d.set_item("last_switch", last)?;
+        d.set_item("held", st.held)?;
         Ok(d)
     }
 }

@@ -181,6 +181,7 @@ impl Scenario {
         s.envelope = Envelope {
             floor,
             max_distance,
+            ..s.envelope
         };
         s.seed = seed;
         s.tuning = self::tuning(tuning)?;

@@ -224,7 +224,7 @@ def test_supervisor_moves_its_controllers_and_falls_back(belkheiri):
     primary = quadctl.Nmpc(belkheiri, 10)
     fallback = quadctl.Lqr(belkheiri)
     sup = quadctl.Supervisor(belkheiri, primary, fallback, dwell=0.5)
-    assert sup.status == {"active": "primary", "switches": 0, "last_switch": None}
+    assert sup.status == {"active": "primary", "switches": 0, "last_switch": None, "held": 0}
     x = quadctl.state_at_rest([0.0, 0.0, 1.0])
     cmd = sup.update(0.0, x, [0.0, 0.0, 1.0])
     np.testing.assert_allclose(cmd.achieved, [9.81, 0, 0, 0], atol=1e-6)
@@ -233,6 +233,16 @@ def test_supervisor_moves_its_controllers_and_falls_back(belkheiri):
     sup.update(0.01, tilted)
     st = sup.status
     assert st["active"] == "fallback" and st["switches"] == 1 and st["last_switch"] == (0.01, "tilt envelope")
+    # A NaN estimate shortly after is answered with the last good command,
+    # a later one raises.
+    glitch = x.copy()
+    glitch[3] = np.nan
+    held = sup.update(0.02, glitch)
+    assert np.all(np.isfinite(held.rotor_speeds)) and sup.status["held"] == 1
+    with pytest.raises(ValueError, match="state"):
+        sup.update(0.5, glitch)
+    with pytest.raises(ValueError, match="max_hold"):
+        quadctl.Supervisor(belkheiri, quadctl.Lqr(belkheiri), quadctl.Lqr(belkheiri), max_hold=-1.0)
     # The objects passed in were moved into the supervisor.
     with pytest.raises(ValueError, match="moved into a Supervisor"):
         primary.update(0.0, x)

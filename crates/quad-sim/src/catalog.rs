@@ -11,9 +11,14 @@
 //! decoupled x-theta, y-phi, z and psi subsystems, and the asymmetric Beniak
 //! airframe (offset centre of mass, products of inertia) couples them.
 
-use crate::disturbance::{Disturbances, Gust, RotorFault, SensorNoise, Turbulence, Wind};
+use crate::disturbance::{
+    Disturbances, EstimateFault, Gust, RotorFault, SensorFault, SensorNoise, StuckRotor,
+    Turbulence, Wind,
+};
 use crate::error::SimError;
-use crate::scenario::{Envelope, Scenario, SharedTrajectory, Tuning, ALL_CONTROLLERS};
+use crate::scenario::{
+    Envelope, Scenario, Settle, SharedTrajectory, Tuning, ALL_CONTROLLERS, SUPERVISED_CONTROLLERS,
+};
 use nalgebra::Vector3;
 use quad_control::trajectory::{
     belkheiri_initial_position, belkheiri_smooth, belkheiri_steps, beniak_circle,
@@ -32,7 +37,7 @@ pub struct Entry {
 }
 
 /// Every shipped scenario, in the order `quad-sim list` and `compare` use.
-pub const SCENARIOS: [Entry; 11] = [
+pub const SCENARIOS: [Entry; 15] = [
     Entry {
         name: "hover-recovery",
         summary: "Belkheiri airframe thrown off hover (0.3 rad roll, -0.2 rad pitch, drift, spin) recovers to (0, 0, 1) m",
@@ -77,6 +82,34 @@ pub const SCENARIOS: [Entry; 11] = [
         name: "motor-fault",
         summary: "hover at (0, 0, 1) m; the front rotor keeps 50% of its thrust from t = 2 s (may end in a reported crash)",
     },
+    Entry {
+        name: "stuck-rotor",
+        summary: "the 1 m step; the front rotor seizes at 1.1 times its hover speed from t = 1 s (may end in a reported crash)",
+    },
+    Entry {
+        name: "sensor-dropout",
+        summary: "the 1 m step; the state estimate freezes (stale) from 0.6 to 0.9 s, in the middle of the manoeuvre",
+    },
+    Entry {
+        name: "nan-estimate",
+        summary: "the 1 m step; the state estimate is NaN for 50 ms from t = 1 s (bare controllers report it and stop)",
+    },
+    Entry {
+        name: "gust-beyond-envelope",
+        summary: "hover with drag; a 25 m/s side gust for 2 s from t = 2 s, far beyond the design envelope (2 m off counts as lost)",
+    },
+];
+
+/// The scenarios that inject a fault or a disturbance beyond the design
+/// envelope. Each must end with the vehicle recovered or with a reported
+/// failure ([`crate::End::Stopped`]) in a complete log, never a panic;
+/// `tests/faults.rs` flies them with every controller they list.
+pub const FAULT_SCENARIOS: [&str; 5] = [
+    "motor-fault",
+    "stuck-rotor",
+    "sensor-dropout",
+    "nan-estimate",
+    "gust-beyond-envelope",
 ];
 
 /// The names of every shipped scenario.
@@ -106,6 +139,23 @@ fn controllers(except: &[&str]) -> Vec<String> {
     ALL_CONTROLLERS
         .iter()
         .filter(|c| !except.contains(c))
+        .map(|c| c.to_string())
+        .collect()
+}
+
+/// How far from the reference a fault scenario may drift before the run
+/// is stopped and reported as [`SimError::Diverged`]: a vehicle 3 m off a
+/// hover point has not recovered, whatever it does afterwards. Fault
+/// scenarios also check that the run ends in steady flight
+/// ([`Settle::default`]), so "completed" means recovered.
+const FAULT_ENVELOPE: f64 = 3.0;
+
+/// Every controller, the supervised ones included: the fault scenarios are
+/// where the supervisor earns its keep.
+fn with_supervised() -> Vec<String> {
+    ALL_CONTROLLERS
+        .iter()
+        .chain(SUPERVISED_CONTROLLERS.iter())
         .map(|c| c.to_string())
         .collect()
 }
@@ -219,6 +269,56 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
                 time: 2.0,
                 thrust_scale: 0.5,
             });
+            s.controllers = with_supervised();
+            s.envelope.max_distance = FAULT_ENVELOPE;
+            s.envelope.settle = Some(Settle::default());
+            s
+        }
+        "stuck-rotor" => {
+            let mut s = hover_scenario(name, step_1m()?, 6.0);
+            let hover = s.plant.hover()?;
+            s.stuck = Some(StuckRotor {
+                rotor: 0,
+                time: 1.0,
+                speed: Some(1.1 * hover[0]),
+            });
+            s.controllers = with_supervised();
+            s.envelope.max_distance = FAULT_ENVELOPE;
+            s.envelope.settle = Some(Settle::default());
+            s
+        }
+        "sensor-dropout" | "nan-estimate" => {
+            let mut s = hover_scenario(name, step_1m()?, 6.0);
+            s.sensor_faults = vec![if name == "sensor-dropout" {
+                SensorFault {
+                    start: 0.6,
+                    duration: 0.3,
+                    kind: EstimateFault::Stale,
+                }
+            } else {
+                SensorFault {
+                    start: 1.0,
+                    duration: 0.05,
+                    kind: EstimateFault::NotANumber,
+                }
+            }];
+            s.controllers = with_supervised();
+            s.envelope.max_distance = FAULT_ENVELOPE;
+            s.envelope.settle = Some(Settle::default());
+            s
+        }
+        "gust-beyond-envelope" => {
+            let mut s = hover_scenario(name, setpoint(hover_point())?, 8.0);
+            s.plant = Params::belkheiri2012_with_drag();
+            s.believed = Params::belkheiri2012();
+            s.disturbances.wind.gusts = vec![Gust {
+                start: 2.0,
+                duration: 2.0,
+                peak: Vector3::new(0.0, 25.0, 0.0),
+            }];
+            s.envelope.max_distance = 2.0;
+            s.envelope.settle = Some(Settle::default());
+            s.controllers = with_supervised();
             s
         }
         _ => {

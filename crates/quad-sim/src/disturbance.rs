@@ -1,6 +1,7 @@
 //! Disturbances and faults: wind (constant, discrete gusts, turbulence),
 //! external force and torque pulses, sensor noise on the state the
-//! controller sees, and a rotor that loses thrust.
+//! controller sees, a rotor that loses thrust, a rotor stuck at one speed,
+//! and state-estimate faults (a stale estimate, NaN from the estimator).
 //!
 //! Wind only pushes an airframe that has drag: quad-model applies every
 //! drag term to the air-relative velocity `v - wind`
@@ -185,6 +186,100 @@ impl RotorFault {
         r.k_thrust *= self.thrust_scale;
         r.k_torque *= self.thrust_scale;
         Ok(Params::new(frame)?)
+    }
+}
+
+/// From `time` on, rotor `rotor` (0-based) turns at one speed whatever it
+/// is commanded: a seized ESC throttle or a motor whose controller has
+/// locked up. `speed: None` freezes it at its speed at the onset;
+/// `Some(w)` sets it to `w` rad/s (clamped to the rotor's limits). The
+/// controllers are not told: they see the fault only through the motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StuckRotor {
+    /// Rotor index, 0-based.
+    pub rotor: usize,
+    /// Onset time, s.
+    pub time: f64,
+    /// The speed it sticks at, rad/s, or `None` for its speed at onset.
+    pub speed: Option<f64>,
+}
+
+impl StuckRotor {
+    pub(crate) fn validate(&self) -> Result<(), SimError> {
+        if self.rotor >= 4 {
+            return Err(SimError::invalid(format!(
+                "stuck rotor index {} is not 0..=3",
+                self.rotor
+            )));
+        }
+        if !self.time.is_finite() {
+            return Err(SimError::invalid("stuck rotor time must be finite"));
+        }
+        if let Some(w) = self.speed {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(SimError::invalid(format!(
+                    "stuck rotor speed must be finite and non-negative, got {w}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What a faulty state estimate delivers to the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EstimateFault {
+    /// The estimate stops updating: the controller keeps seeing the last
+    /// state from before the fault (a sensor dropout, a stalled estimator).
+    Stale,
+    /// Every component of the estimate is NaN (a diverged filter, a
+    /// corrupted packet).
+    NotANumber,
+}
+
+/// A state-estimate fault active for `start <= t < start + duration`. The
+/// plant is unaffected; only the state handed to the controller changes
+/// (after the sensor noise, which a stale estimate does not refresh).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorFault {
+    /// Start, s.
+    pub start: f64,
+    /// Length, s.
+    pub duration: f64,
+    /// What the controller sees meanwhile.
+    pub kind: EstimateFault,
+}
+
+impl SensorFault {
+    /// Whether the fault is active at `t`.
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.start && t < self.start + self.duration
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), SimError> {
+        if !(self.start.is_finite() && self.duration.is_finite() && self.duration > 0.0) {
+            return Err(SimError::invalid(
+                "a sensor fault needs a finite start and a positive, finite duration",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The state the controller sees at `t` given the fresh estimate
+    /// `fresh` and the one it saw last, `last`, under `faults`.
+    pub fn apply(
+        faults: &[SensorFault],
+        t: f64,
+        fresh: State<f64>,
+        last: &State<f64>,
+    ) -> State<f64> {
+        match faults.iter().find(|f| f.active(t)).map(|f| f.kind) {
+            None => fresh,
+            Some(EstimateFault::Stale) => *last,
+            Some(EstimateFault::NotANumber) => {
+                State::from_vector(&nalgebra::SVector::<f64, 12>::from_element(f64::NAN))
+            }
+        }
     }
 }
 

@@ -4,19 +4,22 @@
 //! Each plant step of length `h` starting at `t = k h`:
 //!
 //! 1. sample the reference at `t`; check the envelope (floor, distance);
-//! 2. every `control_every` steps, give the controller the (noisy) state
-//!    and the reference, and hold its rotor command until the next update;
+//! 2. every `control_every` steps, give the controller the state estimate
+//!    (the true state with sensor noise, then any sensor fault: stale or
+//!    NaN) and the reference, and hold its rotor command until the next
+//!    update;
 //! 3. accumulate the metrics at `t` and, every `record_every` steps, record
 //!    a [`Sample`] (and stream it to the [`Sink`]);
 //! 4. advance the plant with [`quad_model::plant_step`] (RK4, rotor speeds
 //!    clamped to their limits and following the motor lag), on the faulted
-//!    airframe once the rotor fault has set in.
+//!    airframe once the rotor fault has set in, with a stuck rotor's
+//!    command replaced by its stuck speed.
 //!
 //! A failure inside the loop ends the run with [`End::Stopped`]; everything
 //! up to that instant stays in the [`Run`] and the sink is finished all the
 //! same, so a log of a crash is a complete, readable file.
 
-use crate::disturbance::DisturbanceState;
+use crate::disturbance::{DisturbanceState, SensorFault};
 use crate::error::SimError;
 use crate::registry::Registry;
 use crate::rng::Rng;
@@ -224,6 +227,9 @@ fn run_loop(
     let mut disturbance = Disturbance::none();
     let mut k: u64 = 0;
     let mut stop_time = 0.0;
+    let mut stuck_speed: Option<f64> = None;
+    let end_time = timing.steps as f64 * h;
+    let (mut settle_speed, mut settle_tilt) = (0.0f64, 0.0f64);
 
     let sample_now = |t: f64,
                       x: &State<f64>,
@@ -286,10 +292,11 @@ fn run_loop(
             break;
         }
         if k < timing.steps && k.is_multiple_of(timing.control_every) {
-            measured = match &scenario.noise {
+            let fresh = match &scenario.noise {
                 Some(n) => n.apply(&x, &mut noise_rng),
                 None => x,
             };
+            measured = SensorFault::apply(&scenario.sensor_faults, t, fresh, &measured);
             let start = Instant::now();
             let out = controller.update(t, &measured, &reference);
             solve_last = start.elapsed().as_secs_f64();
@@ -342,7 +349,22 @@ fn run_loop(
                 break;
             }
         }
+        if let Some(settle) = &scenario.envelope.settle {
+            if t >= end_time - settle.window - 0.5 * h {
+                settle_speed = settle_speed.max(x.velocity.norm());
+                settle_tilt = settle_tilt.max(x.tilt());
+            }
+        }
         if k == timing.steps {
+            if let Some(settle) = &scenario.envelope.settle {
+                if !(settle_speed <= settle.max_speed && settle_tilt <= settle.max_tilt) {
+                    stop = Some(SimError::Unsettled {
+                        time: t,
+                        speed: settle_speed,
+                        tilt: settle_tilt,
+                    });
+                }
+            }
             break;
         }
         let params = if t >= fault_time {
@@ -350,7 +372,21 @@ fn run_loop(
         } else {
             &plant
         };
-        match plant_step(params, &x, &w, &cmd.rotor_speeds, &disturbance, h) {
+        let mut drive = cmd.rotor_speeds;
+        if let Some(s) = &scenario.stuck {
+            if t >= s.time {
+                let r = s.rotor;
+                let speed = *stuck_speed.get_or_insert_with(|| {
+                    s.speed
+                        .unwrap_or(w[r])
+                        .clamp(params.speed_min()[r], params.speed_max()[r])
+                });
+                // Seized: no lag towards the stuck speed, it is the speed.
+                w[r] = speed;
+                drive[r] = speed;
+            }
+        }
+        match plant_step(params, &x, &w, &drive, &disturbance, h) {
             Ok((nx, nw)) => {
                 x = nx;
                 w = nw;

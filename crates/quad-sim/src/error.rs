@@ -12,7 +12,7 @@ use std::fmt;
 /// Setup errors (unknown names, bad numbers, unwritable paths) are returned
 /// before anything runs. Envelope errors ([`SimError::Crashed`],
 /// [`SimError::EulerSingularity`], [`SimError::NonFinite`],
-/// [`SimError::Diverged`]) and errors raised inside the loop end a run
+/// [`SimError::Diverged`], [`SimError::Unsettled`]) and errors raised inside the loop end a run
 /// early: the [`crate::Run`] keeps everything up to that instant and carries
 /// the error in [`crate::End::Stopped`].
 #[derive(Clone, Debug, PartialEq)]
@@ -110,6 +110,16 @@ pub enum SimError {
         /// The allowed distance, m.
         limit: f64,
     },
+    /// The run reached its end but the vehicle was not in steady flight
+    /// over the final window ([`crate::scenario::Settle`]).
+    Unsettled {
+        /// End of the run, s.
+        time: f64,
+        /// Largest speed in the final window, m/s.
+        speed: f64,
+        /// Largest tilt in the final window, rad.
+        tilt: f64,
+    },
     /// Another quad-model error during a plant step.
     Plant {
         /// Simulation time, s.
@@ -155,6 +165,7 @@ impl SimError {
                 | SimError::EulerSingularity { .. }
                 | SimError::NonFinite { .. }
                 | SimError::Diverged { .. }
+                | SimError::Unsettled { .. }
         )
     }
 
@@ -175,6 +186,7 @@ impl SimError {
             SimError::EulerSingularity { .. } => "euler-singularity",
             SimError::NonFinite { .. } => "non-finite",
             SimError::Diverged { .. } => "diverged",
+            SimError::Unsettled { .. } => "unsettled",
             SimError::Plant { .. } => "plant",
             SimError::Metrics(_) => "metrics",
             SimError::Io { .. } => "io",
@@ -263,6 +275,11 @@ impl fmt::Display for SimError {
             } => write!(
                 f,
                 "diverged at t = {time:.3} s: {distance:.2} m from the reference (limit {limit} m)"
+            ),
+            SimError::Unsettled { time, speed, tilt } => write!(
+                f,
+                "not in steady flight at the end (t = {time:.3} s): up to {speed:.2} m/s and {:.1} deg tilt in the final window",
+                tilt.to_degrees()
             ),
             SimError::Plant { time, error } => {
                 write!(f, "plant step failed at t = {time:.3} s: {error}")

@@ -65,5 +65,5 @@ pub use engine::{simulate, simulate_logged, simulate_with, RunInfo, Sink};
 pub use error::SimError;
 pub use registry::{ControllerEntry, ControllerSetup, Registry};
 pub use run::{End, Metrics, Run, CRITERIA};
-pub use scenario::{Envelope, Scenario, Timing, Tuning};
+pub use scenario::{Envelope, Scenario, Settle, Timing, Tuning};
 pub use series::{Sample, Series};

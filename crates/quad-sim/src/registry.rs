@@ -13,6 +13,7 @@ use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{Nmpc, NmpcConfig};
+use quad_control::supervisor::{Envelope, Supervisor};
 use quad_control::trajectory::{Trajectory, TrajectoryError};
 use quad_control::tvlqr::{TvLqr, TvLqrConfig};
 use quad_control::{ControlError, Controller, Reference};
@@ -82,14 +83,18 @@ fn build_dlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, Contr
     )?))
 }
 
-fn build_fl_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+fn fl_lqr(s: &ControllerSetup<'_>) -> Result<FlLqr<f64>, ControlError> {
     let gains = match s.scenario.tuning {
         Tuning::Belkheiri => FlLqrGains::belkheiri()?,
         // The thesis's printed FL gains leave a -0.14 rad/s attitude pole
         // and drift away in closed loop; fly the agile preset instead.
         Tuning::Thesis | Tuning::Beniak => FlLqrGains::agile()?,
     };
-    Ok(Box::new(FlLqr::new(s.believed, gains)?))
+    FlLqr::new(s.believed, gains)
+}
+
+fn build_fl_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    Ok(Box::new(fl_lqr(s)?))
 }
 
 fn build_id(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
@@ -124,6 +129,34 @@ fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, Contr
     let tr = OwnedTrajectory(s.scenario.trajectory.clone());
     Ok(Box::new(Nmpc::<f64, NMPC_HORIZON, _>::tracking(
         s.believed, &cfg, tr,
+    )?))
+}
+
+/// The LQR the supervised entries fall back to: the centralized hover LQR
+/// with the scenario's weights, the simplest controller that recovers from
+/// large tilts on every shipped airframe.
+fn fallback_lqr(s: &ControllerSetup<'_>) -> Result<Lqr<f64>, ControlError> {
+    Lqr::new(s.believed, &lqr_weights(s.scenario.tuning))
+}
+
+fn build_nmpc_sup(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    let cfg = NmpcConfig::standard(s.believed);
+    let tr = OwnedTrajectory(s.scenario.trajectory.clone());
+    let primary = Nmpc::<f64, NMPC_HORIZON, _>::tracking(s.believed, &cfg, tr)?;
+    Ok(Box::new(Supervisor::new(
+        s.believed,
+        primary,
+        fallback_lqr(s)?,
+        Envelope::default(),
+    )?))
+}
+
+fn build_fl_lqr_sup(s: &ControllerSetup<'_>) -> Result<Box<dyn Controller<f64>>, ControlError> {
+    Ok(Box::new(Supervisor::new(
+        s.believed,
+        fl_lqr(s)?,
+        fallback_lqr(s)?,
+        Envelope::default(),
     )?))
 }
 
@@ -170,7 +203,11 @@ impl Registry {
     ///   [`TVLQR_PLAN_MARGIN`] past the scenario's end, at 200 Hz;
     /// - `nmpc`: the thesis's nonlinear MPC (section 2.3) with the
     ///   workspace's standard problem, a 20-step horizon of 0.05 s sampled
-    ///   from the trajectory, re-solved at 100 Hz.
+    ///   from the trajectory, re-solved at 100 Hz;
+    /// - `nmpc-sup`, `fl-lqr-sup`: the NMPC and the FL-LQR inside a
+    ///   [`Supervisor`] with the default envelope (1 rad tilt, 0.1 s hold of
+    ///   the last good command on a non-finite state estimate) that falls
+    ///   back to `lqr`.
     pub fn builtin() -> Self {
         let mut r = Self::empty();
         r.register(ControllerEntry {
@@ -209,6 +246,18 @@ impl Registry {
             summary: "nonlinear MPC by projected gradient, soft roll/pitch limits (thesis 2.3)",
             default_rate: 100.0,
             build: build_nmpc,
+        });
+        r.register(ControllerEntry {
+            name: "nmpc-sup",
+            summary: "the NMPC supervised: LQR fallback on error, bad command or 1 rad tilt",
+            default_rate: 100.0,
+            build: build_nmpc_sup,
+        });
+        r.register(ControllerEntry {
+            name: "fl-lqr-sup",
+            summary: "the FL-LQR supervised: LQR fallback on error, bad command or 1 rad tilt",
+            default_rate: 1000.0,
+            build: build_fl_lqr_sup,
         });
         r
     }

@@ -5,7 +5,7 @@
 //! drag, a dispersed Monte Carlo sample) is the ordinary case rather than a
 //! special one.
 
-use crate::disturbance::{Disturbances, RotorFault, SensorNoise};
+use crate::disturbance::{Disturbances, RotorFault, SensorFault, SensorNoise, StuckRotor};
 use crate::error::SimError;
 use quad_control::trajectory::Trajectory;
 use quad_model::{Params, State};
@@ -25,14 +25,43 @@ pub struct Envelope {
     /// The run stops with [`SimError::Diverged`] when the vehicle is farther
     /// than this from the reference position, m.
     pub max_distance: f64,
+    /// If set, a run that reaches its end must end in steady flight, or it
+    /// ends with [`SimError::Unsettled`] instead of completing.
+    pub settle: Option<Settle>,
 }
 
 impl Default for Envelope {
-    /// No floor, 50 m from the reference.
+    /// No floor, 50 m from the reference, no settling check.
     fn default() -> Self {
         Self {
             floor: None,
             max_distance: 50.0,
+            settle: None,
+        }
+    }
+}
+
+/// What "steady flight at the end" means: over the last `window` seconds
+/// of the run, the true speed stays under `max_speed` and the tilt under
+/// `max_tilt`. It tells a vehicle that recovered from one that is still
+/// circling or tumbling inside the distance envelope when time runs out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settle {
+    /// Length of the final window, s.
+    pub window: f64,
+    /// Largest speed allowed in it, m/s.
+    pub max_speed: f64,
+    /// Largest tilt allowed in it, rad.
+    pub max_tilt: f64,
+}
+
+impl Default for Settle {
+    /// The last second, 0.3 m/s, 10 degrees.
+    fn default() -> Self {
+        Self {
+            window: 1.0,
+            max_speed: 0.3,
+            max_tilt: 10f64.to_radians(),
         }
     }
 }
@@ -78,6 +107,10 @@ pub struct Scenario {
     pub noise: Option<SensorNoise>,
     /// A rotor losing thrust.
     pub fault: Option<RotorFault>,
+    /// A rotor stuck at one speed.
+    pub stuck: Option<StuckRotor>,
+    /// Faults of the state estimate the controller sees (stale, NaN).
+    pub sensor_faults: Vec<SensorFault>,
     /// Failure limits.
     pub envelope: Envelope,
     /// Seed of every random stream of the run (noise, turbulence).
@@ -113,6 +146,8 @@ impl fmt::Debug for Scenario {
             .field("disturbances", &self.disturbances)
             .field("noise", &self.noise)
             .field("fault", &self.fault)
+            .field("stuck", &self.stuck)
+            .field("sensor_faults", &self.sensor_faults)
             .field("envelope", &self.envelope)
             .field("seed", &self.seed)
             .field("controllers", &self.controllers)
@@ -124,10 +159,15 @@ impl fmt::Debug for Scenario {
 /// The controllers of the workspace, in the order tables list them.
 pub const ALL_CONTROLLERS: [&str; 6] = ["lqr", "dlqr", "fl-lqr", "id", "tvlqr", "nmpc"];
 
+/// The registry's supervised controllers (a primary inside a
+/// [`quad_control::supervisor::Supervisor`] falling back to `lqr`), flown in
+/// the fault scenarios.
+pub const SUPERVISED_CONTROLLERS: [&str; 2] = ["nmpc-sup", "fl-lqr-sup"];
+
 impl Scenario {
     /// A scenario with the defaults: the controller believes the plant's
     /// airframe, 1 kHz plant, controller at its default rate, 100 Hz
-    /// recording, no motor lag override, no disturbance, noise or fault,
+    /// recording, no motor lag override, no disturbance, noise or faults,
     /// the default [`Envelope`], seed 0, every controller applicable, the
     /// thesis's tuning.
     pub fn new(
@@ -152,6 +192,8 @@ impl Scenario {
             disturbances: Disturbances::none(),
             noise: None,
             fault: None,
+            stuck: None,
+            sensor_faults: Vec::new(),
             envelope: Envelope::default(),
             seed: 0,
             controllers: ALL_CONTROLLERS.iter().map(|s| s.to_string()).collect(),
@@ -189,6 +231,11 @@ impl Scenario {
         self.plant = limit(&self.plant)?;
         self.believed = limit(&self.believed)?;
         Ok(self)
+    }
+
+    /// Whether the scenario injects any fault (rotor, stuck rotor, sensor).
+    pub fn has_faults(&self) -> bool {
+        self.fault.is_some() || self.stuck.is_some() || !self.sensor_faults.is_empty()
     }
 
     /// Whether the scenario lists `controller` as applicable.
@@ -248,7 +295,21 @@ impl Scenario {
                 return Err(SimError::invalid("floor must be finite"));
             }
         }
+        if let Some(s) = &self.envelope.settle {
+            let ok = |v: f64| v.is_finite() && v > 0.0;
+            if !(ok(s.window) && ok(s.max_speed) && ok(s.max_tilt)) {
+                return Err(SimError::invalid(
+                    "settling window, speed and tilt must be positive and finite",
+                ));
+            }
+        }
         self.disturbances.validate(self.noise.as_ref())?;
+        if let Some(s) = &self.stuck {
+            s.validate()?;
+        }
+        for f in &self.sensor_faults {
+            f.validate()?;
+        }
         Ok(Timing {
             steps: steps as u64,
             h: 1.0 / self.plant_rate,

@@ -1,5 +1,6 @@
 //! Every shipped scenario runs with every applicable registered controller
-//! without error; motor-fault scenarios may end in a reported crash.
+//! without error; fault scenarios may end in a reported failure (they are
+//! checked in detail, supervised controllers included, in tests/faults.rs).
 
 use quad_sim::{catalog, simulate, End, Registry};
 
@@ -44,8 +45,10 @@ fn every_scenario_with(controller: &str) {
                 assert!((m.duration - run.steps as f64 / s.plant_rate).abs() < 1e-9);
             }
             End::Stopped { error, time } => {
+                let reported =
+                    error.is_envelope() || matches!(error, quad_sim::SimError::Controller { .. });
                 assert!(
-                    s.fault.is_some() && error.is_envelope(),
+                    catalog::FAULT_SCENARIOS.contains(&s.name.as_str()) && reported,
                     "{} / {c} stopped at {time}: {error}",
                     s.name
                 );
@@ -91,8 +94,9 @@ fn every_scenario_with_nmpc() {
 fn every_registered_controller_is_tested_here() {
     for name in Registry::builtin().names() {
         assert!(
-            quad_sim::scenario::ALL_CONTROLLERS.contains(&name.as_str()),
-            "{name} has no test above"
+            quad_sim::scenario::ALL_CONTROLLERS.contains(&name.as_str())
+                || quad_sim::scenario::SUPERVISED_CONTROLLERS.contains(&name.as_str()),
+            "{name} has no test above or in tests/faults.rs"
         );
     }
 }

@@ -647,6 +647,7 @@ class Supervisor(Controller):
         recover_tilt: float = 0.3,
         dwell: float = 1.0,
         return_to_primary: bool = True,
+        max_hold: float = 0.1,
     ) -> None: ...
     @property
     def status(self) -> Dict[str, Any]: ...

@@ -15,14 +15,19 @@ use quad_model::{Disturbance, State, Wrench};
 use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::{json, Value};
 
-/// A 3-vector, `{x, y, z}`.
+/// A 3-vector, `{x, y, z}`. A NaN component (a faulty state estimate on
+/// `/measured`) is written as `null`, since JSON has no NaN, and read back
+/// as NaN.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Vec3 {
     /// x.
+    #[serde(deserialize_with = "nan_if_null")]
     pub x: f64,
     /// y.
+    #[serde(deserialize_with = "nan_if_null")]
     pub y: f64,
     /// z.
+    #[serde(deserialize_with = "nan_if_null")]
     pub z: f64,
 }
 
@@ -46,10 +51,13 @@ impl From<Vec3> for Vector3<f64> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Euler {
     /// Roll phi.
+    #[serde(deserialize_with = "nan_if_null")]
     pub roll: f64,
     /// Pitch theta.
+    #[serde(deserialize_with = "nan_if_null")]
     pub pitch: f64,
     /// Yaw psi.
+    #[serde(deserialize_with = "nan_if_null")]
     pub yaw: f64,
 }
 
@@ -57,10 +65,13 @@ pub struct Euler {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rates {
     /// Roll rate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub p: f64,
     /// Pitch rate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub q: f64,
     /// Yaw rate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub r: f64,
 }
 
@@ -78,6 +89,7 @@ pub struct StateMsg {
     /// Body rates, rad/s.
     pub rates: Rates,
     /// Tilt from vertical, deg (derived, for plotting).
+    #[serde(deserialize_with = "nan_if_null")]
     pub tilt_deg: f64,
 }
 
@@ -355,6 +367,15 @@ pub struct DiagnosticsMsg {
     pub constraint_violation: f64,
     /// Wall-clock time of the update, microseconds.
     pub solve_time_us: f64,
+    /// A supervisor's fallback is in charge (older logs: false).
+    #[serde(default)]
+    pub on_fallback: bool,
+    /// Supervisor switches so far.
+    #[serde(default)]
+    pub switches: u32,
+    /// Supervisor updates answered with a held command so far.
+    #[serde(default)]
+    pub held: u32,
 }
 
 /// Foxglove `time`.
@@ -513,6 +534,9 @@ impl SampleMessages {
                 gradient_norm: d.gradient_norm,
                 constraint_violation: d.constraint_violation,
                 solve_time_us: s.solve_time * 1e6,
+                on_fallback: d.on_fallback,
+                switches: d.switches,
+                held: d.held,
             },
         }
     }
@@ -522,6 +546,11 @@ impl SampleMessages {
 
 fn num(description: &str) -> Value {
     json!({"type": "number", "description": description})
+}
+
+/// A number that may be `null`, standing for NaN.
+fn num_or_nan(description: &str) -> Value {
+    json!({"type": ["number", "null"], "description": format!("{description} (null: NaN)")})
 }
 
 fn int(description: &str) -> Value {
@@ -556,9 +585,9 @@ fn vec3(description: &str, unit: &str) -> Value {
         "quad.Vec3",
         description,
         &[
-            ("x", num(&format!("x, {unit}"))),
-            ("y", num(&format!("y, {unit}"))),
-            ("z", num(&format!("z, {unit}"))),
+            ("x", num_or_nan(&format!("x, {unit}"))),
+            ("y", num_or_nan(&format!("y, {unit}"))),
+            ("z", num_or_nan(&format!("z, {unit}"))),
         ],
     )
 }
@@ -618,9 +647,9 @@ pub fn state_schema(title: &str, description: &str) -> Value {
                     "quad.Euler",
                     "Z-Y-X Euler angles, R = Rz(yaw) Ry(pitch) Rx(roll)",
                     &[
-                        ("roll", num("roll phi, rad")),
-                        ("pitch", num("pitch theta, rad")),
-                        ("yaw", num("yaw psi, rad")),
+                        ("roll", num_or_nan("roll phi, rad")),
+                        ("pitch", num_or_nan("pitch theta, rad")),
+                        ("yaw", num_or_nan("yaw psi, rad")),
                     ],
                 ),
             ),
@@ -630,13 +659,13 @@ pub fn state_schema(title: &str, description: &str) -> Value {
                     "quad.Rates",
                     "body angular rates",
                     &[
-                        ("p", num("roll rate, rad/s")),
-                        ("q", num("pitch rate, rad/s")),
-                        ("r", num("yaw rate, rad/s")),
+                        ("p", num_or_nan("roll rate, rad/s")),
+                        ("q", num_or_nan("pitch rate, rad/s")),
+                        ("r", num_or_nan("yaw rate, rad/s")),
                     ],
                 ),
             ),
-            ("tilt_deg", num("tilt of body z from world z, deg")),
+            ("tilt_deg", num_or_nan("tilt of body z from world z, deg")),
         ],
     )
 }
@@ -758,6 +787,15 @@ pub fn diagnostics_schema() -> Value {
             (
                 "solve_time_us",
                 num("wall-clock time of the update, microseconds"),
+            ),
+            (
+                "on_fallback",
+                boolean("a supervisor's fallback controller is in charge"),
+            ),
+            ("switches", int("supervisor switches so far")),
+            (
+                "held",
+                int("supervisor updates answered with the last good command so far"),
             ),
         ],
     )

@@ -191,6 +191,9 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
                     cost_after: v.cost_after,
                     gradient_norm: v.gradient_norm,
                     constraint_violation: v.constraint_violation,
+                    on_fallback: v.on_fallback,
+                    switches: v.switches,
+                    held: v.held,
                 };
                 s.solve_time = v.solve_time_us * 1e-6;
             }
