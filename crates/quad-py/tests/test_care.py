@@ -161,7 +161,7 @@ def test_random_stabilizable_systems_agree(n, m, seed, scale, q_rank_frac, r_con
 # |----------------------------------------|---------------------------|--------------------------------|------------------------|------------------------|
 # | unstable mode not controllable         | CareError not_stabilizable| LinAlgError                    | SlycotArithmeticError  | SlycotArithmeticError  |
 # | marginal mode (0) unobservable via Q   | CareError imaginary_axis  | returns P, A - BK not Hurwitz  | returns X, not Hurwitz | SlycotArithmeticError  |
-# | oscillator, no input, no weight        | CareError (see below)     | returns P = 0, eig +-j         | SlycotArithmeticError  | SlycotArithmeticError  |
+# | oscillator, no input, no weight        | CareError imaginary_axis  | returns P = 0, eig +-j         | SlycotArithmeticError  | SlycotArithmeticError  |
 #
 # quadctl never returns a P it could not certify as stabilizing.
 
@@ -169,16 +169,13 @@ UNSOLVABLE = {
     "uncontrollable-unstable": (np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1), {"not_stabilizable"}),
     "marginal-unobservable": (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.diag([0.0, 1.0]), np.eye(1), {"imaginary_axis_eigenvalue"}),
     # An undamped oscillator that neither input nor weight reaches, beside a
-    # controlled stable mode. quad-control reports "numerical_overflow" here
-    # at the time of writing (its sign iteration diverges on the decoupled
-    # block with Q = G = 0); the precise kind ought to be
-    # "imaginary_axis_eigenvalue". Either way no P is returned.
+    # controlled stable mode: its decoupled block has Q = G = 0.
     "oscillator-unreached": (
         np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
         np.array([[0.0], [0.0], [1.0]]),
         np.diag([0.0, 0.0, 1.0]),
         np.eye(1),
-        {"imaginary_axis_eigenvalue", "not_stabilizable", "numerical_overflow"},
+        {"imaginary_axis_eigenvalue"},
     ),
 }
 
@@ -195,7 +192,7 @@ def test_unsolvable_cases_are_reported(case):
         quadctl.care(a, b, q, r)
     assert info.value.kind in kinds
     assert isinstance(info.value, ValueError)
-    assert "no stabilizing solution" in str(info.value) or info.value.kind == "numerical_overflow"
+    assert "no stabilizing solution" in str(info.value)
     # scipy either raises or returns a P whose closed loop is not Hurwitz.
     try:
         p = scipy.linalg.solve_continuous_are(a, b, q, r)

@@ -70,6 +70,12 @@ impl<T: RealField + Copy> Stop<T> {
     /// norms of the change and of the new iterate. Squared quantities are
     /// compared so that no square root sits on the critical path.
     fn done(&mut self, diff2: T, new2: T) -> Result<bool, SignFail> {
+        // The Newton map sends an eigenvalue `+-i w` scaled by `c = w` to
+        // exactly zero: an iterate that vanished is singular, the mark of an
+        // eigenvalue on the imaginary axis (not an overflow).
+        if new2 == T::zero() {
+            return Err(SignFail::Singular);
+        }
         let d2 = diff2 / new2;
         if !d2.is_finite() {
             return Err(SignFail::NonFinite);
@@ -357,7 +363,9 @@ mod tests {
         assert_eq!(fires_at(1e-8, &[1.0, 0.1, 1e-3, 1e-9]), Some(3));
         let mut s = stop(1e-8);
         assert_eq!(s.done(f64::INFINITY, 1.0), Err(SignFail::NonFinite));
-        assert_eq!(s.done(1.0, 0.0), Err(SignFail::NonFinite));
+        assert_eq!(s.done(1.0, f64::NAN), Err(SignFail::NonFinite));
+        // A vanished iterate is singular, not an overflow.
+        assert_eq!(s.done(1.0, 0.0), Err(SignFail::Singular));
     }
 
     #[test]

@@ -786,6 +786,27 @@ fn error_hamiltonian_eigenvalue_on_the_imaginary_axis() {
     )
     .unwrap_err();
     assert_eq!(e, CareError::ImaginaryAxisEigenvalue);
+    // An oscillator that neither the input nor the weight reaches, beside
+    // a controlled stable mode: its decoupled block has Q = G = 0 and the
+    // sign iteration's first step sends +-i to exactly zero. (Reported as
+    // an overflow before the zero iterate was recognised as singular.)
+    let q = SMatrix::<f64, 3, 3>::from_diagonal(&nalgebra::Vector3::new(0.0, 0.0, 1.0));
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()),
+        Err(CareError::ImaginaryAxisEigenvalue)
+    );
+    // The same oscillator alone, with neither input nor weight.
+    let a2 = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0);
+    assert_eq!(
+        solve(
+            &a2,
+            &SMatrix::<f64, 2, 1>::zeros(),
+            &SMatrix::<f64, 2, 2>::zeros(),
+            &r,
+            &opts()
+        ),
+        Err(CareError::ImaginaryAxisEigenvalue)
+    );
 }
 
 #[test]
