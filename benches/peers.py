@@ -233,8 +233,8 @@ def bench_nmpc():
         "error_on_fail": False,
     }
     runs = {
-        "quadctl.Nmpc (default: 20 iterations)": quadctl_nmpc(),
-        "quadctl.Nmpc (40 iterations)": quadctl_nmpc(max_iterations=40),
+        "quadctl.Nmpc (default: at most 40 iterations)": quadctl_nmpc(),
+        "quadctl.Nmpc (embedded budget: 8 iterations)": quadctl_nmpc(max_iterations=8),
         "quadctl.Nmpc (converged: 1000 iterations, tol 1e-10)": quadctl_nmpc(max_iterations=1000, tolerance=1e-10),
         "CasADi sqpmethod (qrqp)": casadi_nmpc("sqpmethod", sqp_opts),
         "CasADi IPOPT": casadi_nmpc("ipopt", ipopt_opts),

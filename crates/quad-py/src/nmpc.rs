@@ -194,7 +194,7 @@ fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py
 /// diag(10, 10, 30, 1, 1, 1, 1, 1, 1, 0.1, 0.1, 0.1), R = diag(0.1, 1, 1,
 /// 1) on the wrench deviation from hover, box 0 <= T <= 2 m g, \|tau\| <=
 /// 0.5, soft \|roll\|, \|pitch\| <= 0.5 with weight 1e3, CARE terminal
-/// weight, 20 iterations). ``horizon`` must be one of
+/// weight, at most 40 iterations per solve). ``horizon`` must be one of
 /// 1, 5, 10, 15, 20, 25, 30, 40, 50, 60, 80, 100.
 ///
 /// With a ``trajectory`` the horizon's references are sampled from it at

@@ -14,10 +14,14 @@ use quad_control::{
     Command as RCommand, ControlError, Controller as RController, Limits as RLimits,
 };
 use quad_model::{State, Wrench};
-use quad_sim::disturbance::{Disturbances, RotorFault, SensorNoise, Wind};
+use quad_sim::disturbance::{
+    Disturbances, EstimateFault, RotorFault, SensorFault, SensorNoise, StuckRotor, Wind,
+};
 use quad_sim::log::McapSink;
 use quad_sim::scenario::ALL_CONTROLLERS;
-use quad_sim::{catalog, End, Envelope, Registry, Run, Scenario as RScenario, Sink, Tuning};
+use quad_sim::{
+    catalog, End, Envelope, Registry, Run, Scenario as RScenario, Settle, Sink, Tuning,
+};
 use std::sync::Arc;
 
 fn tuning(s: &str) -> PyResult<Tuning> {
@@ -52,8 +56,15 @@ fn tuning_str(t: Tuning) -> &'static str {
 /// controller's default), ``record_rate`` (Hz, 100), ``motor_time_constant``
 /// (s), ``wind`` (3,) constant wind (m/s), ``noise`` (``"typical"`` or a
 /// dict of standard deviations ``position``, ``velocity``, ``attitude``,
-/// ``rates``), ``fault`` (``(rotor, time, thrust_scale)``), ``floor`` (m),
-/// ``max_distance`` (m, 50), ``seed`` (0), ``tuning`` (``"thesis"``,
+/// ``rates``), ``fault`` (``(rotor, time, thrust_scale)``), ``stuck``
+/// (``(rotor, time, speed)``: the rotor turns at ``speed`` rad/s from
+/// ``time`` on, whatever it is commanded; ``speed`` None freezes it at its
+/// speed then), ``sensor_faults`` (a list of ``(start, duration, kind)``,
+/// kind ``"stale"``: the controller keeps seeing the last estimate, or
+/// ``"nan"``: it sees NaN), ``floor`` (m), ``max_distance`` (m, 50),
+/// ``settle`` (None, True for the default check or ``(window, max_speed,
+/// max_tilt)``: the run must end in steady flight or it ends as
+/// ``"unsettled"``), ``seed`` (0), ``tuning`` (``"thesis"``,
 /// ``"belkheiri"``, ``"beniak"``).
 ///
 /// >>> import quadctl
@@ -118,14 +129,70 @@ fn fault_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<RotorFault>> {
     }))
 }
 
+fn stuck_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<StuckRotor>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let (rotor, time, speed): (usize, f64, Option<f64>) = obj
+        .extract()
+        .map_err(|_| value_error("stuck must be (rotor, time, speed or None)"))?;
+    Ok(Some(StuckRotor { rotor, time, speed }))
+}
+
+fn sensor_faults_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<SensorFault>> {
+    if obj.is_none() {
+        return Ok(Vec::new());
+    }
+    let items: Vec<(f64, f64, String)> = obj.extract().map_err(|_| {
+        value_error("sensor_faults must be a list of (start, duration, \"stale\" or \"nan\")")
+    })?;
+    items
+        .into_iter()
+        .map(|(start, duration, kind)| {
+            let kind = match kind.as_str() {
+                "stale" => EstimateFault::Stale,
+                "nan" => EstimateFault::NotANumber,
+                _ => {
+                    return Err(value_error(format!(
+                        "sensor fault kind must be \"stale\" or \"nan\", got {kind:?}"
+                    )))
+                }
+            };
+            Ok(SensorFault {
+                start,
+                duration,
+                kind,
+            })
+        })
+        .collect()
+}
+
+fn settle_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<Settle>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(b) = obj.cast::<pyo3::types::PyBool>() {
+        return Ok(b.is_true().then(Settle::default));
+    }
+    let (window, max_speed, max_tilt): (f64, f64, f64) = obj
+        .extract()
+        .map_err(|_| value_error("settle must be None, True or (window, max_speed, max_tilt)"))?;
+    Ok(Some(Settle {
+        window,
+        max_speed,
+        max_tilt,
+    }))
+}
+
 #[pymethods]
 impl Scenario {
     #[new]
     #[pyo3(signature = (
         name, plant, trajectory, initial = None, duration = 10.0, *, believed = None,
         plant_rate = 1000.0, controller_rate = None, record_rate = 100.0,
-        motor_time_constant = None, wind = None, noise = None, fault = None, floor = None,
-        max_distance = 50.0, seed = 0, tuning = "thesis"
+        motor_time_constant = None, wind = None, noise = None, fault = None, stuck = None,
+        sensor_faults = None, floor = None, max_distance = 50.0, settle = None, seed = 0,
+        tuning = "thesis"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -142,8 +209,11 @@ impl Scenario {
         wind: Option<&Bound<'_, PyAny>>,
         noise: Option<&Bound<'_, PyAny>>,
         fault: Option<&Bound<'_, PyAny>>,
+        stuck: Option<&Bound<'_, PyAny>>,
+        sensor_faults: Option<&Bound<'_, PyAny>>,
         floor: Option<f64>,
         max_distance: f64,
+        settle: Option<&Bound<'_, PyAny>>,
         seed: u64,
         tuning: &str,
     ) -> PyResult<Self> {
@@ -178,10 +248,19 @@ impl Scenario {
         if let Some(f) = fault {
             s.fault = fault_arg(f)?;
         }
+        if let Some(v) = stuck {
+            s.stuck = stuck_arg(v)?;
+        }
+        if let Some(v) = sensor_faults {
+            s.sensor_faults = sensor_faults_arg(v)?;
+        }
         s.envelope = Envelope {
             floor,
             max_distance,
-            ..s.envelope
+            settle: match settle {
+                Some(v) => settle_arg(v)?,
+                None => None,
+            },
         };
         s.seed = seed;
         s.tuning = self::tuning(tuning)?;
@@ -339,6 +418,50 @@ impl Scenario {
     #[setter]
     fn set_fault(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         self.inner.fault = fault_arg(v)?;
+        Ok(())
+    }
+    /// Stuck rotor ``(rotor, time, speed)`` (speed None: frozen at onset) or None.
+    #[getter]
+    fn stuck(&self) -> Option<(usize, f64, Option<f64>)> {
+        self.inner.stuck.map(|s| (s.rotor, s.time, s.speed))
+    }
+    #[setter]
+    fn set_stuck(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.stuck = stuck_arg(v)?;
+        Ok(())
+    }
+    /// State-estimate faults, a list of ``(start, duration, "stale" | "nan")``.
+    #[getter]
+    fn sensor_faults(&self) -> Vec<(f64, f64, &'static str)> {
+        self.inner
+            .sensor_faults
+            .iter()
+            .map(|f| {
+                let kind = match f.kind {
+                    EstimateFault::Stale => "stale",
+                    EstimateFault::NotANumber => "nan",
+                };
+                (f.start, f.duration, kind)
+            })
+            .collect()
+    }
+    #[setter]
+    fn set_sensor_faults(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.sensor_faults = sensor_faults_arg(v)?;
+        Ok(())
+    }
+    /// The end-of-run steadiness check ``(window, max_speed, max_tilt)``
+    /// (s, m/s, rad) or None.
+    #[getter]
+    fn settle(&self) -> Option<(f64, f64, f64)> {
+        self.inner
+            .envelope
+            .settle
+            .map(|s| (s.window, s.max_speed, s.max_tilt))
+    }
+    #[setter]
+    fn set_settle(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.envelope.settle = settle_arg(v)?;
         Ok(())
     }
     /// Altitude below which the run stops as a crash, m, or None.

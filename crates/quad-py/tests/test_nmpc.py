@@ -73,10 +73,16 @@ def test_open_loop_cost_within_one_percent_of_ipopt(problem):
 def test_default_budget_still_descends(problem):
     p, cost, _, _ = problem
     mpc = quadctl.Nmpc(p, N)
+    assert mpc.config["max_iterations"] == 40
     rep = mpc.solve(np.zeros(12), TARGET, warm_start=False)
     assert rep["cost_after"] < rep["cost_before"]
-    assert rep["iterations"] <= 20
-    print(f"20 iterations: {rep['cost_after']:.1f} ({100 * (rep['cost_after'] / cost - 1):+.1f} % of IPOPT)")
+    assert rep["iterations"] <= 40
+    # A cold start from hover, far from the target, is where the cap binds:
+    # measured +5.7 % over IPOPT's optimum at 40 iterations (+11 % at 20,
+    # +72 % at 8, from 3.2x the optimum at the start).
+    gap = rep["cost_after"] / cost - 1
+    print(f"default cap, {rep['iterations']} iterations: {rep['cost_after']:.1f} ({100 * gap:+.1f} % of IPOPT)")
+    assert gap < 0.08
 
 
 def test_gradient_is_exact(problem):

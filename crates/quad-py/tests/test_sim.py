@@ -155,3 +155,40 @@ def test_runs_that_leave_the_envelope_are_results_not_exceptions():
         assert r.error and r.stop_time < s.duration and len(r) > 0
     m = r.metrics
     assert m is not None and {"phi", "distance_rms", "max_tilt_deg", "saturation_pct"} <= set(m)
+
+
+def test_fault_scenarios_from_python():
+    # A NaN estimate: the bare LQR reports it and stops, the supervised
+    # NMPC holds its last good command and completes the settling check.
+    s = quadctl.Scenario.builtin("nan-estimate")
+    assert s.sensor_faults == [(1.0, 0.05, "nan")] and s.settle is not None
+    bare = quadctl.simulate(s, "lqr")
+    assert bare.end == "controller" and bare.stop_time == pytest.approx(1.0)
+    assert "state" in bare.error
+    held = quadctl.simulate(s, "nmpc-sup")
+    assert held.completed, held.error
+    assert np.isnan(held.measured).any() and np.all(np.isfinite(held.state))
+    # The same faults built by hand, and their validation.
+    p = quadctl.Params.belkheiri2012()
+    custom = quadctl.Scenario(
+        "custom",
+        p,
+        quadctl.Trajectory.setpoint([0.0, 0.0, 1.0]),
+        initial=quadctl.state_at_rest([0.0, 0.0, 1.0]),
+        duration=3.0,
+        stuck=(2, 1.0, None),
+        sensor_faults=[(0.5, 0.2, "stale")],
+        settle=True,
+    )
+    assert custom.stuck == (2, 1.0, None) and custom.sensor_faults == [(0.5, 0.2, "stale")]
+    r = quadctl.simulate(custom, "lqr")
+    assert r.end in ("completed", "crashed", "diverged", "unsettled")
+    frozen = r.rotor_speeds[r.t > 1.0, 2]
+    assert np.all(frozen == frozen[0])
+    with pytest.raises(ValueError, match="stale"):
+        custom.sensor_faults = [(0.0, 1.0, "late")]
+    with pytest.raises(ValueError, match="settle"):
+        custom.settle = "yes"
+    custom.stuck = (7, 1.0, 100.0)
+    with pytest.raises(ValueError, match="stuck rotor index"):
+        quadctl.simulate(custom, "lqr")

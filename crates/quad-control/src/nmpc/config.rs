@@ -152,7 +152,14 @@ impl<T: Real> NmpcConfig<T> {
     /// `R = diag(0.1, 1, 1, 1)` on the wrench deviation from hover, the
     /// wrench box `0 <= T <= 2 m g`, `|tau| <= 0.5 N m`, soft roll/pitch
     /// limit 0.5 rad with weight 1e3, terminal from the CARE, level attitude
-    /// reference, two-metric projected steps, 8 iterations of at most 8 trials.
+    /// reference, two-metric projected steps, at most 40 iterations of at
+    /// most 8 trials each.
+    ///
+    /// The cap of 40 is what keeps the closed loop within 5 % of the one
+    /// with exact (IPOPT) solutions on the standard step (`BENCHMARKS.md`:
+    /// +3.7 % at 40, +9.3 % at 8); most solves stop much earlier, at the
+    /// gradient tolerance. A tighter real-time budget is a smaller
+    /// `max_iterations` (8 gives about 10 % worse tracking).
     pub fn standard(params: &Params<T>) -> Self {
         let q =
             SMatrix::<T, 12, 12>::from_diagonal(&nalgebra::SVector::<T, 12>::from_column_slice(&[
@@ -186,7 +193,7 @@ impl<T: Real> NmpcConfig<T> {
             },
             attitude: AttitudeReference::Level,
             disturbance: Disturbance::none(),
-            max_iterations: 8,
+            max_iterations: 40,
             max_backtracks: 8,
             // 1e-6 in f64; in f32 rounding of the cost keeps the projected
             // gradient above that, so stop at a few sqrt(eps) instead.

@@ -671,8 +671,11 @@ class Scenario:
         wind: Optional[ArrayLike] = None,
         noise: Union[Literal["typical", "none"], Dict[str, float], None] = None,
         fault: Optional[Tuple[int, float, float]] = None,
+        stuck: Optional[Tuple[int, float, Optional[float]]] = None,
+        sensor_faults: Optional[List[Tuple[float, float, Literal["stale", "nan"]]]] = None,
         floor: Optional[float] = None,
         max_distance: float = 50.0,
+        settle: Union[bool, Tuple[float, float, float], None] = None,
         seed: int = 0,
         tuning: Literal["thesis", "belkheiri", "beniak"] = "thesis",
     ) -> None: ...
@@ -708,6 +711,18 @@ class Scenario:
     def fault(self) -> Optional[Tuple[int, float, float]]: ...
     @fault.setter
     def fault(self, value: Optional[Tuple[int, float, float]]) -> None: ...
+    @property
+    def stuck(self) -> Optional[Tuple[int, float, Optional[float]]]: ...
+    @stuck.setter
+    def stuck(self, value: Optional[Tuple[int, float, Optional[float]]]) -> None: ...
+    @property
+    def sensor_faults(self) -> List[Tuple[float, float, str]]: ...
+    @sensor_faults.setter
+    def sensor_faults(self, value: Optional[List[Tuple[float, float, Literal["stale", "nan"]]]]) -> None: ...
+    @property
+    def settle(self) -> Optional[Tuple[float, float, float]]: ...
+    @settle.setter
+    def settle(self, value: Union[bool, Tuple[float, float, float], None]) -> None: ...
     floor: Optional[float]
     max_distance: float
     seed: int
