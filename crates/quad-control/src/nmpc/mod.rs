@@ -152,14 +152,15 @@
 //! # Performance
 //!
 //! Measured on the 2-core development machine (`cargo bench --bench nmpc`,
-//! criterion medians, one solve at the default cap of 8 iterations,
-//! warm-started in the closed loop of the standard problem, the plant not
-//! timed):
+//! criterion estimates with another build running, one solve at the
+//! default cap of 40 iterations, warm-started in the closed loop of the
+//! standard problem, the plant not timed; the cap of 8 that was the
+//! default before gave about half these times):
 //!
-//! | median      | N = 10 | N = 20 | N = 40 |
+//! | per solve   | N = 10 | N = 20 | N = 40 |
 //! |-------------|-------:|-------:|-------:|
-//! | `f64`       |  48 us | 162 us | 270 us |
-//! | `f32`       |  31 us |  73 us | 209 us |
+//! | `f64`       |  98 us | 306 us | 669 us |
+//! | `f32`       |  64 us | 240 us | 733 us |
 //!
 //! One iteration costs a forward simulation (4N model evaluations, about
 //! 6 us for N = 20 in `f64`) and an adjoint sweep (about 8 us); each solve
@@ -169,17 +170,18 @@
 //! Closed loop, standard problem at 20 Hz (test `cap_sweep`): the RMS
 //! position error over the 5 s step is 0.512 m at cap 5, 0.527 m at cap 8,
 //! 0.506 m at cap 20 and 0.486 m at cap 500, against 0.480 m for solves
-//! run to convergence (2000 FISTA iterations): the default cap stays
-//! within 10 % of the converged controller. Diagonal SPG and FISTA need
+//! run to convergence (2000 FISTA iterations): a cap of 8 stays within
+//! 10 % of the converged controller, and the default cap of 40 within 4 %
+//! of the closed loop with IPOPT's exact solutions (`BENCHMARKS.md`). Diagonal SPG and FISTA need
 //! about 500 iterations for that (0.498 m and 0.491 m at cap 500, 0.63 m at
 //! cap 8).
 //!
 //! Optimality (test `optimality_gap`): on the standard problem from hover
 //! (cold start, `J* = 444.74`), 2000 iterations end 0.25 % above `J*`; the
-//! default cap ends 72 % above it (765 from 1419: the cold start is far
-//! from the solution). Warm-started in closed loop at the default cap,
-//! solves end on average 0.45 % (at worst 2.5 %) above the converged cost
-//! of the same problem.
+//! default cap of 40 ends 5.7 % above it and a cap of 8 72 % (470 and 765
+//! from 1419: the cold start is far from the solution). Warm-started in
+//! closed loop at a cap of 8, solves end on average 0.45 % (at worst
+//! 2.5 %) above the converged cost of the same problem.
 //!
 //! Against optimization-engine's PANOC (L-BFGS on the forward-backward
 //! envelope, memory 10) handed the same cost, exact gradient and box, from
