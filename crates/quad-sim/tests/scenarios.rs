@@ -4,19 +4,6 @@
 
 use quad_sim::{catalog, simulate, End, Registry};
 
-/// The NMPC costs hundreds of microseconds per solve when optimised and
-/// some milliseconds in a debug build, and the time-varying LQR's synthesis
-/// (iterative LQR over the whole plan) some seconds: in a debug build they
-/// fly the first 0.3 s of each scenario, the others the whole of it.
-/// `cargo test --release` flies everything in full.
-fn test_duration(full: f64, controller: &str) -> f64 {
-    if cfg!(debug_assertions) && (controller == "nmpc" || controller == "tvlqr") {
-        full.min(0.3)
-    } else {
-        full
-    }
-}
-
 /// Flies every shipped scenario that lists `controller`; skips (and says
 /// so) when the controller has not landed in quad-control yet.
 fn every_scenario_with(controller: &str) {
@@ -26,12 +13,14 @@ fn every_scenario_with(controller: &str) {
         return;
     }
     let mut ran = 0;
-    for full in catalog::all().unwrap() {
-        if !full.applies_to(controller) {
+    for s in catalog::all().unwrap() {
+        if !s.applies_to(controller) {
             continue;
         }
         let c = controller;
-        let s = full.clone().with_duration(test_duration(full.duration, c));
+        // Flown in full even in debug builds: the dev profile optimizes
+        // quad-sim (where the generic controllers are monomorphized) and
+        // the numeric core.
         let run = simulate(&s, c, &registry)
             .unwrap_or_else(|e| panic!("{} / {c} did not start: {e}", s.name));
         let m = run
