@@ -20,7 +20,7 @@
 use crate::error::{Field, ModelError};
 use crate::params::Airframe;
 use crate::rotor::{Rotor, Spin};
-use crate::scalar::{c, to_f64, Real};
+use crate::scalar::{all_finite, c, to_f64, Real};
 use crate::Aero;
 use nalgebra::{Matrix3, Vector3};
 
@@ -185,6 +185,10 @@ impl<T: Real> BeniakGeometry<T> {
 
     /// Mass, centre of mass and inertia tensor from Tables 1 and 2 (with
     /// the corrections listed in the module documentation).
+    ///
+    /// Fails on a negative or non-finite entry, parallel arms, a hub inset
+    /// longer than an arm, a zero total mass, and numbers so large that the
+    /// moments overflow.
     pub fn mass_properties(&self) -> Result<MassProperties<T>, ModelError> {
         self.check()?;
         let half = c::<T>(0.5);
@@ -253,6 +257,17 @@ impl<T: Real> BeniakGeometry<T> {
             .iter()
             .fold(Matrix3::zeros(), |s, p| s + p.2 + steiner(p.0, &p.1));
         let inertia = inertia_geometric - steiner(mass, &com);
+        // Finite but huge dimensions or masses (1e200 m) overflow the
+        // second moments; say so instead of returning infinities.
+        if !(mass.is_finite()
+            && all_finite(&com)
+            && all_finite(&inertia_geometric)
+            && all_finite(&inertia))
+        {
+            return Err(ModelError::Geometry {
+                reason: "dimensions or masses so large that the mass properties overflow",
+            });
+        }
         Ok(MassProperties {
             mass,
             com,

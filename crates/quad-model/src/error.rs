@@ -105,6 +105,15 @@ pub enum ModelError {
         /// Reciprocal condition estimate (1-norm) of the effectiveness matrix.
         rcond: f64,
     },
+    /// The rotors at their top speeds would produce a thrust or torque
+    /// beyond the range of the scalar type (coefficients, moment arms or
+    /// speed limits absurdly large), so no wrench they make is finite.
+    RotorOverflow {
+        /// The first rotor whose contribution overflows (0-based).
+        rotor: usize,
+        /// Its upper speed limit, rad/s.
+        max: f64,
+    },
     /// The asymmetric airframe's dimensions are inconsistent.
     Geometry {
         /// What is wrong.
@@ -170,6 +179,12 @@ impl fmt::Display for ModelError {
                 f,
                 "rotor geometry gives a singular effectiveness matrix (rcond {rcond:e}): \
                  thrust, roll, pitch and yaw torque cannot be set independently"
+            ),
+            ModelError::RotorOverflow { rotor, max } => write!(
+                f,
+                "rotor {} at its maximum speed {max} rad/s gives a thrust or torque \
+                 beyond the range of the number type",
+                rotor + 1
             ),
             ModelError::Geometry { reason } => write!(f, "airframe geometry: {reason}"),
             ModelError::HoverInfeasible {

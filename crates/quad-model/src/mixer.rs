@@ -3,7 +3,7 @@
 
 use crate::error::ModelError;
 use crate::rotor::Rotor;
-use crate::scalar::{c, signed_square, to_f64, Real};
+use crate::scalar::{all_finite, c, signed_square, to_f64, Real};
 use crate::state::Wrench;
 use nalgebra::{Matrix4, Vector3, Vector4};
 
@@ -33,17 +33,21 @@ impl<T: Real> Mixer<T> {
 
     /// Builds the mixer for rotors about the centre of mass `com` (offset from
     /// the geometric centre, body frame). Fails when the geometry cannot set
-    /// thrust and all three torques independently.
+    /// thrust and all three torques independently, also when it can only in
+    /// exact arithmetic (a row, e.g. of torque coefficients, so small that
+    /// the inverse overflows).
     pub fn new(rotors: &[Rotor<T>; 4], com: &Vector3<T>) -> Result<Self, ModelError> {
         let e = effectiveness(rotors, com);
         // Rows carry different units (N and N m) and magnitudes: equilibrate
         // them before judging conditioning so the test is scale-free.
         let mut scaled = e;
+        let mut row_scale = Vector4::zeros();
         for row in 0..4 {
             let m = (0..4).fold(T::zero(), |a, j| a.max(scaled[(row, j)].abs()));
             if m == T::zero() {
                 return Err(ModelError::SingularMixer { rcond: 0.0 });
             }
+            row_scale[row] = m;
             for j in 0..4 {
                 scaled[(row, j)] /= m;
             }
@@ -57,9 +61,27 @@ impl<T: Real> Mixer<T> {
                 rcond: to_f64(rcond),
             });
         }
-        let inverse = e.try_inverse().ok_or(ModelError::SingularMixer {
-            rcond: to_f64(rcond),
-        })?;
+        // The direct inverse overflows (or its determinant underflows) when
+        // a row is tiny, e.g. a torque coefficient of 1e-300, although the
+        // equilibrated matrix is well conditioned: then use
+        // E^-1 = S^-1 D^-1 (E = D S, D the row scales). A row so small that
+        // even that overflows is zero in the working precision, and is
+        // refused like an exactly zero row.
+        let inverse = match e.try_inverse() {
+            Some(inv) if all_finite(&inv) => inv,
+            _ => {
+                let mut inv = inv_scaled;
+                for j in 0..4 {
+                    for i in 0..4 {
+                        inv[(i, j)] /= row_scale[j];
+                    }
+                }
+                if !all_finite(&inv) {
+                    return Err(ModelError::SingularMixer { rcond: 0.0 });
+                }
+                inv
+            }
+        };
         Ok(Self {
             effectiveness: e,
             inverse,

@@ -48,8 +48,9 @@ impl<T: Real> Params<T> {
     /// a rotor with a non-positive thrust coefficient, a negative torque
     /// coefficient or inertia, speed limits not `0 <= min < max`, or a
     /// non-positive motor time constant; negative aerodynamic coefficients
-    /// (`c_b` may have either sign); and a rotor geometry whose mixer is
-    /// singular.
+    /// (`c_b` may have either sign); a rotor geometry whose mixer is
+    /// singular; and rotors whose thrust or torque at top speed overflows the
+    /// scalar type.
     pub fn new(frame: Airframe<T>) -> Result<Self, ModelError> {
         positive(frame.mass, Field::Mass)?;
         positive(frame.gravity, Field::Gravity)?;
@@ -100,12 +101,8 @@ impl<T: Real> Params<T> {
             non_negative(a.quadratic[k], Field::Aero(name))?;
         }
         let mixer = Mixer::new(&frame.rotors, &frame.com)?;
-        // Positive definiteness was checked, so the inverse exists; the
-        // fallback only guards against an f32 underflow in the cofactors.
-        let inertia_inv = frame
-            .inertia
-            .try_inverse()
-            .ok_or(ModelError::InertiaNotPositiveDefinite { min_principal: 0.0 })?;
+        check_top_speed_wrench(&mixer, &frame.rotors)?;
+        let inertia_inv = inertia_inverse(&frame.inertia)?;
         Ok(Self {
             frame,
             inertia_inv,
@@ -253,6 +250,57 @@ fn non_negative<T: Real>(x: T, field: Field) -> Result<(), ModelError> {
         })
     } else {
         Ok(())
+    }
+}
+
+/// Every wrench the rotors can make inside their limits must be finite:
+/// `sum_i |E_ri| w_max,i^2` is finite for every row `r`, which bounds
+/// `|E u|` for all `0 <= u <= w_max^2`. Otherwise a command inside the
+/// limits would give an infinite thrust or torque downstream.
+fn check_top_speed_wrench<T: Real>(
+    mixer: &Mixer<T>,
+    rotors: &[Rotor<T>; 4],
+) -> Result<(), ModelError> {
+    let e = mixer.effectiveness();
+    let mut bound = Vector4::<T>::zeros();
+    for (i, r) in rotors.iter().enumerate() {
+        let u = r.speed_max * r.speed_max;
+        for row in 0..4 {
+            bound[row] += e[(row, i)].abs() * u;
+        }
+        if !all_finite(&bound) {
+            return Err(ModelError::RotorOverflow {
+                rotor: i,
+                max: to_f64(r.speed_max),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The inverse of a validated (symmetric positive definite) inertia tensor.
+///
+/// The closed-form 3x3 inverse forms products of three entries, which
+/// overflow or underflow for moments far apart in magnitude (1e-200 and
+/// 1e200 kg m^2) although the inverse is representable; then the tensor is
+/// scaled to unit size first. A moment whose reciprocal overflows (5e-324)
+/// is zero in the working precision: the tensor is refused as not positive
+/// definite, as an f32 tensor whose cofactors underflow is.
+fn inertia_inverse<T: Real>(i: &Matrix3<T>) -> Result<Matrix3<T>, ModelError> {
+    if let Some(inv) = i.try_inverse() {
+        if all_finite(&inv) {
+            return Ok(inv);
+        }
+    }
+    let scale = i.amax();
+    let refuse = || ModelError::InertiaNotPositiveDefinite {
+        min_principal: to_f64(symmetric_eigenvalues_3x3(i)[0]),
+    };
+    let inv = (i / scale).try_inverse().ok_or_else(refuse)? / scale;
+    if all_finite(&inv) {
+        Ok(inv)
+    } else {
+        Err(refuse())
     }
 }
 
