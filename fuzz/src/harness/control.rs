@@ -1,0 +1,724 @@
+//! The quad-control targets: `care`, `allocator`, `controllers`, and the
+//! controller designs of the `params` target on fuzzed airframes.
+//!
+//! Uses quad-model and quad-control (feature `std`, for the time-varying
+//! LQR); crates/quad-control/tests/properties.rs includes this file with
+//! `decode.rs` and `model.rs`.
+//!
+//! The contract checked: no panic; `Ok` results are finite, rotor speeds are
+//! inside their limits (`allocation::within_limits`), and the wrench a
+//! command reports as achieved is the one its rotor speeds produce; `Err` is
+//! a typed error (guaranteed by the signatures; its message is rendered);
+//! non-finite input is refused, not passed on.
+
+use super::decode::Bytes;
+use super::model::{message, state, ParamsCase};
+use nalgebra::{SMatrix, Vector3, Vector4};
+use quad_control::allocation::{within_limits, Allocator};
+use quad_control::care::{self, CareError, CareOptions, SignScaling};
+use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
+use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
+use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::supervisor::{Envelope, Supervisor};
+use quad_control::trajectory::Setpoint;
+use quad_control::tvlqr::{TvLqr, TvLqrConfig};
+use quad_control::{Command, ControlError, Controller, Limits, Reference};
+use quad_model::{Params, State, Wrench};
+use std::cell::Cell;
+use std::rc::Rc;
+use std::sync::OnceLock;
+
+fn all_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
+    m.iter().all(|x| x.is_finite())
+}
+
+fn fro<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
+    m.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+// ---------------------------------------------------------------- care
+
+/// One CARE problem.
+#[derive(Clone, Copy, Debug)]
+pub struct CareCase<const N: usize, const M: usize> {
+    /// State matrix.
+    pub a: SMatrix<f64, N, N>,
+    /// Input matrix.
+    pub b: SMatrix<f64, N, M>,
+    /// State weight.
+    pub q: SMatrix<f64, N, N>,
+    /// Input weight.
+    pub r: SMatrix<f64, M, M>,
+    /// Options.
+    pub opts: CareOptions<f64>,
+}
+
+fn matrix<const R: usize, const C: usize>(
+    b: &mut Bytes,
+    mut f: impl FnMut(&mut Bytes) -> f64,
+) -> SMatrix<f64, R, C> {
+    let mut m = SMatrix::<f64, R, C>::zeros();
+    for x in m.iter_mut() {
+        *x = f(b);
+    }
+    m
+}
+
+impl<const N: usize, const M: usize> CareCase<N, M> {
+    /// Decodes a problem. Mode 0 takes every entry as it comes (mostly
+    /// asymmetric or indefinite weights: the precondition checks); the
+    /// others build `Q = L L'` and `R = S S' + d I` so that the solver's
+    /// iterations are reached, with entries of moderate size (sometimes any
+    /// size, so that scaling and overflow are reached too) and sparse
+    /// patterns (for the decoupling).
+    pub fn decode(b: &mut Bytes) -> Self {
+        let mode = b.byte() % 4;
+        let entry = |b: &mut Bytes| -> f64 {
+            match mode {
+                0 => b.any(),
+                1 => b.near(0.0, 4.0),
+                2 => {
+                    if b.byte() % 3 == 0 {
+                        b.near(1.0, 4.0)
+                    } else {
+                        0.0
+                    }
+                }
+                _ => b.around(1.0),
+            }
+        };
+        let a = matrix::<N, N>(b, entry);
+        let bm = matrix::<N, M>(b, entry);
+        let (q, r) = if mode == 0 {
+            (matrix::<N, N>(b, entry), matrix::<M, M>(b, entry))
+        } else {
+            let l = matrix::<N, N>(b, entry);
+            let s = matrix::<M, M>(b, entry);
+            let d = b.around(1e-2);
+            (
+                l * l.transpose(),
+                s * s.transpose() + SMatrix::<f64, M, M>::identity() * d,
+            )
+        };
+        let mut opts = CareOptions::default();
+        if b.byte() % 4 == 3 {
+            opts.max_sign_iterations = b.count(40, 64);
+            opts.sign_tol = b.around(opts.sign_tol);
+            opts.scaling = [
+                SignScaling::Determinant,
+                SignScaling::Frobenius,
+                SignScaling::None,
+            ][b.choose(3)];
+            opts.balance = !b.flag();
+            opts.decouple = !b.flag();
+            opts.max_refinement_steps = b.count(4, 8);
+            opts.max_lyapunov_iterations = b.count(40, 64);
+            opts.lyapunov_tol = b.around(opts.lyapunov_tol);
+            opts.residual_target = b.around(opts.residual_target);
+            opts.max_residual = b.around(opts.max_residual);
+            opts.symmetry_tol = b.around(opts.symmetry_tol);
+        }
+        Self {
+            a,
+            b: bm,
+            q,
+            r,
+            opts,
+        }
+    }
+}
+
+/// Largest relative error of the Riccati identities this harness accepts
+/// when recomputing them independently of the solver: the solver's own test
+/// is `sqrt(eps)` = 1.5e-8 on a differently normalized residual.
+pub const CARE_RECHECK_TOL: f64 = 1e-6;
+
+/// Solves the case and checks the solution or the error.
+///
+/// `Ok` => `P` and `K` finite, `P` symmetric; unless `max_residual` was
+/// loosened, also positive semidefinite
+/// (`Q >= 0`), the reported residual within `max_residual`, and
+/// independently of the solver's own bookkeeping `A'P + PA - PGP + Q = 0`
+/// (`G = B R^-1 B'`) and `R K = B'P` to [`CARE_RECHECK_TOL`] relative. `Err` => a non-finite
+/// input is reported as such.
+pub fn check_care<const N: usize, const M: usize>(
+    c: &CareCase<N, M>,
+) -> Option<SMatrix<f64, N, N>> {
+    let finite = all_finite(&c.a) && all_finite(&c.b) && all_finite(&c.q) && all_finite(&c.r);
+    let sol = match care::solve(&c.a, &c.b, &c.q, &c.r, &c.opts) {
+        Ok(s) => s,
+        Err(e) => {
+            if !finite {
+                assert!(
+                    matches!(e, CareError::NonFiniteInput(_)),
+                    "non-finite input reported as {e:?}"
+                );
+            }
+            message(&e);
+            return None;
+        }
+    };
+    assert!(finite, "care::solve accepted non-finite input");
+    let (p, k) = (sol.p, sol.k);
+    assert!(
+        all_finite(&p) && all_finite(&k) && sol.residual.is_finite(),
+        "non-finite solution {sol:?}"
+    );
+    // A negative `max_residual` can accept nothing, yet the solver's exit
+    // for an exactly zero P returns Ok with residual 0 regardless (reported;
+    // the options are not validated). Only meaningful tolerances are held
+    // to the documented "above it, Inaccurate".
+    if c.opts.max_residual >= 0.0 {
+        assert!(
+            !(sol.residual > c.opts.max_residual),
+            "residual {} above max_residual {}",
+            sol.residual,
+            c.opts.max_residual
+        );
+    }
+    let pmax = p.amax();
+    assert!(
+        (p - p.transpose()).amax() <= 1e-12 * pmax,
+        "P is not symmetric: {p}"
+    );
+    // With a looser `max_residual` than the default the caller accepts an
+    // inaccurate P; the checks below hold for an accurate one.
+    if !(c.opts.max_residual <= CareOptions::<f64>::default().max_residual) {
+        return Some(p);
+    }
+    // The closed loop A - B K is Hurwitz: the solver documents that it
+    // certifies this in every case. The eigenvalues of a non-normal F are
+    // computed with an error of order eps ||F|| (more for defective ones),
+    // hence the margin.
+    let f = c.a - c.b * k;
+    let fnorm = fro(&f);
+    let alpha = spectral_abscissa(&f);
+    assert!(
+        alpha <= 1e-9 * fnorm,
+        "closed loop not Hurwitz: spectral abscissa {alpha:e} (||A - BK|| = {fnorm:e}), P = {p}"
+    );
+    // Positive semidefinite: Cholesky of P + delta I. For a Hurwitz F and
+    // Q >= 0, P is the Gramian integral of Q + K'RK along e^(F t), exactly
+    // PSD; a P that is nearly singular is computed with an error of about
+    // eps ||P|| ||F|| / |alpha| (the conditioning of the Lyapunov operator
+    // when a slow stable mode is not seen by Q), hence the margin, never
+    // below the solver's own acceptance level sqrt(eps).
+    let cond = if alpha < 0.0 {
+        fnorm / -alpha
+    } else {
+        f64::INFINITY
+    };
+    let margin = f64::EPSILON.sqrt() + 1e3 * f64::EPSILON * cond;
+    if margin < 1e-2 {
+        let delta = margin * pmax + f64::MIN_POSITIVE;
+        assert!(
+            (p + SMatrix::<f64, N, N>::identity() * delta)
+                .cholesky()
+                .is_some(),
+            "P is not positive semidefinite (margin {margin:e}): {p}"
+        );
+    }
+    // The residual recomputed here, normalized as the solver documents
+    // (CareSolution::residual): the usual backward-error measure. A
+    // normalization without `||G|| ||P||^2` would flag ill-conditioned
+    // problems whose large P is almost orthogonal to B; that is
+    // cancellation, not a wrong solution.
+    let q = (c.q + c.q.transpose()) * 0.5;
+    let r = (c.r + c.r.transpose()) * 0.5;
+    if let Some(chol) = r.cholesky() {
+        let g = c.b * chol.inverse() * c.b.transpose();
+        let res = c.a.transpose() * p + p * c.a - p * g * p + q;
+        let scale = fro(&q) + 2.0 * fro(&c.a) * fro(&p) + fro(&g) * fro(&p) * fro(&p);
+        let rel = fro(&res) / scale;
+        if rel.is_finite() && scale.is_finite() {
+            assert!(
+                rel <= CARE_RECHECK_TOL,
+                "Riccati residual {rel:e} (solver reports {:e})",
+                sol.residual
+            );
+        }
+    }
+    let gain = r * k - c.b.transpose() * p;
+    let gscale = fro(&r) * fro(&k) + fro(&c.b) * fro(&p);
+    if gscale.is_finite() && gscale > 0.0 {
+        let rel = fro(&gain) / gscale;
+        assert!(
+            rel <= CARE_RECHECK_TOL || !all_finite(&gain),
+            "gain equation R K = B'P off by {rel:e}"
+        );
+    }
+    Some(p)
+}
+
+/// The largest real part of the eigenvalues of `f` (`N <= 12`), computed on
+/// a 12 x 12 matrix with `f` in its leading block and `-(1 + ||f||)` on the
+/// rest of the diagonal, below every eigenvalue of `f` (the crates build
+/// nalgebra without `alloc`, and the eigenvalue routines need a size known
+/// as a type).
+pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
+    let fill = -(1.0 + fro(f));
+    let m = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
+        if i < N && j < N {
+            f[(i, j)]
+        } else if i == j {
+            fill
+        } else {
+            0.0
+        }
+    });
+    m.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Decodes and runs one `care` input: sizes (n, m) in (1, 1), (2, 1),
+/// (4, 1), (3, 2), (6, 2), (12, 4).
+pub fn fuzz_care(data: &[u8]) {
+    let mut b = Bytes::new(data);
+    match b.byte() % 6 {
+        0 => {
+            check_care(&CareCase::<1, 1>::decode(&mut b));
+        }
+        1 => {
+            check_care(&CareCase::<2, 1>::decode(&mut b));
+        }
+        2 => {
+            check_care(&CareCase::<4, 1>::decode(&mut b));
+        }
+        3 => {
+            check_care(&CareCase::<3, 2>::decode(&mut b));
+        }
+        4 => {
+            check_care(&CareCase::<6, 2>::decode(&mut b));
+        }
+        _ => {
+            check_care(&CareCase::<12, 4>::decode(&mut b));
+        }
+    }
+}
+
+// ----------------------------------------------------------- allocator
+
+/// The airframes the allocator and controller targets fly.
+pub fn airframes() -> [Params<f64>; 2] {
+    [Params::belkheiri2012(), Params::beniak2016_hoverable()]
+}
+
+/// Rounding scale of each wrench component made by speeds `w`:
+/// `sum_i |E_ri| w_i^2`. Rows differ in units and size (N against N m, and
+/// a fuzzed airframe may have a yaw row 1e60 times its thrust row), so
+/// errors are judged per row against this.
+fn row_scale(p: &Params<f64>, w: &Vector4<f64>) -> Vector4<f64> {
+    p.mixer().effectiveness().abs() * w.component_mul(w)
+}
+
+/// `|a - b| <= 1e-9 (scale + |b|)` per component.
+fn close(a: &Vector4<f64>, b: &Vector4<f64>, scale: &Vector4<f64>) -> bool {
+    (0..4).all(|r| (a[r] - b[r]).abs() <= 1e-9 * (scale[r] + b[r].abs()))
+}
+
+/// The achieved wrench must be what the speeds produce: `E w^2`.
+fn check_achieved(p: &Params<f64>, w: &Vector4<f64>, achieved: &Wrench<f64>, what: &str) {
+    let produced = p.mixer().wrench(w).to_vector();
+    assert!(
+        close(&achieved.to_vector(), &produced, &row_scale(p, w)),
+        "{what}: achieved wrench {:?} is not what the rotor speeds {w:?} produce ({produced:?})",
+        achieved.to_vector()
+    );
+}
+
+/// Allocates `wrench` on `p` and checks the result.
+///
+/// `Ok` only for a finite wrench, with speeds finite and within limits, the
+/// achieved wrench produced by them, the scales in `[0, 1]`, and, when no
+/// limit was hit, the demand met. `Err` only for a non-finite wrench.
+pub fn check_allocation(p: &Params<f64>, a: &Allocator<f64>, wrench: &Wrench<f64>) {
+    match a.allocate(wrench) {
+        Ok(out) => {
+            assert!(wrench.is_finite(), "allocated a non-finite wrench");
+            assert!(
+                within_limits(p, &out.rotor_speeds),
+                "allocation outside the limits: {:?}",
+                out.rotor_speeds
+            );
+            assert!(out.achieved.is_finite());
+            check_achieved(p, &out.rotor_speeds, &out.achieved, "allocation");
+            for s in [out.roll_pitch_scale, out.yaw_scale] {
+                assert!((0.0..=1.0).contains(&s), "scale {s} outside [0, 1]");
+            }
+            if !out.limits.any() {
+                let scale = row_scale(p, &out.rotor_speeds);
+                assert!(
+                    close(&out.achieved.to_vector(), &wrench.to_vector(), &scale),
+                    "no limit reported but the wrench was not met: {:?} vs {:?}",
+                    out.achieved,
+                    wrench
+                );
+            }
+        }
+        Err(e) => {
+            assert!(
+                !wrench.is_finite(),
+                "finite wrench {wrench:?} refused: {e:?}"
+            );
+            assert!(matches!(e, ControlError::NonFinite { .. }), "{e:?}");
+            message(&e);
+        }
+    }
+}
+
+/// A wrench around hover: thrust near `m g`, torques near zero, each
+/// component possibly anything.
+pub fn wrench(b: &mut Bytes, mg: f64) -> Wrench<f64> {
+    Wrench::new(
+        b.near(mg, 2.0 * mg),
+        b.near(0.0, 1.0),
+        b.near(0.0, 1.0),
+        b.near(0.0, 0.3),
+    )
+}
+
+/// Decodes and runs one `allocator` input: an airframe, then up to 16
+/// wrenches (each a separate allocation; the allocator is stateless).
+pub fn fuzz_allocator(data: &[u8]) {
+    let mut b = Bytes::new(data);
+    let frames = airframes();
+    let p = &frames[b.choose(frames.len())];
+    let a = Allocator::new(p);
+    let mg = p.mass() * p.gravity();
+    for i in 0..16 {
+        if i > 0 && b.is_empty() {
+            break;
+        }
+        check_allocation(p, &a, &wrench(&mut b, mg));
+    }
+}
+
+// --------------------------------------------------------- controllers
+
+/// NMPC horizon of the harness: short, so that an update stays cheap
+/// (every code path of the solver is there at any horizon).
+pub const NMPC_STEPS: usize = 5;
+
+type NmpcHold = Nmpc<f64, NMPC_STEPS, HoldReference>;
+
+/// One of every controller, designed once per airframe and cloned for each
+/// input (so that an input's result does not depend on the inputs before
+/// it, and a crash replays from the input alone).
+#[derive(Clone)]
+pub struct Suite {
+    /// The airframe.
+    pub params: Params<f64>,
+    lqr: Lqr<f64>,
+    dlqr: DecentralizedLqr<f64>,
+    fl: FlLqr<f64>,
+    id: InverseDynamics<f64>,
+    nmpc_wrench: NmpcHold,
+    nmpc_rotors: NmpcHold,
+    supervised: Supervisor<f64, NmpcHold, Lqr<f64>>,
+    tvlqr: TvLqr,
+}
+
+/// Horizon of the harness's time-varying LQR plan, s.
+pub const TVLQR_HORIZON: f64 = 1.0;
+
+impl Suite {
+    /// Designs every controller for `p`: the gains the simulator registers
+    /// (thesis LQR weights, agile FL gains, published inverse-dynamics
+    /// gains, the standard NMPC problem in wrench and in rotor-speed mode,
+    /// the NMPC supervised by the LQR) and a time-varying LQR planned over
+    /// [`TVLQR_HORIZON`] from half a metre off a set point.
+    ///
+    /// # Panics
+    /// If a design fails on a preset airframe (that is a bug too).
+    pub fn new(p: &Params<f64>) -> Self {
+        let lqr = Lqr::new(p, &LqrWeights::thesis()).expect("lqr");
+        let cfg = NmpcConfig::standard(p);
+        let nmpc_wrench = Nmpc::holding(p, &cfg).expect("nmpc");
+        let nmpc_rotors =
+            Nmpc::holding(p, &cfg.to_rotor_speeds(p).expect("rotor config")).expect("nmpc rotors");
+        let setpoint = Setpoint::new(Vector3::new(0.0, 0.0, 1.0), 0.0).expect("setpoint");
+        let start = State::at_rest(Vector3::new(0.5, -0.3, 0.7), 0.2);
+        let tcfg = TvLqrConfig::new(p)
+            .expect("tvlqr config")
+            .with_max_iterations(2);
+        let (tvlqr, _) =
+            TvLqr::synthesize(p, &setpoint, &start, TVLQR_HORIZON, &tcfg).expect("tvlqr");
+        Self {
+            params: *p,
+            lqr,
+            dlqr: DecentralizedLqr::new(p, &LqrWeights::thesis()).expect("dlqr"),
+            fl: FlLqr::new(p, FlLqrGains::agile().expect("gains")).expect("fl-lqr"),
+            id: InverseDynamics::new(p, InverseDynamicsGains::published()).expect("id"),
+            nmpc_wrench: nmpc_wrench.clone(),
+            nmpc_rotors,
+            supervised: Supervisor::new(p, nmpc_wrench, lqr, Envelope::default())
+                .expect("supervisor"),
+            tvlqr,
+        }
+    }
+
+    /// The suites of [`airframes`], built on first use.
+    pub fn all() -> &'static [Suite; 2] {
+        static SUITES: OnceLock<[Suite; 2]> = OnceLock::new();
+        SUITES.get_or_init(|| {
+            let [a, b] = airframes();
+            [Suite::new(&a), Suite::new(&b)]
+        })
+    }
+}
+
+/// A primary controller that returns whatever the test sets in its cell
+/// (anything at all, so that every check of the supervisor is exercised).
+/// The cell is shared because a supervisor hands out its primary only
+/// immutably.
+#[derive(Clone, Debug)]
+pub struct Scripted(pub Rc<Cell<Result<Command<f64>, ControlError>>>);
+
+impl Controller<f64> for Scripted {
+    fn update(
+        &mut self,
+        _t: f64,
+        _state: &State<f64>,
+        _reference: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        self.0.get()
+    }
+
+    fn name(&self) -> &'static str {
+        "scripted"
+    }
+}
+
+/// One update's arguments.
+#[derive(Clone, Copy, Debug)]
+pub struct Update {
+    /// Time, s.
+    pub t: f64,
+    /// Measured state.
+    pub state: State<f64>,
+    /// Reference sample.
+    pub reference: Reference<f64>,
+    /// What the scripted primary returns at this update.
+    pub scripted: Result<Command<f64>, ControlError>,
+}
+
+/// A case of the `controllers` target: an airframe and up to three updates
+/// in a row (warm starts, integrators and switching are state).
+#[derive(Clone, Debug)]
+pub struct ControllersCase {
+    /// Index into [`airframes`].
+    pub airframe: usize,
+    /// The updates.
+    pub updates: Vec<Update>,
+}
+
+fn vec3(b: &mut Bytes, spread: f64) -> Vector3<f64> {
+    Vector3::from_fn(|_, _| b.near(0.0, spread))
+}
+
+/// A reference sample near hover at (0, 0, 1).
+pub fn reference(b: &mut Bytes) -> Reference<f64> {
+    Reference {
+        position: Vector3::new(b.near(0.0, 2.0), b.near(0.0, 2.0), b.near(1.0, 2.0)),
+        velocity: vec3(b, 2.0),
+        acceleration: vec3(b, 3.0),
+        jerk: vec3(b, 5.0),
+        snap: vec3(b, 10.0),
+        yaw: b.near(0.0, 4.0),
+        yaw_rate: b.near(0.0, 1.0),
+        yaw_acceleration: b.near(0.0, 1.0),
+    }
+}
+
+fn scripted(b: &mut Bytes, mg: f64) -> Result<Command<f64>, ControlError> {
+    if b.byte() % 8 == 7 {
+        return Err(ControlError::Solver {
+            reason: "scripted failure",
+        });
+    }
+    let demanded = wrench(b, mg);
+    let achieved = wrench(b, mg);
+    Ok(Command {
+        wrench: demanded,
+        achieved,
+        rotor_speeds: Vector4::from_fn(|_, _| b.near(250.0, 300.0)),
+        limits: Limits::default(),
+    })
+}
+
+impl ControllersCase {
+    /// Decodes an airframe and one to three updates 10 ms apart (each time,
+    /// state and reference may be anything).
+    pub fn decode(b: &mut Bytes) -> Self {
+        let airframe = b.choose(2);
+        let mg = {
+            let p = &airframes()[airframe];
+            p.mass() * p.gravity()
+        };
+        let n = 1 + b.choose(3);
+        let updates = (0..n)
+            .map(|k| Update {
+                t: b.near(0.01 * k as f64, 0.5),
+                state: state(b),
+                reference: reference(b),
+                scripted: scripted(b, mg),
+            })
+            .collect();
+        Self { airframe, updates }
+    }
+}
+
+/// What a command is checked against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// A controller of quad-control: it must refuse a non-finite state or
+    /// reference, and the wrench it reports as achieved is the one its
+    /// rotor speeds produce.
+    Leaf,
+    /// A supervisor over leaf controllers: may answer a non-finite state
+    /// from its own memory (a held command), otherwise as a leaf.
+    Supervisor,
+    /// A supervisor over the scripted primary, which may lie about the
+    /// wrench it achieved; the supervisor checks finiteness and limits, not
+    /// that (its documented checks), so only those are required.
+    Scripted,
+}
+
+/// Checks one controller's result: `Ok` => rotor speeds finite and within
+/// limits, wrenches finite, and what [`Role`] adds; `Err` => a message.
+pub fn check_command(
+    name: &str,
+    p: &Params<f64>,
+    u: &Update,
+    result: &Result<Command<f64>, ControlError>,
+    role: Role,
+) {
+    match result {
+        Ok(cmd) => {
+            if role == Role::Leaf {
+                assert!(
+                    u.state.is_finite() && u.reference.is_finite(),
+                    "{name} accepted a non-finite state or reference: {u:?}"
+                );
+            }
+            assert!(
+                within_limits(p, &cmd.rotor_speeds),
+                "{name}: rotor speeds outside the limits or non-finite: {:?}",
+                cmd.rotor_speeds
+            );
+            assert!(
+                cmd.wrench.is_finite() && cmd.achieved.is_finite(),
+                "{name}: non-finite wrench in {cmd:?}"
+            );
+            if role != Role::Scripted {
+                check_achieved(p, &cmd.rotor_speeds, &cmd.achieved, name);
+            }
+        }
+        Err(e) => {
+            message(e);
+        }
+    }
+}
+
+/// Runs every controller of `suite` (cloned) through the updates.
+pub fn check_controllers(suite: &Suite, updates: &[Update]) {
+    let p = &suite.params;
+    let mut s = suite.clone();
+    let script = Rc::new(Cell::new(Err(ControlError::Solver { reason: "unset" })));
+    let mut scripted = Supervisor::new(p, Scripted(Rc::clone(&script)), s.lqr, Envelope::default())
+        .expect("supervisor");
+    for u in updates {
+        let leaves: [(&str, &mut dyn Controller<f64>); 7] = [
+            ("lqr", &mut s.lqr),
+            ("dlqr", &mut s.dlqr),
+            ("fl-lqr", &mut s.fl),
+            ("id", &mut s.id),
+            ("nmpc (wrench)", &mut s.nmpc_wrench),
+            ("nmpc (rotors)", &mut s.nmpc_rotors),
+            ("tvlqr", &mut s.tvlqr),
+        ];
+        for (name, c) in leaves {
+            let r = c.update(u.t, &u.state, &u.reference);
+            check_command(name, p, u, &r, Role::Leaf);
+        }
+        let r = s.supervised.update(u.t, &u.state, &u.reference);
+        check_command("supervisor (nmpc, lqr)", p, u, &r, Role::Supervisor);
+        // The scripted primary: whatever it returns, the supervisor's
+        // command is either the primary's when that passed every check, or
+        // the fallback's, or an error.
+        script.set(u.scripted);
+        let r = scripted.update(u.t, &u.state, &u.reference);
+        check_command("supervisor (scripted, lqr)", p, u, &r, Role::Scripted);
+    }
+}
+
+/// Decodes and runs one `controllers` input.
+pub fn fuzz_controllers(data: &[u8]) {
+    let case = ControllersCase::decode(&mut Bytes::new(data));
+    check_controllers(&Suite::all()[case.airframe], &case.updates);
+}
+
+// ------------------------------------------- designs on fuzzed airframes
+
+/// The `params` target's quad-control half: on an airframe that passed
+/// validation, every controller that designs from the airframe alone is
+/// built (or refuses with a typed error: most fuzzed airframes cannot hover
+/// or give a CARE without a stabilizing solution), allocates, and updates
+/// once at the case's state.
+pub fn check_designs(p: &Params<f64>, case: &ParamsCase) {
+    let a = Allocator::new(p);
+    check_allocation(p, &a, &case.wrench);
+    let u = Update {
+        t: 0.0,
+        state: case.state,
+        reference: Reference::hover_at(Vector3::new(0.0, 0.0, 1.0), 0.0),
+        scripted: Err(ControlError::Solver { reason: "unused" }),
+    };
+    let run = |name: &str, c: Result<&mut dyn Controller<f64>, ControlError>| match c {
+        Ok(c) => {
+            let r = c.update(u.t, &u.state, &u.reference);
+            check_command(name, p, &u, &r, Role::Leaf);
+        }
+        Err(e) => {
+            message(&e);
+        }
+    };
+    let mut lqr = Lqr::new(p, &LqrWeights::thesis());
+    run(
+        "lqr",
+        lqr.as_mut()
+            .map(|c| c as &mut dyn Controller<f64>)
+            .map_err(|e| *e),
+    );
+    let mut dlqr = DecentralizedLqr::new(p, &LqrWeights::belkheiri());
+    run(
+        "dlqr",
+        dlqr.as_mut()
+            .map(|c| c as &mut dyn Controller<f64>)
+            .map_err(|e| *e),
+    );
+    let mut fl = FlLqrGains::agile().and_then(|g| FlLqr::new(p, g));
+    run(
+        "fl-lqr",
+        fl.as_mut()
+            .map(|c| c as &mut dyn Controller<f64>)
+            .map_err(|e| *e),
+    );
+    let mut id = InverseDynamics::new(p, InverseDynamicsGains::published());
+    run(
+        "id",
+        id.as_mut()
+            .map(|c| c as &mut dyn Controller<f64>)
+            .map_err(|e| *e),
+    );
+    let mut nmpc = Nmpc::<f64, 5, HoldReference>::holding(p, &NmpcConfig::standard(p));
+    run(
+        "nmpc",
+        nmpc.as_mut()
+            .map(|c| c as &mut dyn Controller<f64>)
+            .map_err(|e| *e),
+    );
+}
