@@ -283,20 +283,25 @@ fn check_top_speed_wrench<T: Real>(
 /// The closed-form 3x3 inverse forms products of three entries, which
 /// overflow or underflow for moments far apart in magnitude (1e-200 and
 /// 1e200 kg m^2) although the inverse is representable; then the tensor is
-/// scaled to unit size first. A moment whose reciprocal overflows (5e-324)
-/// is zero in the working precision: the tensor is refused as not positive
-/// definite, as an f32 tensor whose cofactors underflow is.
+/// equilibrated symmetrically first, `I = D M D` with `D = diag(sqrt(I_ii))`
+/// (`M` has a unit diagonal), and `I^-1 = D^-1 M^-1 D^-1`. A moment whose
+/// reciprocal overflows (5e-324) is zero in the working precision: the
+/// tensor is refused as not positive definite, as an f32 tensor whose
+/// cofactors underflow is.
 fn inertia_inverse<T: Real>(i: &Matrix3<T>) -> Result<Matrix3<T>, ModelError> {
     if let Some(inv) = i.try_inverse() {
         if all_finite(&inv) {
             return Ok(inv);
         }
     }
-    let scale = i.amax();
     let refuse = || ModelError::InertiaNotPositiveDefinite {
         min_principal: to_f64(symmetric_eigenvalues_3x3(i)[0]),
     };
-    let inv = (i / scale).try_inverse().ok_or_else(refuse)? / scale;
+    let d = Vector3::from_fn(|k, _| i[(k, k)].sqrt());
+    // Divide one factor at a time: d_i d_j itself may overflow.
+    let m = Matrix3::from_fn(|r, col| i[(r, col)] / d[r] / d[col]);
+    let m_inv = m.try_inverse().ok_or_else(refuse)?;
+    let inv = Matrix3::from_fn(|r, col| m_inv[(r, col)] / d[r] / d[col]);
     if all_finite(&inv) {
         Ok(inv)
     } else {
