@@ -11,6 +11,9 @@
 //! a typed error (guaranteed by the signatures; its message is rendered);
 //! non-finite input is refused, not passed on.
 
+// `!(x <= tol)` is how these checks treat NaN as a failure.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::decode::Bytes;
 use super::model::{message, state, ParamsCase};
 use nalgebra::{SMatrix, Vector3, Vector4};
@@ -79,7 +82,7 @@ impl<const N: usize, const M: usize> CareCase<N, M> {
                 0 => b.any(),
                 1 => b.near(0.0, 4.0),
                 2 => {
-                    if b.byte() % 3 == 0 {
+                    if b.choose(3) == 0 {
                         b.near(1.0, 4.0)
                     } else {
                         0.0

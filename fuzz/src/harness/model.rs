@@ -18,6 +18,7 @@ use quad_model::{
 
 /// Where the airframe of a case comes from.
 #[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)] // one per test case; boxing buys nothing
 pub enum Source {
     /// A raw airframe, passed to [`Params::new`].
     Frame(Airframe<f64>),
@@ -350,7 +351,7 @@ pub fn check_valid(p: &Params<f64>, case: &ParamsCase) {
         "dynamics",
         dynamics(p, &case.state, &case.speeds, &case.dist),
         finite_args && speeds_finite,
-        |d| all_finite(d),
+        all_finite,
     );
     evaluation(
         "rk4_step",
