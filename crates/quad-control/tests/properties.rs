@@ -1,0 +1,311 @@
+//! Property tests of quad-control's contract: no panic through the public
+//! API; `Ok` commands are finite with rotor speeds inside their limits;
+//! bad input is a typed error; the CARE's solution solves the equation and
+//! stabilizes; the supervisor never lets a bad command through.
+//!
+//! The checks are the fuzz targets' (`fuzz/src/harness/control.rs` and
+//! `model.rs`, included by path, so a property and its fuzz target cannot
+//! drift apart); proptest draws the cases with a fixed seed (strategies
+//! shared with quad-model's property tests). Needs feature `std` (the
+//! time-varying LQR is one of the controllers).
+
+#[allow(dead_code)]
+#[path = "../../../fuzz/src/harness/control.rs"]
+mod control;
+#[allow(dead_code)]
+#[path = "../../../fuzz/src/harness/decode.rs"]
+mod decode;
+#[allow(dead_code)]
+#[path = "../../../fuzz/src/harness/model.rs"]
+mod model;
+#[allow(dead_code)]
+#[path = "../../quad-model/tests/strategies/mod.rs"]
+mod strategies;
+
+use control::{
+    airframes, check_allocation, check_care, check_command, check_controllers, check_designs,
+    spectral_abscissa, CareCase, Role, Scripted, Suite, Update,
+};
+use model::{check_params, ParamsCase, Source};
+use nalgebra::{SMatrix, Vector3, Vector4};
+use proptest::prelude::*;
+use quad_control::allocation::{within_limits, Allocator};
+use quad_control::care::{self, CareOptions};
+use quad_control::lqr::{Lqr, LqrWeights};
+use quad_control::supervisor::{Envelope, Supervisor};
+use quad_control::{Command, ControlError, Controller, Limits, Reference};
+use std::cell::Cell;
+use std::rc::Rc;
+use strategies::*;
+
+/// A matrix with entries drawn by `entry`.
+fn matrix<const R: usize, const C: usize>(
+    entry: impl Strategy<Value = f64> + Clone,
+) -> impl Strategy<Value = SMatrix<f64, R, C>> {
+    prop::collection::vec(entry, R * C).prop_map(|v| SMatrix::from_column_slice(&v))
+}
+
+/// A random stabilizable problem: dense `A` and `B` with entries in
+/// [-2, 2] (generic, so controllable), `Q = L L' + 0.1 I` (positive
+/// definite, so every mode is observable) and `R = S S' + 0.1 I`.
+fn stabilizable<const N: usize, const M: usize>() -> impl Strategy<Value = CareCase<N, M>> {
+    (
+        matrix::<N, N>(-2.0..2.0f64),
+        matrix::<N, M>(-2.0..2.0f64),
+        matrix::<N, N>(-1.0..1.0f64),
+        matrix::<M, M>(-1.0..1.0f64),
+    )
+        .prop_map(|(a, b, l, s)| CareCase {
+            a,
+            b,
+            q: l * l.transpose() + SMatrix::<f64, N, N>::identity() * 0.1,
+            r: s * s.transpose() + SMatrix::<f64, M, M>::identity() * 0.1,
+            opts: CareOptions::default(),
+        })
+}
+
+/// Any matrices: entries near 0 or 1 with any special value or `f64`
+/// mixed in, `Q` and `R` not necessarily symmetric or definite.
+fn arbitrary<const N: usize, const M: usize>() -> impl Strategy<Value = CareCase<N, M>> {
+    let e = || prop_oneof![near(0.0, 3.0), near(1.0, 3.0)];
+    (
+        matrix::<N, N>(e()),
+        matrix::<N, M>(e()),
+        matrix::<N, N>(e()),
+        matrix::<M, M>(e()),
+        any::<bool>(),
+    )
+        .prop_map(|(a, b, q, r, sym)| {
+            let (q, r) = if sym {
+                (q * q.transpose(), r * r.transpose())
+            } else {
+                (q, r)
+            };
+            CareCase {
+                a,
+                b,
+                q,
+                r,
+                opts: CareOptions::default(),
+            }
+        })
+}
+
+/// A random stabilizable problem must be solved, and the solution must
+/// pass every check of the fuzz harness (residual recomputed, `P`
+/// symmetric and positive semidefinite, `A - B K` Hurwitz).
+fn solves<const N: usize, const M: usize>(c: &CareCase<N, M>) -> Result<(), TestCaseError> {
+    let sol = care::solve(&c.a, &c.b, &c.q, &c.r, &c.opts);
+    prop_assert!(sol.is_ok(), "{:?} on a stabilizable problem", sol.err());
+    prop_assert!(check_care(c).is_some());
+    let k = sol.unwrap().k;
+    prop_assert!(spectral_abscissa(&(c.a - c.b * k)) < 0.0);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    #[test]
+    fn care_solves_random_stabilizable_4x1(c in stabilizable::<4, 1>()) {
+        solves(&c)?;
+    }
+
+    #[test]
+    fn care_solves_random_stabilizable_6x2(c in stabilizable::<6, 2>()) {
+        solves(&c)?;
+    }
+
+    #[test]
+    fn care_solves_random_stabilizable_12x4(c in stabilizable::<12, 4>()) {
+        solves(&c)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(config(1024))]
+
+    /// Arbitrary matrices: a solution that passes the harness's checks or
+    /// a typed error (`NonFiniteInput` for non-finite data), never a panic.
+    #[test]
+    fn care_on_arbitrary_matrices_2x1(c in arbitrary::<2, 1>()) {
+        check_care(&c);
+    }
+
+    #[test]
+    fn care_on_arbitrary_matrices_3x2(c in arbitrary::<3, 2>()) {
+        check_care(&c);
+    }
+
+    /// The allocator on either preset for any wrench (NaN and infinity
+    /// included): finite speeds within limits producing the reported
+    /// wrench, or `NonFinite` for a non-finite wrench only.
+    #[test]
+    fn allocator_for_arbitrary_wrenches(k in 0..2usize, w in wrench(10.0)) {
+        let p = &airframes()[k];
+        check_allocation(p, &Allocator::new(p), &w);
+    }
+
+    /// A wrench that some speeds inside the limits produce is allocated
+    /// exactly, to those speeds.
+    #[test]
+    fn allocator_inverts_feasible_wrenches(k in 0..2usize, s in [0.0..1.0f64, 0.0..1.0, 0.0..1.0, 0.0..1.0]) {
+        let p = &airframes()[k];
+        let w = Vector4::from_fn(|i, _| {
+            let r = &p.rotors()[i];
+            r.speed_min + (r.speed_max - r.speed_min) * s[i]
+        });
+        let wrench = p.mixer().wrench(&w);
+        let out = Allocator::new(p).allocate(&wrench).expect("finite wrench");
+        prop_assert!(within_limits(p, &out.rotor_speeds));
+        prop_assert!((out.rotor_speeds - w).amax() <= 1e-6 * p.speed_max().amax(), "{} vs {w}", out.rotor_speeds);
+    }
+}
+
+/// A reference sample near hover at (0, 0, 1), wild or moderate.
+fn reference() -> impl Strategy<Value = Reference<f64>> {
+    any::<bool>().prop_flat_map(|wild| {
+        let num = move |n: f64, s: f64| {
+            if wild {
+                near(n, s).boxed()
+            } else {
+                moderate(n, s).boxed()
+            }
+        };
+        (
+            vec3(wild, Vector3::new(0.0, 0.0, 1.0), 2.0),
+            vec3(wild, Vector3::zeros(), 2.0),
+            vec3(wild, Vector3::zeros(), 3.0),
+            vec3(wild, Vector3::zeros(), 5.0),
+            vec3(wild, Vector3::zeros(), 10.0),
+            num(0.0, 4.0),
+            num(0.0, 1.0),
+            num(0.0, 1.0),
+        )
+            .prop_map(
+                |(
+                    position,
+                    velocity,
+                    acceleration,
+                    jerk,
+                    snap,
+                    yaw,
+                    yaw_rate,
+                    yaw_acceleration,
+                )| {
+                    Reference {
+                        position,
+                        velocity,
+                        acceleration,
+                        jerk,
+                        snap,
+                        yaw,
+                        yaw_rate,
+                        yaw_acceleration,
+                    }
+                },
+            )
+    })
+}
+
+/// Whatever a primary controller might return: a typed error, or a
+/// command with any wrench and any rotor speeds (NaN, infinite, negative,
+/// beyond the limits).
+fn any_command() -> impl Strategy<Value = Result<Command<f64>, ControlError>> {
+    prop_oneof![
+        1 => Just(Err(ControlError::Solver { reason: "scripted failure" })),
+        6 => (wrench(10.0), wrench(10.0), [near(250.0, 300.0), near(250.0, 300.0), near(250.0, 300.0), near(250.0, 300.0)])
+            .prop_map(|(wrench, achieved, w)| Ok(Command {
+                wrench,
+                achieved,
+                rotor_speeds: Vector4::from(w),
+                limits: Limits::default(),
+            })),
+    ]
+}
+
+/// One to three updates 10 ms apart.
+fn updates() -> impl Strategy<Value = Vec<Update>> {
+    prop::collection::vec((state(), reference(), any_command(), near(0.0, 0.5)), 1..=3).prop_map(
+        |v| {
+            v.into_iter()
+                .enumerate()
+                .map(|(k, (state, reference, scripted, dt))| Update {
+                    t: 0.01 * k as f64 + dt,
+                    state,
+                    reference,
+                    scripted,
+                })
+                .collect()
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// One to three updates of every controller (LQR, decentralized LQR,
+    /// FL-LQR, inverse dynamics, NMPC in wrench and rotor-speed mode,
+    /// time-varying LQR, the NMPC supervised by the LQR, and a supervised
+    /// scripted primary) at arbitrary states and references: finite
+    /// commands within limits whose achieved wrench is what the rotor
+    /// speeds produce, or a typed error; leaf controllers refuse
+    /// non-finite input.
+    #[test]
+    fn every_controller_at_arbitrary_states(k in 0..2usize, u in updates()) {
+        check_controllers(&Suite::all()[k], &u);
+    }
+}
+
+proptest! {
+    #![proptest_config(config(1024))]
+
+    /// The supervisor over a primary that returns anything: a command it
+    /// passes on is finite and inside the limits, whatever the primary did
+    /// and whatever the state (it may hold its last good command through a
+    /// non-finite state, never an invented one).
+    #[test]
+    fn supervisor_never_passes_a_bad_command(
+        k in 0..2usize,
+        steps in prop::collection::vec((state(), reference(), any_command()), 1..=6),
+    ) {
+        let p = &airframes()[k];
+        let script = Rc::new(Cell::new(Err(ControlError::Solver { reason: "unset" })));
+        let fallback = Lqr::new(p, &LqrWeights::thesis()).expect("lqr");
+        let mut sup = Supervisor::new(p, Scripted(Rc::clone(&script)), fallback, Envelope::default())
+            .expect("supervisor");
+        for (i, (state, reference, cmd)) in steps.into_iter().enumerate() {
+            script.set(cmd);
+            let u = Update { t: 0.01 * i as f64, state, reference, scripted: cmd };
+            let r = sup.update(u.t, &state, &reference);
+            check_command("supervisor", p, &u, &r, Role::Scripted);
+            if let Ok(c) = r {
+                prop_assert!(within_limits(p, &c.rotor_speeds));
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// Controller designs on perturbed airframes (the `params` fuzz
+    /// target's second half): each design builds or refuses with a typed
+    /// error, and a built controller's first command keeps the contract.
+    #[test]
+    fn designs_on_perturbed_airframes(frame in airframe(), state in state()) {
+        let case = ParamsCase {
+            source: Source::Frame(frame),
+            state,
+            speeds: Vector4::repeat(212.0),
+            command: Vector4::repeat(212.0),
+            wrench: quad_model::Wrench::new(9.81, 0.1, -0.1, 0.01),
+            momentum: 0.0,
+            dist: quad_model::Disturbance::none(),
+            dt: 1e-3,
+        };
+        if let Some(p) = check_params(&case) {
+            check_designs(&p, &case);
+        }
+    }
+}
