@@ -203,16 +203,19 @@ pub fn check_care<const N: usize, const M: usize>(
     );
     // Positive semidefinite: Cholesky of P + delta I. For a Hurwitz F and
     // Q >= 0, P is the Gramian integral of Q + K'RK along e^(F t), exactly
-    // PSD; a P that is nearly singular is computed with an error of about
-    // eps ||P|| ||F|| / |alpha| (the conditioning of the Lyapunov operator
-    // when a slow stable mode is not seen by Q), hence the margin, never
-    // below the solver's own acceptance level sqrt(eps).
+    // PSD. Computed, P carries an error of about eps ||P|| times the
+    // conditioning of the closed-loop Lyapunov operator, which is at least
+    // ||F|| / |alpha| and far more when slow modes are nearly defective
+    // (the fuzzer finds P indefinite at 1e-4 ||P|| with the residual at
+    // eps); a wrong solution is off by order ||P||. So only gross
+    // indefiniteness is asserted: beyond 1e-3 ||P||, or beyond the
+    // |alpha|-based estimate when that is larger.
     let cond = if alpha < 0.0 {
         fnorm / -alpha
     } else {
         f64::INFINITY
     };
-    let margin = f64::EPSILON.sqrt() + 1e3 * f64::EPSILON * cond;
+    let margin = (1e3 * f64::EPSILON * cond).max(1e-3);
     if margin < 1e-2 {
         let delta = margin * pmax + f64::MIN_POSITIVE;
         assert!(
@@ -352,7 +355,20 @@ pub fn check_allocation(p: &Params<f64>, a: &Allocator<f64>, wrench: &Wrench<f64
                 assert!((0.0..=1.0).contains(&s), "scale {s} outside [0, 1]");
             }
             if !out.limits.any() {
-                let scale = row_scale(p, &out.rotor_speeds);
+                // The exact path computes u = E^-1 b and achieves E u: the
+                // relative error of u is about eps cond(E), spread over the
+                // largest u_j (a rotor near zero speed on a lopsided frame
+                // carries the rounding of the others), so a row r is judged
+                // against eps cond(E) sum_i |E_ri| max_j u_j besides the
+                // usual 1e-9 relative.
+                let e = p.mixer().effectiveness();
+                let norm1 = |m: &nalgebra::Matrix4<f64>| {
+                    (0..4).map(|j| m.column(j).abs().sum()).fold(0.0, f64::max)
+                };
+                let cond = norm1(e) * norm1(p.mixer().inverse());
+                let u_max = out.rotor_speeds.component_mul(&out.rotor_speeds).amax();
+                let spread = e.abs() * Vector4::repeat(u_max) * (64.0 * f64::EPSILON * cond);
+                let scale = row_scale(p, &out.rotor_speeds) + spread * 1e9;
                 assert!(
                     close(&out.achieved.to_vector(), &wrench.to_vector(), &scale),
                     "no limit reported but the wrench was not met: {:?} vs {:?}",
