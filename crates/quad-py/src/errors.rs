@@ -26,7 +26,8 @@ create_exception!(
     "The continuous algebraic Riccati equation has no (computable) stabilizing\n\
 solution for the given data.\n\n\
 Subclass of ValueError. The attribute ``kind`` names the reason:\n\
-``non_finite_input``, ``not_symmetric``, ``r_not_positive_definite``,\n\
+``non_finite_input``, ``invalid_option``, ``not_symmetric``,\n\
+``r_not_positive_definite``,\n\
 ``q_not_positive_semidefinite``, ``imaginary_axis_eigenvalue``,\n\
 ``not_stabilizable``, ``no_convergence``, ``inaccurate`` or\n\
 ``numerical_overflow``.\n\n\
@@ -43,6 +44,7 @@ not_stabilizable"
 pub fn care_kind(e: &RustCareError) -> &'static str {
     match e {
         RustCareError::NonFiniteInput(_) => "non_finite_input",
+        RustCareError::InvalidOption(_) => "invalid_option",
         RustCareError::NotSymmetric(_) => "not_symmetric",
         RustCareError::RNotPositiveDefinite => "r_not_positive_definite",
         RustCareError::QNotPositiveSemidefinite => "q_not_positive_semidefinite",

@@ -167,6 +167,16 @@ def test_random_stabilizable_systems_agree(n, m, seed, scale, q_rank_frac, r_con
 
 UNSOLVABLE = {
     "uncontrollable-unstable": (np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1), {"not_stabilizable"}),
+    # Found by the Rust fuzzer: the mode at +2 of A (eigenvector (1, 1)) is
+    # uncontrollable and Q is badly scaled; a P huge along (1, 1) once passed
+    # the norm-bound residual test.
+    "uncontrollable-badly-scaled-q": (
+        np.array([[1.0, 1.0], [1.0, 1.0]]),
+        np.array([[1.0], [-1.0]]),
+        np.array([[0.0625, 15.0625], [15.0625, 3631.0625]]),
+        np.array([[0.01]]),
+        {"not_stabilizable"},
+    ),
     "marginal-unobservable": (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.diag([0.0, 1.0]), np.eye(1), {"imaginary_axis_eigenvalue"}),
     # An undamped oscillator that neither input nor weight reaches, beside a
     # controlled stable mode: its decoupled block has Q = G = 0.

@@ -124,6 +124,13 @@ struct Eval<T, const N: usize> {
     ac: [[T; N]; N],
     /// `||res||_F / (||Q||_F + 2 ||A||_F ||P||_F + ||G||_F ||P||_F^2)`.
     rel: T,
+    /// `||res||_F / (||Q||_F + ||A'P + PA||_F + ||PGP||_F)`: the residual
+    /// against the terms actually summed. The norm-product bound of `rel`
+    /// can exceed the terms by many orders of magnitude when `P` is huge
+    /// along a direction `G` does not see (`P G P` tiny, `||G|| ||P||^2`
+    /// huge), which is how a non-solution of a non-stabilizable problem
+    /// can look accurate by `rel`.
+    rel_terms: T,
     res2: T,
     p2: T,
 }
@@ -154,15 +161,20 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         let mut pa = [[T::zero(); N]; N];
         matmul(&mut pa, &p, &self.a);
         let mut res = [[T::zero(); N]; N];
+        let (mut lin2, mut quad2) = (T::zero(), T::zero());
         for i in 0..N {
             for j in i..N {
                 let mut pgp = T::zero();
                 for vrow in &v[..m] {
                     pgp += vrow[i] * vrow[j];
                 }
-                let x = pa[i][j] + pa[j][i] + self.q[i][j] - pgp;
+                let lin = pa[i][j] + pa[j][i];
+                let x = lin + self.q[i][j] - pgp;
                 res[i][j] = x;
                 res[j][i] = x;
+                let w = if i == j { T::one() } else { c(2.0) };
+                lin2 += w * lin * lin;
+                quad2 += w * pgp * pgp;
             }
         }
         let res2 = norm2(&res);
@@ -171,11 +183,18 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         let den = self.nq + c::<T>(2.0) * self.na * pn + self.ng * pn * pn;
         let rn = sqrt(res2);
         let rel = if rn == T::zero() { T::zero() } else { rn / den };
+        let den_terms = self.nq + sqrt(lin2) + sqrt(quad2);
+        let rel_terms = if rn == T::zero() {
+            T::zero()
+        } else {
+            rn / den_terms
+        };
         Eval {
             p,
             res,
             ac,
             rel,
+            rel_terms,
             res2,
             p2,
         }
@@ -387,7 +406,15 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     // the later iterates stay stabilizing.
     let mut ev = data.evaluate(x);
     let mut refinement_steps = 0;
-    let mut certified = false;
+    // Whether the closed loop of the current `ev` has been certified
+    // Hurwitz, and the last candidate whose closed loop was. Kleinman's
+    // guarantee that the iterates stay stabilizing holds in exact
+    // arithmetic; a Lyapunov solve with a few correct digits on an
+    // ill-conditioned problem can step out of the stabilizing set (found by
+    // fuzzing: a step that lowered the residual and gave a closed-loop
+    // eigenvalue at +1.2e4), so the returned P itself is always certified.
+    let mut ev_certified = false;
+    let mut last_certified: Option<Eval<T, N>> = None;
     let fail = |step_fail: SignFail| match step_fail {
         SignFail::Singular => CareError::NotStabilizable,
         SignFail::NonFinite => CareError::NumericalOverflow,
@@ -404,10 +431,21 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         let mut f = ev.ac;
         let mut corr = ev.res;
         match lyapunov(&mut f, Some(&mut corr), &lcfg) {
-            Ok(Some(_)) => certified = true,
-            Ok(None) if !certified => return Err(CareError::NotStabilizable),
-            Err(e) if !certified => return Err(fail(e)),
-            Ok(None) | Err(_) => break,
+            Ok(Some(_)) => {
+                ev_certified = true;
+                last_certified = Some(ev);
+            }
+            Ok(None) | Err(_) if last_certified.is_some() => {
+                // The last step left the stabilizing set: go back to it.
+                if let Some(prev) = last_certified {
+                    ev = prev;
+                    ev_certified = true;
+                    refinement_steps -= 1;
+                }
+                break;
+            }
+            Ok(None) => return Err(CareError::NotStabilizable),
+            Err(e) => return Err(fail(e)),
         }
         let mut pn = ev.p;
         for (x, &dlt) in pn.iter_mut().flatten().zip(corr.iter().flatten()) {
@@ -418,19 +456,34 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
             break;
         }
         ev = evn;
+        ev_certified = false;
         refinement_steps += 1;
     }
-    if !certified && !sign_certifies(&z, &ev.p, s) {
+    // The cheap certificate assumes that P solves the CARE; trust it only
+    // when the residual is small against the terms themselves.
+    let solves = ev.rel_terms <= sqrt(eps);
+    let cheap = solves && sign_certifies(&z, &ev.p, s);
+    if !(ev_certified || cheap) {
         // The cheap certificate was inconclusive: decide with the sign
         // iteration of the closed loop itself.
         let mut f = ev.ac;
         match lyapunov(&mut f, None, &lcfg) {
             Ok(Some(_)) => {}
+            Ok(None) | Err(_) if last_certified.is_some() => {
+                if let Some(prev) = last_certified {
+                    ev = prev;
+                    refinement_steps -= 1;
+                }
+            }
             Ok(None) => return Err(CareError::NotStabilizable),
             Err(e) => return Err(fail(e)),
         }
     }
-    if !(ev.rel <= opts.max_residual) {
+    // A residual of the order of the terms means P solves no nearby CARE,
+    // however small `rel` is (unless the caller accepts residuals that
+    // large anyway).
+    let terms_max = opts.max_residual.max(c(1e-2));
+    if !(ev.rel <= opts.max_residual && ev.rel_terms <= terms_max) {
         return Err(CareError::Inaccurate);
     }
     let k = data.gain.gain(&data.gain.wtp(&ev.p));

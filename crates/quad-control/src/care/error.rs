@@ -34,6 +34,9 @@ impl fmt::Display for Operand {
 pub enum CareError {
     /// An entry of the named input matrix is NaN or infinite.
     NonFiniteInput(Operand),
+    /// A tolerance of [`CareOptions`](super::CareOptions) is negative, NaN
+    /// or infinite (the field is named).
+    InvalidOption(&'static str),
     /// `Q` or `R` differs from its transpose by more than
     /// [`CareOptions::symmetry_tol`](super::CareOptions::symmetry_tol) (relative to its largest entry).
     NotSymmetric(Operand),
@@ -90,6 +93,9 @@ impl fmt::Display for CareError {
         match self {
             CareError::NonFiniteInput(op) => {
                 write!(f, "input matrix {op} contains a NaN or infinite entry")
+            }
+            CareError::InvalidOption(what) => {
+                write!(f, "option {what} must be non-negative and finite")
             }
             CareError::NotSymmetric(op) => write!(f, "weight matrix {op} is not symmetric"),
             CareError::RNotPositiveDefinite => {

@@ -378,6 +378,17 @@ where
 {
     const { assert!(N >= 1 && N <= MAX_STATES, "care::solve needs 1..=12 states") };
     const { assert!(M >= 1 && M <= MAX_INPUTS, "care::solve needs 1..=4 inputs") };
+    for (what, v) in [
+        ("sign_tol", opts.sign_tol),
+        ("lyapunov_tol", opts.lyapunov_tol),
+        ("residual_target", opts.residual_target),
+        ("max_residual", opts.max_residual),
+        ("symmetry_tol", opts.symmetry_tol),
+    ] {
+        if !(v.is_finite() && v >= T::zero()) {
+            return Err(CareError::InvalidOption(what));
+        }
+    }
     check_finite(a, Operand::A)?;
     check_finite(b, Operand::B)?;
     check_finite(q, Operand::Q)?;

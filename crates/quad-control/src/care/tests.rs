@@ -809,6 +809,63 @@ fn error_hamiltonian_eigenvalue_on_the_imaginary_axis() {
     );
 }
 
+/// Found by the `care` fuzz target: `(A, B)` with an uncontrollable mode
+/// at +2 and a badly scaled `Q`. The sign function's stable subspace is no
+/// graph; least squares gave `P ~ -1.5e14 [1 1; 1 1]`, huge along the
+/// direction `G` cannot see, so `P G P` is tiny while `||G|| ||P||^2` is
+/// 1e31 and the norm-bound relative residual read 6.6e-17 although the true
+/// residual was half the size of `A'P + PA`. It was returned as a solution
+/// with the closed-loop eigenvalue +2.
+#[test]
+fn regression_unstabilizable_pair_with_badly_scaled_q_is_refused() {
+    let a = Matrix2::new(1.0, 1.0, 1.0, 1.0);
+    let b = SMatrix::<f64, 2, 1>::new(1.0, -1.0);
+    let q = Matrix2::new(0.0625, 15.0625, 15.0625, 3631.0625);
+    let r = Matrix1::new(0.01);
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()).map(|s| s.k),
+        Err(CareError::NotStabilizable)
+    );
+    assert_eq!(
+        solve(&a, &b, &Matrix2::identity(), &r, &opts()).map(|s| s.k),
+        Err(CareError::NotStabilizable)
+    );
+}
+
+#[test]
+fn invalid_options_are_refused_by_name() {
+    let a = Matrix1::new(-1.0);
+    let one = Matrix1::new(1.0);
+    for (name, o) in [
+        (
+            "max_residual",
+            CareOptions {
+                max_residual: -1.0,
+                ..opts()
+            },
+        ),
+        (
+            "sign_tol",
+            CareOptions {
+                sign_tol: f64::NAN,
+                ..opts()
+            },
+        ),
+        (
+            "symmetry_tol",
+            CareOptions {
+                symmetry_tol: f64::INFINITY,
+                ..opts()
+            },
+        ),
+    ] {
+        assert_eq!(
+            solve(&a, &one, &one, &one, &o).map(|s| s.k),
+            Err(CareError::InvalidOption(name))
+        );
+    }
+}
+
 #[test]
 fn error_no_convergence_within_the_cap() {
     let mut rng = Rng(3);

@@ -67,6 +67,7 @@ class CareError(ValueError):
 
     kind: Literal[
         "non_finite_input",
+        "invalid_option",
         "not_symmetric",
         "r_not_positive_definite",
         "q_not_positive_semidefinite",
