@@ -152,7 +152,8 @@ pub fn check_care<const N: usize, const M: usize>(
     let sol = match care::solve(&c.a, &c.b, &c.q, &c.r, &c.opts) {
         Ok(s) => s,
         Err(e) => {
-            if !finite {
+            // Options are checked before the matrices.
+            if !finite && !matches!(e, CareError::InvalidOption(_)) {
                 assert!(
                     matches!(e, CareError::NonFiniteInput(_)),
                     "non-finite input reported as {e:?}"
@@ -168,18 +169,14 @@ pub fn check_care<const N: usize, const M: usize>(
         all_finite(&p) && all_finite(&k) && sol.residual.is_finite(),
         "non-finite solution {sol:?}"
     );
-    // A negative `max_residual` can accept nothing, yet the solver's exit
-    // for an exactly zero P returns Ok with residual 0 regardless (reported;
-    // the options are not validated). Only meaningful tolerances are held
-    // to the documented "above it, Inaccurate".
-    if c.opts.max_residual >= 0.0 {
-        assert!(
-            !(sol.residual > c.opts.max_residual),
-            "residual {} above max_residual {}",
-            sol.residual,
-            c.opts.max_residual
-        );
-    }
+    // A negative or NaN tolerance is refused as `InvalidOption`, so an
+    // accepted solution always meets the documented "above it, Inaccurate".
+    assert!(
+        sol.residual <= c.opts.max_residual,
+        "residual {} above max_residual {}",
+        sol.residual,
+        c.opts.max_residual
+    );
     let pmax = p.amax();
     assert!(
         (p - p.transpose()).amax() <= 1e-12 * pmax,
@@ -209,13 +206,21 @@ pub fn check_care<const N: usize, const M: usize>(
     // (the fuzzer finds P indefinite at 1e-4 ||P|| with the residual at
     // eps); a wrong solution is off by order ||P||. So only gross
     // indefiniteness is asserted: beyond 1e-3 ||P||, or beyond the
-    // |alpha|-based estimate when that is larger.
+    // |alpha|-based estimate when that is larger. The estimate is squared:
+    // for a cluster of slow, nearly defective closed-loop modes the
+    // Lyapunov operator's conditioning grows like (||F|| / |alpha|)^2, not
+    // linearly (regress-care-near-defective: closed-loop eigenvalues -3e-6
+    // and -1.6e-4 against ||F|| = 11, with (A, B) numerically
+    // uncontrollable there; quad-control and scipy both return solutions
+    // with relative residual 1e-16 that differ by an indefinite 0.05, and
+    // the PSD projection of either has residual 1e-3, so at this precision
+    // the CARE has no better-determined answer).
     let cond = if alpha < 0.0 {
         fnorm / -alpha
     } else {
         f64::INFINITY
     };
-    let margin = (1e3 * f64::EPSILON * cond).max(1e-3);
+    let margin = (1e3 * f64::EPSILON * cond * cond).max(1e-3);
     if margin < 1e-2 {
         let delta = margin * pmax + f64::MIN_POSITIVE;
         assert!(

@@ -832,6 +832,28 @@ fn regression_unstabilizable_pair_with_badly_scaled_q_is_refused() {
     );
 }
 
+/// Found by fuzzing: two inputs that act as one (equal columns of B) with
+/// an R whose rows agree to 1.2e-15 relative. Every Cholesky pivot of R is
+/// large, but R^-1 (and G) carry a relative error of 0.1, and the solver's
+/// residual, computed with that G, read 5e-17 against a true 5e-4.
+#[test]
+fn regression_numerically_singular_r_is_refused() {
+    let a = SMatrix::<f64, 3, 3>::new(0.0, 7512.1, 1.09, 7512.1, 7512.1, 1.0, 7512.1, 7512.1, 0.92);
+    let b = SMatrix::<f64, 3, 2>::from_element(1.0);
+    let q = SMatrix::<f64, 3, 3>::identity();
+    let d = 112_863_206.338_699_43;
+    let r = Matrix2::new(d, d * (1.0 - 1.2e-15), d * (1.0 - 1.2e-15), d);
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()).map(|s| s.k),
+        Err(CareError::RNotPositiveDefinite)
+    );
+    // Widely different but independent input weights stay fine.
+    let r = Matrix2::new(1e-12, 0.0, 0.0, 1.0);
+    let b = SMatrix::<f64, 3, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0);
+    let a = SMatrix::<f64, 3, 3>::from_diagonal_element(-1.0);
+    check(&a, &b, &q, &r, &opts(), 1e-13);
+}
+
 #[test]
 fn invalid_options_are_refused_by_name() {
     let a = Matrix1::new(-1.0);

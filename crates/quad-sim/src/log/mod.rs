@@ -10,6 +10,7 @@
 //! nanoseconds. `/run_info` (at t = 0) and `/metrics` (at the end) carry one
 //! message each.
 
+mod guard;
 mod messages;
 mod reader;
 mod writer;

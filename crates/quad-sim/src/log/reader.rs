@@ -1,11 +1,13 @@
 //! Reading a quad-sim MCAP log back: channels, message counts, the run's
 //! facts, its samples and its final metrics. `quad-sim plot` draws from this.
 
+use super::guard;
 use super::messages::*;
 use super::topics;
 use crate::engine::RunInfo;
 use crate::error::SimError;
 use crate::series::{Sample, Series};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use nalgebra::Vector4;
 use quad_control::{Diagnostics, Limits, Reference};
 use quad_model::{Disturbance, State, Wrench};
@@ -70,6 +72,12 @@ fn blank(t: f64) -> Sample {
     }
 }
 
+/// A message of the data section: log time and payload.
+struct Msg<'a> {
+    log_time: u64,
+    data: &'a [u8],
+}
+
 /// Reads the MCAP file at `path`.
 pub fn read_log(path: impl AsRef<Path>) -> Result<Log, SimError> {
     let path = path.as_ref();
@@ -83,6 +91,9 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
         path: name.to_string(),
         message: e.to_string(),
     };
+    // Every length in the file is checked before the mcap crate, which
+    // trusts them, allocates by them (see `guard`).
+    guard::check_file(bytes)?;
     let summary = mcap::Summary::read(bytes)
         .map_err(mcap_err)?
         .ok_or_else(|| SimError::LogFormat {
@@ -123,21 +134,60 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
     let mut metrics = None;
     let mut samples: Vec<Sample> = Vec::new();
     let mut index: HashMap<u64, usize> = HashMap::new();
-    for m in mcap::MessageStream::new(bytes).map_err(mcap_err)? {
-        let m = m.map_err(mcap_err)?;
+    let mut topic_of: HashMap<u16, String> = HashMap::new();
+    let mut messages: Vec<(u16, u64, Vec<u8>)> = Vec::new();
+    // The linear reader with a record and chunk size limit, every record
+    // (also those inside compressed chunks) checked before it is parsed.
+    let options = LinearReaderOptions::default()
+        .with_record_length_limit(guard::RECORD_LIMIT)
+        .with_prevalidate_chunk_crcs(true);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut pos = 0usize;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(mcap_err)? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(bytes.len() - pos);
+                reader.insert(n).copy_from_slice(&bytes[pos..pos + n]);
+                reader.notify_read(n);
+                pos += n;
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                guard::check_record(opcode, data)?;
+                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
+                    mcap::records::Record::Channel(c) => {
+                        topic_of.insert(c.id, c.topic);
+                    }
+                    mcap::records::Record::Message { header, data } => {
+                        messages.push((header.channel_id, header.log_time, data.into_owned()));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    for (channel, log_time, data) in &messages {
         fn parse<T: DeserializeOwned>(topic: &str, data: &[u8]) -> Result<T, SimError> {
             serde_json::from_slice(data).map_err(|e| SimError::LogFormat {
                 reason: format!("bad message on {topic}: {e}"),
             })
         }
-        let topic = m.channel.topic.as_str();
+        let m = Msg {
+            log_time: *log_time,
+            data,
+        };
+        let topic = topic_of
+            .get(channel)
+            .ok_or_else(|| SimError::LogFormat {
+                reason: format!("{name}: message on unknown channel {channel}"),
+            })?
+            .as_str();
         match topic {
             topics::RUN_INFO => {
-                info = Some(parse::<RunInfo>(topic, &m.data)?);
+                info = Some(parse::<RunInfo>(topic, m.data)?);
                 continue;
             }
             topics::METRICS => {
-                metrics = Some(parse::<MetricsMsg>(topic, &m.data)?);
+                metrics = Some(parse::<MetricsMsg>(topic, m.data)?);
                 continue;
             }
             topics::STATE
@@ -156,26 +206,26 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
         let s = &mut samples[i];
         match topic {
             topics::STATE => {
-                let v: StateMsg = parse(topic, &m.data)?;
+                let v: StateMsg = parse(topic, m.data)?;
                 s.t = v.t;
                 s.state = v.state();
             }
-            topics::MEASURED => s.measured = parse::<StateMsg>(topic, &m.data)?.state(),
-            topics::REFERENCE => s.reference = parse::<ReferenceMsg>(topic, &m.data)?.reference(),
+            topics::MEASURED => s.measured = parse::<StateMsg>(topic, m.data)?.state(),
+            topics::REFERENCE => s.reference = parse::<ReferenceMsg>(topic, m.data)?.reference(),
             topics::COMMAND => {
-                let v: CommandMsg = parse(topic, &m.data)?;
+                let v: CommandMsg = parse(topic, m.data)?;
                 s.demanded = v.demanded.into();
                 s.achieved = v.achieved.into();
                 s.applied = v.applied.into();
                 s.limits = v.limits.into();
             }
             topics::ROTORS => {
-                let v: RotorsMsg = parse(topic, &m.data)?;
+                let v: RotorsMsg = parse(topic, m.data)?;
                 s.rotor_command = v.command.into();
                 s.rotor_speeds = v.speed.into();
             }
             topics::DISTURBANCE => {
-                let v: DisturbanceMsg = parse(topic, &m.data)?;
+                let v: DisturbanceMsg = parse(topic, m.data)?;
                 s.disturbance = Disturbance {
                     force: v.force.into(),
                     torque: v.torque.into(),
@@ -183,7 +233,7 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
                 };
             }
             _ => {
-                let v: DiagnosticsMsg = parse(topic, &m.data)?;
+                let v: DiagnosticsMsg = parse(topic, m.data)?;
                 s.diagnostics = Diagnostics {
                     iterations: v.iterations,
                     cap_hit: v.cap_hit,
