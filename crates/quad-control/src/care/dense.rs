@@ -357,8 +357,8 @@ pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const 
 
 /// Cholesky factor `L` (lower) of the leading `m x m` block of `r`, or
 /// `None` when it is not numerically positive definite: a pivot at or below
-/// `m eps max r_ii`, or below `1000 m eps` once `R` is scaled to unit
-/// diagonal, would make `R^-1` meaningless.
+/// `m eps max r_ii`, or below `sqrt(eps)` once `R` is scaled to unit
+/// diagonal, would make `R^-1` meaningless in the working precision.
 pub(super) fn cholesky<T: RealField + Copy>(
     r: &[[T; MMAX]; MMAX],
     m: usize,
@@ -367,12 +367,16 @@ pub(super) fn cholesky<T: RealField + Copy>(
     let m = m.min(MMAX);
     let dmax = (0..m).fold(T::zero(), |s, i| s.max(r[i][i]));
     let tol = dmax * T::default_epsilon() * c(m as f64);
-    // The same pivot of the unit-diagonal `D^-1/2 R D^-1/2` is `s / r_jj`.
-    // Below `1000 m eps` there, `R^-1` is lost to rounding even when every
-    // pivot of `R` itself is large, as for two inputs that act as one
-    // (found by fuzzing: rows of R equal to 1.2e-15 relative gave a G with
-    // relative error 0.1 and a residual that only looked small).
-    let tol_rel = T::default_epsilon() * c(1e3 * m as f64);
+    // The same pivot of the unit-diagonal `D^-1/2 R D^-1/2` is `s / r_jj`,
+    // about the reciprocal of that matrix's condition number. `G = B R^-1
+    // B'` then carries a relative rounding error of about `eps / pivot`;
+    // below `sqrt(eps)` that error exceeds the residual the solver accepts
+    // (`max_residual`), so the solution could not be trusted even when
+    // every pivot of `R` itself is large, as for two inputs that act as one
+    // (found by fuzzing: rows of R equal to 1.2e-15 and 5.5e-12 relative
+    // gave G errors of 0.1 and 4e-5 behind residuals that looked like
+    // 1e-17).
+    let tol_rel = sqrt(T::default_epsilon());
     for j in 0..m {
         let mut s = r[j][j];
         for k in 0..j {

@@ -847,6 +847,12 @@ fn regression_numerically_singular_r_is_refused() {
         solve(&a, &b, &q, &r, &opts()).map(|s| s.k),
         Err(CareError::RNotPositiveDefinite)
     );
+    // The same with rows 5.5e-12 apart (G off by 4e-5 relative).
+    let r = Matrix2::new(d, d * (1.0 - 5.5e-12), d * (1.0 - 5.5e-12), d);
+    assert_eq!(
+        solve(&a, &b, &q, &r, &opts()).map(|s| s.k),
+        Err(CareError::RNotPositiveDefinite)
+    );
     // Widely different but independent input weights stay fine.
     let r = Matrix2::new(1e-12, 0.0, 0.0, 1.0);
     let b = SMatrix::<f64, 3, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0);
