@@ -117,6 +117,18 @@ pub struct SupervisorStatus<T> {
     pub held: u32,
 }
 
+impl<T> SupervisorStatus<T> {
+    /// On the primary, nothing switched or held yet.
+    fn start() -> Self {
+        Self {
+            active: Active::Primary,
+            switches: 0,
+            last_switch: None,
+            held: 0,
+        }
+    }
+}
+
 /// The supervisor around a primary `P` and a fallback `F`.
 #[derive(Clone, Debug)]
 pub struct Supervisor<T, P, F> {
@@ -169,12 +181,7 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
             speed_min: params.speed_min(),
             speed_max: params.speed_max(),
             params: *params,
-            status: SupervisorStatus {
-                active: Active::Primary,
-                switches: 0,
-                last_switch: None,
-                held: 0,
-            },
+            status: SupervisorStatus::start(),
             since: T::zero(),
             last_good: None,
         })
@@ -247,12 +254,7 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T
     fn reset(&mut self) {
         self.primary.reset();
         self.fallback.reset();
-        self.status = SupervisorStatus {
-            active: Active::Primary,
-            switches: 0,
-            last_switch: None,
-            held: 0,
-        };
+        self.status = SupervisorStatus::start();
         self.since = T::zero();
         self.last_good = None;
     }

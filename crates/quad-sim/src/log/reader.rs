@@ -72,12 +72,6 @@ fn blank(t: f64) -> Sample {
     }
 }
 
-/// A message of the data section: log time and payload.
-struct Msg<'a> {
-    log_time: u64,
-    data: &'a [u8],
-}
-
 /// Reads the MCAP file at `path`.
 pub fn read_log(path: impl AsRef<Path>) -> Result<Log, SimError> {
     let path = path.as_ref();
@@ -130,12 +124,7 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
         .map(|c| c.compression.clone())
         .unwrap_or_default();
 
-    let mut info = None;
-    let mut metrics = None;
-    let mut samples: Vec<Sample> = Vec::new();
-    let mut index: HashMap<u64, usize> = HashMap::new();
-    let mut topic_of: HashMap<u16, String> = HashMap::new();
-    let mut messages: Vec<(u16, u64, Vec<u8>)> = Vec::new();
+    let mut rebuilt = Rebuilt::default();
     // The linear reader with a record and chunk size limit, every record
     // (also those inside compressed chunks) checked before it is parsed.
     let options = LinearReaderOptions::default()
@@ -153,42 +142,65 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
             }
             LinearReadEvent::Record { opcode, data } => {
                 guard::check_record(opcode, data)?;
-                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
-                    mcap::records::Record::Channel(c) => {
-                        topic_of.insert(c.id, c.topic);
-                    }
-                    mcap::records::Record::Message { header, data } => {
-                        messages.push((header.channel_id, header.log_time, data.into_owned()));
-                    }
-                    _ => {}
+                if let mcap::records::Record::Message { header, data } =
+                    mcap::parse_record(opcode, data).map_err(mcap_err)?
+                {
+                    let id = header.channel_id;
+                    let channel = summary
+                        .channels
+                        .get(&id)
+                        .ok_or_else(|| SimError::LogFormat {
+                            reason: format!("{name}: message on unknown channel {id}"),
+                        })?;
+                    rebuilt.message(&channel.topic, header.log_time, &data)?;
                 }
             }
         }
     }
-    for (channel, log_time, data) in &messages {
+    let Rebuilt {
+        info,
+        metrics,
+        mut samples,
+        ..
+    } = rebuilt;
+    samples.sort_by(|a, b| a.t.total_cmp(&b.t));
+    Ok(Log {
+        channels,
+        info,
+        series: Series { samples },
+        metrics,
+        chunks: summary.chunk_indexes.len(),
+        compression,
+    })
+}
+
+/// What the messages rebuild: the run facts, the final metrics and one
+/// sample per log time.
+#[derive(Default)]
+struct Rebuilt {
+    info: Option<RunInfo>,
+    metrics: Option<MetricsMsg>,
+    samples: Vec<Sample>,
+    index: HashMap<u64, usize>,
+}
+
+impl Rebuilt {
+    /// Adds one message on `topic`; topics quad-sim does not read back are
+    /// skipped.
+    fn message(&mut self, topic: &str, log_time: u64, data: &[u8]) -> Result<(), SimError> {
         fn parse<T: DeserializeOwned>(topic: &str, data: &[u8]) -> Result<T, SimError> {
             serde_json::from_slice(data).map_err(|e| SimError::LogFormat {
                 reason: format!("bad message on {topic}: {e}"),
             })
         }
-        let m = Msg {
-            log_time: *log_time,
-            data,
-        };
-        let topic = topic_of
-            .get(channel)
-            .ok_or_else(|| SimError::LogFormat {
-                reason: format!("{name}: message on unknown channel {channel}"),
-            })?
-            .as_str();
         match topic {
             topics::RUN_INFO => {
-                info = Some(parse::<RunInfo>(topic, m.data)?);
-                continue;
+                self.info = Some(parse::<RunInfo>(topic, data)?);
+                return Ok(());
             }
             topics::METRICS => {
-                metrics = Some(parse::<MetricsMsg>(topic, m.data)?);
-                continue;
+                self.metrics = Some(parse::<MetricsMsg>(topic, data)?);
+                return Ok(());
             }
             topics::STATE
             | topics::MEASURED
@@ -197,35 +209,36 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
             | topics::ROTORS
             | topics::DISTURBANCE
             | topics::DIAGNOSTICS => {}
-            _ => continue,
+            _ => return Ok(()),
         }
-        let i = *index.entry(m.log_time).or_insert_with(|| {
-            samples.push(blank(m.log_time as f64 * 1e-9));
+        let samples = &mut self.samples;
+        let i = *self.index.entry(log_time).or_insert_with(|| {
+            samples.push(blank(log_time as f64 * 1e-9));
             samples.len() - 1
         });
         let s = &mut samples[i];
         match topic {
             topics::STATE => {
-                let v: StateMsg = parse(topic, m.data)?;
+                let v: StateMsg = parse(topic, data)?;
                 s.t = v.t;
                 s.state = v.state();
             }
-            topics::MEASURED => s.measured = parse::<StateMsg>(topic, m.data)?.state(),
-            topics::REFERENCE => s.reference = parse::<ReferenceMsg>(topic, m.data)?.reference(),
+            topics::MEASURED => s.measured = parse::<StateMsg>(topic, data)?.state(),
+            topics::REFERENCE => s.reference = parse::<ReferenceMsg>(topic, data)?.reference(),
             topics::COMMAND => {
-                let v: CommandMsg = parse(topic, m.data)?;
+                let v: CommandMsg = parse(topic, data)?;
                 s.demanded = v.demanded.into();
                 s.achieved = v.achieved.into();
                 s.applied = v.applied.into();
                 s.limits = v.limits.into();
             }
             topics::ROTORS => {
-                let v: RotorsMsg = parse(topic, m.data)?;
+                let v: RotorsMsg = parse(topic, data)?;
                 s.rotor_command = v.command.into();
                 s.rotor_speeds = v.speed.into();
             }
             topics::DISTURBANCE => {
-                let v: DisturbanceMsg = parse(topic, m.data)?;
+                let v: DisturbanceMsg = parse(topic, data)?;
                 s.disturbance = Disturbance {
                     force: v.force.into(),
                     torque: v.torque.into(),
@@ -233,7 +246,7 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
                 };
             }
             _ => {
-                let v: DiagnosticsMsg = parse(topic, m.data)?;
+                let v: DiagnosticsMsg = parse(topic, data)?;
                 s.diagnostics = Diagnostics {
                     iterations: v.iterations,
                     cap_hit: v.cap_hit,
@@ -248,14 +261,6 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<Log, SimError> {
                 s.solve_time = v.solve_time_us * 1e-6;
             }
         }
+        Ok(())
     }
-    samples.sort_by(|a, b| a.t.total_cmp(&b.t));
-    Ok(Log {
-        channels,
-        info,
-        series: Series { samples },
-        metrics,
-        chunks: summary.chunk_indexes.len(),
-        compression,
-    })
 }
