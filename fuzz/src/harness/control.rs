@@ -262,23 +262,35 @@ pub fn check_care<const N: usize, const M: usize>(
     Some(p)
 }
 
-/// The largest real part of the eigenvalues of `f` (`N <= 12`), computed on
-/// a 12 x 12 matrix with `f` in its leading block and `-(1 + ||f||)` on the
-/// rest of the diagonal, below every eigenvalue of `f` (the crates build
-/// nalgebra without `alloc`, and the eigenvalue routines need a size known
-/// as a type).
+/// The largest real part of the eigenvalues of `f` (`N <= 12`).
+///
+/// Computed on a 12 x 12 matrix with `f / s` in its leading block
+/// (`s = max |f_ij|`) and `-(1 + ||f / s||)` on the rest of the diagonal,
+/// below every eigenvalue of `f / s`, then scaled back by `s` (the crates
+/// build nalgebra without `alloc`, and the eigenvalue routines need a size
+/// known as a type). The scaling is exact in binary floating point up to
+/// the rounding of the division, and it matters: the QR iteration deflates
+/// against `eps` times the size of the whole matrix, so with an unscaled
+/// `f` of size 1e-85 beside a fill of -1 every subdiagonal entry of `f`
+/// counted as zero and its diagonal was read as its eigenvalues
+/// (fuzz/corpus/care/regress-care-tiny-scale: abscissa +1.5e-85 reported
+/// for a closed loop whose eigenvalues are -3.1e-87 and -1.2e-87).
 pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
-    let fill = -(1.0 + fro(f));
+    let s = f.amax();
+    let s = if s > 0.0 && s.is_finite() { s } else { 1.0 };
+    let g = f / s;
+    let fill = -(1.0 + fro(&g));
     let m = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
         if i < N && j < N {
-            f[(i, j)]
+            g[(i, j)]
         } else if i == j {
             fill
         } else {
             0.0
         }
     });
-    m.complex_eigenvalues()
+    s * m
+        .complex_eigenvalues()
         .iter()
         .map(|z| z.re)
         .fold(f64::NEG_INFINITY, f64::max)

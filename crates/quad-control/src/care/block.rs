@@ -235,6 +235,89 @@ fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize>(
     t2 < c(0.25)
 }
 
+/// The power of two near a positive finite `t` (from its exponent bits; it
+/// need not be the nearest one), or 1.
+fn power_of_two_near<T: RealField + Copy>(t: T) -> T {
+    nalgebra::try_convert::<T, f64>(t)
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .and_then(|t| {
+            let l = super::dense::log2_approx(t) + 0.5;
+            let mut e = l as i64;
+            if e as f64 > l {
+                e -= 1;
+            }
+            super::dense::exp2_int(e)
+        })
+        .map(c::<T>)
+        .filter(|t| t.is_finite() && *t > T::zero())
+        .unwrap_or(T::one())
+}
+
+/// The stable invariant subspace of the Hamiltonian balanced by `s` as the
+/// graph of `P`: the sign of `J H` and `P = s X`, symmetrized, with the
+/// number of sign steps.
+#[allow(clippy::type_complexity)]
+fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>(
+    data: &Data<T, N>,
+    g: &[[T; N]; N],
+    s: T,
+    cfg: &SignCfg<T>,
+) -> Result<([[T; H]; H], [[T; N]; N], T, u32), CareError> {
+    let eps = T::default_epsilon();
+    // Z = J H = [-Q/s, -A'; -A, sG].
+    let mut z = [[T::zero(); H]; H];
+    for i in 0..N {
+        for j in 0..N {
+            z[i][j] = -(data.q[i][j] / s);
+            z[N + i][N + j] = s * g[i][j];
+            z[i][N + j] = -data.a[j][i];
+            z[N + i][j] = -data.a[i][j];
+        }
+    }
+    let sign_iterations = hamiltonian_sign::<T, N, H>(&mut z, cfg).map_err(|e| match e {
+        SignFail::Singular => CareError::ImaginaryAxisEigenvalue,
+        SignFail::NonFinite => CareError::NumericalOverflow,
+        SignFail::NoConvergence => CareError::NoConvergence {
+            stage: Stage::HamiltonianSign,
+            iterations: cfg.max_iter,
+        },
+    })?;
+
+    // The stable invariant subspace is ker(S + I); if it is the graph of X,
+    // (S + I) [I; X] = 0, i.e. [S12; S22 + I] X = -[S11 + I; S21]: 2N
+    // equations for N unknowns per column, solved in the least-squares sense
+    // (Roberts 1980; Byers 1987; Gardiner & Laub 1986). With S = -J Z:
+    // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
+    let mut mcol = [[T::zero(); H]; N];
+    let mut ycol = [[T::zero(); H]; N];
+    for j in 0..N {
+        for i in 0..N {
+            let id = if i == j { T::one() } else { T::zero() };
+            mcol[j][i] = -z[N + i][N + j];
+            mcol[j][N + i] = z[i][N + j] + id;
+            ycol[j][i] = z[N + i][j] - id;
+            ycol[j][N + i] = -z[i][j];
+        }
+    }
+    let y_norm = sqrt(norm2(&ycol));
+    let s_norm = sqrt(norm2(&mcol) + y_norm * y_norm);
+    let mut x = [[T::zero(); N]; N];
+    let ls_res = lstsq(&mut mcol, &mut ycol, &mut x, s_norm * eps * c(H as f64))
+        .ok_or(CareError::NotStabilizable)?;
+    // A graph basis fits the null space as well as S is known (to rounding
+    // level, or to the square of a loose sign_tol); a misfit of order one
+    // means there is no graph basis. The decisive test is the closed-loop
+    // certificate of the caller.
+    if !(ls_res <= c::<T>(1e-2) * s_norm * (T::one() + sqrt(norm2(&x)))) {
+        return Err(CareError::NotStabilizable);
+    }
+    symmetrize(&mut x);
+    for v in x.iter_mut().flatten() {
+        *v *= s;
+    }
+    Ok((z, x, s, sign_iterations))
+}
+
 /// Solves the CARE of one block: gather, validation, balancing, sign of the
 /// Hamiltonian, least-squares extraction, Newton-Kleinman refinement, gain,
 /// scatter.
@@ -318,85 +401,57 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         }
     }
 
-    // With P = s X the CARE becomes A'X + XA - X (sG) X + Q/s = 0; choosing
+    // With P = s X the CARE becomes A'X + XA - X (sG) X + Q/s = 0, a
+    // similarity of the Hamiltonian by diag(I, s I): the same eigenvalues
+    // and the same solution up to the factor, but different rounding.
     // s = sqrt(||Q|| / ||G||) gives both constant blocks of the Hamiltonian
-    // the norm sqrt(||Q|| ||G||), so that neither is lost in rounding against
-    // the other. A power of two (from the exponent bits; it need not be the
-    // nearest one) makes the scaling exact.
-    let s = if opts.balance && data.nq > T::zero() && data.ng > T::zero() {
-        nalgebra::try_convert::<T, f64>(sqrt(data.nq / data.ng))
-            .and_then(|t| {
-                let l = super::dense::log2_approx(t) + 0.5;
-                let mut e = l as i64;
-                if e as f64 > l {
-                    e -= 1;
-                }
-                super::dense::exp2_int(e)
-            })
-            .map(c::<T>)
-            .filter(|t| t.is_finite() && *t > T::zero())
-            .unwrap_or(T::one())
+    // the same norm, so that neither is lost in rounding against the other.
+    // When ||Q|| ||G|| is far below ||A||^2, though, both blocks are lost
+    // against A, P is of the size ||A|| / ||G|| of the minimum-energy
+    // solution, decades above s, and X = P / s is so large that the graph
+    // [I; X] of the stable subspace is nearly vertical: the least-squares
+    // extraction sees a numerically rank-deficient system and calls the
+    // pair unstabilizable (found by a scaled copy of a fuzz input: Q 1e-87
+    // times A and G, X 1e47). The scalar CARE 2aP - gP^2 + q = 0 has
+    // P = (a + sqrt(a^2 + gq)) / g, which suggests the second candidate
+    // s = (||A|| + sqrt(||A||^2 + ||Q|| ||G||)) / ||G||. It is not the first
+    // choice because ||A|| overstates the unstable eigenvalues a stands for
+    // when A is far from normal (the nilpotent chains of a hover
+    // linearization): there it makes Q/s negligible where the balanced
+    // scaling works. So the balanced s goes first and the second is tried
+    // when the extraction finds no graph and the two differ by more than
+    // 2^10. Either way the closed-loop certificate below decides. Powers of
+    // two (from the exponent bits; they need not be the nearest ones) keep
+    // the scaling exact.
+    let (s_balanced, s_minimum) = if opts.balance && data.ng > T::zero() {
+        let (na, nq, ng) = (data.na, data.nq, data.ng);
+        // sqrt(na^2 + nq ng) without squaring a huge or tiny norm.
+        let (u, v) = (na / ng, sqrt(nq / ng));
+        let big = u.max(v);
+        let est = if big > T::zero() {
+            u + big * sqrt((u / big) * (u / big) + (v / big) * (v / big))
+        } else {
+            T::zero()
+        };
+        (power_of_two_near(v), power_of_two_near(est))
     } else {
-        T::one()
+        (T::one(), T::one())
     };
-
-    // Z = J H = [-Q/s, -A'; -A, sG].
-    let mut z = [[T::zero(); H]; H];
-    for i in 0..N {
-        for j in 0..N {
-            z[i][j] = -(data.q[i][j] / s);
-            z[N + i][N + j] = s * g[i][j];
-            z[i][N + j] = -data.a[j][i];
-            z[N + i][j] = -data.a[i][j];
-        }
-    }
-    let cfg = SignCfg {
+    let sign_cfg = SignCfg {
         max_iter: opts.max_sign_iterations,
         tol: opts.sign_tol,
         scaling: opts.scaling,
     };
-    let sign_iterations = hamiltonian_sign::<T, N, H>(&mut z, &cfg).map_err(|e| match e {
-        SignFail::Singular => CareError::ImaginaryAxisEigenvalue,
-        SignFail::NonFinite => CareError::NumericalOverflow,
-        SignFail::NoConvergence => CareError::NoConvergence {
-            stage: Stage::HamiltonianSign,
-            iterations: opts.max_sign_iterations,
-        },
-    })?;
-
-    // The stable invariant subspace is ker(S + I); if it is the graph of X,
-    // (S + I) [I; X] = 0, i.e. [S12; S22 + I] X = -[S11 + I; S21]: 2N
-    // equations for N unknowns per column, solved in the least-squares sense
-    // (Roberts 1980; Byers 1987; Gardiner & Laub 1986). With S = -J Z:
-    // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
-    let mut mcol = [[T::zero(); H]; N];
-    let mut ycol = [[T::zero(); H]; N];
-    for j in 0..N {
-        for i in 0..N {
-            let id = if i == j { T::one() } else { T::zero() };
-            mcol[j][i] = -z[N + i][N + j];
-            mcol[j][N + i] = z[i][N + j] + id;
-            ycol[j][i] = z[N + i][j] - id;
-            ycol[j][N + i] = -z[i][j];
-        }
-    }
-    let y_norm = sqrt(norm2(&ycol));
-    let s_norm = sqrt(norm2(&mcol) + y_norm * y_norm);
-    let mut x = [[T::zero(); N]; N];
-    let ls_res = lstsq(&mut mcol, &mut ycol, &mut x, s_norm * eps * c(H as f64))
-        .ok_or(CareError::NotStabilizable)?;
-    // A graph basis fits the null space as well as S is known (to rounding
-    // level, or to the square of a loose sign_tol); a misfit of order one
-    // means there is no graph basis. The decisive test is the closed-loop
-    // certificate below.
-    if !(ls_res <= c::<T>(1e-2) * s_norm * (T::one() + sqrt(norm2(&x)))) {
-        return Err(CareError::NotStabilizable);
-    }
-    symmetrize(&mut x);
-    for v in x.iter_mut().flatten() {
-        *v *= s;
-    }
-
+    let (z, x, s, sign_iterations) =
+        match graph_of_stable_subspace::<T, N, H>(&data, &g, s_balanced, &sign_cfg) {
+            Err(CareError::NotStabilizable)
+                if !(s_minimum <= s_balanced * c(1024.0)
+                    && s_balanced <= s_minimum * c(1024.0)) =>
+            {
+                graph_of_stable_subspace::<T, N, H>(&data, &g, s_minimum, &sign_cfg)?
+            }
+            r => r?,
+        };
     // Newton-Kleinman (Kleinman 1968) in defect-correction form: with
     // F = A - G P_k, F' D + D F = -Res(P_k) and P_{k+1} = P_k + D is the
     // same step as F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k), but solves

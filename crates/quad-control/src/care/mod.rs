@@ -26,7 +26,11 @@
 //!    positive definite (Cholesky `R = L L'`) and `Q` not positive
 //!    semidefinite (Cholesky with diagonal pivoting, Higham 2002, ch. 10)
 //!    are reported as [`CareError`]s. `G = W W'` with `W = B L^-T` is
-//!    symmetric by construction.
+//!    symmetric by construction. The CARE is homogeneous, `(A, B, Q, R)` and
+//!    `(f A, f B, f Q, f R)` having the same `P` and `K`, so the data are
+//!    first multiplied by the power of two `f` that brings
+//!    `max(||A||, sqrt(||Q|| ||G||))` near one: exact, and the squared
+//!    norms and determinants below then neither under- nor overflow.
 //! 2. **Decoupling.** States and inputs are split into the connected
 //!    components of their coupling graph (`A[i][j]`, `A[j][i]` or `Q[i][j]`
 //!    nonzero joins states `i, j`; `B[i][k]` joins state `i` and input `k`;
@@ -37,10 +41,15 @@
 //!    hover linearization of a quadrotor splits into two 4-state and two
 //!    2-state blocks: Hamiltonians of order 8, 8, 4, 4 instead of 24.
 //! 3. **Balancing.** With `P = s X` the equation becomes
-//!    `A'X + XA - X (sG) X + Q/s = 0`; `s`, the power of two nearest
+//!    `A'X + XA - X (sG) X + Q/s = 0`; `s`, a power of two near
 //!    `sqrt(||Q||_F / ||G||_F)`, gives both constant blocks of the
 //!    Hamiltonian the same norm without any rounding error, so problems
 //!    whose `Q` and `G` differ by many decades behave like balanced ones.
+//!    When `||Q|| ||G||` is negligible beside `||A||^2`, `P` is the
+//!    minimum-energy solution of size `||A|| / ||G||` and `X` would be
+//!    huge; if step 5 then finds no graph, steps 4-5 are repeated with `s`
+//!    near `(||A|| + sqrt(||A||^2 + ||Q|| ||G||)) / ||G||`, the size of `P`
+//!    in the scalar CARE.
 //! 4. **Sign of the Hamiltonian** by the scaled Newton iteration
 //!    `X_{k+1} = (X_k / c_k + c_k X_k^-1) / 2`, `X_0 = H`, which converges
 //!    quadratically to `S = sign(H)` (Roberts 1980; Byers 1987). It runs in
@@ -256,8 +265,10 @@ pub struct CareOptions<T> {
     pub sign_tol: T,
     /// Scaling of both sign iterations.
     pub scaling: SignScaling,
-    /// Scale `Q` and `G` to equal norms before the sign iteration (default
-    /// true).
+    /// Scale `Q` and `G` to equal norms before the sign iteration, or to
+    /// the size of `P` when that finds no graph (step 3 of the module
+    /// documentation; default true). The unit scaling of the whole problem
+    /// (step 1) is always on: it is exact.
     pub balance: bool,
     /// Solve the independent blocks of the coupling graph separately
     /// (default true). Exact; turning it off only costs time.
@@ -313,7 +324,9 @@ pub struct CareSolution<T, const N: usize, const M: usize> {
     /// The optimal gain `K = R^-1 B' P`; `u = -K x` makes `A - B K` Hurwitz.
     pub k: SMatrix<T, M, N>,
     /// Newton steps of the Hamiltonian sign iteration (the largest over the
-    /// independent blocks; 0 for a problem whose `P` is exactly zero).
+    /// independent blocks; 0 for a problem whose `P` is exactly zero; for a
+    /// block solved under the second balancing of step 3, the steps of that
+    /// attempt).
     pub sign_iterations: u32,
     /// Newton-Kleinman refinement steps that were kept (the largest over the
     /// blocks); 0 when the sign-function solution was already at
@@ -352,6 +365,53 @@ fn symmetrized<T: RealField + Copy, const D: usize>(
         Ok((x + xt) * c::<T>(0.5))
     } else {
         Err(CareError::NotSymmetric(op))
+    }
+}
+
+/// The power of two `f` that brings the data to unit size, or 1.
+///
+/// The CARE is homogeneous: `(A, B, Q, R)` and `(f A, f B, f Q, f R)` have
+/// the same `P` and the same `K = R^-1 B'P`, and with `f` a power of two the
+/// scaled copies are exact. The kernels square norms and multiply `2n`
+/// pivots into a determinant, which under- or overflow for data far from
+/// unit size (found by fuzzing: entries of 1e-187 gave squared norms of
+/// zero and a `NumericalOverflow`; entries of 1e-87 spent 19 sign steps
+/// where the same problem at unit size needs 2, because the determinant
+/// underflowed and Byers' scale was lost). The size is that of the balanced
+/// Hamiltonian, `max(||A||, sqrt(||Q|| ||G||))`, with the largest entries
+/// standing in for the norms and `max|B|^2 / max|R|` for `||G||`; it only
+/// needs to be right to within many decades.
+fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, M>,
+    q: &SMatrix<T, N, N>,
+    r: &SMatrix<T, M, M>,
+) -> T {
+    let log2_amax = |x: &[T]| -> f64 {
+        let m = x.iter().fold(T::zero(), |m, &v| m.max(dense::abs(v)));
+        match nalgebra::try_convert::<T, f64>(m) {
+            Some(v) if v > 0.0 && v.is_finite() => dense::log2_approx(v),
+            _ => f64::NEG_INFINITY,
+        }
+    };
+    let la = log2_amax(a.as_slice());
+    let lg = 2.0 * log2_amax(b.as_slice()) - log2_amax(r.as_slice());
+    let lq = log2_amax(q.as_slice());
+    let size = la.max(0.5 * (lq + lg));
+    if !size.is_finite() {
+        return T::one();
+    }
+    // floor(size), so that data scaled by 2^k get exactly k added (a cast
+    // truncates toward zero); both 2^-e and its inverse must be
+    // representable in T (f32's range is far narrower than f64's).
+    let mut e = size as i64;
+    if e as f64 > size {
+        e -= 1;
+    }
+    let f = dense::exp2_int(-e).map(c::<T>);
+    match f {
+        Some(f) if f > T::zero() && f.is_finite() && (T::one() / f).is_finite() => f,
+        _ => T::one(),
     }
 }
 
@@ -395,6 +455,14 @@ where
     check_finite(r, Operand::R)?;
     let q = symmetrized(q, opts.symmetry_tol, Operand::Q)?;
     let r = symmetrized(r, opts.symmetry_tol, Operand::R)?;
+    // Homogeneity: (A, B, Q, R) / f leaves P and K = R^-1 B'P unchanged.
+    let f = if option_env!("NOSCALE").is_some() {
+        T::one()
+    } else {
+        unit_scale(a, b, &q, &r)
+    };
+    let (a, b, q, r) = (a * f, b * f, q * f, r * f);
+    let (a, b) = (&a, &b);
 
     let part = partition::partition(a, b, &q, &r, opts.decouple);
     let mut p = SMatrix::<T, N, N>::zeros();

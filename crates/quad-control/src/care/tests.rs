@@ -1101,3 +1101,78 @@ fn newton_kleinman_refinement_repairs_a_coarse_sign_solution() {
         );
     }
 }
+
+/// The fuzz input fuzz/corpus/care/regress-care-tiny-scale: entries of
+/// 1e-87 (A, B, R) and 1e-174 (Q), so that Q is negligible beside A and G.
+#[allow(clippy::type_complexity)]
+fn tiny_scale_problem() -> (Matrix2<f64>, Vector2<f64>, Matrix2<f64>, Matrix1<f64>) {
+    (
+        Matrix2::new(
+            0.0,
+            -1.9882812499999997e-87,
+            -1.8632812499999997e-87,
+            -1.8632812499999997e-87,
+        ),
+        Vector2::new(-1.2265624999999998e-87, -1.8632812499999997e-87),
+        Matrix2::new(
+            4.702529907226561e-174,
+            5.5388946533203105e-174,
+            5.5388946533203105e-174,
+            6.943634033203122e-174,
+        ),
+        Matrix1::new(1.8632812499999997e-87),
+    )
+}
+
+#[test]
+fn negligible_state_weight_is_solved_at_every_scale() {
+    // Q is 1e-87 times A and G: P is the minimum-energy solution, of size
+    // ||A|| / ||G||, far above the balanced scale sqrt(||Q|| / ||G||), and
+    // the extraction under that scale alone refused the problem as
+    // unstabilizable. (The solver was right on the fuzz input itself, where
+    // the harness's eigenvalue check was wrong, see its `spectral_abscissa`;
+    // scaled copies of it were refused or overflowed.) By homogeneity,
+    // (c A, c B, c Q, c R) has the same P. Expected P from
+    // scipy.linalg.solve_continuous_are on the unscaled data (its answers at
+    // scales 1, 1e87 and 1e174 agree to 1e-12 relative).
+    let (a, b, q, r) = tiny_scale_problem();
+    let scipy = Matrix2::new(
+        11447.371470319373,
+        -7413.817474326703,
+        -7413.817474326703,
+        4801.5118304795005,
+    );
+    for c in [1.0, 1e87, 1e174, 1e-100] {
+        let sol = solve(&(a * c), &(b * c), &(q * c), &(r * c), &opts())
+            .unwrap_or_else(|e| panic!("scale {c:e}: {e}"));
+        assert!(
+            (sol.p - scipy).norm() <= 1e-9 * scipy.norm(),
+            "scale {c:e}: P = {}",
+            sol.p
+        );
+        assert!(sol.residual <= 1e-15, "scale {c:e}: {:e}", sol.residual);
+        // Eigenvalues of the closed loop, judged at unit scale (an
+        // eigenvalue routine deflates against an absolute eps).
+        let f = (a - b * sol.k) * c;
+        let unit = f / f.amax();
+        assert!(spectral_abscissa(&unit) < -1e-3, "scale {c:e}: F = {f:e}");
+    }
+}
+
+#[test]
+fn power_of_two_scalings_of_the_data_give_the_identical_solution() {
+    // The solver brings the data to unit size by a power of two first, so a
+    // copy scaled by another power of two (within the normal range) is the
+    // same problem bit for bit: before that, the data of 1e-87 took 19 sign
+    // steps (the determinant of Byers' scale underflowed) and data of
+    // 1e-187 overflowed (squared norms of zero).
+    let (a, b, q, r) = tiny_scale_problem();
+    let base = solve(&a, &b, &q, &r, &opts()).unwrap();
+    for e in [-400, -100, -1, 1, 100, 289, 578, 600] {
+        let c = 2f64.powi(e);
+        let sol = solve(&(a * c), &(b * c), &(q * c), &(r * c), &opts())
+            .unwrap_or_else(|err| panic!("2^{e}: {err}"));
+        assert_eq!(sol, base, "2^{e}");
+    }
+    assert!(base.sign_iterations <= 4, "{}", base.sign_iterations);
+}
