@@ -1,7 +1,7 @@
 //! The CARE of one decoupled block of `N` states (Hamiltonian order
 //! `H = 2 N`) and `m <= 4` inputs.
 
-use super::dense::{c, cholesky, is_psd, lstsq, matmul, norm2, sqrt, symmetrize, MMAX, NMAX};
+use super::dense::{c, cholesky, is_psd, lstsq, matmul, norm2, sqrt, symmetrize, Norm, MMAX, NMAX};
 use super::sign::{hamiltonian_sign, lyapunov, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
@@ -37,16 +37,16 @@ pub(super) struct Sink<'a, T> {
 pub(super) struct BlockStats<T> {
     pub sign_iterations: u32,
     pub refinement_steps: u32,
-    /// `||A'P + PA - PGP + Q||_F^2`.
-    pub res2: T,
-    /// `||G||_F^2`.
-    pub g2: T,
-    /// `||P||_F^2`.
-    pub p2: T,
-    /// `||A||_F^2` and `||Q||_F^2` of the block: all nonzeros of `A` and
-    /// `Q` lie inside blocks, so these add up to the whole problem's.
-    pub a2: T,
-    pub q2: T,
+    /// `||A'P + PA - PGP + Q||_F`.
+    pub res: T,
+    /// `||G||_F`.
+    pub g: T,
+    /// `||P||_F`.
+    pub p: T,
+    /// `||A||_F` and `||Q||_F` of the block: all nonzeros of `A` and `Q`
+    /// lie inside blocks, so their squares add up to the whole problem's.
+    pub a: T,
+    pub q: T,
 }
 
 /// `G = B R^-1 B'` through the Cholesky factor `R = L L'`: with
@@ -131,8 +131,9 @@ struct Eval<T, const N: usize> {
     /// huge), which is how a non-solution of a non-stabilizable problem
     /// can look accurate by `rel`.
     rel_terms: T,
-    res2: T,
-    p2: T,
+    /// `||res||_F` and `||P||_F`.
+    rn: T,
+    pn: T,
 }
 
 struct Data<T, const N: usize> {
@@ -161,7 +162,11 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         let mut pa = [[T::zero(); N]; N];
         matmul(&mut pa, &p, &self.a);
         let mut res = [[T::zero(); N]; N];
-        let (mut lin2, mut quad2) = (T::zero(), T::zero());
+        // Norms accumulated without squaring: the entries of a block whose
+        // Q is far below its A (1e-162 after unit scaling, found by
+        // fuzzing) have squares that underflow, and a sum of squares of zero
+        // would report an exact solution.
+        let (mut lin_n, mut quad_n) = (Norm::new(), Norm::new());
         for i in 0..N {
             for j in i..N {
                 let mut pgp = T::zero();
@@ -172,18 +177,19 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
                 let x = lin + self.q[i][j] - pgp;
                 res[i][j] = x;
                 res[j][i] = x;
-                let w = if i == j { T::one() } else { c(2.0) };
-                lin2 += w * lin * lin;
-                quad2 += w * pgp * pgp;
+                lin_n.add(lin);
+                quad_n.add(pgp);
+                if i != j {
+                    lin_n.add(lin);
+                    quad_n.add(pgp);
+                }
             }
         }
-        let res2 = norm2(&res);
-        let p2 = norm2(&p);
-        let pn = sqrt(p2);
+        let rn = Norm::of(&res);
+        let pn = Norm::of(&p);
         let den = self.nq + c::<T>(2.0) * self.na * pn + self.ng * pn * pn;
-        let rn = sqrt(res2);
         let rel = if rn == T::zero() { T::zero() } else { rn / den };
-        let den_terms = self.nq + sqrt(lin2) + sqrt(quad2);
+        let den_terms = self.nq + lin_n.value() + quad_n.value();
         let rel_terms = if rn == T::zero() {
             T::zero()
         } else {
@@ -195,8 +201,8 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
             ac,
             rel,
             rel_terms,
-            res2,
-            p2,
+            rn,
+            pn,
         }
     }
 }
@@ -367,11 +373,10 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
             g[j][i] = s;
         }
     }
-    let g2 = norm2(&g);
     let data = Data {
-        na: sqrt(norm2(&a)),
-        nq: sqrt(norm2(&q)),
-        ng: sqrt(g2),
+        na: Norm::of(&a),
+        nq: Norm::of(&q),
+        ng: Norm::of(&g),
         a,
         q,
         gain,
@@ -392,11 +397,11 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
             return Ok(BlockStats {
                 sign_iterations: 0,
                 refinement_steps: 0,
-                res2: T::zero(),
-                g2,
-                p2: T::zero(),
-                a2: data.na * data.na,
-                q2: T::zero(),
+                res: T::zero(),
+                g: data.ng,
+                p: T::zero(),
+                a: data.na,
+                q: T::zero(),
             });
         }
     }
@@ -561,10 +566,10 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     Ok(BlockStats {
         sign_iterations,
         refinement_steps,
-        res2: ev.res2,
-        g2,
-        p2: ev.p2,
-        a2: data.na * data.na,
-        q2: data.nq * data.nq,
+        res: ev.rn,
+        g: data.ng,
+        p: ev.pn,
+        a: data.na,
+        q: data.nq,
     })
 }

@@ -40,6 +40,60 @@ pub(super) fn norm2<T: RealField + Copy, const R: usize, const C: usize>(a: &[[T
     acc.iter().fold(T::zero(), |s, &v| s + v)
 }
 
+/// A Frobenius norm accumulated without squaring: the sum of squares is
+/// kept as `scale^2 * ssq` with `scale` the largest magnitude so far, so
+/// entries far below `sqrt(MIN_POSITIVE)` (1.5e-154 in f64, 1.1e-19 in f32)
+/// or far above `sqrt(MAX)` neither vanish nor overflow when squared (the
+/// scaled sum of squares of LAPACK's `dlassq`, after Hammarling). Slower
+/// than [`norm2`] by a division per entry, so it is used where a norm
+/// decides (residuals, balancing, the `Q = 0` test), not inside iterations
+/// on data of unit size.
+#[derive(Clone, Copy)]
+pub(super) struct Norm<T> {
+    scale: T,
+    ssq: T,
+}
+
+impl<T: RealField + Copy> Norm<T> {
+    pub(super) fn new() -> Self {
+        Norm {
+            scale: T::zero(),
+            ssq: T::one(),
+        }
+    }
+
+    /// Adds `x^2` to the sum.
+    #[inline]
+    pub(super) fn add(&mut self, x: T) {
+        let a = abs(x);
+        if a > self.scale {
+            let r = self.scale / a;
+            self.ssq = T::one() + self.ssq * r * r;
+            self.scale = a;
+        } else if a > T::zero() {
+            let r = a / self.scale;
+            self.ssq += r * r;
+        } else if !(a == T::zero()) {
+            // NaN: poison the sum.
+            self.scale = a;
+        }
+    }
+
+    /// `sqrt` of the sum: 0 exactly when every term was 0.
+    pub(super) fn value(&self) -> T {
+        self.scale * sqrt(self.ssq)
+    }
+
+    /// The Frobenius norm of `a`.
+    pub(super) fn of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
+        let mut n = Self::new();
+        for v in a.iter().flatten() {
+            n.add(*v);
+        }
+        n.value()
+    }
+}
+
 /// `|det|` of a factorized matrix as `mant * 2^(32 exp)`, so that a product
 /// of up to 24 pivots cannot overflow or underflow before its root is taken.
 #[derive(Clone, Copy)]

@@ -480,8 +480,8 @@ where
         k: k.as_mut_slice(),
     };
     let (mut sign_iterations, mut refinement_steps) = (0, 0);
-    let (mut res2, mut g2, mut p2) = (T::zero(), T::zero(), T::zero());
-    let (mut a2, mut q2) = (T::zero(), T::zero());
+    // The whole problem's norms from the blocks', without squaring.
+    let [mut res_n, mut g_n, mut p_n, mut a_n, mut q_n] = [dense::Norm::<T>::new(); 5];
     for blk in 0..part.count {
         let mut idx = Indices {
             states: [0; NMAX],
@@ -530,15 +530,15 @@ where
         }?;
         sign_iterations = stats.sign_iterations.max(sign_iterations);
         refinement_steps = stats.refinement_steps.max(refinement_steps);
-        res2 += stats.res2;
-        g2 += stats.g2;
-        p2 += stats.p2;
-        a2 += stats.a2;
-        q2 += stats.q2;
+        res_n.add(stats.res);
+        g_n.add(stats.g);
+        p_n.add(stats.p);
+        a_n.add(stats.a);
+        q_n.add(stats.q);
     }
-    let pn = sqrt(p2);
-    let den = sqrt(q2) + c::<T>(2.0) * sqrt(a2) * pn + sqrt(g2) * pn * pn;
-    let rn = sqrt(res2);
+    let pn = p_n.value();
+    let den = q_n.value() + c::<T>(2.0) * a_n.value() * pn + g_n.value() * pn * pn;
+    let rn = res_n.value();
     let residual = if rn == T::zero() { T::zero() } else { rn / den };
     if !residual.is_finite() {
         return Err(CareError::NumericalOverflow);

@@ -227,6 +227,50 @@ fn scalar_care_matches_closed_form() {
     }
 }
 
+#[test]
+fn tiny_state_weight_beside_a_stable_mode_is_not_rounded_to_zero() {
+    // Found by fuzzing (fuzz/corpus/care/regress-care-tiny-q-beside-a):
+    // a = -104.7, q = 1e-160. After the unit scaling q is 1.5e-162, whose
+    // square underflows, and a sum-of-squares norm of zero sent the block
+    // to the Q = 0 shortcut: P = 0, a relative residual of 1 reported as 0.
+    // The norms that decide are now accumulated without squaring.
+    // Closed form in the conjugate form, free of cancellation for a < 0:
+    // p = q / (|a| + sqrt(a^2 + g q)), g = b^2 / r.
+    let (a, b, q, r) = (-104.71875_f64, 1.0_f64, 1e-160_f64, 9.75_f64);
+    let g = b * b / r;
+    let p = q / (a.abs() + f64::sqrt(a * a + g * q));
+    let sol = solve(
+        &Matrix1::new(a),
+        &Matrix1::new(b),
+        &Matrix1::new(q),
+        &Matrix1::new(r),
+        &opts(),
+    )
+    .unwrap();
+    assert!(
+        (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
+        "{:e} vs {p:e}",
+        sol.p[(0, 0)]
+    );
+    // The same weight in the middle of the range and at the bottom of it.
+    for q in [1e-100, 1e-200, 1e-300] {
+        let p = q / (a.abs() + f64::sqrt(a * a + g * q));
+        let sol = solve(
+            &Matrix1::new(a),
+            &Matrix1::new(b),
+            &Matrix1::new(q),
+            &Matrix1::new(r),
+            &opts(),
+        )
+        .unwrap_or_else(|e| panic!("q = {q:e}: {e}"));
+        assert!(
+            (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
+            "q = {q:e}: {:e} vs {p:e}",
+            sol.p[(0, 0)]
+        );
+    }
+}
+
 // ---------------------------------------------------------------- quadrotor
 
 /// The 12-state hover linearization (design.md state order, wrench input).
@@ -1175,4 +1219,19 @@ fn power_of_two_scalings_of_the_data_give_the_identical_solution() {
         assert_eq!(sol, base, "2^{e}");
     }
     assert!(base.sign_iterations <= 4, "{}", base.sign_iterations);
+}
+
+#[test]
+fn norms_neither_underflow_nor_overflow() {
+    use super::dense::Norm;
+    for s in [1e-300_f64, 1e-160, 1.0, 1e160, 1e300] {
+        let n = Norm::of(&[[3.0 * s, 0.0], [0.0, 4.0 * s]]);
+        assert!(
+            (n - 5.0 * s).abs() <= 4.0 * f64::EPSILON * 5.0 * s,
+            "{s:e}: {n:e}"
+        );
+    }
+    assert_eq!(Norm::<f64>::of(&[[0.0; 3]; 2]), 0.0);
+    assert!(Norm::of(&[[1.0, f64::NAN]]).is_nan());
+    assert!(Norm::of(&[[f64::NAN, 1.0]]).is_nan());
 }
