@@ -16,6 +16,7 @@
 
 use super::decode::Bytes;
 use super::model::{message, state, ParamsCase};
+use nalgebra::linalg::Schur;
 use nalgebra::{SMatrix, Vector3, Vector4};
 use quad_control::allocation::{within_limits, Allocator};
 use quad_control::care::{self, CareError, CareOptions, SignScaling};
@@ -187,16 +188,31 @@ pub fn check_care<const N: usize, const M: usize>(
     if !(c.opts.max_residual <= CareOptions::<f64>::default().max_residual) {
         return Some(p);
     }
+    // Every check below is made on matrices split into a power of two and
+    // a part of unit size (`Split`), and each equation is divided by the
+    // power of two of its largest term: the data may span the whole range
+    // of f64, and products such as ||G|| ||P||^2 or B K overflow where the
+    // solution is fine (regress-care-huge-closed-loop: A of 1.5e307, P of
+    // 6e307, closed-loop eigenvalues -1.5e307, relative residual 1.1e-17 in
+    // 50-digit arithmetic; unsplit, F = A - B K had infinite entries).
+    let (sa, sb, sq, sr) = (
+        Split::of(&c.a),
+        Split::of(&c.b),
+        Split::of(&((c.q + c.q.transpose()) * 0.5)),
+        Split::of_even(&((c.r + c.r.transpose()) * 0.5)),
+    );
+    let (sp, sk) = (Split::of(&p), Split::of(&k));
     // The closed loop A - B K is Hurwitz: the solver documents that it
     // certifies this in every case. The eigenvalues of a non-normal F are
     // computed with an error of order eps ||F|| (more for defective ones),
-    // hence the margin.
-    let f = c.a - c.b * k;
+    // hence the margin. F / 2^d, d the larger of the two terms' exponents.
+    let d = sa.e.max(sb.e + sk.e);
+    let f = sa.m * pow2(sa.e - d) - sb.m * sk.m * pow2(sb.e + sk.e - d);
     let fnorm = fro(&f);
     let alpha = spectral_abscissa(&f);
     assert!(
         alpha <= 1e-9 * fnorm,
-        "closed loop not Hurwitz: spectral abscissa {alpha:e} (||A - BK|| = {fnorm:e}), P = {p}"
+        "closed loop not Hurwitz: spectral abscissa {alpha:e} 2^{d} (||A - BK|| = {fnorm:e} 2^{d}), P = {p}"
     );
     // Positive semidefinite: Cholesky of P + delta I. For a Hurwitz F and
     // Q >= 0, P is the Gramian integral of Q + K'RK along e^(F t), exactly
@@ -222,9 +238,9 @@ pub fn check_care<const N: usize, const M: usize>(
     };
     let margin = (1e3 * f64::EPSILON * cond * cond).max(1e-3);
     if margin < 1e-2 {
-        let delta = margin * pmax + f64::MIN_POSITIVE;
+        let delta = margin * sp.m.amax() + f64::MIN_POSITIVE;
         assert!(
-            (p + SMatrix::<f64, N, N>::identity() * delta)
+            (sp.m + SMatrix::<f64, N, N>::identity() * delta)
                 .cholesky()
                 .is_some(),
             "P is not positive semidefinite (margin {margin:e}): {p}"
@@ -234,15 +250,26 @@ pub fn check_care<const N: usize, const M: usize>(
     // (CareSolution::residual): the usual backward-error measure. A
     // normalization without `||G|| ||P||^2` would flag ill-conditioned
     // problems whose large P is almost orthogonal to B; that is
-    // cancellation, not a wrong solution.
-    let q = (c.q + c.q.transpose()) * 0.5;
-    let r = (c.r + c.r.transpose()) * 0.5;
-    if let Some(chol) = r.cholesky() {
-        let g = c.b * chol.inverse() * c.b.transpose();
-        let res = c.a.transpose() * p + p * c.a - p * g * p + q;
-        let scale = fro(&q) + 2.0 * fro(&c.a) * fro(&p) + fro(&g) * fro(&p) * fro(&p);
+    // cancellation, not a wrong solution. G = W W' with W = B L^-T,
+    // R = L L': with R = 2^er R~ (er even) and L~ the factor of R~,
+    // W = 2^(eb - er/2) B~ L~^-T.
+    let lt_inv =
+        sr.m.cholesky()
+            .and_then(|ch| ch.l().transpose().try_inverse());
+    if let Some(lt_inv) = lt_inv {
+        let w = sb.m * lt_inv;
+        let g = w * w.transpose();
+        let eg = 2 * sb.e - sr.e;
+        // Term exponents: A'P + PA, P G P, Q.
+        let (el, eq2, eq) = (sa.e + sp.e, 2 * sp.e + eg, sq.e);
+        let d = el.max(eq2).max(eq);
+        let (cl, cg, cq) = (pow2(el - d), pow2(eq2 - d), pow2(eq - d));
+        let x = sp.m;
+        let res = (sa.m.transpose() * x + x * sa.m) * cl - x * g * x * cg + sq.m * cq;
+        let scale =
+            fro(&sq.m) * cq + 2.0 * fro(&sa.m) * fro(&x) * cl + fro(&g) * fro(&x) * fro(&x) * cg;
         let rel = fro(&res) / scale;
-        if rel.is_finite() && scale.is_finite() {
+        if all_finite(&w) && rel.is_finite() && scale.is_finite() && scale > 0.0 {
             assert!(
                 rel <= CARE_RECHECK_TOL,
                 "Riccati residual {rel:e} (solver reports {:e})",
@@ -250,8 +277,12 @@ pub fn check_care<const N: usize, const M: usize>(
             );
         }
     }
-    let gain = r * k - c.b.transpose() * p;
-    let gscale = fro(&r) * fro(&k) + fro(&c.b) * fro(&p);
+    // R K = B'P, divided by the larger term's power of two.
+    let (ek, eb) = (sr.e + sk.e, sb.e + sp.e);
+    let d = ek.max(eb);
+    let (ck, cb) = (pow2(ek - d), pow2(eb - d));
+    let gain = sr.m * sk.m * ck - sb.m.transpose() * sp.m * cb;
+    let gscale = fro(&sr.m) * fro(&sk.m) * ck + fro(&sb.m) * fro(&sp.m) * cb;
     if gscale.is_finite() && gscale > 0.0 {
         let rel = fro(&gain) / gscale;
         assert!(
@@ -260,6 +291,64 @@ pub fn check_care<const N: usize, const M: usize>(
         );
     }
     Some(p)
+}
+
+/// `2^e`, exactly, for any integer exponent: 0 below the subnormal range
+/// and infinity above the top.
+fn pow2(e: i32) -> f64 {
+    // Two factors, each in the normal range, so that exponents down to
+    // -2044 still reach the subnormals.
+    let e = e.clamp(-2 * 1100, 2 * 1100);
+    let half = e / 2;
+    let one = |k: i32| f64::from_bits(((k.clamp(-1022, 1023) + 1023) as u64) << 52);
+    one(half) * one(e - half)
+}
+
+/// Exponent of the zero matrix: far below any other, so that a zero term
+/// never decides which term of an equation is the largest.
+const ZERO_EXPONENT: i32 = -100_000;
+
+/// A matrix as `2^e m` with `max |m_ij|` in `[1, 2)` (`m = 0`,
+/// `e = ZERO_EXPONENT` for the zero matrix). Exact: only exponents change
+/// (subnormal entries far below the largest one may lose bits, which no
+/// check here can see).
+struct Split<const R: usize, const C: usize> {
+    m: SMatrix<f64, R, C>,
+    e: i32,
+}
+
+impl<const R: usize, const C: usize> Split<R, C> {
+    fn of(x: &SMatrix<f64, R, C>) -> Self {
+        Self::with(x, false)
+    }
+
+    /// With an even exponent (`max |m_ij|` in `[1, 4)`), so that the
+    /// square root of `2^e` is a power of two.
+    fn of_even(x: &SMatrix<f64, R, C>) -> Self {
+        Self::with(x, true)
+    }
+
+    fn with(x: &SMatrix<f64, R, C>, even: bool) -> Self {
+        let amax = x.amax();
+        if !(amax > 0.0 && amax.is_finite()) {
+            return Split {
+                m: *x,
+                e: ZERO_EXPONENT,
+            };
+        }
+        // floor(log2 amax) from the exponent bits (after lifting a
+        // subnormal into the normal range).
+        let (v, lift) = if amax < f64::MIN_POSITIVE {
+            (amax * pow2(64), 64)
+        } else {
+            (amax, 0)
+        };
+        let mut e = ((v.to_bits() >> 52) & 0x7ff) as i32 - 1023 - lift;
+        if even && e % 2 != 0 {
+            e -= 1;
+        }
+        Split { m: x * pow2(-e), e }
+    }
 }
 
 /// The largest real part of the eigenvalues of `f` (`N <= 12`).
@@ -289,7 +378,17 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
             0.0
         }
     });
-    s * m
+    if !all_finite(&m) {
+        return f64::NAN;
+    }
+    // nalgebra's `complex_eigenvalues` iterates without a cap and never
+    // returns on some matrices (a NaN one hung the fuzzer); capped, with the
+    // transpose (same eigenvalues) as a second try.
+    let cap = 10_000;
+    let schur = Schur::try_new(m, f64::EPSILON, cap)
+        .or_else(|| Schur::try_new(m.transpose(), f64::EPSILON, cap))
+        .unwrap_or_else(|| panic!("no eigenvalues in {cap} QR steps for F = {f:e}"));
+    s * schur
         .complex_eigenvalues()
         .iter()
         .map(|z| z.re)

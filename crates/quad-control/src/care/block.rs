@@ -1,7 +1,10 @@
 //! The CARE of one decoupled block of `N` states (Hamiltonian order
 //! `H = 2 N`) and `m <= 4` inputs.
 
-use super::dense::{c, cholesky, is_psd, lstsq, matmul, norm2, sqrt, symmetrize, Norm, MMAX, NMAX};
+use super::dense::{
+    c, cholesky, is_psd, lstsq, matmul, norm2, relative_residual, sqrt, symmetrize, Norm, MMAX,
+    NMAX,
+};
 use super::sign::{hamiltonian_sign, lyapunov, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
@@ -187,8 +190,7 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         }
         let rn = Norm::of(&res);
         let pn = Norm::of(&p);
-        let den = self.nq + c::<T>(2.0) * self.na * pn + self.ng * pn * pn;
-        let rel = if rn == T::zero() { T::zero() } else { rn / den };
+        let rel = relative_residual(rn, self.nq, self.na, self.ng, pn);
         let den_terms = self.nq + lin_n.value() + quad_n.value();
         let rel_terms = if rn == T::zero() {
             T::zero()

@@ -94,6 +94,23 @@ impl<T: RealField + Copy> Norm<T> {
     }
 }
 
+/// The relative residual `rn / (nq + 2 na pn + ng pn^2)` of a CARE from
+/// the Frobenius norms of the residual, `Q`, `A`, `G` and `P`; 0 for a zero
+/// residual.
+///
+/// Divided through by `pn`, so that `ng pn^2` cannot overflow when `P` is
+/// near the top of the range (found by fuzzing: `P` of 6e307 made the
+/// denominator infinite and a residual of 1e-11 was reported as 0).
+pub(super) fn relative_residual<T: RealField + Copy>(rn: T, nq: T, na: T, ng: T, pn: T) -> T {
+    if rn == T::zero() {
+        T::zero()
+    } else if pn == T::zero() {
+        rn / nq
+    } else {
+        (rn / pn) / (nq / pn + c::<T>(2.0) * na + ng * pn)
+    }
+}
+
 /// `|det|` of a factorized matrix as `mant * 2^(32 exp)`, so that a product
 /// of up to 24 pivots cannot overflow or underflow before its root is taken.
 #[derive(Clone, Copy)]

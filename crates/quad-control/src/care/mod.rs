@@ -537,9 +537,8 @@ where
         q_n.add(stats.q);
     }
     let pn = p_n.value();
-    let den = q_n.value() + c::<T>(2.0) * a_n.value() * pn + g_n.value() * pn * pn;
-    let rn = res_n.value();
-    let residual = if rn == T::zero() { T::zero() } else { rn / den };
+    let residual =
+        dense::relative_residual(res_n.value(), q_n.value(), a_n.value(), g_n.value(), pn);
     if !residual.is_finite() {
         return Err(CareError::NumericalOverflow);
     }

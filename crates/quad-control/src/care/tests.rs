@@ -4,7 +4,7 @@
 extern crate std;
 
 use super::*;
-use nalgebra::{Matrix1, Matrix2, SMatrix, Vector2};
+use nalgebra::{Matrix1, Matrix2, Matrix3, SMatrix, Vector2};
 use std::format;
 use std::string::ToString;
 
@@ -1234,4 +1234,43 @@ fn norms_neither_underflow_nor_overflow() {
     assert_eq!(Norm::<f64>::of(&[[0.0; 3]; 2]), 0.0);
     assert!(Norm::of(&[[1.0, f64::NAN]]).is_nan());
     assert!(Norm::of(&[[f64::NAN, 1.0]]).is_nan());
+}
+
+#[test]
+fn solution_near_the_top_of_the_range_reports_its_true_residual() {
+    // Found by fuzzing (fuzz/corpus/care/regress-care-huge-closed-loop):
+    // A of 1.5e307 gives P of 6e307. ||G|| ||P||^2 overflowed, the
+    // residual's denominator was infinite and the residual was reported as
+    // exactly 0. Evaluated in 50-digit arithmetic (mpmath) the returned P
+    // has relative residual 1.1463e-17, closed-loop eigenvalues
+    // -1.4883e307 +- 4.1e302 i and -1.4882e307, and R K = B'P to 5.8e-17.
+    let h = -1.4882812500000007e307;
+    let a = Matrix3::new(1.0, h, h, 1.0, h, 1.0, h, h, 1.05960693359375);
+    let b = SMatrix::<f64, 3, 2>::new(0.0, 1.220703125e-4, 63.75, 1.0, 1.0, 1.0);
+    let q = Matrix3::new(
+        3.0,
+        1.0,
+        3.7578125,
+        1.0,
+        3.0,
+        1.7578125,
+        3.7578125,
+        1.7578125,
+        5.08990478515625,
+    );
+    let r = Matrix2::new(2.01, 2.0, 2.0, 2.01);
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    assert!(
+        sol.residual > 1e-18 && sol.residual <= 1e-15,
+        "{:e}",
+        sol.residual
+    );
+    // The closed loop and the gain equation at unit scale: F / 2^1020.
+    let s = 2f64.powi(-1020);
+    let f = a * s - (b * s) * sol.k;
+    // F itself has entries near 1e309, beyond f64: its eigenvalues are
+    // -0.0151 times its largest entry.
+    assert!(spectral_abscissa(&(f / f.amax())) < -0.01);
+    let gain = r * (sol.k * s) - b.transpose() * (sol.p * s);
+    assert!(gain.norm() <= 1e-12 * (b.transpose() * (sol.p * s)).norm());
 }
