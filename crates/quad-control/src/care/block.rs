@@ -261,16 +261,25 @@ fn power_of_two_near<T: RealField + Copy>(t: T) -> T {
         .unwrap_or(T::one())
 }
 
-/// The stable invariant subspace of the Hamiltonian balanced by `s` as the
-/// graph of `P`: the sign of `J H` and `P = s X`, symmetrized, with the
-/// number of sign steps.
-#[allow(clippy::type_complexity)]
+/// The stable invariant subspace of a Hamiltonian as the graph of `P`.
+struct Graph<T, const N: usize, const H: usize> {
+    /// `J sign(H_s)` of the balanced Hamiltonian `H_s`.
+    z: [[T; H]; H],
+    /// The balancing factor `s`.
+    s: T,
+    /// `P = s X`, symmetrized.
+    p: [[T; N]; N],
+    sign_iterations: u32,
+}
+
+/// The sign of the Hamiltonian balanced by `s` and the graph of its stable
+/// invariant subspace.
 fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Data<T, N>,
     g: &[[T; N]; N],
     s: T,
     cfg: &SignCfg<T>,
-) -> Result<([[T; H]; H], [[T; N]; N], T, u32), CareError> {
+) -> Result<Graph<T, N, H>, CareError> {
     let eps = T::default_epsilon();
     // Z = J H = [-Q/s, -A'; -A, sG].
     let mut z = [[T::zero(); H]; H];
@@ -323,7 +332,12 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
     for v in x.iter_mut().flatten() {
         *v *= s;
     }
-    Ok((z, x, s, sign_iterations))
+    Ok(Graph {
+        z,
+        s,
+        p: x,
+        sign_iterations,
+    })
 }
 
 /// Solves the CARE of one block: gather, validation, balancing, sign of the
@@ -449,16 +463,19 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         tol: opts.sign_tol,
         scaling: opts.scaling,
     };
-    let (z, x, s, sign_iterations) =
-        match graph_of_stable_subspace::<T, N, H>(&data, &g, s_balanced, &sign_cfg) {
-            Err(CareError::NotStabilizable)
-                if !(s_minimum <= s_balanced * c(1024.0)
-                    && s_balanced <= s_minimum * c(1024.0)) =>
-            {
-                graph_of_stable_subspace::<T, N, H>(&data, &g, s_minimum, &sign_cfg)?
-            }
-            r => r?,
-        };
+    let Graph {
+        z,
+        s,
+        p: x,
+        sign_iterations,
+    } = match graph_of_stable_subspace::<T, N, H>(&data, &g, s_balanced, &sign_cfg) {
+        Err(CareError::NotStabilizable)
+            if !(s_minimum <= s_balanced * c(1024.0) && s_balanced <= s_minimum * c(1024.0)) =>
+        {
+            graph_of_stable_subspace::<T, N, H>(&data, &g, s_minimum, &sign_cfg)?
+        }
+        r => r?,
+    };
     // Newton-Kleinman (Kleinman 1968) in defect-correction form: with
     // F = A - G P_k, F' D + D F = -Res(P_k) and P_{k+1} = P_k + D is the
     // same step as F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k), but solves
