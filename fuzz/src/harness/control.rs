@@ -202,6 +202,13 @@ pub fn check_care<const N: usize, const M: usize>(
         Split::of_even(&((c.r + c.r.transpose()) * 0.5)),
     );
     let (sp, sk) = (Split::of(&p), Split::of(&k));
+    // Relative accuracy is only checked for solutions in the normal range
+    // of f64: a subnormal entry of P or K carries fewer than 53 bits (the
+    // fuzzer finds Q = 1e-320 with P = 3e-321), and a K whose exact value
+    // lies below it rounds to zero (B of 1.8e-127, P of 3e-251: K of
+    // 5e-378 returned as 0).
+    let normal_results = !has_subnormal(&p) && !has_subnormal(&k);
+    let k_representable = sb.e + sp.e - sr.e >= f64::MIN_EXP;
     // The closed loop A - B K is Hurwitz: the solver documents that it
     // certifies this in every case. The eigenvalues of a non-normal F are
     // computed with an error of order eps ||F|| (more for defective ones),
@@ -256,7 +263,7 @@ pub fn check_care<const N: usize, const M: usize>(
     let lt_inv =
         sr.m.cholesky()
             .and_then(|ch| ch.l().transpose().try_inverse());
-    if let Some(lt_inv) = lt_inv {
+    if let Some(lt_inv) = lt_inv.filter(|_| normal_results) {
         let w = sb.m * lt_inv;
         let g = w * w.transpose();
         let eg = 2 * sb.e - sr.e;
@@ -283,7 +290,7 @@ pub fn check_care<const N: usize, const M: usize>(
     let (ck, cb) = (pow2(ek - d), pow2(eb - d));
     let gain = sr.m * sk.m * ck - sb.m.transpose() * sp.m * cb;
     let gscale = fro(&sr.m) * fro(&sk.m) * ck + fro(&sb.m) * fro(&sp.m) * cb;
-    if gscale.is_finite() && gscale > 0.0 {
+    if normal_results && k_representable && gscale.is_finite() && gscale > 0.0 {
         let rel = fro(&gain) / gscale;
         assert!(
             rel <= CARE_RECHECK_TOL || !all_finite(&gain),
@@ -291,6 +298,11 @@ pub fn check_care<const N: usize, const M: usize>(
         );
     }
     Some(p)
+}
+
+/// Whether a nonzero entry of `m` is subnormal.
+fn has_subnormal<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
+    m.iter().any(|x| x.is_subnormal())
 }
 
 /// `2^e`, exactly, for any integer exponent: 0 below the subnormal range
@@ -347,7 +359,12 @@ impl<const R: usize, const C: usize> Split<R, C> {
         if even && e % 2 != 0 {
             e -= 1;
         }
-        Split { m: x * pow2(-e), e }
+        // 2^-e in two factors: for a subnormal amax, 2^-e itself overflows.
+        let h = -e / 2;
+        Split {
+            m: x * pow2(h) * pow2(-e - h),
+            e,
+        }
     }
 }
 

@@ -558,14 +558,33 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
             Err(e) => return Err(fail(e)),
         }
     }
-    // A residual of the order of the terms means P solves no nearby CARE,
-    // however small `rel` is (unless the caller accepts residuals that
-    // large anyway).
-    let terms_max = opts.max_residual.max(c(1e-2));
+    // A residual that is not small against the terms actually summed means
+    // P solves no nearby CARE, however small the norm-product `rel` is
+    // (found by fuzzing: with sign_tol 783 and no refinement, a P with
+    // eigenvalues -5756 and -0.02 for a PSD answer had rel 3.9e-9 and
+    // rel_terms 3e-3; it was accepted while this bound was 1e-2). Accurate
+    // solutions of badly scaled problems reach rel_terms of 3e-7 to 1e-6
+    // (q_and_g_norms_differing_by_1e10: terms cancelling to eps of the
+    // largest), so the bound is 1e-4, unless the caller accepts residuals
+    // that large anyway.
+    let terms_max = opts.max_residual.max(c(1e-4));
     if !(ev.rel <= opts.max_residual && ev.rel_terms <= terms_max) {
         return Err(CareError::Inaccurate);
     }
-    let k = data.gain.gain(&data.gain.wtp(&ev.p));
+    // K = pi L^-T (W' (P / pi)) with pi a power of two near ||P||: the
+    // intermediate W'P can underflow or overflow where K itself is in range
+    // (found by fuzzing: B = R = 1.5e-290 and P = 6.7e-293 gave
+    // W'P = 1e-438 and K = 0 for K = 6.7e-293), while L^-T W' X is of the
+    // size of R^-1 B'.
+    let pi = power_of_two_near(ev.pn);
+    let mut x = ev.p;
+    for v in x.iter_mut().flatten() {
+        *v /= pi;
+    }
+    let mut k = data.gain.gain(&data.gain.wtp(&x));
+    for v in k.iter_mut().flatten() {
+        *v *= pi;
+    }
     if ev.p.iter().flatten().any(|v| !v.is_finite())
         || k[..m].iter().flatten().any(|v| !v.is_finite())
         || !ev.rel.is_finite()

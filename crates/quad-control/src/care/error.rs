@@ -61,8 +61,11 @@ pub enum CareError {
         iterations: u32,
     },
     /// The best `P` found leaves a relative residual above
-    /// [`CareOptions::max_residual`](super::CareOptions::max_residual): the
-    /// problem is too ill-conditioned for the working precision.
+    /// [`CareOptions::max_residual`](super::CareOptions::max_residual), or a
+    /// residual above `max(max_residual, 1e-4)` relative to the terms
+    /// `Q`, `A'P + PA` and `PGP` actually summed: the problem is too
+    /// ill-conditioned for the working precision, or the options stopped
+    /// the iterations too early.
     Inaccurate,
     /// A non-finite number appeared inside the computation (the data are
     /// scaled beyond the range of the floating-point type).

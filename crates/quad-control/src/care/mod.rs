@@ -394,6 +394,14 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
             _ => f64::NEG_INFINITY,
         }
     };
+    let floor = |x: f64| {
+        // A cast truncates toward zero.
+        let mut e = x as i64;
+        if e as f64 > x {
+            e -= 1;
+        }
+        e
+    };
     let la = log2_amax(a.as_slice());
     let lg = 2.0 * log2_amax(b.as_slice()) - log2_amax(r.as_slice());
     let lq = log2_amax(q.as_slice());
@@ -401,12 +409,37 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
     if !size.is_finite() {
         return T::one();
     }
-    // floor(size), so that data scaled by 2^k get exactly k added (a cast
-    // truncates toward zero); both 2^-e and its inverse must be
-    // representable in T (f32's range is far narrower than f64's).
-    let mut e = size as i64;
-    if e as f64 > size {
-        e -= 1;
+    // floor(size), so that data scaled by 2^k get exactly k added.
+    let mut e = floor(size);
+    // Never scale the largest entry of A, B, Q or R into the subnormal
+    // range, where it would lose bits (found by fuzzing: an R of 2e-319
+    // beside a G of 1e11 lost its last bits and K, which goes with 1 / R,
+    // was off by 1e-5; entries far below their own matrix's largest may
+    // become subnormal, they are below eps of it), nor near overflow.
+    // Data that span more than the range then stay large or small and may
+    // overflow: a typed error instead of a silently inexact answer. T's
+    // exponent range from log2(T::MAX): 1024 for f64, 128 for f32; the
+    // smallest normal exponent is 2 minus that.
+    let l_max = T::max_value()
+        .and_then(|m| nalgebra::try_convert::<T, f64>(m))
+        .map(|m| floor(dense::log2_approx(m) + 0.5))
+        .unwrap_or(1024);
+    let (mut smallest, mut largest) = (f64::INFINITY, 0.0_f64);
+    for x in [a.as_slice(), b.as_slice(), q.as_slice(), r.as_slice()] {
+        let m = x.iter().fold(T::zero(), |m, &v| m.max(dense::abs(v)));
+        if let Some(v) = nalgebra::try_convert::<T, f64>(m) {
+            if v > 0.0 {
+                smallest = smallest.min(v);
+                largest = largest.max(v);
+            }
+        }
+    }
+    if smallest.is_finite() && largest.is_finite() {
+        // f * smallest >= 2^(2 - l_max), f * largest <= 2^(l_max - 8), with
+        // a step of margin for the approximate logarithm; the first wins.
+        let keep_small = floor(dense::log2_approx(smallest)) - (2 - l_max) - 1;
+        let keep_large = floor(dense::log2_approx(largest)) + 1 - (l_max - 8);
+        e = e.min(keep_small).max(keep_large.min(keep_small));
     }
     let f = dense::exp2_int(-e).map(c::<T>);
     match f {

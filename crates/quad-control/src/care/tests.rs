@@ -1274,3 +1274,108 @@ fn solution_near_the_top_of_the_range_reports_its_true_residual() {
     let gain = r * (sol.k * s) - b.transpose() * (sol.p * s);
     assert!(gain.norm() <= 1e-12 * (b.transpose() * (sol.p * s)).norm());
 }
+
+#[test]
+fn gain_is_accurate_when_its_intermediate_products_underflow() {
+    // Found by fuzzing: a = -115.45, b = q = r = 1.5e-290. P = 6.7e-293 and
+    // K = R^-1 B'P = P, but W'P (W = B / sqrt(R) = 1.2e-145) is 8e-438 and
+    // K came back as 0. K is now formed from P / 2^k.
+    let (a, b, q, r) = (-115.453125_f64, 1.546875e-290, 1.546875e-290, 1.546875e-290);
+    let g = (b / r) * b;
+    let p = q / (a.abs() + f64::sqrt(a * a + g * q));
+    let sol = solve(
+        &Matrix1::new(a),
+        &Matrix1::new(b),
+        &Matrix1::new(q),
+        &Matrix1::new(r),
+        &opts(),
+    )
+    .unwrap();
+    assert!(
+        (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
+        "{:e}",
+        sol.p[(0, 0)]
+    );
+    let k = (b / r) * p;
+    assert!(
+        (sol.k[(0, 0)] - k).abs() <= 1e-14 * k,
+        "{:e}",
+        sol.k[(0, 0)]
+    );
+}
+
+#[test]
+fn subnormal_weight_keeps_its_bits() {
+    // Found by fuzzing: r = 2.2e-319 (subnormal, 15 significant bits) and
+    // b = 1.5e-154 make g = b^2 / r = 1e11. Scaling the data to unit size
+    // moved r further down the subnormals, it lost bits, and K (which goes
+    // with 1 / r) was off by 1e-5; the unit scaling now never moves an
+    // entry into the subnormal range. Closed form of the scalar CARE with
+    // g formed as (b / r) b, which neither underflows nor overflows.
+    let (a, b, q, r) = (
+        0.15625_f64,
+        1.4916707255338933e-154,
+        28.85546875,
+        2.1673e-319,
+    );
+    let g = (b / r) * b;
+    let p = (a + f64::sqrt(a * a + g * q)) / g;
+    let k = (b / r) * p;
+    let sol = solve(
+        &Matrix1::new(a),
+        &Matrix1::new(b),
+        &Matrix1::new(q),
+        &Matrix1::new(r),
+        &opts(),
+    )
+    .unwrap();
+    assert!(
+        (sol.p[(0, 0)] - p).abs() <= 1e-13 * p,
+        "{:e} vs {p:e}",
+        sol.p[(0, 0)]
+    );
+    assert!(
+        (sol.k[(0, 0)] - k).abs() <= 1e-13 * k,
+        "{:e} vs {k:e}",
+        sol.k[(0, 0)]
+    );
+}
+
+#[test]
+fn coarse_sign_solution_is_refused_when_it_solves_no_nearby_care() {
+    // Found by fuzzing: with sign_tol 783 (one sign step) and no refinement
+    // the unrefined P has eigenvalues -5756 and -0.02, where the stabilizing
+    // solution is positive definite; its norm-product residual 3.9e-9 is
+    // below max_residual, its residual against the terms summed is 3e-3.
+    let a = Matrix2::new(1.0, 1.0, 1.0, 1.0);
+    let b = Vector2::new(84.0, -0.25);
+    let q = Matrix2::new(1.0, 3903.75, 3903.75, 1.52392650625e7);
+    let r = Matrix1::new(1e-2);
+    // scipy.linalg.solve_continuous_are on the same data.
+    let scipy = Matrix2::new(
+        7.92305183e-01,
+        2.57121013e+02,
+        2.57121013e+02,
+        8.48224667e+04,
+    );
+    let coarse = CareOptions {
+        sign_tol: 783.0,
+        max_sign_iterations: 51,
+        max_refinement_steps: 0,
+        ..CareOptions::default()
+    };
+    match solve(&a, &b, &q, &r, &coarse) {
+        Ok(sol) => assert!(
+            (sol.p - scipy).norm() <= 1e-6 * scipy.norm(),
+            "accepted P = {}",
+            sol.p
+        ),
+        Err(e) => assert_eq!(e, CareError::Inaccurate),
+    }
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    assert!(
+        (sol.p - scipy).norm() <= 1e-8 * scipy.norm(),
+        "P = {}",
+        sol.p
+    );
+}
