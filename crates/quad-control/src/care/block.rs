@@ -472,7 +472,9 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         Err(CareError::NotStabilizable)
             if !(s_minimum <= s_balanced * c(1024.0) && s_balanced <= s_minimum * c(1024.0)) =>
         {
-            graph_of_stable_subspace::<T, N, H>(&data, &g, s_minimum, &sign_cfg)?
+            // If this fails too, the first answer stands.
+            graph_of_stable_subspace::<T, N, H>(&data, &g, s_minimum, &sign_cfg)
+                .map_err(|_| CareError::NotStabilizable)?
         }
         r => r?,
     };
