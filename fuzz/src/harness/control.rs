@@ -400,10 +400,25 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
     }
     // nalgebra's `complex_eigenvalues` iterates without a cap and never
     // returns on some matrices (a NaN one hung the fuzzer); capped, with the
-    // transpose (same eigenvalues) as a second try.
+    // transpose (same eigenvalues) as a second try. Its QR iteration has no
+    // exceptional shifts, and it stalls on some nearly defective clusters
+    // from either side (regress-care-qr-stall: a triple eigenvalue at
+    // -1.19e-7 beside a pair at -1.1e-3, neither `m` nor its transpose
+    // converged in 10,000 steps, nor did other fills or a balanced copy).
+    // Then a few Householder similarities `H m H` are tried: each moves the
+    // eigenvalues by O(eps ||m||), the size of the QR iteration's own
+    // backward error and far below the 1e-9 ||F|| the caller allows.
     let cap = 10_000;
     let schur = Schur::try_new(m, f64::EPSILON, cap)
         .or_else(|| Schur::try_new(m.transpose(), f64::EPSILON, cap))
+        .or_else(|| {
+            (1..8).find_map(|t| {
+                let v = SMatrix::<f64, 12, 1>::from_fn(|i, _| ((i + 1) * t % 7 + 1) as f64);
+                let h = SMatrix::<f64, 12, 12>::identity()
+                    - v * v.transpose() * (2.0 / v.norm_squared());
+                Schur::try_new(h * m * h, f64::EPSILON, cap)
+            })
+        })
         .unwrap_or_else(|| panic!("no eigenvalues in {cap} QR steps for F = {f:e}"));
     s * schur
         .complex_eigenvalues()
