@@ -227,6 +227,35 @@ fn scalar_care_matches_closed_form() {
     }
 }
 
+/// Solves the scalar CARE `2 a p - (b^2 / r) p^2 + q = 0` with the default
+/// options.
+fn solve_scalar(a: f64, b: f64, q: f64, r: f64) -> Result<CareSolution<f64, 1, 1>, CareError> {
+    solve(
+        &Matrix1::new(a),
+        &Matrix1::new(b),
+        &Matrix1::new(q),
+        &Matrix1::new(r),
+        &CareOptions::default(),
+    )
+}
+
+/// The stabilizing root of the scalar CARE for `a < 0` in the conjugate
+/// form `p = q / (|a| + sqrt(a^2 + g q))`, `g = (b / r) b`, free of
+/// cancellation, with `g` formed so that it neither underflows nor
+/// overflows where `b^2` would.
+fn scalar_p_for_stable_a(a: f64, b: f64, q: f64, r: f64) -> f64 {
+    let g = (b / r) * b;
+    q / (a.abs() + f64::sqrt(a * a + g * q))
+}
+
+/// `|got - want| <= rel |want|`, naming `what` when it fails.
+fn assert_relative(got: f64, want: f64, rel: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= rel * want.abs(),
+        "{what}: {got:e} vs {want:e}"
+    );
+}
+
 #[test]
 fn tiny_state_weight_beside_a_stable_mode_is_not_rounded_to_zero() {
     // Found by fuzzing (fuzz/corpus/care/regress-care-tiny-q-beside-a):
@@ -234,40 +263,13 @@ fn tiny_state_weight_beside_a_stable_mode_is_not_rounded_to_zero() {
     // square underflows, and a sum-of-squares norm of zero sent the block
     // to the Q = 0 shortcut: P = 0, a relative residual of 1 reported as 0.
     // The norms that decide are now accumulated without squaring.
-    // Closed form in the conjugate form, free of cancellation for a < 0:
-    // p = q / (|a| + sqrt(a^2 + g q)), g = b^2 / r.
-    let (a, b, q, r) = (-104.71875_f64, 1.0_f64, 1e-160_f64, 9.75_f64);
-    let g = b * b / r;
-    let p = q / (a.abs() + f64::sqrt(a * a + g * q));
-    let sol = solve(
-        &Matrix1::new(a),
-        &Matrix1::new(b),
-        &Matrix1::new(q),
-        &Matrix1::new(r),
-        &opts(),
-    )
-    .unwrap();
-    assert!(
-        (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
-        "{:e} vs {p:e}",
-        sol.p[(0, 0)]
-    );
-    // The same weight in the middle of the range and at the bottom of it.
-    for q in [1e-100, 1e-200, 1e-300] {
-        let p = q / (a.abs() + f64::sqrt(a * a + g * q));
-        let sol = solve(
-            &Matrix1::new(a),
-            &Matrix1::new(b),
-            &Matrix1::new(q),
-            &Matrix1::new(r),
-            &opts(),
-        )
-        .unwrap_or_else(|e| panic!("q = {q:e}: {e}"));
-        assert!(
-            (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
-            "q = {q:e}: {:e} vs {p:e}",
-            sol.p[(0, 0)]
-        );
+    let (a, b, r) = (-104.71875_f64, 1.0_f64, 9.75_f64);
+    // The fuzzer's weight, then the same in the middle of the range and at
+    // the bottom of it.
+    for q in [1e-160, 1e-100, 1e-200, 1e-300] {
+        let sol = solve_scalar(a, b, q, r).unwrap_or_else(|e| panic!("q = {q:e}: {e}"));
+        let p = scalar_p_for_stable_a(a, b, q, r);
+        assert_relative(sol.p[(0, 0)], p, 1e-14, &format!("p at q = {q:e}"));
     }
 }
 
@@ -1281,27 +1283,10 @@ fn gain_is_accurate_when_its_intermediate_products_underflow() {
     // K = R^-1 B'P = P, but W'P (W = B / sqrt(R) = 1.2e-145) is 8e-438 and
     // K came back as 0. K is now formed from P / 2^k.
     let (a, b, q, r) = (-115.453125_f64, 1.546875e-290, 1.546875e-290, 1.546875e-290);
-    let g = (b / r) * b;
-    let p = q / (a.abs() + f64::sqrt(a * a + g * q));
-    let sol = solve(
-        &Matrix1::new(a),
-        &Matrix1::new(b),
-        &Matrix1::new(q),
-        &Matrix1::new(r),
-        &opts(),
-    )
-    .unwrap();
-    assert!(
-        (sol.p[(0, 0)] - p).abs() <= 1e-14 * p,
-        "{:e}",
-        sol.p[(0, 0)]
-    );
-    let k = (b / r) * p;
-    assert!(
-        (sol.k[(0, 0)] - k).abs() <= 1e-14 * k,
-        "{:e}",
-        sol.k[(0, 0)]
-    );
+    let p = scalar_p_for_stable_a(a, b, q, r);
+    let sol = solve_scalar(a, b, q, r).unwrap();
+    assert_relative(sol.p[(0, 0)], p, 1e-14, "p");
+    assert_relative(sol.k[(0, 0)], (b / r) * p, 1e-14, "k");
 }
 
 #[test]
@@ -1320,25 +1305,9 @@ fn subnormal_weight_keeps_its_bits() {
     );
     let g = (b / r) * b;
     let p = (a + f64::sqrt(a * a + g * q)) / g;
-    let k = (b / r) * p;
-    let sol = solve(
-        &Matrix1::new(a),
-        &Matrix1::new(b),
-        &Matrix1::new(q),
-        &Matrix1::new(r),
-        &opts(),
-    )
-    .unwrap();
-    assert!(
-        (sol.p[(0, 0)] - p).abs() <= 1e-13 * p,
-        "{:e} vs {p:e}",
-        sol.p[(0, 0)]
-    );
-    assert!(
-        (sol.k[(0, 0)] - k).abs() <= 1e-13 * k,
-        "{:e} vs {k:e}",
-        sol.k[(0, 0)]
-    );
+    let sol = solve_scalar(a, b, q, r).unwrap();
+    assert_relative(sol.p[(0, 0)], p, 1e-13, "p");
+    assert_relative(sol.k[(0, 0)], (b / r) * p, 1e-13, "k");
 }
 
 #[test]
