@@ -405,9 +405,12 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
     // from either side (regress-care-qr-stall: a triple eigenvalue at
     // -1.19e-7 beside a pair at -1.1e-3, neither `m` nor its transpose
     // converged in 10,000 steps, nor did other fills or a balanced copy).
-    // Then a few Householder similarities `H m H` are tried: each moves the
-    // eigenvalues by O(eps ||m||), the size of the QR iteration's own
-    // backward error and far below the 1e-9 ||F|| the caller allows.
+    // Then a few Householder similarities `H m H` are tried. Forming one is
+    // a backward error of O(eps ||m||), the size of the QR iteration's own,
+    // so its eigenvalues are as trustworthy as a converged first try would
+    // have been (a nearly defective cluster amplifies either error alike);
+    // on that input all seven converge and agree to 2e-15 ||F||, far
+    // inside the 1e-9 ||F|| the caller allows.
     let cap = 10_000;
     let schur = Schur::try_new(m, f64::EPSILON, cap)
         .or_else(|| Schur::try_new(m.transpose(), f64::EPSILON, cap))

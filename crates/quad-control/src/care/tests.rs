@@ -235,7 +235,7 @@ fn solve_scalar(a: f64, b: f64, q: f64, r: f64) -> Result<CareSolution<f64, 1, 1
         &Matrix1::new(b),
         &Matrix1::new(q),
         &Matrix1::new(r),
-        &CareOptions::default(),
+        &opts(),
     )
 }
 
