@@ -1,5 +1,4 @@
 #![doc = include_str!("../README.md")]
-#![warn(missing_docs)]
 
 /// The controllers (`quad-control`).
 pub use quad_control as control;

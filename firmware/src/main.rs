@@ -2,7 +2,7 @@
 //!
 //! Runs under QEMU (`mps2-an386`) with semihosting. On the device it builds
 //! the Belkheiri airframe, computes each controller's gains with the CARE
-//! solver, flies the 5 s hover recovery of `quad_control::selftest` against
+//! solver, flies the 5 s hover recovery of `quad_selftest` against
 //! the quad-model plant integrated on the device (RK4 with motor lag at
 //! 1 kHz; LQR and FL-LQR at 200 Hz, NMPC with N = 10 at 100 Hz, zero-order
 //! hold), prints per controller the final errors, the largest tilt and the
@@ -22,7 +22,7 @@ use core::fmt::Write as _;
 use core::panic::PanicInfo;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio, hprintln};
-use quad_control::selftest::{run_subject, Bounds, Subject, SubjectReport};
+use quad_selftest::{run_subject, Bounds, Subject, SubjectReport};
 use quad_model::{Params, State};
 
 /// The value cortex-m-rt paints the stack with (`STACK_PAINT_VALUE`).

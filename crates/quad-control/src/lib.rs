@@ -1,7 +1,5 @@
 #![no_std]
-#![warn(missing_docs)]
-// `!(x > 0)` is how this crate rejects NaN together with non-positive values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![forbid(unsafe_code)]
 //! quad-control: the `no_std`, allocation-free controller core of the quad
 //! workspace.
 //!
@@ -23,10 +21,9 @@ pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
 pub mod nmpc;
-#[cfg(feature = "std")]
+#[cfg(feature = "reference-qp")]
 pub mod qp_allocation;
 pub mod reference;
-pub mod selftest;
 pub mod supervisor;
 pub mod trajectory;
 #[cfg(feature = "std")]
@@ -35,3 +32,8 @@ pub mod tvlqr;
 pub use allocation::{Allocation, Allocator, Limits};
 pub use controller::{Command, ControlError, Controller, Diagnostics};
 pub use reference::Reference;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

@@ -1,4 +1,4 @@
-//! A reference allocator (feature `std`): the prioritized problem of
+//! A reference allocator (feature `reference-qp`): the prioritized problem of
 //! [`crate::allocation`] solved stage by stage with the interior-point
 //! solver Clarabel (Goulart and Chen, "Clarabel: An interior-point solver for
 //! conic programs with quadratic objectives", 2024).
@@ -13,9 +13,11 @@
 //!
 //! The squared speeds are eliminated (`u` is affine in the stage's
 //! variables), the box rows are scaled by `1 / hi` so every row is of order
-//! one, and each stage backs off the previous optimum by `1e-7` and widens
-//! the box by `1e-7 hi`, so that an optimum on the boundary does not leave
-//! the next stage without an interior (where interior-point methods fail).
+//! one, and each stage backs off the previous optimum by a small `delta` and
+//! widens the box by `delta hi`, so that an optimum on the boundary does not
+//! leave the next stage without an interior (where interior-point methods
+//! fail); `delta` is tried at `1e-8`, `1e-7` and `1e-6` in turn
+//! ([`BACK_OFFS`]) until Clarabel succeeds.
 
 use crate::allocation::Allocator;
 use crate::ControlError;

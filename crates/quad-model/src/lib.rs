@@ -1,7 +1,5 @@
 #![no_std]
-#![warn(missing_docs)]
-// `!(x > 0)` is how this crate rejects NaN together with non-positive values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![forbid(unsafe_code)]
 //! quad-model: the `no_std`, allocation-free quadrotor plant of the quad
 //! workspace.
 //!
@@ -66,3 +64,8 @@ pub use params::{symmetric_eigenvalues_3x3, Airframe, Params};
 pub use rotor::{Rotor, Spin};
 pub use scalar::Real;
 pub use state::{Disturbance, State, Wrench};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

@@ -42,9 +42,6 @@
 //! # std::fs::remove_file(&path).ok();
 //! # Ok::<(), quad_sim::SimError>(())
 //! ```
-#![warn(missing_docs)]
-// `!(x > 0)` is how this crate rejects NaN together with out-of-range values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod catalog;
 pub mod cli;

@@ -214,7 +214,7 @@
 // NaN must fail every acceptance test, so comparisons are written as
 // `!(x <= tol)` rather than `x > tol`; and index loops that mirror the
 // matrix formulas read better than iterator chains over several arrays.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+#![allow(clippy::needless_range_loop)]
 
 mod block;
 mod dense;

@@ -1,4 +1,6 @@
-//! Closed-loop self-test: a hover recovery of any [`Controller`] against the
+#![no_std]
+#![forbid(unsafe_code)]
+//! quad-selftest: the closed-loop self-test of the quad workspace: a hover recovery of any [`Controller`] against the
 //! quad-model plant, in fixed memory and with bounded loops, so that firmware
 //! can run it on the device (in `f32`) and a host test can run the very same
 //! code in `f64` and compare.
@@ -17,7 +19,7 @@
 //!
 //! ```
 //! use quad_control::lqr::{Lqr, LqrWeights};
-//! use quad_control::selftest::{run_subject, HoverRecovery, Subject};
+//! use quad_selftest::{run_subject, HoverRecovery, Subject};
 //! use quad_model::Params;
 //!
 //! let params = Params::<f32>::belkheiri2012();
@@ -34,13 +36,13 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
-use crate::care::{self, CareOptions};
-use crate::controller::{ControlError, Controller};
-use crate::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
-use crate::lqr::{hover_linearization, Lqr, LqrWeights};
-use crate::nmpc::{HoldReference, Nmpc, NmpcConfig};
-use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2, Vector3};
+use quad_control::care::{self, CareOptions};
+use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
+use quad_control::lqr::{hover_linearization, Lqr, LqrWeights};
+use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::reference::{wrap_angle, Reference};
+use quad_control::{ControlError, Controller};
 use quad_model::scalar::{c, to_f64, Real};
 use quad_model::{plant_step, Disturbance, Params, State};
 
@@ -339,8 +341,8 @@ fn checkpoint_step(j: usize, steps: u32) -> u32 {
 }
 
 /// The relative CARE residual of the centralized hover LQR problem of
-/// `params` with weights `q`, `r` (the problem [`crate::lqr::Lqr::new`]
-/// solves, and the one behind the NMPC's [`crate::nmpc::Terminal::Lqr`]),
+/// `params` with weights `q`, `r` (the problem [`quad_control::lqr::Lqr::new`]
+/// solves, and the one behind the NMPC's [`quad_control::nmpc::Terminal::Lqr`]),
 /// together with its solution `P`.
 ///
 /// # Errors

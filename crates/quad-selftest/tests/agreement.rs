@@ -1,4 +1,4 @@
-//! The firmware's self-test suite (`quad_control::selftest`), run on the
+//! The firmware's self-test suite (`quad_selftest`), run on the
 //! host in `f32` and `f64`: every subject passes its bounds in both, and the
 //! `f32` run (what the Cortex-M4F computes) agrees with the `f64` run.
 //!
@@ -18,8 +18,8 @@
 //!   contracts, so the difference shrinks by an order of magnitude each
 //!   second and both end at the set point.
 
-use quad_control::selftest::{run_subject, RecoveryReport, Subject, CHECKPOINTS};
 use quad_model::Params;
+use quad_selftest::{run_subject, RecoveryReport, Subject, CHECKPOINTS};
 
 /// Tolerances on `|f32 - f64|`.
 struct Tolerance {
