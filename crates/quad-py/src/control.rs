@@ -1,19 +1,15 @@
-//! Controllers, their command, and the allocator.
-//!
-//! Every controller is a subclass of the base class `Controller`, which
-//! holds the Rust controller and implements `update`, `reset`, `name` and
-//! `diagnostics` once; `quadctl.simulate` runs any of them in Rust.
+//! The allocator and the explicit controllers (LQR family, FL-LQR, inverse
+//! dynamics, supervisor), each a subclass of [`crate::controller::Controller`].
 
+use crate::controller::{plain_controller, take, Controller, Ctl, Limits, Moved, Owned};
 use crate::convert::{guarded, mat_out, matrix, value_error, vec_out, vector};
 use crate::errors;
-use crate::model::{state_arg, Params};
-use crate::nmpc::NmpcDyn;
-use crate::trajectory::reference_arg;
-use nalgebra::{SMatrix, Vector4};
+use crate::model::Params;
+use nalgebra::SMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quad_control::allocation::{Allocation as RAlloc, Allocator as RAllocator, Limits as RLimits};
+use quad_control::allocation::{Allocation as RAlloc, Allocator as RAllocator};
 use quad_control::cascade::TiltLimits;
 use quad_control::feedback_linearization::{AxisWeights, FlLqr as RFlLqr, FlLqrGains};
 use quad_control::inverse_dynamics::{InverseDynamics as RId, InverseDynamicsGains};
@@ -21,119 +17,7 @@ use quad_control::lqr::{DecentralizedLqr as RDlqr, Lqr as RLqr, LqrWeights};
 use quad_control::supervisor::{
     Active, Envelope as REnvelope, Supervisor as RSupervisor, SwitchReason,
 };
-use quad_control::{Command as RCommand, Controller as RController, Diagnostics};
 use quad_model::Wrench;
-
-/// Which limits an allocation ran into.
-///
-/// ``low[i]``/``high[i]``: rotor ``i`` ended at its lower/upper speed limit;
-/// ``roll_pitch_scaled``, ``thrust_shifted``, ``yaw_scaled``: the demand
-/// was desaturated in that priority; ``clipped``: no thrust fitted even
-/// without torque and the speeds were clipped; ``any``: any of these.
-#[pyclass(module = "quadctl", frozen)]
-#[derive(Clone)]
-pub struct Limits {
-    pub inner: RLimits,
-}
-
-#[pymethods]
-impl Limits {
-    /// Rotor i ended at its lower speed limit (4 booleans).
-    #[getter]
-    fn low(&self) -> [bool; 4] {
-        self.inner.low
-    }
-    /// Rotor i ended at its upper speed limit (4 booleans).
-    #[getter]
-    fn high(&self) -> [bool; 4] {
-        self.inner.high
-    }
-    /// Roll and pitch torque were scaled down.
-    #[getter]
-    fn roll_pitch_scaled(&self) -> bool {
-        self.inner.roll_pitch_scaled
-    }
-    /// Thrust was moved away from the demand.
-    #[getter]
-    fn thrust_shifted(&self) -> bool {
-        self.inner.thrust_shifted
-    }
-    /// Yaw torque was scaled down.
-    #[getter]
-    fn yaw_scaled(&self) -> bool {
-        self.inner.yaw_scaled
-    }
-    /// No thrust fitted even without torque; the speeds were clipped.
-    #[getter]
-    fn clipped(&self) -> bool {
-        self.inner.clipped
-    }
-    /// Any limit was hit.
-    #[getter]
-    fn any(&self) -> bool {
-        self.inner.any()
-    }
-    fn __bool__(&self) -> bool {
-        self.inner.any()
-    }
-    fn __repr__(&self) -> String {
-        let l = &self.inner;
-        format!(
-            "Limits(low={:?}, high={:?}, roll_pitch_scaled={}, thrust_shifted={}, yaw_scaled={}, clipped={})",
-            l.low, l.high, l.roll_pitch_scaled, l.thrust_shifted, l.yaw_scaled, l.clipped
-        )
-        .replace("true", "True")
-        .replace("false", "False")
-    }
-}
-
-/// What a controller commands at one update: the demanded ``wrench``
-/// ``[T, tau_x, tau_y, tau_z]``, the wrench ``achieved`` by the allocated
-/// ``rotor_speeds`` (rad/s, inside their limits), and the :class:`Limits`
-/// the allocation hit.
-#[pyclass(module = "quadctl", frozen)]
-pub struct Command {
-    pub inner: RCommand<f64>,
-}
-
-#[pymethods]
-impl Command {
-    /// Demanded wrench (4,).
-    #[getter]
-    fn wrench<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.inner.wrench.to_vector())
-    }
-    /// Achieved wrench (4,).
-    #[getter]
-    fn achieved<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.inner.achieved.to_vector())
-    }
-    /// Rotor speeds (4,), rad/s.
-    #[getter]
-    fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.inner.rotor_speeds)
-    }
-    /// The limits hit.
-    #[getter]
-    fn limits(&self) -> Limits {
-        Limits {
-            inner: self.inner.limits,
-        }
-    }
-    fn __repr__(&self) -> String {
-        format!(
-            "Command(wrench={:?}, achieved={:?}, rotor_speeds={:?}, saturated={})",
-            self.inner.wrench.to_vector().as_slice(),
-            self.inner.achieved.to_vector().as_slice(),
-            self.inner.rotor_speeds.as_slice(),
-            if self.inner.limits.any() {
-                "True"
-            } else {
-                "False"
-            }
-        )
-    }
-}
 
 /// The result of :meth:`Allocator.allocate`: ``rotor_speeds`` (4,),
 /// ``achieved`` wrench (4,), the fractions ``roll_pitch_scale`` and
@@ -223,161 +107,6 @@ pub fn allocate(params: &Params, wrench: &Bound<'_, PyAny>) -> PyResult<Allocati
     Allocator::new(params).allocate(wrench)
 }
 
-/// The Rust controller behind a Python controller object.
-pub enum Ctl {
-    Plain(Box<dyn RController<f64> + Send + Sync>),
-    Nmpc(Box<dyn NmpcDyn>),
-    Supervised(Box<RSupervisor<f64, Owned, Owned>>),
-}
-
-/// A controller moved out of its Python object into a [`Supervisor`].
-pub struct Owned(Ctl);
-
-impl RController<f64> for Owned {
-    fn update(
-        &mut self,
-        t: f64,
-        state: &quad_model::State<f64>,
-        reference: &quad_control::Reference<f64>,
-    ) -> Result<RCommand<f64>, quad_control::ControlError> {
-        self.0.as_dyn().update(t, state, reference)
-    }
-    fn name(&self) -> &'static str {
-        self.0.as_ref_dyn().name()
-    }
-    fn reset(&mut self) {
-        self.0.as_dyn().reset()
-    }
-    fn diagnostics(&self) -> Diagnostics<f64> {
-        self.0.as_ref_dyn().diagnostics()
-    }
-}
-
-/// What is left in a Python controller object whose controller was moved
-/// into a supervisor.
-struct Moved;
-
-impl RController<f64> for Moved {
-    fn update(
-        &mut self,
-        _t: f64,
-        _state: &quad_model::State<f64>,
-        _reference: &quad_control::Reference<f64>,
-    ) -> Result<RCommand<f64>, quad_control::ControlError> {
-        Err(quad_control::ControlError::Config {
-            reason: "this controller was moved into a Supervisor; use the supervisor",
-        })
-    }
-    fn name(&self) -> &'static str {
-        "moved"
-    }
-}
-
-impl Ctl {
-    pub fn as_dyn(&mut self) -> &mut dyn RController<f64> {
-        self.as_dyn_send()
-    }
-    pub fn as_dyn_send(&mut self) -> &mut (dyn RController<f64> + Send + Sync) {
-        match self {
-            Ctl::Plain(c) => &mut **c,
-            Ctl::Nmpc(n) => n.controller(),
-            Ctl::Supervised(s) => &mut **s,
-        }
-    }
-    pub fn as_ref_dyn(&self) -> &dyn RController<f64> {
-        match self {
-            Ctl::Plain(c) => &**c,
-            Ctl::Nmpc(n) => n.controller_ref(),
-            Ctl::Supervised(s) => &**s,
-        }
-    }
-}
-
-pub fn diagnostics_dict<'py>(
-    py: Python<'py>,
-    d: &Diagnostics<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    out.set_item("iterations", d.iterations)?;
-    out.set_item("cap_hit", d.cap_hit)?;
-    out.set_item("cost_before", d.cost_before)?;
-    out.set_item("cost_after", d.cost_after)?;
-    out.set_item("gradient_norm", d.gradient_norm)?;
-    out.set_item("constraint_violation", d.constraint_violation)?;
-    out.set_item("on_fallback", d.on_fallback)?;
-    out.set_item("switches", d.switches)?;
-    out.set_item("held", d.held)?;
-    Ok(out)
-}
-
-/// Base class of every controller: a stateful object whose
-/// :meth:`update` maps time, measured state and reference to a
-/// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
-/// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
-/// :class:`Supervisor`.
-/// Not constructible itself.
-#[pyclass(module = "quadctl", subclass)]
-pub struct Controller {
-    pub ctl: Ctl,
-}
-
-#[pymethods]
-impl Controller {
-    /// The command at time ``t`` (s) for the measured ``state`` (12,) and
-    /// ``reference`` (a :class:`Reference`, a position (3,) to hover at, or
-    /// None for the origin).
-    #[pyo3(signature = (t, state, reference = None))]
-    fn update(
-        &mut self,
-        t: f64,
-        state: &Bound<'_, PyAny>,
-        reference: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Command> {
-        guarded(|| {
-            let x = state_arg(state, "state")?;
-            let r = reference_arg(reference, "reference")?;
-            let c = self
-                .ctl
-                .as_dyn()
-                .update(t, &x, &r)
-                .map_err(errors::control)?;
-            Ok(Command { inner: c })
-        })
-    }
-
-    /// Forgets the controller's memory (warm starts, integrators).
-    fn reset(&mut self) {
-        self.ctl.as_dyn().reset();
-    }
-
-    /// Short name (``"lqr"``, ``"nmpc"``, ...).
-    #[getter]
-    fn name(&self) -> &'static str {
-        self.ctl.as_ref_dyn().name()
-    }
-
-    /// Solver diagnostics of the last update (iterations, costs, ...).
-    #[getter]
-    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        diagnostics_dict(py, &self.ctl.as_ref_dyn().diagnostics())
-    }
-
-    fn __repr__(&self) -> String {
-        format!("<quadctl controller {:?}>", self.ctl.as_ref_dyn().name())
-    }
-}
-
-/// The base-class part of a controller object.
-pub fn plain_controller(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
-    plain(c)
-}
-
-fn plain(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
-    Controller {
-        ctl: Ctl::Plain(Box::new(c)),
-    }
-}
-
 fn weights(
     preset: &str,
     q: Option<&Bound<'_, PyAny>>,
@@ -439,7 +168,7 @@ impl Lqr {
                 gain: *c.gain(),
                 residual: c.care_residual(),
             };
-            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
         })
     }
     /// The gain K (4, 12).
@@ -477,7 +206,7 @@ impl DecentralizedLqr {
             let w = self::weights(weights, Q, R)?;
             let c = RDlqr::new(&params.inner, &w).map_err(errors::control)?;
             let me = DecentralizedLqr { gain: *c.gain() };
-            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
         })
     }
     /// The assembled block gain K (4, 12).
@@ -556,7 +285,7 @@ impl FlLqr {
             g.limits = tilt_limits(max_tilt, min_lift);
             let c = RFlLqr::new(&params.inner, g).map_err(errors::control)?;
             let me = FlLqr { gains: g.k };
-            Ok(PyClassInitializer::from(plain(c)).add_subclass(me))
+            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
         })
     }
     /// The per-axis gains (6, 2): rows x, y, z, roll, pitch, yaw; columns
@@ -606,7 +335,7 @@ impl InverseDynamics {
             };
             let c = RId::new(&params.inner, g).map_err(errors::control)?;
             Ok(
-                PyClassInitializer::from(plain(c)).add_subclass(InverseDynamics {
+                PyClassInitializer::from(plain_controller(c)).add_subclass(InverseDynamics {
                     c: [c1, c2, c3, c4],
                 }),
             )
@@ -617,23 +346,6 @@ impl InverseDynamics {
     fn gains(&self) -> [f64; 4] {
         self.c
     }
-}
-
-#[allow(dead_code)]
-pub fn vec4(v: &Vector4<f64>) -> [f64; 4] {
-    [v[0], v[1], v[2], v[3]]
-}
-
-fn take(obj: &Bound<'_, Controller>, name: &str) -> PyResult<Ctl> {
-    let mut c = obj
-        .try_borrow_mut()
-        .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
-    if c.ctl.as_ref_dyn().name() == "moved" {
-        return Err(value_error(format!(
-            "{name} was already moved into another Supervisor"
-        )));
-    }
-    Ok(std::mem::replace(&mut c.ctl, Ctl::Plain(Box::new(Moved))))
 }
 
 /// A safety supervisor: runs ``primary`` and falls back to ``fallback``

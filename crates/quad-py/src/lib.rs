@@ -8,10 +8,12 @@
 
 mod care;
 mod control;
+mod controller;
 mod convert;
 mod errors;
 mod model;
 mod nmpc;
+mod nmpc_dyn;
 mod sim;
 mod trajectory;
 mod tvlqr;
@@ -49,12 +51,12 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::Reference>()?;
     m.add_class::<trajectory::Trajectory>()?;
     // Control.
-    m.add_class::<control::Limits>()?;
-    m.add_class::<control::Command>()?;
+    m.add_class::<controller::Limits>()?;
+    m.add_class::<controller::Command>()?;
     m.add_class::<control::Allocation>()?;
     m.add_class::<control::Allocator>()?;
     m.add_function(wrap_pyfunction!(control::allocate, m)?)?;
-    m.add_class::<control::Controller>()?;
+    m.add_class::<controller::Controller>()?;
     m.add_class::<control::Lqr>()?;
     m.add_class::<control::DecentralizedLqr>()?;
     m.add_class::<control::FlLqr>()?;

@@ -4,10 +4,11 @@
 //! The horizon is a const generic in Rust; [`build`] instantiates the
 //! supported lengths ([`HORIZONS`]) behind the object-safe [`NmpcDyn`].
 
-use crate::control::{diagnostics_dict, Controller, Ctl};
+use crate::controller::{diagnostics_dict, Controller, Ctl};
 use crate::convert::{array_any, guarded, mat_out, matrix, rows_out, value_error, vec_out, vector};
 use crate::errors;
 use crate::model::{dist_arg, state_arg, Disturbance, Params};
+use crate::nmpc_dyn::NmpcDyn;
 use crate::trajectory::{Reference, SharedTraj, Trajectory};
 use nalgebra::{SMatrix, SVector, Vector4};
 use numpy::{PyArray1, PyArray2};
@@ -44,30 +45,6 @@ impl Horizon<f64> for PyHorizon {
             PyHorizon::Hold(h) => h.reference(t, k, dt, sample),
         }
     }
-}
-
-/// The horizon-independent face of `Nmpc<f64, N, PyHorizon>`.
-pub trait NmpcDyn: Send + Sync {
-    fn controller(&mut self) -> &mut (dyn RController<f64> + Send + Sync);
-    fn controller_ref(&self) -> &dyn RController<f64>;
-    fn horizon(&self) -> usize;
-    fn config(&self) -> NmpcConfig<f64>;
-    fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError>;
-    fn solve_current(&mut self) -> Result<SolveReport<f64>, ControlError>;
-    fn cost(
-        &mut self,
-        u: &[Vector4<f64>],
-        grad: bool,
-    ) -> Result<(f64, Vec<Vector4<f64>>), ControlError>;
-    fn inputs(&self) -> Vec<Vector4<f64>>;
-    fn set_inputs(&mut self, u: &[Vector4<f64>]);
-    fn predicted(&self) -> Vec<SVector<f64, 12>>;
-    fn report(&self) -> SolveReport<f64>;
-    fn terminal_weight(&self) -> SMatrix<f64, 12, 12>;
-    fn bounds(&self) -> (Vector4<f64>, Vector4<f64>);
-    fn hover_input(&self) -> Vector4<f64>;
-    fn scaling(&self) -> Vec<Vector4<f64>>;
-    fn reset_solver(&mut self);
 }
 
 impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {

@@ -1,6 +1,6 @@
 //! quad-sim: scenarios, closed-loop runs, MCAP logs.
 
-use crate::control::{Command, Controller};
+use crate::controller::{Command, Controller};
 use crate::convert::{guarded, rows_out, value_error, vec1_out, vec_out, vector, vector_or};
 use crate::errors;
 use crate::model::{state_arg, Params};

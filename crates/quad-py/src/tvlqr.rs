@@ -1,6 +1,6 @@
 //! The time-varying LQR (Beniak and Gudzenko 3.2), synthesised by iLQR.
 
-use crate::control::{plain_controller, Controller};
+use crate::controller::{plain_controller, Controller};
 use crate::convert::{array_any, guarded, rows_out, value_error};
 use crate::errors;
 use crate::model::{state_arg, Params};
