@@ -49,7 +49,7 @@
 //! assert!(a.rotor_speeds.iter().all(|&w| (0.0..=400.0).contains(&w)));
 //! ```
 
-use crate::ControlError;
+use crate::error::ControlError;
 use nalgebra::Vector4;
 use quad_model::scalar::{all_finite, c, Real};
 use quad_model::{Params, Wrench};

@@ -1,11 +1,10 @@
-//! The one interface every controller implements, its output and its errors.
+//! The one interface every controller implements and its output.
 
 use crate::allocation::{Allocation, Limits};
-use crate::care::CareError;
+use crate::error::ControlError;
 use crate::reference::Reference;
-use core::fmt;
 use nalgebra::Vector4;
-use quad_model::{ModelError, Real, State, Wrench};
+use quad_model::{Real, State, Wrench};
 
 /// What a controller commands at one update.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,54 +88,3 @@ pub trait Controller<T: Real> {
         }
     }
 }
-
-/// Why a controller refused to produce a command.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ControlError {
-    /// An input (state, reference, wrench, option) contains NaN or infinity.
-    NonFinite {
-        /// Which input.
-        what: &'static str,
-    },
-    /// The plant model refused its input (for example the Euler singularity).
-    Model(ModelError),
-    /// Gain synthesis failed.
-    Care(CareError),
-    /// A configuration value is out of range.
-    Config {
-        /// What is wrong.
-        reason: &'static str,
-    },
-    /// The control law produced a non-finite or otherwise unusable command.
-    Solver {
-        /// What went wrong.
-        reason: &'static str,
-    },
-}
-
-impl From<ModelError> for ControlError {
-    fn from(e: ModelError) -> Self {
-        ControlError::Model(e)
-    }
-}
-
-impl From<CareError> for ControlError {
-    fn from(e: CareError) -> Self {
-        ControlError::Care(e)
-    }
-}
-
-impl fmt::Display for ControlError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ControlError::NonFinite { what } => write!(f, "{what} contains NaN or infinity"),
-            ControlError::Model(e) => write!(f, "model: {e}"),
-            ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
-            ControlError::Config { reason } => write!(f, "configuration: {reason}"),
-            ControlError::Solver { reason } => write!(f, "controller: {reason}"),
-        }
-    }
-}
-
-#[cfg(feature = "std")]
-impl std::error::Error for ControlError {}

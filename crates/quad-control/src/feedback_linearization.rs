@@ -37,7 +37,8 @@
 use crate::allocation::Allocator;
 use crate::care::{self, CareOptions};
 use crate::cascade::{attitude_target, euler_rates, euler_torque, TiltLimits};
-use crate::controller::{Command, ControlError, Controller};
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
 use quad_model::scalar::{all_finite, c, Real};

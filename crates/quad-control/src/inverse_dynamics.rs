@@ -31,7 +31,8 @@
 
 use crate::allocation::Allocator;
 use crate::cascade::{attitude_target, euler_rates, euler_torque, TiltLimits};
-use crate::controller::{Command, ControlError, Controller};
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix3, Vector3, Vector4};
 use quad_model::rotation::rotation;

@@ -16,6 +16,7 @@ pub mod allocation;
 pub mod care;
 pub mod cascade;
 pub mod controller;
+pub mod error;
 pub mod feedback_linearization;
 pub mod inverse_dynamics;
 pub mod lqr;
@@ -30,7 +31,8 @@ pub mod trajectory;
 pub mod tvlqr;
 
 pub use allocation::{Allocation, Allocator, Limits};
-pub use controller::{Command, ControlError, Controller, Diagnostics};
+pub use controller::{Command, Controller, Diagnostics};
+pub use error::ControlError;
 pub use reference::Reference;
 
 /// The README's example, compiled and run as a doctest.

@@ -22,7 +22,8 @@
 
 use crate::allocation::Allocator;
 use crate::care::{self, CareOptions};
-use crate::controller::{Command, ControlError, Controller};
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::scalar::{all_finite, c, Real};

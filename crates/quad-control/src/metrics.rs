@@ -85,6 +85,7 @@ use crate::reference::{wrap_angle, Reference};
 
 /// Why metrics could not be configured, fed or summarised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MetricsError {
     /// A weight matrix or the control offset contains NaN or infinity.
     NonFiniteWeight {
@@ -130,6 +131,8 @@ impl fmt::Display for MetricsError {
         }
     }
 }
+
+impl core::error::Error for MetricsError {}
 
 /// The weights Q (12x12, on the state error) and P (4x4, on the control
 /// deviation W - W0) of eq. (18), and the control offset W0. Validated:

@@ -45,7 +45,8 @@
 //! ```
 
 use crate::allocation::within_limits;
-use crate::controller::{Command, ControlError, Controller, Diagnostics};
+use crate::controller::{Command, Controller, Diagnostics};
+use crate::error::ControlError;
 use crate::reference::Reference;
 use nalgebra::Vector4;
 use quad_model::scalar::{all_finite, c, Real};

@@ -116,7 +116,7 @@ impl<T: Real> Params<T> {
                 time_constant: None,
             },
         );
-        Self::preset(frame)
+        Self::preset("belkheiri2012", Ok(frame))
     }
 
     /// The Belkheiri airframe with [`Aero::thesis_typical`] drag: the
@@ -124,7 +124,7 @@ impl<T: Real> Params<T> {
     pub fn belkheiri2012_with_drag() -> Self {
         let mut frame = *Self::belkheiri2012().airframe();
         frame.aero = Aero::thesis_typical();
-        Self::preset(frame)
+        Self::preset("belkheiri2012_with_drag", Ok(frame))
     }
 
     /// Beniak and Gudzenko, section 4, exactly as published: the asymmetric
@@ -144,7 +144,7 @@ impl<T: Real> Params<T> {
     /// Eq. 10 sums the rotor speeds without their spin signs; we sum the
     /// signed angular momenta, since two rotors spin each way.
     pub fn beniak2016() -> Self {
-        Self::beniak_with(c(0.1485e-6), c(0.7426e-6))
+        Self::beniak_with("beniak2016", c(0.1485e-6), c(0.7426e-6))
     }
 
     /// [`Params::beniak2016`] with rotor coefficients that can hover inside
@@ -158,30 +158,33 @@ impl<T: Real> Params<T> {
     /// moment of a one-metre arm). Geometry, mass, limits, drag and
     /// inertia are as published. Hover speeds are about 300 to 350 rad/s.
     pub fn beniak2016_hoverable() -> Self {
-        Self::beniak_with(c(1.6e-5), c(0.2 * 1.6e-5))
+        Self::beniak_with("beniak2016_hoverable", c(1.6e-5), c(0.2 * 1.6e-5))
     }
 
-    fn beniak_with(k_thrust: T, k_torque: T) -> Self {
-        let g = BeniakGeometry::<T>::published();
-        let frame = g
+    fn beniak_with(name: &'static str, k_thrust: T, k_torque: T) -> Self {
+        let frame = BeniakGeometry::<T>::published()
             .airframe(k_thrust, k_torque, c(150.0), c(500.0), c(0.001))
             .map(|mut f| {
                 f.gravity = c(9.8);
                 f.aero = Aero::beniak2016();
                 f
             });
-        match frame {
-            Ok(f) => Self::preset(f),
-            // The published geometry is valid; this arm cannot be reached.
-            Err(_) => Self::belkheiri2012(),
-        }
+        Self::preset(name, frame)
     }
 
-    /// Presets are fixed numbers that the test suite validates; building
-    /// one skips nothing in practice, and if an edit ever broke a preset the
-    /// tests would fail while callers still get a usable value, not a panic.
-    fn preset(frame: Airframe<T>) -> Self {
-        Self::new(frame).unwrap_or_else(|_| Self::trusted(frame))
+    /// Validates a preset's airframe.
+    ///
+    /// # Panics
+    ///
+    /// Never for the shipped numbers: `validate_presets` checks every preset
+    /// in `f32` and `f64` in the test suite. A preset that did not validate
+    /// would be a bug in this crate's data, and it panics, naming the preset,
+    /// rather than hand back a different or unvalidated airframe.
+    fn preset(name: &'static str, frame: Result<Airframe<T>, ModelError>) -> Self {
+        match frame.and_then(Self::new) {
+            Ok(params) => params,
+            Err(_) => panic!("quad-model bug: the {name} preset does not validate"),
+        }
     }
 }
 

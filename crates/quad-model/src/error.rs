@@ -5,6 +5,7 @@ use core::fmt;
 
 /// Which parameter an error is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Field {
     /// Total mass.
     Mass,
@@ -54,6 +55,7 @@ impl fmt::Display for Field {
 /// Why quad-model refused an input. Values are carried as `f64` whatever the
 /// scalar type, so that messages can show them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum ModelError {
     /// A parameter is NaN or infinite.
     NonFinite {
@@ -227,7 +229,4 @@ impl fmt::Display for ModelError {
     }
 }
 
-#[cfg(feature = "std")]
-extern crate std;
-#[cfg(feature = "std")]
-impl std::error::Error for ModelError {}
+impl core::error::Error for ModelError {}

@@ -22,15 +22,6 @@ pub struct Mixer<T> {
 }
 
 impl<T: Real> Mixer<T> {
-    /// The mixer without the conditioning check (presets only).
-    pub(crate) fn trusted(rotors: &[Rotor<T>; 4], com: &Vector3<T>) -> Self {
-        let e = effectiveness(rotors, com);
-        Self {
-            effectiveness: e,
-            inverse: e.try_inverse().unwrap_or_else(Matrix4::zeros),
-        }
-    }
-
     /// Builds the mixer for rotors about the centre of mass `com` (offset from
     /// the geometric centre, body frame). Fails when the geometry cannot set
     /// thrust and all three torques independently, also when it can only in

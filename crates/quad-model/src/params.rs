@@ -110,19 +110,6 @@ impl<T: Real> Params<T> {
         })
     }
 
-    /// Builds without validation; used only for the presets (see
-    /// `airframes.rs`), whose numbers the tests validate.
-    pub(crate) fn trusted(frame: Airframe<T>) -> Self {
-        Self {
-            frame,
-            inertia_inv: frame
-                .inertia
-                .try_inverse()
-                .unwrap_or_else(Matrix3::identity),
-            mixer: Mixer::trusted(&frame.rotors, &frame.com),
-        }
-    }
-
     /// The airframe these parameters were built from (copy, edit, rebuild).
     #[inline]
     pub fn airframe(&self) -> &Airframe<T> {

@@ -40,27 +40,11 @@ Subclass of ValueError. The attribute ``kind`` names the reason:\n\
 not_stabilizable"
 );
 
-/// The `kind` attribute of a [`CareError`].
-pub fn care_kind(e: &RustCareError) -> &'static str {
-    match e {
-        RustCareError::NonFiniteInput(_) => "non_finite_input",
-        RustCareError::InvalidOption(_) => "invalid_option",
-        RustCareError::NotSymmetric(_) => "not_symmetric",
-        RustCareError::RNotPositiveDefinite => "r_not_positive_definite",
-        RustCareError::QNotPositiveSemidefinite => "q_not_positive_semidefinite",
-        RustCareError::ImaginaryAxisEigenvalue => "imaginary_axis_eigenvalue",
-        RustCareError::NotStabilizable => "not_stabilizable",
-        RustCareError::NoConvergence { .. } => "no_convergence",
-        RustCareError::Inaccurate => "inaccurate",
-        RustCareError::NumericalOverflow => "numerical_overflow",
-    }
-}
-
 /// A `quadctl.CareError` with message `msg` and `kind` set.
 pub fn care_error(e: &RustCareError, msg: String) -> PyErr {
     let err = CareError::new_err(msg);
     Python::attach(|py| {
-        let _ = err.value(py).setattr("kind", care_kind(e));
+        let _ = err.value(py).setattr("kind", e.kind());
     });
     err
 }

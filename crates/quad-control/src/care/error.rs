@@ -31,6 +31,7 @@ impl fmt::Display for Operand {
 /// Every variant means that no stabilizing `P` was returned: the solver never
 /// hands back a matrix it could not verify.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum CareError {
     /// An entry of the named input matrix is NaN or infinite.
     NonFiniteInput(Operand),
@@ -88,6 +89,25 @@ impl fmt::Display for Stage {
             Stage::HamiltonianSign => "the Newton iteration for the sign of the Hamiltonian",
             Stage::Lyapunov => "the sign iteration for the closed-loop Lyapunov equation",
         })
+    }
+}
+
+impl CareError {
+    /// A stable, machine-readable name of the variant (`"not_stabilizable"`,
+    /// ...), for bindings and logs that must not parse messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            CareError::NonFiniteInput(_) => "non_finite_input",
+            CareError::InvalidOption(_) => "invalid_option",
+            CareError::NotSymmetric(_) => "not_symmetric",
+            CareError::RNotPositiveDefinite => "r_not_positive_definite",
+            CareError::QNotPositiveSemidefinite => "q_not_positive_semidefinite",
+            CareError::ImaginaryAxisEigenvalue => "imaginary_axis_eigenvalue",
+            CareError::NotStabilizable => "not_stabilizable",
+            CareError::NoConvergence { .. } => "no_convergence",
+            CareError::Inaccurate => "inaccurate",
+            CareError::NumericalOverflow => "numerical_overflow",
+        }
     }
 }
 

@@ -241,7 +241,8 @@ pub use config::{AttitudeReference, Decision, Method, NmpcConfig, StepRule, Term
 pub use solver::{NmpcSolver, SolveReport, Stop, MAX_MEMORY};
 
 use crate::allocation::Allocator;
-use crate::controller::{Command, ControlError, Controller, Diagnostics};
+use crate::controller::{Command, Controller, Diagnostics};
+use crate::error::ControlError;
 use crate::reference::Reference;
 use crate::trajectory::Trajectory;
 use nalgebra::Vector4;

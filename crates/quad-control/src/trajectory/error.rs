@@ -7,6 +7,7 @@ use core::fmt;
 /// Construction errors name the offending parameter so that a scenario file or
 /// a Python caller can report it without knowing the type that rejected it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum TrajectoryError {
     /// A parameter is NaN or infinite.
     NonFinite {
@@ -70,3 +71,5 @@ impl fmt::Display for TrajectoryError {
         }
     }
 }
+
+impl core::error::Error for TrajectoryError {}

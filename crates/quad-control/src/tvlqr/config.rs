@@ -3,7 +3,7 @@
 use nalgebra::{SVector, Vector4};
 use quad_model::Params;
 
-use crate::controller::ControlError;
+use crate::error::ControlError;
 use crate::metrics::MetricWeights;
 
 /// Settings of the synthesis (see the [module documentation](super) for

@@ -167,7 +167,8 @@ use nalgebra::{SMatrix, SVector, Vector4};
 use quad_model::{Params, State, Wrench};
 
 use crate::allocation::Allocation;
-use crate::controller::{Command, ControlError, Controller};
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
 use crate::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use crate::reference::Reference;
 use crate::trajectory::Trajectory;

@@ -7,7 +7,7 @@ use nalgebra::{Matrix4, SMatrix, SVector, Vector3, Vector4};
 use quad_model::{dynamics_wrench, linearize, Disturbance, Input, Params, State, Wrench};
 
 use super::rollout::{deviation, Nominal, Problem};
-use crate::controller::ControlError;
+use crate::error::ControlError;
 
 type M12 = SMatrix<f64, 12, 12>;
 type M12x4 = SMatrix<f64, 12, 4>;

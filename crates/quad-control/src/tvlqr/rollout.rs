@@ -11,7 +11,8 @@ use nalgebra::{SMatrix, SVector, Vector4};
 use quad_model::{plant_step, Disturbance, Params, State, Wrench};
 
 use crate::allocation::{Allocation, Limits};
-use crate::controller::{ControlError, Controller};
+use crate::controller::Controller;
+use crate::error::ControlError;
 use crate::metrics::{MetricWeights, MetricsSummary, RunMetrics};
 use crate::reference::{wrap_angle, Reference};
 use crate::trajectory::Trajectory;

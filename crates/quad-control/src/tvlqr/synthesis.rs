@@ -11,7 +11,8 @@ use super::config::TvLqrConfig;
 use super::riccati::{backward, discrete_jacobians, Backward};
 use super::rollout::{rollout, Nominal, Policy, Problem};
 use super::TvLqr;
-use crate::controller::{ControlError, Controller};
+use crate::controller::Controller;
+use crate::error::ControlError;
 use crate::metrics::MetricsSummary;
 use crate::trajectory::Trajectory;
 

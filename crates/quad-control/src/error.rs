@@ -1,0 +1,88 @@
+//! Why a controller (or its construction) refused: the error every
+//! controller of the crate returns.
+
+use crate::care::CareError;
+use core::fmt;
+use quad_model::ModelError;
+
+/// Why a controller refused to produce a command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// An input (state, reference, wrench, option) contains NaN or infinity.
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// The plant model refused its input (for example the Euler singularity).
+    Model(ModelError),
+    /// Gain synthesis failed.
+    Care(CareError),
+    /// A configuration value is out of range.
+    Config {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The control law produced a non-finite or otherwise unusable command.
+    Solver {
+        /// What went wrong.
+        reason: &'static str,
+    },
+}
+
+impl From<ModelError> for ControlError {
+    fn from(e: ModelError) -> Self {
+        ControlError::Model(e)
+    }
+}
+
+impl From<CareError> for ControlError {
+    fn from(e: CareError) -> Self {
+        ControlError::Care(e)
+    }
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::NonFinite { what } => write!(f, "{what} contains NaN or infinity"),
+            ControlError::Model(e) => write!(f, "model: {e}"),
+            ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
+            ControlError::Config { reason } => write!(f, "configuration: {reason}"),
+            ControlError::Solver { reason } => write!(f, "controller: {reason}"),
+        }
+    }
+}
+
+impl core::error::Error for ControlError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ControlError::Model(e) => Some(e),
+            ControlError::Care(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::error::Error;
+
+    #[test]
+    fn wrapped_errors_are_the_source() {
+        let model = ModelError::EulerSingularity { pitch: 1.5707 };
+        let e = ControlError::from(model);
+        let source = e.source().expect("a wrapped model error is the source");
+        assert_eq!(source.downcast_ref::<ModelError>(), Some(&model));
+
+        let e = ControlError::from(CareError::NotStabilizable);
+        let source = e.source().expect("a wrapped CARE error is the source");
+        assert_eq!(
+            source.downcast_ref::<CareError>(),
+            Some(&CareError::NotStabilizable)
+        );
+
+        assert!(ControlError::NonFinite { what: "state" }.source().is_none());
+    }
+}
