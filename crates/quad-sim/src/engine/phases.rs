@@ -1,0 +1,376 @@
+//! The loop's memory between plant steps, [`Loop`], and one method per
+//! phase of a step. Each phase reads and writes only the fields it names,
+//! so a new plant, sensor model or latency replaces or adds one phase.
+
+use super::record::{Recorder, Tally};
+use super::RunInfo;
+use crate::disturbance::{DisturbanceState, SensorFault};
+use crate::error::SimError;
+use crate::rng::Rng;
+use crate::run::{End, Run};
+use crate::scenario::{Scenario, Timing};
+use crate::series::{Sample, Series};
+use nalgebra::Vector4;
+use quad_control::metrics::MetricWeights;
+use quad_control::{Command, Controller, Diagnostics, Limits, Reference};
+use quad_model::{plant_step, Disturbance, ModelError, Params, State, Wrench};
+use std::time::Instant;
+
+/// The plant airframe, and the same after the rotor fault from its onset on.
+struct Airframes {
+    nominal: Params<f64>,
+    faulted: Option<Params<f64>>,
+    fault_time: f64,
+}
+
+impl Airframes {
+    /// The airframe that flies during the step starting at `t`.
+    fn at(&self, t: f64) -> &Params<f64> {
+        if t >= self.fault_time {
+            self.faulted.as_ref().unwrap_or(&self.nominal)
+        } else {
+            &self.nominal
+        }
+    }
+}
+
+/// What the last controller update produced, held until the next one
+/// (zero-order hold).
+struct Held {
+    command: Command<f64>,
+    /// The controller's diagnostics (a supervisor's status included) of its
+    /// last update: the one place the loop reads them.
+    diagnostics: Diagnostics<f64>,
+    /// Wall-clock time of the last update, s.
+    solve_time: f64,
+}
+
+/// The largest speed and tilt seen in the final settling window.
+#[derive(Default)]
+struct Settling {
+    speed: f64,
+    tilt: f64,
+}
+
+/// Everything the closed loop remembers from one plant step to the next.
+pub(super) struct Loop<'a> {
+    scenario: &'a Scenario,
+    timing: Timing,
+    airframes: Airframes,
+    /// Index of the current plant step, which starts at `t = k h`.
+    k: u64,
+    /// True plant state.
+    x: State<f64>,
+    /// Actual rotor speeds, rad/s.
+    w: Vector4<f64>,
+    /// The state the controller saw at its last update.
+    measured: State<f64>,
+    /// Sensor noise stream.
+    noise: Rng,
+    /// The reference at the current step.
+    reference: Reference<f64>,
+    held: Held,
+    /// Turbulence and its random stream.
+    weather: DisturbanceState,
+    /// The disturbance acting during the current step.
+    disturbance: Disturbance<f64>,
+    /// A stuck rotor's speed, fixed at its onset.
+    stuck_speed: Option<f64>,
+    tally: Tally,
+    settling: Settling,
+}
+
+impl<'a> Loop<'a> {
+    /// Checks `scenario` at controller rate `rate` and sets up the loop at
+    /// `t = 0`. Setup errors are returned before anything runs.
+    pub(super) fn new(scenario: &'a Scenario, rate: f64) -> Result<Self, SimError> {
+        let timing = scenario.validate(rate)?;
+        let (nominal, faulted) = scenario.plant_airframes()?;
+        let weights = MetricWeights::hover_deviation(scenario.believed.hover_wrench().to_vector())?;
+        let w = initial_speeds(&nominal);
+        let held = Held {
+            command: Command {
+                wrench: Wrench::default(),
+                achieved: Wrench::default(),
+                rotor_speeds: w,
+                limits: Limits::default(),
+            },
+            diagnostics: Diagnostics::default(),
+            solve_time: 0.0,
+        };
+        Ok(Self {
+            scenario,
+            timing,
+            airframes: Airframes {
+                nominal,
+                faulted,
+                fault_time: scenario.fault.map(|f| f.time).unwrap_or(f64::INFINITY),
+            },
+            k: 0,
+            x: scenario.initial,
+            w,
+            measured: scenario.initial,
+            noise: Rng::stream(scenario.seed, 1),
+            reference: Reference::default(),
+            held,
+            weather: DisturbanceState::new(
+                &scenario.disturbances,
+                timing.h,
+                Rng::stream(scenario.seed, 2),
+            ),
+            disturbance: Disturbance::none(),
+            stuck_speed: None,
+            tally: Tally::new(weights),
+            settling: Settling::default(),
+        })
+    }
+
+    /// The fixed facts of this run with controller `name`.
+    pub(super) fn info(&self, name: &str) -> RunInfo {
+        RunInfo::new(self.scenario, name, &self.timing, &self.airframes.nominal)
+    }
+
+    /// How many samples a complete run records.
+    pub(super) fn expected_samples(&self) -> usize {
+        (self.timing.steps / self.timing.record_every + 2) as usize
+    }
+
+    /// Start of the current plant step, s.
+    pub(super) fn time(&self) -> f64 {
+        self.k as f64 * self.timing.h
+    }
+
+    /// Whether the current step is the scenario's last instant (it is
+    /// recorded, then the run ends without another plant step).
+    pub(super) fn is_last_step(&self) -> bool {
+        self.k == self.timing.steps
+    }
+
+    /// Whether the controller updates at the current step.
+    pub(super) fn control_due(&self) -> bool {
+        self.k < self.timing.steps && self.k.is_multiple_of(self.timing.control_every)
+    }
+
+    /// Reference phase: the trajectory sampled at `t`.
+    pub(super) fn reference(&mut self, t: f64) -> Result<(), SimError> {
+        self.reference = self
+            .scenario
+            .trajectory
+            .sample(t)
+            .map_err(|error| SimError::Trajectory { time: t, error })?;
+        Ok(())
+    }
+
+    /// Envelope phase: stops a run below the floor or too far from the
+    /// reference, and keeps the largest speed and tilt of the final window.
+    pub(super) fn envelope(&mut self, t: f64) -> Result<(), SimError> {
+        let envelope = &self.scenario.envelope;
+        if let Some(floor) = envelope.floor {
+            if self.x.position.z < floor {
+                return Err(SimError::Crashed {
+                    time: t,
+                    z: self.x.position.z,
+                    floor,
+                });
+            }
+        }
+        let distance = (self.reference.position - self.x.position).norm();
+        if !(distance <= envelope.max_distance) {
+            return Err(SimError::Diverged {
+                time: t,
+                distance,
+                limit: envelope.max_distance,
+            });
+        }
+        if let Some(settle) = &envelope.settle {
+            let end = self.timing.steps as f64 * self.timing.h;
+            if t >= end - settle.window - 0.5 * self.timing.h {
+                self.settling.speed = self.settling.speed.max(self.x.velocity.norm());
+                self.settling.tilt = self.settling.tilt.max(self.x.tilt());
+            }
+        }
+        Ok(())
+    }
+
+    /// The settling verdict at the end `t` of a run that stayed inside the
+    /// envelope: steady flight over the final window, if the scenario asks.
+    pub(super) fn settled(&self, t: f64) -> Result<(), SimError> {
+        match &self.scenario.envelope.settle {
+            Some(settle)
+                if !(self.settling.speed <= settle.max_speed
+                    && self.settling.tilt <= settle.max_tilt) =>
+            {
+                Err(SimError::Unsettled {
+                    time: t,
+                    speed: self.settling.speed,
+                    tilt: self.settling.tilt,
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Sense phase: the state estimate the controller sees at `t`, the
+    /// true state with sensor noise, then any sensor fault (a stale
+    /// estimate keeps the last one).
+    pub(super) fn sense(&mut self, t: f64) {
+        let fresh = match &self.scenario.noise {
+            Some(n) => n.apply(&self.x, &mut self.noise),
+            None => self.x,
+        };
+        self.measured = SensorFault::apply(&self.scenario.sensor_faults, t, fresh, &self.measured);
+    }
+
+    /// Control phase: one controller update on the measured state; its
+    /// command is held until the next update. A controller error or a
+    /// non-finite command stops the run.
+    pub(super) fn control(
+        &mut self,
+        controller: &mut dyn Controller<f64>,
+        t: f64,
+    ) -> Result<(), SimError> {
+        let start = Instant::now();
+        let out = controller.update(t, &self.measured, &self.reference);
+        self.held.solve_time = start.elapsed().as_secs_f64();
+        let command = out.map_err(|error| SimError::Controller { time: t, error })?;
+        if !(command.rotor_speeds.iter().all(|v| v.is_finite())
+            && command.wrench.is_finite()
+            && command.achieved.is_finite())
+        {
+            return Err(SimError::NonFinite {
+                time: t,
+                what: "controller command".to_string(),
+            });
+        }
+        self.held.command = command;
+        self.held.diagnostics = controller.diagnostics();
+        self.tally
+            .update(command.limits.any(), self.held.solve_time);
+        Ok(())
+    }
+
+    /// Disturb phase: the wind, force and torque acting during the step
+    /// that starts at `t`.
+    pub(super) fn disturb(&mut self, t: f64) {
+        self.disturbance = self.weather.at(&self.scenario.disturbances, t);
+    }
+
+    /// Record phase: the metrics accumulate at every step; a sample is
+    /// recorded every `record_every` steps and at the last instant.
+    pub(super) fn record(&mut self, t: f64, rec: &mut Recorder<'_>) -> Result<(), SimError> {
+        self.tally.push(
+            self.timing.h,
+            &self.x,
+            &self.reference,
+            &self.held.command.achieved,
+        )?;
+        if self.k.is_multiple_of(self.timing.record_every) || self.is_last_step() {
+            rec.push(self.sample(t))?;
+        }
+        Ok(())
+    }
+
+    /// Everything known at `t`, the held command included.
+    pub(super) fn sample(&self, t: f64) -> Sample {
+        let command = &self.held.command;
+        Sample {
+            t,
+            state: self.x,
+            measured: self.measured,
+            reference: self.reference,
+            demanded: command.wrench,
+            achieved: command.achieved,
+            applied: self.airframes.at(t).mixer().wrench(&self.w),
+            rotor_command: command.rotor_speeds,
+            rotor_speeds: self.w,
+            limits: command.limits,
+            diagnostics: self.held.diagnostics,
+            solve_time: self.held.solve_time,
+            disturbance: self.disturbance,
+        }
+    }
+
+    /// Actuate phase: the rotor speeds the motors are driven towards during
+    /// the step starting at `t`, the held command except for a stuck rotor.
+    pub(super) fn actuate(&mut self, t: f64) -> Vector4<f64> {
+        let mut drive = self.held.command.rotor_speeds;
+        if let Some(s) = &self.scenario.stuck {
+            if t >= s.time {
+                let r = s.rotor;
+                let params = self.airframes.at(t);
+                let w = self.w[r];
+                let speed = *self.stuck_speed.get_or_insert_with(|| {
+                    s.speed
+                        .unwrap_or(w)
+                        .clamp(params.speed_min()[r], params.speed_max()[r])
+                });
+                // Seized: no lag towards the stuck speed, it is the speed.
+                self.w[r] = speed;
+                drive[r] = speed;
+            }
+        }
+        drive
+    }
+
+    /// Integrate phase: one plant step of length `h` from `t` with the
+    /// rotors driven towards `drive`, then the turbulence and the clock.
+    pub(super) fn integrate(&mut self, t: f64, drive: &Vector4<f64>) -> Result<(), SimError> {
+        let params = self.airframes.at(t);
+        let (x, w) = plant_step(
+            params,
+            &self.x,
+            &self.w,
+            drive,
+            &self.disturbance,
+            self.timing.h,
+        )
+        .map_err(|e| plant_error(t, e))?;
+        self.x = x;
+        self.w = w;
+        self.weather.advance(&self.scenario.disturbances);
+        self.k += 1;
+        Ok(())
+    }
+
+    /// The run so far, ended by `stop` (at the current step) or completed.
+    pub(super) fn into_run(self, name: &str, stop: Option<SimError>) -> Run {
+        let end = match stop {
+            None => End::Completed,
+            Some(error) => End::Stopped {
+                time: self.time(),
+                error,
+            },
+        };
+        Run {
+            scenario: self.scenario.name.clone(),
+            controller: name.to_string(),
+            series: Series::default(),
+            metrics: self.tally.summary(),
+            end,
+            steps: self.k,
+            controller_rate: self.timing.controller_rate,
+            plant_rate: self.scenario.plant_rate,
+            wall_time: 0.0,
+        }
+    }
+}
+
+/// Hover speeds, or mid-range when the airframe cannot hover.
+fn initial_speeds(p: &Params<f64>) -> Vector4<f64> {
+    p.hover().unwrap_or_else(|_| {
+        let (lo, hi) = (p.speed_min(), p.speed_max());
+        (lo + hi) * 0.5
+    })
+}
+
+/// The envelope and plant errors, with the time they happened.
+fn plant_error(time: f64, e: ModelError) -> SimError {
+    match e {
+        ModelError::EulerSingularity { pitch } => SimError::EulerSingularity { time, pitch },
+        ModelError::NonFiniteInput { what } => SimError::NonFinite {
+            time,
+            what: what.to_string(),
+        },
+        error => SimError::Plant { time, error },
+    }
+}
