@@ -223,10 +223,8 @@ where
 }
 
 fn w(out: &mut dyn Write, s: &str) -> Result<(), SimError> {
-    out.write_all(s.as_bytes()).map_err(|e| SimError::Io {
-        path: "<stdout>".to_string(),
-        message: e.to_string(),
-    })
+    out.write_all(s.as_bytes())
+        .map_err(|e| SimError::io(std::path::Path::new("<stdout>"), e))
 }
 
 fn list(registry: &Registry, out: &mut dyn Write) -> Result<(), SimError> {
@@ -429,7 +427,7 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         ));
     }
     if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, &e))?;
+        std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     }
     let threads = a
         .threads
@@ -485,7 +483,7 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
             ("table.json", Format::Json),
         ] {
             let p = dir.join(name);
-            std::fs::write(&p, table(&columns, f)).map_err(|e| SimError::io(&p, &e))?;
+            std::fs::write(&p, table(&columns, f)).map_err(|e| SimError::io(&p, e))?;
         }
     }
     w(out, &text)?;

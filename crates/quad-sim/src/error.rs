@@ -6,6 +6,8 @@ use quad_control::trajectory::TrajectoryError;
 use quad_control::ControlError;
 use quad_model::ModelError;
 use std::fmt;
+use std::path::PathBuf;
+use std::sync::Arc;
 
 /// Why quad-sim refused a request or why a run stopped early.
 ///
@@ -15,7 +17,12 @@ use std::fmt;
 /// [`SimError::Diverged`], [`SimError::Unsettled`]) and errors raised inside the loop end a run
 /// early: the [`crate::Run`] keeps everything up to that instant and carries
 /// the error in [`crate::End::Stopped`].
-#[derive(Clone, Debug, PartialEq)]
+///
+/// The variants that wrap another crate's error return it from
+/// [`std::error::Error::source`]. Not `PartialEq` (an [`std::io::Error`]
+/// has no equality): compare [`SimError::kind`] or match the variant.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
 pub enum SimError {
     /// No shipped scenario has this name.
     UnknownScenario {
@@ -24,7 +31,7 @@ pub enum SimError {
         /// The names that exist.
         available: Vec<String>,
     },
-    /// No registered controller has this name (or it has not landed yet).
+    /// No registered controller has this name.
     UnknownController {
         /// The name asked for.
         name: String,
@@ -132,9 +139,10 @@ pub enum SimError {
     /// A file could not be created, written or read.
     Io {
         /// The path.
-        path: String,
-        /// The operating system's message.
-        message: String,
+        path: PathBuf,
+        /// The operating system's error (shared, so that the error stays
+        /// `Clone` like the [`crate::Run`] that may carry it).
+        error: Arc<std::io::Error>,
     },
     /// The MCAP library reported an error.
     Mcap {
@@ -196,10 +204,10 @@ impl SimError {
         }
     }
 
-    pub(crate) fn io(path: &std::path::Path, e: &std::io::Error) -> Self {
+    pub(crate) fn io(path: &std::path::Path, error: std::io::Error) -> Self {
         SimError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
+            path: path.to_path_buf(),
+            error: Arc::new(error),
         }
     }
 
@@ -228,7 +236,7 @@ impl fmt::Display for SimError {
             ),
             SimError::UnknownController { name, available } => write!(
                 f,
-                "unknown or not yet available controller `{name}`; available: {}",
+                "unknown controller `{name}`; available: {}",
                 list(available)
             ),
             SimError::NotApplicable {
@@ -285,7 +293,7 @@ impl fmt::Display for SimError {
                 write!(f, "plant step failed at t = {time:.3} s: {error}")
             }
             SimError::Metrics(e) => write!(f, "metrics: {e}"),
-            SimError::Io { path, message } => write!(f, "{path}: {message}"),
+            SimError::Io { path, error } => write!(f, "{}: {error}", path.display()),
             SimError::Mcap { path, message } => write!(f, "{path}: MCAP: {message}"),
             SimError::LogFormat { reason } => write!(f, "log format: {reason}"),
             SimError::Plot { reason } => write!(f, "plot: {reason}"),
@@ -293,7 +301,21 @@ impl fmt::Display for SimError {
     }
 }
 
-impl std::error::Error for SimError {}
+impl std::error::Error for SimError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SimError::Airframe(error) | SimError::Plant { error, .. } => Some(error),
+            SimError::ControllerSetup { error, .. } | SimError::Controller { error, .. } => {
+                Some(error)
+            }
+            SimError::Io { error, .. } => Some(&**error),
+            // quad-control's TrajectoryError and MetricsError implement
+            // Display only, so the message is all these variants carry.
+            SimError::Trajectory { .. } | SimError::Metrics(_) => None,
+            _ => None,
+        }
+    }
+}
 
 impl From<ModelError> for SimError {
     fn from(e: ModelError) -> Self {

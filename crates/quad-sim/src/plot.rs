@@ -178,7 +178,7 @@ fn render(
         draw(&root)?;
         root.present().map_err(plot_err)?;
     }
-    let file = File::create(path).map_err(|e| SimError::io(path, &e))?;
+    let file = File::create(path).map_err(|e| SimError::io(path, e))?;
     let mut enc = png::Encoder::new(BufWriter::new(file), W, H);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
@@ -196,7 +196,7 @@ pub fn plot_series(
     dir: impl AsRef<Path>,
 ) -> Result<Vec<PathBuf>, SimError> {
     let dir = dir.as_ref();
-    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, &e))?;
+    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     if series.len() < 2 {
         return Err(SimError::Plot {
             reason: "fewer than two samples to plot".to_string(),

@@ -6,7 +6,7 @@ use quad_control::metrics::MetricsSummary;
 use serde::{Deserialize, Serialize};
 
 /// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum End {
     /// It ran for the scenario's whole duration.
     Completed,
@@ -217,7 +217,7 @@ pub const CRITERIA: [Criterion; 16] = [
 ];
 
 /// A finished (or stopped) run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Run {
     /// Scenario name.
     pub scenario: String,

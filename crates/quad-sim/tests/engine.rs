@@ -1,11 +1,11 @@
-//! The engine with a test-only controller, independent of which of
-//! quad-control's controllers have landed.
+//! The engine with a test-only controller, independent of quad-control's
+//! controllers and their tuning.
 
 mod common;
 
 use common::Pd;
 use quad_sim::plot::{plot_series, PlotLabels, PLOT_FILES};
-use quad_sim::{catalog, simulate_with, End};
+use quad_sim::{catalog, simulate_with};
 
 #[test]
 fn pd_flies_the_gentle_scenarios_and_ends_every_other_cleanly() {
@@ -17,7 +17,7 @@ fn pd_flies_the_gentle_scenarios_and_ends_every_other_cleanly() {
         // The test PD is crude (no tilt limit): it must fly the gentle
         // scenarios; elsewhere it only has to end cleanly.
         if ["hover-recovery", "step-1m", "belkheiri-smooth"].contains(&s.name.as_str()) {
-            assert_eq!(run.end, End::Completed, "{}", s.name);
+            assert!(run.end.is_completed(), "{}: {:?}", s.name, run.end);
             let m = run.metrics.unwrap();
             assert!(m.distance_rms < 0.35, "{}: {}", s.name, m.distance_rms);
         }

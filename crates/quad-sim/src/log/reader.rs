@@ -75,7 +75,7 @@ fn blank(t: f64) -> Sample {
 /// Reads the MCAP file at `path`.
 pub fn read_log(path: impl AsRef<Path>) -> Result<Log, SimError> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| SimError::io(path, &e))?;
+    let bytes = std::fs::read(path).map_err(|e| SimError::io(path, e))?;
     read_log_bytes(&bytes, &path.display().to_string())
 }
 

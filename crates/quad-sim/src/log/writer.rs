@@ -61,7 +61,7 @@ impl McapSink<BufWriter<File>> {
     /// Creates (or truncates) `path`.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, SimError> {
         let path = path.as_ref();
-        let file = File::create(path).map_err(|e| SimError::io(path, &e))?;
+        let file = File::create(path).map_err(|e| SimError::io(path, e))?;
         Self::new(BufWriter::with_capacity(1 << 16, file), path.to_path_buf())
     }
 }
@@ -176,10 +176,9 @@ impl<W: Write + Seek> McapSink<W> {
         };
         w.finish().map_err(|e| self.mcap_err(e))?;
         let mut inner = w.into_inner();
-        inner.flush().map_err(|e| SimError::Io {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })
+        inner
+            .flush()
+            .map_err(|e| SimError::io(Path::new(&self.path), e))
     }
 }
 

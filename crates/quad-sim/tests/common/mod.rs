@@ -1,5 +1,5 @@
-//! A small honest controller for tests that must not depend on which of
-//! quad-control's controllers have landed: a cascaded PD (position ->
+//! A small honest controller for tests of the engine that must not depend
+//! on quad-control's controllers and their tuning: a cascaded PD (position ->
 //! desired acceleration -> thrust and attitude -> PD on attitude -> torque),
 //! then quad-control's allocator. Test code only; never registered in the
 //! shipped CLI.
