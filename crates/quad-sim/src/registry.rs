@@ -1,9 +1,9 @@
 //! The controller registry: a name to a constructor from the scenario, the
 //! airframe the controller believes and the trajectory.
 //!
-//! [`Registry::builtin`] holds every controller of quad-control that exists
-//! in this build. A name that is not registered (unknown, or not landed yet)
-//! gives [`SimError::UnknownController`] listing the ones that are.
+//! [`Registry::builtin`] holds every controller of quad-control. A name
+//! that is not registered is unknown: [`SimError::UnknownController`]
+//! lists the ones that are.
 //! Library users add their own with [`Registry::register`].
 
 use crate::error::SimError;
@@ -185,7 +185,7 @@ impl Registry {
         Self::default()
     }
 
-    /// Every controller of quad-control available in this build:
+    /// Every controller of quad-control:
     ///
     /// - `lqr`: centralized LQR on the hover linearization (thesis 2.1,
     ///   Belkheiri III.A); Belkheiri's weights on Belkheiri scenarios, the

@@ -4,13 +4,12 @@
 
 use quad_sim::{catalog, simulate, End, Registry};
 
-/// Flies every shipped scenario that lists `controller`; skips (and says
-/// so) when the controller has not landed in quad-control yet.
+/// Flies every shipped scenario that lists `controller`, which must be
+/// registered.
 fn every_scenario_with(controller: &str) {
     let registry = Registry::builtin();
-    if registry.get(controller).is_err() {
-        eprintln!("{controller} is not registered yet: skipped");
-        return;
+    if let Err(e) = registry.get(controller) {
+        panic!("{controller} is not registered: {e}");
     }
     let mut ran = 0;
     for s in catalog::all().unwrap() {
