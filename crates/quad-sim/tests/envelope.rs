@@ -114,10 +114,13 @@ fn controller_errors_stop_the_run_and_keep_the_series() {
     match &run.end {
         End::Stopped {
             time,
-            error: SimError::Controller { error, .. },
+            error: e @ SimError::Controller { error, .. },
         } => {
             assert_eq!(*time, 0.5);
             assert_eq!(*error, ControlError::Solver { reason: "gave up" });
+            let source =
+                std::error::Error::source(e).and_then(|s| s.downcast_ref::<ControlError>());
+            assert_eq!(source, Some(error));
         }
         e => panic!("{e:?}"),
     }
