@@ -37,12 +37,14 @@ use phases::Loop;
 use quad_control::Controller;
 use quad_model::Params;
 use record::Recorder;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Fixed facts about a run, given to the [`Sink`] before the first sample
 /// (and written to the log's `/run_info` channel).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.RunInfo")]
 pub struct RunInfo {
     /// Scenario name.
     pub scenario: String,
@@ -60,11 +62,11 @@ pub struct RunInfo {
     pub controller_rate: f64,
     /// Recording rate, Hz.
     pub record_rate: f64,
-    /// Seed.
+    /// Seed of the random streams.
     pub seed: u64,
-    /// Plant rotor speed limits, rad/s.
+    /// Plant rotor lower speed limits, rad/s.
     pub speed_min: [f64; 4],
-    /// Plant rotor speed limits, rad/s.
+    /// Plant rotor upper speed limits, rad/s.
     pub speed_max: [f64; 4],
     /// Plant mass, kg.
     pub plant_mass: f64,

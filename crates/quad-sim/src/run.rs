@@ -3,6 +3,7 @@
 use crate::error::SimError;
 use crate::series::Series;
 use quad_control::metrics::MetricsSummary;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// How a run ended.
@@ -39,7 +40,8 @@ impl End {
 /// with the demanded-and-allocated wrench as control vector and the
 /// believed hover wrench as its offset W0) plus saturation share and solve
 /// times.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Metrics")]
 pub struct Metrics {
     /// Simulated time covered, s.
     pub duration: f64,

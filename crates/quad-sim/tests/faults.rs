@@ -1,7 +1,7 @@
 //! Faults in flight: every fault scenario of the catalog, flown in full
 //! with every controller it lists, ends with the vehicle recovered or with
 //! a reported failure; never a panic, and always a complete, readable MCAP
-//! log that matches the run.
+//! log that matches the run and whose every message matches its schema.
 //!
 //! "Recovered" is judged from the trajectory, not from the run's label: a
 //! run that completes must end in steady flight (over its last second,
@@ -9,6 +9,8 @@
 //! envelope. A controller that lets the vehicle drift or tumble for the
 //! rest of the run without leaving the envelope would fail this test rather
 //! than count as a success.
+
+mod common;
 
 use quad_control::ControlError;
 use quad_sim::catalog::{self, FAULT_SCENARIOS};
@@ -48,9 +50,12 @@ fn fly(scenario: &Scenario, controller: &str) -> (Run, Outcome) {
         .unwrap_or_else(|e| panic!("{} / {controller} did not start: {e}", scenario.name));
     let what = format!("{} / {controller}", scenario.name);
 
-    // The log is complete and says what the run says, sample for sample.
+    // The log is complete, every message matches its channel's schema, and
+    // it says what the run says, sample for sample.
     let log = read_log(&path).unwrap_or_else(|e| panic!("{what}: unreadable log: {e}"));
+    let bytes = std::fs::read(&path).unwrap();
     std::fs::remove_file(&path).ok();
+    common::schema::assert_messages_match_schemas(&bytes);
     assert_eq!(log.series.len(), run.series.len(), "{what}");
     for (a, b) in run.series.iter().zip(log.series.iter()) {
         assert_eq!(a.t, b.t, "{what}");

@@ -104,6 +104,51 @@ fn schemas_are_json_schema_and_pose_quaternion_matches_euler() {
 }
 
 #[test]
+fn every_message_matches_its_channels_schema() {
+    // A completed run with wind, turbulence, sensor noise and motor lag; a
+    // NaN state estimate (logged as null on /measured) that stops a bare
+    // controller; and a run that stops at t = 0, before any metrics (null).
+    let windy = catalog::scenario("wind-gust").unwrap().with_duration(0.5);
+    let nan = catalog::scenario("nan-estimate")
+        .unwrap()
+        .with_duration(1.5);
+    let mut below = catalog::scenario("step-1m").unwrap().with_duration(0.5);
+    below.initial.position.z = -0.5;
+    for (s, controller, end) in [
+        (&windy, "lqr", "completed"),
+        (&nan, "lqr", "controller"),
+        (&below, "lqr", "crashed"),
+    ] {
+        let path = temp(&format!("validate-{}", s.name));
+        let mut sink = McapSink::create(&path).unwrap();
+        let run = simulate_logged(s, controller, &Registry::builtin(), Some(&mut sink)).unwrap();
+        assert_eq!(run.end.label(), end, "{}", s.name);
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).ok();
+        let checked = common::schema::assert_messages_match_schemas(&bytes);
+        // One message per channel and sample, plus /run_info and /metrics.
+        let per_sample = topics::PER_SAMPLE.len() * run.series.len();
+        assert_eq!(checked, per_sample + 2, "{}", s.name);
+        if s.name == "nan-estimate" {
+            assert!(run.series.last().unwrap().measured.position.x.is_nan());
+            let nulls = mcap::MessageStream::new(&bytes)
+                .unwrap()
+                .map(Result::unwrap)
+                .filter(|m| m.channel.topic == topics::MEASURED)
+                .filter(|m| {
+                    let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                    v["position"]["x"].is_null()
+                })
+                .count();
+            assert!(nulls >= 1, "no NaN estimate logged");
+        }
+        if s.name == "step-1m" {
+            assert!(run.metrics.is_none());
+        }
+    }
+}
+
+#[test]
 fn a_run_cut_short_yields_a_readable_file() {
     let mut s = catalog::scenario("motor-fault").unwrap();
     s.fault = Some(RotorFault {
@@ -148,4 +193,15 @@ fn unwritable_path_is_a_typed_error() {
     let e = McapSink::create("/nonexistent-dir/x.mcap").err().unwrap();
     assert_eq!(e.kind(), "io");
     assert!(e.to_string().contains("/nonexistent-dir/x.mcap"));
+    // The operating system's error is kept, with its path.
+    match &e {
+        quad_sim::SimError::Io { path, .. } => {
+            assert_eq!(path, std::path::Path::new("/nonexistent-dir/x.mcap"))
+        }
+        other => panic!("{other:?}"),
+    }
+    let io = std::error::Error::source(&e)
+        .and_then(|s| s.downcast_ref::<std::io::Error>())
+        .expect("the io::Error as source");
+    assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
 }

@@ -5,6 +5,14 @@
 //! channels use Foxglove's own `foxglove.PoseInFrame` and
 //! `foxglove.FrameTransform` shapes (timestamp, frame ids, position or
 //! translation, quaternion) so its 3D panel shows the flight.
+//!
+//! The schemas of quad-sim's own messages are derived from the structs
+//! below (`schemars`, serialization contract, every subschema inlined since
+//! Foxglove's JSON Schema reader follows no `$ref`): field names, types and
+//! descriptions have one source, the struct and its doc comments. The two
+//! `foxglove.*` schemas are transcribed from Foxglove's published schemas,
+//! which are their source of truth; a test validates every message of real
+//! runs against its channel's schema.
 
 use crate::engine::RunInfo;
 use crate::run::Metrics;
@@ -12,22 +20,28 @@ use crate::series::Sample;
 use nalgebra::Vector3;
 use quad_control::{Diagnostics, Limits, Reference};
 use quad_model::{Disturbance, State, Wrench};
+use schemars::generate::SchemaSettings;
+use schemars::JsonSchema;
 use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::{json, Value};
 
 /// A 3-vector, `{x, y, z}`. A NaN component (a faulty state estimate on
 /// `/measured`) is written as `null`, since JSON has no NaN, and read back
 /// as NaN.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Vec3")]
 pub struct Vec3 {
-    /// x.
+    /// x (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub x: f64,
-    /// y.
+    /// y (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub y: f64,
-    /// z.
+    /// z (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub z: f64,
 }
 
@@ -48,48 +62,58 @@ impl From<Vec3> for Vector3<f64> {
 }
 
 /// Euler angles `{roll, pitch, yaw}`, rad.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Euler")]
 pub struct Euler {
-    /// Roll phi.
+    /// Roll phi (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub roll: f64,
-    /// Pitch theta.
+    /// Pitch theta (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub pitch: f64,
-    /// Yaw psi.
+    /// Yaw psi (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub yaw: f64,
 }
 
 /// Body rates `{p, q, r}`, rad/s.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Rates")]
 pub struct Rates {
-    /// Roll rate.
+    /// Roll rate (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub p: f64,
-    /// Pitch rate.
+    /// Pitch rate (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub q: f64,
-    /// Yaw rate.
+    /// Yaw rate (`null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub r: f64,
 }
 
 /// `/state` and `/measured`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.State")]
 pub struct StateMsg {
     /// Simulation time, s.
     pub t: f64,
-    /// Position, world, m.
+    /// Centre-of-mass position, world frame (z up), m.
     pub position: Vec3,
-    /// Velocity, world, m/s.
+    /// Centre-of-mass velocity, world frame, m/s.
     pub velocity: Vec3,
-    /// Euler angles, rad.
+    /// Z-Y-X Euler angles, R = Rz(yaw) Ry(pitch) Rx(roll), rad.
     pub euler: Euler,
-    /// Body rates, rad/s.
+    /// Body angular rates, rad/s.
     pub rates: Rates,
-    /// Tilt from vertical, deg (derived, for plotting).
+    /// Tilt of body z from world z, deg (derived, for plotting; `null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub tilt_deg: f64,
 }
 
@@ -125,8 +149,9 @@ impl StateMsg {
     }
 }
 
-/// `/reference`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// `/reference`: the reference sample, flat outputs and their derivatives.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Reference")]
 pub struct ReferenceMsg {
     /// Simulation time, s.
     pub t: f64,
@@ -180,13 +205,14 @@ impl ReferenceMsg {
 }
 
 /// `/tracking_error`: reference minus actual.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.TrackingError")]
 pub struct ErrorMsg {
     /// Simulation time, s.
     pub t: f64,
     /// Position error, m.
     pub position: Vec3,
-    /// Its norm, m.
+    /// Norm of the position error, m.
     pub distance: f64,
     /// Velocity error, m/s.
     pub velocity: Vec3,
@@ -195,9 +221,10 @@ pub struct ErrorMsg {
 }
 
 /// A wrench `{thrust, tau_x, tau_y, tau_z}`, N and N m.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Wrench")]
 pub struct WrenchMsg {
-    /// Thrust, N.
+    /// Total thrust along body z, N.
     pub thrust: f64,
     /// Roll torque, N m.
     pub tau_x: f64,
@@ -225,7 +252,8 @@ impl From<WrenchMsg> for Wrench<f64> {
 }
 
 /// Allocation limits.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Limits")]
 pub struct LimitsMsg {
     /// Rotor at its lower limit.
     pub low: [bool; 4],
@@ -233,11 +261,11 @@ pub struct LimitsMsg {
     pub high: [bool; 4],
     /// Roll/pitch torque scaled down.
     pub roll_pitch_scaled: bool,
-    /// Thrust moved.
+    /// Thrust moved from the demand.
     pub thrust_shifted: bool,
     /// Yaw torque scaled down.
     pub yaw_scaled: bool,
-    /// Speeds clipped.
+    /// Speeds clipped (limits infeasible).
     pub clipped: bool,
     /// Any limit hit.
     pub any: bool,
@@ -270,8 +298,10 @@ impl From<LimitsMsg> for Limits {
     }
 }
 
-/// `/command`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// `/command`: the controller command held until the next update, with
+/// the wrench the plant's rotors produce.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Command")]
 pub struct CommandMsg {
     /// Simulation time, s.
     pub t: f64,
@@ -286,7 +316,8 @@ pub struct CommandMsg {
 }
 
 /// Four rotor values `{w1, w2, w3, w4}`, rad/s, airframe numbering.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Rotors")]
 pub struct Rotors4 {
     /// Rotor 1.
     pub w1: f64,
@@ -315,8 +346,9 @@ impl From<Rotors4> for nalgebra::Vector4<f64> {
     }
 }
 
-/// `/rotors`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// `/rotors`: rotor angular speeds, airframe numbering.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.RotorSpeeds")]
 pub struct RotorsMsg {
     /// Simulation time, s.
     pub t: f64,
@@ -326,8 +358,9 @@ pub struct RotorsMsg {
     pub speed: Rotors4,
 }
 
-/// `/disturbance`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// `/disturbance`: the external influences on the plant.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Disturbance")]
 pub struct DisturbanceMsg {
     /// Simulation time, s.
     pub t: f64,
@@ -345,25 +378,30 @@ fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 
 /// `/diagnostics`. Non-finite solver numbers are written as `null` (JSON
 /// has no NaN) and read back as NaN.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Diagnostics")]
 pub struct DiagnosticsMsg {
     /// Simulation time, s.
     pub t: f64,
     /// Iterations of the last update.
     pub iterations: u32,
-    /// Whether it hit its cap.
+    /// Whether it stopped at its iteration cap.
     pub cap_hit: bool,
     /// Cost before optimisation.
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub cost_before: f64,
-    /// Cost after.
+    /// Cost after optimisation.
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub cost_after: f64,
     /// Gradient norm at the end.
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub gradient_norm: f64,
     /// Worst soft-constraint violation, rad.
     #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
     pub constraint_violation: f64,
     /// Wall-clock time of the update, microseconds.
     pub solve_time_us: f64,
@@ -462,7 +500,8 @@ pub struct FrameTransform {
 }
 
 /// `/metrics`: written once, at the end of the run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.RunMetrics")]
 pub struct MetricsMsg {
     /// Simulation time of the end, s.
     pub t: f64,
@@ -470,7 +509,7 @@ pub struct MetricsMsg {
     pub end: String,
     /// The error's message, if the run stopped early.
     pub error: Option<String>,
-    /// The criteria (absent if the run lasted less than one plant step).
+    /// The criteria (`null` if the run lasted less than one plant step).
     pub metrics: Option<Metrics>,
     /// Plant steps taken.
     pub steps: u64,
@@ -544,21 +583,72 @@ impl SampleMessages {
 
 // ---- JSON Schemas -------------------------------------------------------
 
+/// The JSON Schema of `T` as it is serialized, every subschema inlined.
+fn derived<T: JsonSchema>() -> Value {
+    SchemaSettings::draft07()
+        .for_serialize()
+        .with(|s| s.inline_subschemas = true)
+        .into_generator()
+        .into_root_schema_for::<T>()
+        .to_value()
+}
+
+/// Schema of [`StateMsg`] under a channel's own title and description
+/// (`/state` and `/measured` share the message).
+pub fn state_schema(title: &str, description: &str) -> Value {
+    let mut v = derived::<StateMsg>();
+    v["title"] = json!(title);
+    v["description"] = json!(description);
+    v
+}
+
+/// Schema of [`ReferenceMsg`].
+pub fn reference_schema() -> Value {
+    derived::<ReferenceMsg>()
+}
+
+/// Schema of [`ErrorMsg`].
+pub fn error_schema() -> Value {
+    derived::<ErrorMsg>()
+}
+
+/// Schema of [`CommandMsg`].
+pub fn command_schema() -> Value {
+    derived::<CommandMsg>()
+}
+
+/// Schema of [`RotorsMsg`].
+pub fn rotors_schema() -> Value {
+    derived::<RotorsMsg>()
+}
+
+/// Schema of [`DisturbanceMsg`].
+pub fn disturbance_schema() -> Value {
+    derived::<DisturbanceMsg>()
+}
+
+/// Schema of [`DiagnosticsMsg`].
+pub fn diagnostics_schema() -> Value {
+    derived::<DiagnosticsMsg>()
+}
+
+/// Schema of [`MetricsMsg`].
+pub fn metrics_schema() -> Value {
+    derived::<MetricsMsg>()
+}
+
+impl RunInfo {
+    pub(crate) fn schema() -> Value {
+        derived::<RunInfo>()
+    }
+}
+
+// The Foxglove schemas, as Foxglove publishes them (`foxglove/schemas`,
+// JSON Schema flavour): field names, nesting and titles must stay exactly
+// these for Foxglove's 3D panel to recognise the messages.
+
 fn num(description: &str) -> Value {
     json!({"type": "number", "description": description})
-}
-
-/// A number that may be `null`, standing for NaN.
-fn num_or_nan(description: &str) -> Value {
-    json!({"type": ["number", "null"], "description": format!("{description} (null: NaN)")})
-}
-
-fn int(description: &str) -> Value {
-    json!({"type": "integer", "description": description})
-}
-
-fn boolean(description: &str) -> Value {
-    json!({"type": "boolean", "description": description})
 }
 
 fn string(description: &str) -> Value {
@@ -578,227 +668,6 @@ fn object(title: &str, description: &str, fields: &[(&str, Value)]) -> Value {
         "properties": Value::Object(props),
         "required": required,
     })
-}
-
-fn vec3(description: &str, unit: &str) -> Value {
-    object(
-        "quad.Vec3",
-        description,
-        &[
-            ("x", num_or_nan(&format!("x, {unit}"))),
-            ("y", num_or_nan(&format!("y, {unit}"))),
-            ("z", num_or_nan(&format!("z, {unit}"))),
-        ],
-    )
-}
-
-fn t_field() -> (&'static str, Value) {
-    ("t", num("simulation time, s"))
-}
-
-fn wrench(description: &str) -> Value {
-    object(
-        "quad.Wrench",
-        description,
-        &[
-            ("thrust", num("total thrust along body z, N")),
-            ("tau_x", num("roll torque, N m")),
-            ("tau_y", num("pitch torque, N m")),
-            ("tau_z", num("yaw torque, N m")),
-        ],
-    )
-}
-
-fn rotors(description: &str) -> Value {
-    object(
-        "quad.Rotors",
-        description,
-        &[
-            ("w1", num("rotor 1, rad/s")),
-            ("w2", num("rotor 2, rad/s")),
-            ("w3", num("rotor 3, rad/s")),
-            ("w4", num("rotor 4, rad/s")),
-        ],
-    )
-}
-
-fn bools4(description: &str) -> Value {
-    json!({"type": "array", "items": {"type": "boolean"}, "minItems": 4, "maxItems": 4, "description": description})
-}
-
-/// Schema of [`StateMsg`].
-pub fn state_schema(title: &str, description: &str) -> Value {
-    object(
-        title,
-        description,
-        &[
-            t_field(),
-            (
-                "position",
-                vec3("centre-of-mass position, world frame (z up)", "m"),
-            ),
-            (
-                "velocity",
-                vec3("centre-of-mass velocity, world frame", "m/s"),
-            ),
-            (
-                "euler",
-                object(
-                    "quad.Euler",
-                    "Z-Y-X Euler angles, R = Rz(yaw) Ry(pitch) Rx(roll)",
-                    &[
-                        ("roll", num_or_nan("roll phi, rad")),
-                        ("pitch", num_or_nan("pitch theta, rad")),
-                        ("yaw", num_or_nan("yaw psi, rad")),
-                    ],
-                ),
-            ),
-            (
-                "rates",
-                object(
-                    "quad.Rates",
-                    "body angular rates",
-                    &[
-                        ("p", num_or_nan("roll rate, rad/s")),
-                        ("q", num_or_nan("pitch rate, rad/s")),
-                        ("r", num_or_nan("yaw rate, rad/s")),
-                    ],
-                ),
-            ),
-            ("tilt_deg", num_or_nan("tilt of body z from world z, deg")),
-        ],
-    )
-}
-
-/// Schema of [`ReferenceMsg`].
-pub fn reference_schema() -> Value {
-    object(
-        "quad.Reference",
-        "reference sample: flat outputs and their derivatives",
-        &[
-            t_field(),
-            ("position", vec3("desired position, world", "m")),
-            ("velocity", vec3("desired velocity", "m/s")),
-            ("acceleration", vec3("desired acceleration", "m/s^2")),
-            ("jerk", vec3("desired jerk", "m/s^3")),
-            ("snap", vec3("desired snap", "m/s^4")),
-            ("yaw", num("desired yaw, rad")),
-            ("yaw_rate", num("desired yaw rate, rad/s")),
-            ("yaw_acceleration", num("desired yaw acceleration, rad/s^2")),
-        ],
-    )
-}
-
-/// Schema of [`ErrorMsg`].
-pub fn error_schema() -> Value {
-    object(
-        "quad.TrackingError",
-        "reference minus actual",
-        &[
-            t_field(),
-            ("position", vec3("position error", "m")),
-            ("distance", num("norm of the position error, m")),
-            ("velocity", vec3("velocity error", "m/s")),
-            ("yaw", num("yaw error wrapped to (-pi, pi], rad")),
-        ],
-    )
-}
-
-/// Schema of [`CommandMsg`].
-pub fn command_schema() -> Value {
-    object(
-        "quad.Command",
-        "controller command held until the next update",
-        &[
-            t_field(),
-            ("demanded", wrench("wrench the control law demanded")),
-            (
-                "achieved",
-                wrench("wrench of the allocated speeds on the believed airframe"),
-            ),
-            ("applied", wrench("wrench the plant's rotors produce")),
-            (
-                "limits",
-                object(
-                    "quad.Limits",
-                    "allocation limits hit",
-                    &[
-                        ("low", bools4("rotor i at its lower speed limit")),
-                        ("high", bools4("rotor i at its upper speed limit")),
-                        (
-                            "roll_pitch_scaled",
-                            boolean("roll/pitch torque scaled down"),
-                        ),
-                        ("thrust_shifted", boolean("thrust moved from the demand")),
-                        ("yaw_scaled", boolean("yaw torque scaled down")),
-                        ("clipped", boolean("speeds clipped (limits infeasible)")),
-                        ("any", boolean("any limit hit")),
-                    ],
-                ),
-            ),
-        ],
-    )
-}
-
-/// Schema of [`RotorsMsg`].
-pub fn rotors_schema() -> Value {
-    object(
-        "quad.RotorSpeeds",
-        "rotor angular speeds, airframe numbering",
-        &[
-            t_field(),
-            ("command", rotors("commanded speeds")),
-            ("speed", rotors("actual speeds (after motor lag)")),
-        ],
-    )
-}
-
-/// Schema of [`DisturbanceMsg`].
-pub fn disturbance_schema() -> Value {
-    object(
-        "quad.Disturbance",
-        "external influences on the plant",
-        &[
-            t_field(),
-            ("force", vec3("external force, world frame", "N")),
-            ("torque", vec3("external torque, body frame", "N m")),
-            ("wind", vec3("wind velocity, world frame", "m/s")),
-        ],
-    )
-}
-
-/// Schema of [`DiagnosticsMsg`].
-pub fn diagnostics_schema() -> Value {
-    let nullable = |d: &str| json!({"type": ["number", "null"], "description": d});
-    object(
-        "quad.Diagnostics",
-        "controller diagnostics of the last update",
-        &[
-            t_field(),
-            ("iterations", int("iterations of the last update")),
-            ("cap_hit", boolean("stopped at its iteration cap")),
-            ("cost_before", nullable("cost before optimisation")),
-            ("cost_after", nullable("cost after optimisation")),
-            ("gradient_norm", nullable("final (projected) gradient norm")),
-            (
-                "constraint_violation",
-                nullable("worst soft-constraint violation, rad"),
-            ),
-            (
-                "solve_time_us",
-                num("wall-clock time of the update, microseconds"),
-            ),
-            (
-                "on_fallback",
-                boolean("a supervisor's fallback controller is in charge"),
-            ),
-            ("switches", int("supervisor switches so far")),
-            (
-                "held",
-                int("supervisor updates answered with the last good command so far"),
-            ),
-        ],
-    )
 }
 
 fn foxglove_time(description: &str) -> Value {
@@ -891,88 +760,4 @@ pub fn frame_transform_schema() -> Value {
             ),
         ],
     )
-}
-
-/// Schema of [`RunInfo`].
-pub fn run_info_schema() -> Value {
-    let arr4 = |d: &str| json!({"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "description": d});
-    object(
-        "quad.RunInfo",
-        "fixed facts about the run",
-        &[
-            ("scenario", string("scenario name")),
-            ("description", string("scenario description")),
-            ("controller", string("controller name")),
-            ("trajectory", string("trajectory name")),
-            ("duration", num("scenario duration, s")),
-            ("plant_rate", num("plant rate, Hz")),
-            ("controller_rate", num("controller rate, Hz")),
-            ("record_rate", num("recording rate, Hz")),
-            ("seed", int("seed of the random streams")),
-            ("speed_min", arr4("plant rotor lower speed limits, rad/s")),
-            ("speed_max", arr4("plant rotor upper speed limits, rad/s")),
-            ("plant_mass", num("plant mass, kg")),
-            ("believed_mass", num("believed mass, kg")),
-            (
-                "floor",
-                json!({"type": ["number", "null"], "description": "floor altitude, m"}),
-            ),
-        ],
-    )
-}
-
-/// Schema of [`MetricsMsg`].
-pub fn metrics_schema() -> Value {
-    let m = object(
-        "quad.Metrics",
-        "run criteria (Beniak Table 4 and more)",
-        &[
-            ("duration", num("simulated time covered, s")),
-            (
-                "phi",
-                num("functional Phi = Phi(Y) + Phi(W), Beniak eq. 18"),
-            ),
-            ("phi_state", num("Phi(Y)")),
-            ("phi_control", num("Phi(W)")),
-            ("distance_mean", num("mean distance to the reference, m")),
-            ("distance_rms", num("RMS distance, m")),
-            ("distance_std", num("standard deviation of the distance, m")),
-            ("max_deviation", num("largest distance, m")),
-            ("max_deviation_time", num("time of the largest distance, s")),
-            (
-                "rmse",
-                json!({"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "per-axis RMSE x, y, z, m"}),
-            ),
-            ("max_tilt", num("largest tilt, rad")),
-            ("control_energy", num("integral of W'W, N^2 s")),
-            ("saturation_share", num("share of updates that hit a limit")),
-            ("controller_updates", int("number of controller updates")),
-            ("mean_solve_time", num("mean update time, s")),
-            ("max_solve_time", num("longest update, s")),
-        ],
-    );
-    object(
-        "quad.RunMetrics",
-        "written once at the end of the run",
-        &[
-            t_field(),
-            (
-                "end",
-                string("completed, or the kind of error that stopped the run"),
-            ),
-            (
-                "error",
-                json!({"type": ["string", "null"], "description": "error message"}),
-            ),
-            ("metrics", json!({"anyOf": [m, {"type": "null"}]})),
-            ("steps", int("plant steps taken")),
-            ("wall_time", num("wall-clock time, s")),
-        ],
-    )
-}
-
-impl RunInfo {
-    pub(crate) fn schema() -> Value {
-        run_info_schema()
-    }
 }

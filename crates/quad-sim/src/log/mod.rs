@@ -2,7 +2,8 @@
 //! the official readers (Rust, Python) read; [`read_log`] reads one back.
 //!
 //! Layout: one JSON channel per signal, each with a JSON Schema (encoding
-//! `jsonschema`) so Foxglove can plot every field; the vehicle pose as
+//! `jsonschema`, derived from the message struct) so Foxglove can plot
+//! every field; the vehicle pose as
 //! `foxglove.PoseInFrame` on [`topics::POSE`] plus a
 //! `foxglove.FrameTransform` `world -> base_link` on [`topics::TF`] for the
 //! 3D panel, the quaternion computed from the Z-Y-X Euler angles. Chunks are

@@ -5,6 +5,8 @@
 //! shipped CLI.
 #![allow(dead_code)]
 
+pub mod schema;
+
 use nalgebra::Vector3;
 use quad_control::allocation::Allocator;
 use quad_control::reference::wrap_angle;
