@@ -3,10 +3,11 @@
 use crate::error::SimError;
 use crate::series::Series;
 use quad_control::metrics::MetricsSummary;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum End {
     /// It ran for the scenario's whole duration.
     Completed,
@@ -39,7 +40,8 @@ impl End {
 /// with the demanded-and-allocated wrench as control vector and the
 /// believed hover wrench as its offset W0) plus saturation share and solve
 /// times.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Metrics")]
 pub struct Metrics {
     /// Simulated time covered, s.
     pub duration: f64,
@@ -217,7 +219,7 @@ pub const CRITERIA: [Criterion; 16] = [
 ];
 
 /// A finished (or stopped) run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Run {
     /// Scenario name.
     pub scenario: String,
