@@ -1,7 +1,7 @@
 //! Simulation throughput: simulated seconds per wall-clock second for a
 //! 10 s hover of the Belkheiri airframe under the registered LQR, 1 kHz
 //! plant and controller, without and with MCAP logging (100 Hz recording,
-//! LZ4 chunks, to a temporary file). Targets: 1000x real time without
+//! zstd chunks, to a temporary file). Targets: 1000x real time without
 //! logging, 200x with.
 //!
 //! Criterion reports time per run; the throughput line it prints is

@@ -70,7 +70,7 @@ def test_channels_and_schemas(logged):
         for _, _, _, msg in messages[topic][:5]:
             assert set(js.get("required", [])) <= set(msg), topic
             assert set(msg) <= set(js["properties"]), (topic, set(msg) - set(js["properties"]))
-    assert summary.chunk_indexes and all(c.compression == "lz4" for c in summary.chunk_indexes)
+    assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
 
 
 def test_message_counts(logged):

@@ -12,7 +12,7 @@ use crate::error::SimError;
 use crate::log::{read_log, McapSink};
 use crate::plot::{plot_series, PlotLabels};
 use crate::registry::Registry;
-use crate::report::{format_number, table, Column, Format};
+use crate::report::{format_number, summary, table, Format, Row};
 use crate::run::{End, Run, CRITERIA};
 use crate::scenario::Scenario;
 use crate::sweep::{sweep, Dispersion, SweepConfig};
@@ -437,7 +437,8 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .min(cells.len());
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<Column, SimError>>>> = Mutex::new(vec![None; cells.len()]);
+    let results: Mutex<Vec<Option<Result<Row, SimError>>>> = Mutex::new(vec![None; cells.len()]);
+    let started = std::time::Instant::now();
     let bar = progress(cells.len() as u64);
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -448,6 +449,7 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
                 }
                 let (i, c) = &cells[k];
                 let s = &scenarios[*i];
+                bar.set_message(format!("{} / {c}", s.name));
                 let res = compare_cell(s, c, registry, a.out.as_deref(), !a.no_plots);
                 if let Ok(mut v) = results.lock() {
                     v[k] = Some(res);
@@ -457,7 +459,7 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         }
     });
     bar.finish_and_clear();
-    let mut columns = Vec::new();
+    let mut rows = Vec::new();
     for (k, r) in results
         .into_inner()
         .unwrap_or_default()
@@ -465,42 +467,48 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         .enumerate()
     {
         match r {
-            Some(Ok(c)) => columns.push(c),
+            Some(Ok(r)) => rows.push(r),
             // An I/O failure (unwritable folder) stops the whole command.
             Some(Err(
                 e @ (SimError::Io { .. } | SimError::Mcap { .. } | SimError::Plot { .. }),
             )) => return Err(e),
             Some(Err(e)) => {
                 let (i, c) = &cells[k];
-                columns.push(Column::failed(&scenarios[*i].name, c, &e));
+                rows.push(Row::failed(&scenarios[*i].name, c, &e));
             }
             None => {}
         }
     }
-    let text = table(&columns, a.format);
+    let report = |f: Format| -> Result<String, SimError> {
+        let t = table(&rows, f)?;
+        Ok(match f {
+            Format::Text => format!("{t}\n{}", summary(&rows)),
+            _ => t,
+        })
+    };
     if let Some(dir) = &a.out {
         for (name, f) in [
+            ("table.txt", Format::Text),
             ("table.md", Format::Markdown),
             ("table.csv", Format::Csv),
             ("table.json", Format::Json),
         ] {
             let p = dir.join(name);
-            std::fs::write(&p, table(&columns, f)).map_err(|e| SimError::io(&p, &e))?;
+            std::fs::write(&p, report(f)?).map_err(|e| SimError::io(&p, &e))?;
         }
     }
-    w(out, &text)?;
-    if let Some(dir) = &a.out {
-        if a.format == Format::Text {
-            w(
-                out,
-                &format!(
-                    "\n{} runs; MCAP logs{} and tables in {}\n",
-                    columns.len(),
-                    if a.no_plots { "" } else { ", plots" },
-                    dir.display()
-                ),
-            )?;
+    w(out, &report(a.format)?)?;
+    if a.format == Format::Text {
+        let wall = started.elapsed().as_secs_f64();
+        let mut end = format!("\n{} runs in {wall:.1} s", rows.len());
+        if let Some(dir) = &a.out {
+            end.push_str(&format!(
+                "; MCAP logs{} and tables (every criterion: table.csv, .md, .json) in {}",
+                if a.no_plots { "" } else { ", plots" },
+                dir.display()
+            ));
         }
+        w(out, &format!("{end}\n"))?;
     }
     Ok(())
 }
@@ -511,7 +519,7 @@ fn compare_cell(
     registry: &Registry,
     dir: Option<&Path>,
     plots: bool,
-) -> Result<Column, SimError> {
+) -> Result<Row, SimError> {
     let stem = format!("{}__{}", s.name, controller);
     let log = dir.map(|d| d.join(format!("{stem}.mcap")));
     let run = run_one(s, controller, registry, log.as_deref())?;
@@ -520,21 +528,25 @@ fn compare_cell(
             plot_series(&run.series, &labels(s, controller), d.join(&stem))?;
         }
     }
-    Ok(Column::of(&run))
+    Ok(Row::of(&run))
 }
 
+/// A progress bar on stderr when it is a terminal; hidden when stderr is
+/// piped or redirected, so nothing but the results reaches a file. It
+/// names the run last started and ticks on its own, so the elapsed time
+/// moves during a long run too.
 fn progress(n: u64) -> indicatif::ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        indicatif::ProgressDrawTarget::stderr()
-    } else {
-        indicatif::ProgressDrawTarget::hidden()
-    };
-    let bar = indicatif::ProgressBar::with_draw_target(Some(n), target);
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar =
+        indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
     if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:40}] {pos}/{len} runs (eta {eta})",
+        "{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta}  {wide_msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
     bar
 }
 
@@ -553,6 +565,7 @@ fn sweep_cmd(registry: &Registry, a: SweepArgs, out: &mut dyn Write) -> Result<(
         threads: a.threads.unwrap_or(0),
     };
     let bar = progress(a.runs as u64);
+    bar.set_message(format!("{} / {}", s.name, a.controller));
     let result = sweep(&s, &a.controller, registry, &config, &|| bar.inc(1));
     bar.finish_and_clear();
     let result = result?;

@@ -16,9 +16,13 @@
 //!   the floor, divergence) stops the run with a typed [`SimError`] and
 //!   keeps everything up to that instant.
 //! - [`log`]: streams a run to MCAP (JSON + JSON Schema channels, Foxglove
-//!   pose and transform) and reads it back; [`plot`]: PNG plots;
-//!   [`report`]: comparison tables; [`sweep`]: Monte Carlo; [`cli`]: the
-//!   `quad-sim` command.
+//!   pose and transform) and reads it back; [`report`]: comparison tables
+//!   (terminal, Markdown, CSV, JSON); [`sweep`]: Monte Carlo.
+//! - Behind the default features: `plot` (feature `plot`), PNG plots;
+//!   `cli` (feature `cli`, which needs `plot`), the `quad-sim` command.
+//!   Without them (`default-features = false`, as the Python module
+//!   depends on it) the library links no argument parser, progress bar,
+//!   plotting library or font.
 //!
 //! Everything is deterministic: the same scenario and seed give bit-identical
 //! runs (only the wall-clock solve times differ).
@@ -47,11 +51,13 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod catalog;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod disturbance;
 pub mod engine;
 mod error;
 pub mod log;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod registry;
 pub mod report;

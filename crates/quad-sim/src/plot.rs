@@ -1,6 +1,6 @@
 //! PNG plots of a run, drawn in Rust (plotters) so no Python is needed:
 //! position against reference, tracking error, attitude, rotor speeds, and
-//! a top and side view of the path.
+//! two views of the path (the plane it spans first, see [`path_views`]).
 //!
 //! Text uses the DejaVu Sans font embedded from the `dejavu` crate through
 //! plotters' `ab_glyph` backend, so nothing depends on the fonts (or
@@ -323,7 +323,8 @@ pub fn plot_series(
 
     render(&paths[4], |root| {
         let (left, right) = root.split_horizontally(W / 2);
-        let xy = |a: usize, b: usize, reference: bool| -> Vec<(f64, f64)> {
+        let views = path_views(path_extent(series));
+        let xy = |(a, b): (usize, usize), reference: bool| -> Vec<(f64, f64)> {
             s.iter()
                 .map(|x| {
                     let p = if reference {
@@ -335,28 +336,99 @@ pub fn plot_series(
                 })
                 .collect()
         };
-        panel(
-            &left,
-            &title("top view"),
-            "x [m]",
-            "y [m]",
-            &[
-                line("actual", ACTUAL, xy(0, 1, false)),
-                dashed("reference", REFERENCE, xy(0, 1, true)),
-            ],
-            true,
-        )?;
-        panel(
-            &right,
-            "side view",
-            "x [m]",
-            "z [m]",
-            &[
-                line("actual", ACTUAL, xy(0, 2, false)),
-                dashed("reference", REFERENCE, xy(0, 2, true)),
-            ],
-            true,
-        )
+        for (k, (area, view)) in [left, right].iter().zip(views).enumerate() {
+            let name = view_name(view);
+            let head = if k == 0 {
+                title(name)
+            } else {
+                name.to_string()
+            };
+            let (a, b) = view;
+            panel(
+                area,
+                &head,
+                &format!("{} [m]", AXES[a]),
+                &format!("{} [m]", AXES[b]),
+                &[
+                    line("actual", ACTUAL, xy(view, false)),
+                    dashed("reference", REFERENCE, xy(view, true)),
+                ],
+                true,
+            )?;
+        }
+        Ok(())
     })?;
     Ok(paths)
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Extent (largest minus smallest finite value) of the actual and the
+/// reference position along x, y and z, m.
+pub fn path_extent(series: &Series) -> [f64; 3] {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for x in &series.samples {
+        for p in [x.state.position, x.reference.position] {
+            for k in 0..3 {
+                if p[k].is_finite() {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+    }
+    std::array::from_fn(|k| if hi[k] >= lo[k] { hi[k] - lo[k] } else { 0.0 })
+}
+
+/// The two planes `path.png` shows, as pairs of axes (0 = x, 1 = y,
+/// 2 = z) in axis order: first the plane of the two axes along which the
+/// path extends most (Beniak's eight lies in x-z, so a top view of it is a
+/// line), then the plane of the longest and the shortest axis, which shows
+/// how far the path leaves the first. Ties keep axis order: a path with
+/// no preferred plane gets the top view (x-y), then the side view (x-z).
+pub fn path_views(extent: [f64; 3]) -> [(usize, usize); 2] {
+    let mut order = [0, 1, 2];
+    // A stable sort, longest first.
+    order.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
+    let plane = |a: usize, b: usize| (a.min(b), a.max(b));
+    [plane(order[0], order[1]), plane(order[0], order[2])]
+}
+
+fn view_name(view: (usize, usize)) -> &'static str {
+    match view {
+        (0, 1) => "top view",
+        (0, 2) => "side view",
+        _ => "front view",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_views_start_with_the_plane_of_largest_extent() {
+        // Beniak's eight: wide in x and z, flat in y.
+        assert_eq!(path_views([4.0, 0.01, 2.0]), [(0, 2), (0, 1)]);
+        // A circle in x-y with a little climb.
+        assert_eq!(path_views([2.0, 2.0, 0.1]), [(0, 1), (0, 2)]);
+        // Wide in y and z only.
+        assert_eq!(path_views([0.0, 1.0, 3.0]), [(1, 2), (0, 2)]);
+        // No preferred plane: top view, then side view.
+        assert_eq!(path_views([0.0; 3]), [(0, 1), (0, 2)]);
+        assert_eq!(view_name((1, 2)), "front view");
+    }
+
+    #[test]
+    fn the_beniak_eight_is_drawn_in_x_z() {
+        let sc = crate::catalog::scenario("beniak-eight").unwrap();
+        let run = crate::simulate(&sc, "id", &crate::Registry::builtin()).unwrap();
+        let e = path_extent(&run.series);
+        assert!(e[0] > 1.0 && e[2] > 1.0 && e[1] < 0.1 * e[2], "{e:?}");
+        let [first, second] = path_views(e);
+        assert_eq!(first, (0, 2));
+        // The second view shows the small y excursions.
+        assert!(second.0 == 1 || second.1 == 1, "{second:?}");
+    }
 }

@@ -86,36 +86,161 @@ fn run_prints_metrics_and_writes_a_log() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn compare_csv_has_criteria_rows_and_a_column_per_run() {
-    let out = quad_sim()
-        .args([
-            "compare",
-            "--scenarios",
-            "step-1m,hover-recovery",
-            "--controllers",
-            "lqr,dlqr",
-            "--duration",
-            "1",
-            "--format",
-            "csv",
-        ])
-        .output()
-        .unwrap();
+fn compare(args: &[&str]) -> String {
+    let out = quad_sim().arg("compare").args(args).output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(
-        lines[0],
-        "criterion,step-1m/lqr,step-1m/dlqr,hover-recovery/lqr,hover-recovery/dlqr"
+    // Piped: no progress bar, nothing on stderr.
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(lines[1], "end,completed,completed,completed,completed");
-    assert_eq!(lines.len(), 2 + quad_sim::CRITERIA.len());
-    assert!(lines.iter().any(|l| l.starts_with("distance_rms,")));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The CSV as (header, records), checking that every run has every
+/// criterion of `CRITERIA` as a number.
+fn parse_csv(text: &str) -> (Vec<String>, Vec<csv::StringRecord>) {
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let records: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    for k in quad_sim::CRITERIA {
+        let col = header.iter().position(|h| h == k.key);
+        let col = col.unwrap_or_else(|| panic!("no column {}", k.key));
+        for rec in &records {
+            assert!(rec[col].parse::<f64>().is_ok(), "{} of {rec:?}", k.key);
+        }
+    }
+    (header, records)
+}
+
+/// The completed run of `scenario` with the lowest RMS deviation in the
+/// CSV, if any completed.
+fn best_by_rms(header: &[String], records: &[csv::StringRecord], scenario: &str) -> Option<String> {
+    let rms = header.iter().position(|h| h == "distance_rms").unwrap();
+    let best = records
+        .iter()
+        .filter(|r| &r[0] == scenario && &r[2] == "completed")
+        .min_by(|a, b| {
+            let v = |r: &csv::StringRecord| r[rms].parse::<f64>().unwrap();
+            v(a).total_cmp(&v(b))
+        })?;
+    Some(best[1].to_string())
+}
+
+#[test]
+fn compare_csv_has_a_row_per_run_and_every_criterion() {
+    let text = compare(&[
+        "--scenarios",
+        "step-1m,hover-recovery",
+        "--controllers",
+        "lqr,dlqr",
+        "--duration",
+        "1",
+        "--format",
+        "csv",
+    ]);
+    let (header, records) = parse_csv(&text);
+    assert_eq!(header[..4], ["scenario", "controller", "end", "error"]);
+    assert_eq!(header.len(), 4 + quad_sim::CRITERIA.len());
+    let runs: Vec<(&str, &str, &str)> = records.iter().map(|r| (&r[0], &r[1], &r[2])).collect();
+    assert_eq!(
+        runs,
+        [
+            ("step-1m", "lqr", "completed"),
+            ("step-1m", "dlqr", "completed"),
+            ("hover-recovery", "lqr", "completed"),
+            ("hover-recovery", "dlqr", "completed"),
+        ]
+    );
+}
+
+#[test]
+fn compare_text_marks_the_best_and_sums_up() {
+    let args = [
+        "--scenarios",
+        "step-1m,nan-estimate",
+        "--controllers",
+        "lqr,id,nmpc-sup",
+        "--duration",
+        "1.5",
+    ];
+    let text = compare(&args);
+    let (header, records) = parse_csv(&compare(&[&args[..], &["--format", "csv"]].concat()));
+    let best = best_by_rms(&header, &records, "step-1m").unwrap();
+    // The run with the lowest RMS deviation carries the marker in the RMS
+    // column. The step-1m group is the first, below the two header lines
+    // and the rule; its scenario name is on its first row only.
+    let group: Vec<Vec<&str>> = text
+        .lines()
+        .skip(3)
+        .take_while(|l| !l.is_empty())
+        .map(|l| {
+            let cells = l.split_whitespace();
+            let skip = usize::from(!l.starts_with(' '));
+            cells.skip(skip).collect()
+        })
+        .collect();
+    let controllers: Vec<&str> = group.iter().map(|c| c[0]).collect();
+    assert_eq!(controllers, ["lqr", "id"], "{text}");
+    for cells in &group {
+        let marked = cells[2].ends_with(quad_sim::report::BEST);
+        assert_eq!(marked, cells[0] == best, "{text}");
+    }
+    // Summary: the best controller per scenario, then the runs that did
+    // not complete with their reason.
+    let summary = text
+        .split("Best controller per scenario")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no summary in\n{text}"));
+    let line = |p: &str| summary.lines().find(|l| l.starts_with(p)).unwrap();
+    assert_eq!(
+        line("step-1m ").split_whitespace().nth(1),
+        Some(best.as_str())
+    );
+    // Cut at 1.5 s, no run of nan-estimate settles.
+    assert_eq!(best_by_rms(&header, &records, "nan-estimate"), None);
+    assert!(
+        line("nan-estimate ").contains("(no run completed)"),
+        "{summary}"
+    );
+    let failed = summary.split("did not complete").nth(1).unwrap();
+    let lqr = failed
+        .lines()
+        .find(|l| l.contains("nan-estimate") && l.contains("lqr"))
+        .unwrap_or_else(|| panic!("{summary}"));
+    assert!(lqr.contains("state contains NaN"), "{summary}");
+    assert!(text
+        .trim_end()
+        .lines()
+        .last()
+        .unwrap()
+        .starts_with("5 runs in"));
+}
+
+#[test]
+fn full_compare_fits_120_columns_and_names_a_best_per_scenario() {
+    let text = compare(&[]);
+    for l in text.lines() {
+        assert!(
+            l.chars().count() <= 120,
+            "{} columns: {l}",
+            l.chars().count()
+        );
+    }
+    assert!(text.contains(quad_sim::report::BEST));
+    let summary = text.split("Best controller per scenario").nth(1).unwrap();
+    for name in quad_sim::catalog::names() {
+        assert!(
+            summary.lines().any(|l| l.starts_with(&format!("{name} "))),
+            "{name} missing in\n{summary}"
+        );
+    }
+    assert!(summary.contains("runs did not complete"), "{summary}");
 }
 
 #[test]
@@ -135,10 +260,15 @@ fn compare_out_writes_logs_plots_and_tables() {
         .arg(&dir)
         .assert()
         .success()
-        .stdout(predicate::str::contains("Functional Phi"));
+        .stdout(predicate::str::contains("RMS dev"))
+        .stdout(predicate::str::contains("table.csv"));
     assert!(dir.join("step-1m__lqr.mcap").exists());
     assert!(dir.join("step-1m__lqr").join("path.png").exists());
-    assert!(dir.join("table.md").exists() && dir.join("table.csv").exists());
+    for f in ["table.txt", "table.md", "table.json"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let (_, records) = parse_csv(&std::fs::read_to_string(dir.join("table.csv")).unwrap());
+    assert_eq!(records.len(), 1);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -25,7 +25,7 @@ fn round_trip_channels_schemas_counts_and_values() {
 
     let log = read_log(&path).unwrap();
     assert!(log.chunks >= 1, "not chunked");
-    assert_eq!(log.compression, "lz4");
+    assert_eq!(log.compression, "zstd");
     for topic in topics::PER_SAMPLE {
         let c = log.channel(topic).unwrap_or_else(|| panic!("no {topic}"));
         assert_eq!(c.messages, n, "{topic}");

@@ -6,7 +6,7 @@
 //! `foxglove.PoseInFrame` on [`topics::POSE`] plus a
 //! `foxglove.FrameTransform` `world -> base_link` on [`topics::TF`] for the
 //! 3D panel, the quaternion computed from the Z-Y-X Euler angles. Chunks are
-//! LZ4-compressed; log and publish time are simulation time in
+//! zstd-compressed; log and publish time are simulation time in
 //! nanoseconds. `/run_info` (at t = 0) and `/metrics` (at the end) carry one
 //! message each.
 

@@ -1,4 +1,4 @@
-//! [`McapSink`]: streams a run to a chunked, LZ4-compressed MCAP file.
+//! [`McapSink`]: streams a run to a chunked, zstd-compressed MCAP file.
 
 use super::messages::*;
 use super::topics;
@@ -74,8 +74,14 @@ impl<W: Write + Seek> McapSink<W> {
             path: path.clone(),
             message: e.to_string(),
         };
+        // zstd level 1 gives smaller logs of these JSON messages than the
+        // default level 3 and LZ4, and is the fastest zstd level. One
+        // thread per writer: runs are already spread over the cores, and
+        // 1 MiB chunks are too small for zstdmt to pay off.
         let opts = WriteOptions::new()
-            .compression(Some(Compression::Lz4))
+            .compression(Some(Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
             .profile("")
             .chunk_size(Some(1 << 20));
         let mut writer = opts.create(w).map_err(err)?;
