@@ -353,7 +353,9 @@ pub fn plot_series(
                     line("actual", ACTUAL, xy(view, false)),
                     dashed("reference", REFERENCE, xy(view, true)),
                 ],
-                true,
+                // The first view to scale; the second stretched, so that
+                // small excursions from the first plane show.
+                k == 0,
             )?;
         }
         Ok(())
@@ -385,7 +387,8 @@ pub fn path_extent(series: &Series) -> [f64; 3] {
 /// 2 = z) in axis order: first the plane of the two axes along which the
 /// path extends most (Beniak's eight lies in x-z, so a top view of it is a
 /// line), then the plane of the longest and the shortest axis, which shows
-/// how far the path leaves the first. Ties keep axis order: a path with
+/// how far the path leaves the first (drawn with its own scale on each
+/// axis, so that small excursions show). Ties keep axis order: a path with
 /// no preferred plane gets the top view (x-y), then the side view (x-z).
 pub fn path_views(extent: [f64; 3]) -> [(usize, usize); 2] {
     let mut order = [0, 1, 2];
