@@ -431,6 +431,20 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, &e))?;
     }
+    let started = std::time::Instant::now();
+    let rows = run_cells(&cells, &scenarios, registry, &a)?;
+    write_compare(&rows, &a, started.elapsed().as_secs_f64(), out)
+}
+
+/// Runs every (scenario index, controller) cell on a pool of threads, in
+/// the order given. A run that cannot start becomes a failed row; an I/O
+/// failure (unwritable folder) stops the whole command.
+fn run_cells(
+    cells: &[(usize, String)],
+    scenarios: &[Scenario],
+    registry: &Registry,
+    a: &CompareArgs,
+) -> Result<Vec<Row>, SimError> {
     let threads = a
         .threads
         .filter(|&n| n > 0)
@@ -438,7 +452,6 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         .min(cells.len());
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<Row, SimError>>>> = Mutex::new(vec![None; cells.len()]);
-    let started = std::time::Instant::now();
     let bar = progress(cells.len() as u64);
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -468,7 +481,6 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     {
         match r {
             Some(Ok(r)) => rows.push(r),
-            // An I/O failure (unwritable folder) stops the whole command.
             Some(Err(
                 e @ (SimError::Io { .. } | SimError::Mcap { .. } | SimError::Plot { .. }),
             )) => return Err(e),
@@ -479,10 +491,21 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
             None => {}
         }
     }
+    Ok(rows)
+}
+
+/// Prints the comparison in the chosen format (text: the table, the
+/// summary and a closing line) and writes every format under `--out`.
+fn write_compare(
+    rows: &[Row],
+    a: &CompareArgs,
+    wall: f64,
+    out: &mut dyn Write,
+) -> Result<(), SimError> {
     let report = |f: Format| -> Result<String, SimError> {
-        let t = table(&rows, f)?;
+        let t = table(rows, f)?;
         Ok(match f {
-            Format::Text => format!("{t}\n{}", summary(&rows)),
+            Format::Text => format!("{t}\n{}", summary(rows)),
             _ => t,
         })
     };
@@ -499,7 +522,6 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     }
     w(out, &report(a.format)?)?;
     if a.format == Format::Text {
-        let wall = started.elapsed().as_secs_f64();
         let mut end = format!("\n{} runs in {wall:.1} s", rows.len());
         if let Some(dir) = &a.out {
             end.push_str(&format!(

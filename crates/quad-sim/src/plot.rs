@@ -324,46 +324,54 @@ pub fn plot_series(
         )
     })?;
 
-    render(&paths[4], |root| {
-        let (left, right) = root.split_horizontally(W / 2);
-        let views = path_views(path_extent(series));
-        let xy = |(a, b): (usize, usize), reference: bool| -> Vec<(f64, f64)> {
-            s.iter()
-                .map(|x| {
-                    let p = if reference {
-                        x.reference.position
-                    } else {
-                        x.state.position
-                    };
-                    (p[a], p[b])
-                })
-                .collect()
-        };
-        for (k, (area, view)) in [left, right].iter().zip(views).enumerate() {
-            let name = view_name(view);
-            let head = if k == 0 {
-                title(name)
-            } else {
-                name.to_string()
-            };
-            let (a, b) = view;
-            panel(
-                area,
-                &head,
-                &format!("{} [m]", AXES[a]),
-                &format!("{} [m]", AXES[b]),
-                &[
-                    line("actual", ACTUAL, xy(view, false)),
-                    dashed("reference", REFERENCE, xy(view, true)),
-                ],
-                // The first view to scale; the second stretched, so that
-                // small excursions from the first plane show.
-                k == 0,
-            )?;
-        }
-        Ok(())
-    })?;
+    render(&paths[4], |root| draw_path(root, series, &title))?;
     Ok(paths)
+}
+
+/// `path.png`: the two views of [`path_views`] side by side.
+fn draw_path(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    series: &Series,
+    title: &dyn Fn(&str) -> String,
+) -> Result<(), SimError> {
+    let s = &series.samples;
+    let (left, right) = root.split_horizontally(W / 2);
+    let views = path_views(path_extent(series));
+    let xy = |(a, b): (usize, usize), reference: bool| -> Vec<(f64, f64)> {
+        s.iter()
+            .map(|x| {
+                let p = if reference {
+                    x.reference.position
+                } else {
+                    x.state.position
+                };
+                (p[a], p[b])
+            })
+            .collect()
+    };
+    for (k, (area, view)) in [left, right].iter().zip(views).enumerate() {
+        let name = view_name(view);
+        let head = if k == 0 {
+            title(name)
+        } else {
+            name.to_string()
+        };
+        let (a, b) = view;
+        panel(
+            area,
+            &head,
+            &format!("{} [m]", AXES[a]),
+            &format!("{} [m]", AXES[b]),
+            &[
+                line("actual", ACTUAL, xy(view, false)),
+                dashed("reference", REFERENCE, xy(view, true)),
+            ],
+            // The first view to scale; the second stretched, so that
+            // small excursions from the first plane show.
+            k == 0,
+        )?;
+    }
+    Ok(())
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
