@@ -71,7 +71,7 @@ mod tests {
 
     #[test]
     fn wrapped_errors_are_the_source() {
-        let model = ModelError::EulerSingularity { pitch: 1.5707 };
+        let model = ModelError::EulerSingularity { pitch: 1.5 };
         let e = ControlError::from(model);
         let source = e.source().expect("a wrapped model error is the source");
         assert_eq!(source.downcast_ref::<ModelError>(), Some(&model));
