@@ -24,7 +24,7 @@ use crate::params::Params;
 use crate::rotation::{body_to_euler_rates, rotation};
 use crate::scalar::{all_finite, c, to_f64, Real};
 use crate::state::{Disturbance, State, Wrench};
-use nalgebra::{SVector, Vector3, Vector4};
+use nalgebra::{Matrix3, SVector, Vector3, Vector4};
 
 /// Below this `|cos(theta)|` the Euler kinematics are refused
 /// (|theta| within about 0.006 deg of 90 deg).
@@ -117,17 +117,27 @@ pub(crate) fn check_inputs<T: Real>(
     if !state.is_finite() {
         return Err(ModelError::NonFiniteInput { what: "state" });
     }
+    check_forcing(wrench, rotor_momentum, dist)?;
+    if state.pitch().cos().abs() < c(EULER_COS_MIN) {
+        return Err(ModelError::EulerSingularity {
+            pitch: to_f64(state.pitch()),
+        });
+    }
+    Ok(())
+}
+
+/// The checks of the inputs other than the state, shared by both charts.
+pub(crate) fn check_forcing<T: Real>(
+    wrench: &Wrench<T>,
+    rotor_momentum: T,
+    dist: &Disturbance<T>,
+) -> Result<(), ModelError> {
     if !wrench.is_finite() || !rotor_momentum.is_finite() {
         return Err(ModelError::NonFiniteInput { what: "input" });
     }
     if !dist.is_finite() {
         return Err(ModelError::NonFiniteInput {
             what: "disturbance",
-        });
-    }
-    if state.pitch().cos().abs() < c(EULER_COS_MIN) {
-        return Err(ModelError::EulerSingularity {
-            pitch: to_f64(state.pitch()),
         });
     }
     Ok(())
@@ -144,19 +154,8 @@ pub(crate) fn eval<T: Real>(
 ) -> SVector<T, 12> {
     let (phi, theta, psi) = (state.euler[0], state.euler[1], state.euler[2]);
     let r = rotation(phi, theta, psi);
-    let m = params.mass();
-    let t = wrench.thrust;
-    let mut force = r.column(2) * t + drag_force(params, &r, t, &(state.velocity - dist.wind));
-    force += dist.force;
-    let mut acc = force / m;
-    acc[2] -= params.gravity();
-
+    let (acc, om_dot) = accelerations(params, &r, &state.velocity, &state.rates, wrench, h, dist);
     let eta_dot = body_to_euler_rates(phi, theta) * state.rates;
-
-    let om = &state.rates;
-    let i = params.inertia();
-    let l = i * om + Vector3::new(T::zero(), T::zero(), h);
-    let om_dot = params.inertia_inv() * (wrench.torque + dist.torque - om.cross(&l));
 
     let mut d = SVector::<T, 12>::zeros();
     d.fixed_rows_mut::<3>(0).copy_from(&state.velocity);
@@ -166,12 +165,42 @@ pub(crate) fn eval<T: Real>(
     d
 }
 
+/// The physics both attitude charts share: the linear acceleration `v'`
+/// (world frame) and the angular acceleration `omega'` (body frame) of the
+/// module's equations, for attitude `r` (body to world), velocity `v`, body
+/// rates `om`, the wrench about the centre of mass and the net rotor
+/// momentum `h`. The Euler plant ([`eval`]) and the SO(3) plant
+/// ([`crate::rigid`]) differ only in how they get `r` and integrate the
+/// attitude, so this is the one place forces and torques are computed.
+#[inline]
+pub(crate) fn accelerations<T: Real>(
+    params: &Params<T>,
+    r: &Matrix3<T>,
+    v: &Vector3<T>,
+    om: &Vector3<T>,
+    wrench: &Wrench<T>,
+    h: T,
+    dist: &Disturbance<T>,
+) -> (Vector3<T>, Vector3<T>) {
+    let m = params.mass();
+    let t = wrench.thrust;
+    let mut force = r.column(2) * t + drag_force(params, r, t, &(v - dist.wind));
+    force += dist.force;
+    let mut acc = force / m;
+    acc[2] -= params.gravity();
+
+    let i = params.inertia();
+    let l = i * om + Vector3::new(T::zero(), T::zero(), h);
+    let om_dot = params.inertia_inv() * (wrench.torque + dist.torque - om.cross(&l));
+    (acc, om_dot)
+}
+
 /// The aerodynamic force on the vehicle, world frame, for attitude `r`,
 /// thrust `t` and air-relative velocity `va` (see [`crate::Aero`]).
 #[inline]
 pub fn drag_force<T: Real>(
     params: &Params<T>,
-    r: &nalgebra::Matrix3<T>,
+    r: &Matrix3<T>,
     t: T,
     va: &Vector3<T>,
 ) -> Vector3<T> {

@@ -137,6 +137,18 @@ pub enum ModelError {
         /// The pitch angle, rad.
         pitch: f64,
     },
+    /// A quaternion too small to carry an attitude: zero, subnormal, or its
+    /// largest component below the scalar's epsilon.
+    DegenerateQuaternion {
+        /// Its norm.
+        norm: f64,
+    },
+    /// The attitude of a [`crate::RigidState`] is not a unit quaternion
+    /// (its norm differs from one by more than `sqrt(eps)`).
+    NotUnitQuaternion {
+        /// Its norm.
+        norm: f64,
+    },
     /// A state, input or disturbance contains NaN or infinity.
     NonFiniteInput {
         /// Which argument.
@@ -220,6 +232,15 @@ impl fmt::Display for ModelError {
             ModelError::EulerSingularity { pitch } => write!(
                 f,
                 "Euler-angle singularity: pitch {pitch} rad is too close to +-pi/2"
+            ),
+            ModelError::DegenerateQuaternion { norm } => write!(
+                f,
+                "quaternion of norm {norm:e} is too small to give an attitude"
+            ),
+            ModelError::NotUnitQuaternion { norm } => write!(
+                f,
+                "attitude quaternion must have unit norm, got {norm} \
+                 (renormalize it with quad_model::attitude)"
             ),
             ModelError::NonFiniteInput { what } => write!(f, "{what} contains NaN or infinity"),
             ModelError::BadTimeStep { dt } => {

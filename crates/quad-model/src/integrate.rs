@@ -5,7 +5,7 @@ use crate::dynamics::{check_inputs, eval};
 use crate::error::ModelError;
 use crate::params::Params;
 use crate::scalar::{all_finite, c, to_f64, Real};
-use crate::state::{Disturbance, State};
+use crate::state::{Disturbance, State, Wrench};
 use nalgebra::{SVector, Vector4};
 
 /// One classical fourth-order Runge-Kutta step of `x' = f(t, x)` for any
@@ -34,6 +34,65 @@ fn check_dt<T: Real>(dt: T) -> Result<(), ModelError> {
     }
 }
 
+fn check_speeds<T: Real>(w: &Vector4<T>, what: &'static str) -> Result<(), ModelError> {
+    if all_finite(w) {
+        Ok(())
+    } else {
+        Err(ModelError::NonFiniteInput { what })
+    }
+}
+
+/// A state the plant steps integrate: its coordinates as an `N`-vector and
+/// its right-hand side there. The Euler [`State`] (`N = 12`) and the SO(3)
+/// [`crate::RigidState`] (`N = 13`) are the two charts; both evaluate the
+/// same forces and torques ([`crate::dynamics`]), and every step below
+/// treats them alike.
+pub(crate) trait Chart<T: Real, const N: usize>: Sized {
+    /// Refuses a starting state the stages would not see as such (the
+    /// Euler chart checks every stage, so it has nothing to add).
+    fn validate(&self) -> Result<(), ModelError> {
+        Ok(())
+    }
+    /// The coordinates.
+    fn to_coordinates(&self) -> SVector<T, N>;
+    /// The checked right-hand side at an RK4 stage.
+    fn rate(
+        params: &Params<T>,
+        x: &SVector<T, N>,
+        wrench: &Wrench<T>,
+        h: T,
+        dist: &Disturbance<T>,
+    ) -> Result<SVector<T, N>, ModelError>;
+    /// The state after a step, or why its coordinates are unusable.
+    fn finish(x: SVector<T, N>) -> Result<Self, ModelError>;
+}
+
+impl<T: Real> Chart<T, 12> for State<T> {
+    fn to_coordinates(&self) -> SVector<T, 12> {
+        self.to_vector()
+    }
+    fn rate(
+        params: &Params<T>,
+        x: &SVector<T, 12>,
+        wrench: &Wrench<T>,
+        h: T,
+        dist: &Disturbance<T>,
+    ) -> Result<SVector<T, 12>, ModelError> {
+        let s = State::from_vector(x);
+        check_inputs(&s, wrench, h, dist)?;
+        Ok(eval(params, &s, wrench, h, dist))
+    }
+    fn finish(x: SVector<T, 12>) -> Result<Self, ModelError> {
+        if all_finite(&x) {
+            Ok(State::from_vector(&x))
+        } else {
+            Err(ModelError::NonFiniteInput {
+                what: "state after the step (inputs too large)",
+            })
+        }
+    }
+}
+
 /// One RK4 step of length `dt` holding rotor speeds `w` constant. The speeds
 /// are used as given (no limits applied), as in [`crate::dynamics`].
 pub fn rk4_step<T: Real>(
@@ -43,25 +102,29 @@ pub fn rk4_step<T: Real>(
     dist: &Disturbance<T>,
     dt: T,
 ) -> Result<State<T>, ModelError> {
+    held_step(params, state, w, dist, dt)
+}
+
+/// [`rk4_step`] in any chart.
+pub(crate) fn held_step<T: Real, const N: usize, S: Chart<T, N>>(
+    params: &Params<T>,
+    state: &S,
+    w: &Vector4<T>,
+    dist: &Disturbance<T>,
+    dt: T,
+) -> Result<S, ModelError> {
     check_dt(dt)?;
-    if !all_finite(w) {
-        return Err(ModelError::NonFiniteInput {
-            what: "rotor speeds",
-        });
-    }
+    check_speeds(w, "rotor speeds")?;
+    state.validate()?;
     let wrench = params.mixer().wrench(w);
     let h = params.rotor_momentum(w);
     let x = rk4(
-        |_, x: &SVector<T, 12>| {
-            let s = State::from_vector(x);
-            check_inputs(&s, &wrench, h, dist)?;
-            Ok(eval(params, &s, &wrench, h, dist))
-        },
+        |_, x: &SVector<T, N>| S::rate(params, x, &wrench, h, dist),
         T::zero(),
-        &state.to_vector(),
+        &state.to_coordinates(),
         dt,
     )?;
-    finish(x)
+    S::finish(x)
 }
 
 /// One step of the physical plant: the commanded speeds are clamped to each
@@ -79,17 +142,22 @@ pub fn plant_step<T: Real>(
     dist: &Disturbance<T>,
     dt: T,
 ) -> Result<(State<T>, Vector4<T>), ModelError> {
+    lagged_step(params, state, speeds, command, dist, dt)
+}
+
+/// [`plant_step`] in any chart.
+pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
+    params: &Params<T>,
+    state: &S,
+    speeds: &Vector4<T>,
+    command: &Vector4<T>,
+    dist: &Disturbance<T>,
+    dt: T,
+) -> Result<(S, Vector4<T>), ModelError> {
     check_dt(dt)?;
-    if !all_finite(speeds) {
-        return Err(ModelError::NonFiniteInput {
-            what: "rotor speeds",
-        });
-    }
-    if !all_finite(command) {
-        return Err(ModelError::NonFiniteInput {
-            what: "rotor command",
-        });
-    }
+    check_speeds(speeds, "rotor speeds")?;
+    check_speeds(command, "rotor command")?;
+    state.validate()?;
     let rotors = params.rotors();
     let cmd = Vector4::from_fn(|i, _| command[i].clamp(rotors[i].speed_min, rotors[i].speed_max));
     let speed_at = |s: T| -> Vector4<T> {
@@ -99,27 +167,15 @@ pub fn plant_step<T: Real>(
         })
     };
     let x = rk4(
-        |s, x: &SVector<T, 12>| {
+        |s, x: &SVector<T, N>| {
             let w = speed_at(s);
             let wrench = params.mixer().wrench(&w);
             let h = params.rotor_momentum(&w);
-            let st = State::from_vector(x);
-            check_inputs(&st, &wrench, h, dist)?;
-            Ok(eval(params, &st, &wrench, h, dist))
+            S::rate(params, x, &wrench, h, dist)
         },
         T::zero(),
-        &state.to_vector(),
+        &state.to_coordinates(),
         dt,
     )?;
-    Ok((finish(x)?, speed_at(dt)))
-}
-
-fn finish<T: Real>(x: SVector<T, 12>) -> Result<State<T>, ModelError> {
-    if all_finite(&x) {
-        Ok(State::from_vector(&x))
-    } else {
-        Err(ModelError::NonFiniteInput {
-            what: "state after the step (inputs too large)",
-        })
-    }
+    Ok((S::finish(x)?, speed_at(dt)))
 }

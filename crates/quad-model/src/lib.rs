@@ -12,6 +12,10 @@
 //!   and parasitic drag (thesis eq. 12-18, 23, 32-35) and Beniak's
 //!   quadratic resistance (eq. 7-11).
 //! - [`rk4`], [`rk4_step`], [`plant_step`]: fixed-step integration.
+//! - [`RigidState`], [`rigid_dynamics`], [`rigid_rk4_step`],
+//!   [`rigid_plant_step`]: the same physics with the attitude on SO(3) (a
+//!   unit quaternion), free of the Euler singularity, and conversions both
+//!   ways with [`State`].
 //! - [`linearize`]: analytic Jacobians with respect to state and input.
 //! - [`Mixer`]: the effectiveness matrix computed from rotor geometry.
 //!
@@ -45,6 +49,7 @@ mod integrate;
 mod linearize;
 mod mixer;
 mod params;
+mod rigid;
 pub mod rotation;
 mod rotor;
 pub mod scalar;
@@ -61,6 +66,7 @@ pub use integrate::{plant_step, rk4, rk4_step};
 pub use linearize::{linearize, Linearization};
 pub use mixer::Mixer;
 pub use params::{symmetric_eigenvalues_3x3, Airframe, Params};
+pub use rigid::{attitude, rigid_dynamics, rigid_plant_step, rigid_rk4_step, RigidState};
 pub use rotor::{Rotor, Spin};
 pub use scalar::Real;
 pub use state::{Disturbance, State, Wrench};

@@ -1,7 +1,7 @@
 //! Rotation matrix and Euler-rate kinematics (thesis eq. 4-7 and 19-23).
 
-use crate::scalar::Real;
-use nalgebra::Matrix3;
+use crate::scalar::{c, Real};
+use nalgebra::{Matrix3, Vector3};
 
 /// `R = Rz(psi) Ry(theta) Rx(phi)`, body to world (thesis eq. 7; Beniak's
 /// `Rot(eta)`; Belkheiri's `R`).
@@ -110,9 +110,90 @@ pub fn body_to_euler_rates_partials<T: Real>(phi: T, theta: T) -> [Matrix3<T>; 2
     [d_phi, d_theta]
 }
 
+/// Z-Y-X Euler angles `[phi, theta, psi]` of a rotation matrix `r` (body
+/// to world, `r = Rz(psi) Ry(theta) Rx(phi)`), with `theta` in
+/// `[-pi/2, pi/2]` and `phi`, `psi` in `(-pi, pi]`.
+///
+/// With `c = hypot(r00, r10) = |cos theta|`: `psi = atan2(r10, r00)`,
+/// `theta = atan2(-r20, c)`, and for that `psi`
+///
+/// ```text
+/// phi = atan2(s_psi r02 - c_psi r12,  c_psi r11 - s_psi r01)
+/// ```
+///
+/// an exact identity of `Rz Ry Rx` for any `psi` and `theta` (it gives
+/// `sin phi` and `cos phi`), which is what makes this robust; on the other
+/// branch `theta = atan2(-r20, c_psi r00 + s_psi r10)` (see
+/// [`euler_from_rotation_near`]). At gimbal lock, `c <= 4 eps` (zero within the
+/// rounding of the entries), only `phi - psi` (pitch up) or `phi + psi`
+/// (pitch down) is defined: the split is `psi = 0`, the whole rotation
+/// about the vertical in `phi`. Close to the lock `psi` is ill-conditioned
+/// (it carries an error of about `eps / c`) but `phi` and `theta` follow it
+/// exactly. Every angle comes from `atan2` of finite numbers, so a finite
+/// `r` never gives NaN, and [`rotation`] of the result reproduces `r` to
+/// rounding at, near and away from the lock.
+pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
+    let psi = if locked(r) {
+        T::zero()
+    } else {
+        r[(1, 0)].atan2(r[(0, 0)])
+    };
+    let mut e = angles_given_yaw(r, psi);
+    // c_psi r00 + s_psi r10 is c for this psi up to rounding, which at the
+    // lock could put theta an ulp beyond pi/2; c itself cannot.
+    e[1] = (-r[(2, 0)]).atan2(r[(0, 0)].hypot(r[(1, 0)]));
+    e
+}
+
+/// [`euler_from_rotation`] on the branch nearest `near` (the previous
+/// angles of a continuous history): of the two Euler triples of `r`,
+/// `(phi, theta, psi)` and `(phi + pi, pi - theta, psi + pi)`, each shifted
+/// by whole turns towards `near`, the one with the smaller sum of absolute
+/// differences. At gimbal lock (see [`euler_from_rotation`]) yaw keeps
+/// `near`'s yaw and roll takes the rest. A history through any attitude is
+/// so continuous, and `theta` leaves `[-pi/2, pi/2]` (`cos theta` changes
+/// sign) exactly when it passes the lock.
+pub fn euler_from_rotation_near<T: Real>(r: &Matrix3<T>, near: &Vector3<T>) -> Vector3<T> {
+    if locked(r) {
+        return unwrapped(angles_given_yaw(r, near[2]), near);
+    }
+    let psi = r[(1, 0)].atan2(r[(0, 0)]);
+    let a = unwrapped(angles_given_yaw(r, unwrap(psi, near[2])), near);
+    let b = unwrapped(angles_given_yaw(r, unwrap(psi + T::pi(), near[2])), near);
+    if (b - near).abs().sum() < (a - near).abs().sum() {
+        b
+    } else {
+        a
+    }
+}
+
+/// `true` when `|cos theta| = hypot(r00, r10)` is zero within the rounding
+/// of a rotation matrix's entries, so that `atan2(r10, r00)` is noise.
+fn locked<T: Real>(r: &Matrix3<T>) -> bool {
+    !(r[(0, 0)].hypot(r[(1, 0)]) > c::<T>(4.0) * T::default_epsilon())
+}
+
+/// `[phi, theta, psi]` of `r` for the given `psi` (see [`euler_from_rotation`]).
+fn angles_given_yaw<T: Real>(r: &Matrix3<T>, psi: T) -> Vector3<T> {
+    let (sp, cp) = psi.sin_cos();
+    let phi = (sp * r[(0, 2)] - cp * r[(1, 2)]).atan2(cp * r[(1, 1)] - sp * r[(0, 1)]);
+    let theta = (-r[(2, 0)]).atan2(cp * r[(0, 0)] + sp * r[(1, 0)]);
+    Vector3::new(phi, theta, psi)
+}
+
+/// `a` shifted by whole turns to within half a turn of `reference`.
+fn unwrap<T: Real>(a: T, reference: T) -> T {
+    let turn = T::two_pi();
+    a + turn * ((reference - a) / turn).round()
+}
+
+fn unwrapped<T: Real>(e: Vector3<T>, near: &Vector3<T>) -> Vector3<T> {
+    Vector3::from_fn(|k, _| unwrap(e[k], near[k]))
+}
+
 /// The skew-symmetric matrix `[v]x` with `[v]x w = v x w`.
 #[inline]
-pub fn skew<T: Real>(v: &nalgebra::Vector3<T>) -> Matrix3<T> {
+pub fn skew<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
     Matrix3::new(z, -v[2], v[1], v[2], z, -v[0], -v[1], v[0], z)
 }
