@@ -38,7 +38,7 @@ pub struct Entry {
 }
 
 /// Every shipped scenario, in the order `quad-sim list` and `compare` use.
-pub const SCENARIOS: [Entry; 15] = [
+pub const SCENARIOS: [Entry; 16] = [
     Entry {
         name: "hover-recovery",
         summary: "Belkheiri airframe thrown off hover (0.3 rad roll, -0.2 rad pitch, drift, spin) recovers to (0, 0, 1) m",
@@ -99,6 +99,10 @@ pub const SCENARIOS: [Entry; 15] = [
         name: "gust-beyond-envelope",
         summary: "hover with drag; a 25 m/s side gust for 2 s from t = 2 s, far beyond the design envelope (2 m off counts as lost)",
     },
+    Entry {
+        name: "inverted-recovery",
+        summary: "Belkheiri airframe released upside down (roll pi) at rest at (0, 0, 2) m recovers to hover there (may end in a reported crash)",
+    },
 ];
 
 /// The scenarios that inject a fault or a disturbance beyond the design
@@ -112,6 +116,18 @@ pub const FAULT_SCENARIOS: [&str; 5] = [
     "nan-estimate",
     "gust-beyond-envelope",
 ];
+
+/// The scenarios that start beyond the design envelope of the hover
+/// controllers: like [`FAULT_SCENARIOS`], each ends with the vehicle
+/// recovered or with a reported failure, never a panic.
+pub const RECOVERY_SCENARIOS: [&str; 1] = ["inverted-recovery"];
+
+/// Whether the scenario `name` may end in a reported failure: a fault
+/// scenario or a recovery scenario. Every other shipped scenario must
+/// complete with every controller it lists.
+pub fn may_fail(name: &str) -> bool {
+    FAULT_SCENARIOS.contains(&name) || RECOVERY_SCENARIOS.contains(&name)
+}
 
 /// The names of every shipped scenario.
 pub fn names() -> Vec<String> {
@@ -320,6 +336,21 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             s.envelope.max_distance = 2.0;
             s.envelope.settle = Some(Settle::default());
             s.controllers = with_supervised();
+            s
+        }
+        "inverted-recovery" => {
+            let at = Vector3::new(0.0, 0.0, 2.0);
+            let mut s = hover_scenario(name, setpoint(at)?, 6.0);
+            s.initial = State::at_rest(at, 0.0);
+            s.initial.euler[0] = std::f64::consts::PI;
+            // The time-varying LQR is synthesized along the trajectory from
+            // the initial state by iLQR, which fails from upside down (the
+            // Riccati recursion loses definiteness): a typed setup error,
+            // so it is not listed.
+            s.controllers = with_supervised();
+            s.controllers.retain(|c| c != "tvlqr");
+            s.envelope.max_distance = FAULT_ENVELOPE;
+            s.envelope.settle = Some(Settle::default());
             s
         }
         _ => {

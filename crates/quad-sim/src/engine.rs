@@ -5,7 +5,8 @@
 //! (methods of the loop's memory, `Loop`, in `engine/phases.rs`):
 //!
 //! 1. **reference**: sample the trajectory at `t`;
-//! 2. **envelope**: check the floor and the distance to the reference, and
+//! 2. **envelope**: check the floor and the distance to the reference (and,
+//!    for a controller that reads Euler angles, their singularity), and
 //!    watch the final settling window;
 //! 3. every `control_every` steps, **sense**: the state estimate the
 //!    controller sees (the true state with sensor noise, then any sensor
@@ -16,10 +17,18 @@
 //!    steps, record a [`Sample`] (and stream it to the [`Sink`]);
 //! 6. after the last step, the settling verdict; otherwise **actuate**: the
 //!    rotor drive, a stuck rotor's command replaced by its stuck speed;
-//! 7. **integrate**: advance the plant with [`quad_model::plant_step`] (RK4,
-//!    rotor speeds clamped to their limits and following the motor lag), on
-//!    the faulted airframe once the rotor fault has set in; then the
-//!    turbulence and the clock.
+//! 7. **integrate**: advance the plant with [`quad_model::rigid_plant_step`]
+//!    (attitude on SO(3), RK4, rotor speeds clamped to their limits and
+//!    following the motor lag), on the faulted airframe once the rotor fault
+//!    has set in, and read its Euler angles continued from the last step's;
+//!    then the turbulence and the clock.
+//!
+//! The truth model has no singularity, so a run may pass through any
+//! attitude. Controllers still see the Euler [`quad_model::State`] (the
+//! truth in Euler angles, then the sensor noise), so every controller flies
+//! unchanged; one that reads Euler angles
+//! ([`SimController::needs_euler`], the default) ends the run with
+//! [`SimError::EulerSingularity`] when the pitch reaches +-90 degrees.
 //!
 //! A failure inside the loop ends the run with [`crate::End::Stopped`]; everything
 //! up to that instant stays in the [`Run`] and the sink is finished all the
@@ -166,7 +175,7 @@ fn run_loop(
     sink: Option<&mut dyn Sink>,
 ) -> Result<Run, SimError> {
     let wall = Instant::now();
-    let mut state = Loop::new(scenario, rate)?;
+    let mut state = Loop::new(scenario, rate, controller.needs_euler())?;
     let mut rec = Recorder::new(state.expected_samples(), sink);
     let stop = rec
         .begin(&state.info(name))

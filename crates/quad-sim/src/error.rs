@@ -94,7 +94,10 @@ pub enum SimError {
         /// The floor, m.
         floor: f64,
     },
-    /// |pitch| reached the Euler-angle singularity at +-90 deg.
+    /// |pitch| reached the Euler-angle singularity at +-90 deg while a
+    /// controller that reads Euler angles was flying
+    /// ([`crate::SimController::needs_euler`]); the plant itself has no
+    /// singularity.
     EulerSingularity {
         /// Simulation time, s.
         time: f64,

@@ -38,6 +38,17 @@ pub trait SimController: Controller<f64> {
     fn supervision(&self) -> Option<Supervision> {
         None
     }
+
+    /// Whether the law reads Euler angles (as rates, errors or a
+    /// linearization in them), so that it cannot fly through pitch +-90
+    /// degrees: the engine then ends the run there with
+    /// [`crate::SimError::EulerSingularity`]. The plant has no such limit;
+    /// a law that reads the attitude only through the rotation matrix
+    /// (`quad_model::rotation::rotation` of the angles is exact at any
+    /// attitude) answers `false` and may fly through any attitude.
+    fn needs_euler(&self) -> bool {
+        true
+    }
 }
 
 impl<P: Controller<f64>, F: Controller<f64>> SimController for Supervisor<f64, P, F> {

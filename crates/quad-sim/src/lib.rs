@@ -12,9 +12,11 @@
 //! - [`simulate`] ([`engine`]): runs a scenario to a [`Run`]: the
 //!   [`Series`] of [`Sample`]s, the [`Metrics`] (Beniak's Table 4 criteria
 //!   from quad-control, saturation share, solve times) and how it
-//!   [`End`]ed. Leaving the envelope (NaN, Euler singularity, crash below
-//!   the floor, divergence) stops the run with a typed [`SimError`] and
-//!   keeps everything up to that instant.
+//!   [`End`]ed. The truth model keeps the attitude on SO(3)
+//!   ([`quad_model::RigidState`]); controllers see the Euler state.
+//!   Leaving the envelope (NaN, crash below the floor, divergence, the
+//!   Euler singularity for a controller that reads Euler angles) stops the
+//!   run with a typed [`SimError`] and keeps everything up to that instant.
 //! - [`log`]: streams a run to MCAP (JSON + JSON Schema channels, Foxglove
 //!   pose and transform) and reads it back; [`report`]: comparison tables
 //!   (terminal, Markdown, CSV, JSON); [`sweep`]: Monte Carlo.

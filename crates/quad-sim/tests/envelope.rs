@@ -242,3 +242,125 @@ fn speed_limits_bind_the_plant_and_the_controller() {
         Err(SimError::Airframe(_))
     ));
 }
+
+/// Open loop: the speeds that give the hover thrust and a pure pitch
+/// torque, which loops the vehicle about body y straight through pitch
+/// +-90 degrees; `euler` is what it answers to
+/// [`SimController::needs_euler`].
+struct Looper {
+    speeds: nalgebra::Vector4<f64>,
+    euler: bool,
+}
+
+impl Looper {
+    fn new(s: &quad_sim::Scenario, euler: bool) -> Self {
+        let mut wrench = s.believed.hover_wrench();
+        wrench.torque.y = 0.2;
+        let squared = s.believed.mixer().squared_speeds(&wrench);
+        Self {
+            speeds: squared.map(f64::sqrt),
+            euler,
+        }
+    }
+}
+
+impl Controller<f64> for Looper {
+    fn update(
+        &mut self,
+        _: f64,
+        _: &State<f64>,
+        _: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        Ok(Command {
+            wrench: Default::default(),
+            achieved: Default::default(),
+            rotor_speeds: self.speeds,
+            limits: Default::default(),
+        })
+    }
+    fn name(&self) -> &'static str {
+        "looper"
+    }
+}
+
+impl SimController for Looper {
+    fn needs_euler(&self) -> bool {
+        self.euler
+    }
+}
+
+/// The plant flies through pitch +-90 degrees; only a controller that
+/// reads Euler angles stops the run there.
+#[test]
+fn the_euler_singularity_stops_only_euler_controllers() {
+    let mut s = catalog::scenario("step-1m").unwrap().with_duration(1.0);
+    s.envelope.floor = None;
+    s.envelope.max_distance = 100.0;
+    let run = simulate_with(&s, &mut Looper::new(&s, false), None, None).unwrap();
+    assert!(matches!(run.end, End::Completed), "{:?}", run.end);
+    // Over the top: the pitch, continued, passes pi/2 (cos changes sign),
+    // and the body z axis points down.
+    let over = run.series.iter().find(|x| x.state.pitch().cos() < 0.0);
+    let over = over.expect("the loop passes pitch pi/2");
+    assert!(run.series.iter().any(|x| x.state.tilt() > 2.0));
+    // The angles stay continuous through the top.
+    for w in run.series.samples.windows(2) {
+        assert!(
+            (w[1].state.euler - w[0].state.euler).amax() < 0.5,
+            "at {}",
+            w[1].t
+        );
+    }
+
+    let run = simulate_with(&s, &mut Looper::new(&s, true), None, None).unwrap();
+    match &run.end {
+        End::Stopped {
+            time,
+            error: SimError::EulerSingularity { pitch, .. },
+        } => {
+            assert!(*time <= over.t, "{time} vs {}", over.t);
+            assert!(pitch.abs() > 1.5, "{pitch}");
+            assert_eq!(run.series.last().unwrap().t, *time);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Released upside down, every controller the scenario lists ends
+/// recovered (in steady flight at the end) or with a reported failure,
+/// never a panic. The seed controllers are linearized about hover or read
+/// Euler angles; they are not expected to recover.
+#[test]
+fn inverted_start_ends_recovered_or_reported() {
+    let s = catalog::scenario("inverted-recovery").unwrap();
+    assert!(catalog::may_fail(&s.name));
+    assert!((s.initial.roll() - std::f64::consts::PI).abs() < 1e-15);
+    let registry = Registry::builtin();
+    for c in &s.controllers {
+        let run = simulate(&s, c, &registry).unwrap_or_else(|e| panic!("{c}: {e}"));
+        match &run.end {
+            End::Completed => {
+                let last = run.series.last().unwrap();
+                assert!(
+                    last.state.velocity.norm() < 0.3 && last.state.tilt() < 0.2,
+                    "{c}"
+                );
+            }
+            End::Stopped { time, error } => {
+                assert!(
+                    error.is_envelope() || matches!(error, SimError::Controller { .. }),
+                    "{c}: {error}"
+                );
+                assert_eq!(run.series.last().unwrap().t, *time, "{c}");
+            }
+        }
+        eprintln!("inverted-recovery / {c:<10} {}", run.end.label());
+    }
+    // The time-varying LQR is not listed: its synthesis from upside down
+    // is refused before the run, with a typed error.
+    assert!(!s.applies_to("tvlqr"));
+    assert!(matches!(
+        simulate(&s, "tvlqr", &registry),
+        Err(SimError::ControllerSetup { .. })
+    ));
+}

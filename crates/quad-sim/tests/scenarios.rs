@@ -1,6 +1,7 @@
 //! Every shipped scenario runs with every applicable registered controller
-//! without error; fault scenarios may end in a reported failure (they are
-//! checked in detail, supervised controllers included, in tests/faults.rs).
+//! without error; fault and recovery scenarios may end in a reported
+//! failure (they are checked in detail, supervised controllers included, in
+//! tests/faults.rs and tests/envelope.rs).
 
 use quad_sim::{catalog, simulate, End, Registry};
 
@@ -36,7 +37,7 @@ fn every_scenario_with(controller: &str) {
                 let reported =
                     error.is_envelope() || matches!(error, quad_sim::SimError::Controller { .. });
                 assert!(
-                    catalog::FAULT_SCENARIOS.contains(&s.name.as_str()) && reported,
+                    catalog::may_fail(&s.name) && reported,
                     "{} / {c} stopped at {time}: {error}",
                     s.name
                 );

@@ -14,7 +14,9 @@ use crate::series::{Sample, Series, Supervision};
 use nalgebra::Vector4;
 use quad_control::metrics::MetricWeights;
 use quad_control::{Command, Diagnostics, Limits, Reference};
-use quad_model::{plant_step, Disturbance, ModelError, Params, State, Wrench};
+use quad_model::{
+    rigid_plant_step, Disturbance, ModelError, Params, RigidState, State, Wrench, EULER_COS_MIN,
+};
 use std::time::Instant;
 
 /// The plant airframe, and the same after the rotor fault from its onset on.
@@ -61,8 +63,17 @@ pub(super) struct Loop<'a> {
     airframes: Airframes,
     /// Index of the current plant step, which starts at `t = k h`.
     k: u64,
-    /// True plant state.
+    /// True plant state, attitude on SO(3).
+    truth: RigidState<f64>,
+    /// The same in Euler angles, each step continued from the last (see
+    /// [`RigidState::to_euler_near`]): what the envelope, the metrics, the
+    /// sensors and the log read.
     x: State<f64>,
+    /// The controller reads Euler angles, so the run stops at their
+    /// singularity (see [`Loop::envelope`]).
+    euler_controller: bool,
+    /// The sign of `cos(pitch)` at the start: the Euler chart's branch.
+    euler_branch: f64,
     /// Actual rotor speeds, rad/s.
     w: Vector4<f64>,
     /// The state the controller saw at its last update.
@@ -84,9 +95,15 @@ pub(super) struct Loop<'a> {
 
 impl<'a> Loop<'a> {
     /// Checks `scenario` at controller rate `rate` and sets up the loop at
-    /// `t = 0`. Setup errors are returned before anything runs.
-    pub(super) fn new(scenario: &'a Scenario, rate: f64) -> Result<Self, SimError> {
+    /// `t = 0` for a controller that reads Euler angles (`euler_controller`)
+    /// or not. Setup errors are returned before anything runs.
+    pub(super) fn new(
+        scenario: &'a Scenario,
+        rate: f64,
+        euler_controller: bool,
+    ) -> Result<Self, SimError> {
         let timing = scenario.validate(rate)?;
+        let truth = RigidState::from_euler(&scenario.initial).map_err(|e| plant_error(0.0, e))?;
         let (nominal, faulted) = scenario.plant_airframes()?;
         let weights = MetricWeights::hover_deviation(scenario.believed.hover_wrench().to_vector())?;
         let w = initial_speeds(&nominal);
@@ -110,7 +127,10 @@ impl<'a> Loop<'a> {
                 fault_time: scenario.fault.map(|f| f.time).unwrap_or(f64::INFINITY),
             },
             k: 0,
+            truth,
             x: scenario.initial,
+            euler_controller,
+            euler_branch: scenario.initial.pitch().cos().signum(),
             w,
             measured: scenario.initial,
             noise: Rng::stream(scenario.seed, 1),
@@ -166,7 +186,21 @@ impl<'a> Loop<'a> {
 
     /// Envelope phase: stops a run below the floor or too far from the
     /// reference, and keeps the largest speed and tilt of the final window.
+    /// With a controller that reads Euler angles it also stops the run at
+    /// their singularity: within [`EULER_COS_MIN`] of `cos(pitch) = 0`, or
+    /// past it (the continued angles on the other branch, `cos(pitch)` of
+    /// the other sign), which a fast tumble can reach between two steps.
+    /// The plant itself flies through any attitude.
     pub(super) fn envelope(&mut self, t: f64) -> Result<(), SimError> {
+        let cos_pitch = self.x.pitch().cos();
+        if self.euler_controller
+            && !(cos_pitch.abs() >= EULER_COS_MIN && cos_pitch.signum() == self.euler_branch)
+        {
+            return Err(SimError::EulerSingularity {
+                time: t,
+                pitch: self.x.pitch(),
+            });
+        }
         let envelope = &self.scenario.envelope;
         if let Some(floor) = envelope.floor {
             if self.x.position.z < floor {
@@ -317,20 +351,24 @@ impl<'a> Loop<'a> {
         drive
     }
 
-    /// Integrate phase: one plant step of length `h` from `t` with the
-    /// rotors driven towards `drive`, then the turbulence and the clock.
+    /// Integrate phase: one step of the SO(3) plant of length `h` from `t`
+    /// with the rotors driven towards `drive` and its Euler angles continued
+    /// from the last step's, then the turbulence and the clock.
     pub(super) fn integrate(&mut self, t: f64, drive: &Vector4<f64>) -> Result<(), SimError> {
         let params = self.airframes.at(t);
-        let (x, w) = plant_step(
+        let (truth, w) = rigid_plant_step(
             params,
-            &self.x,
+            &self.truth,
             &self.w,
             drive,
             &self.disturbance,
             self.timing.h,
         )
         .map_err(|e| plant_error(t, e))?;
-        self.x = x;
+        self.x = truth
+            .to_euler_near(&self.x.euler)
+            .map_err(|e| plant_error(t, e))?;
+        self.truth = truth;
         self.w = w;
         self.weather.advance(&self.scenario.disturbances);
         self.k += 1;

@@ -100,6 +100,52 @@ pub struct Rates {
     pub r: f64,
 }
 
+/// A unit quaternion `{w, x, y, z}` (Hamilton, scalar first), body to
+/// world.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "quad.Quaternion")]
+pub struct QuaternionMsg {
+    /// Scalar part (`null`: NaN).
+    #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
+    pub w: f64,
+    /// x (`null`: NaN).
+    #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
+    pub x: f64,
+    /// y (`null`: NaN).
+    #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
+    pub y: f64,
+    /// z (`null`: NaN).
+    #[serde(deserialize_with = "nan_if_null")]
+    #[schemars(with = "Option<f64>")]
+    pub z: f64,
+}
+
+impl QuaternionMsg {
+    /// What a log written before the field existed reads as: not recorded.
+    fn unrecorded() -> Self {
+        Self {
+            w: f64::NAN,
+            x: f64::NAN,
+            y: f64::NAN,
+            z: f64::NAN,
+        }
+    }
+}
+
+impl From<Quat> for QuaternionMsg {
+    fn from(q: Quat) -> Self {
+        Self {
+            w: q.w,
+            x: q.x,
+            y: q.y,
+            z: q.z,
+        }
+    }
+}
+
 /// `/state` and `/measured`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(title = "quad.State")]
@@ -114,6 +160,11 @@ pub struct StateMsg {
     pub euler: Euler,
     /// Body angular rates, rad/s.
     pub rates: Rates,
+    /// The attitude as a unit quaternion, `q_z(yaw) q_y(pitch) q_x(roll)`
+    /// (derived from the Euler angles, which hold it at any attitude;
+    /// absent in logs of older versions, read as NaN).
+    #[serde(default = "QuaternionMsg::unrecorded")]
+    pub attitude: QuaternionMsg,
     /// Tilt of body z from world z, deg (derived, for plotting; `null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
     #[schemars(with = "Option<f64>")]
@@ -137,6 +188,7 @@ impl StateMsg {
                 q: s.rates[1],
                 r: s.rates[2],
             },
+            attitude: Quat::from_euler(s.euler[0], s.euler[1], s.euler[2]).into(),
             tilt_deg: s.tilt().to_degrees(),
         }
     }
