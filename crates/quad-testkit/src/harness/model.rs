@@ -1,5 +1,6 @@
 //! The `params` target's quad-model half: airframe construction, hover trim,
-//! dynamics, integration and linearization on arbitrary numbers.
+//! dynamics, integration (in both charts, Euler and SO(3)) and
+//! linearization on arbitrary numbers.
 //!
 //! Only quad-model is used here; crates/quad-model/tests/properties.rs
 //! replays the same checks on proptest-generated cases.
@@ -11,8 +12,9 @@
 use super::decode::Bytes;
 use nalgebra::{Matrix3, Vector3, Vector4};
 use quad_model::{
-    dynamics, linearize, plant_step, rk4_step, Aero, Airframe, BeniakGeometry, Disturbance, Input,
-    ModelError, Params, Rotor, RotorSpec, Spin, State, Wrench,
+    dynamics, linearize, plant_step, rigid_dynamics, rigid_plant_step, rigid_rk4_step, rk4_step,
+    Aero, Airframe, BeniakGeometry, Disturbance, Input, ModelError, Params, RigidState, Rotor,
+    RotorSpec, Spin, State, Wrench,
 };
 
 /// Where the airframe of a case comes from.
@@ -386,6 +388,46 @@ pub fn check_valid(p: &Params<f64>, case: &ParamsCase) {
         linearize(p, &case.state, &input, &case.dist),
         finite_args && wrench_finite,
         |l| all_finite(&l.a) && all_finite(&l.b),
+    );
+    check_rigid(p, case);
+}
+
+/// The SO(3) plant at the case's state: the same contract, a unit
+/// quaternion after every step, and no attitude refused.
+fn check_rigid(p: &Params<f64>, case: &ParamsCase) {
+    let x = match RigidState::from_euler(&case.state) {
+        Ok(x) => x,
+        Err(e) => {
+            assert!(!case.state.is_finite(), "from_euler: {e:?}");
+            assert!(matches!(e, ModelError::NonFiniteInput { .. }), "{e:?}");
+            return;
+        }
+    };
+    let args = case.dist.is_finite() && all_finite(&case.speeds);
+    let dt_ok = case.dt.is_finite() && case.dt > 0.0;
+    let unit = |s: &RigidState<f64>| s.is_finite() && (s.attitude.norm() - 1.0).abs() < 1e-15;
+    evaluation(
+        "rigid_dynamics",
+        rigid_dynamics(p, &x, &case.speeds, &case.dist),
+        args,
+        all_finite,
+    );
+    evaluation(
+        "rigid_rk4_step",
+        rigid_rk4_step(p, &x, &case.speeds, &case.dist, case.dt),
+        args && dt_ok,
+        unit,
+    );
+    let stepped = rigid_plant_step(p, &x, &case.speeds, &case.command, &case.dist, case.dt);
+    if let Ok((s, _)) = &stepped {
+        let e = s.to_euler().expect("a stepped state converts");
+        assert!(e.is_finite() && e.pitch().abs() <= core::f64::consts::FRAC_PI_2);
+    }
+    evaluation(
+        "rigid_plant_step",
+        stepped,
+        args && all_finite(&case.command) && dt_ok,
+        |(s, w)| unit(s) && all_finite(w),
     );
 }
 
