@@ -10,9 +10,48 @@ use quad_model::State;
 use quad_sim::disturbance::RotorFault;
 use quad_sim::{catalog, simulate, simulate_with, End, Registry, SimController, SimError};
 
-/// Commands the lowest rotor speeds: the vehicle falls.
-struct Idle;
-impl Controller<f64> for Idle {
+/// Open loop: holds the rotor speeds `speeds`; `euler` is what it answers
+/// to [`SimController::needs_euler`].
+struct OpenLoop {
+    speeds: nalgebra::Vector4<f64>,
+    euler: bool,
+    name: &'static str,
+}
+
+impl OpenLoop {
+    /// The lowest rotor speeds: the vehicle falls.
+    fn idle() -> Self {
+        Self {
+            speeds: nalgebra::Vector4::zeros(),
+            euler: true,
+            name: "idle",
+        }
+    }
+
+    /// NaN rotor speeds.
+    fn nan() -> Self {
+        Self {
+            speeds: nalgebra::Vector4::repeat(f64::NAN),
+            euler: true,
+            name: "nan",
+        }
+    }
+
+    /// The speeds that give the hover thrust and a pure pitch torque, which
+    /// loops the vehicle about body y straight through pitch +-90 degrees.
+    fn looper(s: &quad_sim::Scenario, euler: bool) -> Self {
+        let mut wrench = s.believed.hover_wrench();
+        wrench.torque.y = 0.2;
+        let squared = s.believed.mixer().squared_speeds(&wrench);
+        Self {
+            speeds: squared.map(f64::sqrt),
+            euler,
+            name: "looper",
+        }
+    }
+}
+
+impl Controller<f64> for OpenLoop {
     fn update(
         &mut self,
         _: f64,
@@ -22,16 +61,20 @@ impl Controller<f64> for Idle {
         Ok(Command {
             wrench: Default::default(),
             achieved: Default::default(),
-            rotor_speeds: nalgebra::Vector4::zeros(),
+            rotor_speeds: self.speeds,
             limits: Default::default(),
         })
     }
     fn name(&self) -> &'static str {
-        "idle"
+        self.name
     }
 }
 
-impl SimController for Idle {}
+impl SimController for OpenLoop {
+    fn needs_euler(&self) -> bool {
+        self.euler
+    }
+}
 
 /// Fails at t >= 0.5 s.
 struct Quitter(Pd);
@@ -54,33 +97,10 @@ impl Controller<f64> for Quitter {
 
 impl SimController for Quitter {}
 
-/// Returns NaN rotor speeds.
-struct Nan;
-impl Controller<f64> for Nan {
-    fn update(
-        &mut self,
-        _: f64,
-        _: &State<f64>,
-        _: &Reference<f64>,
-    ) -> Result<Command<f64>, ControlError> {
-        Ok(Command {
-            wrench: Default::default(),
-            achieved: Default::default(),
-            rotor_speeds: nalgebra::Vector4::repeat(f64::NAN),
-            limits: Default::default(),
-        })
-    }
-    fn name(&self) -> &'static str {
-        "nan"
-    }
-}
-
-impl SimController for Nan {}
-
 #[test]
 fn falling_crashes_below_the_floor() {
     let s = catalog::scenario("step-1m").unwrap();
-    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::idle(), None, None).unwrap();
     let End::Stopped { time, error } = &run.end else {
         panic!("did not stop: {:?}", run.end)
     };
@@ -133,7 +153,7 @@ fn controller_errors_stop_the_run_and_keep_the_series() {
     assert_eq!(run.series.last().unwrap().t, 0.5);
     assert_eq!(run.series.len(), 51);
 
-    let run = simulate_with(&s, &mut Nan, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::nan(), None, None).unwrap();
     assert!(matches!(run.result(), Err(SimError::NonFinite { .. })));
 }
 
@@ -154,7 +174,7 @@ fn divergence_is_typed() {
     let mut s = catalog::scenario("hover-recovery").unwrap();
     s.envelope.max_distance = 0.2;
     s.envelope.floor = None;
-    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::idle(), None, None).unwrap();
     assert!(matches!(run.result(), Err(SimError::Diverged { limit, .. }) if *limit == 0.2));
 }
 
@@ -243,52 +263,6 @@ fn speed_limits_bind_the_plant_and_the_controller() {
     ));
 }
 
-/// Open loop: the speeds that give the hover thrust and a pure pitch
-/// torque, which loops the vehicle about body y straight through pitch
-/// +-90 degrees; `euler` is what it answers to
-/// [`SimController::needs_euler`].
-struct Looper {
-    speeds: nalgebra::Vector4<f64>,
-    euler: bool,
-}
-
-impl Looper {
-    fn new(s: &quad_sim::Scenario, euler: bool) -> Self {
-        let mut wrench = s.believed.hover_wrench();
-        wrench.torque.y = 0.2;
-        let squared = s.believed.mixer().squared_speeds(&wrench);
-        Self {
-            speeds: squared.map(f64::sqrt),
-            euler,
-        }
-    }
-}
-
-impl Controller<f64> for Looper {
-    fn update(
-        &mut self,
-        _: f64,
-        _: &State<f64>,
-        _: &Reference<f64>,
-    ) -> Result<Command<f64>, ControlError> {
-        Ok(Command {
-            wrench: Default::default(),
-            achieved: Default::default(),
-            rotor_speeds: self.speeds,
-            limits: Default::default(),
-        })
-    }
-    fn name(&self) -> &'static str {
-        "looper"
-    }
-}
-
-impl SimController for Looper {
-    fn needs_euler(&self) -> bool {
-        self.euler
-    }
-}
-
 /// The plant flies through pitch +-90 degrees; only a controller that
 /// reads Euler angles stops the run there.
 #[test]
@@ -296,7 +270,7 @@ fn the_euler_singularity_stops_only_euler_controllers() {
     let mut s = catalog::scenario("step-1m").unwrap().with_duration(1.0);
     s.envelope.floor = None;
     s.envelope.max_distance = 100.0;
-    let run = simulate_with(&s, &mut Looper::new(&s, false), None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::looper(&s, false), None, None).unwrap();
     assert!(matches!(run.end, End::Completed), "{:?}", run.end);
     // Over the top: the pitch, continued, passes pi/2 (cos changes sign),
     // and the body z axis points down.
@@ -312,7 +286,7 @@ fn the_euler_singularity_stops_only_euler_controllers() {
         );
     }
 
-    let run = simulate_with(&s, &mut Looper::new(&s, true), None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::looper(&s, true), None, None).unwrap();
     match &run.end {
         End::Stopped {
             time,

@@ -205,3 +205,42 @@ fn unwritable_path_is_a_typed_error() {
         .expect("the io::Error as source");
     assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
 }
+
+/// `/state` carries the attitude as a unit quaternion of the logged Euler
+/// angles (through an upside-down start, where the plant's quaternion is
+/// far from identity), and a message of an older log without it still
+/// reads, its attitude NaN.
+#[test]
+fn state_messages_carry_the_attitude_quaternion() {
+    use nalgebra::{Quaternion, UnitQuaternion};
+    use quad_sim::log::StateMsg;
+    let s = catalog::scenario("inverted-recovery")
+        .unwrap()
+        .with_duration(0.5);
+    let path = temp("attitude");
+    let mut sink = McapSink::create(&path).unwrap();
+    simulate_logged(&s, "lqr", &Registry::builtin(), Some(&mut sink)).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    let mut checked = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != topics::STATE {
+            continue;
+        }
+        let msg: StateMsg = serde_json::from_slice(&m.data).unwrap();
+        let a = msg.attitude;
+        let q = UnitQuaternion::new_unchecked(Quaternion::new(a.w, a.v.x, a.v.y, a.v.z));
+        assert!((q.norm() - 1.0).abs() < 1e-12);
+        let e = msg.state().euler;
+        let r = quad_model::rotation::rotation(e[0], e[1], e[2]);
+        assert!((q.to_rotation_matrix().into_inner() - r).amax() < 1e-12);
+        let mut old: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        old.as_object_mut().unwrap().remove("attitude");
+        let old: StateMsg = serde_json::from_value(old).unwrap();
+        assert_eq!(old.state(), msg.state());
+        assert!(old.attitude.w.is_nan());
+        checked += 1;
+    }
+    assert_eq!(checked, 51);
+}

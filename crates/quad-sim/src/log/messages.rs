@@ -101,7 +101,7 @@ pub struct Rates {
 }
 
 /// A unit quaternion `{w, x, y, z}` (Hamilton, scalar first), body to
-/// world.
+/// world: the scalar part `w` and the vector part's `x`, `y`, `z`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(title = "quad.Quaternion")]
 pub struct QuaternionMsg {
@@ -109,39 +109,24 @@ pub struct QuaternionMsg {
     #[serde(deserialize_with = "nan_if_null")]
     #[schemars(with = "Option<f64>")]
     pub w: f64,
-    /// x (`null`: NaN).
-    #[serde(deserialize_with = "nan_if_null")]
-    #[schemars(with = "Option<f64>")]
-    pub x: f64,
-    /// y (`null`: NaN).
-    #[serde(deserialize_with = "nan_if_null")]
-    #[schemars(with = "Option<f64>")]
-    pub y: f64,
-    /// z (`null`: NaN).
-    #[serde(deserialize_with = "nan_if_null")]
-    #[schemars(with = "Option<f64>")]
-    pub z: f64,
+    /// Vector part.
+    #[serde(flatten)]
+    pub v: Vec3,
 }
 
 impl QuaternionMsg {
     /// What a log written before the field existed reads as: not recorded.
     fn unrecorded() -> Self {
-        Self {
-            w: f64::NAN,
-            x: f64::NAN,
-            y: f64::NAN,
-            z: f64::NAN,
-        }
+        Quat::from_euler(f64::NAN, 0.0, 0.0).into()
     }
 }
 
 impl From<Quat> for QuaternionMsg {
     fn from(q: Quat) -> Self {
+        let v = Vector3::new(q.x, q.y, q.z);
         Self {
             w: q.w,
-            x: q.x,
-            y: q.y,
-            z: q.z,
+            v: (&v).into(),
         }
     }
 }

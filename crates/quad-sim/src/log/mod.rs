@@ -18,7 +18,7 @@ mod writer;
 
 pub use messages::{
     CommandMsg, DiagnosticsMsg, DisturbanceMsg, ErrorMsg, FrameTransform, MetricsMsg, Pose,
-    PoseInFrame, Quat, ReferenceMsg, RotorsMsg, StateMsg, Time, Vec3,
+    PoseInFrame, Quat, QuaternionMsg, ReferenceMsg, RotorsMsg, StateMsg, Time, Vec3,
 };
 pub use reader::{read_log, read_log_bytes, ChannelInfo, Log};
 pub use writer::{nanos, McapSink};
