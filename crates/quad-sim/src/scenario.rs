@@ -83,7 +83,8 @@ pub struct Scenario {
     pub believed: Params<f64>,
     /// What the vehicle should do.
     pub trajectory: SharedTrajectory,
-    /// Initial state of the plant.
+    /// Initial state of the plant, in Euler angles (any finite angles: the
+    /// plant flies it on SO(3), see [`quad_model::RigidState::from_euler`]).
     pub initial: State<f64>,
     /// Length of the run, s.
     pub duration: f64,

@@ -26,7 +26,9 @@ use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::{json, Value};
 
 mod foxglove;
+mod quaternion;
 pub use foxglove::*;
+pub use quaternion::QuaternionMsg;
 
 /// A 3-vector, `{x, y, z}`. A NaN component (a faulty state estimate on
 /// `/measured`) is written as `null`, since JSON has no NaN, and read back
@@ -98,37 +100,6 @@ pub struct Rates {
     #[serde(deserialize_with = "nan_if_null")]
     #[schemars(with = "Option<f64>")]
     pub r: f64,
-}
-
-/// A unit quaternion `{w, x, y, z}` (Hamilton, scalar first), body to
-/// world: the scalar part `w` and the vector part's `x`, `y`, `z`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[schemars(title = "quad.Quaternion")]
-pub struct QuaternionMsg {
-    /// Scalar part (`null`: NaN).
-    #[serde(deserialize_with = "nan_if_null")]
-    #[schemars(with = "Option<f64>")]
-    pub w: f64,
-    /// Vector part.
-    #[serde(flatten)]
-    pub v: Vec3,
-}
-
-impl QuaternionMsg {
-    /// What a log written before the field existed reads as: not recorded.
-    fn unrecorded() -> Self {
-        Quat::from_euler(f64::NAN, 0.0, 0.0).into()
-    }
-}
-
-impl From<Quat> for QuaternionMsg {
-    fn from(q: Quat) -> Self {
-        let v = Vector3::new(q.x, q.y, q.z);
-        Self {
-            w: q.w,
-            v: (&v).into(),
-        }
-    }
 }
 
 /// `/state` and `/measured`.
