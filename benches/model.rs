@@ -1,7 +1,10 @@
-//! Latency of the plant model: one RK4 step and one analytic linearization.
+//! Latency of the plant model: one RK4 step (Euler and SO(3) charts), the
+//! conversion from SO(3) to Euler angles, and one analytic linearization.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quad::model::{linearize, rk4_step, Disturbance, Input, Params, Real, State};
+use quad::model::{
+    linearize, rigid_rk4_step, rk4_step, Disturbance, Input, Params, Real, RigidState, State,
+};
 use std::hint::black_box;
 
 fn tilted<T: Real>() -> State<T> {
@@ -22,6 +25,25 @@ fn bench_rk4<T: Real>(c: &mut Criterion, name: &str) {
     let dt: T = nalgebra::convert(1e-3);
     c.bench_function(name, |b| {
         b.iter(|| rk4_step(black_box(&p), black_box(&s), black_box(&w), &d, dt))
+    });
+}
+
+fn bench_rigid<T: Real>(c: &mut Criterion, name: &str) {
+    let p = Params::<T>::belkheiri2012_with_drag();
+    let w = p.hover().expect("hover");
+    let s = RigidState::from_euler(&tilted::<T>()).expect("finite");
+    let d = Disturbance::none();
+    let dt: T = nalgebra::convert(1e-3);
+    c.bench_function(name, |b| {
+        b.iter(|| rigid_rk4_step(black_box(&p), black_box(&s), black_box(&w), &d, dt))
+    });
+}
+
+fn bench_to_euler(c: &mut Criterion) {
+    let e = tilted::<f64>();
+    let s = RigidState::from_euler(&e).expect("finite");
+    c.bench_function("rigid_to_euler_near/f64", |b| {
+        b.iter(|| black_box(&s).to_euler_near(black_box(&e.euler)))
     });
 }
 
@@ -46,6 +68,9 @@ fn bench_linearize(c: &mut Criterion) {
 fn benches(c: &mut Criterion) {
     bench_rk4::<f64>(c, "rk4_step/f64");
     bench_rk4::<f32>(c, "rk4_step/f32");
+    bench_rigid::<f64>(c, "rigid_rk4_step/f64");
+    bench_rigid::<f32>(c, "rigid_rk4_step/f32");
+    bench_to_euler(c);
     bench_linearize(c);
 }
 
