@@ -26,7 +26,9 @@ use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::{json, Value};
 
 mod foxglove;
+mod quaternion;
 pub use foxglove::*;
+pub use quaternion::QuaternionMsg;
 
 /// A 3-vector, `{x, y, z}`. A NaN component (a faulty state estimate on
 /// `/measured`) is written as `null`, since JSON has no NaN, and read back
@@ -114,6 +116,11 @@ pub struct StateMsg {
     pub euler: Euler,
     /// Body angular rates, rad/s.
     pub rates: Rates,
+    /// The attitude as a unit quaternion, `q_z(yaw) q_y(pitch) q_x(roll)`
+    /// (derived from the Euler angles, which hold it at any attitude;
+    /// absent in logs of older versions, read as NaN).
+    #[serde(default = "QuaternionMsg::unrecorded")]
+    pub attitude: QuaternionMsg,
     /// Tilt of body z from world z, deg (derived, for plotting; `null`: NaN).
     #[serde(deserialize_with = "nan_if_null")]
     #[schemars(with = "Option<f64>")]
@@ -137,6 +144,7 @@ impl StateMsg {
                 q: s.rates[1],
                 r: s.rates[2],
             },
+            attitude: Quat::from_euler(s.euler[0], s.euler[1], s.euler[2]).into(),
             tilt_deg: s.tilt().to_degrees(),
         }
     }
