@@ -6,6 +6,8 @@
 //! - [`care`]: the algebraic Riccati equation by Hamiltonian sign iteration.
 //! - [`allocation`]: wrench to rotor speeds inside the motor limits.
 //! - [`controller`]: the [`Controller`] trait every controller implements.
+//! - [`geometric`]: Lee, Leok and McClamroch's SE(3) tracking control, with
+//!   the flatness feed-forward of [`flatness`].
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
@@ -18,6 +20,8 @@ pub mod cascade;
 pub mod controller;
 pub mod error;
 pub mod feedback_linearization;
+pub mod flatness;
+pub mod geometric;
 pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;

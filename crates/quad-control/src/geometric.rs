@@ -1,0 +1,444 @@
+//! Geometric tracking control on SE(3): Lee, Leok and McClamroch,
+//! "Geometric tracking control of a quadrotor UAV on SE(3)", 49th IEEE
+//! Conference on Decision and Control (CDC), 2010, pp. 5420-5425,
+//! doi:10.1109/CDC.2010.5717652.
+//!
+//! The law, in our z-up world frame (the paper's is z down, so its
+//! `-m g e3` is our `+m g e3`), with the errors of the paper's section III:
+//!
+//! ```text
+//! e_x = x - x_d,   e_v = v - v_d
+//! A   = -k_x e_x - k_v e_v + a_d + g e3           (specific force, m/s^2)
+//! f   = m A . R e3                                 (thrust)
+//! R_d = [b1 b2 b3] from b3 = A / |A| and the heading psi_d,
+//!       with W_d, W_d' from the jerk, snap, yaw rate and yaw acceleration
+//!       of the reference (crate::flatness)
+//! e_R = 1/2 vee(R_d' R - R' R_d)                   (eq. 10)
+//! e_W = W - R' R_d W_d                             (eq. 11)
+//! M   = J (-k_R e_R - k_W e_W - hat(W) R' R_d W_d + R' R_d W_d') + W x J W
+//! ```
+//!
+//! then the rotor speeds from the wrench `[f, M]` through the allocator.
+//! `R` is built from the Euler angles of the measured [`State`] by
+//! [`quad_model::rotation::rotation`], which is a rotation at every
+//! attitude (upside down included); the law itself never uses the angles.
+//!
+//! # Departures from the paper, and why
+//!
+//! - **Gains per axis, normalised.** The paper has scalar gains in force and
+//!   torque units (`-k_x e_x`, `-k_R e_R`); here `k_x, k_v` are per world
+//!   axis and divided by the mass, `k_R, k_W` per body axis and divided by
+//!   the inertia (`M = J(-k_R e_R ...)`), so one set of gains means the same
+//!   closed-loop bandwidth on any airframe, and yaw (the weak axis) can be
+//!   slower than roll and pitch. With a diagonal `J`, `k_R,i J_ii` equal on
+//!   all axes and `k_x` equal on all axes, the law is exactly the paper's;
+//!   with uniform `k_R, k_W` it is exactly rotorpy's `SE3Control`
+//!   (`u2 = J(-kp_att e_R - kd_att e_W) + W x J W`), which also drops the
+//!   angular-velocity feed-forward (it uses `[0, 0, yaw_dot]` as a body
+//!   rate): the two coincide for references without jerk, snap or yaw rate.
+//!   The paper's stability proof (its Propositions) is for the scalar gains.
+//! - **Large attitude errors** ([`AttitudeError::Saturated`], the default).
+//!   `|e_R| = sin(theta)` for an error rotation of angle `theta`: it falls
+//!   back to zero at `theta = pi`, so from upside down (the paper's region
+//!   of attraction excludes `Psi = 2`) the paper's law gives almost no
+//!   torque and the vehicle falls while it slowly turns over. Beyond a
+//!   quarter turn (`tr(R_d' R) < 1`) the saturated error is the unit axis of
+//!   the error rotation instead (from its quaternion, well defined at
+//!   `theta = pi`): `|e_R| = sin(theta)` up to 90 degrees and 1 beyond,
+//!   continuous with a continuous first derivative in `theta` at 90
+//!   degrees, and the same as the paper's below it. [`AttitudeError::Paper`]
+//!   is the published `e_R` everywhere.
+//! - The rotors' gyroscopic torque `W x h e3` is not cancelled (the paper's
+//!   model has none); the allocator's limits may deliver less than `[f, M]`
+//!   ([`crate::Command::achieved`]).
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use quad_control::geometric::{Geometric, GeometricGains};
+//! use quad_control::{Controller, Reference};
+//! use quad_model::{Params, State};
+//!
+//! let p = Params::<f64>::belkheiri2012();
+//! let mut lee = Geometric::new(&p, &GeometricGains::standard())?;
+//! // Upside down at rest, at the set point: full roll torque to turn over.
+//! let mut x = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
+//! x.euler[0] = core::f64::consts::PI;
+//! let r = Reference::hover_at(x.position, 0.0);
+//! let cmd = lee.update(0.0, &x, &r)?;
+//! assert!(cmd.wrench.torque.x.abs() > 1.0);
+//! // Level at the set point: hover thrust, no torque.
+//! let cmd = lee.update(0.0, &State::at_rest(x.position, 0.0), &r)?;
+//! assert!((cmd.wrench.thrust - 9.81).abs() < 1e-12 && cmd.wrench.torque.norm() < 1e-12);
+//! # Ok::<(), quad_control::ControlError>(())
+//! ```
+
+use crate::allocation::Allocator;
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
+use crate::flatness::{desired_attitude, vee_skew, DesiredAttitude, ThrustAndHeading};
+use crate::reference::Reference;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use quad_model::rotation::rotation;
+use quad_model::scalar::{all_finite, c, Real};
+use quad_model::{Params, State, Wrench};
+
+/// Which attitude error the law uses (see the [module documentation](self)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AttitudeError {
+    /// `e_R = 1/2 vee(R_d' R - R' R_d)` everywhere (the paper's eq. 10).
+    Paper,
+    /// The paper's `e_R` up to a quarter turn of error, the unit axis of the
+    /// error rotation beyond: full torque at any error.
+    #[default]
+    Saturated,
+}
+
+/// Gains of the geometric controller, each per axis and normalised (see
+/// the [module documentation](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeometricGains<T> {
+    /// Position gain per world axis, 1/s^2 (`k_x / m` of the paper).
+    pub kx: Vector3<T>,
+    /// Velocity gain per world axis, 1/s (`k_v / m`).
+    pub kv: Vector3<T>,
+    /// Attitude gain per body axis, 1/s^2 (`J^-1 k_R`).
+    pub kr: Vector3<T>,
+    /// Angular-rate gain per body axis, 1/s (`J^-1 k_W`).
+    pub kw: Vector3<T>,
+    /// The attitude error.
+    pub attitude_error: AttitudeError,
+}
+
+impl<T: Real> GeometricGains<T> {
+    /// Gains `kx`, `kv`, `kr`, `kw` with the [`AttitudeError::Saturated`]
+    /// error.
+    pub fn new(kx: Vector3<T>, kv: Vector3<T>, kr: Vector3<T>, kw: Vector3<T>) -> Self {
+        Self {
+            kx,
+            kv,
+            kr,
+            kw,
+            attitude_error: AttitudeError::Saturated,
+        }
+    }
+
+    /// The default gains, for the Belkheiri and the (hoverable) Beniak
+    /// airframes alike since they are normalised: horizontal position
+    /// `kx = 6.25 1/s^2`, `kv = 4.5 1/s` (natural frequency 2.5 rad/s,
+    /// damping 0.9), vertical `kx = 16`, `kv = 7.2` (4 rad/s, 0.9); roll and
+    /// pitch `kr = 400 1/s^2`, `kw = 36 1/s` (20 rad/s, 0.9: five times the
+    /// vertical loop, and 400 rad/s^2 of demand for a unit error, beyond
+    /// the 257 rad/s^2 the Belkheiri rotors deliver, so a large error turns
+    /// the vehicle at its torque limit); yaw `kr = 64`, `kw = 14.4`
+    /// (8 rad/s, 0.9: yaw torque is the rotors' drag, the weakest axis).
+    pub fn standard() -> Self {
+        let v = |x: f64, z: f64| Vector3::new(c(x), c(x), c(z));
+        Self::new(v(6.25, 16.0), v(4.5, 7.2), v(400.0, 64.0), v(36.0, 14.4))
+    }
+
+    /// These gains with another attitude error.
+    #[must_use]
+    pub fn with_attitude_error(mut self, e: AttitudeError) -> Self {
+        self.attitude_error = e;
+        self
+    }
+
+    /// Checks that every gain is finite and positive.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for NaN or infinity,
+    /// [`ControlError::Config`] for a gain that is not positive.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let all = [self.kx, self.kv, self.kr, self.kw];
+        if all.iter().any(|g| !all_finite(g)) {
+            return Err(ControlError::NonFinite { what: "gains" });
+        }
+        if all.iter().any(|g| g.iter().any(|&k| !(k > T::zero()))) {
+            return Err(ControlError::Config {
+                reason: "geometric gains must be positive",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The terms of one evaluation of the law, before allocation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeometricTerms<T> {
+    /// The wrench `[f, M]` the law asks for.
+    pub wrench: Wrench<T>,
+    /// The specific force `A`, world frame, m/s^2.
+    pub specific_force: Vector3<T>,
+    /// The desired attitude, rates and angular acceleration.
+    pub desired: DesiredAttitude<T>,
+    /// The attitude error `e_R` actually used.
+    pub e_r: Vector3<T>,
+    /// The angular-rate error `e_W`, rad/s.
+    pub e_w: Vector3<T>,
+}
+
+/// The geometric SE(3) tracking controller. Holds no memory between
+/// updates.
+#[derive(Clone, Copy, Debug)]
+pub struct Geometric<T> {
+    gains: GeometricGains<T>,
+    mass: T,
+    gravity: T,
+    inertia: Matrix3<T>,
+    allocator: Allocator<T>,
+}
+
+impl<T: Real> Geometric<T> {
+    /// The controller for the airframe `params` believes in.
+    ///
+    /// # Errors
+    /// As [`GeometricGains::validate`].
+    pub fn new(params: &Params<T>, gains: &GeometricGains<T>) -> Result<Self, ControlError> {
+        gains.validate()?;
+        Ok(Self {
+            gains: *gains,
+            mass: params.mass(),
+            gravity: params.gravity(),
+            inertia: *params.inertia(),
+            allocator: Allocator::new(params),
+        })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &GeometricGains<T> {
+        &self.gains
+    }
+
+    /// Evaluates the law at `state` for `reference` (no allocation).
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for a state or reference with NaN or
+    /// infinity; [`ControlError::Solver`] if the wrench overflowed.
+    pub fn terms(
+        &self,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<GeometricTerms<T>, ControlError> {
+        if !state.is_finite() {
+            return Err(ControlError::NonFinite { what: "state" });
+        }
+        if !reference.is_finite() {
+            return Err(ControlError::NonFinite { what: "reference" });
+        }
+        let g = &self.gains;
+        let r = rotation(state.roll(), state.pitch(), state.yaw());
+        let e_x = state.position - reference.position;
+        let e_v = state.velocity - reference.velocity;
+        let mut a = reference.acceleration - g.kx.component_mul(&e_x) - g.kv.component_mul(&e_v);
+        a.z += self.gravity;
+        let desired = desired_attitude(
+            &ThrustAndHeading {
+                force: a,
+                force_rate: reference.jerk,
+                force_acceleration: reference.snap,
+                yaw: reference.yaw,
+                yaw_rate: reference.yaw_rate,
+                yaw_acceleration: reference.yaw_acceleration,
+            },
+            &r,
+        );
+        let thrust = self.mass * a.dot(&r.column(2));
+        let rd = &desired.rotation;
+        let e_r = attitude_error(&(rd.transpose() * r), g.attitude_error);
+        let rt_rd = r.transpose() * rd;
+        let w_d = rt_rd * desired.rate;
+        let w = state.rates;
+        let e_w = w - w_d;
+        let alpha = -g.kr.component_mul(&e_r) - g.kw.component_mul(&e_w) - w.cross(&w_d)
+            + rt_rd * desired.acceleration;
+        let torque = self.inertia * alpha + w.cross(&(self.inertia * w));
+        let wrench = Wrench { thrust, torque };
+        if !wrench.is_finite() {
+            return Err(ControlError::Solver {
+                reason: "geometric control produced a non-finite wrench",
+            });
+        }
+        Ok(GeometricTerms {
+            wrench,
+            specific_force: a,
+            desired,
+            e_r,
+            e_w,
+        })
+    }
+}
+
+/// The attitude error of the error rotation `e = R_d' R`: the paper's
+/// `1/2 vee(e - e')` (`sin(theta)` times the axis), or for
+/// [`AttitudeError::Saturated`] beyond a quarter turn (`tr(e) < 1`) the
+/// unit axis, signed so that the rotation angle is at most `pi`.
+pub fn attitude_error<T: Real>(e: &Matrix3<T>, kind: AttitudeError) -> Vector3<T> {
+    let paper = vee_skew(e);
+    if kind == AttitudeError::Paper || e.trace() >= T::one() {
+        return paper;
+    }
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*e));
+    let mut axis = q.imag();
+    if q.w < T::zero() {
+        axis = -axis;
+    }
+    // |imag| = sin(theta / 2) >= sin(pi / 4) here.
+    axis / axis.norm()
+}
+
+impl<T: Real> Controller<T> for Geometric<T> {
+    fn update(
+        &mut self,
+        _t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        let terms = self.terms(state, reference)?;
+        let alloc = self.allocator.allocate(&terms.wrench)?;
+        Ok(Command::from_allocation(terms.wrench, &alloc))
+    }
+
+    fn name(&self) -> &'static str {
+        "geometric"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::PI;
+
+    fn lee() -> Geometric<f64> {
+        Geometric::new(&Params::belkheiri2012(), &GeometricGains::standard()).unwrap()
+    }
+
+    #[test]
+    fn hover_at_the_reference_is_hover_thrust_and_no_torque() {
+        let p = Params::<f64>::beniak2016_hoverable();
+        let mut c = Geometric::new(&p, &GeometricGains::standard()).unwrap();
+        let x = State::at_rest(Vector3::new(1.0, -2.0, 3.0), 0.4);
+        let r = Reference::hover_at(x.position, 0.4);
+        let cmd = c.update(0.0, &x, &r).unwrap();
+        assert!((cmd.wrench.thrust - p.mass() * p.gravity()).abs() < 1e-12);
+        assert!(cmd.wrench.torque.norm() < 1e-12);
+        assert!((cmd.achieved.thrust - cmd.wrench.thrust).abs() < 1e-9);
+        assert!(!cmd.limits.any());
+    }
+
+    #[test]
+    fn attitude_error_is_zero_at_the_desired_attitude() {
+        // Tilted, moving, on a curved reference: at R = R_d and W = W_d
+        // both errors vanish, whatever the attitude.
+        let c = lee();
+        let r = Reference::new(
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(1.0, 0.5, 0.0),
+            Vector3::new(3.0, -2.0, 1.0),
+            0.3,
+        )
+        .with_jerk(Vector3::new(1.0, 2.0, -1.0))
+        .with_yaw_rate(0.5);
+        let mut x = State::at_rest(r.position, 0.0);
+        x.velocity = r.velocity;
+        let t = c.terms(&x, &r).unwrap();
+        let rd = t.desired.rotation;
+        // Euler angles of R_d (Z-Y-X), then the state at R_d with W = W_d.
+        x.euler = Vector3::new(
+            rd[(2, 1)].atan2(rd[(2, 2)]),
+            (-rd[(2, 0)]).asin(),
+            rd[(1, 0)].atan2(rd[(0, 0)]),
+        );
+        x.rates = t.desired.rate;
+        let t = c.terms(&x, &r).unwrap();
+        assert!(t.e_r.norm() < 1e-14 && t.e_w.norm() < 1e-14, "{t:?}");
+        // Thrust is the specific force times the mass (along b3 = R e3).
+        assert!((t.wrench.thrust - t.specific_force.norm()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn paper_error_is_sin_theta_and_saturated_is_unit_beyond_a_quarter_turn() {
+        let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
+        for k in 1..40 {
+            let theta = PI * k as f64 / 40.0;
+            let e = *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), theta)
+                .matrix();
+            let paper = attitude_error(&e, AttitudeError::Paper);
+            assert!((paper - axis * theta.sin()).norm() < 1e-14);
+            let sat = attitude_error(&e, AttitudeError::Saturated);
+            let want = if theta <= PI / 2.0 { theta.sin() } else { 1.0 };
+            assert!((sat - axis * want).norm() < 1e-12, "{theta}: {sat}");
+        }
+        // Exactly upside down: the paper gives nothing, the saturated error
+        // a unit axis along roll.
+        let e = rotation(PI, 0.0, 0.0);
+        assert!(attitude_error(&e, AttitudeError::Paper).norm() < 1e-15);
+        let s = attitude_error(&e, AttitudeError::Saturated);
+        assert!((s.x.abs() - 1.0).abs() < 1e-15 && s.y == 0.0 && s.z == 0.0);
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error() {
+        let mut c = lee();
+        let r = Reference::<f64>::default();
+        for bad in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
+            let mut x = State::default();
+            x.euler[1] = bad;
+            assert_eq!(
+                c.update(0.0, &x, &r),
+                Err(ControlError::NonFinite { what: "state" })
+            );
+            let r2 = Reference::default().with_jerk(Vector3::new(0.0, bad, 0.0));
+            assert_eq!(
+                c.update(0.0, &State::default(), &r2),
+                Err(ControlError::NonFinite { what: "reference" })
+            );
+        }
+        // Huge but finite: an error, not a panic or a NaN command.
+        let mut x = State::default();
+        x.rates = Vector3::new(1e200, 0.0, 1e200);
+        assert!(matches!(
+            c.update(0.0, &x, &r),
+            Err(ControlError::Solver { .. })
+        ));
+        let g = GeometricGains::<f64>::standard();
+        let p = Params::belkheiri2012();
+        let mut bad = g;
+        bad.kr.y = 0.0;
+        assert!(matches!(
+            Geometric::new(&p, &bad),
+            Err(ControlError::Config { .. })
+        ));
+        bad.kr.y = f64::NAN;
+        assert!(matches!(
+            Geometric::new(&p, &bad),
+            Err(ControlError::NonFinite { .. })
+        ));
+    }
+
+    #[test]
+    fn f32_agrees_with_f64() {
+        let p32 = Params::<f32>::belkheiri2012();
+        let p64 = Params::<f64>::belkheiri2012();
+        let mut a = Geometric::new(&p32, &GeometricGains::standard()).unwrap();
+        let mut b = Geometric::new(&p64, &GeometricGains::standard()).unwrap();
+        let mut x = State::<f64>::at_rest(Vector3::new(0.3, -0.2, 1.1), 0.2);
+        x.euler = Vector3::new(0.4, -0.3, 0.2);
+        x.rates = Vector3::new(0.5, -0.4, 0.1);
+        let r = Reference::hover_at(Vector3::new(0.0, 0.0, 1.0), 0.1).with_yaw_rate(0.2);
+        let x32 = State::<f32>::from_vector(&x.to_vector().cast());
+        let r32 = Reference::<f32> {
+            position: r.position.cast(),
+            velocity: r.velocity.cast(),
+            acceleration: r.acceleration.cast(),
+            jerk: r.jerk.cast(),
+            snap: r.snap.cast(),
+            yaw: r.yaw as f32,
+            yaw_rate: r.yaw_rate as f32,
+            yaw_acceleration: r.yaw_acceleration as f32,
+        };
+        let ca = a.update(0.0, &x32, &r32).unwrap();
+        let cb = b.update(0.0, &x, &r).unwrap();
+        let d = ca.wrench.to_vector().cast::<f64>() - cb.wrench.to_vector();
+        assert!(d.norm() < 1e-4 * cb.wrench.to_vector().norm(), "{d}");
+    }
+}
