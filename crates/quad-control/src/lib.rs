@@ -8,6 +8,8 @@
 //! - [`controller`]: the [`Controller`] trait every controller implements.
 //! - [`geometric`]: Lee, Leok and McClamroch's SE(3) tracking control, with
 //!   the flatness feed-forward of [`flatness`].
+//! - [`pid_cascade`]: PX4's multicopter cascade (position P, velocity PID,
+//!   [`tilt_priority`] attitude P, body-rate [`pid`]), each loop at its rate.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
@@ -26,10 +28,13 @@ pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
 pub mod nmpc;
+pub mod pid;
+pub mod pid_cascade;
 #[cfg(feature = "reference-qp")]
 pub mod qp_allocation;
 pub mod reference;
 pub mod supervisor;
+pub mod tilt_priority;
 pub mod trajectory;
 #[cfg(feature = "std")]
 pub mod tvlqr;
