@@ -155,6 +155,8 @@ fn describe(s: Subject) -> &'static str {
             "axis gains by CARE: position Q = diag(10, 10), attitude Q = diag(1e4, 100), R = 1"
         }
         Subject::Nmpc => "NmpcConfig::standard, N = 10 x 50 ms, terminal weight by CARE",
+        Subject::Geometric => "Lee et al. SE(3), GeometricGains::belkheiri, no CARE",
+        Subject::PidCascade => "PX4-style cascade: rate 1 kHz, attitude 250 Hz, position 100 Hz",
     }
 }
 

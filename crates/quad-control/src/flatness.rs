@@ -28,10 +28,15 @@
 //! u'' = (v'' - u n'') / n - 2 u' n' / n,    n'' = u' . v' + u . v''
 //! ```
 //!
-//! Callers pass `A' = jerk` and `A'' = snap` of the reference (the
-//! derivatives of the feedback terms in `A` are not known without the
-//! measured acceleration, and are dropped: at zero tracking error the
-//! feed-forward is exact).
+//! [`reference_attitude`] applies the map to the reference itself,
+//! `A_ref = a_d + g e3` with `A_ref' = jerk` and `A_ref'' = snap`: the
+//! attitude, rates and angular acceleration the reference implies, which
+//! the controllers feed forward. (The controllers' own `A` adds feedback,
+//! whose derivatives would need the measured acceleration; [`frame`] gives
+//! the attitude of that `A` without derivatives. The two agree at zero
+//! tracking error. Feeding forward the rates of the feedback's `A` with the
+//! reference's jerk instead mixes the two and is wrong when feedback
+//! dominates: `|A|` small with the reference's jerk gives huge rates.)
 //!
 //! # Where the map is undefined
 //!
@@ -43,6 +48,7 @@
 //! heading) and the rates and acceleration are zero: the result is always
 //! finite for finite input, and [`DesiredAttitude::degenerate`] says so.
 
+use crate::reference::Reference;
 use nalgebra::{Matrix3, Vector3};
 use quad_model::scalar::{c, Real};
 
@@ -154,6 +160,49 @@ fn fallback<T: Real>(b3: &Vector3<T>, h: &Vector3<T>, current: &Matrix3<T>) -> D
         acceleration: Vector3::zeros(),
         degenerate: true,
     }
+}
+
+/// The attitude with thrust along `force` at heading `yaw`, without
+/// derivatives (`current` where the map is undefined, as in
+/// [`desired_attitude`]), and whether it was.
+pub fn frame<T: Real>(force: &Vector3<T>, yaw: T, current: &Matrix3<T>) -> (Matrix3<T>, bool) {
+    let (s, co) = yaw.sin_cos();
+    let h = Vector3::new(co, s, T::zero());
+    let n = force.norm();
+    let b3 = if n < c(MIN_SPECIFIC_FORCE) {
+        return (fallback(&current.column(2).into_owned(), &h, current).rotation, true);
+    } else {
+        force / n
+    };
+    let cr = b3.cross(&h);
+    if cr.norm() < c(MIN_HEADING_SINE) {
+        return (fallback(&b3, &h, current).rotation, true);
+    }
+    let b2 = cr.normalize();
+    (Matrix3::from_columns(&[b2.cross(&b3), b2, b3]), false)
+}
+
+/// The attitude, rates and angular acceleration the reference implies:
+/// [`desired_attitude`] of `A_ref = a_d + g e3`, its jerk and snap, and
+/// the yaw with its derivatives.
+pub fn reference_attitude<T: Real>(
+    r: &Reference<T>,
+    gravity: T,
+    current: &Matrix3<T>,
+) -> DesiredAttitude<T> {
+    let mut force = r.acceleration;
+    force.z += gravity;
+    desired_attitude(
+        &ThrustAndHeading {
+            force,
+            force_rate: r.jerk,
+            force_acceleration: r.snap,
+            yaw: r.yaw,
+            yaw_rate: r.yaw_rate,
+            yaw_acceleration: r.yaw_acceleration,
+        },
+        current,
+    )
 }
 
 /// `vee` of a 3 x 3 matrix's skew part: `[S32, S13, S21]` of `(M - M') / 2`.
@@ -284,5 +333,18 @@ mod tests {
         };
         let d = desired_attitude(&f32_case, &Matrix3::identity());
         assert!(d.degenerate && d.rotation.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn frame_is_the_desired_attitude_without_derivatives() {
+        let current = rotation(0.3, -0.2, 1.0);
+        for k in 0..10 {
+            let f = history(0.7 * k as f64);
+            let (r, degenerate) = frame(&f.force, f.yaw, &current);
+            assert!(!degenerate);
+            assert!((r - desired_attitude(&f, &current).rotation).norm() < 1e-15);
+        }
+        let (r, degenerate) = frame(&Vector3::zeros(), 0.3, &current);
+        assert!(degenerate && (r.column(2) - current.column(2)).norm() < 1e-15);
     }
 }

@@ -10,13 +10,18 @@
 //! e_x = x - x_d,   e_v = v - v_d
 //! A   = -k_x e_x - k_v e_v + a_d + g e3           (specific force, m/s^2)
 //! f   = m A . R e3                                 (thrust)
-//! R_d = [b1 b2 b3] from b3 = A / |A| and the heading psi_d,
-//!       with W_d, W_d' from the jerk, snap, yaw rate and yaw acceleration
-//!       of the reference (crate::flatness)
+//! R_d = [b1 b2 b3] from b3 = A / |A| and the heading psi_d
 //! e_R = 1/2 vee(R_d' R - R' R_d)                   (eq. 10)
-//! e_W = W - R' R_d W_d                             (eq. 11)
-//! M   = J (-k_R e_R - k_W e_W - hat(W) R' R_d W_d + R' R_d W_d') + W x J W
+//! e_W = W - R' R_r W_r                             (eq. 11)
+//! M   = J (-k_R e_R - k_W e_W - hat(W) R' R_r W_r + R' R_r W_r') + W x J W
 //! ```
+//!
+//! where `R_r, W_r, W_r'` are the attitude, rates and angular acceleration
+//! the reference implies: the flatness map of `a_d + g e3` with its jerk
+//! and snap and the yaw rate and acceleration
+//! ([`crate::flatness::reference_attitude`]). The paper writes `R_d, W_d,
+//! W_d'` there and assumes them known; at zero tracking error `R_r = R_d`
+//! and the two are the same.
 //!
 //! then the rotor speeds from the wrench `[f, M]` through the allocator.
 //! `R` is built from the Euler angles of the measured [`State`] by
@@ -32,7 +37,8 @@
 //!   closed-loop bandwidth on any airframe, and yaw (the weak axis) can be
 //!   slower than roll and pitch. With a diagonal `J`, `k_R,i J_ii` equal on
 //!   all axes and `k_x` equal on all axes, the law is exactly the paper's;
-//!   with uniform `k_R, k_W` it is exactly rotorpy's `SE3Control`
+//!   with uniform `k_R, k_W` (and [`GeometricGains::paper`]) it is exactly
+//!   rotorpy's `SE3Control`
 //!   (`u2 = J(-kp_att e_R - kd_att e_W) + W x J W`), which also drops the
 //!   angular-velocity feed-forward (it uses `[0, 0, yaw_dot]` as a body
 //!   rate): the two coincide for references without jerk, snap or yaw rate.
@@ -48,6 +54,15 @@
 //!   continuous with a continuous first derivative in `theta` at 90
 //!   degrees, and the same as the paper's below it. [`AttitudeError::Paper`]
 //!   is the published `e_R` everywhere.
+//! - **A floor on the lift** ([`GeometricGains::min_lift`], default 0.1).
+//!   The paper's `A` may point downwards whenever the feedback asks for
+//!   more downward acceleration than gravity gives, and the law then turns
+//!   the vehicle over to push down. A vehicle that lags above a steep
+//!   descent (rotors at their lower speed limit, Beniak's eight as
+//!   published) would flip. So the feedback may not bring the vertical
+//!   specific force below `min_lift g`, unless the reference's own
+//!   `(a_d + g e3)_z` is lower (a flip), and then not below that:
+//!   `A_z >= min(min_lift g, (a_d + g e3)_z)`. `None` is the paper's law.
 //! - The rotors' gyroscopic torque `W x h e3` is not cancelled (the paper's
 //!   model has none); the allocator's limits may deliver less than `[f, M]`
 //!   ([`crate::Command::achieved`]).
@@ -59,7 +74,7 @@
 //! use quad_model::{Params, State};
 //!
 //! let p = Params::<f64>::belkheiri2012();
-//! let mut lee = Geometric::new(&p, &GeometricGains::standard())?;
+//! let mut lee = Geometric::new(&p, &GeometricGains::belkheiri())?;
 //! // Upside down at rest, at the set point: full roll torque to turn over.
 //! let mut x = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
 //! x.euler[0] = core::f64::consts::PI;
@@ -75,7 +90,7 @@
 use crate::allocation::Allocator;
 use crate::controller::{Command, Controller};
 use crate::error::ControlError;
-use crate::flatness::{desired_attitude, vee_skew, DesiredAttitude, ThrustAndHeading};
+use crate::flatness::{frame, reference_attitude, vee_skew, DesiredAttitude};
 use crate::reference::Reference;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use quad_model::rotation::rotation;
@@ -107,11 +122,15 @@ pub struct GeometricGains<T> {
     pub kw: Vector3<T>,
     /// The attitude error.
     pub attitude_error: AttitudeError,
+    /// Floor on the vertical specific force the feedback may ask for, as
+    /// a fraction of `g` (see the [module documentation](self)); `None`
+    /// for none (the paper's law).
+    pub min_lift: Option<T>,
 }
 
 impl<T: Real> GeometricGains<T> {
     /// Gains `kx`, `kv`, `kr`, `kw` with the [`AttitudeError::Saturated`]
-    /// error.
+    /// error and a lift floor of 0.1 g.
     pub fn new(kx: Vector3<T>, kv: Vector3<T>, kr: Vector3<T>, kw: Vector3<T>) -> Self {
         Self {
             kx,
@@ -119,21 +138,38 @@ impl<T: Real> GeometricGains<T> {
             kr,
             kw,
             attitude_error: AttitudeError::Saturated,
+            min_lift: Some(c(0.1)),
         }
     }
 
-    /// The default gains, for the Belkheiri and the (hoverable) Beniak
-    /// airframes alike since they are normalised: horizontal position
+    /// Gains for an agile airframe such as Belkheiri's (roll and pitch
+    /// acceleration up to 257 rad/s^2 at hover thrust): horizontal position
     /// `kx = 6.25 1/s^2`, `kv = 4.5 1/s` (natural frequency 2.5 rad/s,
-    /// damping 0.9), vertical `kx = 16`, `kv = 7.2` (4 rad/s, 0.9); roll and
-    /// pitch `kr = 400 1/s^2`, `kw = 36 1/s` (20 rad/s, 0.9: five times the
-    /// vertical loop, and 400 rad/s^2 of demand for a unit error, beyond
-    /// the 257 rad/s^2 the Belkheiri rotors deliver, so a large error turns
-    /// the vehicle at its torque limit); yaw `kr = 64`, `kw = 14.4`
-    /// (8 rad/s, 0.9: yaw torque is the rotors' drag, the weakest axis).
-    pub fn standard() -> Self {
+    /// damping 0.9), vertical `kx = 16`, `kv = 7.2` (4 rad/s, 0.9); roll
+    /// and pitch `kr = 400 1/s^2`, `kw = 36 1/s` (20 rad/s, 0.9: five times
+    /// the vertical loop; a unit error asks for 400 rad/s^2, more than the
+    /// rotors give, so a large error turns the vehicle at its torque
+    /// limit); yaw `kr = 64`, `kw = 14.4` (8 rad/s, 0.9; yaw torque is
+    /// rotor drag, 52 rad/s^2 at most).
+    pub fn belkheiri() -> Self {
         let v = |x: f64, z: f64| Vector3::new(c(x), c(x), c(z));
         Self::new(v(6.25, 16.0), v(4.5, 7.2), v(400.0, 64.0), v(36.0, 14.4))
+    }
+
+    /// Gains for a sluggish airframe such as Beniak's (the hoverable
+    /// variant gives only 31 rad/s^2 of roll and pitch acceleration and
+    /// 41 of yaw at hover thrust, an eighth of Belkheiri's): roll and
+    /// pitch `kr = 36`, `kw = 10.8` (6 rad/s, 0.9), yaw `kr = 16`,
+    /// `kw = 7.2` (4 rad/s, 0.9), so that an error of 0.8 rad is still
+    /// inside the torque the rotors give; horizontal position `kx = 2.25`,
+    /// `kv = 2.7` (1.5 rad/s, 0.9) and vertical `kx = 6.25`, `kv = 4.5`
+    /// (2.5 rad/s, 0.9), a quarter and under half of the attitude loop.
+    /// With the agile gains the attitude loop saturates at 4 degrees of
+    /// error, and on Beniak's eight the allocator's priority of torque over
+    /// thrust then climbs the vehicle away from the descent.
+    pub fn beniak() -> Self {
+        let v = |x: f64, z: f64| Vector3::new(c(x), c(x), c(z));
+        Self::new(v(2.25, 6.25), v(2.7, 4.5), v(36.0, 16.0), v(10.8, 7.2))
     }
 
     /// These gains with another attitude error.
@@ -143,7 +179,22 @@ impl<T: Real> GeometricGains<T> {
         self
     }
 
-    /// Checks that every gain is finite and positive.
+    /// These gains with another lift floor (`None`: the paper's law).
+    #[must_use]
+    pub fn with_min_lift(mut self, min_lift: Option<T>) -> Self {
+        self.min_lift = min_lift;
+        self
+    }
+
+    /// The paper's law: its attitude error and no lift floor.
+    #[must_use]
+    pub fn paper(self) -> Self {
+        self.with_attitude_error(AttitudeError::Paper)
+            .with_min_lift(None)
+    }
+
+    /// Checks that every gain is finite and positive, and the lift floor
+    /// in `[0, 1]`.
     ///
     /// # Errors
     /// [`ControlError::NonFinite`] for NaN or infinity,
@@ -158,7 +209,13 @@ impl<T: Real> GeometricGains<T> {
                 reason: "geometric gains must be positive",
             });
         }
-        Ok(())
+        match self.min_lift {
+            Some(l) if !l.is_finite() => Err(ControlError::NonFinite { what: "min_lift" }),
+            Some(l) if !(l >= T::zero() && l <= T::one()) => Err(ControlError::Config {
+                reason: "min_lift must be in [0, 1]",
+            }),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -169,8 +226,11 @@ pub struct GeometricTerms<T> {
     pub wrench: Wrench<T>,
     /// The specific force `A`, world frame, m/s^2.
     pub specific_force: Vector3<T>,
-    /// The desired attitude, rates and angular acceleration.
-    pub desired: DesiredAttitude<T>,
+    /// The desired attitude `R_d` (of `A`).
+    pub desired: Matrix3<T>,
+    /// The reference's attitude, rates and angular acceleration (the
+    /// feed-forward).
+    pub feed_forward: DesiredAttitude<T>,
     /// The attitude error `e_R` actually used.
     pub e_r: Vector3<T>,
     /// The angular-rate error `e_W`, rad/s.
@@ -231,26 +291,20 @@ impl<T: Real> Geometric<T> {
         let e_v = state.velocity - reference.velocity;
         let mut a = reference.acceleration - g.kx.component_mul(&e_x) - g.kv.component_mul(&e_v);
         a.z += self.gravity;
-        let desired = desired_attitude(
-            &ThrustAndHeading {
-                force: a,
-                force_rate: reference.jerk,
-                force_acceleration: reference.snap,
-                yaw: reference.yaw,
-                yaw_rate: reference.yaw_rate,
-                yaw_acceleration: reference.yaw_acceleration,
-            },
-            &r,
-        );
+        if let Some(lift) = g.min_lift {
+            let own = reference.acceleration.z + self.gravity;
+            a.z = a.z.max((lift * self.gravity).min(own));
+        }
+        let (desired, _) = frame(&a, reference.yaw, &r);
+        let ff = reference_attitude(reference, self.gravity, &r);
         let thrust = self.mass * a.dot(&r.column(2));
-        let rd = &desired.rotation;
-        let e_r = attitude_error(&(rd.transpose() * r), g.attitude_error);
-        let rt_rd = r.transpose() * rd;
-        let w_d = rt_rd * desired.rate;
+        let e_r = attitude_error(&(desired.transpose() * r), g.attitude_error);
+        let rt_rr = r.transpose() * ff.rotation;
+        let w_d = rt_rr * ff.rate;
         let w = state.rates;
         let e_w = w - w_d;
         let alpha = -g.kr.component_mul(&e_r) - g.kw.component_mul(&e_w) - w.cross(&w_d)
-            + rt_rd * desired.acceleration;
+            + rt_rr * ff.acceleration;
         let torque = self.inertia * alpha + w.cross(&(self.inertia * w));
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
@@ -262,6 +316,7 @@ impl<T: Real> Geometric<T> {
             wrench,
             specific_force: a,
             desired,
+            feed_forward: ff,
             e_r,
             e_w,
         })
@@ -309,13 +364,13 @@ mod tests {
     use core::f64::consts::PI;
 
     fn lee() -> Geometric<f64> {
-        Geometric::new(&Params::belkheiri2012(), &GeometricGains::standard()).unwrap()
+        Geometric::new(&Params::belkheiri2012(), &GeometricGains::belkheiri()).unwrap()
     }
 
     #[test]
     fn hover_at_the_reference_is_hover_thrust_and_no_torque() {
         let p = Params::<f64>::beniak2016_hoverable();
-        let mut c = Geometric::new(&p, &GeometricGains::standard()).unwrap();
+        let mut c = Geometric::new(&p, &GeometricGains::belkheiri()).unwrap();
         let x = State::at_rest(Vector3::new(1.0, -2.0, 3.0), 0.4);
         let r = Reference::hover_at(x.position, 0.4);
         let cmd = c.update(0.0, &x, &r).unwrap();
@@ -341,14 +396,14 @@ mod tests {
         let mut x = State::at_rest(r.position, 0.0);
         x.velocity = r.velocity;
         let t = c.terms(&x, &r).unwrap();
-        let rd = t.desired.rotation;
+        let rd = t.desired;
         // Euler angles of R_d (Z-Y-X), then the state at R_d with W = W_d.
         x.euler = Vector3::new(
             rd[(2, 1)].atan2(rd[(2, 2)]),
             (-rd[(2, 0)]).asin(),
             rd[(1, 0)].atan2(rd[(0, 0)]),
         );
-        x.rates = t.desired.rate;
+        x.rates = t.feed_forward.rate;
         let t = c.terms(&x, &r).unwrap();
         assert!(t.e_r.norm() < 1e-14 && t.e_w.norm() < 1e-14, "{t:?}");
         // Thrust is the specific force times the mass (along b3 = R e3).
@@ -376,6 +431,32 @@ mod tests {
         assert!((s.x.abs() - 1.0).abs() < 1e-15 && s.y == 0.0 && s.z == 0.0);
     }
 
+    /// GIVEN the vehicle 2 m above its set point WHEN the feedback asks for
+    /// more than gravity's downward acceleration THEN the floor keeps 0.1 g
+    /// of lift (the paper's law asks for negative thrust), except where the
+    /// reference itself asks for less (a flip).
+    #[test]
+    fn the_lift_floor_keeps_the_thrust_axis_up() {
+        let p = Params::<f64>::belkheiri2012();
+        let x = State::at_rest(Vector3::new(0.0, 0.0, 3.0), 0.0);
+        let r = Reference::hover_at(Vector3::new(0.0, 0.0, 1.0), 0.0);
+        let floor = lee().terms(&x, &r).unwrap();
+        assert!((floor.specific_force.z - 0.981).abs() < 1e-12);
+        assert!((floor.wrench.thrust - 0.981).abs() < 1e-12);
+        let paper = Geometric::new(&p, &GeometricGains::belkheiri().paper()).unwrap();
+        let t = paper.terms(&x, &r).unwrap();
+        assert!((t.specific_force.z - (9.81 - 32.0)).abs() < 1e-12);
+        assert!(t.wrench.thrust < 0.0);
+        // The reference falls faster than gravity (inverted, thrusting
+        // down): the floor is the reference's own vertical specific force.
+        let r = r.with_acceleration(Vector3::new(0.0, 0.0, -15.0));
+        let t = lee().terms(&x, &r).unwrap();
+        assert!((t.specific_force.z - (9.81 - 15.0)).abs() < 1e-12);
+        let mut bad = GeometricGains::belkheiri();
+        bad.min_lift = Some(1.5);
+        assert!(Geometric::new(&p, &bad).is_err());
+    }
+
     #[test]
     fn bad_input_is_a_typed_error() {
         let mut c = lee();
@@ -400,7 +481,7 @@ mod tests {
             c.update(0.0, &x, &r),
             Err(ControlError::Solver { .. })
         ));
-        let g = GeometricGains::<f64>::standard();
+        let g = GeometricGains::<f64>::belkheiri();
         let p = Params::belkheiri2012();
         let mut bad = g;
         bad.kr.y = 0.0;
@@ -419,8 +500,8 @@ mod tests {
     fn f32_agrees_with_f64() {
         let p32 = Params::<f32>::belkheiri2012();
         let p64 = Params::<f64>::belkheiri2012();
-        let mut a = Geometric::new(&p32, &GeometricGains::standard()).unwrap();
-        let mut b = Geometric::new(&p64, &GeometricGains::standard()).unwrap();
+        let mut a = Geometric::new(&p32, &GeometricGains::belkheiri()).unwrap();
+        let mut b = Geometric::new(&p64, &GeometricGains::belkheiri()).unwrap();
         let mut x = State::<f64>::at_rest(Vector3::new(0.3, -0.2, 1.1), 0.2);
         x.euler = Vector3::new(0.4, -0.3, 0.2);
         x.rates = Vector3::new(0.5, -0.4, 0.1);

@@ -8,11 +8,11 @@
 //! velocity PID (outer rate) a_sp = a_ref + PID(v_sp, v)          (crate::pid)
 //!                           A = a_sp + g e3, vertical part >= min_lift g,
 //!                           tilt <= max_tilt, |A| <= max_thrust / m
-//!                           R_d, W_d, W_d' from A, jerk, snap and the yaw
-//!                           reference (crate::flatness)
-//! attitude P  (att. rate)   W_sp = tilt-prioritized P(q, q_d) + R' R_d W_d
+//!                           R_d from A and the yaw; R_r, W_r, W_r' of the
+//!                           reference (crate::flatness::reference_attitude)
+//! attitude P  (att. rate)   W_sp = tilt-prioritized P(q, q_d) + R' R_r W_r
 //!                           (crate::tilt_priority)
-//! rate PID    (every call)  alpha = R' R_d W_d' + PID(W_sp, W)
+//! rate PID    (every call)  alpha = R' R_r W_r' + PID(W_sp, W)
 //!                           M = J alpha + W x J W,  f = m max(A . R e3, min_lift g)
 //! ```
 //!
@@ -44,7 +44,7 @@ use crate::allocation::Allocator;
 use crate::cascade::{attitude_target, TiltLimits};
 use crate::controller::{Command, Controller};
 use crate::error::ControlError;
-use crate::flatness::{desired_attitude, DesiredAttitude, ThrustAndHeading};
+use crate::flatness::{frame, reference_attitude, DesiredAttitude};
 use crate::pid::{shortfall, Pid3, PidGains};
 use crate::reference::Reference;
 use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
@@ -73,7 +73,8 @@ impl<T: Real> CascadeRates<T> {
         let div = |r: T| -> u32 {
             let d = quad_model::scalar::to_f64(base / r);
             if d.is_finite() && d >= 1.0 {
-                (d.round()).min(f64::from(u32::MAX)) as u32
+                // Rounded to the nearest (no `f64::round` without std).
+                (d + 0.5).min(f64::from(u32::MAX)) as u32
             } else {
                 1
             }
@@ -195,7 +196,10 @@ impl<T: Real> PidCascadeGains<T> {
 struct Held<T> {
     /// Specific force after the limits (world), m/s^2.
     force: Vector3<T>,
-    desired: DesiredAttitude<T>,
+    /// Attitude set point `R_d`.
+    desired: Matrix3<T>,
+    /// The reference's attitude, rates and angular acceleration.
+    feed_forward: DesiredAttitude<T>,
     /// Body-rate set point, rad/s.
     rate: Vector3<T>,
     /// Angular-acceleration feed-forward in the body frame, rad/s^2.
@@ -257,7 +261,8 @@ impl<T: Real> PidCascade<T> {
             rate: Pid3::default(),
             held: Held {
                 force: Vector3::new(T::zero(), T::zero(), g),
-                desired: DesiredAttitude {
+                desired: Matrix3::identity(),
+                feed_forward: DesiredAttitude {
                     rotation: Matrix3::identity(),
                     rate: Vector3::zeros(),
                     acceleration: Vector3::zeros(),
@@ -278,7 +283,7 @@ impl<T: Real> PidCascade<T> {
 
     /// The held attitude set point `R_d` (body to world).
     pub fn attitude_setpoint(&self) -> &Matrix3<T> {
-        &self.held.desired.rotation
+        &self.held.desired
     }
 
     /// The held body-rate set point, rad/s.
@@ -326,28 +331,19 @@ impl<T: Real> PidCascade<T> {
         self.velocity
             .integrate(&g.velocity, &v_sp, &x.velocity, &cut, dt);
         self.held.force = a;
-        self.held.desired = desired_attitude(
-            &ThrustAndHeading {
-                force: a,
-                force_rate: r.jerk,
-                force_acceleration: r.snap,
-                yaw: r.yaw,
-                yaw_rate: r.yaw_rate,
-                yaw_acceleration: r.yaw_acceleration,
-            },
-            rot,
-        );
+        self.held.desired = frame(&a, r.yaw, rot).0;
+        self.held.feed_forward = reference_attitude(r, self.gravity, rot);
     }
 
     /// The attitude loop: the rate set point and the angular-acceleration
     /// feed-forward, held until its next run.
     fn attitude_loop(&mut self, rot: &Matrix3<T>) {
-        let d = &self.held.desired;
-        let rt_rd = rot.transpose() * d.rotation;
-        let w_ff = rt_rd * d.rate;
-        let (q, qd) = (quaternion(rot), quaternion(&d.rotation));
+        let ff = &self.held.feed_forward;
+        let rt_rr = rot.transpose() * ff.rotation;
+        let w_ff = rt_rr * ff.rate;
+        let (q, qd) = (quaternion(rot), quaternion(&self.held.desired));
         self.held.rate = rate_setpoint(&self.gains.attitude, &q, &qd, &w_ff);
-        self.held.alpha_ff = rt_rd * d.acceleration;
+        self.held.alpha_ff = rt_rr * ff.acceleration;
     }
 }
 

@@ -9,7 +9,7 @@
 
 use core::f64::consts::PI;
 use nalgebra::Vector3;
-use quad_control::geometric::{AttitudeError, Geometric, GeometricGains};
+use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::Reference;
 use quad_model::rotation::rotation;
 use quad_model::{Params, State};
@@ -68,7 +68,7 @@ fn recover(lee: &mut Geometric<f64>, x0: State<f64>, duration: f64) -> Recovery 
 #[test]
 fn recovers_from_upside_down_at_rest() {
     let p = Params::<f64>::belkheiri2012();
-    let mut lee = Geometric::new(&p, &GeometricGains::standard()).unwrap();
+    let mut lee = Geometric::new(&p, &GeometricGains::belkheiri()).unwrap();
     let mut x0 = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
     x0.euler[0] = PI;
     let o = recover(&mut lee, x0, 6.0);
@@ -91,7 +91,7 @@ fn recovers_from_upside_down_at_rest() {
 #[test]
 fn the_papers_error_is_stuck_at_exactly_upside_down_and_slow_near_it() {
     let p = Params::<f64>::belkheiri2012();
-    let gains = GeometricGains::standard().with_attitude_error(AttitudeError::Paper);
+    let gains = GeometricGains::belkheiri().paper();
     let mut lee = Geometric::new(&p, &gains).unwrap();
     let mut x0 = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
     x0.euler[0] = PI;
@@ -102,7 +102,7 @@ fn the_papers_error_is_stuck_at_exactly_upside_down_and_slow_near_it() {
     x0.euler[0] = 178.2_f64.to_radians();
     let paper = recover(&mut lee, x0, 8.0);
     assert!(paper.final_pos < 0.1 && paper.final_angle < 0.05);
-    let mut sat = Geometric::new(&p, &GeometricGains::standard()).unwrap();
+    let mut sat = Geometric::new(&p, &GeometricGains::belkheiri()).unwrap();
     let fast = recover(&mut sat, x0, 8.0);
     println!(
         "178.2 degrees: paper's error recovered at {:.2} s (lowest {:.2} m), saturated at {:.2} s ({:.2} m)",
@@ -239,7 +239,7 @@ impl Flip {
 #[test]
 fn tracks_a_flip_with_little_altitude_loss() {
     let p = Params::<f64>::belkheiri2012();
-    let mut lee = Geometric::new(&p, &GeometricGains::standard()).unwrap();
+    let mut lee = Geometric::new(&p, &GeometricGains::belkheiri()).unwrap();
     let rates = Rates::new(1e-3, 2e-3);
     let duration = 3.0;
     let start = Vector3::new(0.0, 0.0, 2.0);

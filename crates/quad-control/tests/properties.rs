@@ -236,8 +236,9 @@ proptest! {
 
     /// One to three updates of every controller (LQR, decentralized LQR,
     /// FL-LQR, inverse dynamics, NMPC in wrench and rotor-speed mode,
-    /// time-varying LQR, the NMPC supervised by the LQR, and a supervised
-    /// scripted primary) at arbitrary states and references: finite
+    /// time-varying LQR, the NMPC supervised by the LQR, a supervised
+    /// scripted primary, the geometric controller and the P/PID cascade)
+    /// at arbitrary states and references: finite
     /// commands within limits whose achieved wrench is what the rotor
     /// speeds produce, or a typed error; leaf controllers refuse
     /// non-finite input.

@@ -249,7 +249,7 @@ pub fn diagnostics_dict<'py>(
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
 /// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
-/// :class:`Supervisor`.
+/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -278,6 +278,22 @@ impl Controller {
                 .map_err(errors::control)?;
             Ok(Command { inner: c })
         })
+    }
+
+    /// The wrench ``[T, tau_x, tau_y, tau_z]`` (4,) that one
+    /// :meth:`update` at ``t``, ``state`` and ``reference`` asks for, before
+    /// allocation (the ``wrench`` of its :class:`Command`; the update
+    /// happens, so a controller with memory moves on).
+    #[pyo3(signature = (t, state, reference = None))]
+    fn wrench<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let c = self.update(t, state, reference)?;
+        Ok(vec_out(py, &c.inner.wrench.to_vector()))
     }
 
     /// Forgets the controller's memory (warm starts, integrators).

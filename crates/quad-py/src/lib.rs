@@ -14,6 +14,7 @@ mod errors;
 mod model;
 mod nmpc;
 mod nmpc_dyn;
+mod se3;
 mod sim;
 mod trajectory;
 mod tvlqr;
@@ -64,6 +65,8 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<tvlqr::TvLqr>()?;
     m.add_class::<nmpc::Nmpc>()?;
     m.add_class::<control::Supervisor>()?;
+    m.add_class::<se3::Geometric>()?;
+    m.add_class::<se3::PidCascade>()?;
     // Simulation.
     m.add_class::<sim::Scenario>()?;
     m.add_class::<sim::SimResult>()?;

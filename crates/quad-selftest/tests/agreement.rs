@@ -6,8 +6,9 @@
 //! at the five checkpoints (t = 1..5 s), of the final position and
 //! attitude errors, and of the largest tilt:
 //!
-//! - LQR and FL-LQR: `1e-4` everywhere (measured: below `5e-6`). The
-//!   control laws are explicit, so the two runs differ by rounding only.
+//! - LQR, FL-LQR, geometric and P/PID cascade: `1e-4` everywhere
+//!   (measured: below `5e-6` for the LQRs). The control laws are explicit,
+//!   so the two runs differ by rounding only.
 //! - NMPC: checkpoints `5e-2`, `5e-3`, then `1e-3` from t = 3 s; final
 //!   errors `1e-3`; largest tilt `0.1` rad (measured: 1.8e-2 m / 2.1e-2 rad
 //!   at 1 s, 4e-4 m / 1e-3 rad at 2 s, below 4e-5 after; tilt 0.035 rad).
@@ -33,7 +34,7 @@ struct Tolerance {
 
 fn tolerance(s: Subject) -> Tolerance {
     match s {
-        Subject::Lqr | Subject::FlLqr => Tolerance {
+        Subject::Lqr | Subject::FlLqr | Subject::Geometric | Subject::PidCascade => Tolerance {
             checkpoint: [1e-4; CHECKPOINTS],
             final_error: 1e-4,
             tilt: 1e-4,
@@ -139,6 +140,16 @@ fn lqr_f32_passes_and_agrees_with_f64() {
 #[test]
 fn fl_lqr_f32_passes_and_agrees_with_f64() {
     check(Subject::FlLqr);
+}
+
+#[test]
+fn geometric_f32_passes_and_agrees_with_f64() {
+    check(Subject::Geometric);
+}
+
+#[test]
+fn pid_cascade_f32_passes_and_agrees_with_f64() {
+    check(Subject::PidCascade);
 }
 
 #[test]

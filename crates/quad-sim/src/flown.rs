@@ -25,9 +25,11 @@
 
 use crate::series::Supervision;
 use quad_control::feedback_linearization::FlLqr;
+use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
 use quad_control::lqr::{DecentralizedLqr, Lqr};
 use quad_control::nmpc::{Horizon, Nmpc};
+use quad_control::pid_cascade::PidCascade;
 use quad_control::supervisor::Supervisor;
 use quad_control::tvlqr::TvLqr;
 use quad_control::Controller;
@@ -51,4 +53,6 @@ impl SimController for DecentralizedLqr<f64> {}
 impl SimController for FlLqr<f64> {}
 impl SimController for InverseDynamics<f64> {}
 impl SimController for TvLqr {}
+impl SimController for Geometric<f64> {}
+impl SimController for PidCascade<f64> {}
 impl<const N: usize, H: Horizon<f64>> SimController for Nmpc<f64, N, H> {}

@@ -11,9 +11,11 @@ use crate::flown::SimController;
 use crate::scenario::SharedTrajectory;
 use crate::scenario::{Scenario, Tuning};
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
+use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{Nmpc, NmpcConfig};
+use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::trajectory::{Trajectory, TrajectoryError};
 use quad_control::tvlqr::{TvLqr, TvLqrConfig};
@@ -102,6 +104,28 @@ fn build_id(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlEr
     Ok(Box::new(InverseDynamics::new(
         s.believed,
         &InverseDynamicsGains::published(),
+    )?))
+}
+
+fn build_geometric(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    let gains = match s.scenario.tuning {
+        Tuning::Beniak => GeometricGains::beniak(),
+        Tuning::Belkheiri | Tuning::Thesis => GeometricGains::belkheiri(),
+    };
+    Ok(Box::new(Geometric::new(s.believed, &gains)?))
+}
+
+/// Attitude- and position-loop rates of the registered cascade, Hz (its
+/// rate loop runs at the controller rate).
+pub const CASCADE_LOOP_RATES: (f64, f64) = (250.0, 100.0);
+
+fn build_pid_cascade(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    let (attitude, position) = CASCADE_LOOP_RATES;
+    let rates = CascadeRates::new(1.0 / s.period, attitude, position);
+    Ok(Box::new(PidCascade::new(
+        s.believed,
+        &PidCascadeGains::px4(),
+        &rates,
     )?))
 }
 
@@ -205,6 +229,13 @@ impl Registry {
     /// - `nmpc`: the thesis's nonlinear MPC (section 2.3) with the
     ///   workspace's standard problem, a 20-step horizon of 0.05 s sampled
     ///   from the trajectory, re-solved at 100 Hz;
+    /// - `geometric`: Lee, Leok and McClamroch's SE(3) tracking control
+    ///   with the flatness feed-forward, [`GeometricGains::beniak`] on
+    ///   Beniak scenarios and [`GeometricGains::belkheiri`] elsewhere;
+    /// - `pid-cascade`: the PX4-style P/PID cascade with
+    ///   [`PidCascadeGains::px4`], its rate loop at the controller rate
+    ///   (1 kHz by default), attitude and position loops at the nearest
+    ///   divisors of [`CASCADE_LOOP_RATES`];
     /// - `nmpc-sup`, `fl-lqr-sup`: the NMPC and the FL-LQR inside a
     ///   [`Supervisor`] with the default envelope (1 rad tilt, 0.1 s hold of
     ///   the last good command on a non-finite state estimate) that falls
@@ -247,6 +278,18 @@ impl Registry {
             summary: "nonlinear MPC by projected gradient, soft roll/pitch limits (thesis 2.3)",
             default_rate: 100.0,
             build: build_nmpc,
+        });
+        r.register(ControllerEntry {
+            name: "geometric",
+            summary: "geometric SE(3) tracking with flatness feed-forward (Lee, Leok, McClamroch 2010)",
+            default_rate: 1000.0,
+            build: build_geometric,
+        });
+        r.register(ControllerEntry {
+            name: "pid-cascade",
+            summary: "PX4-style P/PID cascade, tilt-prioritized attitude (Brescianini et al. 2013)",
+            default_rate: 1000.0,
+            build: build_pid_cascade,
         });
         r.register(ControllerEntry {
             name: "nmpc-sup",

@@ -157,7 +157,16 @@ impl fmt::Debug for Scenario {
 }
 
 /// The controllers of the workspace, in the order tables list them.
-pub const ALL_CONTROLLERS: [&str; 6] = ["lqr", "dlqr", "fl-lqr", "id", "tvlqr", "nmpc"];
+pub const ALL_CONTROLLERS: [&str; 8] = [
+    "lqr",
+    "dlqr",
+    "fl-lqr",
+    "id",
+    "tvlqr",
+    "nmpc",
+    "geometric",
+    "pid-cascade",
+];
 
 /// The registry's supervised controllers (a primary inside a
 /// [`quad_control::supervisor::Supervisor`] falling back to `lqr`), flown in

@@ -79,6 +79,16 @@ fn every_scenario_with_nmpc() {
 }
 
 #[test]
+fn every_scenario_with_geometric() {
+    every_scenario_with("geometric");
+}
+
+#[test]
+fn every_scenario_with_pid_cascade() {
+    every_scenario_with("pid-cascade");
+}
+
+#[test]
 fn every_registered_controller_is_tested_here() {
     for name in Registry::builtin().names() {
         assert!(

@@ -33,12 +33,14 @@ __all__ = [
     "DecentralizedLqr",
     "Disturbance",
     "FlLqr",
+    "Geometric",
     "InverseDynamics",
     "Limits",
     "Lqr",
     "NMPC_HORIZONS",
     "Nmpc",
     "Params",
+    "PidCascade",
     "Reference",
     "Rotor",
     "SCHEDULE_CAPACITY",
@@ -484,11 +486,38 @@ def allocate(params: Params, wrench: ArrayLike) -> Allocation: ...
 
 class Controller:
     def update(self, t: float, state: ArrayLike, reference: ReferenceLike = None) -> Command: ...
+    def wrench(self, t: float, state: ArrayLike, reference: ReferenceLike = None) -> F64: ...
     def reset(self) -> None: ...
     @property
     def name(self) -> str: ...
     @property
     def diagnostics(self) -> Dict[str, Any]: ...
+
+class Geometric(Controller):
+    def __init__(
+        self,
+        params: Params,
+        kx: Optional[ArrayLike] = None,
+        kv: Optional[ArrayLike] = None,
+        kr: Optional[ArrayLike] = None,
+        kw: Optional[ArrayLike] = None,
+        *,
+        attitude_error: Literal["saturated", "paper"] = "saturated",
+    ) -> None: ...
+    @property
+    def gains(self) -> Dict[str, Any]: ...
+
+class PidCascade(Controller):
+    def __init__(
+        self,
+        params: Params,
+        *,
+        rate: float = 1000.0,
+        attitude_rate: float = 250.0,
+        position_rate: float = 100.0,
+    ) -> None: ...
+    @property
+    def rates(self) -> Tuple[float, int, int]: ...
 
 class Lqr(Controller):
     def __init__(

@@ -22,9 +22,11 @@ use crate::fixtures::airframes;
 use nalgebra::{Vector3, Vector4};
 use quad_control::allocation::within_limits;
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
+use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::trajectory::Setpoint;
 use quad_control::tvlqr::{TvLqr, TvLqrConfig};
@@ -62,6 +64,8 @@ pub struct Suite {
     nmpc_rotors: NmpcHold,
     supervised: Supervisor<f64, NmpcHold, Lqr<f64>>,
     tvlqr: TvLqr,
+    geometric: Geometric<f64>,
+    cascade: PidCascade<f64>,
 }
 
 /// Horizon of the harness's time-varying LQR plan, s.
@@ -71,9 +75,10 @@ impl Suite {
     /// Designs every controller for `p`: the gains the simulator registers
     /// (thesis LQR weights, agile FL gains, published inverse-dynamics
     /// gains, the standard NMPC problem in wrench and in rotor-speed mode
-    /// with [`NMPC_MAX_ITERATIONS`], the NMPC supervised by the LQR) and a
-    /// time-varying LQR planned over [`TVLQR_HORIZON`] from half a metre
-    /// off a set point.
+    /// with [`NMPC_MAX_ITERATIONS`], the NMPC supervised by the LQR, the
+    /// standard geometric gains, the PX4-style cascade at its PX4 rates)
+    /// and a time-varying LQR planned over [`TVLQR_HORIZON`] from half a
+    /// metre off a set point.
     ///
     /// # Panics
     /// If a design fails on a preset airframe (that is a bug too).
@@ -104,6 +109,9 @@ impl Suite {
             supervised: Supervisor::new(p, nmpc_wrench, lqr, &SwitchPolicy::default())
                 .expect("supervisor"),
             tvlqr,
+            geometric: Geometric::new(p, &GeometricGains::belkheiri()).expect("geometric"),
+            cascade: PidCascade::new(p, &PidCascadeGains::px4(), &CascadeRates::px4())
+                .expect("pid-cascade"),
         }
     }
 
@@ -239,7 +247,7 @@ pub fn check_command(
 }
 
 /// The controllers of a [`Suite`], in the order a case picks them by.
-pub const CONTROLLERS: [&str; 9] = [
+pub const CONTROLLERS: [&str; 11] = [
     "lqr",
     "dlqr",
     "fl-lqr",
@@ -249,6 +257,8 @@ pub const CONTROLLERS: [&str; 9] = [
     "tvlqr",
     "supervisor (nmpc, lqr)",
     "supervisor (scripted, lqr)",
+    "geometric",
+    "pid-cascade",
 ];
 
 /// Most updates one case runs.
@@ -360,6 +370,8 @@ pub fn check_controller(suite: &Suite, k: usize, updates: &[Update]) -> Trace {
                 })
                 .collect()
         }
+        9 => drive(name, p, &mut suite.geometric.clone(), updates, Role::Leaf),
+        10 => drive(name, p, &mut suite.cascade.clone(), updates, Role::Leaf),
         _ => panic!("no controller {k}"),
     }
 }

@@ -1,0 +1,292 @@
+//! The firmware's suite: each controller built on the device from the
+//! airframe, flown through its [`HoverRecovery`] and judged by its bounds.
+
+use crate::{Bounds, HoverRecovery, RecoveryReport};
+use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2};
+use quad_control::care::{self, CareOptions};
+use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
+use quad_control::geometric::{Geometric, GeometricGains};
+use quad_control::lqr::{hover_linearization, Lqr, LqrWeights};
+use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
+use quad_control::{ControlError, Controller};
+use quad_model::scalar::{c, Real};
+use quad_model::Params;
+
+/// The relative CARE residual of the centralized hover LQR problem of
+/// `params` with weights `q`, `r` (the problem [`quad_control::lqr::Lqr::new`]
+/// solves, and the one behind the NMPC's [`quad_control::nmpc::Terminal::Lqr`]),
+/// together with its solution `P`.
+///
+/// # Errors
+///
+/// As [`hover_linearization`] and [`care::solve`].
+pub fn hover_care<T: Real>(
+    params: &Params<T>,
+    q: &SMatrix<T, 12, 12>,
+    r: &Matrix4<T>,
+) -> Result<(T, SMatrix<T, 12, 12>), ControlError> {
+    let (lin, _) = hover_linearization(params)?;
+    let sol = care::solve(&lin.a, &lin.b, q, r, &CareOptions::default())?;
+    Ok((sol.residual, sol.p))
+}
+
+/// The relative CARE residual of one axis of the feedback-linearization
+/// LQR: the double integrator `A = [[0, 1], [0, 0]]`, `B = [0; 1]` with the
+/// weights `w` (the problem [`AxisWeights::gain`] solves).
+///
+/// # Errors
+///
+/// As [`care::solve`].
+pub fn axis_care_residual<T: Real>(w: &AxisWeights<T>) -> Result<T, ControlError> {
+    let a = Matrix2::new(T::zero(), T::one(), T::zero(), T::zero());
+    let b = Vector2::new(T::zero(), T::one());
+    let q = Matrix2::from_diagonal(&Vector2::new(w.q_pos, w.q_vel));
+    let sol = care::solve(&a, &b, &q, &Matrix1::new(w.r), &CareOptions::default())?;
+    Ok(sol.residual)
+}
+
+/// Largest tilt the geometric controller may reach in its recovery, rad:
+/// it has no tilt limit, and with the agile Belkheiri gains it leans into
+/// the 1.7 m offset at up to 1.30 rad.
+const GEOMETRIC_MAX_TILT: f64 = 1.4;
+
+/// Largest tilt the cascade may reach in its recovery, rad: its 45-degree
+/// limit (it stays at the initial 0.42 rad).
+const CASCADE_MAX_TILT: f64 = 0.8;
+
+/// Horizon of the NMPC in the self-test suite.
+pub const NMPC_HORIZON: usize = 10;
+
+/// The NMPC of the self-test suite.
+pub type SuiteNmpc<T> = Nmpc<T, NMPC_HORIZON, HoldReference>;
+
+/// The controllers of the self-test suite, each built on the device from the
+/// airframe (gains by the CARE solver at construction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Subject {
+    /// Centralized hover LQR, [`LqrWeights::thesis`].
+    Lqr,
+    /// Feedback-linearization LQR with [`Subject::fl_lqr_weights`].
+    FlLqr,
+    /// NMPC, [`NmpcConfig::standard`], horizon [`NMPC_HORIZON`], set point
+    /// held over the horizon.
+    Nmpc,
+    /// Geometric SE(3) control, [`GeometricGains::belkheiri`] (no CARE).
+    Geometric,
+    /// The P/PID cascade, [`PidCascadeGains::px4`], called at 1 kHz with
+    /// its attitude loop at 250 Hz and position loop at 100 Hz (no CARE).
+    PidCascade,
+}
+
+impl Subject {
+    /// Every subject, in the order the firmware runs them.
+    pub const ALL: [Subject; 5] = [
+        Subject::Lqr,
+        Subject::FlLqr,
+        Subject::Nmpc,
+        Subject::Geometric,
+        Subject::PidCascade,
+    ];
+
+    /// The controller's [`Controller::name`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Subject::Lqr => "lqr",
+            Subject::FlLqr => "fl-lqr",
+            Subject::Nmpc => "nmpc",
+            Subject::Geometric => "geometric",
+            Subject::PidCascade => "pid-cascade",
+        }
+    }
+
+    /// The pass/fail bounds: [`Bounds::standard`] (tilt at most 0.6 rad)
+    /// for the FL-LQR, whose acceleration inversion limits the commanded
+    /// tilt to 0.6 rad (it peaks at the initial 0.44); 0.7 rad for the
+    /// NMPC, whose limit on roll and pitch (0.5 rad) is soft and is
+    /// overshot during the recovery (peaks of 0.53-0.58 rad); 1.2 rad for
+    /// the LQR with the thesis's weights, which has no tilt limit and peaks
+    /// at 1.06 rad while its torque saturates; 1.4 rad for the geometric
+    /// controller, which has none either and peaks at 1.30 rad; 0.8 rad for
+    /// the cascade, whose limit is 45 degrees.
+    pub fn bounds<T: Real>(self) -> Bounds<T> {
+        let b = Bounds::standard();
+        let max_tilt = match self {
+            Subject::Lqr => c(1.2),
+            Subject::FlLqr => b.max_tilt,
+            Subject::Nmpc => c(0.7),
+            Subject::Geometric => c(GEOMETRIC_MAX_TILT),
+            Subject::PidCascade => c(CASCADE_MAX_TILT),
+        };
+        Bounds { max_tilt, ..b }
+    }
+
+    /// The FL-LQR's per-axis weights (x, y, z, roll, pitch, yaw):
+    /// Belkheiri's position weights `Q = diag(10, 10)`, `R = 1`, and the
+    /// attitude weights `Q = diag(1e4, 100)`, `R = 1`: the weights of
+    /// [`FlLqrGains::agile`] (kept here too, for the CARE residuals). With Belkheiri's own attitude weights
+    /// ([`FlLqrGains::belkheiri`]) the attitude loop has a pole at -1 rad/s,
+    /// as slow as the position loop, and from the standard start the
+    /// cascade swings through metres instead of settling (1.2 m off after
+    /// 5 s, 2.4 m after 10 s).
+    pub fn fl_lqr_weights<T: Real>() -> [AxisWeights<T>; 6] {
+        let pos = AxisWeights::new(10.0, 10.0, 1.0);
+        let att = AxisWeights::new(1e4, 100.0, 1.0);
+        [pos, pos, pos, att, att, att]
+    }
+
+    /// Plant steps (1 kHz) per controller update: 5 (200 Hz) for the
+    /// explicit control laws, 10 (100 Hz) for the NMPC, whose prediction
+    /// step is 50 ms and whose solve costs far more.
+    pub fn control_every(self) -> u32 {
+        match self {
+            Subject::Lqr | Subject::FlLqr | Subject::Geometric => 5,
+            Subject::Nmpc => 10,
+            Subject::PidCascade => 1,
+        }
+    }
+
+    /// The subject's scenario: [`HoverRecovery::standard`] at its
+    /// [`Subject::control_every`].
+    pub fn scenario<T: Real>(self) -> HoverRecovery<T> {
+        HoverRecovery::standard().with_control_every(self.control_every())
+    }
+
+    /// `core::mem::size_of` of the subject's controller for scalar `T`:
+    /// all the memory it keeps between updates.
+    pub fn controller_size<T: Real>(self) -> usize {
+        match self {
+            Subject::Lqr => core::mem::size_of::<Lqr<T>>(),
+            Subject::FlLqr => core::mem::size_of::<FlLqr<T>>(),
+            Subject::Nmpc => core::mem::size_of::<SuiteNmpc<T>>(),
+            Subject::Geometric => core::mem::size_of::<Geometric<T>>(),
+            Subject::PidCascade => core::mem::size_of::<PidCascade<T>>(),
+        }
+    }
+}
+
+/// What [`run_subject`] found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubjectReport<T> {
+    /// Which controller.
+    pub subject: Subject,
+    /// The closed-loop run.
+    pub recovery: RecoveryReport<T>,
+    /// Relative residual of the CARE behind the controller's gains (the
+    /// largest over the FL-LQR's axes; the NMPC's terminal weight).
+    pub care_residual: T,
+    /// `core::mem::size_of` of the controller.
+    pub controller_size: usize,
+    /// The bounds it was judged by.
+    pub bounds: Bounds<T>,
+}
+
+impl<T: Real> SubjectReport<T> {
+    /// The first bound violated (CARE residual included), or `None`.
+    pub fn violation(&self) -> Option<&'static str> {
+        if !(self.care_residual <= self.bounds.care_residual) {
+            return Some("CARE residual");
+        }
+        self.recovery.violation(&self.bounds)
+    }
+}
+
+/// Builds `subject`'s controller for `params` (solving its CAREs) and flies
+/// its [`Subject::scenario`].
+///
+/// # Errors
+///
+/// Any error of the controller's construction, of the CARE or of
+/// [`hover_recovery`].
+pub fn run_subject<T: Real>(
+    params: &Params<T>,
+    subject: Subject,
+) -> Result<SubjectReport<T>, ControlError> {
+    let scenario = subject.scenario();
+    // One frame per controller (not inlined together), so the stack needed
+    // is that of the largest controller, not of all three.
+    let (recovery, care_residual) = match subject {
+        Subject::Lqr => run_lqr(params, &scenario)?,
+        Subject::FlLqr => run_fl_lqr(params, &scenario)?,
+        Subject::Nmpc => run_nmpc(params, &scenario)?,
+        Subject::Geometric | Subject::PidCascade => (run_law(params, &scenario, subject)?, T::zero()),
+    };
+    Ok(SubjectReport {
+        subject,
+        recovery,
+        care_residual,
+        controller_size: subject.controller_size::<T>(),
+        bounds: subject.bounds(),
+    })
+}
+
+/// The controllers without a CARE, flown through one `dyn Controller`
+/// instance of the closed loop (one copy of its code in flash for both).
+#[inline(never)]
+fn run_law<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+    subject: Subject,
+) -> Result<RecoveryReport<T>, ControlError> {
+    match subject {
+        Subject::Geometric => {
+            let mut ctrl = Geometric::new(params, &GeometricGains::belkheiri())?;
+            scenario.run(params, &mut ctrl as &mut dyn Controller<T>)
+        }
+        _ => {
+            let rates = CascadeRates::new(c(1000.0), c(250.0), c(100.0));
+            let mut ctrl = PidCascade::new(params, &PidCascadeGains::px4(), &rates)?;
+            scenario.run(params, &mut ctrl as &mut dyn Controller<T>)
+        }
+    }
+}
+
+#[inline(never)]
+fn run_lqr<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let mut ctrl = Lqr::new(params, &LqrWeights::thesis())?;
+    Ok((scenario.run(params, &mut ctrl)?, ctrl.care_residual()))
+}
+
+#[inline(never)]
+fn run_fl_lqr<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let w = Subject::fl_lqr_weights();
+    let mut ctrl = FlLqr::new(params, &FlLqrGains::from_weights(&w)?)?;
+    let mut res = T::zero();
+    for wi in &w {
+        res = res.max(axis_care_residual(wi)?);
+    }
+    Ok((scenario.run(params, &mut ctrl)?, res))
+}
+
+#[inline(never)]
+fn run_nmpc<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let cfg = NmpcConfig::standard(params);
+    let (res, _) = hover_care(params, &cfg.q, &cfg.r)?;
+    // The controller is used where it was built, inside the `Result`:
+    // moving it out would cost another copy of it on the stack.
+    let mut built = build_nmpc(params, &cfg);
+    let ctrl = match &mut built {
+        Ok(c) => c,
+        Err(e) => return Err(*e),
+    };
+    Ok((scenario.run(params, ctrl)?, res))
+}
+
+/// Construction in a frame of its own, so its temporaries are gone before
+/// the closed loop runs.
+#[inline(never)]
+fn build_nmpc<T: Real>(
+    params: &Params<T>,
+    cfg: &NmpcConfig<T>,
+) -> Result<SuiteNmpc<T>, ControlError> {
+    SuiteNmpc::holding(params, cfg)
+}
