@@ -220,8 +220,7 @@ pub fn run_subject<T: Real>(
     })
 }
 
-/// The controllers without a CARE, flown through one `dyn Controller`
-/// instance of the closed loop (one copy of its code in flash for both).
+/// The controllers without a CARE.
 #[inline(never)]
 fn run_law<T: Real>(
     params: &Params<T>,
@@ -231,14 +230,26 @@ fn run_law<T: Real>(
     match subject {
         Subject::Geometric => {
             let mut ctrl = Geometric::new(params, &GeometricGains::belkheiri())?;
-            scenario.run(params, &mut ctrl as &mut dyn Controller<T>)
+            fly(params, scenario, &mut ctrl)
         }
         _ => {
             let rates = CascadeRates::new(c(1000.0), c(250.0), c(100.0));
             let mut ctrl = PidCascade::new(params, &PidCascadeGains::px4(), &rates)?;
-            scenario.run(params, &mut ctrl as &mut dyn Controller<T>)
+            fly(params, scenario, &mut ctrl)
         }
     }
+}
+
+/// Every subject flies through one `dyn Controller` instance of the
+/// closed loop: one copy of its code in the firmware's flash instead of
+/// one per controller (with five controllers, the copies no longer fit in
+/// 256 KiB).
+fn fly<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+    ctrl: &mut dyn Controller<T>,
+) -> Result<RecoveryReport<T>, ControlError> {
+    scenario.run(params, ctrl)
 }
 
 #[inline(never)]
@@ -247,7 +258,7 @@ fn run_lqr<T: Real>(
     scenario: &HoverRecovery<T>,
 ) -> Result<(RecoveryReport<T>, T), ControlError> {
     let mut ctrl = Lqr::new(params, &LqrWeights::thesis())?;
-    Ok((scenario.run(params, &mut ctrl)?, ctrl.care_residual()))
+    Ok((fly(params, scenario, &mut ctrl)?, ctrl.care_residual()))
 }
 
 #[inline(never)]
@@ -261,7 +272,7 @@ fn run_fl_lqr<T: Real>(
     for wi in &w {
         res = res.max(axis_care_residual(wi)?);
     }
-    Ok((scenario.run(params, &mut ctrl)?, res))
+    Ok((fly(params, scenario, &mut ctrl)?, res))
 }
 
 #[inline(never)]
@@ -278,7 +289,7 @@ fn run_nmpc<T: Real>(
         Ok(c) => c,
         Err(e) => return Err(*e),
     };
-    Ok((scenario.run(params, ctrl)?, res))
+    Ok((fly(params, scenario, ctrl)?, res))
 }
 
 /// Construction in a frame of its own, so its temporaries are gone before
