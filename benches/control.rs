@@ -5,8 +5,10 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
 use quad::control::allocation::Allocator;
 use quad::control::feedback_linearization::{FlLqr, FlLqrGains};
+use quad::control::geometric::{Geometric, GeometricGains};
 use quad::control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad::control::lqr::{Lqr, LqrWeights};
+use quad::control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad::control::{Controller, Reference};
 use quad::model::{Params, Real, State, Wrench};
 use std::hint::black_box;
@@ -46,6 +48,29 @@ fn benches(c: &mut Criterion) {
         c,
         "fl_lqr_update+alloc/f64",
         &mut FlLqr::new(&p64, &FlLqrGains::belkheiri().unwrap()).unwrap(),
+    );
+    bench_update(
+        c,
+        "geometric_update+alloc/f64",
+        &mut Geometric::new(&p64, &GeometricGains::belkheiri()).unwrap(),
+    );
+    bench_update(
+        c,
+        "geometric_update+alloc/f32",
+        &mut Geometric::new(&p32, &GeometricGains::belkheiri()).unwrap(),
+    );
+    // One call of the cascade at its rate-loop rate; every 4th and 10th
+    // call also runs the attitude and position loops, so the figure is
+    // the mean over the mix a 1 kHz caller sees.
+    bench_update(
+        c,
+        "pid_cascade_update+alloc/f64",
+        &mut PidCascade::new(&p64, &PidCascadeGains::px4(), &CascadeRates::px4()).unwrap(),
+    );
+    bench_update(
+        c,
+        "pid_cascade_update+alloc/f32",
+        &mut PidCascade::new(&p32, &PidCascadeGains::px4(), &CascadeRates::px4()).unwrap(),
     );
     let pb = Params::<f64>::beniak2016_hoverable();
     bench_update(

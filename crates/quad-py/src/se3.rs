@@ -28,12 +28,19 @@ fn gain3(v: Option<&Bound<'_, PyAny>>, name: &str, default: Vector3<f64>) -> PyR
 ///
 /// Gains per axis and normalised: ``kx`` (1/s^2) and ``kv`` (1/s) per
 /// world axis, divided by the mass; ``kr`` (1/s^2) and ``kw`` (1/s) per
-/// body axis, divided by the inertia. Defaults: ``kx = (6.25, 6.25, 16)``,
+/// body axis, divided by the inertia. ``gains`` picks the preset the
+/// others override: ``"belkheiri"`` (agile: ``kx = (6.25, 6.25, 16)``,
 /// ``kv = (4.5, 4.5, 7.2)``, ``kr = (400, 400, 64)``,
-/// ``kw = (36, 36, 14.4)``. ``attitude_error``: ``"saturated"`` (the
+/// ``kw = (36, 36, 14.4)``) or ``"beniak"`` (for an airframe with an
+/// eighth of the torque: ``kx = (2.25, 2.25, 6.25)``,
+/// ``kv = (2.7, 2.7, 4.5)``, ``kr = (36, 36, 16)``,
+/// ``kw = (10.8, 10.8, 7.2)``). ``attitude_error``: ``"saturated"`` (the
 /// paper's ``e_R = 1/2 vee(R_d'R - R'R_d)`` up to a quarter turn, the
 /// unit axis beyond, so that upside down still turns over) or
-/// ``"paper"`` (``e_R`` everywhere, as rotorpy's ``SE3Control``).
+/// ``"paper"``. ``min_lift``: the feedback may not bring the vertical
+/// specific force below ``min_lift g`` (unless the reference does), or
+/// None for no floor. ``attitude_error="paper", min_lift=None`` is the
+/// paper's law, and with uniform ``kr``, ``kw`` rotorpy's ``SE3Control``.
 ///
 /// >>> import numpy as np, quadctl
 /// >>> p = quadctl.Params.belkheiri2012()
@@ -52,17 +59,28 @@ pub struct Geometric {
 #[pymethods]
 impl Geometric {
     #[new]
-    #[pyo3(signature = (params, kx = None, kv = None, kr = None, kw = None, *, attitude_error = "saturated"))]
+    #[pyo3(signature = (params, kx = None, kv = None, kr = None, kw = None, *, gains = "belkheiri", attitude_error = "saturated", min_lift = Some(0.1)))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
         kx: Option<&Bound<'_, PyAny>>,
         kv: Option<&Bound<'_, PyAny>>,
         kr: Option<&Bound<'_, PyAny>>,
         kw: Option<&Bound<'_, PyAny>>,
+        gains: &str,
         attitude_error: &str,
+        min_lift: Option<f64>,
     ) -> PyResult<PyClassInitializer<Self>> {
         guarded(|| {
-            let d = GeometricGains::<f64>::belkheiri();
+            let d = match gains {
+                "belkheiri" => GeometricGains::<f64>::belkheiri(),
+                "beniak" => GeometricGains::beniak(),
+                _ => {
+                    return Err(value_error(format!(
+                        "gains must be \"belkheiri\" or \"beniak\", got {gains:?}"
+                    )))
+                }
+            };
             let e = match attitude_error {
                 "saturated" => AttitudeError::Saturated,
                 "paper" => AttitudeError::Paper,
@@ -78,14 +96,15 @@ impl Geometric {
                 gain3(kr, "kr", d.kr)?,
                 gain3(kw, "kw", d.kw)?,
             )
-            .with_attitude_error(e);
+            .with_attitude_error(e)
+            .with_min_lift(min_lift);
             let c = RGeometric::new(&params.inner, &gains).map_err(errors::control)?;
             Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(Geometric { gains }))
         })
     }
 
-    /// The gains: ``kx``, ``kv``, ``kr``, ``kw`` (each (3,)) and
-    /// ``attitude_error``.
+    /// The gains: ``kx``, ``kv``, ``kr``, ``kw`` (each (3,)),
+    /// ``attitude_error`` and ``min_lift``.
     #[getter]
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let g = &self.gains;
@@ -99,6 +118,7 @@ impl Geometric {
             AttitudeError::Paper => "paper",
         };
         d.set_item("attitude_error", e)?;
+        d.set_item("min_lift", g.min_lift)?;
         Ok(d)
     }
 }

@@ -502,7 +502,9 @@ class Geometric(Controller):
         kr: Optional[ArrayLike] = None,
         kw: Optional[ArrayLike] = None,
         *,
+        gains: Literal["belkheiri", "beniak"] = "belkheiri",
         attitude_error: Literal["saturated", "paper"] = "saturated",
+        min_lift: Optional[float] = 0.1,
     ) -> None: ...
     @property
     def gains(self) -> Dict[str, Any]: ...
