@@ -170,7 +170,10 @@ pub fn frame<T: Real>(force: &Vector3<T>, yaw: T, current: &Matrix3<T>) -> (Matr
     let h = Vector3::new(co, s, T::zero());
     let n = force.norm();
     let b3 = if n < c(MIN_SPECIFIC_FORCE) {
-        return (fallback(&current.column(2).into_owned(), &h, current).rotation, true);
+        return (
+            fallback(&current.column(2).into_owned(), &h, current).rotation,
+            true,
+        );
     } else {
         force / n
     };

@@ -415,8 +415,8 @@ mod tests {
         let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
         for k in 1..40 {
             let theta = PI * k as f64 / 40.0;
-            let e = *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), theta)
-                .matrix();
+            let e =
+                *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), theta).matrix();
             let paper = attitude_error(&e, AttitudeError::Paper);
             assert!((paper - axis * theta.sin()).norm() < 1e-14);
             let sat = attitude_error(&e, AttitudeError::Saturated);
@@ -475,8 +475,10 @@ mod tests {
             );
         }
         // Huge but finite: an error, not a panic or a NaN command.
-        let mut x = State::default();
-        x.rates = Vector3::new(1e200, 0.0, 1e200);
+        let x = State {
+            rates: Vector3::new(1e200, 0.0, 1e200),
+            ..State::default()
+        };
         assert!(matches!(
             c.update(0.0, &x, &r),
             Err(ControlError::Solver { .. })

@@ -219,7 +219,10 @@ mod tests {
         let mut g = gains();
         assert!(g.validate("rate").is_ok());
         g.kp.x = 0.0;
-        assert!(matches!(g.validate("rate"), Err(ControlError::Config { .. })));
+        assert!(matches!(
+            g.validate("rate"),
+            Err(ControlError::Config { .. })
+        ));
         g.kp.x = f64::NAN;
         assert!(matches!(
             g.validate("rate"),

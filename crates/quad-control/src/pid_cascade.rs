@@ -318,7 +318,9 @@ impl<T: Real> PidCascade<T> {
         if n > self.max_force {
             // Vertical first, as PX4 does: what is left goes sideways.
             a.z = a.z.min(self.max_force);
-            let room = (self.max_force * self.max_force - a.z * a.z).max(T::zero()).sqrt();
+            let room = (self.max_force * self.max_force - a.z * a.z)
+                .max(T::zero())
+                .sqrt();
             let hz = a.xy().norm();
             if hz > room {
                 a.x *= room / hz;
@@ -443,13 +445,20 @@ mod tests {
     fn slower_loops_hold_their_outputs_between_runs() {
         let p = Params::belkheiri2012();
         let mut c = cascade(&p);
-        assert_eq!((c.rates().attitude_every, c.rates().position_every), (4, 10));
+        assert_eq!(
+            (c.rates().attitude_every, c.rates().position_every),
+            (4, 10)
+        );
         let x = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
         let (mut att, mut rate) = (*c.attitude_setpoint(), *c.rate_setpoint());
         for k in 0..40 {
             let r = Reference::hover_at(Vector3::new(0.01 * k as f64, 0.0, 2.0), 0.0);
             c.update(0.0, &x, &r).unwrap();
-            assert_eq!(*c.attitude_setpoint() != att, k % 10 == 0 && k > 0, "call {k}");
+            assert_eq!(
+                *c.attitude_setpoint() != att,
+                k % 10 == 0 && k > 0,
+                "call {k}"
+            );
             if k % 4 != 0 {
                 assert_eq!(*c.rate_setpoint(), rate, "call {k}");
             }
@@ -520,8 +529,10 @@ mod tests {
             c.update(0.0, &State::default(), &bad),
             Err(ControlError::NonFinite { what: "reference" })
         );
-        let mut x = State::default();
-        x.rates = Vector3::new(1e200, 0.0, 1e200);
+        let x = State {
+            rates: Vector3::new(1e200, 0.0, 1e200),
+            ..State::default()
+        };
         assert!(matches!(
             c.update(0.0, &x, &r),
             Err(ControlError::Solver { .. })

@@ -65,9 +65,8 @@ impl<T: Real> TiltPriorityGains<T> {
             });
         }
         let pos = |v: &Vector3<T>| v.iter().all(|&k| k > T::zero());
-        if !(pos(&self.kp) && pos(&self.max_rate))
-            || !(self.yaw_weight > T::zero() && self.yaw_weight <= T::one())
-        {
+        let weight_ok = self.yaw_weight > T::zero() && self.yaw_weight <= T::one();
+        if !(pos(&self.kp) && pos(&self.max_rate) && weight_ok) {
             return Err(ControlError::Config {
                 reason: "attitude gains and rate limits must be positive, the yaw weight in (0, 1]",
             });

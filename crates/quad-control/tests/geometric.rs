@@ -204,7 +204,13 @@ impl Flip {
     fn samples(start: Vector3<f64>, dt: f64, n: usize) -> Vec<Reference<f64>> {
         // The climb rate the brake must cancel, with a unit brake, is
         // linear in the brake's amplitude: solve from two runs.
-        let vz_end = |brake: f64| Self::integrate(start, dt, n, brake).last().unwrap().velocity.z;
+        let vz_end = |brake: f64| {
+            Self::integrate(start, dt, n, brake)
+                .last()
+                .unwrap()
+                .velocity
+                .z
+        };
         let (v0, v1) = (vz_end(0.0), vz_end(1.0));
         let brake = -v0 / (v1 - v0);
         Self::integrate(start, dt, n, brake)
@@ -217,11 +223,7 @@ impl Flip {
         for j in 0..=n {
             let t = j as f64 * dt;
             let [a, jerk, snap] = Self::derivatives(t, brake);
-            out.push(
-                Reference::new(p, v, a, 0.0)
-                    .with_jerk(jerk)
-                    .with_snap(snap),
-            );
+            out.push(Reference::new(p, v, a, 0.0).with_jerk(jerk).with_snap(snap));
             let am = Self::derivatives(t + dt / 2.0, brake)[0];
             let a1 = Self::derivatives(t + dt, brake)[0];
             p += v * dt + (a + am * 2.0) * (dt * dt / 6.0);

@@ -54,7 +54,10 @@ fn recovers_hover_from_an_offset_start_on_both_airframes() {
         x0.euler[0] = 0.3;
         x0.euler[1] = -0.3;
         let [pos, ang, tilt, _] = fly(&p, x0, r, 12.0);
-        println!("mass {}: final {pos:.2e} m, {ang:.2e} rad, max tilt {tilt:.3}", p.mass());
+        println!(
+            "mass {}: final {pos:.2e} m, {ang:.2e} rad, max tilt {tilt:.3}",
+            p.mass()
+        );
         assert!(pos < 0.05, "final position error {pos}");
         assert!(ang < 0.02, "final attitude {ang}");
         assert!(tilt < PI / 4.0 + 0.1, "max tilt {tilt}");
@@ -99,6 +102,10 @@ fn turns_its_heading_without_tilting() {
                 drift = drift.max((s.state.position - r.position).norm());
             },
         );
-    assert!(wrap_angle(end.yaw() - 3.0).abs() < 0.02, "yaw {}", end.yaw());
+    assert!(
+        wrap_angle(end.yaw() - 3.0).abs() < 0.02,
+        "yaw {}",
+        end.yaw()
+    );
     assert!(tilt < 1e-6 && drift < 1e-6, "tilt {tilt}, drift {drift}");
 }

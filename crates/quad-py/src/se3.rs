@@ -12,7 +12,11 @@ use pyo3::types::PyDict;
 use quad_control::geometric::{AttitudeError, Geometric as RGeometric, GeometricGains};
 use quad_control::pid_cascade::{CascadeRates, PidCascade as RPidCascade, PidCascadeGains};
 
-fn gain3(v: Option<&Bound<'_, PyAny>>, name: &str, default: Vector3<f64>) -> PyResult<Vector3<f64>> {
+fn gain3(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    default: Vector3<f64>,
+) -> PyResult<Vector3<f64>> {
     match v {
         None => Ok(default),
         Some(v) => vector::<3>(v, name),

@@ -209,7 +209,9 @@ pub fn run_subject<T: Real>(
         Subject::Lqr => run_lqr(params, &scenario)?,
         Subject::FlLqr => run_fl_lqr(params, &scenario)?,
         Subject::Nmpc => run_nmpc(params, &scenario)?,
-        Subject::Geometric | Subject::PidCascade => (run_law(params, &scenario, subject)?, T::zero()),
+        Subject::Geometric | Subject::PidCascade => {
+            (run_law(params, &scenario, subject)?, T::zero())
+        }
     };
     Ok(SubjectReport {
         subject,

@@ -281,7 +281,8 @@ impl Registry {
         });
         r.register(ControllerEntry {
             name: "geometric",
-            summary: "geometric SE(3) tracking with flatness feed-forward (Lee, Leok, McClamroch 2010)",
+            summary:
+                "geometric SE(3) tracking with flatness feed-forward (Lee, Leok, McClamroch 2010)",
             default_rate: 1000.0,
             build: build_geometric,
         });
