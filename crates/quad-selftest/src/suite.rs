@@ -197,7 +197,7 @@ impl<T: Real> SubjectReport<T> {
 /// # Errors
 ///
 /// Any error of the controller's construction, of the CARE or of
-/// [`hover_recovery`].
+/// [`hover_recovery`](crate::hover_recovery).
 pub fn run_subject<T: Real>(
     params: &Params<T>,
     subject: Subject,
