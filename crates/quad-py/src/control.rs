@@ -1,7 +1,7 @@
 //! The allocator and the explicit controllers (LQR family, FL-LQR, inverse
 //! dynamics, supervisor), each a subclass of [`crate::controller::Controller`].
 
-use crate::controller::{plain_controller, take, Controller, Ctl, Limits, Moved, Owned};
+use crate::controller::{plain_controller, take, Controller, Ctl, Limits, Moved};
 use crate::convert::{guarded, mat_out, matrix, value_error, vec_out, vector};
 use crate::errors;
 use crate::model::Params;
@@ -400,8 +400,8 @@ impl Supervisor {
                     )));
                 }
             }
-            let p = Owned(take(primary, "primary")?);
-            let f = Owned(take(fallback, "fallback")?);
+            let p = take(primary, "primary")?;
+            let f = take(fallback, "fallback")?;
             let s = RSupervisor::new(&params.inner, p, f, &policy).map_err(errors::control)?;
             Ok(PyClassInitializer::from(Controller {
                 ctl: Ctl::Supervised(Box::new(s)),

@@ -132,32 +132,9 @@ impl Command {
 
 /// The Rust controller behind a Python controller object.
 pub enum Ctl {
-    Plain(Box<dyn RController<f64> + Send + Sync>),
+    Plain(Box<dyn SimController + Send + Sync>),
     Nmpc(Box<dyn NmpcDyn>),
-    Supervised(Box<RSupervisor<f64, Owned, Owned>>),
-}
-
-/// A controller moved out of its Python object into a [`Supervisor`].
-pub struct Owned(pub Ctl);
-
-impl RController<f64> for Owned {
-    fn update(
-        &mut self,
-        t: f64,
-        state: &quad_model::State<f64>,
-        reference: &quad_control::Reference<f64>,
-    ) -> Result<RCommand<f64>, quad_control::ControlError> {
-        self.0.update(t, state, reference)
-    }
-    fn name(&self) -> &'static str {
-        self.0.name()
-    }
-    fn reset(&mut self) {
-        self.0.reset()
-    }
-    fn diagnostics(&self) -> Diagnostics<f64> {
-        self.0.diagnostics()
-    }
+    Supervised(Box<RSupervisor<f64, Ctl, Ctl>>),
 }
 
 impl RController<f64> for Ctl {
@@ -189,6 +166,13 @@ impl SimController for Ctl {
             _ => None,
         }
     }
+    fn needs_euler(&self) -> bool {
+        match self {
+            Ctl::Plain(c) => c.needs_euler(),
+            Ctl::Nmpc(_) => true,
+            Ctl::Supervised(s) => s.needs_euler(),
+        }
+    }
 }
 
 /// What is left in a Python controller object whose controller was moved
@@ -210,6 +194,8 @@ impl RController<f64> for Moved {
         "moved"
     }
 }
+
+impl SimController for Moved {}
 
 impl Ctl {
     pub fn as_dyn(&mut self) -> &mut dyn RController<f64> {
@@ -319,7 +305,7 @@ impl Controller {
 }
 
 /// The base-class part of a controller object.
-pub fn plain_controller(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
+pub fn plain_controller(c: impl SimController + Send + Sync + 'static) -> Controller {
     Controller {
         ctl: Ctl::Plain(Box::new(c)),
     }

@@ -53,9 +53,14 @@ pub trait SimController: Controller<f64> {
     }
 }
 
-impl<P: Controller<f64>, F: Controller<f64>> SimController for Supervisor<f64, P, F> {
+/// Needs Euler angles when either of its controllers does: either may be
+/// in charge at any attitude.
+impl<P: SimController, F: SimController> SimController for Supervisor<f64, P, F> {
     fn supervision(&self) -> Option<Supervision> {
         Some(Supervision::from(&self.status()))
+    }
+    fn needs_euler(&self) -> bool {
+        self.primary().needs_euler() || self.fallback().needs_euler()
     }
 }
 
@@ -64,6 +69,17 @@ impl SimController for DecentralizedLqr<f64> {}
 impl SimController for FlLqr<f64> {}
 impl SimController for InverseDynamics<f64> {}
 impl SimController for TvLqr {}
-impl SimController for Geometric<f64> {}
-impl SimController for PidCascade<f64> {}
+/// Reads the attitude through the rotation matrix only.
+impl SimController for Geometric<f64> {
+    fn needs_euler(&self) -> bool {
+        false
+    }
+}
+/// Reads the attitude through the rotation matrix only (its attitude loop
+/// works on the quaternion of that matrix).
+impl SimController for PidCascade<f64> {
+    fn needs_euler(&self) -> bool {
+        false
+    }
+}
 impl<const N: usize, H: Horizon<f64>> SimController for Nmpc<f64, N, H> {}
