@@ -292,7 +292,7 @@ pub fn care<'py>(
         let m = match sb.as_slice() {
             [r] if *r == n => 1,
             [r, c] if *r == n && (1..=4).contains(c) => *c,
-            [r, c] if *r == n => {
+            [r, _] if *r == n => {
                 return Err(value_error(format!(
                     "B must have 1 to 4 columns (inputs), got shape {}",
                     shape_text(&sb)
