@@ -132,32 +132,9 @@ impl Command {
 
 /// The Rust controller behind a Python controller object.
 pub enum Ctl {
-    Plain(Box<dyn RController<f64> + Send + Sync>),
+    Plain(Box<dyn SimController + Send + Sync>),
     Nmpc(Box<dyn NmpcDyn>),
-    Supervised(Box<RSupervisor<f64, Owned, Owned>>),
-}
-
-/// A controller moved out of its Python object into a [`Supervisor`].
-pub struct Owned(pub Ctl);
-
-impl RController<f64> for Owned {
-    fn update(
-        &mut self,
-        t: f64,
-        state: &quad_model::State<f64>,
-        reference: &quad_control::Reference<f64>,
-    ) -> Result<RCommand<f64>, quad_control::ControlError> {
-        self.0.update(t, state, reference)
-    }
-    fn name(&self) -> &'static str {
-        self.0.name()
-    }
-    fn reset(&mut self) {
-        self.0.reset()
-    }
-    fn diagnostics(&self) -> Diagnostics<f64> {
-        self.0.diagnostics()
-    }
+    Supervised(Box<RSupervisor<f64, Ctl, Ctl>>),
 }
 
 impl RController<f64> for Ctl {
@@ -189,6 +166,13 @@ impl SimController for Ctl {
             _ => None,
         }
     }
+    fn needs_euler(&self) -> bool {
+        match self {
+            Ctl::Plain(c) => c.needs_euler(),
+            Ctl::Nmpc(_) => true,
+            Ctl::Supervised(s) => s.needs_euler(),
+        }
+    }
 }
 
 /// What is left in a Python controller object whose controller was moved
@@ -210,6 +194,8 @@ impl RController<f64> for Moved {
         "moved"
     }
 }
+
+impl SimController for Moved {}
 
 impl Ctl {
     pub fn as_dyn(&mut self) -> &mut dyn RController<f64> {
@@ -249,7 +235,7 @@ pub fn diagnostics_dict<'py>(
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
 /// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
-/// :class:`Supervisor`.
+/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -280,6 +266,22 @@ impl Controller {
         })
     }
 
+    /// The wrench ``[T, tau_x, tau_y, tau_z]`` (4,) that one
+    /// :meth:`update` at ``t``, ``state`` and ``reference`` asks for, before
+    /// allocation (the ``wrench`` of its :class:`Command`; the update
+    /// happens, so a controller with memory moves on).
+    #[pyo3(signature = (t, state, reference = None))]
+    fn wrench<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let c = self.update(t, state, reference)?;
+        Ok(vec_out(py, &c.inner.wrench.to_vector()))
+    }
+
     /// Forgets the controller's memory (warm starts, integrators).
     fn reset(&mut self) {
         self.ctl.as_dyn().reset();
@@ -303,7 +305,7 @@ impl Controller {
 }
 
 /// The base-class part of a controller object.
-pub fn plain_controller(c: impl RController<f64> + Send + Sync + 'static) -> Controller {
+pub fn plain_controller(c: impl SimController + Send + Sync + 'static) -> Controller {
     Controller {
         ctl: Ctl::Plain(Box::new(c)),
     }

@@ -25,9 +25,11 @@
 
 use crate::series::Supervision;
 use quad_control::feedback_linearization::FlLqr;
+use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
 use quad_control::lqr::{DecentralizedLqr, Lqr};
 use quad_control::nmpc::{Horizon, Nmpc};
+use quad_control::pid_cascade::PidCascade;
 use quad_control::supervisor::Supervisor;
 use quad_control::tvlqr::TvLqr;
 use quad_control::Controller;
@@ -38,11 +40,27 @@ pub trait SimController: Controller<f64> {
     fn supervision(&self) -> Option<Supervision> {
         None
     }
+
+    /// Whether the law reads Euler angles (as rates, errors or a
+    /// linearization in them), so that it cannot fly through pitch +-90
+    /// degrees: the engine then ends the run there with
+    /// [`crate::SimError::EulerSingularity`]. The plant has no such limit;
+    /// a law that reads the attitude only through the rotation matrix
+    /// (`quad_model::rotation::rotation` of the angles is exact at any
+    /// attitude) answers `false` and may fly through any attitude.
+    fn needs_euler(&self) -> bool {
+        true
+    }
 }
 
-impl<P: Controller<f64>, F: Controller<f64>> SimController for Supervisor<f64, P, F> {
+/// Needs Euler angles when either of its controllers does: either may be
+/// in charge at any attitude.
+impl<P: SimController, F: SimController> SimController for Supervisor<f64, P, F> {
     fn supervision(&self) -> Option<Supervision> {
         Some(Supervision::from(&self.status()))
+    }
+    fn needs_euler(&self) -> bool {
+        self.primary().needs_euler() || self.fallback().needs_euler()
     }
 }
 
@@ -51,4 +69,17 @@ impl SimController for DecentralizedLqr<f64> {}
 impl SimController for FlLqr<f64> {}
 impl SimController for InverseDynamics<f64> {}
 impl SimController for TvLqr {}
+/// Reads the attitude through the rotation matrix only.
+impl SimController for Geometric<f64> {
+    fn needs_euler(&self) -> bool {
+        false
+    }
+}
+/// Reads the attitude through the rotation matrix only (its attitude loop
+/// works on the quaternion of that matrix).
+impl SimController for PidCascade<f64> {
+    fn needs_euler(&self) -> bool {
+        false
+    }
+}
 impl<const N: usize, H: Horizon<f64>> SimController for Nmpc<f64, N, H> {}

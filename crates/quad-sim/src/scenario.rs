@@ -83,7 +83,8 @@ pub struct Scenario {
     pub believed: Params<f64>,
     /// What the vehicle should do.
     pub trajectory: SharedTrajectory,
-    /// Initial state of the plant.
+    /// Initial state of the plant, in Euler angles (any finite angles: the
+    /// plant flies it on SO(3), see [`quad_model::RigidState::from_euler`]).
     pub initial: State<f64>,
     /// Length of the run, s.
     pub duration: f64,
@@ -157,7 +158,16 @@ impl fmt::Debug for Scenario {
 }
 
 /// The controllers of the workspace, in the order tables list them.
-pub const ALL_CONTROLLERS: [&str; 6] = ["lqr", "dlqr", "fl-lqr", "id", "tvlqr", "nmpc"];
+pub const ALL_CONTROLLERS: [&str; 8] = [
+    "lqr",
+    "dlqr",
+    "fl-lqr",
+    "id",
+    "tvlqr",
+    "nmpc",
+    "geometric",
+    "pid-cascade",
+];
 
 /// The registry's supervised controllers (a primary inside a
 /// [`quad_control::supervisor::Supervisor`] falling back to `lqr`), flown in

@@ -10,9 +10,48 @@ use quad_model::State;
 use quad_sim::disturbance::RotorFault;
 use quad_sim::{catalog, simulate, simulate_with, End, Registry, SimController, SimError};
 
-/// Commands the lowest rotor speeds: the vehicle falls.
-struct Idle;
-impl Controller<f64> for Idle {
+/// Open loop: holds the rotor speeds `speeds`; `euler` is what it answers
+/// to [`SimController::needs_euler`].
+struct OpenLoop {
+    speeds: nalgebra::Vector4<f64>,
+    euler: bool,
+    name: &'static str,
+}
+
+impl OpenLoop {
+    /// The lowest rotor speeds: the vehicle falls.
+    fn idle() -> Self {
+        Self {
+            speeds: nalgebra::Vector4::zeros(),
+            euler: true,
+            name: "idle",
+        }
+    }
+
+    /// NaN rotor speeds.
+    fn nan() -> Self {
+        Self {
+            speeds: nalgebra::Vector4::repeat(f64::NAN),
+            euler: true,
+            name: "nan",
+        }
+    }
+
+    /// The speeds that give the hover thrust and a pure pitch torque, which
+    /// loops the vehicle about body y straight through pitch +-90 degrees.
+    fn looper(s: &quad_sim::Scenario, euler: bool) -> Self {
+        let mut wrench = s.believed.hover_wrench();
+        wrench.torque.y = 0.2;
+        let squared = s.believed.mixer().squared_speeds(&wrench);
+        Self {
+            speeds: squared.map(f64::sqrt),
+            euler,
+            name: "looper",
+        }
+    }
+}
+
+impl Controller<f64> for OpenLoop {
     fn update(
         &mut self,
         _: f64,
@@ -22,16 +61,20 @@ impl Controller<f64> for Idle {
         Ok(Command {
             wrench: Default::default(),
             achieved: Default::default(),
-            rotor_speeds: nalgebra::Vector4::zeros(),
+            rotor_speeds: self.speeds,
             limits: Default::default(),
         })
     }
     fn name(&self) -> &'static str {
-        "idle"
+        self.name
     }
 }
 
-impl SimController for Idle {}
+impl SimController for OpenLoop {
+    fn needs_euler(&self) -> bool {
+        self.euler
+    }
+}
 
 /// Fails at t >= 0.5 s.
 struct Quitter(Pd);
@@ -54,33 +97,10 @@ impl Controller<f64> for Quitter {
 
 impl SimController for Quitter {}
 
-/// Returns NaN rotor speeds.
-struct Nan;
-impl Controller<f64> for Nan {
-    fn update(
-        &mut self,
-        _: f64,
-        _: &State<f64>,
-        _: &Reference<f64>,
-    ) -> Result<Command<f64>, ControlError> {
-        Ok(Command {
-            wrench: Default::default(),
-            achieved: Default::default(),
-            rotor_speeds: nalgebra::Vector4::repeat(f64::NAN),
-            limits: Default::default(),
-        })
-    }
-    fn name(&self) -> &'static str {
-        "nan"
-    }
-}
-
-impl SimController for Nan {}
-
 #[test]
 fn falling_crashes_below_the_floor() {
     let s = catalog::scenario("step-1m").unwrap();
-    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::idle(), None, None).unwrap();
     let End::Stopped { time, error } = &run.end else {
         panic!("did not stop: {:?}", run.end)
     };
@@ -133,7 +153,7 @@ fn controller_errors_stop_the_run_and_keep_the_series() {
     assert_eq!(run.series.last().unwrap().t, 0.5);
     assert_eq!(run.series.len(), 51);
 
-    let run = simulate_with(&s, &mut Nan, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::nan(), None, None).unwrap();
     assert!(matches!(run.result(), Err(SimError::NonFinite { .. })));
 }
 
@@ -154,7 +174,7 @@ fn divergence_is_typed() {
     let mut s = catalog::scenario("hover-recovery").unwrap();
     s.envelope.max_distance = 0.2;
     s.envelope.floor = None;
-    let run = simulate_with(&s, &mut Idle, None, None).unwrap();
+    let run = simulate_with(&s, &mut OpenLoop::idle(), None, None).unwrap();
     assert!(matches!(run.result(), Err(SimError::Diverged { limit, .. }) if *limit == 0.2));
 }
 
@@ -240,5 +260,81 @@ fn speed_limits_bind_the_plant_and_the_controller() {
             .unwrap()
             .with_speed_limits(300.0, 200.0),
         Err(SimError::Airframe(_))
+    ));
+}
+
+/// The plant flies through pitch +-90 degrees; only a controller that
+/// reads Euler angles stops the run there.
+#[test]
+fn the_euler_singularity_stops_only_euler_controllers() {
+    let mut s = catalog::scenario("step-1m").unwrap().with_duration(1.0);
+    s.envelope.floor = None;
+    s.envelope.max_distance = 100.0;
+    let run = simulate_with(&s, &mut OpenLoop::looper(&s, false), None, None).unwrap();
+    assert!(matches!(run.end, End::Completed), "{:?}", run.end);
+    // Over the top: the pitch, continued, passes pi/2 (cos changes sign),
+    // and the body z axis points down.
+    let over = run.series.iter().find(|x| x.state.pitch().cos() < 0.0);
+    let over = over.expect("the loop passes pitch pi/2");
+    assert!(run.series.iter().any(|x| x.state.tilt() > 2.0));
+    // The angles stay continuous through the top.
+    for w in run.series.samples.windows(2) {
+        assert!(
+            (w[1].state.euler - w[0].state.euler).amax() < 0.5,
+            "at {}",
+            w[1].t
+        );
+    }
+
+    let run = simulate_with(&s, &mut OpenLoop::looper(&s, true), None, None).unwrap();
+    match &run.end {
+        End::Stopped {
+            time,
+            error: SimError::EulerSingularity { pitch, .. },
+        } => {
+            assert!(*time <= over.t, "{time} vs {}", over.t);
+            assert!(pitch.abs() > 1.5, "{pitch}");
+            assert_eq!(run.series.last().unwrap().t, *time);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Released upside down, every controller the scenario lists ends
+/// recovered (in steady flight at the end) or with a reported failure,
+/// never a panic. The seed controllers are linearized about hover or read
+/// Euler angles; they are not expected to recover.
+#[test]
+fn inverted_start_ends_recovered_or_reported() {
+    let s = catalog::scenario("inverted-recovery").unwrap();
+    assert!(catalog::may_fail(&s.name));
+    assert!((s.initial.roll() - std::f64::consts::PI).abs() < 1e-15);
+    let registry = Registry::builtin();
+    for c in &s.controllers {
+        let run = simulate(&s, c, &registry).unwrap_or_else(|e| panic!("{c}: {e}"));
+        match &run.end {
+            End::Completed => {
+                let last = run.series.last().unwrap();
+                assert!(
+                    last.state.velocity.norm() < 0.3 && last.state.tilt() < 0.2,
+                    "{c}"
+                );
+            }
+            End::Stopped { time, error } => {
+                assert!(
+                    error.is_envelope() || matches!(error, SimError::Controller { .. }),
+                    "{c}: {error}"
+                );
+                assert_eq!(run.series.last().unwrap().t, *time, "{c}");
+            }
+        }
+        eprintln!("inverted-recovery / {c:<10} {}", run.end.label());
+    }
+    // The time-varying LQR is not listed: its synthesis from upside down
+    // is refused before the run, with a typed error.
+    assert!(!s.applies_to("tvlqr"));
+    assert!(matches!(
+        simulate(&s, "tvlqr", &registry),
+        Err(SimError::ControllerSetup { .. })
     ));
 }
