@@ -1,4 +1,5 @@
-//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`, `plot`.
+//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`,
+//! `recovery`, `plot`.
 //!
 //! [`main`] parses the arguments, runs the command and returns the process
 //! exit code: 0 on success (a run that ends in a reported crash is a
@@ -15,12 +16,14 @@ use crate::registry::Registry;
 use crate::report::{format_number, summary, table, Format, Row};
 use crate::run::{End, Run, CRITERIA};
 use crate::scenario::Scenario;
-use crate::sweep::{sweep, Dispersion, SweepConfig};
 use clap::{Args, Parser, Subcommand};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+
+mod sweeps;
+use sweeps::{recovery_cmd, sweep_cmd, RecoveryArgs, SweepArgs};
 
 /// Closed-loop quadrotor simulation of the seed papers' scenarios.
 #[derive(Parser, Debug)]
@@ -55,6 +58,11 @@ enum Command {
         after_help = "Examples:\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim sweep --scenario step-1m --controller id --runs 50 --seed 1 --mass 0.2 --format json"
     )]
     Sweep(SweepArgs),
+    /// Recovery from attitudes uniform on SO(3) with random body rates.
+    #[command(
+        after_help = "Examples:\n  quad-sim recovery --controllers geometric --starts 10000\n  quad-sim recovery --controllers geometric,pid-cascade,lqr --starts 1000 --max-rate 5 --format json"
+    )]
+    Recovery(RecoveryArgs),
     /// Draw PNG plots from an MCAP log written by `run` or `compare`.
     #[command(after_help = "Example:\n  quad-sim plot step.mcap --out plots")]
     Plot(PlotArgs),
@@ -139,43 +147,6 @@ struct CompareArgs {
 }
 
 #[derive(Args, Debug)]
-struct SweepArgs {
-    /// Scenario name.
-    #[arg(long, short)]
-    scenario: String,
-    /// Controller name.
-    #[arg(long, short)]
-    controller: String,
-    /// Number of runs.
-    #[arg(long, short = 'n', default_value_t = 100)]
-    runs: usize,
-    /// Seed of the sweep.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Relative half-width of the plant mass dispersion.
-    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.10)]
-    mass: f64,
-    /// Relative half-width of the inertia dispersion.
-    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.15)]
-    inertia: f64,
-    /// Relative half-width of the drag dispersion.
-    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 0.30)]
-    drag: f64,
-    /// Standard deviation of the horizontal wind, m/s.
-    #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 1.0)]
-    wind: f64,
-    /// Override the scenario's duration, s.
-    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
-    duration: Option<f64>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Output: text or json.
-    #[arg(long, short, default_value = "text", value_parser = format_arg)]
-    format: Format,
-}
-
-#[derive(Args, Debug)]
 struct PlotArgs {
     /// An MCAP file written by `quad-sim run --out` or `compare --out`.
     #[arg(value_name = "RUN.mcap")]
@@ -207,6 +178,7 @@ where
         Command::Run(a) => run(&registry, a, &mut out),
         Command::Compare(a) => compare(&registry, a, &mut out),
         Command::Sweep(a) => sweep_cmd(&registry, a, &mut out),
+        Command::Recovery(a) => recovery_cmd(&registry, a, &mut out),
         Command::Plot(a) => plot(a, &mut out),
     };
     match result {
@@ -571,37 +543,6 @@ fn progress(n: u64) -> indicatif::ProgressBar {
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(250));
     bar
-}
-
-fn sweep_cmd(registry: &Registry, a: SweepArgs, out: &mut dyn Write) -> Result<(), SimError> {
-    let s = load_scenario(&a.scenario, a.duration, None)?;
-    check_applicable(&s, &a.controller, registry)?;
-    let config = SweepConfig {
-        runs: a.runs,
-        seed: a.seed,
-        dispersion: Dispersion {
-            mass: a.mass,
-            inertia: a.inertia,
-            drag: a.drag,
-            wind: a.wind,
-        },
-        threads: a.threads.unwrap_or(0),
-    };
-    let bar = progress(a.runs as u64);
-    bar.set_message(format!("{} / {}", s.name, a.controller));
-    let result = sweep(&s, &a.controller, registry, &config, &|| bar.inc(1));
-    bar.finish_and_clear();
-    let result = result?;
-    match a.format {
-        Format::Json => w(
-            out,
-            &format!(
-                "{}\n",
-                serde_json::to_string_pretty(&result).unwrap_or_default()
-            ),
-        ),
-        _ => w(out, &result.text()),
-    }
 }
 
 fn plot(a: PlotArgs, out: &mut dyn Write) -> Result<(), SimError> {

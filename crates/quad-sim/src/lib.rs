@@ -58,7 +58,9 @@ mod error;
 pub mod flown;
 pub mod log;
 #[cfg(feature = "plot")]
+pub mod parallel;
 pub mod plot;
+pub mod recovery;
 pub mod registry;
 pub mod report;
 pub mod rng;

@@ -181,7 +181,7 @@ fn best<'a>(group: &[&'a Row], c: &Criterion) -> Option<(f64, Vec<&'a Row>)> {
 
 /// A table without borders: columns two spaces apart, a rule under the
 /// header, at most [`TEXT_WIDTH`] wide (long cells wrap).
-fn terminal_table(header: Vec<String>) -> Table {
+pub(crate) fn terminal_table(header: Vec<String>) -> Table {
     let mut t = Table::new();
     t.load_preset(presets::NOTHING)
         .set_style(TableComponent::HeaderLines, '-')

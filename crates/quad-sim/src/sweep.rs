@@ -25,8 +25,6 @@ use crate::scenario::Scenario;
 use nalgebra::Vector3;
 use quad_model::Params;
 use serde::Serialize;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 /// How far the plant is dispersed (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -150,7 +148,7 @@ pub struct SweepResult {
     pub stats: Vec<Stat>,
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
+pub(crate) fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
@@ -219,13 +217,6 @@ pub fn sweep(
     scenario.validate(rate)?;
     registry.build(controller, scenario, rate)?;
 
-    let threads = match config.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .min(config.runs);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<SweepRun>>> = Mutex::new(vec![None; config.runs]);
     let one = |i: usize| -> SweepRun {
         let mut rng = Rng::stream(config.seed, 1000 + i as u64);
         let drawn = disperse(scenario, &config.dispersion, &mut rng)
@@ -251,27 +242,7 @@ pub fn sweep(
             },
         }
     };
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= config.runs {
-                    break;
-                }
-                let r = one(i);
-                if let Ok(mut v) = results.lock() {
-                    v[i] = Some(r);
-                }
-                on_done();
-            });
-        }
-    });
-    let runs: Vec<SweepRun> = results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .flatten()
-        .collect();
+    let runs = crate::parallel::map_indices(config.runs, config.threads, one, on_done);
     let failures = runs.iter().filter(|r| r.error.is_some()).count();
     Ok(SweepResult {
         scenario: scenario.name.clone(),

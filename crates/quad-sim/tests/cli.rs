@@ -295,6 +295,44 @@ fn sweep_prints_statistics() {
 }
 
 #[test]
+fn recovery_prints_a_row_per_controller() {
+    let out = quad_sim()
+        .args([
+            "recovery",
+            "--controllers",
+            "geometric,lqr",
+            "--starts",
+            "3",
+            "--seed",
+            "2",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("3 starts per controller"))
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("geometric ") || l.starts_with("lqr "))
+        .collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert!(text.lines().all(|l| l.chars().count() <= 120), "{text}");
+    // tvlqr cannot be synthesized from upside down: the scenario does not list it.
+    quad_sim()
+        .args(["recovery", "--controllers", "tvlqr", "--starts", "1"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("tvlqr"));
+    quad_sim()
+        .args(["recovery", "--controllers", "geometric", "--starts", "0"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("--starts"));
+}
+
+#[test]
 fn bad_scenario_name_is_a_clear_error() {
     quad_sim()
         .args(["run", "--scenario", "no-such", "--controller", "lqr"])
@@ -404,6 +442,7 @@ fn help_everywhere_with_examples() {
         vec!["run"],
         vec!["compare"],
         vec!["sweep"],
+        vec!["recovery"],
         vec!["plot"],
     ] {
         let mut args = sub.clone();
