@@ -61,18 +61,20 @@ pub fn check_allocation(p: &Params<f64>, a: &Allocator<f64>, wrench: &Wrench<f64
             for s in [out.roll_pitch_scale, out.yaw_scale] {
                 assert!((0.0..=1.0).contains(&s), "scale {s} outside [0, 1]");
             }
-            if !out.limits.any() {
+            let e = p.mixer().effectiveness();
+            let norm1 = |m: &nalgebra::Matrix4<f64>| {
+                (0..4).map(|j| m.column(j).abs().sum()).fold(0.0, f64::max)
+            };
+            let cond = norm1(e) * norm1(p.mixer().inverse());
+            // When cond(E) overflows (thrust and torque coefficients some
+            // 1e300 apart), eps cond(E) bounds nothing: no check.
+            if !out.limits.any() && cond.is_finite() {
                 // The exact path computes u = E^-1 b and achieves E u: the
                 // relative error of u is about eps cond(E), spread over the
                 // largest u_j (a rotor near zero speed on a lopsided frame
                 // carries the rounding of the others), so a row r is judged
                 // against eps cond(E) sum_i |E_ri| max_j u_j besides the
                 // usual 1e-9 relative.
-                let e = p.mixer().effectiveness();
-                let norm1 = |m: &nalgebra::Matrix4<f64>| {
-                    (0..4).map(|j| m.column(j).abs().sum()).fold(0.0, f64::max)
-                };
-                let cond = norm1(e) * norm1(p.mixer().inverse());
                 let u_max = out.rotor_speeds.component_mul(&out.rotor_speeds).amax();
                 let spread = e.abs() * Vector4::repeat(u_max) * (64.0 * f64::EPSILON * cond);
                 let scale = row_scale(p, &out.rotor_speeds) + spread * 1e9;
