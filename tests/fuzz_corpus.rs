@@ -82,3 +82,37 @@ fn corpus_construction() {
 fn corpus_mcap_read() {
     replay("mcap_read");
 }
+
+/// GIVEN the closed loop of fuzz/corpus/care/regress-marginal-closed-loop
+/// (gains of 3e9 on dynamics of 1e2, its slowest closed-loop pair at
+/// -0.081) WHEN its nonzero entries of A and B move by up to 4 ulps THEN
+/// the harness never calls the solver's certified closed loop unstable.
+/// The one-hour fuzz run found it through a build whose rounding differed
+/// from this one's; before the harness balanced F, 246 of 3,000 such
+/// perturbations read the pair as +0.077 here.
+#[test]
+fn care_check_reads_badly_scaled_closed_loops_right() {
+    use quad_testkit::harness::care::{check_care, CareCase};
+    use quad_testkit::harness::decode::Bytes;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/care");
+    let data = std::fs::read(dir.join("regress-marginal-closed-loop")).expect("corpus file");
+    // Byte 0 picks the size (5: n = 12, m = 4), as in `fuzz_care`.
+    assert_eq!(data[0] % 6, 5);
+    let base = CareCase::<12, 4>::decode(&mut Bytes::new(&data[1..]));
+    let mut rng = quad_testkit::rng::Rng::new(1);
+    let mut failed = 0;
+    for _ in 0..600 {
+        let mut c = base;
+        for v in c.a.iter_mut().chain(c.b.iter_mut()).filter(|v| **v != 0.0) {
+            let k = (rng.next_u64() % 9) as i64 - 4;
+            *v = f64::from_bits((v.to_bits() as i64 + k) as u64);
+        }
+        if std::panic::catch_unwind(|| check_care(&c)).is_err() {
+            failed += 1;
+        }
+    }
+    assert_eq!(
+        failed, 0,
+        "{failed} of 600 perturbed cases failed the check"
+    );
+}

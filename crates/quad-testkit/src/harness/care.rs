@@ -360,7 +360,7 @@ impl<const R: usize, const C: usize> Split<R, C> {
 pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
     let s = f.amax();
     let s = if s > 0.0 && s.is_finite() { s } else { 1.0 };
-    let g = f / s;
+    let g = balanced(&(f / s));
     let fill = -(1.0 + fro(&g));
     let m = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
         if i < N && j < N {
@@ -404,6 +404,52 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
         .iter()
         .map(|z| z.re)
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `D^-1 g D` for a diagonal `D` of powers of two (an exact similarity)
+/// that makes the off-diagonal norms of each row and column alike:
+/// Parlett and Reinsch's balancing ("Balancing a matrix for calculation of
+/// eigenvalues and eigenvectors", Numer. Math. 13, 1969), the step LAPACK's
+/// `dgeev` takes first. The QR iteration's backward error is `eps` times
+/// the norm of the matrix it runs on; for a badly scaled closed loop
+/// (fuzz/corpus/care/regress-marginal-closed-loop: gains of 3e9 against
+/// dynamics of 1e2, `||F||` = 4.6e7) the unbalanced error moved the
+/// slowest pair, at -0.081, to +0.077, while the balanced matrix gives
+/// -0.081 as LAPACK does.
+fn balanced<const N: usize>(g: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let mut g = *g;
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..N {
+            let off = |v: &mut dyn Iterator<Item = f64>| v.map(f64::abs).sum::<f64>();
+            let c = off(&mut (0..N).filter(|&j| j != i).map(|j| g[(j, i)]));
+            let r = off(&mut (0..N).filter(|&j| j != i).map(|j| g[(i, j)]));
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            let (mut f, mut cf, mut rf) = (1.0, c, r);
+            for _ in 0..1000 {
+                if cf < 0.5 * rf {
+                    (f, cf, rf) = (2.0 * f, 2.0 * cf, 0.5 * rf);
+                } else if cf >= 2.0 * rf {
+                    (f, cf, rf) = (0.5 * f, 0.5 * cf, 2.0 * rf);
+                } else {
+                    break;
+                }
+            }
+            if cf + rf < 0.95 * (c + r) {
+                converged = false;
+                for j in 0..N {
+                    g[(j, i)] *= f;
+                    g[(i, j)] /= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    g
 }
 
 /// Decodes and runs one `care` input: sizes (n, m) in (1, 1), (2, 1),
