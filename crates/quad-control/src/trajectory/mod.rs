@@ -3,7 +3,11 @@
 //! Every trajectory is analytic: velocity, acceleration, jerk and snap (and
 //! yaw rate and yaw acceleration) are closed-form derivatives of the position
 //! (and yaw), never finite differences, so a flatness-based or inverse-dynamics
-//! controller gets exact feed-forward terms.
+//! controller gets exact feed-forward terms. The one exception is the roll of
+//! a [`Flip`], whose position and velocity have no closed form: there the
+//! acceleration, jerk and snap are closed-form and the velocity and position
+//! are fixed-size Gauss-Legendre quadratures of that acceleration (error
+//! below 1e-13 m, see [`Flip`]'s module).
 //!
 //! # Contract of [`Trajectory::sample`]
 //!
@@ -30,6 +34,11 @@
 //! - Circle and lemniscate can ramp their phase rate up from rest along the
 //!   septic smoothstep b(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7, which keeps
 //!   position continuous up to snap.
+//! - [`Flip`]: a 360-degree roll from hover back to hover; its specific force
+//!   c = a + g e3 = f (cos phi e3 + sin phi l) turns once about the roll axis
+//!   along phi = 2 pi b(u), between a climb and a brake that leave the
+//!   altitude unchanged (Mellinger and Kumar 2011: the thrust axis is the
+//!   direction of c).
 //! - Presets ([`presets`]): the tracking task of Belkheiri et al., section V
 //!   ([`belkheiri_steps`], [`belkheiri_smooth`]), and the three-stage "circle"
 //!   and "eight-shaped" trajectories of Beniak and Gudzenko 2016, eq. (22)-(25),
@@ -80,6 +89,7 @@ use crate::reference::Reference;
 
 mod circle;
 mod error;
+mod flip;
 mod lemniscate;
 mod lissajous;
 mod min_jerk;
@@ -92,6 +102,7 @@ mod waypoint;
 
 pub use circle::Circle;
 pub use error::TrajectoryError;
+pub use flip::{Flip, FlipShape, QUADRATURE_CELLS};
 pub use lemniscate::Lemniscate;
 pub use lissajous::Plane;
 pub use min_jerk::MinJerkWaypoints;
