@@ -22,8 +22,8 @@ use crate::scenario::{
 use nalgebra::Vector3;
 use quad_control::trajectory::{
     belkheiri_initial_position, belkheiri_smooth, belkheiri_steps, beniak_circle,
-    beniak_circle_smooth, beniak_eight, beniak_eight_smooth, Beniak, Setpoint, StepSchedule,
-    Waypoint,
+    beniak_circle_smooth, beniak_eight, beniak_eight_smooth, Beniak, Flip, FlipShape, Setpoint,
+    StepSchedule, Waypoint,
 };
 use quad_model::{Params, State};
 use std::sync::Arc;
@@ -38,7 +38,7 @@ pub struct Entry {
 }
 
 /// Every shipped scenario, in the order `quad-sim list` and `compare` use.
-pub const SCENARIOS: [Entry; 16] = [
+pub const SCENARIOS: [Entry; 17] = [
     Entry {
         name: "hover-recovery",
         summary: "Belkheiri airframe thrown off hover (0.3 rad roll, -0.2 rad pitch, drift, spin) recovers to (0, 0, 1) m",
@@ -103,6 +103,10 @@ pub const SCENARIOS: [Entry; 16] = [
         name: "inverted-recovery",
         summary: "Belkheiri airframe released upside down (roll pi) at rest at (0, 0, 2) m recovers to hover there (may end in a reported crash)",
     },
+    Entry {
+        name: "flip",
+        summary: "Belkheiri airframe hovering at (0, 0, 2) m rolls 360 degrees about x in 1 s from t = 1 s (0.5 s climb and brake, 2.1 g peak, 0.3 g inverted) and hovers again (may end in a reported crash)",
+    },
 ];
 
 /// The scenarios that inject a fault or a disturbance beyond the design
@@ -122,11 +126,21 @@ pub const FAULT_SCENARIOS: [&str; 5] = [
 /// recovered or with a reported failure, never a panic.
 pub const RECOVERY_SCENARIOS: [&str; 1] = ["inverted-recovery"];
 
-/// Whether the scenario `name` may end in a reported failure: a fault
-/// scenario or a recovery scenario. Every other shipped scenario must
+/// The scenarios whose reference itself leaves the design envelope of the
+/// hover controllers (an aerobatic manoeuvre through the inverted
+/// attitude): like [`FAULT_SCENARIOS`], each ends with the vehicle back in
+/// steady flight or with a reported failure, never a panic. Only the
+/// controllers that keep attitude on SO(3) (`geometric`, `pid-cascade`)
+/// are expected to fly them.
+pub const AEROBATIC_SCENARIOS: [&str; 1] = ["flip"];
+
+/// Whether the scenario `name` may end in a reported failure: a fault,
+/// recovery or aerobatic scenario. Every other shipped scenario must
 /// complete with every controller it lists.
 pub fn may_fail(name: &str) -> bool {
-    FAULT_SCENARIOS.contains(&name) || RECOVERY_SCENARIOS.contains(&name)
+    FAULT_SCENARIOS.contains(&name)
+        || RECOVERY_SCENARIOS.contains(&name)
+        || AEROBATIC_SCENARIOS.contains(&name)
 }
 
 /// The names of every shipped scenario.
@@ -206,6 +220,25 @@ fn beniak(name: &str, trajectory: Beniak<f64>) -> Scenario {
     s.controllers = controllers(&["dlqr"]);
     s.tuning = Tuning::Beniak;
     s
+}
+
+/// Where the flip starts and ends (the hover point) and when the roll's
+/// climb begins, s.
+pub const FLIP_START: ([f64; 3], f64) = ([0.0, 0.0, 2.0], 1.0);
+
+/// The `flip` scenario: hover at 2 m, the default [`Flip`] from t = 1 s
+/// (over at t = 3 s), then 3 s of hover ending in the settling window.
+fn flip(name: &str) -> Result<Scenario, SimError> {
+    let (at, start) = (Vector3::from(FLIP_START.0), FLIP_START.1);
+    let plant = Params::belkheiri2012();
+    let f = Flip::new(at, start, FlipShape::default(), plant.gravity())
+        .map_err(|e| SimError::invalid(e.to_string()))?;
+    let mut s = hover_scenario(name, Arc::new(f), 6.0);
+    s.initial = State::at_rest(at, 0.0);
+    s.controllers = controllers(&[]);
+    s.envelope.max_distance = FAULT_ENVELOPE;
+    s.envelope.settle = Some(Settle::default());
+    Ok(s)
 }
 
 /// The shipped scenario called `name`, or [`SimError::UnknownScenario`]
@@ -353,6 +386,7 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             s.envelope.settle = Some(Settle::default());
             s
         }
+        "flip" => flip(name)?,
         _ => {
             return Err(SimError::UnknownScenario {
                 name: name.to_string(),
