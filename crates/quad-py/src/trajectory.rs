@@ -10,8 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::reference::Reference as RRef;
 use quad_control::trajectory::{
-    self as tr, Beniak, BeniakShape, BeniakSmoothing, Circle, Lemniscate, MinJerkWaypoints, Plane,
-    Setpoint, StepSchedule, Trajectory as RTraj, TrajectoryError, Waypoint,
+    self as tr, Beniak, BeniakShape, BeniakSmoothing, Circle, Flip, FlipShape, Lemniscate,
+    MinJerkWaypoints, Plane, Setpoint, StepSchedule, Trajectory as RTraj, TrajectoryError,
+    Waypoint,
 };
 use std::sync::Arc;
 
@@ -164,7 +165,7 @@ impl RTraj<f64> for SharedTraj {
 /// A desired motion: time (s) -> :class:`Reference`, analytic up to snap.
 ///
 /// Build one with a static constructor: :meth:`setpoint`, :meth:`steps`,
-/// :meth:`min_jerk`, :meth:`circle`, :meth:`lemniscate`, or a paper's
+/// :meth:`min_jerk`, :meth:`circle`, :meth:`lemniscate`, :meth:`flip`, or a paper's
 /// preset (:meth:`belkheiri_steps`, :meth:`belkheiri_smooth`,
 /// :meth:`beniak_circle`, :meth:`beniak_eight`).
 ///
@@ -343,6 +344,41 @@ impl Trajectory {
         Ok(Self::wrap(
             s,
             format!("lemniscate(centre={:?}, half_width={half_width:?}, half_height={half_height:?}, period={period:?}, plane={plane:?})", c.as_slice()),
+        ))
+    }
+
+    /// A 360-degree roll from hover at ``start`` back to hover, beginning at
+    /// ``start_time`` (s): a ``climb_time`` climb, the ``flip_time`` roll
+    /// about the horizontal axis along ``heading`` (rad, also the yaw; 0
+    /// rolls about x) with the thrust at ``(1 + beta) g`` when inverted
+    /// (``beta`` in (-1, 0]), and a ``climb_time`` brake that stops at the
+    /// start altitude, slightly displaced sideways. The specific force turns
+    /// once about the axis, so the geometric controller's flatness
+    /// feed-forward flies it through the inverted attitude. Position and
+    /// velocity of the roll are Gauss-Legendre quadratures of its analytic
+    /// acceleration (error below 1e-12 m).
+    #[staticmethod]
+    #[pyo3(signature = (start, start_time = 0.0, *, flip_time = 1.0, climb_time = 0.5, beta = -0.7, heading = 0.0, gravity = 9.81))]
+    fn flip(
+        start: &Bound<'_, PyAny>,
+        start_time: f64,
+        flip_time: f64,
+        climb_time: f64,
+        beta: f64,
+        heading: f64,
+        gravity: f64,
+    ) -> PyResult<Self> {
+        let p = vector::<3>(start, "start")?;
+        let shape = FlipShape {
+            flip_time,
+            climb_time,
+            beta,
+            heading,
+        };
+        let f = Flip::new(p, start_time, shape, gravity).map_err(errors::trajectory)?;
+        Ok(Self::wrap(
+            f,
+            format!("flip(start={:?}, start_time={start_time:?}, flip_time={flip_time:?}, climb_time={climb_time:?}, beta={beta:?}, heading={heading:?})", p.as_slice()),
         ))
     }
 

@@ -196,6 +196,53 @@ def test_trajectories():
         quadctl.Trajectory.circle([0, 0, 0], 1.0, 0.5, "xw")
 
 
+def test_flip_trajectory():
+    f = quadctl.Trajectory.flip([0, 0, 2], 1.0)
+    assert f.name == "flip" and f.duration == pytest.approx(3.0)
+    for t in (0.0, 0.99):
+        r = f.sample(t)
+        assert r.position.tolist() == [0.0, 0.0, 2.0] and not r.velocity.any()
+    # The roll enters at the climb speed g (1 - I) / 2, I the mean of
+    # cos(2 pi s(u)) over the septic smoothstep s, and leaves at its opposite.
+    u = np.linspace(0.0, 1.0, 200_001)
+    s = u**4 * (35 - 84 * u + 70 * u**2 - 20 * u**3)
+    i = np.trapezoid(np.cos(2 * np.pi * s), u)
+    assert f.sample(1.5).velocity[2] == pytest.approx(9.81 * (1 - i) / 2, rel=1e-9)
+    assert f.sample(2.5 - 1e-12).velocity[2] == pytest.approx(-9.81 * (1 - i) / 2, rel=1e-9)
+    # The sampled position is the double integral of the sampled acceleration.
+    t = np.linspace(0.0, 4.0, 40_001)
+    d = f.sample_many(t)
+    v = d["velocity"][0] + np.concatenate(
+        [np.zeros((1, 3)), np.cumsum((d["acceleration"][1:] + d["acceleration"][:-1]) / 2, axis=0) * 1e-4]
+    )
+    np.testing.assert_allclose(v, d["velocity"], atol=1e-6)
+    p = d["position"][0] + np.concatenate(
+        [np.zeros((1, 3)), np.cumsum((d["velocity"][1:] + d["velocity"][:-1]) / 2, axis=0) * 1e-4]
+    )
+    np.testing.assert_allclose(p, d["position"], atol=1e-6)
+    # Upside down half way, back at 2 m at the end, drifted 0.35 m along -y.
+    assert d["acceleration"][20_000, 2] == pytest.approx(-1.3 * 9.81)
+    end = f.sample(3.0).position
+    assert end[2] == pytest.approx(2.0, abs=1e-12) and end[1] == pytest.approx(-0.3487, abs=1e-4)
+    about_y = quadctl.Trajectory.flip([0, 0, 2], 1.0, heading=np.pi / 2)
+    assert about_y.sample(3.0).position[0] == pytest.approx(0.3487, abs=1e-4)
+    assert about_y.sample(2.0).yaw == pytest.approx(np.pi / 2)
+    for bad, match in (
+        (dict(flip_time=0.0), "flip time"),
+        (dict(climb_time=-1.0), "climb time"),
+        (dict(beta=-1.0), "beta"),
+        (dict(beta=0.2), "beta"),
+        (dict(heading=float("nan")), "heading"),
+        (dict(gravity=0.0), "gravity"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            quadctl.Trajectory.flip([0, 0, 2], **bad)
+    with pytest.raises(ValueError, match="start time"):
+        quadctl.Trajectory.flip([0, 0, 2], -1.0)
+    with pytest.raises(ValueError, match="start"):
+        quadctl.Trajectory.flip([0, float("inf"), 2])
+
+
 def test_time_varying_lqr():
     p = quadctl.Params.beniak2016_hoverable()
     circle = quadctl.Trajectory.beniak_circle(smooth=True)

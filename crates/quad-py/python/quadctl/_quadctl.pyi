@@ -421,6 +421,17 @@ class Trajectory:
         ramp: float = 0.0,
     ) -> Trajectory: ...
     @staticmethod
+    def flip(
+        start: ArrayLike,
+        start_time: float = 0.0,
+        *,
+        flip_time: float = 1.0,
+        climb_time: float = 0.5,
+        beta: float = -0.7,
+        heading: float = 0.0,
+        gravity: float = 9.81,
+    ) -> Trajectory: ...
+    @staticmethod
     def belkheiri_steps() -> Trajectory: ...
     @staticmethod
     def belkheiri_smooth() -> Trajectory: ...
