@@ -105,7 +105,7 @@ pub const SCENARIOS: [Entry; 17] = [
     },
     Entry {
         name: "flip",
-        summary: "Belkheiri airframe hovering at (0, 0, 2) m rolls 360 degrees about x in 1 s from t = 1 s (0.5 s climb and brake, 2.1 g peak, 0.3 g inverted) and hovers again (may end in a reported crash)",
+        summary: "Belkheiri airframe hovering at (0, 0, 2) m rolls 360 degrees about x in 1 s from t = 1 s (0.5 s climb and brake, 2.1 g peak, 0.3 g inverted) then hovers (controllers that do not roll over may end in a reported failure)",
     },
 ];
 
@@ -222,16 +222,15 @@ fn beniak(name: &str, trajectory: Beniak<f64>) -> Scenario {
     s
 }
 
-/// Where the flip starts and ends (the hover point) and when the roll's
-/// climb begins, s.
-pub const FLIP_START: ([f64; 3], f64) = ([0.0, 0.0, 2.0], 1.0);
-
 /// The `flip` scenario: hover at 2 m, the default [`Flip`] from t = 1 s
 /// (over at t = 3 s), then 3 s of hover ending in the settling window.
+/// Every controller is listed: those that read Euler angles or limit
+/// their tilt do not roll over, and end settled or with a reported
+/// failure.
 fn flip(name: &str) -> Result<Scenario, SimError> {
-    let (at, start) = (Vector3::from(FLIP_START.0), FLIP_START.1);
+    let at = Vector3::new(0.0, 0.0, 2.0);
     let plant = Params::belkheiri2012();
-    let f = Flip::new(at, start, FlipShape::default(), plant.gravity())
+    let f = Flip::new(at, 1.0, FlipShape::default(), plant.gravity())
         .map_err(|e| SimError::invalid(e.to_string()))?;
     let mut s = hover_scenario(name, Arc::new(f), 6.0);
     s.initial = State::at_rest(at, 0.0);

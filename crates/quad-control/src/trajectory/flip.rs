@@ -1,69 +1,6 @@
-//! A 360-degree roll ("flip") from hover back to hover, as a flat-output
-//! trajectory that a flatness-based controller can track through the
-//! inverted attitude.
-//!
-//! A quadrotor's thrust axis is the direction of its specific force
-//! `c = a + g e3` (Mellinger and Kumar, ICRA 2011, section III), so a flip
-//! is a motion whose specific force turns once around the roll axis `e`
-//! (horizontal, along the heading psi: `e = [cos psi, sin psi, 0]`):
-//!
-//! ```text
-//! c(t) = f(t) b3(phi(t)),   b3(phi) = cos(phi) e3 + sin(phi) l,   l = e x e3
-//! a(t) = c(t) - g e3
-//! ```
-//!
-//! (for psi = 0, `b3 = [0, -sin phi, cos phi]`: a positive roll about x).
-//! The manoeuvre starts at rest at `start_time` and has three phases, with
-//! `u` the phase's own time over its length and the septic smoothstep
-//! `s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7`, whose derivative
-//! `s'(u) = 140 u^3 (1 - u)^3` has unit integral and vanishes with its
-//! first two derivatives at both ends:
-//!
-//! 1. **Climb** (`T_c`, default 0.5 s): `phi = 0`,
-//!    `f = g + (u_up / T_c) s'(u)`, so the vertical speed rises from 0 to
-//!    `u_up` along `u_up s(u)`.
-//! 2. **Flip** (`T_f`, default 1 s): `phi = 2 pi s(u)`,
-//!    `f = g (1 + beta w(u))` with `w(u) = 64 u^3 (1 - u)^3 = (16/35) s'(u)`
-//!    (1 at mid-flip) and `beta` in (-1, 0] (default -0.7: the throttle cut
-//!    to 0.3 g while inverted, which shortens the fall).
-//! 3. **Brake** (`T_c`): the climb's profile again, `phi = 0`, taking the
-//!    vertical speed from `-u_up` back to 0.
-//!
-//! The flip changes the vertical speed by
-//! `dv = g (int_0^T_f (1 + beta w) cos phi dt - T_f) = g T_f (I - 1)`,
-//! `I = int_0^1 cos(2 pi s(u)) du = 0.48661`: the `beta` term vanishes
-//! because `w` is proportional to `s'`, so `int w cos(2 pi s) du` is
-//! `(16/35) int_0^1 cos(2 pi s) ds = 0`. The climb speed is
-//! `u_up = -dv / 2 = g T_f (1 - I) / 2` (2.52 m/s for `T_f = 1 s`), so the
-//! flip enters at `+u_up` and leaves at `-u_up`. Its vertical acceleration
-//! is symmetric about mid-flip (`s(1 - u) = 1 - s(u)`), so it ends at the
-//! altitude it started at, and the brake undoes the climb: the manoeuvre
-//! ends at its start altitude, at rest, displaced sideways along `l` by the
-//! flip's lateral drift (-0.35 m along y for the defaults). The specific
-//! force peaks in the climb and brake at `g + (35/16) u_up / T_c` (2.12 g
-//! for the defaults) and is least at mid-flip, `g (1 + beta)`, pointing
-//! down. Position is continuous up to snap at every phase boundary.
-//!
-//! # Analytic derivatives, quadrature position
-//!
-//! Unlike the other trajectories of this module, position and velocity
-//! have no closed form in the flip phase (they are integrals of
-//! `f sin phi` and `f cos phi`). Acceleration, jerk and snap are exact:
-//!
-//! ```text
-//! jerk = f' b3 + f phi' b3'
-//! snap = (f'' - f phi'^2) b3 + (2 f' phi' + f phi'') b3',   b3' = d b3 / d phi
-//! ```
-//!
-//! and velocity and position are Gauss-Legendre quadratures of the
-//! acceleration from the flip's start `t_k`:
-//! `v(t) = v_k + int_{t_k}^t a`, `p(t) = p_k + v_k (t - t_k) +
-//! int_{t_k}^t (t - s) a(s) ds`, over [`QUADRATURE_CELLS`] equal cells of
-//! 16 nodes each: a fixed 32 evaluations of `c` per sample, no table, no
-//! state. The quadrature error is below 1e-13 m for the default shape (the
-//! tests check it against 256 cells); it scales with `g T_f^2`. The climb
-//! and brake phases are polynomial and exact, and the phase-start values
-//! are computed once, by the same quadrature, when the trajectory is built.
+//! A 360-degree roll from hover back to hover: [`Flip`], whose
+//! documentation gives the equations and where the code departs from
+//! "every trajectory is analytic".
 
 use nalgebra::{RealField, Vector3};
 
@@ -143,8 +80,93 @@ impl<T: RealField + Copy> FlipShape<T> {
     }
 }
 
-/// A 360-degree roll from hover at a point back to hover (see the
-/// [module documentation](self)).
+/// A 360-degree roll ("flip") from hover back to hover, as a flat-output
+/// trajectory that a flatness-based controller can track through the
+/// inverted attitude.
+///
+/// A quadrotor's thrust axis is the direction of its specific force
+/// `c = a + g e3` (Mellinger and Kumar, ICRA 2011, section III), so a flip
+/// is a motion whose specific force turns once around the roll axis `e`
+/// (horizontal, along the heading psi: `e = [cos psi, sin psi, 0]`):
+///
+/// ```text
+/// c(t) = f(t) b3(phi(t)),   b3(phi) = cos(phi) e3 + sin(phi) l,   l = e x e3
+/// a(t) = c(t) - g e3
+/// ```
+///
+/// (for psi = 0, `b3 = [0, -sin phi, cos phi]`: a positive roll about x).
+/// The manoeuvre starts at rest at `start_time` and has three phases, with
+/// `u` the phase's own time over its length and the septic smoothstep
+/// `s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7`, whose derivative
+/// `s'(u) = 140 u^3 (1 - u)^3` has unit integral and vanishes with its
+/// first two derivatives at both ends:
+///
+/// 1. **Climb** (`T_c`, default 0.5 s): `phi = 0`,
+///    `f = g + (u_up / T_c) s'(u)`, so the vertical speed rises from 0 to
+///    `u_up` along `u_up s(u)`.
+/// 2. **Flip** (`T_f`, default 1 s): `phi = 2 pi s(u)`,
+///    `f = g (1 + beta w(u))` with `w(u) = 64 u^3 (1 - u)^3 = (16/35) s'(u)`
+///    (1 at mid-flip) and `beta` in (-1, 0] (default -0.7: the throttle cut
+///    to 0.3 g while inverted, which shortens the fall).
+/// 3. **Brake** (`T_c`): the climb's profile again, `phi = 0`, taking the
+///    vertical speed from `-u_up` back to 0.
+///
+/// The flip changes the vertical speed by
+/// `dv = g (int_0^T_f (1 + beta w) cos phi dt - T_f) = g T_f (I - 1)`,
+/// `I = int_0^1 cos(2 pi s(u)) du = 0.48661`: the `beta` term vanishes
+/// because `w` is proportional to `s'`, so `int w cos(2 pi s) du` is
+/// `(16/35) int_0^1 cos(2 pi s) ds = 0`. The climb speed is
+/// `u_up = -dv / 2 = g T_f (1 - I) / 2` (2.52 m/s for `T_f = 1 s`), so the
+/// flip enters at `+u_up` and leaves at `-u_up`. Its vertical acceleration
+/// is symmetric about mid-flip (`s(1 - u) = 1 - s(u)`), so it ends at the
+/// altitude it started at, and the brake undoes the climb: the manoeuvre
+/// ends at its start altitude, at rest, displaced sideways along `l` by the
+/// flip's lateral drift (-0.35 m along y for the defaults). The specific
+/// force peaks in the climb and brake at `g + (35/16) u_up / T_c` (2.12 g
+/// for the defaults) and is least at mid-flip, `g (1 + beta)`, pointing
+/// down. Position is continuous up to snap at every phase boundary.
+///
+/// # Analytic derivatives, quadrature position
+///
+/// Unlike the other trajectories of [`crate::trajectory`], position and velocity
+/// have no closed form in the flip phase (they are integrals of
+/// `f sin phi` and `f cos phi`). Acceleration, jerk and snap are exact:
+///
+/// ```text
+/// jerk = f' b3 + f phi' b3'
+/// snap = (f'' - f phi'^2) b3 + (2 f' phi' + f phi'') b3',   b3' = d b3 / d phi
+/// ```
+///
+/// and velocity and position are Gauss-Legendre quadratures of the
+/// acceleration from the flip's start `t_k`:
+/// `v(t) = v_k + int_{t_k}^t a`, `p(t) = p_k + v_k (t - t_k) +
+/// int_{t_k}^t (t - s) a(s) ds`, over [`QUADRATURE_CELLS`] equal cells of
+/// 16 nodes each: a fixed 32 evaluations of `c` per sample, no table, no
+/// state. The quadrature error is below 1e-13 m for the default shape (the
+/// tests check it against 256 cells); it scales with `g T_f^2`. The climb
+/// and brake phases are polynomial and exact, and the phase-start values
+/// are computed once, by the same quadrature, when the trajectory is built.
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use quad_control::trajectory::{Flip, FlipShape, Trajectory, TrajectoryError};
+///
+/// let f = Flip::new(Vector3::new(0.0, 0.0, 2.0), 1.0, FlipShape::default(), 9.81_f64)?;
+/// // Upside down at mid-roll (t = 2 s), thrusting down at 0.3 g.
+/// let r = f.sample(2.0)?;
+/// assert!((r.acceleration.z + 1.3 * 9.81).abs() < 1e-12);
+/// // At rest at the start altitude from t = 3 s, 0.35 m to the right.
+/// let end = f.sample(3.0)?;
+/// assert!((end.position.z - 2.0).abs() < 1e-12 && end.velocity.norm() == 0.0);
+/// assert!((end.position.y + 0.3487).abs() < 1e-4);
+/// assert_eq!(
+///     Flip::new(Vector3::zeros(), 0.0, FlipShape { beta: -1.0, ..FlipShape::default() }, 9.81),
+///     Err(TrajectoryError::OutOfRange { what: "beta must lie in (-1, 0]" })
+/// );
+/// # Ok::<(), TrajectoryError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Flip<T> {
     start: Vector3<T>,

@@ -7,7 +7,7 @@
 //! a [`Flip`], whose position and velocity have no closed form: there the
 //! acceleration, jerk and snap are closed-form and the velocity and position
 //! are fixed-size Gauss-Legendre quadratures of that acceleration (error
-//! below 1e-13 m, see [`Flip`]'s module).
+//! below 1e-13 m, see [`Flip`]).
 //!
 //! # Contract of [`Trajectory::sample`]
 //!
