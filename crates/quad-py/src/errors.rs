@@ -2,6 +2,12 @@
 //!
 //! - quad-model, trajectory, configuration and simulation-setup errors:
 //!   `ValueError` with the Rust message (`str(e)` is the `Display` text).
+//! - A quaternion that carries no attitude (zero, subnormal, largest
+//!   component below epsilon) or a rigid-body state off the unit sphere:
+//!   `quadctl.QuaternionError`, a subclass of `ValueError`, with `kind`
+//!   (`"degenerate"`, `"not_unit"`) and the quaternion's `norm`. A NaN or
+//!   infinite quaternion is a non-finite input like any other:
+//!   `ValueError`.
 //! - CARE failures (also inside a controller's gain synthesis):
 //!   `quadctl.CareError`, a subclass of `ValueError` (the data admit no
 //!   stabilizing solution, which is a property of the arguments), with an
@@ -40,6 +46,25 @@ Subclass of ValueError. The attribute ``kind`` names the reason:\n\
 not_stabilizable"
 );
 
+create_exception!(
+    quadctl,
+    QuaternionError,
+    PyValueError,
+    "A quaternion that gives no attitude.\n\n\
+Subclass of ValueError, raised for quad_model's DegenerateQuaternion (a\n\
+finite quaternion whose largest component is below the float64 epsilon:\n\
+zero, subnormal or tiny; ``kind == \"degenerate\"``) and\n\
+NotUnitQuaternion (``kind == \"not_unit\"``). ``norm`` is the quaternion's\n\
+norm. Any other finite quaternion is renormalized, not refused; NaN and\n\
+infinity raise a plain ValueError, like every non-finite input.\n\n\
+>>> import quadctl\n\
+>>> try:\n\
+...     quadctl.unit_quaternion([0.0, 0.0, 5e-324, 0.0])\n\
+... except quadctl.QuaternionError as e:\n\
+...     print(e.kind)\n\
+degenerate"
+);
+
 /// A `quadctl.CareError` with message `msg` and `kind` set.
 pub fn care_error(e: &RustCareError, msg: String) -> PyErr {
     let err = CareError::new_err(msg);
@@ -51,7 +76,18 @@ pub fn care_error(e: &RustCareError, msg: String) -> PyErr {
 
 /// quad-model errors.
 pub fn model(e: ModelError) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    let (kind, norm) = match e {
+        ModelError::DegenerateQuaternion { norm } => ("degenerate", norm),
+        ModelError::NotUnitQuaternion { norm } => ("not_unit", norm),
+        _ => return PyValueError::new_err(e.to_string()),
+    };
+    let err = QuaternionError::new_err(e.to_string());
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("kind", kind);
+        let _ = v.setattr("norm", norm);
+    });
+    err
 }
 
 /// CARE errors.

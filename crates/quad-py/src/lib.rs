@@ -28,6 +28,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CareError", py.get_type::<errors::CareError>())?;
+    m.add("QuaternionError", py.get_type::<errors::QuaternionError>())?;
     m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
     m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
     // Model.
@@ -44,6 +45,15 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::hover, m)?)?;
     m.add_function(wrap_pyfunction!(model::hover_linearization, m)?)?;
     m.add_function(wrap_pyfunction!(model::state_at_rest, m)?)?;
+    // The rigid body on SO(3).
+    m.add_function(wrap_pyfunction!(model::rigid_from_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(model::rigid_to_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(model::quaternion_from_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(model::euler_from_quaternion, m)?)?;
+    m.add_function(wrap_pyfunction!(model::unit_quaternion, m)?)?;
+    m.add_function(wrap_pyfunction!(model::rigid_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(model::rigid_rk4_step, m)?)?;
+    m.add_function(wrap_pyfunction!(model::rigid_plant_step, m)?)?;
     // Riccati.
     m.add_class::<care::CareResult>()?;
     m.add_function(wrap_pyfunction!(care::care, m)?)?;

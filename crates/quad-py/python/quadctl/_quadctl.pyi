@@ -41,6 +41,7 @@ __all__ = [
     "Nmpc",
     "Params",
     "PidCascade",
+    "QuaternionError",
     "Reference",
     "Rotor",
     "SCHEDULE_CAPACITY",
@@ -53,15 +54,23 @@ __all__ = [
     "care",
     "dynamics",
     "dynamics_wrench",
+    "euler_from_quaternion",
     "hover",
     "hover_linearization",
     "linearize",
     "lqr",
     "plant_step",
+    "quaternion_from_euler",
+    "rigid_dynamics",
+    "rigid_from_euler",
+    "rigid_plant_step",
+    "rigid_rk4_step",
+    "rigid_to_euler",
     "rk4_rollout",
     "rk4_step",
     "simulate",
     "state_at_rest",
+    "unit_quaternion",
 ]
 
 class CareError(ValueError):
@@ -295,6 +304,58 @@ def linearize(
 def hover(params: Params) -> F64: ...
 def hover_linearization(params: Params) -> Tuple[F64, F64, F64]: ...
 def state_at_rest(position: Optional[ArrayLike] = None, yaw: float = 0.0) -> F64: ...
+
+# --- the rigid body on SO(3) ----------------------------------------------------
+#
+# Rigid-body state (13,): [x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r],
+# the attitude a quaternion [w, x, y, z] (Hamilton, body to world). One
+# policy for every quaternion argument, quad-model's own
+# (quad_model::attitude): a finite quaternion whose largest component is at
+# least the float64 epsilon is renormalized (sign kept, rotation unchanged);
+# zero, subnormal and smaller ones raise QuaternionError, NaN and infinity
+# ValueError.
+
+class QuaternionError(ValueError):
+    """A quaternion that gives no attitude (zero, subnormal, or its largest
+    component below epsilon: ``kind == "degenerate"``), or a rigid state off
+    the unit sphere (``kind == "not_unit"``). ``norm`` is its norm."""
+
+    kind: Literal["degenerate", "not_unit"]
+    norm: float
+
+def rigid_from_euler(state: ArrayLike) -> F64:
+    """The rigid state (13,) of the Euler state (12,); (k, 12) gives (k, 13)."""
+def rigid_to_euler(state: ArrayLike, near: Optional[ArrayLike] = None) -> F64:
+    """The Euler state (12,) of the rigid state (13,), on the canonical
+    ranges or on the branch nearest the angles ``near`` (3,); batched."""
+def quaternion_from_euler(euler: ArrayLike) -> F64:
+    """The unit quaternion [w, x, y, z] of Z-Y-X Euler angles [phi, theta, psi]."""
+def euler_from_quaternion(quaternion: ArrayLike, near: Optional[ArrayLike] = None) -> F64:
+    """Euler angles [phi, theta, psi] of a quaternion (renormalized), as
+    :func:`rigid_to_euler`."""
+def unit_quaternion(quaternion: ArrayLike) -> F64:
+    """The quaternion renormalized by the policy every SO(3) function applies."""
+def rigid_dynamics(
+    params: Params, state: ArrayLike, rotor_speeds: ArrayLike, disturbance: Optional[Disturbance] = None
+) -> F64:
+    """Derivative (13,) of the rigid state; batched like :func:`dynamics`."""
+def rigid_rk4_step(
+    params: Params,
+    state: ArrayLike,
+    rotor_speeds: ArrayLike,
+    dt: float,
+    disturbance: Optional[Disturbance] = None,
+) -> F64:
+    """One RK4 step on SO(3), quaternion renormalized; batched like :func:`rk4_step`."""
+def rigid_plant_step(
+    params: Params,
+    state: ArrayLike,
+    rotor_speeds: ArrayLike,
+    command: ArrayLike,
+    dt: float,
+    disturbance: Optional[Disturbance] = None,
+) -> Tuple[F64, F64]:
+    """:func:`plant_step` on SO(3): ``(state (13,), rotor_speeds (4,))``."""
 
 # --- Riccati -------------------------------------------------------------------
 

@@ -77,14 +77,16 @@ pub type Arr1<'py> = Bound<'py, PyArray1<f64>>;
 /// A 2-D float64 array.
 pub type Arr2<'py> = Bound<'py, PyArray2<f64>>;
 /// Rows of two batched arguments and the batch length.
-type BatchPair<const A: usize, const B: usize> =
+pub(super) type BatchPair<const A: usize, const B: usize> =
     (Vec<SVector<f64, A>>, Vec<SVector<f64, B>>, Option<usize>);
 
 pub fn state_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<State<f64>> {
     Ok(State::from_vector(&vector::<12>(obj, name)?))
 }
 
-fn batch_pair<const A: usize, const B: usize>(
+/// Two arguments, each a vector or a batch of them; two batches must have
+/// the same length.
+pub(super) fn batch_pair<const A: usize, const B: usize>(
     x: &Bound<'_, PyAny>,
     xn: &str,
     u: &Bound<'_, PyAny>,
@@ -105,7 +107,20 @@ fn batch_pair<const A: usize, const B: usize>(
     Ok((xs, us, k))
 }
 
-fn out_batch<'py, const N: usize>(
+/// `f` on each pair of rows of a [`batch_pair`]; a single vector on either
+/// side goes with every row of the other.
+pub(super) fn each_pair<const A: usize, const B: usize, R>(
+    (xs, us, k): &BatchPair<A, B>,
+    mut f: impl FnMut(&SVector<f64, A>, &SVector<f64, B>) -> PyResult<R>,
+) -> PyResult<Vec<R>> {
+    let row = |n: usize, i: usize| if n == 1 { 0 } else { i };
+    (0..k.unwrap_or(1))
+        .map(|i| f(&xs[row(xs.len(), i)], &us[row(us.len(), i)]))
+        .collect()
+}
+
+/// One output row as a vector, a batch of them as a `(k, N)` array.
+pub(super) fn out_batch<'py, const N: usize>(
     py: Python<'py>,
     rows: Vec<SVector<f64, N>>,
     batch: Option<usize>,
@@ -120,6 +135,96 @@ fn out_batch<'py, const N: usize>(
             rows_out(py, k, N, data).into_any()
         }
     }
+}
+
+type Model<T> = Result<T, qm::ModelError>;
+type P64 = qm::Params<f64>;
+type W4 = Vector4<f64>;
+type D64 = RDist<f64>;
+type Stepped<S> = Model<(S, W4)>;
+
+/// The plant in one chart as the bindings see it: reading and writing its
+/// state of `N` numbers, and quad-model's dynamics, RK4 step and plant step
+/// on it (argument lists as in quad-model). The Euler chart is [`EULER`],
+/// the SO(3) one `rigid::RIGID`; the binding bodies below serve both.
+pub(super) struct Chart<S, const N: usize> {
+    pub read: fn(&SVector<f64, N>) -> PyResult<S>,
+    pub write: fn(&S) -> SVector<f64, N>,
+    pub dynamics: fn(&P64, &S, &W4, &D64) -> Model<SVector<f64, N>>,
+    pub rk4_step: fn(&P64, &S, &W4, &D64, f64) -> Model<S>,
+    pub plant_step: fn(&P64, &S, &W4, &W4, &D64, f64) -> Stepped<S>,
+}
+
+/// The Euler chart, `[x, y, z, vx, vy, vz, phi, theta, psi, p, q, r]`.
+pub(super) const EULER: Chart<State<f64>, 12> = Chart {
+    read: |x| Ok(State::from_vector(x)),
+    write: State::to_vector,
+    dynamics: qm::dynamics,
+    rk4_step: qm::rk4_step,
+    plant_step: qm::plant_step,
+};
+
+/// The body of [`dynamics`] in `chart`.
+pub(super) fn dynamics_in<'py, S, const N: usize>(
+    chart: &Chart<S, N>,
+    py: Python<'py>,
+    params: &Params,
+    state: &Bound<'py, PyAny>,
+    rotor_speeds: &Bound<'py, PyAny>,
+    disturbance: Option<&Disturbance>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let batch = batch_pair::<N, 4>(state, "state", rotor_speeds, "rotor_speeds")?;
+        let d = dist_arg(disturbance);
+        let out = each_pair(&batch, |x, u| {
+            (chart.dynamics)(&params.inner, &(chart.read)(x)?, u, &d).map_err(errors::model)
+        })?;
+        Ok(out_batch(py, out, batch.2))
+    })
+}
+
+/// The body of [`rk4_step`] in `chart`.
+pub(super) fn rk4_step_in<'py, S, const N: usize>(
+    chart: &Chart<S, N>,
+    py: Python<'py>,
+    params: &Params,
+    state: &Bound<'py, PyAny>,
+    rotor_speeds: &Bound<'py, PyAny>,
+    dt: f64,
+    disturbance: Option<&Disturbance>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let batch = batch_pair::<N, 4>(state, "state", rotor_speeds, "rotor_speeds")?;
+        let d = dist_arg(disturbance);
+        let out = each_pair(&batch, |x, u| {
+            (chart.rk4_step)(&params.inner, &(chart.read)(x)?, u, &d, dt)
+                .map(|x| (chart.write)(&x))
+                .map_err(errors::model)
+        })?;
+        Ok(out_batch(py, out, batch.2))
+    })
+}
+
+/// The body of [`plant_step`] in `chart`.
+pub(super) fn plant_step_in<'py, S, const N: usize>(
+    chart: &Chart<S, N>,
+    params: &Params,
+    state: &Bound<'py, PyAny>,
+    rotor_speeds: &Bound<'py, PyAny>,
+    command: &Bound<'py, PyAny>,
+    dt: f64,
+    disturbance: Option<&Disturbance>,
+) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
+    guarded(|| {
+        let py = state.py();
+        let x = (chart.read)(&vector::<N>(state, "state")?)?;
+        let w = vector::<4>(rotor_speeds, "rotor_speeds")?;
+        let c = vector::<4>(command, "command")?;
+        let d = dist_arg(disturbance);
+        let (nx, nw) =
+            (chart.plant_step)(&params.inner, &x, &w, &c, &d, dt).map_err(errors::model)?;
+        Ok((vec_out(py, &(chart.write)(&nx)), vec_out(py, &nw)))
+    })
 }
 
 /// State derivative (12,) of the nonlinear model at ``state`` (12,) with
@@ -139,18 +244,7 @@ pub fn dynamics<'py>(
     rotor_speeds: &Bound<'py, PyAny>,
     disturbance: Option<&Disturbance>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    guarded(|| {
-        let (xs, us, k) = batch_pair::<12, 4>(state, "state", rotor_speeds, "rotor_speeds")?;
-        let d = dist_arg(disturbance);
-        let n = k.unwrap_or(1);
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let x = State::from_vector(&xs[if xs.len() == 1 { 0 } else { i }]);
-            let u = us[if us.len() == 1 { 0 } else { i }];
-            out.push(qm::dynamics(&params.inner, &x, &u, &d).map_err(errors::model)?);
-        }
-        Ok(out_batch(py, out, k))
-    })
+    dynamics_in(&EULER, py, params, state, rotor_speeds, disturbance)
 }
 
 /// State derivative (12,) for a wrench ``[T, tau_x, tau_y, tau_z]`` about
@@ -194,22 +288,7 @@ pub fn rk4_step<'py>(
     dt: f64,
     disturbance: Option<&Disturbance>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    guarded(|| {
-        let (xs, us, k) = batch_pair::<12, 4>(state, "state", rotor_speeds, "rotor_speeds")?;
-        let d = dist_arg(disturbance);
-        let n = k.unwrap_or(1);
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let x = State::from_vector(&xs[if xs.len() == 1 { 0 } else { i }]);
-            let u = us[if us.len() == 1 { 0 } else { i }];
-            out.push(
-                qm::rk4_step(&params.inner, &x, &u, &d, dt)
-                    .map_err(errors::model)?
-                    .to_vector(),
-            );
-        }
-        Ok(out_batch(py, out, k))
-    })
+    rk4_step_in(&EULER, py, params, state, rotor_speeds, dt, disturbance)
 }
 
 /// Integrates ``steps`` RK4 steps of length ``dt`` from ``state`` without
@@ -274,7 +353,6 @@ pub fn rk4_rollout<'py>(
 #[pyfunction]
 #[pyo3(signature = (params, state, rotor_speeds, command, dt, disturbance = None))]
 pub fn plant_step<'py>(
-    py: Python<'py>,
     params: &Params,
     state: &Bound<'py, PyAny>,
     rotor_speeds: &Bound<'py, PyAny>,
@@ -282,14 +360,15 @@ pub fn plant_step<'py>(
     dt: f64,
     disturbance: Option<&Disturbance>,
 ) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
-    guarded(|| {
-        let x = state_arg(state, "state")?;
-        let w = vector::<4>(rotor_speeds, "rotor_speeds")?;
-        let c = vector::<4>(command, "command")?;
-        let d = dist_arg(disturbance);
-        let (nx, nw) = qm::plant_step(&params.inner, &x, &w, &c, &d, dt).map_err(errors::model)?;
-        Ok((vec_out(py, &nx.to_vector()), vec_out(py, &nw)))
-    })
+    plant_step_in(
+        &EULER,
+        params,
+        state,
+        rotor_speeds,
+        command,
+        dt,
+        disturbance,
+    )
 }
 
 /// Analytic Jacobians ``(A, B)`` = (12, 12), (12, 4) of the model at
