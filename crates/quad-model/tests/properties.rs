@@ -1,9 +1,11 @@
 //! Property tests of quad-model's contract: no panic on any input; bad input
 //! is a typed `ModelError` of the kind the function documents; an `Ok`
 //! holds only finite numbers; a validated airframe's hover trim is finite
-//! and inside the limits, or `HoverInfeasible`.
+//! and inside the limits, or `HoverInfeasible`; any four numbers give the
+//! unit quaternion of their rotation or a documented refusal.
 //!
-//! The checks are the `params` fuzz target's (`quad_testkit::harness::model`);
+//! The checks are the `params` fuzz target's (`quad_testkit::harness::model`
+//! and `::quaternion`);
 //! here proptest draws the cases (`quad_testkit::strategies`), with a fixed
 //! seed so that every run tests the same cases. The named tests at the end
 //! are the crashes fuzzing found, fixed in this crate.
@@ -14,6 +16,7 @@ use quad_model::{
     dynamics, Airframe, BeniakGeometry, Disturbance, ModelError, Params, RotorSpec, State,
 };
 use quad_testkit::harness::model::{check_params, check_valid, ParamsCase, Source};
+use quad_testkit::harness::quaternion::{check_quaternion, QuaternionCase};
 use quad_testkit::strategies::*;
 
 fn case(
@@ -122,6 +125,24 @@ proptest! {
     fn dynamics_at_arbitrary_states(k in 0..3usize, rest in arguments()) {
         let p = presets()[k];
         check_valid(&p, &case(Source::Frame(*p.airframe()), rest));
+    }
+
+    /// Raw quaternion components (zero, subnormal, tiny, huge, NaN,
+    /// infinite, any f64) through `attitude`, `RigidState::from_vector`,
+    /// `to_euler`, `to_euler_near` and the SO(3) plant: the unit
+    /// quaternion of the same rotation or `DegenerateQuaternion` /
+    /// `NonFiniteInput` as documented, Euler angles that rebuild the
+    /// rotation, finite steps.
+    #[test]
+    fn quaternions_from_arbitrary_numbers(
+        k in 0..3usize,
+        components in quaternion(),
+        near in near3(Vector3::zeros(), 4.0),
+        rest in arguments(),
+    ) {
+        let p = presets()[k];
+        let q = QuaternionCase { components, near };
+        check_quaternion(Some(&p), &case(Source::Frame(*p.airframe()), rest), &q);
     }
 }
 

@@ -317,3 +317,39 @@ pub fn speeds_with(wild: bool) -> BoxedStrategy<Vector4<f64>> {
         .boxed()
     }
 }
+
+/// Four quaternion components `[w, x, y, z]`: half the time each drawn on
+/// its own ([`near`] the identity's, so special values and any `f64`
+/// appear), half the time a random direction times one scale from zero
+/// and the subnormals through epsilon to `f64::MAX`, so that whole
+/// quaternions are zero, subnormal, tiny, huge or at the edge of the
+/// renormalization's threshold.
+pub fn quaternion() -> impl Strategy<Value = [f64; 4]> {
+    const SCALES: [f64; 12] = [
+        0.0,
+        5e-324,
+        1e-310,
+        f64::MIN_POSITIVE,
+        1e-17,
+        f64::EPSILON,
+        1e-8,
+        1.0,
+        3.0,
+        1e155,
+        1e300,
+        f64::MAX,
+    ];
+    prop_oneof![
+        [
+            near(1.0, 1.0),
+            near(0.0, 1.0),
+            near(0.0, 1.0),
+            near(0.0, 1.0)
+        ],
+        (
+            [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64],
+            prop::sample::select(SCALES.to_vec()),
+        )
+            .prop_map(|(d, s)| d.map(|c| c * s)),
+    ]
+}

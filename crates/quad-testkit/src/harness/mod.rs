@@ -10,7 +10,7 @@
 //!
 //! | target         | one input                                             |
 //! |----------------|-------------------------------------------------------|
-//! | `params`       | an airframe, the model on it, one allocation          |
+//! | `params`       | an airframe, the model on it, a quaternion, an allocation |
 //! | `care`         | one CARE problem and its options                      |
 //! | `allocator`    | a preset and up to 16 wrenches                        |
 //! | `controllers`  | a prebuilt controller and a sequence of updates       |
@@ -28,6 +28,7 @@ pub mod decode;
 #[cfg(feature = "sim")]
 pub mod log;
 pub mod model;
+pub mod quaternion;
 
 /// The fuzz targets, by name (the file names under `fuzz/fuzz_targets/`
 /// and the directories under `fuzz/corpus/`).
@@ -41,7 +42,8 @@ pub const TARGETS: [&str; 6] = [
 ];
 
 /// The `params` target: airframe construction and the model on it
-/// ([`model::check_params`]), then an allocation on an airframe that
+/// ([`model::check_params`]), a raw quaternion through the SO(3) state
+/// ([`quaternion::check_quaternion`]), then an allocation on an airframe that
 /// passed ([`allocator::check_allocation`]). The controller designs on the
 /// airframe are the `construction` target's.
 pub fn params(data: &[u8]) {

@@ -1,6 +1,7 @@
 //! The `params` target's quad-model half: airframe construction, hover trim,
 //! dynamics, integration (in both charts, Euler and SO(3)) and
-//! linearization on arbitrary numbers.
+//! linearization on arbitrary numbers, then raw quaternions
+//! ([`super::quaternion`]).
 //!
 //! Only quad-model is used here; crates/quad-model/tests/properties.rs
 //! replays the same checks on proptest-generated cases.
@@ -10,6 +11,7 @@
 //! documents; a result that is `Ok` holds only finite numbers.
 
 use super::decode::Bytes;
+use super::quaternion::{check_quaternion, QuaternionCase};
 use nalgebra::{Matrix3, Vector3, Vector4};
 use quad_model::{
     dynamics, linearize, plant_step, rigid_dynamics, rigid_plant_step, rigid_rk4_step, rk4_step,
@@ -395,14 +397,18 @@ pub fn check_valid(p: &Params<f64>, case: &ParamsCase) {
 /// The SO(3) plant at the case's state: the same contract, a unit
 /// quaternion after every step, and no attitude refused.
 fn check_rigid(p: &Params<f64>, case: &ParamsCase) {
-    let x = match RigidState::from_euler(&case.state) {
-        Ok(x) => x,
+    match RigidState::from_euler(&case.state) {
+        Ok(x) => check_rigid_at(p, &x, case),
         Err(e) => {
             assert!(!case.state.is_finite(), "from_euler: {e:?}");
             assert!(matches!(e, ModelError::NonFiniteInput { .. }), "{e:?}");
-            return;
         }
-    };
+    }
+}
+
+/// The SO(3) plant at the valid state `x` with the case's other arguments.
+pub(crate) fn check_rigid_at(p: &Params<f64>, x: &RigidState<f64>, case: &ParamsCase) {
+    let x = *x;
     let args = case.dist.is_finite() && all_finite(&case.speeds);
     let dt_ok = case.dt.is_finite() && case.dt > 0.0;
     let unit = |s: &RigidState<f64>| s.is_finite() && (s.attitude.norm() - 1.0).abs() < 1e-15;
@@ -461,8 +467,14 @@ pub fn within_limits(p: &Params<f64>, w: &Vector4<f64>) -> bool {
             .all(|(r, &x)| x >= r.speed_min && x <= r.speed_max)
 }
 
-/// Decodes and runs one `params` input (quad-model part).
+/// Decodes and runs one `params` input (quad-model part): the case, then
+/// the quaternion read from the bytes after it
+/// ([`super::quaternion::check_quaternion`], on the airframe if it passed).
 pub fn fuzz_params(data: &[u8]) -> Option<(Params<f64>, ParamsCase)> {
-    let case = ParamsCase::decode(&mut Bytes::new(data));
-    check_params(&case).map(|p| (p, case))
+    let mut b = Bytes::new(data);
+    let case = ParamsCase::decode(&mut b);
+    let quaternion = QuaternionCase::decode(&mut b);
+    let p = check_params(&case);
+    check_quaternion(p.as_ref(), &case, &quaternion);
+    p.map(|p| (p, case))
 }
