@@ -13,7 +13,12 @@ psi, p, q, r]`` (world frame z up, Z-Y-X Euler angles, body rates); wrench
 Errors: invalid parameters, shapes and values raise ``ValueError``, wrong
 types and dtypes ``TypeError`` (the message names the argument); a Riccati
 equation without a stabilizing solution raises :class:`CareError` (a
-``ValueError`` subclass with a ``kind`` attribute).
+``ValueError`` subclass with a ``kind`` attribute), a quaternion that
+carries no attitude :class:`QuaternionError` (likewise).
+
+The rigid body on SO(3) (``rigid_*``, state ``[x, y, z, vx, vy, vz, qw,
+qx, qy, qz, p, q, r]``) renormalizes any other finite quaternion, as the
+Rust core does (:func:`unit_quaternion`).
 
 >>> import numpy as np, quadctl
 >>> p = quadctl.Params.belkheiri2012()

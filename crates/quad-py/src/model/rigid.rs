@@ -95,8 +95,9 @@ fn with_near<'py, const N: usize, const M: usize>(
 /// they are. Any finite angles are accepted (the quaternion has no
 /// singularity); NaN or infinity raises ValueError. Batched: (k, 12) gives
 /// (k, 13), e.g. ``rigid_from_euler(result.state)[:, 6:10]`` is the
-/// attitude of a simulation's true states (its Euler view rebuilds the
-/// truth's rotation to rounding).
+/// attitude of a simulation's true states (quad-sim records the Euler
+/// angles of its quaternion truth, which rebuild it to their rounding;
+/// the sign of the quaternion is this function's, not the truth's).
 ///
 /// >>> import numpy as np, quadctl
 /// >>> x = quadctl.rigid_from_euler([0, 0, 1, 0, 0, 0, 0, 0, np.pi / 2, 0, 0, 0])

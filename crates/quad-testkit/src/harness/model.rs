@@ -407,7 +407,7 @@ fn check_rigid(p: &Params<f64>, case: &ParamsCase) {
 }
 
 /// The SO(3) plant at the valid state `x` with the case's other arguments.
-pub(crate) fn check_rigid_at(p: &Params<f64>, x: &RigidState<f64>, case: &ParamsCase) {
+pub fn check_rigid_at(p: &Params<f64>, x: &RigidState<f64>, case: &ParamsCase) {
     let x = *x;
     let args = case.dist.is_finite() && all_finite(&case.speeds);
     let dt_ok = case.dt.is_finite() && case.dt > 0.0;
