@@ -57,8 +57,8 @@ pub mod engine;
 mod error;
 pub mod flown;
 pub mod log;
-#[cfg(feature = "plot")]
 pub mod parallel;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod recovery;
 pub mod registry;
