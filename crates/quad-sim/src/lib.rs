@@ -57,8 +57,10 @@ pub mod engine;
 mod error;
 pub mod flown;
 pub mod log;
+pub mod parallel;
 #[cfg(feature = "plot")]
 pub mod plot;
+pub mod recovery;
 pub mod registry;
 pub mod report;
 pub mod rng;
