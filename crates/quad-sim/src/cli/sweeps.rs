@@ -36,13 +36,20 @@ pub(super) struct SweepArgs {
     /// Standard deviation of the horizontal wind, m/s.
     #[arg(long, value_parser = fraction, allow_negative_numbers = true, default_value_t = 1.0)]
     wind: f64,
+    #[command(flatten)]
+    run: MonteCarloArgs,
+}
+
+/// What every Monte Carlo command takes besides its own options.
+#[derive(Args, Debug)]
+pub(super) struct MonteCarloArgs {
     /// Override the scenario's duration, s.
     #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
     duration: Option<f64>,
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// Output: text or json.
+    /// Output: text, or json with every run.
     #[arg(long, short, default_value = "text", value_parser = format_arg)]
     format: Format,
 }
@@ -70,15 +77,8 @@ pub(super) struct RecoveryArgs {
     /// Distance from the reference that counts as recovered, m.
     #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value_t = 0.1)]
     distance_tolerance: f64,
-    /// Override the scenario's duration, s.
-    #[arg(long, value_parser = positive, allow_negative_numbers = true, value_name = "S")]
-    duration: Option<f64>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Output: text or json (json lists every start).
-    #[arg(long, short, default_value = "text", value_parser = format_arg)]
-    format: Format,
+    #[command(flatten)]
+    run: MonteCarloArgs,
 }
 
 pub(super) fn sweep_cmd(
@@ -86,7 +86,7 @@ pub(super) fn sweep_cmd(
     a: SweepArgs,
     out: &mut dyn Write,
 ) -> Result<(), SimError> {
-    let s = load_scenario(&a.scenario, a.duration, None)?;
+    let s = load_scenario(&a.scenario, a.run.duration, None)?;
     check_applicable(&s, &a.controller, registry)?;
     let config = SweepConfig {
         runs: a.runs,
@@ -97,14 +97,14 @@ pub(super) fn sweep_cmd(
             drag: a.drag,
             wind: a.wind,
         },
-        threads: a.threads.unwrap_or(0),
+        threads: a.run.threads.unwrap_or(0),
     };
     let bar = progress(a.runs as u64);
     bar.set_message(format!("{} / {}", s.name, a.controller));
     let result = sweep(&s, &a.controller, registry, &config, &|| bar.inc(1));
     bar.finish_and_clear();
     let result = result?;
-    match a.format {
+    match a.run.format {
         Format::Json => w(
             out,
             &format!(
@@ -121,7 +121,7 @@ pub(super) fn recovery_cmd(
     a: RecoveryArgs,
     out: &mut dyn Write,
 ) -> Result<(), SimError> {
-    let s = load_scenario(&a.scenario, a.duration, None)?;
+    let s = load_scenario(&a.scenario, a.run.duration, None)?;
     let controllers = if a.controllers.is_empty() {
         s.controllers.clone()
     } else {
@@ -138,7 +138,7 @@ pub(super) fn recovery_cmd(
             attitude: a.attitude_tolerance,
             distance: a.distance_tolerance,
         },
-        threads: a.threads.unwrap_or(0),
+        threads: a.run.threads.unwrap_or(0),
     };
     let bar = progress((a.starts * controllers.len()) as u64);
     let mut results = Vec::new();
@@ -151,7 +151,7 @@ pub(super) fn recovery_cmd(
         results.push(r?);
     }
     bar.finish_and_clear();
-    match a.format {
+    match a.run.format {
         Format::Json => w(
             out,
             &format!(
