@@ -153,6 +153,13 @@ pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
 /// `near`'s yaw and roll takes the rest. A history through any attitude is
 /// so continuous, and `theta` leaves `[-pi/2, pi/2]` (`cos theta` changes
 /// sign) exactly when it passes the lock.
+///
+/// The shifted angles are `near` plus less than a turn, so they carry its
+/// rounding: an error of about `eps |near|` each, which the rotation they
+/// describe inherits (1e-8 at `|near|` = 1e8 rad in f64; beyond about
+/// 1e15 rad in f64, or 1e6 in f32, whole turns are no longer resolved and
+/// the angles no longer describe `r`). A history that winds up that far
+/// should be re-wrapped (with [`euler_from_rotation`]) first.
 pub fn euler_from_rotation_near<T: Real>(r: &Matrix3<T>, near: &Vector3<T>) -> Vector3<T> {
     if locked(r) {
         return unwrapped(angles_given_yaw(r, near[2]), near);
