@@ -125,7 +125,8 @@ pub enum ModelError {
     HoverInfeasible {
         /// Rotor index (0-based).
         rotor: usize,
-        /// The speed hover needs, rad/s (NaN if it would need negative thrust).
+        /// The speed hover needs, rad/s (NaN if it would need negative thrust,
+        /// infinite if the weight or the mixer solve overflows).
         required: f64,
         /// Lower limit, rad/s.
         min: f64,

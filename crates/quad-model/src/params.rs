@@ -186,25 +186,50 @@ impl<T: Real> Params<T> {
     /// With four rotors and a non-singular mixer the trim is unique, so an
     /// asymmetric airframe simply gets unequal speeds. Fails with
     /// [`ModelError::HoverInfeasible`] naming the first rotor that would need
-    /// negative thrust or a speed outside its limits, and by how much.
+    /// negative thrust or a speed outside its limits, and by how much. A
+    /// weight `m g` that overflows (finite mass and gravity whose product is
+    /// not) is infeasible too, reported as rotor 0 needing an infinite speed:
+    /// without this check a zero entry of `E^-1` times the infinite weight
+    /// would give a NaN speed and a NaN trim.
     pub fn hover(&self) -> Result<Vector4<T>, ModelError> {
+        let weight = self.frame.mass * self.frame.gravity;
+        if !weight.is_finite() {
+            let r = &self.frame.rotors[0];
+            return Err(ModelError::HoverInfeasible {
+                rotor: 0,
+                required: f64::INFINITY,
+                min: to_f64(r.speed_min),
+                max: to_f64(r.speed_max),
+            });
+        }
         let u = self.mixer.squared_speeds(&self.hover_wrench());
         let mut w = Vector4::zeros();
         for i in 0..4 {
             let r = &self.frame.rotors[i];
-            if u[i] < T::zero() {
+            // Negated comparisons so that a NaN (an overflow inside E^-1 w)
+            // is refused rather than passed through as a trim; a NaN squared
+            // speed is reported as an infinite required speed.
+            if !(u[i] >= T::zero()) {
                 return Err(ModelError::HoverInfeasible {
                     rotor: i,
-                    required: f64::NAN,
+                    required: if u[i] < T::zero() {
+                        f64::NAN
+                    } else {
+                        f64::INFINITY
+                    },
                     min: to_f64(r.speed_min),
                     max: to_f64(r.speed_max),
                 });
             }
             w[i] = u[i].sqrt();
-            if w[i] < r.speed_min || w[i] > r.speed_max {
+            if !(w[i] >= r.speed_min && w[i] <= r.speed_max) {
                 return Err(ModelError::HoverInfeasible {
                     rotor: i,
-                    required: to_f64(w[i]),
+                    required: if w[i].is_finite() {
+                        to_f64(w[i])
+                    } else {
+                        f64::INFINITY
+                    },
                     min: to_f64(r.speed_min),
                     max: to_f64(r.speed_max),
                 });

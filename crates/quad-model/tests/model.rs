@@ -64,6 +64,40 @@ fn symmetric_hover_speeds_are_equal_and_analytic() {
     }
 }
 
+/// A weight `m g` that overflows although mass and gravity are finite
+/// (found by the `params` fuzz target, `fuzz/corpus/params/regress-hover-nan`,
+/// where a zero entry of the inverse mixer times the infinite weight gave a
+/// NaN speed that `hover` returned as a trim) is an infeasible hover.
+#[test]
+fn an_overflowing_weight_is_an_infeasible_hover_not_a_nan_trim() {
+    // The fuzzer's airframe: the largest finite mass, a tiny symmetric
+    // cross with huge thrust and tiny torque coefficients.
+    let mut f = base();
+    f.mass = f64::MAX;
+    let arms = [(1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 1.0)];
+    for (r, (x, y)) in f.rotors.iter_mut().zip(arms) {
+        r.position = Vector3::new(x * 1e-300, y * 1e-300, 0.0);
+        r.k_thrust = 1e270;
+        r.k_torque = 1e-300;
+        r.inertia = 1e-300;
+    }
+    let e = Params::new(f).unwrap().hover().unwrap_err();
+    match e {
+        ModelError::HoverInfeasible {
+            rotor: 0, required, ..
+        } => assert_eq!(required, f64::INFINITY),
+        other => panic!("expected HoverInfeasible, got {other:?}"),
+    }
+    assert!(format!("{e}").contains("above its maximum"), "{e}");
+    let mut f = *Params::<f32>::belkheiri2012().airframe();
+    f.mass = 1e20;
+    f.gravity = 1e20;
+    assert!(matches!(
+        Params::new(f).unwrap().hover(),
+        Err(ModelError::HoverInfeasible { .. })
+    ));
+}
+
 /// The published Beniak set cannot hover: its rotors top out at 0.149 N of
 /// thrust against a 6.86 N weight, so hover would need ~3400 rad/s.
 #[test]
