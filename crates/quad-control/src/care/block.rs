@@ -39,12 +39,13 @@ pub(super) struct Sink<'a, T> {
 pub(super) struct BlockStats<T> {
     pub sign_iterations: u32,
     pub refinement_steps: u32,
-    /// `||A'P + PA - PGP + Q||_F`.
-    pub res: T,
+    /// `||A'P + PA - PGP + Q||_F`, as a sum ([`Norm`]: it can overflow
+    /// where the relative residual does not).
+    pub res: Norm<T>,
     /// `||G||_F`.
     pub g: T,
-    /// `||P||_F`.
-    pub p: T,
+    /// `||P||_F`, as a sum.
+    pub p: Norm<T>,
     /// `||A||_F` and `||Q||_F` of the block: all nonzeros of `A` and `Q`
     /// lie inside blocks, so their squares add up to the whole problem's.
     pub a: T,
@@ -68,9 +69,10 @@ struct Eval<T, const N: usize> {
     /// huge), which is how a non-solution of a non-stabilizable problem
     /// can look accurate by `rel`.
     rel_terms: T,
-    /// `||res||_F` and `||P||_F`.
-    rn: T,
-    pn: T,
+    /// `||res||_F` and `||P||_F`, as sums: `||P||_F` overflows when
+    /// several entries of `P` are near the top of the range.
+    rn: Norm<T>,
+    pn: Norm<T>,
 }
 
 /// The block's data: `A`, `Q`, `G = W W'` with the factors behind it, and
@@ -174,14 +176,17 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
                 }
             }
         }
-        let rn = Norm::of(&res);
-        let pn = Norm::of(&p);
-        let rel = relative_residual(rn, self.nq, self.na, self.ng, pn);
-        let den_terms = self.nq + lin_n.value() + quad_n.value();
-        let rel_terms = if rn == T::zero() {
+        let rn = Norm::sum_of(&res);
+        let pn = Norm::sum_of(&p);
+        let rel = relative_residual(&rn, self.nq, self.na, self.ng, &pn);
+        // Each norm over the largest term's scale, so that the sum is
+        // finite where the terms' norms overflow (A'P + PA of 2e308 with P
+        // near the top of the range read as a `rel_terms` of 0).
+        let top = lin_n.largest().max(quad_n.largest()).max(self.nq);
+        let rel_terms = if rn.is_zero() {
             T::zero()
         } else {
-            rn / den_terms
+            rn.over(top) / (self.nq / top + lin_n.over(top) + quad_n.over(top))
         };
         Eval {
             p,
@@ -267,9 +272,9 @@ fn zero_q_shortcut<T: RealField + Copy, const N: usize>(
         Ok(Some(_)) => Some(BlockStats {
             sign_iterations: 0,
             refinement_steps: 0,
-            res: T::zero(),
+            res: Norm::new(),
             g: data.ng,
-            p: T::zero(),
+            p: Norm::new(),
             a: data.na,
             q: T::zero(),
         }),
@@ -328,8 +333,23 @@ fn refine<T: RealField + Copy, const N: usize>(
             break;
         }
         let mut f = r.ev.ac;
+        // The correction equation is linear in its right-hand side: it is
+        // solved for Res / pi, pi a power of two near Res's largest entry,
+        // and D scaled back, exactly. Unscaled, the sign iteration's
+        // C_k = (C / c + c F^-T C F^-1) / 2 overflows on the way to 2 D
+        // when Res is near the top of the range although D is not
+        // (regress-care-norm-of-p-overflows, at unit scale: P of 7e307,
+        // Res of 2e303, ||F^-1|| of 1.5e5, D of 2e303).
+        let pi = power_of_two_near(r.ev.rn.largest());
         let mut corr = r.ev.res;
-        match lyapunov(&mut f, Some(&mut corr), lcfg) {
+        for v in corr.iter_mut().flatten() {
+            *v /= pi;
+        }
+        let lr = lyapunov(&mut f, Some(&mut corr), lcfg);
+        for v in corr.iter_mut().flatten() {
+            *v *= pi;
+        }
+        match lr {
             Ok(Some(_)) => {
                 r.certified = true;
                 r.last_certified = Some(r.ev);
@@ -419,7 +439,7 @@ fn gain_of<T: RealField + Copy, const N: usize>(
     data: &Data<T, N>,
     ev: &Eval<T, N>,
 ) -> Result<[[T; N]; MMAX], CareError> {
-    let pi = power_of_two_near(ev.pn);
+    let pi = power_of_two_near(ev.pn.largest());
     let mut x = ev.p;
     for v in x.iter_mut().flatten() {
         *v /= pi;

@@ -79,35 +79,117 @@ impl<T: RealField + Copy> Norm<T> {
         }
     }
 
-    /// `sqrt` of the sum: 0 exactly when every term was 0.
+    /// Adds the terms of `other` to the sum (the norm of two disjoint sets
+    /// of entries, such as the blocks of a block-diagonal matrix).
+    #[inline]
+    pub(super) fn merge(&mut self, other: &Self) {
+        if other.scale > self.scale {
+            let r = self.scale / other.scale;
+            self.ssq = other.ssq + self.ssq * r * r;
+            self.scale = other.scale;
+        } else if other.scale > T::zero() {
+            let r = other.scale / self.scale;
+            self.ssq += other.ssq * r * r;
+        } else if !(other.scale == T::zero()) {
+            self.scale = other.scale;
+        }
+    }
+
+    /// The norm of the single term `x`.
+    pub(super) fn single(x: T) -> Self {
+        let mut n = Self::new();
+        n.add(x);
+        n
+    }
+
+    /// `sqrt` of the sum: 0 exactly when every term was 0. It can overflow
+    /// where every term is finite (the norm of `d` entries is up to
+    /// `sqrt(d)` times the largest); [`Self::ratio`] and [`Self::over`]
+    /// do not.
     pub(super) fn value(&self) -> T {
         self.scale * sqrt(self.ssq)
     }
 
-    /// The Frobenius norm of `a`.
-    pub(super) fn of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
+    /// Whether every term was 0 (false for NaN).
+    pub(super) fn is_zero(&self) -> bool {
+        self.scale == T::zero()
+    }
+
+    /// The largest magnitude added (NaN if a NaN was).
+    pub(super) fn largest(&self) -> T {
+        self.scale
+    }
+
+    /// `value() / d`, as `(scale / d) sqrt(ssq)`: finite for a finite
+    /// quotient even where `value()` itself overflows.
+    pub(super) fn over(&self, d: T) -> T {
+        (self.scale / d) * sqrt(self.ssq)
+    }
+
+    /// `self.value() / den.value()` without forming either value: the
+    /// quotient of the scales times `sqrt(ssq / den.ssq)`, whose factors
+    /// lie in `[1, d]` for `d` terms.
+    pub(super) fn ratio(&self, den: &Self) -> T {
+        self.over(den.scale) / sqrt(den.ssq)
+    }
+
+    /// The norm of the entries of `a`, as a sum.
+    pub(super) fn sum_of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> Self {
         let mut n = Self::new();
         for v in a.iter().flatten() {
             n.add(*v);
         }
-        n.value()
+        n
+    }
+
+    /// The Frobenius norm of `a`.
+    pub(super) fn of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
+        Self::sum_of(a).value()
     }
 }
 
 /// The relative residual `rn / (nq + 2 na pn + ng pn^2)` of a CARE from
 /// the Frobenius norms of the residual, `Q`, `A`, `G` and `P`; 0 for a zero
-/// residual.
+/// residual, NaN if a norm is NaN or a norm of the data infinite.
 ///
 /// Divided through by `pn`, so that `ng pn^2` cannot overflow when `P` is
 /// near the top of the range (with `P` of 6e307 the undivided denominator
-/// is infinite and a residual of 1e-11 would read as 0).
-pub(super) fn relative_residual<T: RealField + Copy>(rn: T, nq: T, na: T, ng: T, pn: T) -> T {
-    if rn == T::zero() {
-        T::zero()
-    } else if pn == T::zero() {
-        rn / nq
+/// is infinite and a residual of 1e-11 would read as 0). `rn` and `pn` are
+/// kept as scaled sums and only their quotients are formed
+/// ([`Norm::ratio`]): `pn` itself overflows when several entries of `P`
+/// are near the top (fuzz/corpus/care/regress-care-norm-of-p-overflows:
+/// entries up to 6.96e307, `||P||_F` = 1.99e308 > `f64::MAX`), and
+/// dividing by the infinite norm reported an inexact `P` (residual 2.1e-6
+/// in 60-digit arithmetic) as exact, so it was neither refined nor
+/// refused. Should `ng pn` overflow, the quotient is divided by `pn` once
+/// more: `(rn / pn^2) / (nq / pn^2 + 2 na / pn + ng)`.
+pub(super) fn relative_residual<T: RealField + Copy>(
+    rn: &Norm<T>,
+    nq: T,
+    na: T,
+    ng: T,
+    pn: &Norm<T>,
+) -> T {
+    if rn.is_zero() {
+        return T::zero();
+    }
+    if !(nq.is_finite() && na.is_finite() && ng.is_finite()) {
+        // An infinite norm of the data would make any residual look small.
+        return T::zero() / T::zero();
+    }
+    let nq = Norm::single(nq);
+    if pn.is_zero() {
+        rn.ratio(&nq)
     } else {
-        (rn / pn) / (nq / pn + c::<T>(2.0) * na + ng * pn)
+        let two = c::<T>(2.0);
+        let (r1, q1) = (rn.ratio(pn), nq.ratio(pn));
+        let den = q1 + two * na + ng * pn.value();
+        if den.is_finite() {
+            r1 / den
+        } else {
+            let over_p = |x: T| Norm::single(x).ratio(pn);
+            over_p(r1) / (over_p(q1) + two * over_p(na) + ng)
+        }
     }
 }
 

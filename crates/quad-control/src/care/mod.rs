@@ -566,15 +566,13 @@ where
         }?;
         sign_iterations = stats.sign_iterations.max(sign_iterations);
         refinement_steps = stats.refinement_steps.max(refinement_steps);
-        res_n.add(stats.res);
+        res_n.merge(&stats.res);
         g_n.add(stats.g);
-        p_n.add(stats.p);
+        p_n.merge(&stats.p);
         a_n.add(stats.a);
         q_n.add(stats.q);
     }
-    let pn = p_n.value();
-    let residual =
-        dense::relative_residual(res_n.value(), q_n.value(), a_n.value(), g_n.value(), pn);
+    let residual = dense::relative_residual(&res_n, q_n.value(), a_n.value(), g_n.value(), &p_n);
     if !residual.is_finite() {
         return Err(CareError::NumericalOverflow);
     }

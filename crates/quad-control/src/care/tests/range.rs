@@ -166,3 +166,71 @@ fn subnormal_weight_keeps_its_bits() {
     assert_relative(sol.p[(0, 0)], p, 1e-13, "p");
     assert_relative(sol.k[(0, 0)], (b / r) * p, 1e-13, "k");
 }
+
+/// The regression input fuzz/corpus/care/regress-care-norm-of-p-overflows
+/// (3 states, 2 inputs): `A` with entries of 1.5e307 beside 1 and 5e4
+/// (`cond(A)` = 2e5), `B` all ones, `Q = 3 * ones` (rank 1),
+/// `R = [2.01, 2; 2, 2.01]` (`cond(R)` = 401). The stabilizing `P` has
+/// entries up to 6.96e307 (scipy's `solve_continuous_are`, at the scale
+/// `2^-1021`), so `||P||_F` = 1.99e308 overflows although every entry is
+/// finite.
+fn norm_of_p_overflows_problem() -> (Matrix3<f64>, SMatrix<f64, 3, 2>, Matrix3<f64>, Matrix2<f64>) {
+    let h = 1.4882812500000007e307;
+    let a = Matrix3::new(
+        1.0,
+        h,
+        -h,
+        1.0,
+        -1.4882812500000006e302,
+        -1.1757812499999993e-300,
+        -1.0937500000000005e307,
+        50535.1643269674,
+        1.0,
+    );
+    let b = SMatrix::<f64, 3, 2>::from_element(1.0);
+    let q = Matrix3::from_element(3.0);
+    let r = Matrix2::new(2.01, 2.0, 2.0, 2.01);
+    (a, b, q, r)
+}
+
+#[test]
+fn residual_is_not_lost_when_the_norm_of_p_overflows() {
+    // Dividing the residual by the infinite ||P||_F reported 0: the
+    // sign-function P, whose relative residual is 2.098e-6 in 60-digit
+    // arithmetic (mpmath) and which differs from scipy's by 2.5e-5, was
+    // returned unrefined as exact. Reported truly, it is refined, and the
+    // correction equation then needs its right-hand side scaled: unscaled,
+    // its sign iteration overflowed (NumericalOverflow). The refined P (two
+    // steps) has relative residual 1.82e-17 in 60-digit arithmetic (3.2e-17
+    // reported) and agrees with scipy's to 5.3e-11 relative (scipy's own
+    // residual is 1.2e-16; the slowest closed-loop mode, -6.6e-6 against
+    // ||A - BK|| of 0.66 at this scale, costs digits in both).
+    let (a, b, q, r) = norm_of_p_overflows_problem();
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    assert!(
+        sol.residual > 1e-18 && sol.residual <= 1e-15,
+        "{:e}",
+        sol.residual
+    );
+    // At the scale 2^-1021 (time and P scaled by f, the equation by f^2;
+    // f^2 Q underflows to 0, negligible beside terms of 1e615 f^2), where
+    // nalgebra's products do not overflow.
+    let f = 2f64.powi(-1021);
+    let pf = sol.p * f;
+    let indep = residual_f64(&(a * f), &b, &(q * (f * f)), &r, &pf);
+    assert!(indep <= 1e-15, "independent residual {indep:e}");
+    let scipy = Matrix3::new(
+        5.116320355652813e307,
+        5.968100611299945e307,
+        -5.968170228989561e307,
+        5.968100611299945e307,
+        6.961687781580165e307,
+        -6.961768989430295e307,
+        -5.968170228989561e307,
+        -6.961768989430295e307,
+        6.961850198227573e307,
+    ) * f;
+    let diff = (pf - scipy).norm() / scipy.norm();
+    assert!(diff <= 1e-9, "P differs from scipy's by {diff:e}");
+    assert!(spectral_abscissa(&(a * f - b * (sol.k * f))) < 0.0);
+}
