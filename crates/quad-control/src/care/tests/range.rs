@@ -91,6 +91,17 @@ fn norms_neither_underflow_nor_overflow() {
     assert_eq!(Norm::<f64>::of(&[[0.0; 3]; 2]), 0.0);
     assert!(Norm::of(&[[1.0, f64::NAN]]).is_nan());
     assert!(Norm::of(&[[f64::NAN, 1.0]]).is_nan());
+    // A norm beyond f64::MAX of finite entries: its value overflows, its
+    // quotients do not (regress-care-norm-of-p-overflows).
+    let big = Norm::sum_of(&[[1.5e308, 1.5e308], [1.5e308, 0.0]]);
+    assert_eq!(big.value(), f64::INFINITY);
+    let root3 = 3f64.sqrt();
+    assert!((big.over(1.5e308) - root3).abs() <= 4.0 * f64::EPSILON);
+    let mut both = Norm::sum_of(&[[1.5e308]]);
+    both.merge(&Norm::sum_of(&[[1.5e308, 1.5e308]]));
+    assert!((big.ratio(&both) - 1.0).abs() <= 4.0 * f64::EPSILON);
+    let small = Norm::sum_of(&[[1.5e300]]).ratio(&big);
+    assert!((small * 1e8 * root3 - 1.0).abs() <= 1e-15, "{small:e}");
 }
 
 #[test]
