@@ -7,8 +7,11 @@
 
 use nalgebra::{ComplexField, RealField};
 
-/// Largest number of states.
+/// Largest number of states of one decoupled block.
 pub(super) const NMAX: usize = 12;
+/// Largest number of states of the whole problem: its blocks must still
+/// have at most [`NMAX`] states each.
+pub(super) const NTOTAL: usize = 16;
 /// Largest number of inputs.
 pub(super) const MMAX: usize = 4;
 

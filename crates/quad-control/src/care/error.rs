@@ -71,6 +71,11 @@ pub enum CareError {
     /// A non-finite number appeared inside the computation (the data are
     /// scaled beyond the range of the floating-point type).
     NumericalOverflow,
+    /// A block of the coupling graph (step 2 of the
+    /// [module documentation](super)) has more states than the block solver
+    /// takes ([`MAX_BLOCK_STATES`](super::MAX_BLOCK_STATES)); the number of
+    /// states of that block is given.
+    BlockTooLarge(usize),
 }
 
 /// The iterative stage of the solver that an error refers to.
@@ -107,6 +112,7 @@ impl CareError {
             CareError::NoConvergence { .. } => "no_convergence",
             CareError::Inaccurate => "inaccurate",
             CareError::NumericalOverflow => "numerical_overflow",
+            CareError::BlockTooLarge(_) => "block_too_large",
         }
     }
 }
@@ -146,6 +152,11 @@ impl fmt::Display for CareError {
             CareError::NumericalOverflow => f.write_str(
                 "a non-finite number appeared during the computation \
                  (the data exceed the range of the floating-point type)",
+            ),
+            CareError::BlockTooLarge(n) => write!(
+                f,
+                "a coupled block of {n} states exceeds the {} the block solver takes",
+                super::MAX_BLOCK_STATES
             ),
         }
     }

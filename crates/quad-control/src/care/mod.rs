@@ -6,7 +6,8 @@
 //! A'P + PA - P G P + Q = 0,      G = B R^-1 B',
 //! ```
 //!
-//! for `n = 1..=12` states and `m = 1..=4` inputs, together with the LQR gain
+//! for `n = 1..=16` states and `m = 1..=4` inputs (in decoupled blocks of
+//! at most 12 states, see step 2), together with the LQR gain
 //! `K = R^-1 B' P` for which the closed loop `A - B K` is Hurwitz. It needs
 //! `R = R' > 0`, `Q = Q' >= 0`, `(A, B)` stabilizable and no eigenvalue of the
 //! Hamiltonian
@@ -39,7 +40,12 @@
 //!    unique, so it is block diagonal too, and each block is solved alone.
 //!    This is exact, and zero blocks of `P` and `K` are exactly zero. The
 //!    hover linearization of a quadrotor splits into two 4-state and two
-//!    2-state blocks: Hamiltonians of order 8, 8, 4, 4 instead of 24.
+//!    2-state blocks: Hamiltonians of order 8, 8, 4, 4 instead of 24; with
+//!    the integrals of the position and yaw errors appended (LQI), 16
+//!    states split into 5, 5, 3 and 3. A block has at
+//!    most [`MAX_BLOCK_STATES`] = 12 states; a problem of 13 to 16 states
+//!    is accepted only if it decouples into such blocks, otherwise
+//!    [`CareError::BlockTooLarge`] is returned.
 //! 3. **Balancing.** With `P = s X` the equation becomes
 //!    `A'X + XA - X (sG) X + Q/s = 0`; `s`, a power of two near
 //!    `sqrt(||Q||_F / ||G||_F)`, gives both constant blocks of the
@@ -133,17 +139,17 @@
 //! The kernels depend only on the block order, not on the caller's `N` and
 //! `M`, so each scalar type gets twelve instances in all (the flash they
 //! take on a Cortex-M4F is measured in `firmware/README.md`, "Where the
-//! bytes go"). The limits `1 <= N <= 12`
+//! bytes go"). The limits `1 <= N <= 16`
 //! and `1 <= M <= 4` are checked at compile time:
 //!
 //! ```compile_fail
 //! use nalgebra::SMatrix;
 //! use quad_control::care::{self, CareOptions};
-//! let a = SMatrix::<f64, 13, 13>::zeros();
-//! let b = SMatrix::<f64, 13, 1>::zeros();
-//! let q = SMatrix::<f64, 13, 13>::identity();
+//! let a = SMatrix::<f64, 17, 17>::zeros();
+//! let b = SMatrix::<f64, 17, 1>::zeros();
+//! let q = SMatrix::<f64, 17, 17>::identity();
 //! let r = SMatrix::<f64, 1, 1>::identity();
-//! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 13 > 12 states
+//! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 17 > 16 states
 //! ```
 //!
 //! ```compile_fail
@@ -154,6 +160,19 @@
 //! let q = SMatrix::<f64, 2, 2>::identity();
 //! let r = SMatrix::<f64, 5, 5>::identity();
 //! let _ = care::solve(&a, &b, &q, &r, &CareOptions::default()); // 5 > 4 inputs
+//! ```
+//!
+//! A coupled block of more than 12 states is refused at run time:
+//!
+//! ```
+//! use nalgebra::SMatrix;
+//! use quad_control::care::{self, CareError, CareOptions};
+//! let a = SMatrix::<f64, 13, 13>::identity();
+//! let b = SMatrix::<f64, 13, 1>::repeat(1.0);
+//! let q = SMatrix::<f64, 13, 13>::repeat(1.0);
+//! let r = SMatrix::<f64, 1, 1>::identity();
+//! let err = care::solve(&a, &b, &q, &r, &CareOptions::default()).unwrap_err();
+//! assert_eq!(err, CareError::BlockTooLarge(13));
 //! ```
 //!
 //! All work is bounded: the Hamiltonian iteration by
@@ -231,11 +250,14 @@ mod tests;
 pub use error::{CareError, Operand, Stage};
 
 use block::{solve_block, Indices, Sink, Source};
-use dense::{c, sqrt, MMAX, NMAX};
+use dense::{c, sqrt, MMAX, NMAX, NTOTAL};
 use nalgebra::{RealField, SMatrix};
 
 /// Largest number of states [`solve`] accepts.
-pub const MAX_STATES: usize = NMAX;
+pub const MAX_STATES: usize = NTOTAL;
+/// Largest number of states of one decoupled block (step 2 of the
+/// [module documentation](self)).
+pub const MAX_BLOCK_STATES: usize = NMAX;
 /// Largest number of inputs [`solve`] accepts.
 pub const MAX_INPUTS: usize = MMAX;
 
@@ -274,7 +296,9 @@ pub struct CareOptions<T> {
     /// (step 1) is always on: it is exact.
     pub balance: bool,
     /// Solve the independent blocks of the coupling graph separately
-    /// (default true). Exact; turning it off only costs time.
+    /// (default true). Exact; turning it off only costs time, and refuses
+    /// problems of more than [`MAX_BLOCK_STATES`] states
+    /// ([`CareError::BlockTooLarge`]).
     pub decouple: bool,
     /// Cap on Newton-Kleinman refinement steps (default 4). Steps are only
     /// taken while the residual is above `residual_target` and kept only if
@@ -454,14 +478,16 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
 /// Solves `A'P + PA - P B R^-1 B' P + Q = 0` for the stabilizing `P`.
 ///
 /// See the [module documentation](self) for the method and its sources.
-/// `N` (states) must be in `1..=12` and `M` (inputs) in `1..=4`; other sizes
-/// do not compile.
+/// `N` (states) must be in `1..=16` and `M` (inputs) in `1..=4`; other sizes
+/// do not compile. Each block of the coupling graph must have at most
+/// [`MAX_BLOCK_STATES`] states.
 ///
 /// # Errors
 ///
 /// [`CareError`] says which precondition fails (non-finite input, `Q` or `R`
 /// asymmetric or not semidefinite/definite, not stabilizable, a Hamiltonian
-/// eigenvalue on the imaginary axis) or which iteration ran out of its cap.
+/// eigenvalue on the imaginary axis, a coupled block of more than
+/// [`MAX_BLOCK_STATES`] states) or which iteration ran out of its cap.
 pub fn solve<T, const N: usize, const M: usize>(
     a: &SMatrix<T, N, N>,
     b: &SMatrix<T, N, M>,
@@ -472,7 +498,7 @@ pub fn solve<T, const N: usize, const M: usize>(
 where
     T: RealField + Copy,
 {
-    const { assert!(N >= 1 && N <= MAX_STATES, "care::solve needs 1..=12 states") };
+    const { assert!(N >= 1 && N <= MAX_STATES, "care::solve needs 1..=16 states") };
     const { assert!(M >= 1 && M <= MAX_INPUTS, "care::solve needs 1..=4 inputs") };
     for (what, v) in [
         ("sign_tol", opts.sign_tol),
@@ -527,7 +553,10 @@ where
         let mut ns = 0;
         for (i, &l) in part.state[..N].iter().enumerate() {
             if usize::from(l) == blk {
-                idx.states[ns] = i;
+                // A block beyond NMAX states is refused below.
+                if let Some(slot) = idx.states.get_mut(ns) {
+                    *slot = i;
+                }
                 ns += 1;
             }
         }
@@ -561,8 +590,8 @@ where
             9 => solve_block::<T, 9, 18>(&src, &idx, &mut sink, opts),
             10 => solve_block::<T, 10, 20>(&src, &idx, &mut sink, opts),
             11 => solve_block::<T, 11, 22>(&src, &idx, &mut sink, opts),
-            // ns <= N <= 12 by construction.
-            _ => solve_block::<T, 12, 24>(&src, &idx, &mut sink, opts),
+            12 => solve_block::<T, 12, 24>(&src, &idx, &mut sink, opts),
+            _ => Err(CareError::BlockTooLarge(ns)),
         }?;
         sign_iterations = stats.sign_iterations.max(sign_iterations);
         refinement_steps = stats.refinement_steps.max(refinement_steps);

@@ -10,16 +10,17 @@
 //! input `k` when `B[i][k]` is, inputs `k, l` when `R[k][l]` is. Zero tests
 //! are exact, so the zero blocks of `P` and `K` come out exactly zero.
 
-use super::dense::{MMAX, NMAX};
+use super::dense::{MMAX, NTOTAL};
 use nalgebra::{RealField, SMatrix};
 
-const NODES: usize = NMAX + MMAX;
+// 20 nodes: the masks fit a u32.
+const NODES: usize = NTOTAL + MMAX;
 
 /// Block index of every state and input; blocks are numbered in order of
 /// their lowest state (then input) index.
 pub(super) struct Partition {
     pub count: usize,
-    pub state: [u8; NMAX],
+    pub state: [u8; NTOTAL],
     pub input: [u8; MMAX],
 }
 
@@ -67,18 +68,18 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
         }
     }
     for (k, col) in b.as_slice().chunks_exact(N).enumerate() {
-        link(col, NMAX + k, 0);
+        link(col, NTOTAL + k, 0);
     }
     for (l, col) in r.as_slice().chunks_exact(M).enumerate() {
-        link(col, NMAX + l, NMAX);
+        link(col, NTOTAL + l, NTOTAL);
     }
-    let nodes: u32 = ((1u32 << N) - 1) | (((1u32 << M) - 1) << NMAX);
+    let nodes: u32 = ((1u32 << N) - 1) | (((1u32 << M) - 1) << NTOTAL);
     if !decouple {
         adj = [nodes; NODES];
     }
     let mut out = Partition {
         count: 0,
-        state: [0; NMAX],
+        state: [0; NTOTAL],
         input: [0; MMAX],
     };
     let mut seen = 0u32;
@@ -102,10 +103,10 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
         seen |= comp;
         let label = count as u8;
         for_each_bit(comp, |u| {
-            if u < NMAX {
+            if u < NTOTAL {
                 out.state[u] = label;
             } else {
-                out.input[u - NMAX] = label;
+                out.input[u - NTOTAL] = label;
             }
         });
         count += 1;

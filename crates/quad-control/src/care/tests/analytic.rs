@@ -118,3 +118,42 @@ fn zero_state_weight_on_a_stable_plant_gives_zero() {
     assert!(sol.p.norm() < 1e-14);
     assert_eq!(sol.residual, 0.0);
 }
+
+/// Four interleaved chains of four integrators (state `i` in chain
+/// `i % 4`, driven by input `i % 4`): 16 states that decouple into four
+/// 4-state blocks, each the problem solved alone.
+#[test]
+fn sixteen_states_in_four_blocks_match_the_blocks_solved_alone() {
+    let mut a = SMatrix::<f64, 16, 16>::zeros();
+    let mut b = SMatrix::<f64, 16, 4>::zeros();
+    for chain in 0..4 {
+        for link in 0..3 {
+            a[(chain + 4 * link, chain + 4 * (link + 1))] = 1.0 + chain as f64;
+        }
+        b[(chain + 12, chain)] = 1.0;
+    }
+    let q = SMatrix::<f64, 16, 16>::identity();
+    let r = SMatrix::<f64, 4, 4>::from_diagonal(&nalgebra::Vector4::new(1.0, 2.0, 0.5, 4.0));
+    let whole = check(&a, &b, &q, &r, &CareOptions::default(), 1e-13);
+    assert_eq!(whole.blocks, 4);
+    for chain in 0..4 {
+        let idx = [chain, chain + 4, chain + 8, chain + 12];
+        let ab = SMatrix::<f64, 4, 4>::from_fn(|i, j| a[(idx[i], idx[j])]);
+        let bb = SMatrix::<f64, 4, 1>::from_fn(|i, _| b[(idx[i], chain)]);
+        let rb = Matrix1::new(r[(chain, chain)]);
+        let alone = check(&ab, &bb, &SMatrix::identity(), &rb, &opts(), 1e-13);
+        for (x, &i) in idx.iter().enumerate() {
+            let want = alone.k[(0, x)];
+            assert!((whole.k[(chain, i)] - want).abs() <= 1e-12 * want.abs());
+        }
+    }
+    // Undecoupled, the same problem is one block of 16 states: refused.
+    let coupled = CareOptions {
+        decouple: false,
+        ..CareOptions::default()
+    };
+    assert_eq!(
+        solve(&a, &b, &q, &r, &coupled),
+        Err(CareError::BlockTooLarge(16))
+    );
+}

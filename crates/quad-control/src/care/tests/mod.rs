@@ -43,7 +43,7 @@ macro_rules! impl_eig {
         }
     )*};
 }
-impl_eig!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 24);
+impl_eig!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 16, 24);
 
 fn spectral_abscissa<const N: usize>(m: &SMatrix<f64, N, N>) -> f64
 where
