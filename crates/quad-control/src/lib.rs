@@ -25,6 +25,7 @@ pub mod feedback_linearization;
 pub mod flatness;
 pub mod geometric;
 pub mod inverse_dynamics;
+pub mod lqi;
 pub mod lqr;
 pub mod metrics;
 pub mod nmpc;

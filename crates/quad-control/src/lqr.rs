@@ -257,31 +257,41 @@ impl GainSynthesis for Decentralized {
     fn gain<T: Real>(lin: &Linearization<T>, weights: &LqrWeights<T>) -> Synthesized<T> {
         let mut k = SMatrix::<T, 4, 12>::zeros();
         let mut residual = T::zero();
+        let whole = (&lin.a, &lin.b, &weights.q, &weights.r);
+        let opts = CareOptions::default();
         for (idx, input) in SUBSYSTEMS4 {
-            residual = residual.max(subsystem_gain(lin, weights, &idx, input, &mut k)?);
+            residual = residual.max(subsystem_gain(whole, &idx, input, &opts, &mut k)?);
         }
         for (idx, input) in SUBSYSTEMS2 {
-            residual = residual.max(subsystem_gain(lin, weights, &idx, input, &mut k)?);
+            residual = residual.max(subsystem_gain(whole, &idx, input, &opts, &mut k)?);
         }
         Ok((k, residual))
     }
 }
 
-/// Solves the CARE of the subsystem with states `idx` and the single input
-/// `input`, writes its gain into row `input` of `k`, and returns its
-/// residual.
-fn subsystem_gain<T: Real, const D: usize>(
-    lin: &Linearization<T>,
-    weights: &LqrWeights<T>,
+/// A whole problem `(A, B, Q, R)` of `NX` states and the four wrench inputs.
+pub(crate) type Whole<'a, T, const NX: usize> = (
+    &'a SMatrix<T, NX, NX>,
+    &'a SMatrix<T, NX, 4>,
+    &'a SMatrix<T, NX, NX>,
+    &'a SMatrix<T, 4, 4>,
+);
+
+/// Solves the CARE of the subsystem of `whole` with states `idx` and the
+/// single input `input` with options `opts`, writes its gain into row
+/// `input` of `k`, and returns its residual.
+pub(crate) fn subsystem_gain<T: Real, const NX: usize, const D: usize>(
+    (wa, wb, wq, wr): Whole<'_, T, NX>,
     idx: &[usize; D],
     input: usize,
-    k: &mut SMatrix<T, 4, 12>,
+    opts: &CareOptions<T>,
+    k: &mut SMatrix<T, 4, NX>,
 ) -> Result<T, ControlError> {
-    let a = SMatrix::<T, D, D>::from_fn(|i, j| lin.a[(idx[i], idx[j])]);
-    let b = SMatrix::<T, D, 1>::from_fn(|i, _| lin.b[(idx[i], input)]);
-    let q = SMatrix::<T, D, D>::from_fn(|i, j| weights.q[(idx[i], idx[j])]);
-    let r = SMatrix::<T, 1, 1>::new(weights.r[(input, input)]);
-    let sol = care::solve(&a, &b, &q, &r, &CareOptions::default())?;
+    let a = SMatrix::<T, D, D>::from_fn(|i, j| wa[(idx[i], idx[j])]);
+    let b = SMatrix::<T, D, 1>::from_fn(|i, _| wb[(idx[i], input)]);
+    let q = SMatrix::<T, D, D>::from_fn(|i, j| wq[(idx[i], idx[j])]);
+    let r = SMatrix::<T, 1, 1>::new(wr[(input, input)]);
+    let sol = care::solve(&a, &b, &q, &r, opts)?;
     for (i, &s) in idx.iter().enumerate() {
         k[(input, s)] = sol.k[(0, i)];
     }

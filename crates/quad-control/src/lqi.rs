@@ -1,0 +1,662 @@
+//! Linear-quadratic regulators with integral action (LQI) on the hover
+//! linearization: the [`HoverLqr`](crate::lqr::HoverLqr) law plus the
+//! integrals of the position and yaw errors, so that a constant
+//! disturbance (a wrong mass, steady wind, a weak battery) leaves no
+//! steady offset.
+//!
+//! The hover error `e` of [`hover_error`] (12 states) is augmented with
+//! `xi`, the integrals of its position and yaw components
+//! (`C e = [e_x, e_y, e_z, e_psi]`), and the CARE is solved for
+//!
+//! ```text
+//! d/dt [e ]   [ A  0 ] [e ]   [ B ]
+//!      [xi] = [ C  0 ] [xi] + [ 0 ] u,      Q_a = diag(Q, Q_i),  R,
+//!
+//! u = u_hover - K_x e - K_i xi,      [K_x K_i] = R^-1 B_a' P
+//! ```
+//!
+//! (Young and Willems 1972; Franklin, Powell and Emami-Naeini, "Feedback
+//! Control of Dynamic Systems", section 7.10, "integral control"). The
+//! integrals add no coupling between the hover blocks: `[x, vx, pitch, q]`
+//! becomes `[x, vx, pitch, q, xi_x]`, likewise for y; `[z, vz]` and
+//! `[psi, r]` get one more state each, so [`crate::care::solve`] splits the
+//! 16 states into blocks of 5, 5, 3 and 3 ([`Lqi`]) and
+//! [`DecentralizedLqi`] solves those four by construction.
+//!
+//! # The integrators
+//!
+//! `xi` is integrated by forward Euler over the time between updates: at
+//! update `k` the error of update `k - 1` is added, `xi += C e_{k-1}
+//! (t_k - t_{k-1})`, then the law is applied. Horizontal integrals are kept
+//! in the world frame and rotated into the yaw frame for the law (as the
+//! errors are, see [`crate::lqr`]), so a world-fixed disturbance keeps its
+//! integral when the vehicle turns.
+//!
+//! Anti-windup, as in [`crate::pid`]: each integral is clamped to its limit
+//! ([`LqiWeights::integral_limit`]), and integral `j` is frozen while the
+//! allocator reported a [`crate::Limits`] flag on a wrench channel `c`
+//! (thrust: `thrust_shifted`; roll and pitch torque: `roll_pitch_scaled`;
+//! yaw torque: `yaw_scaled`; all: `clipped`) and integrating would push
+//! that channel further the way it fell short: `s_c (-K_i[c][j] e_j) > 0`,
+//! `s_c` the sign of demanded minus achieved ([`crate::pid::shortfall`]).
+//!
+//! [`Controller::reset`] forgets the integrals and the last sample, so the
+//! next command is the plain LQR's; [`HoverLqi::align`] instead sets the
+//! integrals so that the law reproduces a given wrench (bumpless transfer
+//! from another controller).
+//!
+//! ```
+//! use quad_control::lqi::{Lqi, LqiWeights};
+//! use quad_control::{Controller, Reference};
+//! use quad_model::{Params, State};
+//!
+//! let p = Params::<f64>::belkheiri2012();
+//! let mut lqi = Lqi::new(&p, &LqiWeights::thesis())?;
+//! for k in 0..10 {
+//!     let cmd = lqi.update(0.01 * f64::from(k), &State::default(), &Reference::default())?;
+//!     assert!((cmd.achieved.thrust - 9.81).abs() < 1e-9); // at the setpoint: hover
+//! }
+//! assert_eq!(lqi.integrals(), &nalgebra::Vector4::zeros());
+//! # Ok::<(), quad_control::ControlError>(())
+//! ```
+
+use crate::allocation::{Allocator, Limits};
+use crate::care::{self, CareOptions};
+use crate::controller::{Command, Controller};
+use crate::error::ControlError;
+use crate::lqr::{
+    hover_error, hover_linearization, subsystem_gain, Centralized, Decentralized, LqrWeights,
+};
+use crate::pid::shortfall;
+use crate::reference::Reference;
+use core::marker::PhantomData;
+use nalgebra::{SMatrix, SVector, Vector4};
+use quad_model::scalar::{all_finite, c, Real};
+use quad_model::{Linearization, Params, State, Wrench};
+
+/// Rows of the hover error that are integrated: x, y, z, psi.
+const INTEGRATED: [usize; 4] = [0, 1, 2, 8];
+
+/// Weights and integral limits of an LQI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LqiWeights<T> {
+    /// Weights of the 12 hover states and the 4 inputs.
+    pub lqr: LqrWeights<T>,
+    /// Weights `Q_i` of the integrals `[xi_x, xi_y, xi_z, xi_psi]`
+    /// (1/(m^2 s^2), 1/(rad^2 s^2) in the cost), non-negative.
+    pub integral: Vector4<T>,
+    /// Largest magnitude of each integral, m s (x, y, z) and rad s (psi),
+    /// positive.
+    pub integral_limit: Vector4<T>,
+}
+
+impl<T: Real> LqiWeights<T> {
+    /// The thesis's LQR weights ([`LqrWeights::thesis`]) with
+    /// `Q_i = diag(20, 20, 60, 10)`: the integral weights twice the
+    /// position weights (yaw: equal), which puts the slowest closed-loop
+    /// pole near -1.3 1/s, and limits of 2 m s and 2 rad s.
+    pub fn thesis() -> Self {
+        Self {
+            lqr: LqrWeights::thesis(),
+            integral: Vector4::new(c(20.0), c(20.0), c(60.0), c(10.0)),
+            integral_limit: Vector4::repeat(c(2.0)),
+        }
+    }
+
+    /// Belkheiri's LQR weights ([`LqrWeights::belkheiri`]) with
+    /// `Q_i = 0.05 I` and limits of 2 m s and 2 rad s.
+    pub fn belkheiri() -> Self {
+        Self {
+            lqr: LqrWeights::belkheiri(),
+            integral: Vector4::repeat(c(0.05)),
+            integral_limit: Vector4::repeat(c(2.0)),
+        }
+    }
+
+    /// Checks the integral weights (finite, non-negative) and limits
+    /// (finite, positive); `Q` and `R` are checked by the CARE.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] or [`ControlError::Config`].
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if !all_finite(&self.integral) {
+            return Err(ControlError::NonFinite {
+                what: "LQI integral weights",
+            });
+        }
+        if !all_finite(&self.integral_limit) {
+            return Err(ControlError::NonFinite {
+                what: "LQI integral limits",
+            });
+        }
+        if self.integral.iter().any(|&w| !(w >= T::zero())) {
+            return Err(ControlError::Config {
+                reason: "LQI integral weights must be non-negative",
+            });
+        }
+        if self.integral_limit.iter().any(|&l| !(l > T::zero())) {
+            return Err(ControlError::Config {
+                reason: "LQI integral limits must be positive",
+            });
+        }
+        Ok(())
+    }
+
+    /// The augmented weight `Q_a = diag(Q, Q_i)` (16 x 16).
+    fn augmented_q(&self) -> SMatrix<T, 16, 16> {
+        let mut q = SMatrix::<T, 16, 16>::zeros();
+        q.fixed_view_mut::<12, 12>(0, 0).copy_from(&self.lqr.q);
+        for i in 0..4 {
+            q[(12 + i, 12 + i)] = self.integral[i];
+        }
+        q
+    }
+}
+
+/// The augmented hover linearization `(A_a, B_a)` of the
+/// [module documentation](self).
+pub fn augmented<T: Real>(lin: &Linearization<T>) -> (SMatrix<T, 16, 16>, SMatrix<T, 16, 4>) {
+    let mut a = SMatrix::<T, 16, 16>::zeros();
+    a.fixed_view_mut::<12, 12>(0, 0).copy_from(&lin.a);
+    for (i, &row) in INTEGRATED.iter().enumerate() {
+        a[(12 + i, row)] = T::one();
+    }
+    let mut b = SMatrix::<T, 16, 4>::zeros();
+    b.fixed_view_mut::<12, 4>(0, 0).copy_from(&lin.b);
+    (a, b)
+}
+
+/// How an LQI's gain on the 16 augmented states is synthesised:
+/// implemented by [`Centralized`] and [`Decentralized`].
+pub trait IntegralSynthesis {
+    /// The controller's [`Controller::name`].
+    const NAME: &'static str;
+
+    /// The gain `[K_x K_i]` (4 x 16) for the augmented problem and the
+    /// largest relative residual of the Riccati solutions behind it.
+    ///
+    /// # Errors
+    /// [`ControlError::Care`] if a Riccati equation has no stabilizing
+    /// solution.
+    fn gain<T: Real>(
+        a: &SMatrix<T, 16, 16>,
+        b: &SMatrix<T, 16, 4>,
+        q: &SMatrix<T, 16, 16>,
+        r: &SMatrix<T, 4, 4>,
+    ) -> Result<(SMatrix<T, 4, 16>, T), ControlError>;
+}
+
+impl IntegralSynthesis for Centralized {
+    const NAME: &'static str = "lqi";
+
+    fn gain<T: Real>(
+        a: &SMatrix<T, 16, 16>,
+        b: &SMatrix<T, 16, 4>,
+        q: &SMatrix<T, 16, 16>,
+        r: &SMatrix<T, 4, 4>,
+    ) -> Result<(SMatrix<T, 4, 16>, T), ControlError> {
+        let sol = care::solve(a, b, q, r, &options())?;
+        Ok((sol.k, sol.residual))
+    }
+}
+
+/// The CARE options of the LQI: the defaults, but with a Newton-Kleinman
+/// refinement step tried on every block (`residual_target = 0`; a step is
+/// kept only if it lowers the residual). The integral blocks are worse
+/// conditioned than the hover ones: in `f32` the yaw block
+/// `[psi, r, xi_psi]` of the thesis weights comes out of the sign
+/// iteration with a normwise residual of 5e-8, below the default target,
+/// but 4e-4 relative to the terms summed, above the acceptance limit, so
+/// the default options refuse it as inaccurate; two refinement steps bring
+/// its gain to single precision.
+fn options<T: Real>() -> CareOptions<T> {
+    CareOptions {
+        residual_target: T::zero(),
+        ..CareOptions::default()
+    }
+}
+
+/// The decoupled subsystems of [`crate::lqr::Decentralized`], each with its
+/// integral (states 12..16 are `xi_x, xi_y, xi_z, xi_psi`).
+const SUBSYSTEMS5: [([usize; 5], usize); 2] = [([0, 3, 7, 10, 12], 2), ([1, 4, 6, 9, 13], 1)];
+const SUBSYSTEMS3: [([usize; 3], usize); 2] = [([2, 5, 14], 0), ([8, 11, 15], 3)];
+
+impl IntegralSynthesis for Decentralized {
+    const NAME: &'static str = "dlqi";
+
+    fn gain<T: Real>(
+        a: &SMatrix<T, 16, 16>,
+        b: &SMatrix<T, 16, 4>,
+        q: &SMatrix<T, 16, 16>,
+        r: &SMatrix<T, 4, 4>,
+    ) -> Result<(SMatrix<T, 4, 16>, T), ControlError> {
+        let mut k = SMatrix::<T, 4, 16>::zeros();
+        let mut residual = T::zero();
+        for (idx, input) in SUBSYSTEMS5 {
+            residual = residual.max(subsystem_gain(
+                (a, b, q, r),
+                &idx,
+                input,
+                &options(),
+                &mut k,
+            )?);
+        }
+        for (idx, input) in SUBSYSTEMS3 {
+            residual = residual.max(subsystem_gain(
+                (a, b, q, r),
+                &idx,
+                input,
+                &options(),
+                &mut k,
+            )?);
+        }
+        Ok((k, residual))
+    }
+}
+
+/// What the integrators keep of the last update: its time, the
+/// integrated errors in the yaw frame with the frozen ones zeroed, and the
+/// yaw that rotates them back into the world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sample<T> {
+    t: T,
+    rate: Vector4<T>,
+    yaw: T,
+}
+
+/// An LQI on the hover linearization: the law of the
+/// [module documentation](self), gain synthesised by `S` at construction.
+/// Use it through [`Lqi`] or [`DecentralizedLqi`].
+#[derive(Clone, Copy, Debug)]
+pub struct HoverLqi<T, S> {
+    k: SMatrix<T, 4, 16>,
+    hover: Wrench<T>,
+    allocator: Allocator<T>,
+    residual: T,
+    limit: Vector4<T>,
+    /// `[xi_x, xi_y]` in the world frame, `xi_z`, `xi_psi`.
+    xi: Vector4<T>,
+    last: Option<Sample<T>>,
+    synthesis: PhantomData<S>,
+}
+
+/// Centralized LQI: one CARE on the 16 augmented states.
+pub type Lqi<T> = HoverLqi<T, Centralized>;
+
+/// Decentralized LQI: one CARE per hover subsystem with its integral;
+/// cross-couplings are ignored, as in [`crate::lqr::DecentralizedLqr`].
+pub type DecentralizedLqi<T> = HoverLqi<T, Decentralized>;
+
+impl<T: Real, S: IntegralSynthesis> HoverLqi<T, S> {
+    /// Linearizes `params` at hover, augments it with the integrals and
+    /// synthesises the gain for `weights`.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] or [`ControlError::Config`] for bad
+    /// integral weights or limits, [`ControlError::Model`] if the airframe
+    /// cannot hover, [`ControlError::Care`] if a Riccati equation has no
+    /// stabilizing solution (or bad `Q`, `R`).
+    pub fn new(params: &Params<T>, weights: &LqiWeights<T>) -> Result<Self, ControlError> {
+        weights.validate()?;
+        let (lin, _) = hover_linearization(params)?;
+        let (a, b) = augmented(&lin);
+        let (k, residual) = S::gain(&a, &b, &weights.augmented_q(), &weights.lqr.r)?;
+        Ok(Self {
+            k,
+            hover: params.hover_wrench(),
+            allocator: Allocator::new(params),
+            residual,
+            limit: weights.integral_limit,
+            xi: Vector4::zeros(),
+            last: None,
+            synthesis: PhantomData,
+        })
+    }
+
+    /// The gain `[K_x K_i]` (4 x 16).
+    pub fn gain(&self) -> &SMatrix<T, 4, 16> {
+        &self.k
+    }
+
+    /// Relative residual of the Riccati solution behind the gain (the
+    /// largest over the subsystems of [`DecentralizedLqi`]).
+    pub fn care_residual(&self) -> T {
+        self.residual
+    }
+
+    /// The integrals `[xi_x, xi_y, xi_z, xi_psi]`, horizontal ones in the
+    /// world frame.
+    pub fn integrals(&self) -> &Vector4<T> {
+        &self.xi
+    }
+
+    /// Bumpless transfer: sets the integrals (clamped to their limits) so
+    /// that the law at `state` and `reference` asks for `wrench`, and
+    /// forgets the last sample.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for non-finite inputs,
+    /// [`ControlError::Solver`] if the integral gain `K_i` is singular (an
+    /// integral weight of zero).
+    pub fn align(
+        &mut self,
+        state: &State<T>,
+        reference: &Reference<T>,
+        wrench: &Wrench<T>,
+    ) -> Result<(), ControlError> {
+        if !wrench.is_finite() {
+            return Err(ControlError::NonFinite { what: "wrench" });
+        }
+        let e = hover_error(state, reference)?;
+        let kx = self.k.fixed_view::<4, 12>(0, 0);
+        let ki = self.k.fixed_view::<4, 4>(0, 12).into_owned();
+        let rhs = self.hover.to_vector() - kx * e - wrench.to_vector();
+        let xi_yaw = ki
+            .lu()
+            .solve(&rhs)
+            .filter(all_finite)
+            .ok_or(ControlError::Solver {
+                reason: "LQI integral gain is singular",
+            })?;
+        self.xi = to_world(&xi_yaw, state.yaw());
+        self.clamp();
+        self.last = None;
+        Ok(())
+    }
+
+    /// Adds the last sample's integrated errors over the time since it.
+    fn integrate(&mut self, t: T) -> Result<(), ControlError> {
+        let Some(last) = self.last else {
+            return Ok(());
+        };
+        let h = t - last.t;
+        if !h.is_finite() {
+            return Err(ControlError::NonFinite { what: "time step" });
+        }
+        if h < T::zero() {
+            return Err(ControlError::Config {
+                reason: "LQI update time went backwards (reset first)",
+            });
+        }
+        self.xi += to_world(&last.rate, last.yaw) * h;
+        self.clamp();
+        Ok(())
+    }
+
+    fn clamp(&mut self) {
+        for i in 0..4 {
+            self.xi[i] = self.xi[i].clamp(-self.limit[i], self.limit[i]);
+        }
+    }
+
+    /// The integrated errors of this update, zeroed where integrating
+    /// would wind up against the limits the allocator reported.
+    fn rates(&self, e: &SVector<T, 12>, u: &Wrench<T>, got: &Wrench<T>, l: &Limits) -> Vector4<T> {
+        let tol = c(1e-9);
+        let mut short = Vector4::zeros();
+        let d = u.thrust - got.thrust;
+        if l.thrust_shifted || l.clipped {
+            short[0] = if d > tol {
+                T::one()
+            } else if d < -tol {
+                -T::one()
+            } else {
+                T::zero()
+            };
+        }
+        let torque = shortfall(&u.torque, &got.torque, tol);
+        if l.roll_pitch_scaled || l.clipped {
+            short[1] = torque.x;
+            short[2] = torque.y;
+        }
+        if l.yaw_scaled || l.clipped {
+            short[3] = torque.z;
+        }
+        Vector4::from_fn(|j, _| {
+            let ej = e[INTEGRATED[j]];
+            let winding = (0..4).any(|ch| short[ch] * (-self.k[(ch, 12 + j)] * ej) > T::zero());
+            if winding {
+                T::zero()
+            } else {
+                ej
+            }
+        })
+    }
+}
+
+/// Integrals in the yaw frame rotated into the world frame (x, y only).
+fn to_world<T: Real>(v: &Vector4<T>, yaw: T) -> Vector4<T> {
+    let (s, co) = yaw.sin_cos();
+    Vector4::new(co * v.x - s * v.y, s * v.x + co * v.y, v.z, v.w)
+}
+
+/// Integrals in the world frame rotated into the yaw frame (x, y only).
+fn to_yaw<T: Real>(v: &Vector4<T>, yaw: T) -> Vector4<T> {
+    to_world(v, -yaw)
+}
+
+impl<T: Real, S: IntegralSynthesis> Controller<T> for HoverLqi<T, S> {
+    fn update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        if !t.is_finite() {
+            return Err(ControlError::NonFinite { what: "time" });
+        }
+        let e = hover_error(state, reference)?;
+        self.integrate(t)?;
+        let yaw = state.yaw();
+        let kx = self.k.fixed_view::<4, 12>(0, 0);
+        let ki = self.k.fixed_view::<4, 4>(0, 12);
+        let u = self.hover.to_vector() - kx * e - ki * to_yaw(&self.xi, yaw);
+        if !all_finite(&u) {
+            return Err(ControlError::Solver {
+                reason: "LQI produced a non-finite wrench",
+            });
+        }
+        let wrench = Wrench::from_vector(&u);
+        let alloc = self.allocator.allocate(&wrench)?;
+        let rate = self.rates(&e, &wrench, &alloc.achieved, &alloc.limits);
+        self.last = Some(Sample { t, rate, yaw });
+        Ok(Command::from_allocation(wrench, &alloc))
+    }
+
+    fn name(&self) -> &'static str {
+        S::NAME
+    }
+
+    fn reset(&mut self) {
+        self.xi = Vector4::zeros();
+        self.last = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::lqr::{Lqr, LqrWeights};
+    use nalgebra::Vector3;
+    use std::format;
+
+    fn f64_weights(w: &LqiWeights<f32>) -> LqiWeights<f64> {
+        LqiWeights {
+            lqr: LqrWeights {
+                q: w.lqr.q.map(f64::from),
+                r: w.lqr.r.map(f64::from),
+            },
+            integral: w.integral.map(f64::from),
+            integral_limit: w.integral_limit.map(f64::from),
+        }
+    }
+
+    fn belkheiri() -> Params<f64> {
+        Params::belkheiri2012()
+    }
+
+    /// Largest real part of the eigenvalues of `A_a - B_a K`.
+    fn abscissa<S: IntegralSynthesis>(p: &Params<f64>, w: &LqiWeights<f64>) -> f64 {
+        let lqi = HoverLqi::<f64, S>::new(p, w).unwrap();
+        let (lin, _) = hover_linearization(p).unwrap();
+        let (a, b) = augmented(&lin);
+        (a - b * lqi.gain())
+            .complex_eigenvalues()
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, z| m.max(z.re))
+    }
+
+    #[test]
+    fn gains_stabilize_the_augmented_linearization() {
+        for w in [LqiWeights::thesis(), LqiWeights::belkheiri()] {
+            let [symmetric, asymmetric] = quad_testkit::fixtures::airframes();
+            let s = abscissa::<Centralized>(&symmetric, &w);
+            assert!(s < -1e-3, "lqi abscissa {s}");
+            for p in [symmetric, asymmetric] {
+                let s = abscissa::<Decentralized>(&p, &w);
+                assert!(s < -1e-3, "dlqi abscissa {s}");
+            }
+            // The asymmetric frame couples the hover blocks: one block of
+            // more than 12 states, refused by the CARE.
+            assert!(matches!(
+                Lqi::new(&asymmetric, &w),
+                Err(ControlError::Care(care::CareError::BlockTooLarge(_)))
+            ));
+        }
+    }
+
+    #[test]
+    fn decentralized_equals_centralized_on_a_symmetric_airframe() {
+        // Diagonal weights and a symmetric frame: the centralized CARE
+        // splits into exactly the decentralized subsystems.
+        let w = LqiWeights::thesis();
+        let lqi = Lqi::new(&belkheiri(), &w).unwrap();
+        let dlqi = DecentralizedLqi::new(&belkheiri(), &w).unwrap();
+        let d = (lqi.gain() - dlqi.gain()).amax();
+        assert!(d <= 1e-9 * lqi.gain().amax(), "{d}");
+        assert!(lqi.care_residual() < 1e-12 && dlqi.care_residual() < 1e-12);
+    }
+
+    #[test]
+    fn at_hover_the_integrals_stay_zero_and_the_command_is_hover() {
+        // GIVEN a hovering vehicle on its set point
+        let p = belkheiri();
+        let mut lqi = DecentralizedLqi::new(&p, &LqiWeights::thesis()).unwrap();
+        let r = Reference {
+            position: Vector3::new(1.0, -2.0, 3.0),
+            yaw: 0.5,
+            ..Reference::default()
+        };
+        let s = State::at_rest(r.position, 0.5);
+        // WHEN it is updated for a second
+        for k in 0..100 {
+            let cmd = lqi.update(0.01 * f64::from(k), &s, &r).unwrap();
+            // THEN it asks for the hover wrench and the integrals stay zero
+            assert!((cmd.wrench.to_vector() - p.hover_wrench().to_vector()).amax() < 1e-12);
+        }
+        assert_eq!(lqi.integrals(), &Vector4::zeros());
+        for w in [LqiWeights::<f32>::thesis(), LqiWeights::belkheiri()] {
+            let mut f = Lqi::<f32>::new(&Params::belkheiri2012(), &w).unwrap();
+            let cmd = f
+                .update(0.0, &State::default(), &Reference::default())
+                .unwrap();
+            assert!((cmd.achieved.thrust - 9.81).abs() < 1e-4);
+            // The f32 gain is the f64 one to single precision.
+            let d = DecentralizedLqi::<f64>::new(&p, &f64_weights(&w)).unwrap();
+            let g = f.gain().map(f64::from);
+            assert!(
+                (g - d.gain()).amax() <= 1e-5 * d.gain().amax(),
+                "{g} {}",
+                d.gain()
+            );
+        }
+    }
+
+    #[test]
+    fn a_constant_error_integrates_in_the_world_frame_and_reset_forgets_it() {
+        let p = belkheiri();
+        let w = LqiWeights::thesis();
+        let mut lqi = Lqi::new(&p, &w).unwrap();
+        // 2 cm below and 1 cm beside the set point, yawed by 90 degrees.
+        let s = State::at_rest(Vector3::new(0.01, 0.0, -0.02), core::f64::consts::FRAC_PI_2);
+        let r = Reference {
+            yaw: core::f64::consts::FRAC_PI_2,
+            ..Reference::default()
+        };
+        for k in 0..=10 {
+            lqi.update(0.01 * f64::from(k), &s, &r).unwrap();
+        }
+        let xi = lqi.integrals();
+        assert!(
+            (xi - Vector4::new(0.001, 0.0, -0.002, 0.0)).amax() < 1e-12,
+            "{xi}"
+        );
+        // Below the set point, the integral raises the thrust.
+        let lqr_like = lqi.update(0.11, &s, &r).unwrap().wrench.thrust;
+        lqi.reset();
+        assert_eq!(lqi.integrals(), &Vector4::zeros());
+        let fresh = lqi.update(0.12, &s, &r).unwrap().wrench.thrust;
+        assert!(lqr_like > fresh);
+        assert_eq!(lqi.integrals(), &Vector4::zeros());
+    }
+
+    #[test]
+    fn integrals_are_clamped_and_time_must_not_run_backwards() {
+        let mut lqi = Lqi::new(&belkheiri(), &LqiWeights::thesis()).unwrap();
+        let s = State::at_rest(Vector3::new(0.0, 0.0, -0.1), 0.0);
+        let r = Reference::default();
+        lqi.update(0.0, &s, &r).unwrap();
+        lqi.update(1e3, &s, &r).unwrap();
+        assert_eq!(lqi.integrals().z, -2.0);
+        assert!(matches!(
+            lqi.update(1.0, &s, &r),
+            Err(ControlError::Config { .. })
+        ));
+        assert!(matches!(
+            lqi.update(f64::NAN, &s, &r),
+            Err(ControlError::NonFinite { what: "time" })
+        ));
+    }
+
+    #[test]
+    fn align_reproduces_a_wrench_bumplessly() {
+        let p = belkheiri();
+        let mut lqi = Lqi::new(&p, &LqiWeights::thesis()).unwrap();
+        let s = State::at_rest(Vector3::new(0.1, 0.0, 0.0), 0.3);
+        let r = Reference::default();
+        let mut other = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let want = other.update(0.0, &s, &r).unwrap().wrench;
+        lqi.align(&s, &r, &want).unwrap();
+        let got = lqi.update(0.0, &s, &r).unwrap().wrench;
+        assert!(
+            (got.to_vector() - want.to_vector()).amax() < 1e-9,
+            "{got:?}"
+        );
+    }
+
+    #[test]
+    fn bad_integral_weights_and_limits_are_typed_errors() {
+        let p = belkheiri();
+        type Spoil = fn(&mut LqiWeights<f64>);
+        let cases: [(Spoil, &str); 5] = [
+            (|w| w.integral.x = -1.0, "Config"),
+            (|w| w.integral.z = f64::NAN, "NonFinite"),
+            (|w| w.integral_limit.y = 0.0, "Config"),
+            (|w| w.integral_limit.w = -2.0, "Config"),
+            (|w| w.integral_limit.x = f64::INFINITY, "NonFinite"),
+        ];
+        for (spoil, kind) in cases {
+            let mut w = LqiWeights::thesis();
+            spoil(&mut w);
+            let e = Lqi::new(&p, &w).unwrap_err();
+            assert!(format!("{e:?}").starts_with(kind), "{e:?}");
+        }
+        let mut w = LqiWeights::thesis();
+        w.lqr.r[(0, 0)] = -1.0;
+        assert!(matches!(
+            DecentralizedLqi::new(&p, &w),
+            Err(ControlError::Care(_))
+        ));
+    }
+}
