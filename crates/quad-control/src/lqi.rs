@@ -103,6 +103,39 @@ impl<T: Real> LqiWeights<T> {
         }
     }
 
+    /// Weights that remove a constant disturbance within 3 s of a 1 m
+    /// step: the thesis's `Q` with the altitude weight raised from 30 to
+    /// 100, `Q_i = diag(50, 50, 300, 10)` and limits of 2 m s and 2 rad s.
+    ///
+    /// Why these: with [`LqiWeights::thesis`] on quad-sim's `step-1m-heavy`
+    /// (the plant 25 % heavier than the model) the error 3 s after the
+    /// step is still 4 cm, 3.6 cm of it in altitude: the `[z, vz, xi_z]`
+    /// block is slow and the 1 m horizontal step, flown at up to 1.1 rad
+    /// of tilt, drops the altitude while the integral catches up. Raising
+    /// `Q_z` and `Q_iz` stiffens that block, and a larger horizontal
+    /// integral weight shortens the tail of the step; the worst error from
+    /// 3 s after the step falls to 2.4 mm (f64, 200 Hz, quad-testkit's
+    /// closed loop), at the price of more tilt during the step (1.28 rad
+    /// against 1.08). Larger horizontal integral weights tilt further and
+    /// overshoot (100: 3.2 mm, 1.47 rad; 300: 8 mm, 1.9 rad), a larger
+    /// `Q_iz` overshoots in altitude (600: 7 mm). Closed-loop poles of the
+    /// augmented hover linearization of [`Params::belkheiri2012`]:
+    /// each horizontal block `[x, vx, pitch, q, xi_x]` at -2.05,
+    /// -2.07 +- 2.53i and -13.97 +- 13.97i 1/s (thesis: -1.39,
+    /// -2.13 +- 2.34i, same fast pair), altitude `[z, vz, xi_z]` at -1.67
+    /// and -2.12 +- 2.43i (thesis: -1.34, -1.56 +- 1.83i), yaw unchanged
+    /// (-1.00, -10.54 +- 10.56i). The slowest pole that a position error
+    /// excites is thus -1.67 1/s instead of -1.34.
+    pub fn offset_free() -> Self {
+        let mut lqr = LqrWeights::thesis();
+        lqr.q[(2, 2)] = c(100.0);
+        Self {
+            lqr,
+            integral: Vector4::new(c(50.0), c(50.0), c(300.0), c(10.0)),
+            integral_limit: Vector4::repeat(c(2.0)),
+        }
+    }
+
     /// Belkheiri's LQR weights ([`LqrWeights::belkheiri`]) with
     /// `Q_i = 0.05 I` and limits of 2 m s and 2 rad s.
     pub fn belkheiri() -> Self {

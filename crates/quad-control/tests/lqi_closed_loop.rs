@@ -56,13 +56,17 @@ fn integral_action_removes_most_of_the_heavy_plant_offset() {
     );
 }
 
-/// Issue 16's target. With the thesis weights the error 3 s after the
-/// step is still 4 cm (the step's own transient is not over): the weights
-/// need tuning before this can pass.
+/// Issue 16's target, with the weights tuned for it: from 3 s after the
+/// step the position error stays below 5 mm. (With
+/// `LqiWeights::thesis` it is still 4.07e-2 m there: the step's transient
+/// is not over.)
 #[test]
-#[ignore = "target of issue 16 not met yet: 4.07e-2 m with LqiWeights::thesis"]
 fn heavy_plant_error_below_5_mm_3_s_after_the_step() {
-    let [_, lqi, dlqi] = heavy_errors();
+    let p = Params::belkheiri2012();
+    let w = LqiWeights::offset_free();
+    let lqi = heavy_step(&mut Lqi::new(&p, &w).unwrap());
+    let dlqi = heavy_step(&mut DecentralizedLqi::new(&p, &w).unwrap());
+    println!("offset_free weights, worst error from t = 3.5 s: lqi {lqi:.2e} m, dlqi {dlqi:.2e} m");
     assert!(lqi < 5e-3, "lqi {lqi}");
     assert!(dlqi < 5e-3, "dlqi {dlqi}");
 }
