@@ -27,6 +27,7 @@ use crate::series::Supervision;
 use quad_control::feedback_linearization::FlLqr;
 use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
+use quad_control::lqi::{DecentralizedLqi, Lqi};
 use quad_control::lqr::{DecentralizedLqr, Lqr};
 use quad_control::nmpc::{Horizon, Nmpc};
 use quad_control::pid_cascade::PidCascade;
@@ -66,6 +67,8 @@ impl<P: SimController, F: SimController> SimController for Supervisor<f64, P, F>
 
 impl SimController for Lqr<f64> {}
 impl SimController for DecentralizedLqr<f64> {}
+impl SimController for Lqi<f64> {}
+impl SimController for DecentralizedLqi<f64> {}
 impl SimController for FlLqr<f64> {}
 impl SimController for InverseDynamics<f64> {}
 impl SimController for TvLqr {}

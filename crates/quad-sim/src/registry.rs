@@ -13,6 +13,7 @@ use crate::scenario::{Scenario, Tuning};
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
 use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use quad_control::lqi::{DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{Nmpc, NmpcConfig};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
@@ -83,6 +84,27 @@ fn build_dlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Control
     Ok(Box::new(DecentralizedLqr::new(
         s.believed,
         &lqr_weights(s.scenario.tuning),
+    )?))
+}
+
+fn lqi_weights(tuning: Tuning) -> LqiWeights<f64> {
+    match tuning {
+        Tuning::Belkheiri => LqiWeights::belkheiri(),
+        Tuning::Thesis | Tuning::Beniak => LqiWeights::thesis(),
+    }
+}
+
+fn build_lqi(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    Ok(Box::new(Lqi::new(
+        s.believed,
+        &lqi_weights(s.scenario.tuning),
+    )?))
+}
+
+fn build_dlqi(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    Ok(Box::new(DecentralizedLqi::new(
+        s.believed,
+        &lqi_weights(s.scenario.tuning),
     )?))
 }
 
@@ -253,6 +275,18 @@ impl Registry {
             summary: "decentralized LQR, four decoupled subsystems (Belkheiri III.B)",
             default_rate: 1000.0,
             build: build_dlqr,
+        });
+        r.register(ControllerEntry {
+            name: "lqi",
+            summary: "centralized LQR with position and yaw integral action (LQI)",
+            default_rate: 1000.0,
+            build: build_lqi,
+        });
+        r.register(ControllerEntry {
+            name: "dlqi",
+            summary: "decentralized LQR with position and yaw integral action",
+            default_rate: 1000.0,
+            build: build_dlqi,
         });
         r.register(ControllerEntry {
             name: "fl-lqr",
