@@ -10,6 +10,9 @@
 //! symmetric: Belkheiri's decentralized design splits the hover model into
 //! decoupled x-theta, y-phi, z and psi subsystems, and the asymmetric Beniak
 //! airframe (offset centre of mass, products of inertia) couples them.
+//! The LQIs (`lqi`, `dlqi`) are left out there too: `dlqi` splits the
+//! model like `dlqr`, and the centralized LQI's 16 coupled states exceed
+//! the CARE's largest block (12), so it cannot be built for that airframe.
 
 use crate::disturbance::{
     Disturbances, EstimateFault, Gust, RotorFault, SensorFault, SensorNoise, StuckRotor,
@@ -217,7 +220,7 @@ fn beniak(name: &str, trajectory: Beniak<f64>) -> Scenario {
     // The paper's frame has no ground; a metre below the lowest point of
     // the path stands in for one.
     s.envelope.floor = Some(-2.0);
-    s.controllers = controllers(&["dlqr"]);
+    s.controllers = controllers(&["dlqr", "lqi", "dlqi"]);
     s.tuning = Tuning::Beniak;
     s
 }

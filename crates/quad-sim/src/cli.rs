@@ -91,7 +91,7 @@ struct RunArgs {
     /// Scenario name (see `quad-sim list`).
     #[arg(long, short)]
     scenario: String,
-    /// Controller name: lqr, dlqr, fl-lqr, id, tvlqr or nmpc (those registered).
+    /// Controller name: lqr, dlqr, lqi, dlqi, fl-lqr, id, tvlqr or nmpc (those registered).
     #[arg(long, short)]
     controller: String,
     /// Stream the run to this MCAP file.

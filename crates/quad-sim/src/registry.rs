@@ -87,10 +87,13 @@ fn build_dlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Control
     )?))
 }
 
+/// The thesis tuning flies [`LqiWeights::offset_free`], the thesis's `Q`
+/// stiffened so that the integrals remove a constant disturbance within
+/// 3 s of a step (issue 16's `step-1m-heavy` target).
 fn lqi_weights(tuning: Tuning) -> LqiWeights<f64> {
     match tuning {
         Tuning::Belkheiri => LqiWeights::belkheiri(),
-        Tuning::Thesis | Tuning::Beniak => LqiWeights::thesis(),
+        Tuning::Thesis | Tuning::Beniak => LqiWeights::offset_free(),
     }
 }
 

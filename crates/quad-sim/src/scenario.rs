@@ -158,9 +158,11 @@ impl fmt::Debug for Scenario {
 }
 
 /// The controllers of the workspace, in the order tables list them.
-pub const ALL_CONTROLLERS: [&str; 8] = [
+pub const ALL_CONTROLLERS: [&str; 10] = [
     "lqr",
     "dlqr",
+    "lqi",
+    "dlqi",
     "fl-lqr",
     "id",
     "tvlqr",

@@ -60,6 +60,16 @@ fn every_scenario_with_dlqr() {
 }
 
 #[test]
+fn every_scenario_with_lqi() {
+    every_scenario_with("lqi");
+}
+
+#[test]
+fn every_scenario_with_dlqi() {
+    every_scenario_with("dlqi");
+}
+
+#[test]
 fn every_scenario_with_fl_lqr() {
     every_scenario_with("fl-lqr");
 }
