@@ -11,6 +11,7 @@ mod control;
 mod controller;
 mod convert;
 mod errors;
+mod lqi;
 mod model;
 mod nmpc;
 mod nmpc_dyn;
@@ -70,6 +71,8 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::Controller>()?;
     m.add_class::<control::Lqr>()?;
     m.add_class::<control::DecentralizedLqr>()?;
+    m.add_class::<lqi::Lqi>()?;
+    m.add_class::<lqi::DecentralizedLqi>()?;
     m.add_class::<control::FlLqr>()?;
     m.add_class::<control::InverseDynamics>()?;
     m.add_class::<tvlqr::TvLqr>()?;

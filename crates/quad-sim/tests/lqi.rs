@@ -17,14 +17,22 @@ fn error_from(run: &Run, t0: f64) -> (f64, f64) {
         .filter(|s| s.t >= t0 - 1e-9)
         .map(|s| s.position_error().norm())
         .fold(0.0, f64::max);
-    let last = run.series.last().map_or(f64::NAN, |s| s.position_error().norm());
+    let last = run
+        .series
+        .last()
+        .map_or(f64::NAN, |s| s.position_error().norm());
     (worst, last)
 }
 
 fn fly(s: &Scenario, controller: &str) -> Run {
     let run = simulate(s, controller, &Registry::builtin())
         .unwrap_or_else(|e| panic!("{} / {controller}: {e}", s.name));
-    assert!(matches!(run.end, End::Completed), "{} / {controller}: {:?}", s.name, run.end);
+    assert!(
+        matches!(run.end, End::Completed),
+        "{} / {controller}: {:?}",
+        s.name,
+        run.end
+    );
     run
 }
 
