@@ -23,6 +23,14 @@ pub enum ControlError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// A numeric parameter is out of its range (non-finite, or not
+    /// positive where it must be).
+    Parameter {
+        /// Which parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The control law produced a non-finite or otherwise unusable command.
     Solver {
         /// What went wrong.
@@ -49,6 +57,9 @@ impl fmt::Display for ControlError {
             ControlError::Model(e) => write!(f, "model: {e}"),
             ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
             ControlError::Config { reason } => write!(f, "configuration: {reason}"),
+            ControlError::Parameter { name, value } => {
+                write!(f, "parameter {name} = {value} is out of range")
+            }
             ControlError::Solver { reason } => write!(f, "controller: {reason}"),
         }
     }

@@ -42,7 +42,8 @@ use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
 use quad_model::scalar::{all_finite, c, Real};
-use quad_model::{Params, State, Wrench};
+use quad_model::{Disturbance, Params, State, Wrench};
+use crate::observed::DisturbanceFeedForward;
 
 /// Weights of one axis's double-integrator LQR: `Q = diag(q_pos, q_vel)`, `R = r`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -193,6 +194,7 @@ pub struct FlLqr<T> {
     allocator: Allocator<T>,
     rotor_momentum: T,
     momentum_per_speed: Vector4<T>,
+    disturbance: Disturbance<T>,
 }
 
 impl<T: Real> FlLqr<T> {
@@ -225,6 +227,7 @@ impl<T: Real> FlLqr<T> {
             allocator: Allocator::new(params),
             rotor_momentum: params.rotor_momentum(&trim),
             momentum_per_speed: Vector4::from_fn(|i, _| params.rotors()[i].momentum(T::one())),
+            disturbance: Disturbance::none(),
         })
     }
 
@@ -251,7 +254,9 @@ impl<T: Real> Controller<T> for FlLqr<T> {
         let ep = state.position - r.position;
         let ev = state.velocity - r.velocity;
         let nu = Vector3::from_fn(|i, _| r.acceleration[i] - k[i].kp * ep[i] - k[i].kd * ev[i]);
-        let target = attitude_target(&nu, self.gravity, state.yaw(), &self.gains.limits);
+        // The thrust supplies what the external force does not.
+        let nu_thrust = nu - self.disturbance.force / self.mass;
+        let target = attitude_target(&nu_thrust, self.gravity, state.yaw(), &self.gains.limits);
         let tilt = (state.roll().cos() * state.pitch().cos()).max(self.gains.limits.max_tilt.cos());
         let thrust = self.mass * target.specific_force.z / tilt;
 
@@ -267,7 +272,8 @@ impl<T: Real> Controller<T> for FlLqr<T> {
         let nu_eta = Vector3::from_fn(|i, _| {
             acc_ref[i] - k[3 + i].kp * err[i] - k[3 + i].kd * (eta_dot[i] - rate_ref[i])
         });
-        let torque = euler_torque(&self.inertia, self.rotor_momentum, state, &nu_eta);
+        let torque = euler_torque(&self.inertia, self.rotor_momentum, state, &nu_eta)
+            - self.disturbance.torque;
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
             return Err(ControlError::Solver {
@@ -282,5 +288,24 @@ impl<T: Real> Controller<T> for FlLqr<T> {
 
     fn name(&self) -> &'static str {
         "fl-lqr"
+    }
+}
+
+/// The force joins the virtual control before the attitude inversion,
+/// `m (nu + g e3) - F`, and the torque is subtracted from the linearizing
+/// torque; the wind is not used (the law has no drag model).
+impl<T: Real> DisturbanceFeedForward<T> for FlLqr<T> {
+    fn set_disturbance(&mut self, d: &Disturbance<T>) -> Result<(), ControlError> {
+        if !d.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        self.disturbance = *d;
+        Ok(())
+    }
+
+    fn disturbance(&self) -> Disturbance<T> {
+        self.disturbance
     }
 }

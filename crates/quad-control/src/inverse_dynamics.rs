@@ -37,7 +37,8 @@ use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix3, Vector3, Vector4};
 use quad_model::rotation::rotation;
 use quad_model::scalar::{c, Real};
-use quad_model::{drag_force, Params, State, Wrench};
+use crate::observed::DisturbanceFeedForward;
+use quad_model::{drag_force, Disturbance, Params, State, Wrench};
 
 /// Feedback coefficients of eq. 12 and 14 and the inversion limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,6 +78,7 @@ pub struct InverseDynamics<T> {
     thrust: T,
     rotor_momentum: T,
     momentum_per_speed: Vector4<T>,
+    disturbance: Disturbance<T>,
 }
 
 impl<T: Real> InverseDynamics<T> {
@@ -109,6 +111,7 @@ impl<T: Real> InverseDynamics<T> {
             thrust: params.mass() * params.gravity(),
             rotor_momentum: params.rotor_momentum(&trim),
             momentum_per_speed: Vector4::from_fn(|i, _| params.rotors()[i].momentum(T::one())),
+            disturbance: Disturbance::none(),
         })
     }
 }
@@ -133,9 +136,11 @@ impl<T: Real> Controller<T> for InverseDynamics<T> {
             - (state.position - r.position) * gn.c1
             - (state.velocity - r.velocity) * gn.c2;
         let rot = rotation(state.roll(), state.pitch(), state.yaw());
-        let drag = drag_force(&self.params, &rot, self.thrust, &state.velocity);
-        // Specific force the thrust must supply beyond gravity: nu = acc - drag/m.
-        let nu = acc - drag / m;
+        let dist = &self.disturbance;
+        let drag = drag_force(&self.params, &rot, self.thrust, &(state.velocity - dist.wind));
+        // Specific force the thrust must supply beyond gravity:
+        // nu = acc - (drag + F_ext)/m.
+        let nu = acc - (drag + dist.force) / m;
         let target = attitude_target(&nu, g, state.yaw(), &gn.limits);
         let tilt = (state.roll().cos() * state.pitch().cos()).max(gn.limits.max_tilt.cos());
         let thrust = m * target.specific_force.z / tilt;
@@ -149,7 +154,8 @@ impl<T: Real> Controller<T> for InverseDynamics<T> {
         let rate_ref = Vector3::new(T::zero(), T::zero(), r.yaw_rate);
         let acc_ref = Vector3::new(T::zero(), T::zero(), r.yaw_acceleration);
         let eta_dd = acc_ref - err * gn.c3 - (eta_dot - rate_ref) * gn.c4;
-        let torque = euler_torque(&self.inertia, self.rotor_momentum, state, &eta_dd);
+        let torque =
+            euler_torque(&self.inertia, self.rotor_momentum, state, &eta_dd) - dist.torque;
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
             return Err(ControlError::Solver {
@@ -168,5 +174,24 @@ impl<T: Real> Controller<T> for InverseDynamics<T> {
 
     fn reset(&mut self) {
         self.thrust = self.params.mass() * self.params.gravity();
+    }
+}
+
+/// Eq. 13 with the external force beside the drag, whose air-relative
+/// velocity takes the wind: `F = M X''* + M g e3 - F_drag(X' - wind) - F_ext`;
+/// eq. 15 less the external torque.
+impl<T: Real> DisturbanceFeedForward<T> for InverseDynamics<T> {
+    fn set_disturbance(&mut self, d: &Disturbance<T>) -> Result<(), ControlError> {
+        if !d.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        self.disturbance = *d;
+        Ok(())
+    }
+
+    fn disturbance(&self) -> Disturbance<T> {
+        self.disturbance
     }
 }

@@ -10,6 +10,9 @@
 //!   the flatness feed-forward of [`flatness`].
 //! - [`pid_cascade`]: PX4's multicopter cascade (position P, velocity PID,
 //!   [`tilt_priority`] attitude P, body-rate [`pid`]), each loop at its rate.
+//! - [`disturbance`]: a momentum-based observer of the external force and
+//!   torque, fed forward to the model-based laws by [`observed`]; and
+//!   [`hover_thrust`], PX4's one-state Kalman filter on the hover thrust.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
@@ -20,14 +23,17 @@ pub mod allocation;
 pub mod care;
 pub mod cascade;
 pub mod controller;
+pub mod disturbance;
 pub mod error;
 pub mod feedback_linearization;
 pub mod flatness;
 pub mod geometric;
+pub mod hover_thrust;
 pub mod inverse_dynamics;
 pub mod lqr;
 pub mod metrics;
 pub mod nmpc;
+pub mod observed;
 pub mod pid;
 pub mod pid_cascade;
 #[cfg(feature = "reference-qp")]

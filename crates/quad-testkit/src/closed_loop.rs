@@ -3,7 +3,7 @@
 //!
 //! The plant is quad-model's `plant_step` (RK4 with the rotors' first-order
 //! lag) at a fixed step `dt`, starting at its hover trim speeds, with no
-//! disturbance. The controller is updated every `hold` plant steps, so its
+//! disturbance unless [`ClosedLoop::with_disturbance`] gives one. The controller is updated every `hold` plant steps, so its
 //! period is an exact multiple of the plant step; its rotor speeds are
 //! checked against the plant's limits at every update.
 //!
@@ -112,6 +112,7 @@ pub struct ClosedLoop<'a> {
     start: State<f64>,
     rates: Rates,
     duration: f64,
+    disturbance: Disturbance<f64>,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -122,12 +123,21 @@ impl<'a> ClosedLoop<'a> {
             start,
             rates: Rates::STANDARD,
             duration,
+            disturbance: Disturbance::none(),
         }
     }
 
     /// The same run at other rates.
     pub fn with_rates(self, rates: Rates) -> Self {
         Self { rates, ..self }
+    }
+
+    /// The same run with a constant `disturbance` on the plant.
+    pub fn with_disturbance(self, disturbance: Disturbance<f64>) -> Self {
+        Self {
+            disturbance,
+            ..self
+        }
     }
 
     /// Plant steps of the run.
@@ -187,7 +197,7 @@ impl<'a> ClosedLoop<'a> {
                     &x,
                     &speeds,
                     &command.rotor_speeds,
-                    &Disturbance::none(),
+                    &self.disturbance,
                     dt,
                 )
                 .expect("plant step");

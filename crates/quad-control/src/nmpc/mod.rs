@@ -124,6 +124,20 @@
 //! Beniak circle better than SPG at the same cap (`BENCHMARKS.md`, section
 //! "NMPC: memory, cap sweep, optimality").
 //!
+//! # Disturbance feed-forward
+//!
+//! [`NmpcSolver::set_disturbance`] (or [`crate::observed::Observed`] around
+//! the controller) puts an external force `F` and torque `tau_e` into the
+//! prediction model and makes the problem's target consistent with them:
+//! `u_hover` becomes the equilibrium input `[|m g e3 - F|, -tau_e]` (its
+//! allocation in rotor mode) and the roll and pitch references the attitude
+//! that points the thrust along `a_ref + g e3 - F/m` (level reference:
+//! `g e3 - F/m`). Without that, a rest the plant can hold would cost
+//! `du' R du` and a tilt, and the optimum would trade them for a position
+//! offset: the target calculation of offset-free MPC (Muske and Badgwell,
+//! "Disturbance modeling for offset-free linear model predictive control",
+//! J. Process Control 12, 2002; Pannocchia and Rawlings, AIChE J. 49, 2003).
+//!
 //! # Guarantees
 //!
 //! Deterministic (no randomness, fixed evaluation order: same input, same
@@ -416,6 +430,20 @@ impl<T: Real, const N: usize, H: Horizon<T>> Nmpc<T, N, H> {
                 Ok(Command::from_allocation(wrench, &a))
             }
         }
+    }
+}
+
+/// The prediction model takes the disturbance, and the cost is taken
+/// against the equilibrium under it ([`NmpcSolver::set_disturbance`]).
+impl<T: Real, const N: usize, H: Horizon<T>> crate::observed::DisturbanceFeedForward<T>
+    for Nmpc<T, N, H>
+{
+    fn set_disturbance(&mut self, d: &quad_model::Disturbance<T>) -> Result<(), ControlError> {
+        self.solver.set_disturbance(d)
+    }
+
+    fn disturbance(&self) -> quad_model::Disturbance<T> {
+        *self.solver.disturbance()
     }
 }
 

@@ -62,6 +62,8 @@ pub(crate) struct Problem<T, const N: usize> {
     pub lo: Vector4<T>,
     pub hi: Vector4<T>,
     pub hover: Vector4<T>,
+    /// `hover` without a disturbance (the trim the solver was built with).
+    pub hover_nominal: Vector4<T>,
     /// Initial state.
     pub x0: X<T>,
     /// Target for `x_{k+1}`, `k = 0..N`.
@@ -100,6 +102,7 @@ impl<T: Real, const N: usize> Problem<T, N> {
             lo,
             hi,
             hover,
+            hover_nominal: hover,
             x0: X::zeros(),
             targets: [X::zeros(); N],
             u_prev: hover,
@@ -133,13 +136,22 @@ impl<T: Real, const N: usize> Problem<T, N> {
         }
     }
 
-    /// The state the reference asks for.
+    /// The state the reference asks for. Under an external force `F`
+    /// ([`Problem::dist`]) the roll and pitch references point the thrust
+    /// along `a_ref + g e3 - F/m` ([`AttitudeReference::Flat`]) or
+    /// `g e3 - F/m` ([`AttitudeReference::Level`], level without a
+    /// disturbance), so that the attitude holding the vehicle against the
+    /// force is not penalised: a target the plant cannot rest at would
+    /// leave an offset.
     pub fn target(&self, r: &Reference<T>) -> X<T> {
         let mut x = r.state_vector();
-        if self.attitude == AttitudeReference::Flat {
+        let push = self.dist.force / self.params.mass();
+        let flat = self.attitude == AttitudeReference::Flat;
+        if flat || push != Vector3::zeros() {
             let g = self.params.gravity();
+            let acc = if flat { r.acceleration } else { Vector3::zeros() };
             let (sp, cp) = r.yaw.sin_cos();
-            let (fx, fy, fz) = (r.acceleration.x, r.acceleration.y, r.acceleration.z + g);
+            let (fx, fy, fz) = (acc.x - push.x, acc.y - push.y, acc.z + g - push.z);
             // Thrust direction seen from the yawed frame: R e3 rotated by
             // -psi is (sin theta cos phi, -sin phi, cos theta cos phi).
             let bx = cp * fx + sp * fy;
@@ -148,6 +160,34 @@ impl<T: Real, const N: usize> Problem<T, N> {
             x[7] = bx.atan2(fz);
         }
         x
+    }
+
+    /// The input the cost measures deviations from: the hover trim without
+    /// a disturbance, else the equilibrium under the external force and
+    /// torque at rest (thrust `|m g e3 - F|`, torque `-tau_ext`; the wind's
+    /// drag at rest is left out, as in the trim), inside the box.
+    ///
+    /// Errors: [`crate::ControlError`] from the allocator (rotor mode).
+    pub fn equilibrium_input(&self) -> Result<Vector4<T>, crate::ControlError> {
+        let d = &self.dist;
+        if d.force == Vector3::zeros() && d.torque == Vector3::zeros() {
+            return Ok(self.hover_nominal);
+        }
+        let m = self.params.mass();
+        let mut f = -d.force;
+        f.z += m * self.params.gravity();
+        let wrench = Wrench {
+            thrust: f.norm(),
+            torque: -d.torque,
+        };
+        let u = if self.rotors {
+            crate::Allocator::new(&self.params)
+                .allocate(&wrench)?
+                .rotor_speeds
+        } else {
+            wrench.to_vector()
+        };
+        Ok(u.zip_zip_map(&self.lo, &self.hi, |h, l, u| h.clamp(l, u)))
     }
 
     /// Tracking error `x - target` with the yaw error wrapped to (-pi, pi].

@@ -12,7 +12,7 @@ use crate::reference::Reference;
 use crate::ControlError;
 use nalgebra::{SMatrix, Vector4};
 use quad_model::scalar::{c, Real};
-use quad_model::{linearize, Input, Params, State};
+use quad_model::{linearize, Disturbance, Input, Params, State};
 
 /// Why a solve stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -258,6 +258,39 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// penalty).
     pub fn set_previous_input(&mut self, u: &Vector4<T>) {
         self.prob.u_prev = self.project(u);
+    }
+
+    /// Sets the disturbance the prediction model assumes (replacing
+    /// [`NmpcConfig::disturbance`]) and moves the input the cost is taken
+    /// against, and the roll and pitch references, to the equilibrium under
+    /// it (see the [module documentation](super), "Disturbance
+    /// feed-forward"). The warm start is kept.
+    ///
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity, an
+    /// allocation error in rotor mode; the previous disturbance is kept.
+    pub fn set_disturbance(&mut self, d: &Disturbance<T>) -> Result<(), ControlError> {
+        if !d.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        let previous = self.prob.dist;
+        self.prob.dist = *d;
+        match self.prob.equilibrium_input() {
+            Ok(u) => {
+                self.prob.hover = u;
+                Ok(())
+            }
+            Err(e) => {
+                self.prob.dist = previous;
+                Err(e)
+            }
+        }
+    }
+
+    /// The disturbance the prediction model assumes.
+    pub fn disturbance(&self) -> &Disturbance<T> {
+        &self.prob.dist
     }
 
     /// Forgets the warm start: hover inputs, unit step.

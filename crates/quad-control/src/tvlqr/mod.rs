@@ -165,7 +165,8 @@ mod tests;
 use std::vec::Vec;
 
 use nalgebra::{SMatrix, SVector, Vector4};
-use quad_model::{Params, State, Wrench};
+use quad_model::rotation::rotation;
+use quad_model::{Disturbance, Params, State, Wrench};
 
 use crate::allocation::Allocation;
 use crate::controller::{Command, Controller};
@@ -188,6 +189,7 @@ pub struct TvLqr {
     x: Vec<SVector<f64, 12>>,
     u: Vec<Vector4<f64>>,
     k: Vec<SMatrix<f64, 4, 12>>,
+    disturbance: Disturbance<f64>,
 }
 
 impl TvLqr {
@@ -283,6 +285,27 @@ impl TvLqr {
     }
 }
 
+/// What a wrench can cancel directly: the force along the thrust axis
+/// (`T -= F . R e3`) and the torque (`tau -= tau_ext`). The horizontal part
+/// of the force needs a tilt the schedule does not plan, so it is left to
+/// the feedback and still shows as a (smaller) offset; the wind is not
+/// used.
+impl crate::observed::DisturbanceFeedForward<f64> for TvLqr {
+    fn set_disturbance(&mut self, d: &Disturbance<f64>) -> Result<(), ControlError> {
+        if !d.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        self.disturbance = *d;
+        Ok(())
+    }
+
+    fn disturbance(&self) -> Disturbance<f64> {
+        self.disturbance
+    }
+}
+
 impl Controller<f64> for TvLqr {
     fn update(
         &mut self,
@@ -310,7 +333,11 @@ impl Controller<f64> for TvLqr {
             (self.x[k], self.u[k], self.k[k])
         };
         let du = gain * deviation(&state.to_vector(), &x);
-        let wrench = Wrench::from_vector(&(u - du));
+        let mut wrench = Wrench::from_vector(&(u - du));
+        let d = &self.disturbance;
+        let b3 = rotation(state.roll(), state.pitch(), state.yaw()).column(2).into_owned();
+        wrench.thrust -= d.force.dot(&b3);
+        wrench.torque -= d.torque;
         if !wrench.is_finite() {
             return Err(ControlError::Solver {
                 reason: "time-varying LQR produced a non-finite wrench",

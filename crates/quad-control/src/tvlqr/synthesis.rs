@@ -298,6 +298,7 @@ pub(crate) fn synthesize(
         x,
         u,
         k,
+        disturbance: quad_model::Disturbance::none(),
     };
     let report = SynthesisReport {
         iterations,
