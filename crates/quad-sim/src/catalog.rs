@@ -17,7 +17,8 @@ use crate::disturbance::{
 };
 use crate::error::SimError;
 use crate::scenario::{
-    Envelope, Scenario, Settle, SharedTrajectory, Tuning, ALL_CONTROLLERS, SUPERVISED_CONTROLLERS,
+    Envelope, Scenario, Settle, SharedTrajectory, Tuning, ALL_CONTROLLERS, OBSERVED_CONTROLLERS,
+    SUPERVISED_CONTROLLERS,
 };
 use nalgebra::Vector3;
 use quad_control::trajectory::{
@@ -181,12 +182,14 @@ fn controllers(except: &[&str]) -> Vec<String> {
 /// ([`Settle::default`]), so "completed" means recovered.
 const FAULT_ENVELOPE: f64 = 3.0;
 
-/// Every controller, the supervised ones included: the fault scenarios are
-/// where the supervisor earns its keep.
+/// Every controller, the supervised and the observed ones included: the
+/// fault scenarios are where the supervisor earns its keep, and where an
+/// observer must not turn a fault into an absurd feed-forward.
 fn with_supervised() -> Vec<String> {
     ALL_CONTROLLERS
         .iter()
         .chain(SUPERVISED_CONTROLLERS.iter())
+        .chain(OBSERVED_CONTROLLERS.iter())
         .map(|c| c.to_string())
         .collect()
 }
@@ -260,6 +263,7 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             let mut frame = *s.plant.airframe();
             frame.mass *= 1.25;
             s.plant = Params::new(frame)?;
+            s.controllers.extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "belkheiri-steps" | "belkheiri-smooth" => {
@@ -308,6 +312,7 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             };
             s.noise = Some(SensorNoise::typical());
             s.seed = 1;
+            s.controllers.extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "motor-fault" => {

@@ -10,11 +10,13 @@ use crate::error::SimError;
 use crate::flown::SimController;
 use crate::scenario::SharedTrajectory;
 use crate::scenario::{Scenario, Tuning};
+use quad_control::disturbance::ObserverConfig;
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
 use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
-use quad_control::nmpc::{Nmpc, NmpcConfig};
+use quad_control::nmpc::{Nmpc, NmpcConfig, Tracking};
+use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::trajectory::{Trajectory, TrajectoryError};
@@ -100,11 +102,38 @@ fn build_fl_lqr(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Contr
     Ok(Box::new(fl_lqr(s)?))
 }
 
+fn id(s: &ControllerSetup<'_>) -> Result<InverseDynamics<f64>, ControlError> {
+    InverseDynamics::new(s.believed, &InverseDynamicsGains::published())
+}
+
 fn build_id(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
-    Ok(Box::new(InverseDynamics::new(
-        s.believed,
-        &InverseDynamicsGains::published(),
-    )?))
+    Ok(Box::new(id(s)?))
+}
+
+/// `inner` with the disturbance observer of the believed airframe
+/// ([`ObserverConfig::standard`]) feeding its estimate forward.
+fn observed<C>(s: &ControllerSetup<'_>, inner: C) -> Result<Box<dyn SimController>, ControlError>
+where
+    C: SimController + DisturbanceFeedForward<f64> + 'static,
+{
+    let cfg = ObserverConfig::standard(s.believed);
+    Ok(Box::new(Observed::new(s.believed, &cfg, inner)?))
+}
+
+fn build_fl_lqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    observed(s, fl_lqr(s)?)
+}
+
+fn build_id_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    observed(s, id(s)?)
+}
+
+fn build_nmpc_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    observed(s, nmpc(s)?)
+}
+
+fn build_tvlqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    observed(s, tvlqr(s)?)
 }
 
 fn build_geometric(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
@@ -149,12 +178,17 @@ impl Trajectory<f64> for OwnedTrajectory {
 /// Prediction steps of the registered NMPC (20 x 0.05 s = 1 s ahead).
 pub const NMPC_HORIZON: usize = 20;
 
-fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+/// The registered NMPC.
+type RegisteredNmpc = Nmpc<f64, NMPC_HORIZON, Tracking<OwnedTrajectory>>;
+
+fn nmpc(s: &ControllerSetup<'_>) -> Result<RegisteredNmpc, ControlError> {
     let cfg = NmpcConfig::standard(s.believed);
     let tr = OwnedTrajectory(s.scenario.trajectory.clone());
-    Ok(Box::new(Nmpc::<f64, NMPC_HORIZON, _>::tracking(
-        s.believed, &cfg, tr,
-    )?))
+    Nmpc::tracking(s.believed, &cfg, tr)
+}
+
+fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    Ok(Box::new(nmpc(s)?))
 }
 
 /// The LQR the supervised entries fall back to: the centralized hover LQR
@@ -165,12 +199,9 @@ fn fallback_lqr(s: &ControllerSetup<'_>) -> Result<Lqr<f64>, ControlError> {
 }
 
 fn build_nmpc_sup(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
-    let cfg = NmpcConfig::standard(s.believed);
-    let tr = OwnedTrajectory(s.scenario.trajectory.clone());
-    let primary = Nmpc::<f64, NMPC_HORIZON, _>::tracking(s.believed, &cfg, tr)?;
     Ok(Box::new(Supervisor::new(
         s.believed,
-        primary,
+        nmpc(s)?,
         fallback_lqr(s)?,
         &SwitchPolicy::default(),
     )?))
@@ -191,6 +222,10 @@ fn build_fl_lqr_sup(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, C
 pub const TVLQR_PLAN_MARGIN: f64 = 0.5;
 
 fn build_tvlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    Ok(Box::new(tvlqr(s)?))
+}
+
+fn tvlqr(s: &ControllerSetup<'_>) -> Result<TvLqr, ControlError> {
     let mut cfg = TvLqrConfig::new(s.believed)?;
     // The schedule's grid is the rate the engine runs the controller at.
     cfg.control_period = s.period;
@@ -201,7 +236,7 @@ fn build_tvlqr(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Contro
         s.scenario.duration + TVLQR_PLAN_MARGIN,
         &cfg,
     )?;
-    Ok(Box::new(c))
+    Ok(c)
 }
 
 impl Registry {
@@ -239,7 +274,12 @@ impl Registry {
     /// - `nmpc-sup`, `fl-lqr-sup`: the NMPC and the FL-LQR inside a
     ///   [`Supervisor`] with the default envelope (1 rad tilt, 0.1 s hold of
     ///   the last good command on a non-finite state estimate) that falls
-    ///   back to `lqr`.
+    ///   back to `lqr`;
+    /// - `nmpc-obs`, `fl-lqr-obs`, `id-obs`, `tvlqr-obs`: the NMPC, the
+    ///   FL-LQR, inverse dynamics and the time-varying LQR inside
+    ///   [`Observed`], the momentum-based disturbance observer of the
+    ///   believed airframe ([`ObserverConfig::standard`], 10 rad/s) feeding
+    ///   its force and torque estimate forward at each update.
     pub fn builtin() -> Self {
         let mut r = Self::empty();
         r.register(ControllerEntry {
@@ -303,6 +343,30 @@ impl Registry {
             summary: "the FL-LQR supervised: LQR fallback on error, bad command or 1 rad tilt",
             default_rate: 1000.0,
             build: build_fl_lqr_sup,
+        });
+        r.register(ControllerEntry {
+            name: "nmpc-obs",
+            summary: "the NMPC with the disturbance observer's force and torque fed forward",
+            default_rate: 100.0,
+            build: build_nmpc_obs,
+        });
+        r.register(ControllerEntry {
+            name: "fl-lqr-obs",
+            summary: "the FL-LQR with the disturbance observer's force and torque fed forward",
+            default_rate: 1000.0,
+            build: build_fl_lqr_obs,
+        });
+        r.register(ControllerEntry {
+            name: "id-obs",
+            summary: "inverse dynamics with the disturbance observer's force and torque fed forward",
+            default_rate: 1000.0,
+            build: build_id_obs,
+        });
+        r.register(ControllerEntry {
+            name: "tvlqr-obs",
+            summary: "the time-varying LQR with the observer's thrust-axis force and torque fed forward",
+            default_rate: 200.0,
+            build: build_tvlqr_obs,
         });
         r
     }

@@ -169,6 +169,11 @@ pub const ALL_CONTROLLERS: [&str; 8] = [
     "pid-cascade",
 ];
 
+/// The registry's observer-augmented controllers (a law inside
+/// [`quad_control::observed::Observed`]), flown where a disturbance or a
+/// model mismatch acts: `step-1m-heavy`, the wind and the fault scenarios.
+pub const OBSERVED_CONTROLLERS: [&str; 4] = ["nmpc-obs", "fl-lqr-obs", "id-obs", "tvlqr-obs"];
+
 /// The registry's supervised controllers (a primary inside a
 /// [`quad_control::supervisor::Supervisor`] falling back to `lqr`), flown in
 /// the fault scenarios.

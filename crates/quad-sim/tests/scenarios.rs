@@ -94,7 +94,8 @@ fn every_registered_controller_is_tested_here() {
     for name in Registry::builtin().names() {
         assert!(
             quad_sim::scenario::ALL_CONTROLLERS.contains(&name.as_str())
-                || quad_sim::scenario::SUPERVISED_CONTROLLERS.contains(&name.as_str()),
+                || quad_sim::scenario::SUPERVISED_CONTROLLERS.contains(&name.as_str())
+                || quad_sim::scenario::OBSERVED_CONTROLLERS.contains(&name.as_str()),
             "{name} has no test above or in tests/faults.rs"
         );
     }

@@ -1,0 +1,130 @@
+//! Offset-free flight with the disturbance observer (issue 16): the
+//! observer-augmented controllers against their plain laws on a plant 25 %
+//! heavier than they believe, in a steady 5 m/s wind, and over a Monte
+//! Carlo of plant dispersions.
+//!
+//! Run with `--nocapture` to see the before/after table.
+
+use nalgebra::Vector3;
+use quad_sim::rng::Rng;
+use quad_sim::sweep::{disperse, Dispersion};
+use quad_sim::{catalog, simulate, Registry, Run, Scenario};
+
+/// Worst position error from `from` s to the end, and at the end, m.
+fn errors(run: &Run, from: f64) -> (f64, f64) {
+    let err = |s: &quad_sim::Sample| (s.state.position - s.reference.position).norm();
+    let worst = run
+        .series
+        .samples
+        .iter()
+        .filter(|s| s.t >= from - 1e-9)
+        .map(err)
+        .fold(0.0, f64::max);
+    let end = run.series.samples.last().map(err).unwrap_or(f64::NAN);
+    (worst, end)
+}
+
+fn fly(s: &Scenario, controller: &str) -> Run {
+    let run = simulate(s, controller, &Registry::builtin())
+        .unwrap_or_else(|e| panic!("{} / {controller}: {e}", s.name));
+    if let Err(e) = run.result() {
+        panic!("{} / {controller} failed: {e}", s.name);
+    }
+    run
+}
+
+/// The plain laws and their observed versions on `scenario`; prints the
+/// table and returns the worst error from `from` s on, per controller.
+fn table(s: &Scenario, from: f64) -> Vec<(&'static str, f64, f64)> {
+    let names = [
+        "nmpc",
+        "nmpc-obs",
+        "fl-lqr",
+        "fl-lqr-obs",
+        "id",
+        "id-obs",
+        "tvlqr",
+        "tvlqr-obs",
+    ];
+    eprintln!("{}: worst error from {from} s / at the end, m", s.name);
+    names
+        .iter()
+        .map(|&c| {
+            let (worst, end) = errors(&fly(s, c), from);
+            eprintln!("  {c:<11} {worst:>10.5} {end:>10.5}");
+            (c, worst, end)
+        })
+        .collect()
+}
+
+/// 3 s after the step of `step-1m-heavy` (at 0.5 s).
+const AFTER_STEP: f64 = 3.5;
+
+/// `step-1m-heavy`: the plant is 25 % heavier than every controller
+/// believes. From 3 s after the step to the end of the run the NMPC with
+/// the observer stays within 5 mm of the reference (issue 16's target),
+/// and every observed law ends closer than its plain law.
+#[test]
+fn heavy_step_is_offset_free_with_the_observer() {
+    let s = catalog::scenario("step-1m-heavy").unwrap();
+    let rows = table(&s, AFTER_STEP);
+    let get = |c: &str| rows.iter().find(|r| r.0 == c).unwrap();
+    let (_, worst, _) = get("nmpc-obs");
+    assert!(*worst < 5e-3, "nmpc-obs: {worst} m after the step");
+    for plain in ["nmpc", "fl-lqr", "id", "tvlqr"] {
+        let obs = format!("{plain}-obs");
+        assert!(
+            get(&obs).2 < get(plain).2,
+            "{obs} ends at {} m, {plain} at {} m",
+            get(&obs).2,
+            get(plain).2
+        );
+    }
+}
+
+/// `wind-gust` without gusts, turbulence or noise and with a constant
+/// 5 m/s wind along x: the drag-carrying plant, the drag-free believed
+/// model. From 5 s on (the hover settled) the NMPC with the observer holds
+/// the point within 5 mm.
+#[test]
+fn steady_wind_is_offset_free_with_the_observer() {
+    let mut s = catalog::scenario("wind-gust").unwrap();
+    s.name = "wind-5ms".into();
+    s.disturbances.wind.gusts.clear();
+    s.disturbances.wind.turbulence = None;
+    s.disturbances.wind.constant = Vector3::new(5.0, 0.0, 0.0);
+    s.noise = None;
+    let rows = table(&s, 5.0);
+    let (_, worst, _) = rows.iter().find(|r| r.0 == "nmpc-obs").unwrap();
+    assert!(*worst < 5e-3, "nmpc-obs: {worst} m in 5 m/s wind");
+}
+
+/// The sweep's dispersions (mass +-25 %, inertia +-30 %, drag +-50 %, no
+/// added wind) on `step-1m` flown on the drag-carrying airframe (the
+/// believed model drag-free), 200 runs: every run of the NMPC with the
+/// observer ends within 2 cm of the reference.
+#[test]
+fn every_dispersed_run_settles_within_2_cm() {
+    let mut s = catalog::scenario("step-1m").unwrap();
+    s.plant = quad_model::Params::belkheiri2012_with_drag();
+    let d = Dispersion {
+        mass: 0.25,
+        inertia: 0.30,
+        drag: 0.50,
+        wind: 0.0,
+    };
+    let registry = Registry::builtin();
+    let one = |i: usize| {
+        let mut rng = Rng::stream(16, 1000 + i as u64);
+        let run = disperse(&s, &d, &mut rng)
+            .and_then(|s| simulate(&s, "nmpc-obs", &registry))
+            .unwrap_or_else(|e| panic!("run {i}: {e}"));
+        let ok = run.result().is_ok();
+        (ok, errors(&run, 6.0).1)
+    };
+    let runs = quad_sim::parallel::map_indices(200, 0, one, &|| {});
+    let settled = runs.iter().filter(|(ok, e)| *ok && *e < 0.02).count();
+    let worst = runs.iter().map(|r| r.1).fold(0.0, f64::max);
+    eprintln!("sweep: {settled}/200 settled within 2 cm, worst end error {worst} m");
+    assert_eq!(settled, 200, "worst end error {worst} m");
+}
