@@ -39,11 +39,11 @@ use crate::care::{self, CareOptions};
 use crate::cascade::{attitude_target, euler_rates, euler_torque, TiltLimits};
 use crate::controller::{Command, Controller};
 use crate::error::ControlError;
+use crate::observed::DisturbanceFeedForward;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
 use quad_model::scalar::{all_finite, c, Real};
 use quad_model::{Disturbance, Params, State, Wrench};
-use crate::observed::DisturbanceFeedForward;
 
 /// Weights of one axis's double-integrator LQR: `Q = diag(q_pos, q_vel)`, `R = r`.
 #[derive(Clone, Copy, Debug, PartialEq)]

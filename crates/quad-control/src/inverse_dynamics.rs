@@ -33,11 +33,11 @@ use crate::allocation::Allocator;
 use crate::cascade::{attitude_target, euler_rates, euler_torque, TiltLimits};
 use crate::controller::{Command, Controller};
 use crate::error::ControlError;
+use crate::observed::DisturbanceFeedForward;
 use crate::reference::{wrap_angle, Reference};
 use nalgebra::{Matrix3, Vector3, Vector4};
 use quad_model::rotation::rotation;
 use quad_model::scalar::{c, Real};
-use crate::observed::DisturbanceFeedForward;
 use quad_model::{drag_force, Disturbance, Params, State, Wrench};
 
 /// Feedback coefficients of eq. 12 and 14 and the inversion limits.
@@ -137,7 +137,12 @@ impl<T: Real> Controller<T> for InverseDynamics<T> {
             - (state.velocity - r.velocity) * gn.c2;
         let rot = rotation(state.roll(), state.pitch(), state.yaw());
         let dist = &self.disturbance;
-        let drag = drag_force(&self.params, &rot, self.thrust, &(state.velocity - dist.wind));
+        let drag = drag_force(
+            &self.params,
+            &rot,
+            self.thrust,
+            &(state.velocity - dist.wind),
+        );
         // Specific force the thrust must supply beyond gravity:
         // nu = acc - (drag + F_ext)/m.
         let nu = acc - (drag + dist.force) / m;
@@ -154,8 +159,7 @@ impl<T: Real> Controller<T> for InverseDynamics<T> {
         let rate_ref = Vector3::new(T::zero(), T::zero(), r.yaw_rate);
         let acc_ref = Vector3::new(T::zero(), T::zero(), r.yaw_acceleration);
         let eta_dd = acc_ref - err * gn.c3 - (eta_dot - rate_ref) * gn.c4;
-        let torque =
-            euler_torque(&self.inertia, self.rotor_momentum, state, &eta_dd) - dist.torque;
+        let torque = euler_torque(&self.inertia, self.rotor_momentum, state, &eta_dd) - dist.torque;
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
             return Err(ControlError::Solver {

@@ -52,7 +52,9 @@ pub trait DisturbanceFeedForward<T: Real> {
 /// update to this one under the wrench `C` achieved then (the zero-order
 /// hold between updates), its estimate is handed to `C`, and `C` updates.
 /// The first update after construction or [`Controller::reset`] has no
-/// previous step and flies with a zero estimate.
+/// previous step and flies with a zero estimate; after an error (of the
+/// observer or of `C`) the next update starts a new step, keeping the
+/// estimate.
 #[derive(Clone, Debug)]
 pub struct Observed<T, C> {
     inner: C,
@@ -66,7 +68,11 @@ impl<T: Real, C: Controller<T> + DisturbanceFeedForward<T>> Observed<T, C> {
     /// in) configured by `config`.
     ///
     /// Errors: as [`ObserverConfig::validate`].
-    pub fn new(params: &Params<T>, config: &ObserverConfig<T>, inner: C) -> Result<Self, ControlError> {
+    pub fn new(
+        params: &Params<T>,
+        config: &ObserverConfig<T>,
+        inner: C,
+    ) -> Result<Self, ControlError> {
         let mut inner = inner;
         inner.set_disturbance(&Disturbance::none())?;
         Ok(Self {
@@ -105,7 +111,11 @@ impl<T: Real, C: Controller<T> + DisturbanceFeedForward<T>> Controller<T> for Ob
         if !state.is_finite() {
             return Err(ControlError::NonFinite { what: "state" });
         }
-        if let Some((t0, x0, wrench, h)) = self.last {
+        // After any error the step is not observed: the next update starts
+        // a new one (keeping the estimate), since the wrench held over the
+        // gap is not known.
+        let last = self.last.take();
+        if let Some((t0, x0, wrench, h)) = last {
             let dt = t - t0;
             // A repeated time (the same sample twice) has nothing to observe.
             if dt > T::zero() {

@@ -3,11 +3,11 @@
 
 use nalgebra::Vector3;
 use quad_control::disturbance::{DisturbanceObserver, ObserverConfig};
-use quad_model::{Disturbance, Params, State, Wrench};
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
 use quad_control::lqr::{Lqr, LqrWeights};
 use quad_control::observed::Observed;
 use quad_control::Reference;
+use quad_model::{Disturbance, Params, State, Wrench};
 use quad_testkit::closed_loop::ClosedLoop;
 
 fn push() -> Disturbance<f64> {
@@ -43,8 +43,12 @@ fn converges_to_a_constant_wrench_within_its_time_constant() {
     let mut obs = DisturbanceObserver::new(&p, &cfg).unwrap();
     let mut ctrl = Lqr::new(&p, &LqrWeights::belkheiri()).unwrap();
     let truth = push();
-    let hold = ClosedLoop::new(&p, State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0), 10.0 * tau)
-        .with_disturbance(truth);
+    let hold = ClosedLoop::new(
+        &p,
+        State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0),
+        10.0 * tau,
+    )
+    .with_disturbance(truth);
     let mut prev: Option<(f64, State<f64>, Wrench<f64>, f64)> = None;
     let mut at_one = None;
     let reference = |_| Reference::hover_at(Vector3::new(0.0, 0.0, 1.0), 0.0);
@@ -88,8 +92,12 @@ fn fed_forward_the_estimate_removes_the_offset() {
     let gains = FlLqrGains::agile().unwrap();
     let mut plain = FlLqr::new(&p, &gains).unwrap();
     let end_plain = run.fly(&mut plain, reference, |_, _| {});
-    let mut observed =
-        Observed::new(&p, &ObserverConfig::standard(&p), FlLqr::new(&p, &gains).unwrap()).unwrap();
+    let mut observed = Observed::new(
+        &p,
+        &ObserverConfig::standard(&p),
+        FlLqr::new(&p, &gains).unwrap(),
+    )
+    .unwrap();
     let end = run.fly(&mut observed, reference, |_, _| {});
     // At rest nu = -kp e must cancel F/m on each axis: e = F / (m kp).
     let plain_offset = (end_plain.position - target).norm();
@@ -121,7 +129,8 @@ fn zero_disturbance_gives_zero_estimate() {
     let mut worst: (f64, f64) = (0.0, 0.0);
     let run = ClosedLoop::new(&p, State::default(), 4.0);
     // Hover at the origin after the first second: the estimate must return to zero.
-    let reference = |t: f64| Reference::hover_at(Vector3::new(0.0, 0.0, if t < 1.0 { 0.2 } else { 0.0 }), 0.0);
+    let reference =
+        |t: f64| Reference::hover_at(Vector3::new(0.0, 0.0, if t < 1.0 { 0.2 } else { 0.0 }), 0.0);
     run.fly(&mut ctrl, reference, |c, s| {
         let e = c.observer().estimate();
         if s.t > 3.0 {
@@ -131,4 +140,3 @@ fn zero_disturbance_gives_zero_estimate() {
     });
     assert!(worst.0 < 1e-6 && worst.1 < 1e-8, "{worst:?}");
 }
-

@@ -263,7 +263,8 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             let mut frame = *s.plant.airframe();
             frame.mass *= 1.25;
             s.plant = Params::new(frame)?;
-            s.controllers.extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
+            s.controllers
+                .extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "belkheiri-steps" | "belkheiri-smooth" => {
@@ -312,7 +313,8 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             };
             s.noise = Some(SensorNoise::typical());
             s.seed = 1;
-            s.controllers.extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
+            s.controllers
+                .extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "motor-fault" => {

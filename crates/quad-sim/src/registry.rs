@@ -358,13 +358,15 @@ impl Registry {
         });
         r.register(ControllerEntry {
             name: "id-obs",
-            summary: "inverse dynamics with the disturbance observer's force and torque fed forward",
+            summary:
+                "inverse dynamics with the disturbance observer's force and torque fed forward",
             default_rate: 1000.0,
             build: build_id_obs,
         });
         r.register(ControllerEntry {
             name: "tvlqr-obs",
-            summary: "the time-varying LQR with the observer's thrust-axis force and torque fed forward",
+            summary:
+                "the time-varying LQR with the observer's thrust-axis force and torque fed forward",
             default_rate: 200.0,
             build: build_tvlqr_obs,
         });

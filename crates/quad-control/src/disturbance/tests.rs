@@ -7,10 +7,38 @@ fn bad_parameters_are_typed_errors_naming_the_value() {
     let p = Params::<f64>::belkheiri2012();
     let std = ObserverConfig::standard(&p);
     let cases = [
-        (ObserverConfig { force_bandwidth: 0.0, ..std }, "force_bandwidth", 0.0),
-        (ObserverConfig { torque_bandwidth: -3.0, ..std }, "torque_bandwidth", -3.0),
-        (ObserverConfig { max_force: -1.0, ..std }, "max_force", -1.0),
-        (ObserverConfig { max_torque: f64::INFINITY, ..std }, "max_torque", f64::INFINITY),
+        (
+            ObserverConfig {
+                force_bandwidth: 0.0,
+                ..std
+            },
+            "force_bandwidth",
+            0.0,
+        ),
+        (
+            ObserverConfig {
+                torque_bandwidth: -3.0,
+                ..std
+            },
+            "torque_bandwidth",
+            -3.0,
+        ),
+        (
+            ObserverConfig {
+                max_force: -1.0,
+                ..std
+            },
+            "max_force",
+            -1.0,
+        ),
+        (
+            ObserverConfig {
+                max_torque: f64::INFINITY,
+                ..std
+            },
+            "max_torque",
+            f64::INFINITY,
+        ),
     ];
     for (cfg, name, value) in cases {
         assert_eq!(
@@ -23,7 +51,10 @@ fn bad_parameters_are_typed_errors_naming_the_value() {
     let w = p.hover_wrench();
     assert_eq!(
         obs.update(0.0, &x, &x, &w, 0.0).unwrap_err(),
-        ControlError::Parameter { name: "dt", value: 0.0 }
+        ControlError::Parameter {
+            name: "dt",
+            value: 0.0
+        }
     );
 }
 
@@ -93,6 +124,8 @@ fn f32_matches_f64() {
     b.velocity.x = 0.1 + 0.02;
     let cast = |s: &State<f64>| State::<f32>::from_vector(&s.to_vector().cast::<f32>());
     let e64 = o64.update(0.01, &a, &b, &p64.hover_wrench(), 0.0).unwrap();
-    let e32 = o32.update(0.01f32, &cast(&a), &cast(&b), &p32.hover_wrench(), 0.0).unwrap();
+    let e32 = o32
+        .update(0.01f32, &cast(&a), &cast(&b), &p32.hover_wrench(), 0.0)
+        .unwrap();
     assert!((e64.force.x - e32.force.x as f64).abs() < 1e-4 * e64.force.x.abs());
 }

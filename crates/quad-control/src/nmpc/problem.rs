@@ -149,7 +149,11 @@ impl<T: Real, const N: usize> Problem<T, N> {
         let flat = self.attitude == AttitudeReference::Flat;
         if flat || push != Vector3::zeros() {
             let g = self.params.gravity();
-            let acc = if flat { r.acceleration } else { Vector3::zeros() };
+            let acc = if flat {
+                r.acceleration
+            } else {
+                Vector3::zeros()
+            };
             let (sp, cp) = r.yaw.sin_cos();
             let (fx, fy, fz) = (acc.x - push.x, acc.y - push.y, acc.z + g - push.z);
             // Thrust direction seen from the yawed frame: R e3 rotated by

@@ -335,7 +335,9 @@ impl Controller<f64> for TvLqr {
         let du = gain * deviation(&state.to_vector(), &x);
         let mut wrench = Wrench::from_vector(&(u - du));
         let d = &self.disturbance;
-        let b3 = rotation(state.roll(), state.pitch(), state.yaw()).column(2).into_owned();
+        let b3 = rotation(state.roll(), state.pitch(), state.yaw())
+            .column(2)
+            .into_owned();
         wrench.thrust -= d.force.dot(&b3);
         wrench.torque -= d.torque;
         if !wrench.is_finite() {
