@@ -2,6 +2,7 @@
 //! controller of the crate returns.
 
 use crate::care::CareError;
+use crate::setpoint::Level;
 use core::fmt;
 use quad_model::ModelError;
 
@@ -21,6 +22,14 @@ pub enum ControlError {
     /// A configuration value is out of range.
     Config {
         /// What is wrong.
+        reason: &'static str,
+    },
+    /// The command cannot be given at the setpoint level asked for (see
+    /// [`crate::setpoint`]).
+    LevelUnavailable {
+        /// The level asked for.
+        level: Level,
+        /// Why not.
         reason: &'static str,
     },
     /// The control law produced a non-finite or otherwise unusable command.
@@ -49,6 +58,9 @@ impl fmt::Display for ControlError {
             ControlError::Model(e) => write!(f, "model: {e}"),
             ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
             ControlError::Config { reason } => write!(f, "configuration: {reason}"),
+            ControlError::LevelUnavailable { level, reason } => {
+                write!(f, "no {level} setpoint: {reason}")
+            }
             ControlError::Solver { reason } => write!(f, "controller: {reason}"),
         }
     }

@@ -10,6 +10,11 @@
 //!   the flatness feed-forward of [`flatness`].
 //! - [`pid_cascade`]: PX4's multicopter cascade (position P, velocity PID,
 //!   [`tilt_priority`] attitude P, body-rate [`pid`]), each loop at its rate.
+//! - [`setpoint`]: a controller's output at the level an autopilot takes
+//!   (rotor speeds, normalized thrust and torque, collective thrust and
+//!   body rates, thrust and attitude), and the adapter from a wrench;
+//!   [`rate_loop`]: the body-rate PID that closes them; [`autopilot`]: any
+//!   controller flown through a setpoint level.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
@@ -17,6 +22,7 @@
 extern crate std;
 
 pub mod allocation;
+pub mod autopilot;
 pub mod care;
 pub mod cascade;
 pub mod controller;
@@ -32,7 +38,9 @@ pub mod pid;
 pub mod pid_cascade;
 #[cfg(feature = "reference-qp")]
 pub mod qp_allocation;
+pub mod rate_loop;
 pub mod reference;
+pub mod setpoint;
 pub mod supervisor;
 pub mod tilt_priority;
 pub mod trajectory;

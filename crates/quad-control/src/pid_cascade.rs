@@ -12,7 +12,7 @@
 //!                           reference (crate::flatness::reference_attitude)
 //! attitude P  (att. rate)   W_sp = tilt-prioritized P(q, q_d) + R' R_r W_r
 //!                           (crate::tilt_priority)
-//! rate PID    (every call)  alpha = R' R_r W_r' + PID(W_sp, W)
+//! rate PID    (every call)  alpha = R' R_r W_r' + PID(W_sp, W)   (crate::rate_loop)
 //!                           M = J alpha + W x J W,  f = m max(A . R e3, min_lift g)
 //! ```
 //!
@@ -46,6 +46,7 @@ use crate::controller::{Command, Controller};
 use crate::error::ControlError;
 use crate::flatness::{frame, reference_attitude, DesiredAttitude};
 use crate::pid::{shortfall, Pid3, PidGains};
+use crate::rate_loop::RateLoop;
 use crate::reference::Reference;
 use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
 use nalgebra::{Matrix3, Vector3};
@@ -213,12 +214,11 @@ pub struct PidCascade<T> {
     rates: CascadeRates<T>,
     mass: T,
     gravity: T,
-    inertia: Matrix3<T>,
     /// Largest specific force the thrust limit allows, m/s^2.
     max_force: T,
     allocator: Allocator<T>,
     velocity: Pid3<T>,
-    rate: Pid3<T>,
+    rate: RateLoop<T>,
     held: Held<T>,
     /// Calls until the attitude and position loops run again.
     attitude_in: u32,
@@ -254,11 +254,10 @@ impl<T: Real> PidCascade<T> {
             rates: *rates,
             mass: params.mass(),
             gravity: g,
-            inertia: *params.inertia(),
             max_force: gains.max_thrust * max_total / params.mass(),
             allocator: Allocator::new(params),
             velocity: Pid3::default(),
-            rate: Pid3::default(),
+            rate: RateLoop::new(params.inertia(), &gains.rate)?,
             held: Held {
                 force: Vector3::new(T::zero(), T::zero(), g),
                 desired: Matrix3::identity(),
@@ -377,12 +376,9 @@ impl<T: Real> Controller<T> for PidCascade<T> {
         self.attitude_in -= 1;
 
         let w = state.rates;
-        let g = &self.gains;
-        let alpha = self
-            .rate
-            .output(&g.rate, &self.held.rate, &w, &self.held.alpha_ff, dt);
-        let torque = self.inertia * alpha + w.cross(&(self.inertia * w));
-        let lift = g.tilt.min_lift * self.gravity;
+        let (rate_sp, alpha_ff) = (self.held.rate, self.held.alpha_ff);
+        let torque = self.rate.torque(&rate_sp, &w, &alpha_ff, dt);
+        let lift = self.gains.tilt.min_lift * self.gravity;
         let thrust = self.mass * self.held.force.dot(&rot.column(2)).max(lift);
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
@@ -391,16 +387,7 @@ impl<T: Real> Controller<T> for PidCascade<T> {
             });
         }
         let alloc = self.allocator.allocate(&wrench)?;
-        let l = &alloc.limits;
-        let mut cut = shortfall(&torque, &alloc.achieved.torque, c(1e-9));
-        if !(l.roll_pitch_scaled || l.clipped) {
-            cut.x = T::zero();
-            cut.y = T::zero();
-        }
-        if !(l.yaw_scaled || l.clipped) {
-            cut.z = T::zero();
-        }
-        self.rate.integrate(&g.rate, &self.held.rate, &w, &cut, dt);
+        self.rate.integrate(&rate_sp, &w, &torque, &alloc, dt);
         Ok(Command::from_allocation(wrench, &alloc))
     }
 

@@ -1,0 +1,315 @@
+//! Any controller flown "as on an autopilot": the controller runs as the
+//! outer loop at its own rate and hands a set point at one [`Level`] to an
+//! inner loop that closes it at the rate-loop rate, as a companion
+//! computer sends PX4 offboard set points to the flight controller.
+//!
+//! ```text
+//! every outer_every calls:  cmd = outer.update(t, x, r)
+//!                           s   = Adapter::setpoint(level, cmd, x)     (crate::setpoint)
+//! every call (rate loop):   rotor speeds  s                           (held)
+//!                           normalized    allocate(Adapter::wrench(s))
+//!                           CTBR          W_sp = W_s + alpha_s (t - t_s)
+//!                                         M = RateLoop(W_sp, W, alpha_s) (crate::rate_loop)
+//!                           thrust + att. q_d(t), W_d(t) from q_s, W_s, alpha_s
+//!                                         W_sp = tilt-prioritized P(q, q_d) + R' R_d W_d
+//!                                         (crate::tilt_priority), then as CTBR
+//!                           allocate [f_s, M], rate integrator anti-windup
+//! ```
+//!
+//! Between outer updates the set point is propagated with its own
+//! derivatives (first-order hold of the rates, the attitude integrated
+//! with them: `q_d <- q_d Exp(W_d dt + alpha dt^2 / 2)`), and the thrust is
+//! held. The attitude loop is PX4's `AttitudeControl` law (Brescianini,
+//! Hehn and D'Andrea, "Nonlinear quadrocopter attitude control", ETH
+//! Zurich 2013) and the rate loop PX4's `RateControl` structure, with the
+//! defaults of [`crate::pid_cascade::PidCascadeGains::px4`]: this is the
+//! PID cascade's attitude and rate loops under another outer loop.
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
+//! use quad_control::geometric::{Geometric, GeometricGains};
+//! use quad_control::setpoint::{Level, Setpoint};
+//! use quad_control::{Controller, Reference};
+//! use quad_model::{Params, State};
+//!
+//! let p = Params::<f64>::belkheiri2012();
+//! let lee = Geometric::new(&p, &GeometricGains::belkheiri())?;
+//! // Outer loop at 100 Hz, rate loop at 1 kHz.
+//! let rates = AutopilotRates::new(1000.0, 100.0)?;
+//! let mut ap = Autopilot::new(&p, lee, Level::Ctbr, &AutopilotGains::px4(), &rates)?;
+//! let x = State::at_rest(Vector3::new(0.0, 0.0, 1.0), 0.0);
+//! let cmd = ap.update(0.0, &x, &Reference::hover_at(x.position, 0.0))?;
+//! assert!((cmd.achieved.thrust - 9.81).abs() < 1e-9);
+//! assert!(matches!(ap.setpoint(), Some(Setpoint::Ctbr(_))));
+//! # Ok::<(), quad_control::ControlError>(())
+//! ```
+
+use crate::allocation::Allocator;
+use crate::controller::{Command, Controller, Diagnostics};
+use crate::error::ControlError;
+use crate::pid::PidGains;
+use crate::pid_cascade::PidCascadeGains;
+use crate::rate_loop::RateLoop;
+use crate::reference::Reference;
+use crate::setpoint::{Adapter, Ctbr, Level, Setpoint, ThrustAttitude};
+use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
+use nalgebra::{UnitQuaternion, Vector3};
+use quad_model::rotation::rotation;
+use quad_model::scalar::{c, to_f64, Real};
+use quad_model::{Params, State, Wrench};
+
+/// Gains of the inner loops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutopilotGains<T> {
+    /// The body-rate PID (output rad/s^2).
+    pub rate: PidGains<T>,
+    /// The attitude loop (thrust and attitude set points only).
+    pub attitude: TiltPriorityGains<T>,
+}
+
+impl<T: Real> AutopilotGains<T> {
+    /// The PID cascade's PX4 rate and attitude gains
+    /// ([`PidCascadeGains::px4`]).
+    pub fn px4() -> Self {
+        let g = PidCascadeGains::px4();
+        Self {
+            rate: g.rate,
+            attitude: g.attitude,
+        }
+    }
+}
+
+/// The rate-loop rate and how many of its calls make one outer period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutopilotRates<T> {
+    /// Rate at which the autopilot is called and the rate loop runs, Hz.
+    pub inner: T,
+    /// Calls per outer-loop update.
+    pub outer_every: u32,
+}
+
+impl<T: Real> AutopilotRates<T> {
+    /// The rate loop at `inner` Hz and the outer loop at `outer` Hz.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for NaN or infinite rates;
+    /// [`ControlError::Config`] unless both are positive and `outer`
+    /// divides `inner` (to `1e-9` relative).
+    pub fn new(inner: T, outer: T) -> Result<Self, ControlError> {
+        if !(inner.is_finite() && outer.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "autopilot rates",
+            });
+        }
+        if !(inner > T::zero() && outer > T::zero()) {
+            return Err(ControlError::Config {
+                reason: "autopilot rates must be positive",
+            });
+        }
+        let n = to_f64(inner / outer);
+        // Rounded to the nearest (no `f64::round` without std).
+        let k = (n + 0.5).min(f64::from(u32::MAX)) as u32;
+        if k < 1 || (n - f64::from(k)).abs() > 1e-9 * n {
+            return Err(ControlError::Config {
+                reason: "the outer-loop rate must divide the rate-loop rate",
+            });
+        }
+        Ok(Self {
+            inner,
+            outer_every: k,
+        })
+    }
+}
+
+/// An outer controller flown through a set point at one [`Level`] (see
+/// the [module documentation](self)).
+#[derive(Clone, Copy, Debug)]
+pub struct Autopilot<T: Real, C> {
+    outer: C,
+    level: Level,
+    adapter: Adapter<T>,
+    allocator: Allocator<T>,
+    rate: RateLoop<T>,
+    attitude: TiltPriorityGains<T>,
+    rates: AutopilotRates<T>,
+    /// The set point, propagated to the current call.
+    setpoint: Option<Setpoint<T>>,
+    /// The outer controller's last command (for the rotor-speed level).
+    outer_command: Option<Command<T>>,
+    /// Calls until the outer loop runs again.
+    outer_in: u32,
+}
+
+impl<T: Real, C: Controller<T>> Autopilot<T, C> {
+    /// `outer` at `level` for the airframe `params` believes in.
+    ///
+    /// # Errors
+    /// As [`Adapter::new`], [`RateLoop::new`] and
+    /// [`TiltPriorityGains::validate`]; [`ControlError::Config`] for
+    /// rates that [`AutopilotRates::new`] would refuse.
+    pub fn new(
+        params: &Params<T>,
+        outer: C,
+        level: Level,
+        gains: &AutopilotGains<T>,
+        rates: &AutopilotRates<T>,
+    ) -> Result<Self, ControlError> {
+        gains.attitude.validate()?;
+        if !(rates.inner.is_finite() && rates.inner > T::zero()) || rates.outer_every == 0 {
+            return Err(ControlError::Config {
+                reason: "autopilot rates: rate-loop rate positive and finite, divisor at least 1",
+            });
+        }
+        Ok(Self {
+            outer,
+            level,
+            adapter: Adapter::new(params)?,
+            allocator: Allocator::new(params),
+            rate: RateLoop::new(params.inertia(), &gains.rate)?,
+            attitude: gains.attitude,
+            rates: *rates,
+            setpoint: None,
+            outer_command: None,
+            outer_in: 0,
+        })
+    }
+
+    /// The level the outer controller is flown through.
+    pub fn level(&self) -> Level {
+        self.level
+    }
+
+    /// The rates.
+    pub fn rates(&self) -> &AutopilotRates<T> {
+        &self.rates
+    }
+
+    /// The set point as propagated to the next call (`None` before the
+    /// first).
+    pub fn setpoint(&self) -> Option<&Setpoint<T>> {
+        self.setpoint.as_ref()
+    }
+
+    /// The outer controller.
+    pub fn outer(&self) -> &C {
+        &self.outer
+    }
+
+    /// The rate loop (its integral).
+    pub fn rate_loop(&self) -> &RateLoop<T> {
+        &self.rate
+    }
+
+    /// Closes a CTBR set point at `state` over one step `dt`: the rate
+    /// loop's torque, its allocation and anti-windup.
+    fn close_rates(
+        &mut self,
+        thrust: T,
+        rate_sp: &Vector3<T>,
+        alpha_ff: &Vector3<T>,
+        state: &State<T>,
+        dt: T,
+    ) -> Result<Command<T>, ControlError> {
+        let w = state.rates;
+        let torque = self.rate.torque(rate_sp, &w, alpha_ff, dt);
+        let wrench = Wrench { thrust, torque };
+        if !wrench.is_finite() {
+            return Err(ControlError::Solver {
+                reason: "the rate loop produced a non-finite wrench",
+            });
+        }
+        let alloc = self.allocator.allocate(&wrench)?;
+        self.rate.integrate(rate_sp, &w, &torque, &alloc, dt);
+        Ok(Command::from_allocation(wrench, &alloc))
+    }
+
+    /// Closes a thrust and attitude set point: the tilt-prioritized rate
+    /// set point with the desired frame's rates as feed-forward, then the
+    /// rate loop.
+    fn close_attitude(
+        &mut self,
+        s: &ThrustAttitude<T>,
+        state: &State<T>,
+        dt: T,
+    ) -> Result<Command<T>, ControlError> {
+        let r = rotation(state.roll(), state.pitch(), state.yaw());
+        let rt_rd = r.transpose() * s.attitude.to_rotation_matrix().into_inner();
+        let w_ff = rt_rd * s.rates;
+        let rate_sp = rate_setpoint(&self.attitude, &quaternion(&r), &s.attitude, &w_ff);
+        let alpha_ff = rt_rd * s.acceleration;
+        self.close_rates(s.thrust, &rate_sp, &alpha_ff, state, dt)
+    }
+}
+
+/// A set point carried `dt` forward along its own derivatives.
+fn propagate<T: Real>(s: &Setpoint<T>, dt: T) -> Setpoint<T> {
+    match s {
+        Setpoint::Ctbr(c) => Setpoint::Ctbr(Ctbr {
+            rates: c.rates + c.acceleration * dt,
+            ..*c
+        }),
+        Setpoint::ThrustAttitude(a) => {
+            let turn = (a.rates + a.acceleration * (dt * c(0.5))) * dt;
+            Setpoint::ThrustAttitude(ThrustAttitude {
+                attitude: a.attitude * UnitQuaternion::from_scaled_axis(turn),
+                rates: a.rates + a.acceleration * dt,
+                ..*a
+            })
+        }
+        other => *other,
+    }
+}
+
+impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
+    fn update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        if !state.is_finite() {
+            return Err(ControlError::NonFinite { what: "state" });
+        }
+        let dt = T::one() / self.rates.inner;
+        let setpoint = match (self.outer_in, self.setpoint) {
+            (0, _) | (_, None) => {
+                let cmd = self.outer.update(t, state, reference)?;
+                self.outer_command = Some(cmd);
+                self.outer_in = self.rates.outer_every;
+                self.adapter.setpoint(self.level, &cmd, state)?
+            }
+            (_, Some(s)) => s,
+        };
+        self.outer_in -= 1;
+        let command = match &setpoint {
+            Setpoint::RotorSpeeds(_) => self.outer_command.ok_or(ControlError::Solver {
+                reason: "no outer command to hold",
+            })?,
+            Setpoint::NormalizedWrench(n) => {
+                let wrench = self.adapter.wrench(n);
+                Command::from_allocation(wrench, &self.allocator.allocate(&wrench)?)
+            }
+            Setpoint::Ctbr(s) => self.close_rates(s.thrust, &s.rates, &s.acceleration, state, dt)?,
+            Setpoint::ThrustAttitude(s) => self.close_attitude(s, state, dt)?,
+        };
+        self.setpoint = Some(propagate(&setpoint, dt));
+        Ok(command)
+    }
+
+    fn name(&self) -> &'static str {
+        self.outer.name()
+    }
+
+    fn reset(&mut self) {
+        self.outer.reset();
+        self.rate.reset();
+        self.setpoint = None;
+        self.outer_command = None;
+        self.outer_in = 0;
+    }
+
+    fn diagnostics(&self) -> Diagnostics<T> {
+        self.outer.diagnostics()
+    }
+}
