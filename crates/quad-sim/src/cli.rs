@@ -7,6 +7,7 @@
 //! (unknown name, bad value, unwritable path), 2 for a malformed command
 //! line.
 
+use crate::autopilot::{compare_levels, levels_table, simulate_autopilot, AutopilotOptions};
 use crate::catalog;
 use crate::engine::{simulate_logged, Sink};
 use crate::error::SimError;
@@ -82,6 +83,35 @@ fn fraction(s: &str) -> Result<f64, String> {
     }
 }
 
+fn level_arg(s: &str) -> Result<quad_control::setpoint::Level, String> {
+    AutopilotOptions::parse_level(s).map_err(|e| e.to_string())
+}
+
+/// Flying a controller through a setpoint level (`--level`).
+#[derive(Args, Debug, Clone)]
+struct LevelArgs {
+    /// Fly the controller through this output level over the rate loop:
+    /// rotor-speeds, normalized-wrench, ctbr or thrust-attitude.
+    #[arg(long, value_parser = level_arg, value_name = "LEVEL")]
+    level: Option<quad_control::setpoint::Level>,
+    /// With --level: the controller's (outer-loop) rate, Hz (must divide the rate-loop rate).
+    #[arg(long, default_value_t = 100.0, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
+    outer_rate: f64,
+    /// With --level: the rate loop's rate, Hz (must divide the plant rate).
+    #[arg(long, default_value_t = 1000.0, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
+    rate_loop_rate: f64,
+}
+
+impl LevelArgs {
+    fn options(&self) -> Option<AutopilotOptions> {
+        self.level.map(|level| AutopilotOptions {
+            level,
+            outer_rate: self.outer_rate,
+            rate_loop_rate: self.rate_loop_rate,
+        })
+    }
+}
+
 fn format_arg(s: &str) -> Result<Format, String> {
     s.parse::<Format>().map_err(|e| e.to_string())
 }
@@ -118,6 +148,8 @@ struct RunArgs {
     /// Run even if the scenario does not list the controller.
     #[arg(long)]
     force: bool,
+    #[command(flatten)]
+    level: LevelArgs,
 }
 
 #[derive(Args, Debug)]
@@ -144,6 +176,10 @@ struct CompareArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// With --level: instead of the criteria table, each cell's RMS
+    /// deviation flown directly and through the level, and their ratio.
+    #[command(flatten)]
+    level: LevelArgs,
 }
 
 #[derive(Args, Debug)]
@@ -279,15 +315,28 @@ fn run_one(
     controller: &str,
     registry: &Registry,
     log: Option<&Path>,
+    level: Option<&AutopilotOptions>,
 ) -> Result<Run, SimError> {
+    let fly = |sink: Option<&mut dyn Sink>| match level {
+        Some(o) => simulate_autopilot(s, controller, registry, o, sink),
+        None => simulate_logged(s, controller, registry, sink),
+    };
     let Some(path) = log else {
-        return simulate_logged(s, controller, registry, None);
+        return fly(None);
     };
     // Refuse what can be refused before a file is created.
     let entry = registry.get(controller)?;
-    s.validate(s.controller_rate.unwrap_or(entry.default_rate))?;
+    match level {
+        Some(o) => {
+            o.validate(s.plant_rate)?;
+            s.validate(o.rate_loop_rate)?;
+        }
+        None => {
+            s.validate(s.controller_rate.unwrap_or(entry.default_rate))?;
+        }
+    }
     let mut sink = McapSink::create(path)?;
-    let r = simulate_logged(s, controller, registry, Some(&mut sink as &mut dyn Sink));
+    let r = fly(Some(&mut sink as &mut dyn Sink));
     if r.is_err() {
         // The controller could not be built: no run, so no log.
         let _ = sink.finish();
@@ -335,7 +384,19 @@ fn run(registry: &Registry, a: RunArgs, out: &mut dyn Write) -> Result<(), SimEr
     if let Some(r) = a.log_rate {
         s.record_rate = r;
     }
-    let run = run_one(&s, &a.controller, registry, a.out.as_deref())?;
+    let options = a.level.options();
+    if options.is_some() && a.rate.is_some() {
+        return Err(SimError::invalid(
+            "--rate sets the rate of a controller flown directly; with --level use --outer-rate and --rate-loop-rate",
+        ));
+    }
+    let run = run_one(
+        &s,
+        &a.controller,
+        registry,
+        a.out.as_deref(),
+        options.as_ref(),
+    )?;
     let mut plots = Vec::new();
     if let Some(dir) = &a.plots {
         plots = plot_series(&run.series, &labels(&s, &a.controller), dir)?;
@@ -401,12 +462,41 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
             "no scenario lists any of the requested controllers",
         ));
     }
+    if let Some(options) = a.level.options() {
+        return compare_through_level(&cells, &scenarios, registry, &a, &options, out);
+    }
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     }
     let started = std::time::Instant::now();
     let rows = run_cells(&cells, &scenarios, registry, &a)?;
     write_compare(&rows, &a, started.elapsed().as_secs_f64(), out)
+}
+
+/// `compare --level`: every cell flown directly and through the level,
+/// as a Markdown table of RMS deviations and their ratio.
+fn compare_through_level(
+    cells: &[(usize, String)],
+    scenarios: &[Scenario],
+    registry: &Registry,
+    a: &CompareArgs,
+    options: &AutopilotOptions,
+    out: &mut dyn Write,
+) -> Result<(), SimError> {
+    for s in scenarios {
+        options.validate(s.plant_rate)?;
+    }
+    if a.out.is_some() {
+        return Err(SimError::invalid(
+            "compare --level prints a table only; drop --out",
+        ));
+    }
+    let cells: Vec<(Scenario, String)> = cells
+        .iter()
+        .map(|(i, c)| (scenarios[*i].clone(), c.clone()))
+        .collect();
+    let rows = compare_levels(&cells, registry, options, a.threads.unwrap_or(0));
+    w(out, &levels_table(&rows, options))
 }
 
 /// Runs every (scenario index, controller) cell on a pool of threads, in
@@ -517,7 +607,7 @@ fn compare_cell(
 ) -> Result<Row, SimError> {
     let stem = format!("{}__{}", s.name, controller);
     let log = dir.map(|d| d.join(format!("{stem}.mcap")));
-    let run = run_one(s, controller, registry, log.as_deref())?;
+    let run = run_one(s, controller, registry, log.as_deref(), None)?;
     if let (Some(d), true) = (dir, plots) {
         if run.series.len() >= 2 {
             plot_series(&run.series, &labels(s, controller), d.join(&stem))?;

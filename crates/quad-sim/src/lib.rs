@@ -17,6 +17,9 @@
 //!   Leaving the envelope (NaN, crash below the floor, divergence, the
 //!   Euler singularity for a controller that reads Euler angles) stops the
 //!   run with a typed [`SimError`] and keeps everything up to that instant.
+//! - [`autopilot`]: any controller flown through a setpoint level
+//!   (collective thrust and body rates at 100 Hz over a 1 kHz rate loop by
+//!   default), and the table of its RMS deviation against direct flight.
 //! - [`log`]: streams a run to MCAP (JSON + JSON Schema channels, Foxglove
 //!   pose and transform) and reads it back; [`report`]: comparison tables
 //!   (terminal, Markdown, CSV, JSON); [`sweep`]: Monte Carlo.
@@ -49,6 +52,7 @@
 //! # Ok::<(), quad_sim::SimError>(())
 //! ```
 
+pub mod autopilot;
 pub mod catalog;
 #[cfg(feature = "cli")]
 pub mod cli;
