@@ -19,7 +19,9 @@
 //! Between outer updates the set point is propagated with its own
 //! derivatives (first-order hold of the rates, the attitude integrated
 //! with them: `q_d <- q_d Exp(W_d dt + alpha dt^2 / 2)`), and the thrust is
-//! held. The attitude loop is PX4's `AttitudeControl` law (Brescianini,
+//! held. A non-finite state estimate is handed to the outer controller
+//! and its own rotor command passed through (the rate loop has no rates to
+//! close). The attitude loop is PX4's `AttitudeControl` law (Brescianini,
 //! Hehn and D'Andrea, "Nonlinear quadrocopter attitude control", ETH
 //! Zurich 2013) and the rate loop PX4's `RateControl` structure, with the
 //! defaults of [`crate::pid_cascade::PidCascadeGains::px4`]: this is the
@@ -201,6 +203,31 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
         &self.rate
     }
 
+    /// With a non-finite state estimate the rate loop cannot close: the
+    /// outer controller is asked on its schedule (a supervisor holds its
+    /// last good command, a bare law refuses with its error) and its own
+    /// rotor command is passed through; the set point is rebuilt from the
+    /// next finite estimate.
+    fn without_estimate(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        self.setpoint = None;
+        let held = match self.outer_command {
+            Some(cmd) if self.outer_in > 0 => cmd,
+            _ => {
+                let cmd = self.outer.update(t, state, reference)?;
+                self.outer_in = self.rates.outer_every;
+                cmd
+            }
+        };
+        self.outer_command = Some(held);
+        self.outer_in -= 1;
+        Ok(held)
+    }
+
     /// Closes a CTBR set point at `state` over one step `dt`: the rate
     /// loop's torque, its allocation and anti-windup.
     fn close_rates(
@@ -269,7 +296,7 @@ impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
         if !state.is_finite() {
-            return Err(ControlError::NonFinite { what: "state" });
+            return self.without_estimate(t, state, reference);
         }
         let dt = T::one() / self.rates.inner;
         let setpoint = match (self.outer_in, self.setpoint) {
@@ -290,7 +317,9 @@ impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
                 let wrench = self.adapter.wrench(n);
                 Command::from_allocation(wrench, &self.allocator.allocate(&wrench)?)
             }
-            Setpoint::Ctbr(s) => self.close_rates(s.thrust, &s.rates, &s.acceleration, state, dt)?,
+            Setpoint::Ctbr(s) => {
+                self.close_rates(s.thrust, &s.rates, &s.acceleration, state, dt)?
+            }
             Setpoint::ThrustAttitude(s) => self.close_attitude(s, state, dt)?,
         };
         self.setpoint = Some(propagate(&setpoint, dt));

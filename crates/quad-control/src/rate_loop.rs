@@ -181,7 +181,12 @@ mod tests {
         let hover = p.mass() * p.gravity();
         for _ in 0..100 {
             let m = rl.torque(&sp, &w, &Vector3::zeros(), 1e-3);
-            let a = alloc.allocate(&Wrench { thrust: hover, torque: m }).unwrap();
+            let a = alloc
+                .allocate(&Wrench {
+                    thrust: hover,
+                    torque: m,
+                })
+                .unwrap();
             assert!(a.limits.roll_pitch_scaled);
             rl.integrate(&sp, &w, &m, &a, 1e-3);
         }
@@ -189,7 +194,12 @@ mod tests {
         let sp = Vector3::new(0.1, 0.0, 0.0);
         for _ in 0..100 {
             let m = rl.torque(&sp, &w, &Vector3::zeros(), 1e-3);
-            let a = alloc.allocate(&Wrench { thrust: hover, torque: m }).unwrap();
+            let a = alloc
+                .allocate(&Wrench {
+                    thrust: hover,
+                    torque: m,
+                })
+                .unwrap();
             assert!(!a.limits.any());
             rl.integrate(&sp, &w, &m, &a, 1e-3);
         }

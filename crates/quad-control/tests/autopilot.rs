@@ -31,7 +31,9 @@ impl Controller<f64> for RateStep {
         _r: &Reference<f64>,
     ) -> Result<Command<f64>, ControlError> {
         let dt = 1e-3;
-        let m = self.rate.torque(&self.target, &x.rates, &Vector3::zeros(), dt);
+        let m = self
+            .rate
+            .torque(&self.target, &x.rates, &Vector3::zeros(), dt);
         let w = Wrench {
             thrust: self.thrust,
             torque: m,
@@ -140,8 +142,14 @@ fn wrench_through_each_level_and_back_is_the_same_wrench_at_hover() {
         assert_eq!(ap.setpoint().map(Setpoint::level), Some(level));
         let (a, b) = (cmd.wrench.torque, w.torque);
         assert!((cmd.wrench.thrust - w.thrust).abs() < 1e-12, "{level}");
-        assert!(a.dot(&b) / (a.norm() * b.norm()) > 1.0 - 1e-12, "{level}: {a}");
-        assert!((a.norm() - b.norm()).abs() < 1e-12 * b.norm(), "{level}: {a}");
+        assert!(
+            a.dot(&b) / (a.norm() * b.norm()) > 1.0 - 1e-12,
+            "{level}: {a}"
+        );
+        assert!(
+            (a.norm() - b.norm()).abs() < 1e-12 * b.norm(),
+            "{level}: {a}"
+        );
     }
 }
 

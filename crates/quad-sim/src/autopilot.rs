@@ -19,6 +19,7 @@ use crate::error::SimError;
 use crate::flown::SimController;
 use crate::parallel::map_indices;
 use crate::registry::Registry;
+use crate::report::format_number;
 use crate::run::{End, Run};
 use crate::scenario::Scenario;
 use crate::series::Supervision;
@@ -234,8 +235,7 @@ pub fn compare_levels(
             let mut slow = s.clone();
             slow.controller_rate = Some(options.outer_rate);
             let (direct_outer_rate, _) = rms_and_end(simulate(&slow, c, registry));
-            let (via, via_end) =
-                rms_and_end(simulate_autopilot(s, c, registry, options, None));
+            let (via, via_end) = rms_and_end(simulate_autopilot(s, c, registry, options, None));
             LevelRow {
                 scenario: s.name.clone(),
                 controller: c.clone(),
@@ -254,7 +254,7 @@ pub fn compare_levels(
 /// direct at the outer rate, RMS through the level, ratio, and how a run
 /// that did not complete ended.
 pub fn levels_table(rows: &[LevelRow], options: &AutopilotOptions) -> String {
-    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+    let f = |v: Option<f64>| v.map_or("-".to_string(), format_number);
     let mut s = format!(
         "| scenario | controller | RMS direct [m] | RMS direct @{} Hz [m] | RMS via {} @{} Hz [m] | ratio | note |\n|---|---|---|---|---|---|---|\n",
         options.outer_rate, options.level, options.outer_rate
@@ -291,7 +291,10 @@ mod tests {
         assert!(o.validate(1000.0).is_ok());
         o.rate_loop_rate = 300.0;
         let e = o.validate(1000.0).unwrap_err().to_string();
-        assert!(e.contains("rate-loop rate 300 Hz") && e.contains("1000"), "{e}");
+        assert!(
+            e.contains("rate-loop rate 300 Hz") && e.contains("1000"),
+            "{e}"
+        );
         o.rate_loop_rate = 1000.0;
         o.outer_rate = 300.0;
         let e = o.validate(1000.0).unwrap_err().to_string();

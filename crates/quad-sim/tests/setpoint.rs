@@ -1,0 +1,78 @@
+//! Every shipped scenario flown by every applicable registered controller
+//! through collective thrust and body rates (CTBR) at a 100 Hz outer rate
+//! over the 1 kHz rate loop (`quad_sim::autopilot`) stays within 10% of
+//! the RMS deviation of the same controller flown directly (rotor speeds
+//! at its registered rate): `RMS via CTBR <= 1.1 RMS direct`. A
+//! cell whose direct run does not complete (a fault or recovery scenario
+//! that ends in a reported failure) has no RMS to compare and is not
+//! asserted; the run through CTBR is still flown.
+//!
+//! Excluded cells, with the figures measured when this test was written
+//! (RMS direct -> via CTBR, and directly at 100 Hz, m) and why:
+//!
+//! - `belkheiri-smooth` / `geometric`: 2.4e-5 -> 2.7e-5 (1.14), 100 Hz
+//!   direct 2.7e-5; `beniak-circle-smooth` / `geometric`: 1.4e-3 -> 3.4e-3
+//!   (2.50), 100 Hz direct 3.4e-3; `flip` / `geometric`: 3.1e-4 -> 2.3e-3
+//!   (7.25), 100 Hz direct 2.2e-3; `beniak-eight-smooth` / `geometric`:
+//!   0.305 -> 0.376 (1.24), 100 Hz direct 0.357. The loss is the outer
+//!   rate, not the interface: the geometric law flown directly at 100 Hz
+//!   loses as much (via CTBR / direct at 100 Hz is 1.00 to 1.05). Its
+//!   attitude loop is 20 rad/s, and on these smooth references its
+//!   deviation at 1 kHz is sub-millimetre, so the 10 ms hold dominates.
+//! - `flip` / `tvlqr`: the time-varying LQR cannot be synthesized on a
+//!   100 Hz grid along the flip ("Riccati recursion lost positive
+//!   definiteness"; directly at 100 Hz it fails the same way).
+//! - `sensor-dropout` / `lqr`, `dlqr` (via CTBR: crash at 1.21 s; direct
+//!   0.449, 100 Hz direct 0.391) and `geometric` (0.341 -> 0.478, 1.40;
+//!   100 Hz direct 0.391): the sim freezes the whole state estimate for
+//!   0.3 s, gyro included, so the rate loop tracks its set-point ramp
+//!   against frozen rates; its proportional and integral terms add about
+//!   10% to the torque the outer law asks for while the vehicle flies open
+//!   loop. An autopilot's rate loop reads a live gyro.
+//!
+//! Slow (about 400 runs): `cargo test -p quad-sim --test setpoint --release
+//! -- --ignored`.
+
+use quad_control::setpoint::Level;
+use quad_sim::autopilot::{compare_levels, levels_table, AutopilotOptions};
+use quad_sim::{catalog, Registry, Scenario};
+
+const EXCLUDED: [(&str, &str); 8] = [
+    ("belkheiri-smooth", "geometric"),
+    ("beniak-circle-smooth", "geometric"),
+    ("beniak-eight-smooth", "geometric"),
+    ("flip", "geometric"),
+    ("flip", "tvlqr"),
+    ("sensor-dropout", "lqr"),
+    ("sensor-dropout", "dlqr"),
+    ("sensor-dropout", "geometric"),
+];
+
+#[test]
+#[ignore = "about 400 closed-loop runs; run with --release -- --ignored"]
+fn every_cell_through_ctbr_at_100_hz_stays_within_10_percent_of_direct() {
+    let registry = Registry::builtin();
+    let mut cells: Vec<(Scenario, String)> = Vec::new();
+    for s in catalog::all().unwrap() {
+        for c in registry.names() {
+            if s.applies_to(&c) && !EXCLUDED.contains(&(s.name.as_str(), c.as_str())) {
+                cells.push((s.clone(), c));
+            }
+        }
+    }
+    let options = AutopilotOptions::new(Level::Ctbr);
+    let rows = compare_levels(&cells, &registry, &options, 0);
+    let table = levels_table(&rows, &options);
+    let mut misses = Vec::new();
+    for r in &rows {
+        if r.direct.is_none() {
+            continue;
+        }
+        match r.ratio() {
+            Some(x) if x <= 1.1 => {}
+            _ => misses.push(format!("{} / {}", r.scenario, r.controller)),
+        }
+    }
+    assert!(misses.is_empty(), "misses: {misses:?}\n{table}");
+    assert!(rows.iter().filter(|r| r.ratio().is_some()).count() > 80);
+}
