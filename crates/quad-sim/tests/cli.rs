@@ -454,3 +454,48 @@ fn help_everywhere_with_examples() {
             .stdout(predicate::str::contains("Example"));
     }
 }
+
+#[test]
+fn a_run_through_ctbr_is_labelled_and_bad_levels_and_rates_are_refused() {
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "geometric", "--level", "ctbr"])
+        .args(["--duration", "1"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "step-1m / geometric@ctbr: completed",
+        ));
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "lqr", "--level", "thrust"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("`thrust`"))
+        .stderr(predicate::str::contains("ctbr"));
+    for (flag, value, says) in [
+        (
+            "--outer-rate",
+            "300",
+            "outer-loop rate 300 Hz must divide the rate-loop rate 1000 Hz",
+        ),
+        (
+            "--rate-loop-rate",
+            "300",
+            "rate-loop rate 300 Hz must divide the plant rate 1000 Hz",
+        ),
+    ] {
+        quad_sim()
+            .args([
+                "run", "-s", "step-1m", "-c", "lqr", "--level", "ctbr", flag, value,
+            ])
+            .assert()
+            .code(1)
+            .stderr(predicate::str::contains(says));
+    }
+    quad_sim()
+        .args(["compare", "--scenarios", "step-1m", "--controllers", "lqr"])
+        .args(["--level", "ctbr", "--duration", "1"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("| step-1m | lqr |"))
+        .stdout(predicate::str::contains("ratio"));
+}

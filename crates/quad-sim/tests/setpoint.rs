@@ -10,15 +10,16 @@
 //! Excluded cells, with the figures measured when this test was written
 //! (RMS direct -> via CTBR, and directly at 100 Hz, m) and why:
 //!
-//! - `belkheiri-smooth` / `geometric`: 2.4e-5 -> 2.7e-5 (1.14), 100 Hz
-//!   direct 2.7e-5; `beniak-circle-smooth` / `geometric`: 1.4e-3 -> 3.4e-3
-//!   (2.50), 100 Hz direct 3.4e-3; `flip` / `geometric`: 3.1e-4 -> 2.3e-3
-//!   (7.25), 100 Hz direct 2.2e-3; `beniak-eight-smooth` / `geometric`:
-//!   0.305 -> 0.376 (1.24), 100 Hz direct 0.357. The loss is the outer
-//!   rate, not the interface: the geometric law flown directly at 100 Hz
-//!   loses as much (via CTBR / direct at 100 Hz is 1.00 to 1.05). Its
-//!   attitude loop is 20 rad/s, and on these smooth references its
-//!   deviation at 1 kHz is sub-millimetre, so the 10 ms hold dominates.
+//! - `belkheiri-smooth` / `geometric`: 1.21e-5 -> 1.38e-5 (1.14), 100 Hz
+//!   direct 1.37e-5; `beniak-circle-smooth` / `geometric`: 1.37e-3 ->
+//!   3.43e-3 (2.50), 100 Hz direct 3.40e-3; `flip` / `geometric`: 3.18e-4
+//!   -> 2.31e-3 (7.25), 100 Hz direct 2.23e-3; `beniak-eight-smooth` /
+//!   `geometric`: 0.305 -> 0.376 (1.24), 100 Hz direct 0.357. The loss is
+//!   the outer rate, not the interface: the geometric law flown directly
+//!   at 100 Hz loses almost as much (via CTBR over direct at 100 Hz: 1.01,
+//!   1.01, 1.04, 1.05). Its attitude loop is 20 rad/s, and on these smooth
+//!   references its deviation at 1 kHz is (sub-)millimetric, so the 10 ms
+//!   hold of the outer loop dominates.
 //! - `flip` / `tvlqr`: the time-varying LQR cannot be synthesized on a
 //!   100 Hz grid along the flip ("Riccati recursion lost positive
 //!   definiteness"; directly at 100 Hz it fails the same way).
@@ -30,8 +31,9 @@
 //!   10% to the torque the outer law asks for while the vehicle flies open
 //!   loop. An autopilot's rate loop reads a live gyro.
 //!
-//! Slow (about 400 runs): `cargo test -p quad-sim --test setpoint --release
-//! -- --ignored`.
+//! Slow (about 400 runs, 4 min on two cores): `cargo test -p quad-sim
+//! --test setpoint -- --ignored`. The table itself: `quad-sim compare
+//! --level ctbr`.
 
 use quad_control::setpoint::Level;
 use quad_sim::autopilot::{compare_levels, levels_table, AutopilotOptions};
@@ -49,7 +51,7 @@ const EXCLUDED: [(&str, &str); 8] = [
 ];
 
 #[test]
-#[ignore = "about 400 closed-loop runs; run with --release -- --ignored"]
+#[ignore = "about 400 closed-loop runs; run with -- --ignored"]
 fn every_cell_through_ctbr_at_100_hz_stays_within_10_percent_of_direct() {
     let registry = Registry::builtin();
     let mut cells: Vec<(Scenario, String)> = Vec::new();
