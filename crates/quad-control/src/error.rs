@@ -2,6 +2,7 @@
 //! controller of the crate returns.
 
 use crate::care::CareError;
+use crate::setpoint::Level;
 use core::fmt;
 use quad_model::ModelError;
 
@@ -31,6 +32,14 @@ pub enum ControlError {
         /// Its value.
         value: f64,
     },
+    /// The command cannot be given at the setpoint level asked for (see
+    /// [`crate::setpoint`]).
+    LevelUnavailable {
+        /// The level asked for.
+        level: Level,
+        /// Why not.
+        reason: &'static str,
+    },
     /// The control law produced a non-finite or otherwise unusable command.
     Solver {
         /// What went wrong.
@@ -59,6 +68,9 @@ impl fmt::Display for ControlError {
             ControlError::Config { reason } => write!(f, "configuration: {reason}"),
             ControlError::Parameter { name, value } => {
                 write!(f, "parameter {name} = {value} is out of range")
+            }
+            ControlError::LevelUnavailable { level, reason } => {
+                write!(f, "no {level} setpoint: {reason}")
             }
             ControlError::Solver { reason } => write!(f, "controller: {reason}"),
         }

@@ -13,6 +13,11 @@
 //! - [`disturbance`]: a momentum-based observer of the external force and
 //!   torque, fed forward to the model-based laws by [`observed`]; and
 //!   [`hover_thrust`], PX4's one-state Kalman filter on the hover thrust.
+//! - [`setpoint`]: a controller's output at the level an autopilot takes
+//!   (rotor speeds, normalized thrust and torque, collective thrust and
+//!   body rates, thrust and attitude), and the adapter from a wrench;
+//!   [`rate_loop`]: the body-rate PID that closes them; [`autopilot`]: any
+//!   controller flown through a setpoint level.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
@@ -20,6 +25,7 @@
 extern crate std;
 
 pub mod allocation;
+pub mod autopilot;
 pub mod care;
 pub mod cascade;
 pub mod controller;
@@ -39,7 +45,9 @@ pub mod pid;
 pub mod pid_cascade;
 #[cfg(feature = "reference-qp")]
 pub mod qp_allocation;
+pub mod rate_loop;
 pub mod reference;
+pub mod setpoint;
 pub mod supervisor;
 pub mod tilt_priority;
 pub mod trajectory;
