@@ -11,6 +11,8 @@
 //! - [`pid_cascade`]: PX4's multicopter cascade (position P, velocity PID,
 //!   [`tilt_priority`] attitude P, body-rate [`pid`]), each loop at its rate.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
+//! - [`margins`]: gain, phase and delay margins of a sampled state feedback
+//!   (LQR, decentralized LQR, any gain) with motor lag, and its lowest rate.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
 #[cfg(feature = "std")]
@@ -26,6 +28,7 @@ pub mod flatness;
 pub mod geometric;
 pub mod inverse_dynamics;
 pub mod lqr;
+pub mod margins;
 pub mod metrics;
 pub mod nmpc;
 pub mod pid;

@@ -12,6 +12,12 @@
 //!   `quadctl.CareError`, a subclass of `ValueError` (the data admit no
 //!   stabilizing solution, which is a property of the arguments), with an
 //!   attribute `kind` naming the variant (`"not_stabilizable"`, ...).
+//! - A transport delay that is negative, not finite or too long:
+//!   `quadctl.DelayError`, a subclass of `ValueError`, with `which`
+//!   (`"state"`, `"command"`) and the `value` given.
+//! - Margins that cannot be computed: `quadctl.MarginError`, a subclass of
+//!   `ValueError`, with `kind` (`"bad_rate"`, `"bad_time_constant"`,
+//!   `"unstable"`, ...) and, where there is one, the offending `value`.
 //! - A control law that produced a non-finite command: `ArithmeticError`.
 //! - File errors while writing a log: `OSError`.
 
@@ -19,6 +25,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use quad_control::care::CareError as RustCareError;
+use quad_control::margins::MarginError as RustMarginError;
 use quad_control::metrics::MetricsError;
 use quad_control::trajectory::TrajectoryError;
 use quad_control::ControlError;
@@ -64,6 +71,65 @@ infinity raise a plain ValueError, like every non-finite input.\n\n\
 ...     print(e.kind)\n\
 degenerate"
 );
+
+create_exception!(
+    quadctl,
+    DelayError,
+    PyValueError,
+    "A transport delay (``Scenario.state_delay``, ``Scenario.command_delay``)\n\
+that is negative, NaN, infinite or longer than the delay line holds.\n\n\
+Subclass of ValueError; ``which`` is ``\"state\"`` or ``\"command\"``,\n\
+``value`` the delay given, s.\n\n\
+>>> import quadctl\n\
+>>> s = quadctl.Scenario.builtin(\"step-1m\"); s.command_delay = -0.01\n\
+>>> try:\n\
+...     quadctl.simulate(s, \"lqr\")\n\
+... except quadctl.DelayError as e:\n\
+...     print(e.which, e.value)\n\
+command -0.01"
+);
+
+create_exception!(
+    quadctl,
+    MarginError,
+    PyValueError,
+    "Stability margins that cannot be computed: a bad controller rate or\n\
+time constant, a nominal loop that is already unstable, a numerical\n\
+failure.\n\n\
+Subclass of ValueError; ``kind`` is ``bad_rate``, ``bad_time_constant``,\n\
+``non_finite``, ``mixed_motor_lag``, ``bad_options``, ``unstable``,\n\
+``numerical`` or ``model``; ``value`` is the rate or time constant given\n\
+(or the spectral radius for ``unstable``), else None.\n\n\
+>>> import quadctl\n\
+>>> try:\n\
+...     quadctl.loop_margins([[1.0]], [[1.0]], [[3.0]], -5.0)\n\
+... except quadctl.MarginError as e:\n\
+...     print(e.kind, e.value)\n\
+bad_rate -5.0"
+);
+
+/// Margin errors as `quadctl.MarginError`.
+pub fn margins(e: RustMarginError) -> PyErr {
+    let (kind, value) = match e {
+        RustMarginError::NonFinite { .. } => ("non_finite", None),
+        RustMarginError::BadRate { value } => ("bad_rate", Some(value)),
+        RustMarginError::BadTimeConstant { value } => ("bad_time_constant", Some(value)),
+        RustMarginError::MixedMotorLag => ("mixed_motor_lag", None),
+        RustMarginError::BadOptions => ("bad_options", None),
+        RustMarginError::Unstable {
+            spectral_radius, ..
+        } => ("unstable", Some(spectral_radius)),
+        RustMarginError::Control(_) => ("model", None),
+        _ => ("numerical", None),
+    };
+    let err = MarginError::new_err(e.to_string());
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("kind", kind);
+        let _ = v.setattr("value", value);
+    });
+    err
+}
 
 /// A `quadctl.CareError` with message `msg` and `kind` set.
 pub fn care_error(e: &RustCareError, msg: String) -> PyErr {
@@ -123,6 +189,16 @@ pub fn sim(e: SimError) -> PyErr {
             ..
         } => care_error(c, e.to_string()),
         SimError::Io { .. } => PyOSError::new_err(e.to_string()),
+        SimError::InvalidDelay { which, value, .. } => {
+            let err = DelayError::new_err(e.to_string());
+            Python::attach(|py| {
+                let v = err.value(py);
+                let _ = v.setattr("which", *which);
+                let _ = v.setattr("value", *value);
+            });
+            err
+        }
+        SimError::Margins { error, .. } => margins(*error),
         _ => PyValueError::new_err(e.to_string()),
     }
 }

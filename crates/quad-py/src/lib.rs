@@ -11,6 +11,7 @@ mod control;
 mod controller;
 mod convert;
 mod errors;
+mod margins;
 mod model;
 mod nmpc;
 mod nmpc_dyn;
@@ -29,6 +30,8 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CareError", py.get_type::<errors::CareError>())?;
     m.add("QuaternionError", py.get_type::<errors::QuaternionError>())?;
+    m.add("DelayError", py.get_type::<errors::DelayError>())?;
+    m.add("MarginError", py.get_type::<errors::MarginError>())?;
     m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
     m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
     // Model.
@@ -81,5 +84,10 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Scenario>()?;
     m.add_class::<sim::SimResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    // Stability margins.
+    m.add_function(wrap_pyfunction!(margins::loop_margins, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::min_rate, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::hover_margins, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::scenario_margins, m)?)?;
     Ok(())
 }

@@ -1,5 +1,5 @@
-//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`,
-//! `recovery`, `plot`.
+//! The `quad-sim` command line: `list`, `run`, `compare`, `margins`,
+//! `sweep`, `recovery`, `plot`.
 //!
 //! [`main`] parses the arguments, runs the command and returns the process
 //! exit code: 0 on success (a run that ends in a reported crash is a
@@ -22,7 +22,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+mod margins;
 mod sweeps;
+use margins::{margins_cmd, MarginsArgs};
 use sweeps::{recovery_cmd, sweep_cmd, RecoveryArgs, SweepArgs};
 
 /// Closed-loop quadrotor simulation of the seed papers' scenarios.
@@ -53,6 +55,11 @@ enum Command {
         after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown"
     )]
     Compare(CompareArgs),
+    /// Gain, phase and delay margins and the lowest stable rate of the linear controllers.
+    #[command(
+        after_help = "Examples:\n  quad-sim margins\n  quad-sim margins --scenarios wind-gust --controllers lqr --rate 250\n  quad-sim margins --format json"
+    )]
+    Margins(MarginsArgs),
     /// Monte Carlo over mass, inertia, drag and wind dispersions.
     #[command(
         after_help = "Examples:\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim sweep --scenario step-1m --controller id --runs 50 --seed 1 --mass 0.2 --format json"
@@ -79,6 +86,37 @@ fn fraction(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
         _ => Err(format!("`{s}` is not a finite number >= 0")),
+    }
+}
+
+/// A delay, s: any number here, so that a negative or non-finite one is
+/// refused by [`Scenario::validate`] with [`SimError::InvalidDelay`], the
+/// same error as from Rust and Python.
+fn delay(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))
+}
+
+/// The transport delays of `run` and `compare` ([`crate::latency`]).
+#[derive(Args, Debug, Default)]
+struct DelayArgs {
+    /// Delay of the state the controller sees, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    state_delay: Option<f64>,
+    /// Delay of the command on its way to the rotors, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    command_delay: Option<f64>,
+}
+
+impl DelayArgs {
+    /// Overrides the scenario's delays with those given.
+    fn apply(&self, s: &mut Scenario) {
+        if let Some(d) = self.state_delay {
+            s.latency.state = d;
+        }
+        if let Some(d) = self.command_delay {
+            s.latency.command = d;
+        }
     }
 }
 
@@ -118,6 +156,8 @@ struct RunArgs {
     /// Run even if the scenario does not list the controller.
     #[arg(long)]
     force: bool,
+    #[command(flatten)]
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -144,6 +184,8 @@ struct CompareArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    #[command(flatten)]
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -177,6 +219,7 @@ where
         Command::List => list(&registry, &mut out),
         Command::Run(a) => run(&registry, a, &mut out),
         Command::Compare(a) => compare(&registry, a, &mut out),
+        Command::Margins(a) => margins_cmd(&registry, a, &mut out),
         Command::Sweep(a) => sweep_cmd(&registry, a, &mut out),
         Command::Recovery(a) => recovery_cmd(&registry, a, &mut out),
         Command::Plot(a) => plot(a, &mut out),
@@ -335,6 +378,7 @@ fn run(registry: &Registry, a: RunArgs, out: &mut dyn Write) -> Result<(), SimEr
     if let Some(r) = a.log_rate {
         s.record_rate = r;
     }
+    a.delays.apply(&mut s);
     let run = run_one(&s, &a.controller, registry, a.out.as_deref())?;
     let mut plots = Vec::new();
     if let Some(dir) = &a.plots {
@@ -378,7 +422,12 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     };
     let mut scenarios = Vec::new();
     for n in &names {
-        scenarios.push(load_scenario(n, a.duration, None)?);
+        let mut s = load_scenario(n, a.duration, None)?;
+        a.delays.apply(&mut s);
+        // A bad delay is the request's fault, not one run's: refuse it
+        // before anything runs.
+        s.latency.steps(1.0 / s.plant_rate)?;
+        scenarios.push(s);
     }
     let controllers = if a.controllers.is_empty() {
         registry.names()

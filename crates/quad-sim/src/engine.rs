@@ -9,14 +9,17 @@
 //!    for a controller that reads Euler angles, their singularity), and
 //!    watch the final settling window;
 //! 3. every `control_every` steps, **sense**: the state estimate the
-//!    controller sees (the true state with sensor noise, then any sensor
-//!    fault: stale or NaN); and **control**: the controller's update, whose
-//!    rotor command is held until the next update (zero-order hold);
+//!    controller sees (the true state, delayed by the scenario's state
+//!    latency, with sensor noise, then any sensor fault: stale or NaN); and
+//!    **control**: the controller's update, whose rotor command is held
+//!    until the next update (zero-order hold);
 //! 4. **disturb**: the wind, force and torque acting during the step;
 //! 5. **record**: accumulate the metrics at `t` and, every `record_every`
 //!    steps, record a [`Sample`] (and stream it to the [`Sink`]);
 //! 6. after the last step, the settling verdict; otherwise **actuate**: the
-//!    rotor drive, a stuck rotor's command replaced by its stuck speed;
+//!    rotor drive (the held command delayed by the scenario's command
+//!    latency, [`crate::latency`]), a stuck rotor's command replaced by its
+//!    stuck speed;
 //! 7. **integrate**: advance the plant with [`quad_model::rigid_plant_step`]
 //!    (attitude on SO(3), RK4, rotor speeds clamped to their limits and
 //!    following the motor lag), on the faulted airframe once the rotor fault
@@ -83,6 +86,13 @@ pub struct RunInfo {
     pub believed_mass: f64,
     /// The floor, m, if any.
     pub floor: Option<f64>,
+    /// Delay of the state the controller sees, s, as applied (whole plant
+    /// steps, [`crate::latency`]).
+    #[serde(default)]
+    pub state_delay: f64,
+    /// Delay of the command on its way to the rotors, s, as applied.
+    #[serde(default)]
+    pub command_delay: f64,
 }
 
 impl RunInfo {
@@ -102,6 +112,8 @@ impl RunInfo {
             plant_mass: plant.mass(),
             believed_mass: scenario.believed.mass(),
             floor: scenario.envelope.floor,
+            state_delay: timing.state_delay as f64 * timing.h,
+            command_delay: timing.command_delay as f64 * timing.h,
         }
     }
 }

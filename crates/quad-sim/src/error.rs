@@ -1,6 +1,7 @@
 //! The crate's error type: every way a simulation, a log or the CLI can
 //! refuse its input or stop.
 
+use quad_control::margins::MarginError;
 use quad_control::metrics::MetricsError;
 use quad_control::trajectory::TrajectoryError;
 use quad_control::ControlError;
@@ -61,6 +62,16 @@ pub enum SimError {
         /// What it must be.
         expected: String,
     },
+    /// A transport delay of [`crate::latency::Latency`] is negative, not
+    /// finite, or longer than [`crate::latency::MAX_DELAY_STEPS`] plant steps.
+    InvalidDelay {
+        /// Which delay: `"state"` or `"command"`.
+        which: &'static str,
+        /// The value given, s.
+        value: f64,
+        /// The longest delay allowed at the scenario's plant rate, s.
+        max: f64,
+    },
     /// quad-model refused an airframe while the scenario was being set up.
     Airframe(ModelError),
     /// The controller could not be constructed (for example gain synthesis
@@ -70,6 +81,14 @@ pub enum SimError {
         controller: String,
         /// Why.
         error: ControlError,
+    },
+    /// A linear controller's stability margins could not be computed
+    /// ([`crate::margins`]).
+    Margins {
+        /// The controller's name.
+        controller: String,
+        /// Why.
+        error: MarginError,
     },
     /// The controller refused to produce a command during the run.
     Controller {
@@ -189,8 +208,10 @@ impl SimError {
             SimError::NotApplicable { .. } => "not-applicable",
             SimError::InvalidScenario { .. } => "invalid-scenario",
             SimError::BadNumber { .. } => "bad-number",
+            SimError::InvalidDelay { .. } => "invalid-delay",
             SimError::Airframe(_) => "airframe",
             SimError::ControllerSetup { .. } => "controller-setup",
+            SimError::Margins { .. } => "margins",
             SimError::Controller { .. } => "controller",
             SimError::Trajectory { .. } => "trajectory",
             SimError::Crashed { .. } => "crashed",
@@ -257,9 +278,16 @@ impl fmt::Display for SimError {
                 value,
                 expected,
             } => write!(f, "bad value `{value}` for {what}: expected {expected}"),
+            SimError::InvalidDelay { which, value, max } => write!(
+                f,
+                "invalid {which} delay {value} s: must be finite, >= 0 and at most {max} s"
+            ),
             SimError::Airframe(e) => write!(f, "airframe: {e}"),
             SimError::ControllerSetup { controller, error } => {
                 write!(f, "controller `{controller}` could not be built: {error}")
+            }
+            SimError::Margins { controller, error } => {
+                write!(f, "margins of `{controller}`: {error}")
             }
             SimError::Controller { time, error } => {
                 write!(f, "controller failed at t = {time:.3} s: {error}")
@@ -312,6 +340,7 @@ impl std::error::Error for SimError {
                 Some(error)
             }
             SimError::Io { error, .. } => Some(&**error),
+            SimError::Margins { error, .. } => Some(error),
             // quad-control's TrajectoryError and MetricsError implement
             // Display only, so the message is all these variants carry.
             SimError::Trajectory { .. } | SimError::Metrics(_) => None,

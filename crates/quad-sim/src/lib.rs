@@ -5,7 +5,8 @@
 //!   controller believes, trajectory, initial state, plant rate (1 kHz RK4
 //!   by default), controller rate (zero-order hold), motor lag, disturbances
 //!   and faults ([`disturbance`]: wind with gusts and turbulence, force and
-//!   torque pulses, sensor noise, a rotor losing thrust), envelope, seed.
+//!   torque pulses, sensor noise, a rotor losing thrust), transport delays
+//!   on the measured state and the command ([`latency`]), envelope, seed.
 //! - [`catalog`]: the scenarios shipped by name (hover recovery, 1 m step,
 //!   Belkheiri's task, Beniak's circle and eight, wind gust, motor fault...).
 //! - [`Registry`] ([`registry`]): controller name -> constructor.
@@ -56,7 +57,9 @@ pub mod disturbance;
 pub mod engine;
 mod error;
 pub mod flown;
+pub mod latency;
 pub mod log;
+pub mod margins;
 pub mod parallel;
 #[cfg(feature = "plot")]
 pub mod plot;

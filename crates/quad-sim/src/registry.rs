@@ -65,7 +65,9 @@ pub struct Registry {
     entries: Vec<ControllerEntry>,
 }
 
-fn lqr_weights(tuning: Tuning) -> LqrWeights<f64> {
+/// The LQR weights of a tuning: Belkheiri's on Belkheiri scenarios, the
+/// thesis's elsewhere.
+pub(crate) fn lqr_weights(tuning: Tuning) -> LqrWeights<f64> {
     match tuning {
         Tuning::Belkheiri => LqrWeights::belkheiri(),
         Tuning::Thesis | Tuning::Beniak => LqrWeights::thesis(),

@@ -7,6 +7,7 @@
 
 use crate::disturbance::{Disturbances, RotorFault, SensorFault, SensorNoise, StuckRotor};
 use crate::error::SimError;
+use crate::latency::Latency;
 use quad_control::trajectory::Trajectory;
 use quad_model::{Params, State};
 use std::fmt;
@@ -112,6 +113,9 @@ pub struct Scenario {
     pub stuck: Option<StuckRotor>,
     /// Faults of the state estimate the controller sees (stale, NaN).
     pub sensor_faults: Vec<SensorFault>,
+    /// Transport delays on the state the controller sees and on the
+    /// command that reaches the rotors (see [`crate::latency`]).
+    pub latency: Latency,
     /// Failure limits.
     pub envelope: Envelope,
     /// Seed of every random stream of the run (noise, turbulence).
@@ -149,6 +153,7 @@ impl fmt::Debug for Scenario {
             .field("fault", &self.fault)
             .field("stuck", &self.stuck)
             .field("sensor_faults", &self.sensor_faults)
+            .field("latency", &self.latency)
             .field("envelope", &self.envelope)
             .field("seed", &self.seed)
             .field("controllers", &self.controllers)
@@ -177,9 +182,9 @@ pub const SUPERVISED_CONTROLLERS: [&str; 2] = ["nmpc-sup", "fl-lqr-sup"];
 impl Scenario {
     /// A scenario with the defaults: the controller believes the plant's
     /// airframe, 1 kHz plant, controller at its default rate, 100 Hz
-    /// recording, no motor lag override, no disturbance, noise or faults,
-    /// the default [`Envelope`], seed 0, every controller applicable, the
-    /// thesis's tuning.
+    /// recording, no motor lag override, no disturbance, noise, faults or
+    /// delay, the default [`Envelope`], seed 0, every controller
+    /// applicable, the thesis's tuning.
     pub fn new(
         name: impl Into<String>,
         plant: Params<f64>,
@@ -204,6 +209,7 @@ impl Scenario {
             fault: None,
             stuck: None,
             sensor_faults: Vec::new(),
+            latency: Latency::NONE,
             envelope: Envelope::default(),
             seed: 0,
             controllers: ALL_CONTROLLERS.iter().map(|s| s.to_string()).collect(),
@@ -320,12 +326,15 @@ impl Scenario {
         for f in &self.sensor_faults {
             f.validate()?;
         }
+        let (state_delay, command_delay) = self.latency.steps(1.0 / self.plant_rate)?;
         Ok(Timing {
             steps: steps as u64,
             h: 1.0 / self.plant_rate,
             control_every,
             record_every,
             controller_rate: rate,
+            state_delay,
+            command_delay,
         })
     }
 
@@ -360,4 +369,8 @@ pub struct Timing {
     pub record_every: u64,
     /// The controller rate in use, Hz.
     pub controller_rate: f64,
+    /// Plant steps of delay on the state the controller sees.
+    pub state_delay: u64,
+    /// Plant steps of delay on the command that reaches the rotors.
+    pub command_delay: u64,
 }

@@ -782,6 +782,8 @@ class Scenario:
         settle: Union[bool, Tuple[float, float, float], None] = None,
         seed: int = 0,
         tuning: Literal["thesis", "belkheiri", "beniak"] = "thesis",
+        state_delay: float = 0.0,
+        command_delay: float = 0.0,
     ) -> None: ...
     @staticmethod
     def builtin(name: str) -> Scenario: ...
@@ -830,6 +832,8 @@ class Scenario:
     floor: Optional[float]
     max_distance: float
     seed: int
+    state_delay: float
+    command_delay: float
     @property
     def tuning(self) -> str: ...
     @tuning.setter
@@ -900,6 +904,55 @@ class PythonController(Protocol):
     """What :func:`simulate` accepts besides names and quadctl controllers."""
 
     def update(self, t: float, state: F64, reference: Reference) -> Union[Command, ArrayLike, Dict[str, Any]]: ...
+
+class DelayError(ValueError):
+    """A negative, non-finite or too long transport delay; ``which`` is
+    ``"state"`` or ``"command"``, ``value`` the delay given (s)."""
+
+    which: Literal["state", "command"]
+    value: float
+
+class MarginError(ValueError):
+    """Stability margins that cannot be computed."""
+
+    kind: Literal[
+        "non_finite",
+        "bad_rate",
+        "bad_time_constant",
+        "mixed_motor_lag",
+        "bad_options",
+        "unstable",
+        "numerical",
+        "model",
+    ]
+    value: Optional[float]
+
+def loop_margins(
+    a: ArrayLike,
+    b: ArrayLike,
+    k: ArrayLike,
+    rate: float,
+    *,
+    motor_time_constant: Optional[float] = None,
+) -> Dict[str, Any]:
+    """Loop-at-a-time gain, phase and delay margins of ``u = -K x``
+    sampled at ``rate`` Hz with a zero-order hold."""
+
+def min_rate(
+    a: ArrayLike,
+    b: ArrayLike,
+    k: ArrayLike,
+    rate: float,
+    *,
+    motor_time_constant: Optional[float] = None,
+) -> Optional[float]:
+    """The lowest controller rate at which the sampled loop is stable."""
+
+def hover_margins(params: Params, k: ArrayLike, rate: float) -> Dict[str, Any]:
+    """Margins of ``K`` (4, 12) on the hover loop of ``params``."""
+
+def scenario_margins(scenario: Scenario, controller: str) -> Optional[Dict[str, Any]]:
+    """Margins of a linear controller (``"lqr"``, ``"dlqr"``) in a scenario."""
 
 def simulate(
     scenario: Scenario,

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_model::State;
 use quad_sim::disturbance::{Disturbances, EstimateFault, Wind};
+use quad_sim::latency::Latency;
 use quad_sim::{catalog, Envelope, Registry, Scenario as RScenario};
 
 /// One closed-loop experiment: plant airframe, the airframe the controller
@@ -37,7 +38,10 @@ use quad_sim::{catalog, Envelope, Registry, Scenario as RScenario};
 /// ``settle`` (None, True for the default check or ``(window, max_speed,
 /// max_tilt)``: the run must end in steady flight or it ends as
 /// ``"unsettled"``), ``seed`` (0), ``tuning`` (``"thesis"``,
-/// ``"belkheiri"``, ``"beniak"``).
+/// ``"belkheiri"``, ``"beniak"``), ``state_delay`` and ``command_delay``
+/// (s, 0: pure delays on the state the controller sees and on the command
+/// to the rotors, rounded to whole plant steps; a negative or non-finite
+/// one raises :class:`DelayError` when the scenario runs).
 ///
 /// >>> import quadctl
 /// >>> s = quadctl.Scenario.builtin("step-1m")
@@ -57,7 +61,7 @@ impl Scenario {
         plant_rate = 1000.0, controller_rate = None, record_rate = 100.0,
         motor_time_constant = None, wind = None, noise = None, fault = None, stuck = None,
         sensor_faults = None, floor = None, max_distance = 50.0, settle = None, seed = 0,
-        tuning = "thesis"
+        tuning = "thesis", state_delay = 0.0, command_delay = 0.0
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -81,6 +85,8 @@ impl Scenario {
         settle: Option<&Bound<'_, PyAny>>,
         seed: u64,
         tuning: &str,
+        state_delay: f64,
+        command_delay: f64,
     ) -> PyResult<Self> {
         let initial = match initial {
             Some(x) if !x.is_none() => state_arg(x, "initial")?,
@@ -129,6 +135,10 @@ impl Scenario {
         };
         s.seed = seed;
         s.tuning = self::tuning(tuning)?;
+        s.latency = Latency {
+            state: state_delay,
+            command: command_delay,
+        };
         Ok(Self { inner: s })
     }
 
@@ -346,6 +356,24 @@ impl Scenario {
     #[setter]
     fn set_max_distance(&mut self, v: f64) {
         self.inner.envelope.max_distance = v;
+    }
+    /// Delay of the state the controller sees, s.
+    #[getter]
+    fn state_delay(&self) -> f64 {
+        self.inner.latency.state
+    }
+    #[setter]
+    fn set_state_delay(&mut self, v: f64) {
+        self.inner.latency.state = v;
+    }
+    /// Delay of the command on its way to the rotors, s.
+    #[getter]
+    fn command_delay(&self) -> f64 {
+        self.inner.latency.command
+    }
+    #[setter]
+    fn set_command_delay(&mut self, v: f64) {
+        self.inner.latency.command = v;
     }
     /// Seed of the noise and turbulence.
     #[getter]

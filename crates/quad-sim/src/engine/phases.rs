@@ -7,6 +7,7 @@ use super::RunInfo;
 use crate::disturbance::{DisturbanceState, SensorFault};
 use crate::error::SimError;
 use crate::flown::SimController;
+use crate::latency::DelayLine;
 use crate::rng::Rng;
 use crate::run::{End, Run};
 use crate::scenario::{Scenario, Timing};
@@ -78,6 +79,11 @@ pub(super) struct Loop<'a> {
     w: Vector4<f64>,
     /// The state the controller saw at its last update.
     measured: State<f64>,
+    /// The true Euler state of the last steps: the controller sees its
+    /// output ([`crate::latency`]).
+    state_delay: DelayLine<State<f64>>,
+    /// The held commands of the last steps: the rotors follow its output.
+    command_delay: DelayLine<Vector4<f64>>,
     /// Sensor noise stream.
     noise: Rng,
     /// The reference at the current step.
@@ -133,6 +139,8 @@ impl<'a> Loop<'a> {
             euler_branch: scenario.initial.pitch().cos().signum(),
             w,
             measured: scenario.initial,
+            state_delay: DelayLine::new(timing.state_delay, scenario.initial),
+            command_delay: DelayLine::new(timing.command_delay, w),
             noise: Rng::stream(scenario.seed, 1),
             reference: Reference::default(),
             held,
@@ -248,12 +256,13 @@ impl<'a> Loop<'a> {
     }
 
     /// Sense phase: the state estimate the controller sees at `t`, the
-    /// true state with sensor noise, then any sensor fault (a stale
-    /// estimate keeps the last one).
+    /// true state (as it was the state delay ago) with sensor noise, then
+    /// any sensor fault (a stale estimate keeps the last one).
     pub(super) fn sense(&mut self, t: f64) {
+        let seen = self.state_delay.output();
         let fresh = match &self.scenario.noise {
-            Some(n) => n.apply(&self.x, &mut self.noise),
-            None => self.x,
+            Some(n) => n.apply(&seen, &mut self.noise),
+            None => seen,
         };
         self.measured = SensorFault::apply(&self.scenario.sensor_faults, t, fresh, &self.measured);
     }
@@ -330,9 +339,11 @@ impl<'a> Loop<'a> {
     }
 
     /// Actuate phase: the rotor speeds the motors are driven towards during
-    /// the step starting at `t`, the held command except for a stuck rotor.
+    /// the step starting at `t`, the held command of the command delay ago
+    /// except for a stuck rotor.
     pub(super) fn actuate(&mut self, t: f64) -> Vector4<f64> {
-        let mut drive = self.held.command.rotor_speeds;
+        self.command_delay.push(self.held.command.rotor_speeds);
+        let mut drive = self.command_delay.output();
         if let Some(s) = &self.scenario.stuck {
             if t >= s.time {
                 let r = s.rotor;
@@ -368,6 +379,7 @@ impl<'a> Loop<'a> {
         self.x = truth
             .to_euler_near(&self.x.euler)
             .map_err(|e| plant_error(t, e))?;
+        self.state_delay.push(self.x);
         self.truth = truth;
         self.w = w;
         self.weather.advance(&self.scenario.disturbances);
