@@ -238,7 +238,7 @@ impl MarginOptions {
 /// The margins of one input channel, broken at the plant input with the
 /// other channels closed. `None` means the loop has no such crossover in
 /// the swept band (an unbounded margin).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChannelMargins<T> {
     /// Smallest factor above one on the channel's gain that reaches
     /// instability.
@@ -255,6 +255,20 @@ pub struct ChannelMargins<T> {
     pub delay_margin: Option<T>,
     /// The gain crossover that sets `delay_margin`, rad/s.
     pub crossover: Option<T>,
+}
+
+impl<T> Default for ChannelMargins<T> {
+    /// No crossover found yet: every margin unbounded.
+    fn default() -> Self {
+        Self {
+            gain_margin: None,
+            gain_reduction_margin: None,
+            phase_crossover: None,
+            phase_margin: None,
+            delay_margin: None,
+            crossover: None,
+        }
+    }
 }
 
 /// The margins of every input channel of a sampled loop.
