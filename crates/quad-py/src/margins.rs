@@ -65,11 +65,31 @@ macro_rules! by_shape {
     ($b:expr, |$n:ident, $m:ident| $body:expr) => {{
         let shape: Vec<usize> = $b.getattr("shape")?.extract()?;
         match (shape.first().copied(), shape.get(1).copied()) {
-            (Some(1), Some(1)) => { const $n: usize = 1; const $m: usize = 1; $body }
-            (Some(2), Some(1)) => { const $n: usize = 2; const $m: usize = 1; $body }
-            (Some(4), Some(1)) => { const $n: usize = 4; const $m: usize = 1; $body }
-            (Some(12), Some(4)) => { const $n: usize = 12; const $m: usize = 4; $body }
-            (Some(16), Some(4)) => { const $n: usize = 16; const $m: usize = 4; $body }
+            (Some(1), Some(1)) => {
+                const $n: usize = 1;
+                const $m: usize = 1;
+                $body
+            }
+            (Some(2), Some(1)) => {
+                const $n: usize = 2;
+                const $m: usize = 1;
+                $body
+            }
+            (Some(4), Some(1)) => {
+                const $n: usize = 4;
+                const $m: usize = 1;
+                $body
+            }
+            (Some(12), Some(4)) => {
+                const $n: usize = 12;
+                const $m: usize = 4;
+                $body
+            }
+            (Some(16), Some(4)) => {
+                const $n: usize = 16;
+                const $m: usize = 4;
+                $body
+            }
             _ => Err(value_error(format!(
                 "B must have shape {SHAPES} (states, inputs), got {shape:?}"
             ))),
@@ -162,8 +182,8 @@ pub fn hover_margins<'py>(
     guarded(|| {
         let model = LoopModel::hover(&params.inner).map_err(errors::margins)?;
         let k = matrix::<4, 12>(k, "K")?;
-        let m = rust_margins(&model, &k, rate, &MarginOptions::default())
-            .map_err(errors::margins)?;
+        let m =
+            rust_margins(&model, &k, rate, &MarginOptions::default()).map_err(errors::margins)?;
         let d = to_dict(py, &m, Some(&CHANNELS))?;
         d.set_item(
             "min_rate",

@@ -57,7 +57,10 @@ impl Latency {
     /// [`SimError::InvalidDelay`] naming the delay and its value when it is
     /// negative, NaN or infinite, or longer than [`MAX_DELAY_STEPS`] steps.
     pub fn steps(&self, h: f64) -> Result<(u64, u64), SimError> {
-        Ok((steps("state", self.state, h)?, steps("command", self.command, h)?))
+        Ok((
+            steps("state", self.state, h)?,
+            steps("command", self.command, h)?,
+        ))
     }
 }
 
@@ -132,13 +135,39 @@ mod tests {
     #[test]
     fn bad_delays_name_themselves_and_their_value() {
         for (l, which) in [
-            (Latency { state: -1e-3, command: 0.0 }, "state"),
-            (Latency { state: 0.0, command: f64::NAN }, "command"),
-            (Latency { state: f64::INFINITY, command: 0.0 }, "state"),
-            (Latency { state: 0.0, command: 1e3 }, "command"),
+            (
+                Latency {
+                    state: -1e-3,
+                    command: 0.0,
+                },
+                "state",
+            ),
+            (
+                Latency {
+                    state: 0.0,
+                    command: f64::NAN,
+                },
+                "command",
+            ),
+            (
+                Latency {
+                    state: f64::INFINITY,
+                    command: 0.0,
+                },
+                "state",
+            ),
+            (
+                Latency {
+                    state: 0.0,
+                    command: 1e3,
+                },
+                "command",
+            ),
         ] {
             match l.steps(1e-3) {
-                Err(SimError::InvalidDelay { which: w, value, .. }) => {
+                Err(SimError::InvalidDelay {
+                    which: w, value, ..
+                }) => {
                     assert_eq!(w, which);
                     let given = if which == "state" { l.state } else { l.command };
                     assert!(value == given || (value.is_nan() && given.is_nan()));
@@ -150,7 +179,14 @@ mod tests {
 
     #[test]
     fn delays_round_to_the_nearest_plant_step() {
-        let s = |v: f64| Latency { state: v, command: 0.0 }.steps(1e-3).map(|s| s.0);
+        let s = |v: f64| {
+            Latency {
+                state: v,
+                command: 0.0,
+            }
+            .steps(1e-3)
+            .map(|s| s.0)
+        };
         assert_eq!(s(0.0).ok(), Some(0));
         assert_eq!(s(0.0004).ok(), Some(0));
         assert_eq!(s(0.0006).ok(), Some(1));

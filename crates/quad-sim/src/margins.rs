@@ -7,7 +7,9 @@ use crate::error::SimError;
 use crate::registry::{lqr_weights, Registry};
 use crate::scenario::Scenario;
 use quad_control::lqr::{DecentralizedLqr, Lqr};
-use quad_control::margins::{loop_margins, min_rate, LoopModel, MarginError, MarginOptions, Margins};
+use quad_control::margins::{
+    loop_margins, min_rate, LoopModel, MarginError, MarginOptions, Margins,
+};
 
 /// The registry's controllers that are a static state feedback on the
 /// hover linearization, in table order.
@@ -52,7 +54,9 @@ pub fn linear_margins(
     };
     let weights = lqr_weights(scenario.tuning);
     let k = match controller {
-        "lqr" => *Lqr::new(&scenario.believed, &weights).map_err(setup)?.gain(),
+        "lqr" => *Lqr::new(&scenario.believed, &weights)
+            .map_err(setup)?
+            .gain(),
         "dlqr" => *DecentralizedLqr::new(&scenario.believed, &weights)
             .map_err(setup)?
             .gain(),

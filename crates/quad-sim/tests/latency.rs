@@ -54,8 +54,14 @@ fn stable(controller: &str, d: u64, delay_of: fn(f64) -> Latency) -> bool {
 /// and an unstable delay.
 fn first_unstable(controller: &str, delay_of: fn(f64) -> Latency) -> u64 {
     let (mut lo, mut hi) = (0u64, 400u64);
-    assert!(stable(controller, lo, delay_of), "{controller}: unstable without delay");
-    assert!(!stable(controller, hi, delay_of), "{controller}: stable at {hi} steps");
+    assert!(
+        stable(controller, lo, delay_of),
+        "{controller}: unstable without delay"
+    );
+    assert!(
+        !stable(controller, hi, delay_of),
+        "{controller}: stable at {hi} steps"
+    );
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
         if stable(controller, mid, delay_of) {
@@ -74,8 +80,16 @@ fn check(controller: &str) {
         .unwrap();
     let (channel, predicted) = m.margins.delay_margin().unwrap();
     let h = 1.0 / s.plant_rate;
-    let command = first_unstable(controller, |d| Latency { state: 0.0, command: d }) as f64 * h;
-    let state = first_unstable(controller, |d| Latency { state: d, command: 0.0 }) as f64 * h;
+    let command = first_unstable(controller, |d| Latency {
+        state: 0.0,
+        command: d,
+    }) as f64
+        * h;
+    let state = first_unstable(controller, |d| Latency {
+        state: d,
+        command: 0.0,
+    }) as f64
+        * h;
     eprintln!(
         "{controller}: predicted delay margin {:.1} ms (channel {channel}), \
          first unstable command delay {:.1} ms, state delay {:.1} ms",
@@ -113,16 +127,40 @@ fn dlqr_delay_margin_is_where_the_simulated_hover_loses_stability() {
 #[test]
 fn bad_delays_are_refused_before_the_run() {
     for (latency, which) in [
-        (Latency { state: -0.01, command: 0.0 }, "state"),
-        (Latency { state: 0.0, command: f64::NAN }, "command"),
-        (Latency { state: 0.0, command: f64::INFINITY }, "command"),
+        (
+            Latency {
+                state: -0.01,
+                command: 0.0,
+            },
+            "state",
+        ),
+        (
+            Latency {
+                state: 0.0,
+                command: f64::NAN,
+            },
+            "command",
+        ),
+        (
+            Latency {
+                state: 0.0,
+                command: f64::INFINITY,
+            },
+            "command",
+        ),
     ] {
         let mut s = hover(1.0);
         s.latency = latency;
         match simulate(&s, "lqr", &Registry::builtin()) {
-            Err(SimError::InvalidDelay { which: w, value, .. }) => {
+            Err(SimError::InvalidDelay {
+                which: w, value, ..
+            }) => {
                 assert_eq!(w, which);
-                let given = if which == "state" { latency.state } else { latency.command };
+                let given = if which == "state" {
+                    latency.state
+                } else {
+                    latency.command
+                };
                 assert_eq!(value.to_bits(), given.to_bits());
             }
             other => panic!("{latency:?}: {other:?}"),
@@ -138,7 +176,10 @@ fn the_rotors_see_the_command_one_delay_later() {
     let mut s = hover(1.0);
     s.record_rate = 1000.0;
     s.motor_time_constant = None;
-    s.latency = Latency { state: 0.0, command: 0.05 };
+    s.latency = Latency {
+        state: 0.0,
+        command: 0.05,
+    };
     let run = simulate(&s, "lqr", &Registry::builtin()).unwrap();
     let x = &run.series.samples;
     // Without motor lag the rotor speed at step k + 1 is the drive of step k:

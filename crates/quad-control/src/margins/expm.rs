@@ -50,7 +50,9 @@ const MAX_SQUARINGS: u32 = 64;
 /// the Padé denominator is singular.
 pub(super) fn expm<T: Real>(a: &SMatrix<T, W, W>) -> Result<SMatrix<T, W, W>, MarginError> {
     if !all_finite(a) {
-        return Err(MarginError::NonFinite { what: "sampled plant" });
+        return Err(MarginError::NonFinite {
+            what: "sampled plant",
+        });
     }
     // 1-norm: the largest column sum of magnitudes.
     let norm1 = a
@@ -84,17 +86,11 @@ pub(super) fn expm<T: Real>(a: &SMatrix<T, W, W>) -> Result<SMatrix<T, W, W>, Ma
             + a4 * b(5)
             + a2 * b(3)
             + id * b(1));
-    let v = a6 * (a6 * b(12) + a4 * b(10) + a2 * b(8))
-        + a6 * b(6)
-        + a4 * b(4)
-        + a2 * b(2)
-        + id * b(0);
-    let mut r = (v - u)
-        .lu()
-        .solve(&(v + u))
-        .ok_or(MarginError::Numerical {
-            what: "singular Padé denominator in the matrix exponential",
-        })?;
+    let v =
+        a6 * (a6 * b(12) + a4 * b(10) + a2 * b(8)) + a6 * b(6) + a4 * b(4) + a2 * b(2) + id * b(0);
+    let mut r = (v - u).lu().solve(&(v + u)).ok_or(MarginError::Numerical {
+        what: "singular Padé denominator in the matrix exponential",
+    })?;
     for _ in 0..s {
         r = r * r;
     }

@@ -360,7 +360,10 @@ impl fmt::Display for MarginError {
                 write!(f, "controller rate {value} Hz must be positive and finite")
             }
             MarginError::BadTimeConstant { value } => {
-                write!(f, "motor time constant {value} s must be positive and finite")
+                write!(
+                    f,
+                    "motor time constant {value} s must be positive and finite"
+                )
             }
             MarginError::MixedMotorLag => {
                 write!(f, "some rotors have a motor time constant and others none")
@@ -394,9 +397,16 @@ fn check<T: Real, const N: usize, const M: usize>(
     k: &SMatrix<T, M, N>,
     rate: T,
 ) -> Result<(), MarginError> {
-    const { assert!(N >= 1 && M >= 1 && N + 2 * M <= W, "N + 2M must be at most 24") };
+    const {
+        assert!(
+            N >= 1 && M >= 1 && N + 2 * M <= W,
+            "N + 2M must be at most 24"
+        )
+    };
     if !(rate > T::zero() && rate.is_finite()) {
-        return Err(MarginError::BadRate { value: to_f64(rate) });
+        return Err(MarginError::BadRate {
+            value: to_f64(rate),
+        });
     }
     if !(all_finite(&model.a) && all_finite(&model.b)) {
         return Err(MarginError::NonFinite { what: "plant" });

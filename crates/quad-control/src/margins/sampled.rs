@@ -109,7 +109,11 @@ impl<T: Real> Channel<T> {
         let (s, co) = theta.sin_cos();
         let z = Complex::new(co, s);
         let m = SMatrix::<Complex<T>, W, W>::from_fn(|r, col| {
-            let d = if r == col { z } else { Complex::new(T::zero(), T::zero()) };
+            let d = if r == col {
+                z
+            } else {
+                Complex::new(T::zero(), T::zero())
+            };
             d - Complex::new(self.phi_i[(r, col)], T::zero())
         });
         let rhs = SMatrix::<Complex<T>, W, 1>::from_fn(|r, _| Complex::new(self.gi[r], T::zero()));

@@ -72,22 +72,27 @@ fn delay_margin_separates_decaying_from_growing_delayed_loops() {
     let dm = m.channels[0].delay_margin.unwrap() / t;
     let p = (a * t).exp();
     let kg = k * b * (p - 1.0) / a;
-    let peak_after = |d: usize| {
-        let n = 40 * d + 1000;
+    // Largest |x| over the second and over the last quarter of 200 s.
+    let peaks = |d: usize| {
+        let n = 200_000;
         let mut x = std::vec![1.0_f64; d + 1];
-        let mut peak = 0.0_f64;
+        let (mut early, mut late) = (0.0_f64, 0.0_f64);
         for step in 0..n {
             let next = p * x[d] - kg * x[0];
             x.rotate_left(1);
             x[d] = next;
-            if step > n / 2 {
-                peak = peak.max(next.abs());
+            if (n / 4..n / 2).contains(&step) {
+                early = early.max(next.abs());
+            } else if step >= 3 * n / 4 {
+                late = late.max(next.abs());
             }
         }
-        peak
+        (early, late)
     };
-    assert!(peak_after((0.9 * dm) as usize) < 0.1, "dm = {dm} samples");
-    assert!(peak_after((1.1 * dm) as usize) > 10.0, "dm = {dm} samples");
+    let (early, late) = peaks((0.9 * dm) as usize);
+    assert!(late < 0.5 * early, "dm = {dm} samples: {early} -> {late}");
+    let (early, late) = peaks((1.1 * dm) as usize);
+    assert!(late > 2.0 * early, "dm = {dm} samples: {early} -> {late}");
 }
 
 /// GIVEN an integrator with a first-order actuator lag, L(s) = k / (s (tau s + 1))
@@ -108,7 +113,10 @@ fn motor_lag_enters_as_a_first_order_lag() {
     let pm = PI / 2.0 - (tau * wc).atan() - wc / rate / 2.0;
     let ch = &m.channels[0];
     assert!((ch.crossover.unwrap() - wc).abs() < 1e-4 * wc, "{ch:?}");
-    assert!((ch.phase_margin.unwrap() - pm).abs() < 1e-5, "{ch:?} vs {pm}");
+    assert!(
+        (ch.phase_margin.unwrap() - pm).abs() < 1e-5,
+        "{ch:?} vs {pm}"
+    );
     assert!((ch.delay_margin.unwrap() - pm / wc).abs() < 1e-4 * pm / wc);
 }
 
@@ -134,7 +142,9 @@ fn decoupled_channels_have_their_siso_margins() {
         assert!((x.delay_margin.unwrap() - y.delay_margin.unwrap()).abs() < 1e-9);
         assert!((x.gain_margin.unwrap() - y.gain_margin.unwrap()).abs() < 1e-9);
     }
-    assert_eq!(m.delay_margin().map(|d| d.0), Some(0));
+    // The smallest is channel 1's: L = 5 / (s + 2) crosses over at
+    // sqrt(21) with PM = pi - atan2(sqrt(21), 2), 0.432 s against 0.435 s.
+    assert_eq!(m.delay_margin().map(|d| d.0), Some(1));
 }
 
 /// GIVEN matrices with known exponentials (rotation generator, nilpotent,
@@ -182,11 +192,15 @@ fn bad_input_is_refused_by_name() {
     );
     for tau in [0.0, -0.1, f64::NAN] {
         let e = model.with_time_constant(tau).unwrap_err();
-        assert!(matches!(e, MarginError::BadTimeConstant { value } if value.to_bits() == tau.to_bits()));
+        assert!(
+            matches!(e, MarginError::BadTimeConstant { value } if value.to_bits() == tau.to_bits())
+        );
     }
     // k = 0.5 < a: the loop is unstable at any rate.
     let e = loop_margins(&model, &Matrix1::new(0.5), 100.0, &opts()).unwrap_err();
-    assert!(matches!(e, MarginError::Unstable { rate, spectral_radius } if rate == 100.0 && spectral_radius > 1.0));
+    assert!(
+        matches!(e, MarginError::Unstable { rate, spectral_radius } if rate == 100.0 && spectral_radius > 1.0)
+    );
     let bad = MarginOptions {
         points_per_decade: 0,
         ..opts()
@@ -203,7 +217,9 @@ fn bad_input_is_refused_by_name() {
 #[test]
 fn minimum_rate_of_a_first_order_loop() {
     let model = LoopModel::new(Matrix1::new(1.0_f64), Matrix1::new(1.0));
-    let f = min_rate(&model, &Matrix1::new(3.0), 1000.0).unwrap().unwrap();
+    let f = min_rate(&model, &Matrix1::new(3.0), 1000.0)
+        .unwrap()
+        .unwrap();
     assert!((f - 1.0 / 2f64.ln()).abs() < 1e-9 * f);
     let stable = LoopModel::new(Matrix1::new(-1.0_f64), Matrix1::new(1.0));
     // Phi - Gamma k = e^-T - 0.5 (1 - e^-T) stays inside the unit circle.

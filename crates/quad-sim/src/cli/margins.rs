@@ -65,11 +65,7 @@ pub(super) fn margins_cmd(
     let text = match a.format {
         Format::Json => json(&rows),
         Format::Text => text(&rows),
-        _ => {
-            return Err(SimError::invalid(
-                "`quad-sim margins` writes text or json",
-            ))
-        }
+        _ => return Err(SimError::invalid("`quad-sim margins` writes text or json")),
     };
     w(out, &text)
 }
