@@ -251,3 +251,25 @@ fn f32_margins_agree_with_f64() {
     );
     assert!((a - b).abs() < 1e-4 * a, "{a} vs {b}");
 }
+
+/// GIVEN the centralized LQR of the Belkheiri airframe with a diagonal R
+/// (the thesis's R = I), no motor lag, sampled at 10 kHz
+/// WHEN its loop-at-a-time margins are computed
+/// THEN they keep the LQR's guaranteed margins (Safonov & Athans 1977,
+/// "Gain and phase margin for multiloop LQG regulators", IEEE TAC 22(2)):
+/// at least 60 degrees of phase and a gain reduction margin of at most
+/// 1/2 in every channel, less the ZOH's half-sample lag at the crossover.
+#[test]
+fn continuous_lqr_keeps_its_guaranteed_margins() {
+    use crate::lqr::{Lqr, LqrWeights};
+    let p = quad_model::Params::<f64>::belkheiri2012();
+    let lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+    let rate = 1e4;
+    let m = loop_margins(&LoopModel::hover(&p).unwrap(), lqr.gain(), rate, &opts()).unwrap();
+    for ch in &m.channels {
+        let wc = ch.crossover.unwrap();
+        let zoh = wc / rate / 2.0;
+        assert!(ch.phase_margin.unwrap() >= PI / 3.0 - zoh - 1e-9, "{ch:?}");
+        assert!(ch.gain_reduction_margin.is_none_or(|g| g <= 0.5), "{ch:?}");
+    }
+}
