@@ -19,6 +19,8 @@
 //!   [`rate_loop`]: the body-rate PID that closes them; [`autopilot`]: any
 //!   controller flown through a setpoint level.
 //! - [`reference`](mod@reference), [`trajectory`]: what the vehicle should do, analytically.
+//! - [`margins`]: gain, phase and delay margins of a sampled state feedback
+//!   (LQR, decentralized LQR, any gain) with motor lag, and its lowest rate.
 //! - [`metrics`]: the papers' evaluation criteria over a run.
 
 #[cfg(feature = "std")]
@@ -38,6 +40,7 @@ pub mod hover_thrust;
 pub mod inverse_dynamics;
 pub mod lqi;
 pub mod lqr;
+pub mod margins;
 pub mod metrics;
 pub mod nmpc;
 pub mod observed;

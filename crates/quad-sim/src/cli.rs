@@ -1,5 +1,5 @@
-//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`,
-//! `recovery`, `plot`.
+//! The `quad-sim` command line: `list`, `run`, `compare`, `margins`,
+//! `sweep`, `recovery`, `plot`.
 //!
 //! [`main`] parses the arguments, runs the command and returns the process
 //! exit code: 0 on success (a run that ends in a reported crash is a
@@ -23,7 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+mod margins;
 mod sweeps;
+use margins::{margins_cmd, MarginsArgs};
 use sweeps::{recovery_cmd, sweep_cmd, RecoveryArgs, SweepArgs};
 
 /// Closed-loop quadrotor simulation of the seed papers' scenarios.
@@ -54,6 +56,11 @@ enum Command {
         after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown"
     )]
     Compare(CompareArgs),
+    /// Gain, phase and delay margins and the lowest stable rate of the linear controllers.
+    #[command(
+        after_help = "Examples:\n  quad-sim margins\n  quad-sim margins --scenarios wind-gust --controllers lqr --rate 250\n  quad-sim margins --format json"
+    )]
+    Margins(MarginsArgs),
     /// Monte Carlo over mass, inertia, drag and wind dispersions.
     #[command(
         after_help = "Examples:\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim sweep --scenario step-1m --controller id --runs 50 --seed 1 --mass 0.2 --format json"
@@ -112,6 +119,37 @@ impl LevelArgs {
     }
 }
 
+/// A delay, s: any number here, so that a negative or non-finite one is
+/// refused by [`Scenario::validate`] with [`SimError::InvalidDelay`], the
+/// same error as from Rust and Python.
+fn delay(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))
+}
+
+/// The transport delays of `run` and `compare` ([`crate::latency`]).
+#[derive(Args, Debug, Default)]
+struct DelayArgs {
+    /// Delay of the state the controller sees, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    state_delay: Option<f64>,
+    /// Delay of the command on its way to the rotors, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    command_delay: Option<f64>,
+}
+
+impl DelayArgs {
+    /// Overrides the scenario's delays with those given.
+    fn apply(&self, s: &mut Scenario) {
+        if let Some(d) = self.state_delay {
+            s.latency.state = d;
+        }
+        if let Some(d) = self.command_delay {
+            s.latency.command = d;
+        }
+    }
+}
+
 fn format_arg(s: &str) -> Result<Format, String> {
     s.parse::<Format>().map_err(|e| e.to_string())
 }
@@ -150,6 +188,7 @@ struct RunArgs {
     force: bool,
     #[command(flatten)]
     level: LevelArgs,
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -180,6 +219,8 @@ struct CompareArgs {
     /// deviation flown directly and through the level, and their ratio.
     #[command(flatten)]
     level: LevelArgs,
+    #[command(flatten)]
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -213,6 +254,7 @@ where
         Command::List => list(&registry, &mut out),
         Command::Run(a) => run(&registry, a, &mut out),
         Command::Compare(a) => compare(&registry, a, &mut out),
+        Command::Margins(a) => margins_cmd(&registry, a, &mut out),
         Command::Sweep(a) => sweep_cmd(&registry, a, &mut out),
         Command::Recovery(a) => recovery_cmd(&registry, a, &mut out),
         Command::Plot(a) => plot(a, &mut out),
@@ -384,6 +426,7 @@ fn run(registry: &Registry, a: RunArgs, out: &mut dyn Write) -> Result<(), SimEr
     if let Some(r) = a.log_rate {
         s.record_rate = r;
     }
+    a.delays.apply(&mut s);
     let options = a.level.options();
     if options.is_some() && a.rate.is_some() {
         return Err(SimError::invalid(
@@ -439,7 +482,12 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     };
     let mut scenarios = Vec::new();
     for n in &names {
-        scenarios.push(load_scenario(n, a.duration, None)?);
+        let mut s = load_scenario(n, a.duration, None)?;
+        a.delays.apply(&mut s);
+        // A bad delay is the request's fault, not one run's: refuse it
+        // before anything runs.
+        s.latency.steps(1.0 / s.plant_rate)?;
+        scenarios.push(s);
     }
     let controllers = if a.controllers.is_empty() {
         registry.names()
