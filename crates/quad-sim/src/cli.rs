@@ -188,6 +188,7 @@ struct RunArgs {
     force: bool,
     #[command(flatten)]
     level: LevelArgs,
+    #[command(flatten)]
     delays: DelayArgs,
 }
 
