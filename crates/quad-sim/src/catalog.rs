@@ -388,9 +388,9 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             // The time-varying LQR is synthesized along the trajectory from
             // the initial state by iLQR, which fails from upside down (the
             // Riccati recursion loses definiteness): a typed setup error,
-            // so it is not listed.
+            // so neither it nor its observed version is listed.
             s.controllers = with_supervised();
-            s.controllers.retain(|c| c != "tvlqr");
+            s.controllers.retain(|c| c != "tvlqr" && c != "tvlqr-obs");
             s.envelope.max_distance = FAULT_ENVELOPE;
             s.envelope.settle = Some(Settle::default());
             s
