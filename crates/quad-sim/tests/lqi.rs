@@ -100,7 +100,7 @@ fn sweep_every_run_settles_within_2_cm() {
         wind: 0.0,
     };
     let registry = Registry::builtin();
-    for c in ["lqi"] {
+    for c in ["lqi", "dlqi"] {
         let worst = quad_sim::parallel::map_indices(
             200,
             0,
