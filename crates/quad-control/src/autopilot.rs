@@ -97,7 +97,7 @@ impl<T: Real> AutopilotRates<T> {
     /// # Errors
     /// [`ControlError::NonFinite`] for NaN or infinite rates;
     /// [`ControlError::Config`] unless both are positive and `outer`
-    /// divides `inner` (to `1e-9` relative).
+    /// divides `inner` (to `1e-9` relative) into a finite ratio.
     pub fn new(inner: T, outer: T) -> Result<Self, ControlError> {
         if !(inner.is_finite() && outer.is_finite()) {
             return Err(ControlError::NonFinite {
@@ -112,7 +112,9 @@ impl<T: Real> AutopilotRates<T> {
         let n = to_f64(inner / outer);
         // Rounded to the nearest (no `f64::round` without std).
         let k = (n + 0.5).min(f64::from(u32::MAX)) as u32;
-        if k < 1 || (n - f64::from(k)).abs() > 1e-9 * n {
+        // An infinite ratio (a huge rate over a tiny one) would pass the
+        // relative test below (`inf > inf` is false) with `k` saturated.
+        if !n.is_finite() || k < 1 || (n - f64::from(k)).abs() > 1e-9 * n {
             return Err(ControlError::Config {
                 reason: "the outer-loop rate must divide the rate-loop rate",
             });

@@ -222,6 +222,22 @@ fn bad_rates_and_inputs_are_typed_errors() {
         AutopilotRates::<f32>::new(1000.0, 250.0).map(|r| r.outer_every),
         Ok(4)
     );
+    // A huge rate over a tiny one: the ratio overflows to infinity, which
+    // no whole number of periods divides (it was accepted as u32::MAX
+    // periods before the ratio had to be finite).
+    for (inner, outer) in [(f64::MAX, 0.5), (1e300, 1e-300), (1e200, 5e-324)] {
+        assert!(
+            matches!(
+                AutopilotRates::<f64>::new(inner, outer),
+                Err(ControlError::Config { .. })
+            ),
+            "{inner} / {outer}"
+        );
+    }
+    assert!(matches!(
+        AutopilotRates::<f32>::new(f32::MAX, 1e-3),
+        Err(ControlError::Config { .. })
+    ));
     let p = Params::<f64>::belkheiri2012();
     let rates = AutopilotRates::new(1000.0, 100.0).unwrap();
     let mut gains = AutopilotGains::px4();

@@ -12,8 +12,16 @@
 use nalgebra::{SMatrix, Vector3, Vector4};
 use proptest::prelude::*;
 use quad_control::allocation::{within_limits, Allocator};
+use quad_control::autopilot::AutopilotRates;
 use quad_control::care::{self, CareOptions};
+use quad_control::disturbance::{DisturbanceObserver, ObserverConfig};
+use quad_control::hover_thrust::{HoverThrustConfig, HoverThrustEstimator};
+use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use quad_control::lqi::{DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::{Lqr, LqrWeights};
+use quad_control::observed::Observed;
+use quad_control::setpoint::{Adapter, Level};
+use quad_model::Params;
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::{Command, ControlError, Controller, Limits, Reference};
 use quad_testkit::fixtures::airframes;
@@ -299,6 +307,173 @@ proptest! {
         if let Some(p) = check_params(&case) {
             check_allocation(&p, &Allocator::new(&p), &case.wrench);
             check_designs(&p, &case);
+        }
+    }
+}
+
+/// The first of `fields` (name, value) that `ok` refuses, as the
+/// [`ControlError::Parameter`] a `validate` naming the first bad field
+/// returns, or `None`.
+fn first_bad(fields: &[(&'static str, f64)], ok: impl Fn(f64) -> bool) -> Option<(&'static str, f64)> {
+    fields.iter().copied().find(|&(_, v)| !ok(v))
+}
+
+/// Whether `r` is `Ok` when `bad` is `None`, and otherwise the
+/// [`ControlError::Parameter`] naming `bad` with its value (NaN equal to NaN).
+fn named<V>(r: &Result<V, ControlError>, bad: Option<(&'static str, f64)>) -> bool {
+    match (bad, r) {
+        (None, Ok(_)) => true,
+        (Some((name, value)), Err(ControlError::Parameter { name: n, value: v })) => {
+            *n == name && (*v == value || (v.is_nan() && value.is_nan()))
+        }
+        _ => false,
+    }
+}
+
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// LQI weights with arbitrary integral weights and limits (zero,
+    /// negative, NaN and infinite ones among them): validated exactly when
+    /// the weights are finite and non-negative and the limits finite and
+    /// positive; otherwise refused, before any Riccati equation, with the
+    /// error that names the integral weights or limits. A design that
+    /// validates is built or refused by its CARE (huge weights).
+    #[test]
+    fn lqi_weights_are_built_or_refused_by_name(
+        qi in [near(20.0, 20.0), near(20.0, 20.0), near(60.0, 60.0), near(10.0, 10.0)],
+        limits in [near(2.0, 2.0), near(2.0, 2.0), near(2.0, 2.0), near(2.0, 2.0)],
+        decentralized in any::<bool>(),
+    ) {
+        let w = LqiWeights { integral: Vector4::from(qi), integral_limit: Vector4::from(limits), ..LqiWeights::thesis() };
+        let weights_ok = qi.iter().all(|&q| q.is_finite() && q >= 0.0);
+        let limits_ok = limits.iter().copied().all(positive);
+        let v = w.validate();
+        prop_assert_eq!(v.is_ok(), weights_ok && limits_ok, "{:?}", v);
+        if let Err(e) = v {
+            let what = match e {
+                ControlError::NonFinite { what } | ControlError::Config { reason: what } => what,
+                other => return Err(TestCaseError::fail(format!("{other:?}"))),
+            };
+            let names = if weights_ok { "integral limits" } else { "integral weights" };
+            prop_assert!(what.contains(names), "{} for {:?}", what, w);
+        }
+        let p = Params::<f64>::belkheiri2012();
+        let built = if decentralized {
+            DecentralizedLqi::new(&p, &w).map(|c| *c.gain())
+        } else {
+            Lqi::new(&p, &w).map(|c| *c.gain())
+        };
+        match (v, built) {
+            (Err(e), b) => prop_assert_eq!(b.err(), Some(e)),
+            (Ok(()), Ok(k)) => prop_assert!(k.iter().all(|x| x.is_finite())),
+            (Ok(()), Err(e)) => prop_assert!(matches!(e, ControlError::Care(_)), "{e:?}"),
+        }
+    }
+
+    /// Observer configurations with arbitrary numbers: built, or refused
+    /// with [`ControlError::Parameter`] naming the first field that is not
+    /// finite and positive, and its value.
+    #[test]
+    fn observer_configurations_are_built_or_refused_by_name(
+        k in [near(10.0, 10.0), near(10.0, 10.0)],
+        max in [near(5.0, 5.0), near(0.6, 0.6)],
+    ) {
+        let p = Params::<f64>::belkheiri2012();
+        let cfg = ObserverConfig { force_bandwidth: k[0], torque_bandwidth: k[1], max_force: max[0], max_torque: max[1] };
+        let fields = [("force_bandwidth", k[0]), ("torque_bandwidth", k[1]), ("max_force", max[0]), ("max_torque", max[1])];
+        let bad = first_bad(&fields, positive);
+        prop_assert!(named(&DisturbanceObserver::new(&p, &cfg), bad));
+        let id = InverseDynamics::new(&p, &InverseDynamicsGains::published()).expect("id");
+        prop_assert!(named(&Observed::new(&p, &cfg, id), bad));
+    }
+
+    /// Autopilot rates from any two numbers: accepted only when both are
+    /// finite and positive and the outer rate divides the rate-loop rate
+    /// into a whole number of periods (which `outer_every` is); a pair
+    /// that divides is accepted with its divisor.
+    #[test]
+    fn autopilot_rates_are_accepted_only_when_they_divide(
+        inner in near(1000.0, 1000.0),
+        outer in near(100.0, 100.0),
+        periods in 1..200u32,
+        base in 0.5..2000.0f64,
+    ) {
+        match AutopilotRates::new(inner, outer) {
+            Ok(r) => {
+                let n = inner / outer;
+                prop_assert!(positive(inner) && positive(outer) && n.is_finite());
+                prop_assert!(r.outer_every >= 1 && (n - f64::from(r.outer_every)).abs() <= 1e-9 * n);
+                prop_assert_eq!(r.inner, inner);
+            }
+            Err(e) => prop_assert!(matches!(e, ControlError::NonFinite { .. } | ControlError::Config { .. }), "{e:?}"),
+        }
+        let r = AutopilotRates::new(base * f64::from(periods), base);
+        prop_assert_eq!(r.map(|r| r.outer_every), Ok(periods));
+    }
+
+    /// Hover-thrust estimator configurations with arbitrary numbers:
+    /// built, or refused naming the first bad field and its value (in
+    /// [`HoverThrustConfig::validate`]'s order: the positive ones, then
+    /// `max > min`, then `initial` within them).
+    #[test]
+    fn hover_thrust_configurations_are_built_or_refused_by_name(
+        v in [near(0.5, 0.5), near(0.1, 0.1), near(0.0036, 0.01), near(5.0, 5.0), near(3.0, 3.0),
+              near(0.1, 0.1), near(0.9, 0.9), near(9.80665, 10.0), near(1.0, 1.0)],
+    ) {
+        let [initial, initial_std, process_noise_std, accel_var, gate, min, max, gravity, unit] = v;
+        let c = HoverThrustConfig { initial, initial_std, process_noise_std, accel_var, gate, min, max, gravity, unit };
+        let fields = [("initial_std", initial_std), ("process_noise_std", process_noise_std),
+            ("accel_var", accel_var), ("gate", gate), ("min", min), ("gravity", gravity), ("unit", unit)];
+        let bad = first_bad(&fields, positive)
+            .or_else(|| (!(max.is_finite() && max > min)).then_some(("max", max)))
+            .or_else(|| (!(initial >= min && initial <= max)).then_some(("initial", initial)));
+        prop_assert!(named(&HoverThrustEstimator::new(&c), bad));
+    }
+
+    /// The normalized-wrench level round-trips: a pushing wrench normalized
+    /// and turned back is the same wrench (to rounding), on both fixture
+    /// airframes; a pulling or non-finite one is refused naming the level
+    /// or the wrench. The level names round-trip through
+    /// [`Level::from_name`], and a set point reports the level it was
+    /// asked for.
+    #[test]
+    fn setpoint_levels_round_trip_where_defined(k in 0..2usize, w in wrench(10.0), st in state()) {
+        let p = &airframes()[k];
+        let a = Adapter::new(p).expect("adapter");
+        match a.normalize(&w) {
+            Ok(n) => {
+                prop_assert!(w.is_finite() && w.thrust >= 0.0);
+                // A wrench beyond f64::MAX times the largest torque (about
+                // 1e306 N m here) overflows; anything else comes back.
+                if n.thrust.is_finite() && n.torque.iter().all(|x| x.is_finite()) {
+                    let back = a.wrench(&n);
+                    let scale = w.to_vector().amax().max(f64::MIN_POSITIVE);
+                    prop_assert!((back.to_vector() - w.to_vector()).amax() <= 1e-12 * scale, "{:?} vs {:?}", back, w);
+                }
+            }
+            Err(ControlError::NonFinite { what }) => prop_assert!(!w.is_finite() && what == "wrench"),
+            Err(ControlError::LevelUnavailable { level, .. }) => {
+                prop_assert!(w.thrust < 0.0 && level == Level::NormalizedWrench);
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("{e:?}"))),
+        }
+        for level in Level::ALL {
+            prop_assert_eq!(Level::from_name(level.name()), Some(level));
+            let alloc = Allocator::new(p).allocate(&w);
+            if let Ok(alloc) = alloc {
+                let cmd = Command::from_allocation(w, &alloc);
+                match a.setpoint(level, &cmd, &st) {
+                    Ok(s) => prop_assert_eq!(s.level(), level),
+                    Err(ControlError::LevelUnavailable { level: l, .. }) => prop_assert_eq!(l, level),
+                    Err(ControlError::NonFinite { .. }) => prop_assert!(!st.is_finite()),
+                    Err(e) => return Err(TestCaseError::fail(format!("{level}: {e:?}"))),
+                }
+            }
         }
     }
 }

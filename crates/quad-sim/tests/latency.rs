@@ -4,7 +4,10 @@
 //! allocator) first loses stability, found by bisection on the delay.
 
 use nalgebra::Vector3;
-use quad_sim::latency::Latency;
+use proptest::prelude::*;
+use quad_control::setpoint::Level;
+use quad_sim::autopilot::AutopilotOptions;
+use quad_sim::latency::{Latency, MAX_DELAY_STEPS};
 use quad_sim::margins::linear_margins;
 use quad_sim::{catalog, simulate, Registry, Scenario, SimError};
 
@@ -191,4 +194,107 @@ fn the_rotors_see_the_command_one_delay_later() {
     }
     // And before the first command arrives, the initial (hover) speeds.
     assert!((x[20].rotor_speeds - x[0].rotor_speeds).norm() < 1e-12);
+}
+
+/// A delay or rate: mostly moderate, sometimes negative, zero, NaN,
+/// infinite, huge or tiny.
+fn number(nominal: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => (0.0..4.0 * nominal),
+        1 => (-nominal..0.0),
+        1 => prop::sample::select(vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e300,
+        ]),
+        1 => any::<f64>(),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 512,
+        failure_persistence: None,
+        rng_algorithm: prop::test_runner::RngAlgorithm::ChaCha,
+        rng_seed: prop::test_runner::RngSeed::Fixed(16),
+        ..ProptestConfig::default()
+    })]
+
+    /// Any pair of delays at any plant step: whole steps (the nearest)
+    /// when both are finite, non-negative and at most [`MAX_DELAY_STEPS`]
+    /// steps; otherwise [`SimError::InvalidDelay`] naming the first bad
+    /// one (state before command) with its value; a scenario carrying
+    /// delays its plant step refuses is refused with that error before
+    /// it runs.
+    #[test]
+    fn delays_are_whole_steps_or_refused_by_name(
+        state in number(0.02),
+        command in number(0.02),
+        rate in prop::sample::select(vec![200.0, 500.0, 1000.0, 4000.0]),
+    ) {
+        let h = 1.0 / rate;
+        let l = Latency { state, command };
+        let ok = |v: f64| v >= 0.0 && v.is_finite() && (v / h).round() <= MAX_DELAY_STEPS as f64;
+        let bad = [("state", state), ("command", command)].into_iter().find(|&(_, v)| !ok(v));
+        match (l.steps(h), bad) {
+            (Ok((s, c)), None) => {
+                prop_assert_eq!(s as f64, (state / h).round());
+                prop_assert_eq!(c as f64, (command / h).round());
+            }
+            (Err(SimError::InvalidDelay { which, value, .. }), Some((name, v))) => {
+                prop_assert_eq!(which, name);
+                prop_assert!(value == v || (value.is_nan() && v.is_nan()));
+                let e = SimError::InvalidDelay { which, value, max: 0.0 }.to_string();
+                prop_assert!(e.contains(name), "{}", e);
+            }
+            (r, b) => return Err(TestCaseError::fail(format!("{l:?} at {h} s: {r:?}, first bad {b:?}"))),
+        }
+        let mut s = catalog::scenario("hover-recovery").unwrap();
+        if l.steps(1.0 / s.plant_rate).is_err() {
+            s.latency = l;
+            let e = simulate(&s, "lqr", &Registry::builtin()).unwrap_err();
+            prop_assert_eq!(e.kind(), "invalid-delay");
+        }
+    }
+
+    /// Autopilot rates against a plant rate: accepted only when the
+    /// rate-loop rate divides the plant rate and the outer rate divides the
+    /// rate-loop rate (then with that divisor); otherwise refused with a
+    /// message naming the rate and its value.
+    #[test]
+    fn autopilot_rates_divide_or_are_refused_naming_the_value(
+        inner in number(1000.0),
+        outer in number(100.0),
+        k in 1..20u32,
+        j in 1..20u32,
+    ) {
+        let plant = 1000.0;
+        let mut o = AutopilotOptions::new(Level::Ctbr);
+        o.rate_loop_rate = inner;
+        o.outer_rate = outer;
+        let whole = |n: f64| n.is_finite() && n.round() >= 1.0 && (n - n.round()).abs() <= 1e-9 * n;
+        match o.validate(plant) {
+            Ok(r) => {
+                prop_assert!(whole(plant / inner) && whole(inner / outer));
+                prop_assert_eq!(f64::from(r.outer_every), (inner / outer).round());
+            }
+            Err(e) => {
+                prop_assert_eq!(e.kind(), "invalid-scenario");
+                let m = e.to_string();
+                let named = (m.contains("rate-loop rate") && m.contains(&format!("{inner}")))
+                    || (m.contains("outer-loop rate") && m.contains(&format!("{outer}")));
+                prop_assert!(named, "{}", m);
+            }
+        }
+        // Rates that divide are accepted with their divisor.
+        o.rate_loop_rate = plant / f64::from(k);
+        o.outer_rate = o.rate_loop_rate / f64::from(j);
+        prop_assert_eq!(o.validate(plant).map(|r| r.outer_every).ok(), Some(j));
+    }
 }

@@ -12,8 +12,9 @@
 //! The contract checked: no panic; an `Ok` command is finite with rotor
 //! speeds inside their limits (`allocation::within_limits`), and the wrench
 //! it reports as achieved is the one its rotor speeds produce; a leaf
-//! controller refuses a non-finite state or reference; `Err` is a typed
-//! error with a message.
+//! controller refuses a non-finite state or reference (an autopilot on its
+//! first update, see [`Role::Held`]); `Err` is a typed error with a
+//! message.
 
 use super::allocator::{check_achieved, wrench};
 use super::decode::Bytes;
@@ -21,12 +22,17 @@ use super::model::{message, state};
 use crate::fixtures::airframes;
 use nalgebra::{Vector3, Vector4};
 use quad_control::allocation::within_limits;
+use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
+use quad_control::disturbance::ObserverConfig;
 use quad_control::feedback_linearization::{FlLqr, FlLqrGains};
 use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use quad_control::lqi::{DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
+use quad_control::setpoint::Level;
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::trajectory::Setpoint;
 use quad_control::tvlqr::{TvLqr, TvLqrConfig};
@@ -49,6 +55,14 @@ pub const NMPC_MAX_ITERATIONS: u32 = 8;
 
 type NmpcHold = Nmpc<f64, NMPC_STEPS, HoldReference>;
 
+/// Rate loop of the harness's autopilots, Hz.
+pub const AUTOPILOT_RATE: f64 = 1000.0;
+
+/// Outer-loop rate of the harness's autopilots, Hz: every second call, so
+/// that the [`MAX_UPDATES`] of a case run the outer loop more than once and
+/// propagate the set point in between.
+pub const AUTOPILOT_OUTER_RATE: f64 = 500.0;
+
 /// One of every controller, designed once per airframe and cloned for each
 /// input (so that an input's result does not depend on the inputs before
 /// it, and a crash replays from the input alone).
@@ -66,6 +80,14 @@ pub struct Suite {
     tvlqr: TvLqr,
     geometric: Geometric<f64>,
     cascade: PidCascade<f64>,
+    lqi: Lqi<f64>,
+    dlqi: DecentralizedLqi<f64>,
+    nmpc_obs: Observed<f64, NmpcHold>,
+    fl_obs: Observed<f64, FlLqr<f64>>,
+    id_obs: Observed<f64, InverseDynamics<f64>>,
+    tvlqr_obs: Observed<f64, TvLqr>,
+    /// The LQR through each [`Level`], in the order of [`Level::ALL`].
+    autopilots: [Autopilot<f64, Lqr<f64>>; 4],
 }
 
 /// Horizon of the harness's time-varying LQR plan, s.
@@ -76,9 +98,15 @@ impl Suite {
     /// (thesis LQR weights, agile FL gains, published inverse-dynamics
     /// gains, the standard NMPC problem in wrench and in rotor-speed mode
     /// with [`NMPC_MAX_ITERATIONS`], the NMPC supervised by the LQR, the
-    /// standard geometric gains, the PX4-style cascade at its PX4 rates)
-    /// and a time-varying LQR planned over [`TVLQR_HORIZON`] from half a
-    /// metre off a set point.
+    /// standard geometric gains, the PX4-style cascade at its PX4 rates,
+    /// the LQIs with the weights the simulator flies under the thesis
+    /// tuning, [`LqiWeights::offset_free`]), a time-varying LQR planned
+    /// over [`TVLQR_HORIZON`] from half a metre off a set point, the NMPC
+    /// (wrench), FL-LQR, inverse dynamics and time-varying LQR each under
+    /// the standard disturbance observer (as the simulator's registry
+    /// builds its `-obs` controllers), and the LQR flown through every
+    /// setpoint [`Level`] by an [`Autopilot`] with the PX4 gains at
+    /// [`AUTOPILOT_RATE`] and [`AUTOPILOT_OUTER_RATE`].
     ///
     /// # Panics
     /// If a design fails on a preset airframe (that is a bug too).
@@ -98,20 +126,33 @@ impl Suite {
             .with_max_iterations(2);
         let (tvlqr, _) =
             TvLqr::synthesize(p, &setpoint, &start, TVLQR_HORIZON, &tcfg).expect("tvlqr");
+        let fl = FlLqr::new(p, &FlLqrGains::agile().expect("gains")).expect("fl-lqr");
+        let id = InverseDynamics::new(p, &InverseDynamicsGains::published()).expect("id");
+        let rates = AutopilotRates::new(AUTOPILOT_RATE, AUTOPILOT_OUTER_RATE).expect("rates");
+        let autopilots = Level::ALL.map(|level| {
+            Autopilot::new(p, lqr, level, &AutopilotGains::px4(), &rates).expect("autopilot")
+        });
         Self {
             params: *p,
             lqr,
             dlqr: DecentralizedLqr::new(p, &LqrWeights::thesis()).expect("dlqr"),
-            fl: FlLqr::new(p, &FlLqrGains::agile().expect("gains")).expect("fl-lqr"),
-            id: InverseDynamics::new(p, &InverseDynamicsGains::published()).expect("id"),
+            fl,
+            id,
+            nmpc_obs: observed(p, nmpc_wrench.clone()),
             nmpc_wrench: nmpc_wrench.clone(),
             nmpc_rotors,
             supervised: Supervisor::new(p, nmpc_wrench, lqr, &SwitchPolicy::default())
                 .expect("supervisor"),
+            tvlqr_obs: observed(p, tvlqr.clone()),
             tvlqr,
             geometric: Geometric::new(p, &GeometricGains::belkheiri()).expect("geometric"),
             cascade: PidCascade::new(p, &PidCascadeGains::px4(), &CascadeRates::px4())
                 .expect("pid-cascade"),
+            lqi: Lqi::new(p, &LqiWeights::offset_free()).expect("lqi"),
+            dlqi: DecentralizedLqi::new(p, &LqiWeights::offset_free()).expect("dlqi"),
+            fl_obs: observed(p, fl),
+            id_obs: observed(p, id),
+            autopilots,
         }
     }
 
@@ -123,6 +164,17 @@ impl Suite {
             [Suite::new(&a), Suite::new(&b)]
         })
     }
+}
+
+/// `inner` under the standard disturbance observer of `p`.
+///
+/// # Panics
+/// If the observer refuses its standard configuration (a bug).
+fn observed<C: Controller<f64> + DisturbanceFeedForward<f64>>(
+    p: &Params<f64>,
+    inner: C,
+) -> Observed<f64, C> {
+    Observed::new(p, &ObserverConfig::standard(p), inner).expect("observer")
 }
 
 /// A primary controller that returns whatever the test sets in its cell
@@ -246,8 +298,10 @@ pub fn check_command(
     }
 }
 
-/// The controllers of a [`Suite`], in the order a case picks them by.
-pub const CONTROLLERS: [&str; 11] = [
+/// The controllers of a [`Suite`], in the order a case picks them by (new
+/// ones at the end, so that a corpus input's first byte below the old
+/// count still picks the controller it was written for).
+pub const CONTROLLERS: [&str; 21] = [
     "lqr",
     "dlqr",
     "fl-lqr",
@@ -259,7 +313,21 @@ pub const CONTROLLERS: [&str; 11] = [
     "supervisor (scripted, lqr)",
     "geometric",
     "pid-cascade",
+    "lqi",
+    "dlqi",
+    "nmpc-obs (wrench)",
+    "fl-lqr-obs",
+    "id-obs",
+    "tvlqr-obs",
+    "autopilot (lqr@rotor-speeds)",
+    "autopilot (lqr@normalized-wrench)",
+    "autopilot (lqr@ctbr)",
+    "autopilot (lqr@thrust-attitude)",
 ];
+
+/// Index in [`CONTROLLERS`] of the first autopilot (then one per
+/// [`Level::ALL`]).
+const FIRST_AUTOPILOT: usize = 17;
 
 /// Most updates one case runs.
 pub const MAX_UPDATES: usize = 4;
@@ -307,8 +375,9 @@ impl ControllersCase {
 /// What one controller answered to each update.
 pub type Trace = Vec<Result<Command<f64>, ControlError>>;
 
-/// Runs `ctrl` through the updates, checking each result as `role`.
-fn drive(
+/// Runs `ctrl` through the updates, checking each result as `role` (the
+/// first as [`Role::Leaf`] when `role` is [`Role::Held`]).
+pub fn drive(
     name: &str,
     p: &Params<f64>,
     ctrl: &mut dyn Controller<f64>,
@@ -317,8 +386,14 @@ fn drive(
 ) -> Trace {
     updates
         .iter()
-        .map(|u| {
+        .enumerate()
+        .map(|(i, u)| {
             let r = ctrl.update(u.t, &u.state, &u.reference);
+            let role = if role == Role::Held && i == 0 {
+                Role::Leaf
+            } else {
+                role
+            };
             check_command(name, p, u, &r, role);
             r
         })
@@ -372,6 +447,16 @@ pub fn check_controller(suite: &Suite, k: usize, updates: &[Update]) -> Trace {
         }
         9 => drive(name, p, &mut suite.geometric.clone(), updates, Role::Leaf),
         10 => drive(name, p, &mut suite.cascade.clone(), updates, Role::Leaf),
+        11 => drive(name, p, &mut suite.lqi.clone(), updates, Role::Leaf),
+        12 => drive(name, p, &mut suite.dlqi.clone(), updates, Role::Leaf),
+        13 => drive(name, p, &mut suite.nmpc_obs.clone(), updates, Role::Leaf),
+        14 => drive(name, p, &mut suite.fl_obs.clone(), updates, Role::Leaf),
+        15 => drive(name, p, &mut suite.id_obs.clone(), updates, Role::Leaf),
+        16 => drive(name, p, &mut suite.tvlqr_obs.clone(), updates, Role::Leaf),
+        FIRST_AUTOPILOT..=20 => {
+            let mut ap = suite.autopilots[k - FIRST_AUTOPILOT];
+            drive(name, p, &mut ap, updates, Role::Held)
+        }
         _ => panic!("no controller {k}"),
     }
 }
@@ -415,6 +500,15 @@ mod tests {
         v[0] = pick as u8;
         v[2] = 7;
         v
+    }
+
+    #[test]
+    fn autopilot_names_follow_the_levels() {
+        for (i, level) in Level::ALL.iter().enumerate() {
+            let name = CONTROLLERS[FIRST_AUTOPILOT + i];
+            assert!(name.ends_with(&format!("@{level})")), "{name}");
+        }
+        assert_eq!(FIRST_AUTOPILOT + Level::ALL.len(), CONTROLLERS.len());
     }
 
     /// Nothing of one input reaches the next: an input run again after
