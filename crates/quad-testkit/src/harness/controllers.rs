@@ -80,7 +80,9 @@ pub struct Suite {
     tvlqr: TvLqr,
     geometric: Geometric<f64>,
     cascade: PidCascade<f64>,
-    lqi: Lqi<f64>,
+    /// Refused on the asymmetric airframe: its hover blocks with their
+    /// integrals couple beyond the CARE's largest block (13 states).
+    lqi: Result<Lqi<f64>, ControlError>,
     dlqi: DecentralizedLqi<f64>,
     nmpc_obs: Observed<f64, NmpcHold>,
     fl_obs: Observed<f64, FlLqr<f64>>,
@@ -109,7 +111,9 @@ impl Suite {
     /// [`AUTOPILOT_RATE`] and [`AUTOPILOT_OUTER_RATE`].
     ///
     /// # Panics
-    /// If a design fails on a preset airframe (that is a bug too).
+    /// If a design fails on a preset airframe (that is a bug too), except
+    /// the centralized LQI, which may refuse with a typed error (see
+    /// [`Suite`]'s field).
     pub fn new(p: &Params<f64>) -> Self {
         let lqr = Lqr::new(p, &LqrWeights::thesis()).expect("lqr");
         let cfg = NmpcConfig {
@@ -148,7 +152,7 @@ impl Suite {
             geometric: Geometric::new(p, &GeometricGains::belkheiri()).expect("geometric"),
             cascade: PidCascade::new(p, &PidCascadeGains::px4(), &CascadeRates::px4())
                 .expect("pid-cascade"),
-            lqi: Lqi::new(p, &LqiWeights::offset_free()).expect("lqi"),
+            lqi: Lqi::new(p, &LqiWeights::offset_free()),
             dlqi: DecentralizedLqi::new(p, &LqiWeights::offset_free()).expect("dlqi"),
             fl_obs: observed(p, fl),
             id_obs: observed(p, id),
@@ -260,6 +264,13 @@ pub enum Role {
     /// wrench it achieved; the supervisor checks finiteness and limits, not
     /// that (its documented checks), so only those are required.
     Scripted,
+    /// An outer controller flown through an [`Autopilot`]: a leaf on its
+    /// first update (the outer loop always runs then); later, between
+    /// outer updates, it answers from the set point it holds without
+    /// looking at the reference, and passes the outer controller's held
+    /// command through a non-finite state, so only a supervisor's checks
+    /// apply. [`drive`] makes the first update a leaf's.
+    Held,
 }
 
 /// Checks one controller's result: `Ok` => rotor speeds finite and within
@@ -447,7 +458,13 @@ pub fn check_controller(suite: &Suite, k: usize, updates: &[Update]) -> Trace {
         }
         9 => drive(name, p, &mut suite.geometric.clone(), updates, Role::Leaf),
         10 => drive(name, p, &mut suite.cascade.clone(), updates, Role::Leaf),
-        11 => drive(name, p, &mut suite.lqi.clone(), updates, Role::Leaf),
+        11 => match &suite.lqi {
+            Ok(c) => drive(name, p, &mut c.clone(), updates, Role::Leaf),
+            Err(e) => {
+                message(e);
+                vec![Err(*e); updates.len()]
+            }
+        },
         12 => drive(name, p, &mut suite.dlqi.clone(), updates, Role::Leaf),
         13 => drive(name, p, &mut suite.nmpc_obs.clone(), updates, Role::Leaf),
         14 => drive(name, p, &mut suite.fl_obs.clone(), updates, Role::Leaf),
