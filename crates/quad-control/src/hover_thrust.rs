@@ -24,9 +24,13 @@
 //! noise covariance in Kalman filter for dynamic state estimation", IEEE
 //! PESGM 2017); the code is written anew. The PX4 limits `[h_min, h_max]`,
 //! `1e-10 .. 1` on `P` and `1 .. 400` on `R` are in normalized units and are
-//! scaled with [`HoverThrustConfig::newtons`]. Departure: the world z axis
+//! scaled with [`HoverThrustConfig::newtons`]. Departures: the world z axis
 //! points up here (PX4 uses NED), so the signs of `a_z` and `g` flip together
-//! and the equations read the same.
+//! and the equations read the same; PX4 clamps `P` only when it fuses, here
+//! the prediction and the re-opening after rejections are capped at the same
+//! upper limit too (a long `dt` would otherwise overflow `P` to infinity and
+//! the next fusion would make `h` NaN); and an update whose arithmetic
+//! overflows (a finite but absurd thrust) is refused and changes nothing.
 //!
 //! ```
 //! use quad_control::hover_thrust::{HoverThrustConfig, HoverThrustEstimator};
@@ -111,7 +115,10 @@ impl<T: Real> HoverThrustConfig<T> {
         }
     }
 
-    /// Checks every field: finite, positive, `min < initial < max`.
+    /// Checks every field: finite, positive, the squares of `initial_std`,
+    /// `process_noise_std`, `gate` and `unit` finite (and `gate`'s
+    /// positive: the filter works with these squares), `min < initial <
+    /// max`.
     ///
     /// Errors: [`ControlError::Parameter`] naming the first bad field.
     pub fn validate(&self) -> Result<(), ControlError> {
@@ -126,6 +133,22 @@ impl<T: Real> HoverThrustConfig<T> {
         ];
         for (name, value) in fields {
             if !(value.is_finite() && value > T::zero()) {
+                return Err(ControlError::Parameter {
+                    name,
+                    value: to_f64(value),
+                });
+            }
+        }
+        // (name, value, whether its square must not underflow to zero)
+        let squared = [
+            ("initial_std", self.initial_std, false),
+            ("process_noise_std", self.process_noise_std, false),
+            ("gate", self.gate, true),
+            ("unit", self.unit, false),
+        ];
+        for (name, value, nonzero) in squared {
+            let sq = value * value;
+            if !(sq.is_finite() && (sq > T::zero() || !nonzero)) {
                 return Err(ControlError::Parameter {
                     name,
                     value: to_f64(value),
@@ -237,7 +260,7 @@ impl<T: Real> HoverThrustEstimator<T> {
             });
         }
         let q = self.process_var();
-        self.var += q * dt * dt;
+        self.var = (self.var + q * dt * dt).min(self.max_var());
         self.dt = dt;
         Ok(())
     }
@@ -245,14 +268,38 @@ impl<T: Real> HoverThrustEstimator<T> {
     /// The measurement update with vertical acceleration `acc_z` [m/s^2]
     /// (world frame, z up) under vertical thrust `thrust_z` [thrust unit].
     ///
-    /// Errors: [`ControlError::NonFinite`] for NaN or infinity (nothing
-    /// changes).
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity, or for
+    /// numbers so large that the update overflows (nothing changes).
     pub fn fuse(&mut self, acc_z: T, thrust_z: T) -> Result<HoverThrustStatus<T>, ControlError> {
         if !(acc_z.is_finite() && thrust_z.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "acceleration or thrust",
             });
         }
+        let mut next = *self;
+        let status = next.fuse_unchecked(acc_z, thrust_z);
+        let state = [
+            next.hover,
+            next.var,
+            next.accel_var,
+            next.residual_lpf,
+            next.ratio_lpf,
+            status.innovation,
+            status.innovation_var,
+            status.test_ratio,
+        ];
+        if !state.iter().all(|x| x.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "hover-thrust update (acceleration or thrust too large)",
+            });
+        }
+        *self = next;
+        Ok(status)
+    }
+
+    /// [`HoverThrustEstimator::fuse`] on finite numbers, without checking
+    /// what it computes.
+    fn fuse_unchecked(&mut self, acc_z: T, thrust_z: T) -> HoverThrustStatus<T> {
         let g = self.config.gravity;
         let u2 = self.config.unit * self.config.unit;
         let h_jac = -g * thrust_z / (self.hover * self.hover);
@@ -270,7 +317,7 @@ impl<T: Real> HoverThrustEstimator<T> {
         } else if self.ratio_lpf.abs() > c(0.2) {
             // Measurements rejected for a while: the hover thrust jumped
             // (payload dropped) or the filter diverged; open it up again.
-            self.var += c::<T>(1e3) * self.process_var() * self.dt;
+            self.var = (self.var + c::<T>(1e3) * self.process_var() * self.dt).min(self.max_var());
         }
         let signed = if innov < T::zero() { -ratio } else { ratio };
         let dt = self.dt;
@@ -281,12 +328,18 @@ impl<T: Real> HoverThrustEstimator<T> {
         let z = residual - self.residual_lpf;
         self.accel_var = ((T::one() - b) * self.accel_var + b * (z * z + h_jac * self.var * h_jac))
             .clamp(T::one(), c(400.0));
-        Ok(HoverThrustStatus {
+        HoverThrustStatus {
             innovation: innov,
             innovation_var: innov_var,
             test_ratio: ratio,
             fused,
-        })
+        }
+    }
+
+    /// The upper clamp of the state variance, `unit^2` (PX4's 1 in
+    /// normalized units).
+    fn max_var(&self) -> T {
+        self.config.unit * self.config.unit
     }
 
     fn process_var(&self) -> T {
@@ -356,6 +409,49 @@ mod tests {
         assert!(hte.predict(0.0).is_err());
         assert!(hte.predict(f64::INFINITY).is_err());
         assert_eq!(hte, before);
+    }
+
+    /// GIVEN a prediction over an absurdly long step, or a thrust of 1e300
+    /// WHEN the filter updates THEN its state stays finite (the variance
+    /// at its upper clamp; before the caps the first made the next fusion's
+    /// hover thrust NaN, the second its noise variance) or the update is
+    /// refused unchanged; and a configuration whose squares overflow is
+    /// refused by name.
+    #[test]
+    fn absurd_steps_and_thrusts_leave_the_state_finite() {
+        let cfg = HoverThrustConfig::<f64>::normalized();
+        let mut hte = HoverThrustEstimator::new(&cfg).unwrap();
+        hte.predict(1e300).unwrap();
+        assert_eq!(hte.variance(), 1.0);
+        hte.fuse(0.0, 0.5).unwrap();
+        assert!(hte.hover_thrust().is_finite() && hte.variance().is_finite());
+        let before = hte;
+        assert!(matches!(
+            hte.fuse(0.0, 1e300),
+            Err(ControlError::NonFinite { .. })
+        ));
+        assert_eq!(hte, before);
+        for _ in 0..100 {
+            hte.predict(0.01).unwrap();
+            let s = hte.fuse(-9.0, 0.5).unwrap();
+            assert!(s.test_ratio.is_finite());
+        }
+        assert!(hte.variance() <= 1.0 && hte.accel_var().is_finite());
+        let mut huge = cfg;
+        huge.process_noise_std = 1e200;
+        assert_eq!(
+            huge.validate(),
+            Err(ControlError::Parameter {
+                name: "process_noise_std",
+                value: 1e200
+            })
+        );
+        let mut tiny = cfg;
+        tiny.gate = 1e-200;
+        assert!(matches!(
+            tiny.validate(),
+            Err(ControlError::Parameter { name: "gate", .. })
+        ));
     }
 
     /// An outlier far outside the gate is not fused.

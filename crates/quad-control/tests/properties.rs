@@ -418,8 +418,9 @@ proptest! {
 
     /// Hover-thrust estimator configurations with arbitrary numbers:
     /// built, or refused naming the first bad field and its value (in
-    /// [`HoverThrustConfig::validate`]'s order: the positive ones, then
-    /// `max > min`, then `initial` within them).
+    /// [`HoverThrustConfig::validate`]'s order: the positive ones, the
+    /// squares the filter uses, then `max > min`, then `initial` within
+    /// them).
     #[test]
     fn hover_thrust_configurations_are_built_or_refused_by_name(
         v in [near(0.5, 0.5), near(0.1, 0.1), near(0.0036, 0.01), near(5.0, 5.0), near(3.0, 3.0),
@@ -429,7 +430,13 @@ proptest! {
         let c = HoverThrustConfig { initial, initial_std, process_noise_std, accel_var, gate, min, max, gravity, unit };
         let fields = [("initial_std", initial_std), ("process_noise_std", process_noise_std),
             ("accel_var", accel_var), ("gate", gate), ("min", min), ("gravity", gravity), ("unit", unit)];
+        let squares = [("initial_std", initial_std, false), ("process_noise_std", process_noise_std, false),
+            ("gate", gate, true), ("unit", unit, false)];
         let bad = first_bad(&fields, positive)
+            .or_else(|| squares.iter().find(|&&(_, v, nonzero)| {
+                let sq = v * v;
+                !(sq.is_finite() && (sq > 0.0 || !nonzero))
+            }).map(|&(n, v, _)| (n, v)))
             .or_else(|| (!(max.is_finite() && max > min)).then_some(("max", max)))
             .or_else(|| (!(initial >= min && initial <= max)).then_some(("initial", initial)));
         prop_assert!(named(&HoverThrustEstimator::new(&c), bad));

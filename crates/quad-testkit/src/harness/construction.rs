@@ -547,6 +547,10 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
             ("min", c.min, positive(c.min)),
             ("gravity", c.gravity, positive(c.gravity)),
             ("unit", c.unit, positive(c.unit)),
+            ("initial_std", c.initial_std, (c.initial_std * c.initial_std).is_finite()),
+            ("process_noise_std", c.process_noise_std, (c.process_noise_std * c.process_noise_std).is_finite()),
+            ("gate", c.gate, positive(c.gate * c.gate)),
+            ("unit", c.unit, (c.unit * c.unit).is_finite()),
             ("max", c.max, c.max.is_finite() && c.max > c.min),
             ("initial", c.initial, c.initial >= c.min && c.initial <= c.max),
         ],
@@ -556,7 +560,10 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
         let before = h;
         let dt = b.around(0.01);
         match h.predict(dt) {
-            Ok(()) => assert!(positive(dt), "hover-thrust: predicted over {dt}"),
+            Ok(()) => {
+                assert!(positive(dt), "hover-thrust: predicted over {dt}");
+                assert!(h.variance().is_finite(), "hover-thrust: {h:?} after {dt} s");
+            }
             Err(e) => {
                 assert!(names(&e, "dt", dt), "hover-thrust: dt = {dt} refused as {e:?}");
                 assert_eq!(h, before, "hover-thrust: changed by a refused dt");
