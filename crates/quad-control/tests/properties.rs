@@ -359,8 +359,11 @@ proptest! {
                 ControlError::NonFinite { what } | ControlError::Config { reason: what } => what,
                 other => return Err(TestCaseError::fail(format!("{other:?}"))),
             };
-            let names = if weights_ok { "integral limits" } else { "integral weights" };
-            prop_assert!(what.contains(names), "{} for {:?}", what, w);
+            // Non-finite numbers of either group are reported before
+            // out-of-range ones: the error names a group that is bad.
+            let named = (!weights_ok && what.contains("integral weights"))
+                || (!limits_ok && what.contains("integral limits"));
+            prop_assert!(named, "{} for {:?}", what, w);
         }
         let p = Params::<f64>::belkheiri2012();
         let built = if decentralized {
