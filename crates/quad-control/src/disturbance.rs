@@ -84,7 +84,7 @@ pub struct ObserverConfig<T> {
     pub force_bandwidth: T,
     /// Bandwidth of the torque estimate [rad/s].
     pub torque_bandwidth: T,
-    /// Largest force estimate [N] (its norm; a larger one is scaled down).
+    /// Largest force estimate, N (its norm; a larger one is scaled down).
     pub max_force: T,
     /// Largest torque estimate [N m] (its norm).
     pub max_torque: T,

@@ -21,9 +21,9 @@ use quad_control::lqi::{DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::{Lqr, LqrWeights};
 use quad_control::observed::Observed;
 use quad_control::setpoint::{Adapter, Level};
-use quad_model::Params;
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::{Command, ControlError, Controller, Limits, Reference};
+use quad_model::Params;
 use quad_testkit::fixtures::airframes;
 use quad_testkit::harness::allocator::check_allocation;
 use quad_testkit::harness::care::{check_care, spectral_abscissa, CareCase};
@@ -314,7 +314,10 @@ proptest! {
 /// The first of `fields` (name, value) that `ok` refuses, as the
 /// [`ControlError::Parameter`] a `validate` naming the first bad field
 /// returns, or `None`.
-fn first_bad(fields: &[(&'static str, f64)], ok: impl Fn(f64) -> bool) -> Option<(&'static str, f64)> {
+fn first_bad(
+    fields: &[(&'static str, f64)],
+    ok: impl Fn(f64) -> bool,
+) -> Option<(&'static str, f64)> {
     fields.iter().copied().find(|&(_, v)| !ok(v))
 }
 

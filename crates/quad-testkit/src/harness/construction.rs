@@ -33,18 +33,18 @@ use nalgebra::{SMatrix, Vector3};
 use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
 use quad_control::cascade::TiltLimits;
 use quad_control::disturbance::{DisturbanceObserver, ObserverConfig};
+use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
 use quad_control::hover_thrust::{HoverThrustConfig, HoverThrustEstimator};
+use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqi::{augmented, DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::hover_linearization;
-use quad_control::margins::{loop_margins, LoopModel, MarginError, MarginOptions, Margins};
-use quad_control::observed::Observed;
-use quad_control::setpoint::Level;
-use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
-use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
+use quad_control::margins::{loop_margins, LoopModel, MarginError, MarginOptions, Margins};
 use quad_control::nmpc::{
     AttitudeReference, HoldReference, Method, Nmpc, NmpcConfig, StepRule, Terminal,
 };
+use quad_control::observed::Observed;
+use quad_control::setpoint::Level;
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
 use quad_control::trajectory::Setpoint;
 use quad_control::tvlqr::{TvLqr, TvLqrConfig};
@@ -363,7 +363,10 @@ fn check_lqi<C: Controller<f64>>(
             }
             _ => false,
         };
-        assert!(named, "{name}: {e:?} does not name the bad numbers of {w:?}");
+        assert!(
+            named,
+            "{name}: {e:?} does not name the bad numbers of {w:?}"
+        );
         assert_eq!(built.as_ref().err(), Some(&e), "{name}: not refused first");
     }
     check_built_twice(name, p, case, built, Role::Leaf);
@@ -395,8 +398,16 @@ fn check_observer(b: &mut Bytes, p: &Params<f64>, case: &ParamsCase) {
         "observer",
         &built,
         &[
-            ("force_bandwidth", cfg.force_bandwidth, positive(cfg.force_bandwidth)),
-            ("torque_bandwidth", cfg.torque_bandwidth, positive(cfg.torque_bandwidth)),
+            (
+                "force_bandwidth",
+                cfg.force_bandwidth,
+                positive(cfg.force_bandwidth),
+            ),
+            (
+                "torque_bandwidth",
+                cfg.torque_bandwidth,
+                positive(cfg.torque_bandwidth),
+            ),
             ("max_force", cfg.max_force, positive(cfg.max_force)),
             ("max_torque", cfg.max_torque, positive(cfg.max_torque)),
         ],
@@ -541,18 +552,34 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
         &built,
         &[
             ("initial_std", c.initial_std, positive(c.initial_std)),
-            ("process_noise_std", c.process_noise_std, positive(c.process_noise_std)),
+            (
+                "process_noise_std",
+                c.process_noise_std,
+                positive(c.process_noise_std),
+            ),
             ("accel_var", c.accel_var, positive(c.accel_var)),
             ("gate", c.gate, positive(c.gate)),
             ("min", c.min, positive(c.min)),
             ("gravity", c.gravity, positive(c.gravity)),
             ("unit", c.unit, positive(c.unit)),
-            ("initial_std", c.initial_std, (c.initial_std * c.initial_std).is_finite()),
-            ("process_noise_std", c.process_noise_std, (c.process_noise_std * c.process_noise_std).is_finite()),
+            (
+                "initial_std",
+                c.initial_std,
+                (c.initial_std * c.initial_std).is_finite(),
+            ),
+            (
+                "process_noise_std",
+                c.process_noise_std,
+                (c.process_noise_std * c.process_noise_std).is_finite(),
+            ),
             ("gate", c.gate, positive(c.gate * c.gate)),
             ("unit", c.unit, (c.unit * c.unit).is_finite()),
             ("max", c.max, c.max.is_finite() && c.max > c.min),
-            ("initial", c.initial, c.initial >= c.min && c.initial <= c.max),
+            (
+                "initial",
+                c.initial,
+                c.initial >= c.min && c.initial <= c.max,
+            ),
         ],
     );
     let Ok(mut h) = built else { return };
@@ -565,7 +592,10 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
                 assert!(h.variance().is_finite(), "hover-thrust: {h:?} after {dt} s");
             }
             Err(e) => {
-                assert!(names(&e, "dt", dt), "hover-thrust: dt = {dt} refused as {e:?}");
+                assert!(
+                    names(&e, "dt", dt),
+                    "hover-thrust: dt = {dt} refused as {e:?}"
+                );
                 assert_eq!(h, before, "hover-thrust: changed by a refused dt");
             }
         }
@@ -576,7 +606,10 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
                 let finite = [s.innovation, s.innovation_var, s.test_ratio]
                     .iter()
                     .all(|x| x.is_finite());
-                assert!(finite, "hover-thrust: {s:?} fusing {acc}, {thrust} into {before:?}");
+                assert!(
+                    finite,
+                    "hover-thrust: {s:?} fusing {acc}, {thrust} into {before:?}"
+                );
                 assert!(!s.fused || s.test_ratio < 1.0);
             }
             Err(e) => {
@@ -586,7 +619,11 @@ fn check_hover_thrust(b: &mut Bytes, p: &Params<f64>) {
         }
         let (ht, var, av) = (h.hover_thrust(), h.variance(), h.accel_var());
         assert!(
-            ht >= c.min && ht <= c.max && var.is_finite() && var >= 0.0 && (1.0..=400.0).contains(&av),
+            ht >= c.min
+                && ht <= c.max
+                && var.is_finite()
+                && var >= 0.0
+                && (1.0..=400.0).contains(&av),
             "hover-thrust: state {h:?} out of its clamps"
         );
     }
@@ -652,7 +689,10 @@ fn check_margin_design(b: &mut Bytes, p: &Params<f64>) {
             return;
         };
         let (a, bm) = augmented(&lin);
-        check_margins(&loop_margins(&LoopModel::new(a, bm), c.gain(), rate, &opts), rate);
+        check_margins(
+            &loop_margins(&LoopModel::new(a, bm), c.gain(), rate, &opts),
+            rate,
+        );
         return;
     }
     let model = match LoopModel::hover(p) {
