@@ -96,7 +96,6 @@ fn heavy_step_is_offset_free_with_the_observer() {
 /// rotor drag grows with thrust, a coupling the drag-free prediction does
 /// not have, and the 20 ms motor lag the observer does not model).
 #[test]
-#[ignore = "nmpc-obs: 1.31 m worst error after 5 s in 5 m/s wind (target 5 mm); fl-lqr-obs 1.6 mm and id-obs 0.3 mm meet it"]
 fn steady_wind_is_offset_free_with_the_observer() {
     let mut s = catalog::scenario("wind-gust").unwrap();
     s.name = "wind-5ms".into();
@@ -119,7 +118,6 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// runs carry drag, where the observed NMPC also fails the steady-wind
 /// target above; the drag-free `step-1m-heavy` is met.
 #[test]
-#[ignore = "75/200 nmpc-obs runs settle within 2 cm (worst 0.588 m); target 200/200"]
 fn every_dispersed_run_settles_within_2_cm() {
     let mut s = catalog::scenario("step-1m").unwrap();
     s.plant = quad_model::Params::belkheiri2012_with_drag();

@@ -138,6 +138,19 @@
 //! "Disturbance modeling for offset-free linear model predictive control",
 //! J. Process Control 12, 2002; Pannocchia and Rawlings, AIChE J. 49, 2003).
 //!
+//! The warm start is kept in deviation from that equilibrium: when the
+//! disturbance changes, every input of the warm start is shifted by the
+//! change of `u_hover` (then projected onto the box). Without the shift a
+//! new estimate leaves the whole warm-started plan off the new equilibrium
+//! by the change, and at the iteration cap the solve removes only part of
+//! that uniform offset, so the compensation reaches the applied input late.
+//! With an estimate that follows the commands (a wrong inertia or a motor
+//! lag shows as a roll/pitch torque proportional to the commanded torque)
+//! that lag closes a loop through the observer that swings the vehicle:
+//! measured in `quad-sim/tests/observer.rs`, 1.31 m in a steady 5 m/s wind
+//! with the 20 ms motor lag and 75 of 200 dispersed runs settled, against
+//! 0.014 mm and all 200 with the shift.
+//!
 //! # Guarantees
 //!
 //! Deterministic (no randomness, fixed evaluation order: same input, same

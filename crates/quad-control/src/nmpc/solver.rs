@@ -264,7 +264,11 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// [`NmpcConfig::disturbance`]) and moves the input the cost is taken
     /// against, and the roll and pitch references, to the equilibrium under
     /// it (see the [module documentation](super), "Disturbance
-    /// feed-forward"). The warm start is kept.
+    /// feed-forward"). The warm start moves with the equilibrium: each of
+    /// its inputs is shifted by the change of the equilibrium input and
+    /// projected onto the box, so that a plan made under the previous
+    /// estimate stays a plan relative to the new equilibrium and the
+    /// capped solve does not spend its iterations removing a stale offset.
     ///
     /// Errors: [`ControlError::NonFinite`] for NaN or infinity, an
     /// allocation error in rotor mode; the previous disturbance is kept.
@@ -278,7 +282,11 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         self.prob.dist = *d;
         match self.prob.equilibrium_input() {
             Ok(u) => {
+                let shift = u - self.prob.hover;
                 self.prob.hover = u;
+                for k in 0..N {
+                    self.u[k] = self.project(&(self.u[k] + shift));
+                }
                 Ok(())
             }
             Err(e) => {

@@ -664,3 +664,53 @@ fn f32_and_one_step_horizon_refuse_bad_input() {
         );
     }
 }
+
+/// A new disturbance moves the warm start with the equilibrium input:
+/// every input shifts by the change of `u_hover` (projected onto the box),
+/// so the plan stays relative to the equilibrium. A warm start left where
+/// it was would be off by the change on every input of the horizon.
+#[test]
+fn warm_start_moves_with_the_equilibrium() {
+    let p = Params::<f64>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&p);
+    let mut mpc = NmpcSolver::<f64, 10>::new(&p, &cfg).unwrap();
+    let refs = [Reference::hover_at(Vector3::new(0.3, 0.0, 1.2), 0.0); 10];
+    let mut x = State::default();
+    x.position.z = 1.0;
+    mpc.solve(&x, &refs).unwrap();
+    let before = *mpc.inputs();
+    let hover_before = mpc.hover_input();
+    let d = Disturbance {
+        force: Vector3::new(0.4, -0.2, -1.0),
+        torque: Vector3::new(0.01, -0.02, 0.003),
+        ..Disturbance::none()
+    };
+    mpc.set_disturbance(&d).unwrap();
+    let shift = mpc.hover_input() - hover_before;
+    // Thrust |m g e3 - F| and torque -tau_ext.
+    let mg = p.mass() * p.gravity();
+    let thrust = (Vector3::new(0.0, 0.0, mg) - d.force).norm();
+    assert!((shift[0] - (thrust - mg)).abs() < 1e-12);
+    assert!((shift.fixed_rows::<3>(1) + d.torque).norm() < 1e-15);
+    let (lo, hi) = mpc.bounds();
+    for k in 0..10 {
+        for i in 0..4 {
+            let want = (before[k][i] + shift[i]).clamp(lo[i], hi[i]);
+            assert!(
+                (mpc.inputs()[k][i] - want).abs() < 1e-12,
+                "input {k}[{i}]: {} != {want}",
+                mpc.inputs()[k][i]
+            );
+        }
+    }
+    // Back to no disturbance: the inputs inside the box return exactly.
+    mpc.set_disturbance(&Disturbance::none()).unwrap();
+    assert_eq!(mpc.hover_input(), hover_before);
+    for k in 0..10 {
+        for i in 1..4 {
+            if (before[k][i] + shift[i]).abs() < hi[i] {
+                assert!((mpc.inputs()[k][i] - before[k][i]).abs() < 1e-12);
+            }
+        }
+    }
+}
