@@ -143,9 +143,28 @@ fn observed<C>(s: &ControllerSetup<'_>, inner: C) -> Result<Box<dyn SimControlle
 where
     C: SimController + DisturbanceFeedForward<f64> + 'static,
 {
-    let cfg = ObserverConfig::standard(s.believed);
-    Ok(Box::new(Observed::new(s.believed, &cfg, inner)?))
+    observed_with(s, &ObserverConfig::standard(s.believed), inner)
 }
+
+fn observed_with<C>(
+    s: &ControllerSetup<'_>,
+    cfg: &ObserverConfig<f64>,
+    inner: C,
+) -> Result<Box<dyn SimController>, ControlError>
+where
+    C: SimController + DisturbanceFeedForward<f64> + 'static,
+{
+    Ok(Box::new(Observed::new(s.believed, cfg, inner)?))
+}
+
+/// Torque bandwidth of the observer of `nmpc-obs`, rad/s (the force keeps
+/// the standard 10 rad/s). A wrong inertia shows as a roll/pitch torque
+/// estimate proportional to the commanded torque; at 10 rad/s that
+/// estimate still swings with the NMPC's attitude corrections in 2 of the
+/// 200 dispersed runs of `tests/observer.rs` (worst 6.0 cm off at the end,
+/// inertia +20 %, mass -24 %), at 5 rad/s all 200 settle within 0.03 mm
+/// and the steady-wind hold is unchanged (below 0.001 mm).
+pub const NMPC_OBS_TORQUE_BANDWIDTH: f64 = 5.0;
 
 fn build_fl_lqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
     observed(s, fl_lqr(s)?)
@@ -156,7 +175,9 @@ fn build_id_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Contr
 }
 
 fn build_nmpc_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
-    observed(s, nmpc(s)?)
+    let mut cfg = ObserverConfig::standard(s.believed);
+    cfg.torque_bandwidth = NMPC_OBS_TORQUE_BANDWIDTH;
+    observed_with(s, &cfg, nmpc(s)?)
 }
 
 fn build_tvlqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
@@ -305,7 +326,8 @@ impl Registry {
     /// - `nmpc-obs`, `fl-lqr-obs`, `id-obs`, `tvlqr-obs`: the NMPC, the
     ///   FL-LQR, inverse dynamics and the time-varying LQR inside
     ///   [`Observed`], the momentum-based disturbance observer of the
-    ///   believed airframe ([`ObserverConfig::standard`], 10 rad/s) feeding
+    ///   believed airframe ([`ObserverConfig::standard`], 10 rad/s; the
+    ///   NMPC's torque estimate at [`NMPC_OBS_TORQUE_BANDWIDTH`]) feeding
     ///   its force and torque estimate forward at each update.
     pub fn builtin() -> Self {
         let mut r = Self::empty();

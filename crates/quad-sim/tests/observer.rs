@@ -87,14 +87,16 @@ fn heavy_step_is_offset_free_with_the_observer() {
 /// model. From 5 s on (the hover settled) the NMPC with the observer holds
 /// the point within 5 mm.
 ///
-/// Not met: measured from 5 s to the end (10 s), worst / end error in m:
-/// nmpc 0.345 / 0.345, nmpc-obs 1.306 / 0.289 (worse than the plain law),
-/// fl-lqr 0.736 / 0.736, fl-lqr-obs 0.0016 / 1e-5, id 0.146 / 0.146,
-/// id-obs 0.0003 / 0, tvlqr 1.077 / 1.052, tvlqr-obs 1.077 / 1.052 (its
-/// feed-forward cancels only the thrust-axis force, by design). The
-/// observed NMPC swings in the wind; not yet understood (suspects: the
-/// rotor drag grows with thrust, a coupling the drag-free prediction does
-/// not have, and the 20 ms motor lag the observer does not model).
+/// Met. Measured from 5 s to the end (10 s), worst / end error in m:
+/// nmpc 0.345 / 0.345, nmpc-obs 6e-7 / 0, fl-lqr 0.736 / 0.736,
+/// fl-lqr-obs 0.0016 / 1e-5, id 0.146 / 0.146, id-obs 0.0003 / 0,
+/// tvlqr 1.077 / 1.052, tvlqr-obs 1.077 / 1.052 (its feed-forward cancels
+/// only the thrust-axis force, by design). Before the NMPC's warm start
+/// moved with the disturbance equilibrium (`NmpcSolver::set_disturbance`)
+/// nmpc-obs swung in the wind, 1.306 / 0.289: each new estimate left the
+/// warm-started plan off the new equilibrium, the capped solve removed only
+/// part of that, and the late compensation of the roll/pitch torque that
+/// the 20 ms motor lag puts into the estimate closed an oscillating loop.
 #[test]
 fn steady_wind_is_offset_free_with_the_observer() {
     let mut s = catalog::scenario("wind-gust").unwrap();
@@ -113,10 +115,13 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// believed model drag-free), 200 runs: every run of the NMPC with the
 /// observer ends within 2 cm of the reference.
 ///
-/// Not met: 75 of 200 runs end within 2 cm, the worst 0.588 m from the
-/// reference (800 s in a debug build on a loaded machine). The failing
-/// runs carry drag, where the observed NMPC also fails the steady-wind
-/// target above; the drag-free `step-1m-heavy` is met.
+/// Met: all 200 end within 2 cm (worst about 2e-5 m). Before, 75 of 200
+/// (worst 0.588 m): the failing runs were those with the inertia off by
+/// more than about 10 %, whose roll/pitch torque estimate follows the
+/// commanded torque and swung the NMPC through the stale warm start (see
+/// the steady-wind test); with the warm start moved, 198 of 200 (worst
+/// 0.060 m), and the NMPC's torque estimate at 5 rad/s
+/// (`registry::NMPC_OBS_TORQUE_BANDWIDTH`) settles the last two.
 #[test]
 fn every_dispersed_run_settles_within_2_cm() {
     let mut s = catalog::scenario("step-1m").unwrap();

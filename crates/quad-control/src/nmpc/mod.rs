@@ -148,8 +148,8 @@
 //! lag shows as a roll/pitch torque proportional to the commanded torque)
 //! that lag closes a loop through the observer that swings the vehicle:
 //! measured in `quad-sim/tests/observer.rs`, 1.31 m in a steady 5 m/s wind
-//! with the 20 ms motor lag and 75 of 200 dispersed runs settled, against
-//! 0.014 mm and all 200 with the shift.
+//! with the 20 ms motor lag and 75 of 200 dispersed runs settled within
+//! 2 cm, against 0.014 mm and 198 of 200 with the shift.
 //!
 //! # Guarantees
 //!
