@@ -115,4 +115,17 @@ impl Series {
     pub fn iter(&self) -> std::slice::Iter<'_, Sample> {
         self.samples.iter()
     }
+
+    /// The largest distance to the reference, m, over the samples at or
+    /// after `t0` s (to 1 ns, so that a sample recorded at `t0` counts
+    /// despite rounding): the steady-state offset of a run when `t0` is past
+    /// its transient. NaN when no sample is that late.
+    pub fn worst_position_error_since(&self, t0: f64) -> f64 {
+        self.samples
+            .iter()
+            .filter(|s| s.t >= t0 - 1e-9)
+            .map(|s| s.position_error().norm())
+            .reduce(f64::max)
+            .unwrap_or(f64::NAN)
+    }
 }

@@ -30,13 +30,17 @@ __all__ = [
     "CareResult",
     "Command",
     "Controller",
+    "DecentralizedLqi",
     "DecentralizedLqr",
+    "DelayError",
     "Disturbance",
     "FlLqr",
     "Geometric",
     "InverseDynamics",
     "Limits",
+    "Lqi",
     "Lqr",
+    "MarginError",
     "NMPC_HORIZONS",
     "Nmpc",
     "Params",
@@ -57,8 +61,11 @@ __all__ = [
     "euler_from_quaternion",
     "hover",
     "hover_linearization",
+    "hover_margins",
     "linearize",
+    "loop_margins",
     "lqr",
+    "min_rate",
     "plant_step",
     "quaternion_from_euler",
     "rigid_dynamics",
@@ -68,6 +75,7 @@ __all__ = [
     "rigid_to_euler",
     "rk4_rollout",
     "rk4_step",
+    "scenario_margins",
     "simulate",
     "state_at_rest",
     "unit_quaternion",
@@ -618,6 +626,40 @@ class DecentralizedLqr(Controller):
     ) -> None: ...
     @property
     def gain(self) -> F64: ...
+
+class Lqi(Controller):
+    """The LQR with the integrals of the x, y, z and yaw errors (LQI)."""
+    def __init__(
+        self,
+        params: Params,
+        Q: Optional[ArrayLike] = None,
+        R: Optional[ArrayLike] = None,
+        Qi: Optional[ArrayLike] = None,
+        limits: Optional[ArrayLike] = None,
+        *,
+        weights: Literal["offset_free", "thesis", "belkheiri"] = "offset_free",
+    ) -> None: ...
+    @property
+    def gain(self) -> F64: ...
+    @property
+    def care_residual(self) -> float: ...
+
+class DecentralizedLqi(Controller):
+    """The decentralized LQR with the same integrals, one CARE per hover block."""
+    def __init__(
+        self,
+        params: Params,
+        Q: Optional[ArrayLike] = None,
+        R: Optional[ArrayLike] = None,
+        Qi: Optional[ArrayLike] = None,
+        limits: Optional[ArrayLike] = None,
+        *,
+        weights: Literal["offset_free", "thesis", "belkheiri"] = "offset_free",
+    ) -> None: ...
+    @property
+    def gain(self) -> F64: ...
+    @property
+    def care_residual(self) -> float: ...
 
 class FlLqr(Controller):
     def __init__(
