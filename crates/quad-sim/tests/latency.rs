@@ -200,8 +200,8 @@ fn the_rotors_see_the_command_one_delay_later() {
 /// infinite, huge or tiny.
 fn number(nominal: f64) -> impl Strategy<Value = f64> {
     prop_oneof![
-        4 => (0.0..4.0 * nominal),
-        1 => (-nominal..0.0),
+        4 => 0.0..4.0 * nominal,
+        1 => -nominal..0.0,
         1 => prop::sample::select(vec![
             0.0,
             -0.0,

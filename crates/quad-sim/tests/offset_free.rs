@@ -48,9 +48,12 @@ fn offset(s: &Scenario, controller: &str, from: f64) -> Result<f64, String> {
     }
 }
 
+/// One table cell: `None` when the scenario does not list the controller.
+type Cell = Option<Result<f64, String>>;
+
 fn cell(r: &Result<f64, String>) -> String {
     match r {
-        Ok(e) => format!("{:.2} mm", e * 1e3),
+        Ok(e) => format!("{:.3} mm", e * 1e3),
         Err(e) => e.clone(),
     }
 }
@@ -67,11 +70,7 @@ fn integral_action_and_the_observer_remove_the_offsets() {
     let wind = steady_wind();
     let registry = Registry::builtin();
     let names = registry.names();
-    let rows: Vec<(
-        String,
-        Option<Result<f64, String>>,
-        Option<Result<f64, String>>,
-    )> = quad_sim::parallel::map_indices(
+    let rows: Vec<(String, Cell, Cell)> = quad_sim::parallel::map_indices(
         names.len(),
         0,
         |i| {
