@@ -2,6 +2,7 @@
 //! controller of the crate returns.
 
 use crate::care::CareError;
+use crate::setpoint::Level;
 use core::fmt;
 use quad_model::ModelError;
 
@@ -21,6 +22,22 @@ pub enum ControlError {
     /// A configuration value is out of range.
     Config {
         /// What is wrong.
+        reason: &'static str,
+    },
+    /// A numeric parameter is out of its range (non-finite, or not
+    /// positive where it must be).
+    Parameter {
+        /// Which parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The command cannot be given at the setpoint level asked for (see
+    /// [`crate::setpoint`]).
+    LevelUnavailable {
+        /// The level asked for.
+        level: Level,
+        /// Why not.
         reason: &'static str,
     },
     /// The control law produced a non-finite or otherwise unusable command.
@@ -49,6 +66,12 @@ impl fmt::Display for ControlError {
             ControlError::Model(e) => write!(f, "model: {e}"),
             ControlError::Care(e) => write!(f, "gain synthesis: {e}"),
             ControlError::Config { reason } => write!(f, "configuration: {reason}"),
+            ControlError::Parameter { name, value } => {
+                write!(f, "parameter {name} = {value} is out of range")
+            }
+            ControlError::LevelUnavailable { level, reason } => {
+                write!(f, "no {level} setpoint: {reason}")
+            }
             ControlError::Solver { reason } => write!(f, "controller: {reason}"),
         }
     }

@@ -11,6 +11,8 @@ mod control;
 mod controller;
 mod convert;
 mod errors;
+mod lqi;
+mod margins;
 mod model;
 mod nmpc;
 mod nmpc_dyn;
@@ -29,6 +31,8 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CareError", py.get_type::<errors::CareError>())?;
     m.add("QuaternionError", py.get_type::<errors::QuaternionError>())?;
+    m.add("DelayError", py.get_type::<errors::DelayError>())?;
+    m.add("MarginError", py.get_type::<errors::MarginError>())?;
     m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
     m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
     // Model.
@@ -70,6 +74,8 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::Controller>()?;
     m.add_class::<control::Lqr>()?;
     m.add_class::<control::DecentralizedLqr>()?;
+    m.add_class::<lqi::Lqi>()?;
+    m.add_class::<lqi::DecentralizedLqi>()?;
     m.add_class::<control::FlLqr>()?;
     m.add_class::<control::InverseDynamics>()?;
     m.add_class::<tvlqr::TvLqr>()?;
@@ -81,5 +87,10 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Scenario>()?;
     m.add_class::<sim::SimResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    // Stability margins.
+    m.add_function(wrap_pyfunction!(margins::loop_margins, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::min_rate, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::hover_margins, m)?)?;
+    m.add_function(wrap_pyfunction!(margins::scenario_margins, m)?)?;
     Ok(())
 }

@@ -10,6 +10,9 @@
 //! symmetric: Belkheiri's decentralized design splits the hover model into
 //! decoupled x-theta, y-phi, z and psi subsystems, and the asymmetric Beniak
 //! airframe (offset centre of mass, products of inertia) couples them.
+//! The LQIs (`lqi`, `dlqi`) are left out there too: `dlqi` splits the
+//! model like `dlqr`, and the centralized LQI's 16 coupled states exceed
+//! the CARE's largest block (12), so it cannot be built for that airframe.
 
 use crate::disturbance::{
     Disturbances, EstimateFault, Gust, RotorFault, SensorFault, SensorNoise, StuckRotor,
@@ -17,7 +20,8 @@ use crate::disturbance::{
 };
 use crate::error::SimError;
 use crate::scenario::{
-    Envelope, Scenario, Settle, SharedTrajectory, Tuning, ALL_CONTROLLERS, SUPERVISED_CONTROLLERS,
+    Envelope, Scenario, Settle, SharedTrajectory, Tuning, ALL_CONTROLLERS, OBSERVED_CONTROLLERS,
+    SUPERVISED_CONTROLLERS,
 };
 use nalgebra::Vector3;
 use quad_control::trajectory::{
@@ -181,12 +185,14 @@ fn controllers(except: &[&str]) -> Vec<String> {
 /// ([`Settle::default`]), so "completed" means recovered.
 const FAULT_ENVELOPE: f64 = 3.0;
 
-/// Every controller, the supervised ones included: the fault scenarios are
-/// where the supervisor earns its keep.
+/// Every controller, the supervised and the observed ones included: the
+/// fault scenarios are where the supervisor earns its keep, and where an
+/// observer must not turn a fault into an absurd feed-forward.
 fn with_supervised() -> Vec<String> {
     ALL_CONTROLLERS
         .iter()
         .chain(SUPERVISED_CONTROLLERS.iter())
+        .chain(OBSERVED_CONTROLLERS.iter())
         .map(|c| c.to_string())
         .collect()
 }
@@ -217,7 +223,7 @@ fn beniak(name: &str, trajectory: Beniak<f64>) -> Scenario {
     // The paper's frame has no ground; a metre below the lowest point of
     // the path stands in for one.
     s.envelope.floor = Some(-2.0);
-    s.controllers = controllers(&["dlqr"]);
+    s.controllers = controllers(&["dlqr", "lqi", "dlqi"]);
     s.tuning = Tuning::Beniak;
     s
 }
@@ -260,6 +266,8 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             let mut frame = *s.plant.airframe();
             frame.mass *= 1.25;
             s.plant = Params::new(frame)?;
+            s.controllers
+                .extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "belkheiri-steps" | "belkheiri-smooth" => {
@@ -308,6 +316,8 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             };
             s.noise = Some(SensorNoise::typical());
             s.seed = 1;
+            s.controllers
+                .extend(OBSERVED_CONTROLLERS.iter().map(|c| c.to_string()));
             s
         }
         "motor-fault" => {
@@ -378,9 +388,9 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             // The time-varying LQR is synthesized along the trajectory from
             // the initial state by iLQR, which fails from upside down (the
             // Riccati recursion loses definiteness): a typed setup error,
-            // so it is not listed.
+            // so neither it nor its observed version is listed.
             s.controllers = with_supervised();
-            s.controllers.retain(|c| c != "tvlqr");
+            s.controllers.retain(|c| c != "tvlqr" && c != "tvlqr-obs");
             s.envelope.max_distance = FAULT_ENVELOPE;
             s.envelope.settle = Some(Settle::default());
             s

@@ -1,5 +1,5 @@
-//! The `quad-sim` command line: `list`, `run`, `compare`, `sweep`,
-//! `recovery`, `plot`.
+//! The `quad-sim` command line: `list`, `run`, `compare`, `margins`,
+//! `sweep`, `recovery`, `plot`.
 //!
 //! [`main`] parses the arguments, runs the command and returns the process
 //! exit code: 0 on success (a run that ends in a reported crash is a
@@ -7,6 +7,7 @@
 //! (unknown name, bad value, unwritable path), 2 for a malformed command
 //! line.
 
+use crate::autopilot::{compare_levels, levels_table, simulate_autopilot, AutopilotOptions};
 use crate::catalog;
 use crate::engine::{simulate_logged, Sink};
 use crate::error::SimError;
@@ -22,7 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+mod margins;
 mod sweeps;
+use margins::{margins_cmd, MarginsArgs};
 use sweeps::{recovery_cmd, sweep_cmd, RecoveryArgs, SweepArgs};
 
 /// Closed-loop quadrotor simulation of the seed papers' scenarios.
@@ -53,6 +56,11 @@ enum Command {
         after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown"
     )]
     Compare(CompareArgs),
+    /// Gain, phase and delay margins and the lowest stable rate of the linear controllers.
+    #[command(
+        after_help = "Examples:\n  quad-sim margins\n  quad-sim margins --scenarios wind-gust --controllers lqr --rate 250\n  quad-sim margins --format json"
+    )]
+    Margins(MarginsArgs),
     /// Monte Carlo over mass, inertia, drag and wind dispersions.
     #[command(
         after_help = "Examples:\n  quad-sim sweep --scenario wind-gust --controller lqr --runs 200 --seed 7\n  quad-sim sweep --scenario step-1m --controller id --runs 50 --seed 1 --mass 0.2 --format json"
@@ -82,6 +90,66 @@ fn fraction(s: &str) -> Result<f64, String> {
     }
 }
 
+fn level_arg(s: &str) -> Result<quad_control::setpoint::Level, String> {
+    AutopilotOptions::parse_level(s).map_err(|e| e.to_string())
+}
+
+/// Flying a controller through a setpoint level (`--level`).
+#[derive(Args, Debug, Clone)]
+struct LevelArgs {
+    /// Fly the controller through this output level over the rate loop:
+    /// rotor-speeds, normalized-wrench, ctbr or thrust-attitude.
+    #[arg(long, value_parser = level_arg, value_name = "LEVEL")]
+    level: Option<quad_control::setpoint::Level>,
+    /// With --level: the controller's (outer-loop) rate, Hz (must divide the rate-loop rate).
+    #[arg(long, default_value_t = 100.0, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
+    outer_rate: f64,
+    /// With --level: the rate loop's rate, Hz (must divide the plant rate).
+    #[arg(long, default_value_t = 1000.0, value_parser = positive, allow_negative_numbers = true, value_name = "HZ")]
+    rate_loop_rate: f64,
+}
+
+impl LevelArgs {
+    fn options(&self) -> Option<AutopilotOptions> {
+        self.level.map(|level| AutopilotOptions {
+            level,
+            outer_rate: self.outer_rate,
+            rate_loop_rate: self.rate_loop_rate,
+        })
+    }
+}
+
+/// A delay, s: any number here, so that a negative or non-finite one is
+/// refused by [`Scenario::validate`] with [`SimError::InvalidDelay`], the
+/// same error as from Rust and Python.
+fn delay(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))
+}
+
+/// The transport delays of `run` and `compare` ([`crate::latency`]).
+#[derive(Args, Debug, Default)]
+struct DelayArgs {
+    /// Delay of the state the controller sees, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    state_delay: Option<f64>,
+    /// Delay of the command on its way to the rotors, s (rounded to whole plant steps).
+    #[arg(long, value_parser = delay, allow_negative_numbers = true, value_name = "S")]
+    command_delay: Option<f64>,
+}
+
+impl DelayArgs {
+    /// Overrides the scenario's delays with those given.
+    fn apply(&self, s: &mut Scenario) {
+        if let Some(d) = self.state_delay {
+            s.latency.state = d;
+        }
+        if let Some(d) = self.command_delay {
+            s.latency.command = d;
+        }
+    }
+}
+
 fn format_arg(s: &str) -> Result<Format, String> {
     s.parse::<Format>().map_err(|e| e.to_string())
 }
@@ -91,7 +159,7 @@ struct RunArgs {
     /// Scenario name (see `quad-sim list`).
     #[arg(long, short)]
     scenario: String,
-    /// Controller name: lqr, dlqr, fl-lqr, id, tvlqr or nmpc (those registered).
+    /// Controller name: lqr, dlqr, lqi, dlqi, fl-lqr, id, tvlqr or nmpc (those registered).
     #[arg(long, short)]
     controller: String,
     /// Stream the run to this MCAP file.
@@ -118,6 +186,10 @@ struct RunArgs {
     /// Run even if the scenario does not list the controller.
     #[arg(long)]
     force: bool,
+    #[command(flatten)]
+    level: LevelArgs,
+    #[command(flatten)]
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -144,6 +216,12 @@ struct CompareArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// With --level: instead of the criteria table, each cell's RMS
+    /// deviation flown directly and through the level, and their ratio.
+    #[command(flatten)]
+    level: LevelArgs,
+    #[command(flatten)]
+    delays: DelayArgs,
 }
 
 #[derive(Args, Debug)]
@@ -177,6 +255,7 @@ where
         Command::List => list(&registry, &mut out),
         Command::Run(a) => run(&registry, a, &mut out),
         Command::Compare(a) => compare(&registry, a, &mut out),
+        Command::Margins(a) => margins_cmd(&registry, a, &mut out),
         Command::Sweep(a) => sweep_cmd(&registry, a, &mut out),
         Command::Recovery(a) => recovery_cmd(&registry, a, &mut out),
         Command::Plot(a) => plot(a, &mut out),
@@ -279,15 +358,28 @@ fn run_one(
     controller: &str,
     registry: &Registry,
     log: Option<&Path>,
+    level: Option<&AutopilotOptions>,
 ) -> Result<Run, SimError> {
+    let fly = |sink: Option<&mut dyn Sink>| match level {
+        Some(o) => simulate_autopilot(s, controller, registry, o, sink),
+        None => simulate_logged(s, controller, registry, sink),
+    };
     let Some(path) = log else {
-        return simulate_logged(s, controller, registry, None);
+        return fly(None);
     };
     // Refuse what can be refused before a file is created.
     let entry = registry.get(controller)?;
-    s.validate(s.controller_rate.unwrap_or(entry.default_rate))?;
+    match level {
+        Some(o) => {
+            o.validate(s.plant_rate)?;
+            s.validate(o.rate_loop_rate)?;
+        }
+        None => {
+            s.validate(s.controller_rate.unwrap_or(entry.default_rate))?;
+        }
+    }
     let mut sink = McapSink::create(path)?;
-    let r = simulate_logged(s, controller, registry, Some(&mut sink as &mut dyn Sink));
+    let r = fly(Some(&mut sink as &mut dyn Sink));
     if r.is_err() {
         // The controller could not be built: no run, so no log.
         let _ = sink.finish();
@@ -335,7 +427,20 @@ fn run(registry: &Registry, a: RunArgs, out: &mut dyn Write) -> Result<(), SimEr
     if let Some(r) = a.log_rate {
         s.record_rate = r;
     }
-    let run = run_one(&s, &a.controller, registry, a.out.as_deref())?;
+    a.delays.apply(&mut s);
+    let options = a.level.options();
+    if options.is_some() && a.rate.is_some() {
+        return Err(SimError::invalid(
+            "--rate sets the rate of a controller flown directly; with --level use --outer-rate and --rate-loop-rate",
+        ));
+    }
+    let run = run_one(
+        &s,
+        &a.controller,
+        registry,
+        a.out.as_deref(),
+        options.as_ref(),
+    )?;
     let mut plots = Vec::new();
     if let Some(dir) = &a.plots {
         plots = plot_series(&run.series, &labels(&s, &a.controller), dir)?;
@@ -378,7 +483,12 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
     };
     let mut scenarios = Vec::new();
     for n in &names {
-        scenarios.push(load_scenario(n, a.duration, None)?);
+        let mut s = load_scenario(n, a.duration, None)?;
+        a.delays.apply(&mut s);
+        // A bad delay is the request's fault, not one run's: refuse it
+        // before anything runs.
+        s.latency.steps(1.0 / s.plant_rate)?;
+        scenarios.push(s);
     }
     let controllers = if a.controllers.is_empty() {
         registry.names()
@@ -401,12 +511,41 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
             "no scenario lists any of the requested controllers",
         ));
     }
+    if let Some(options) = a.level.options() {
+        return compare_through_level(&cells, &scenarios, registry, &a, &options, out);
+    }
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     }
     let started = std::time::Instant::now();
     let rows = run_cells(&cells, &scenarios, registry, &a)?;
     write_compare(&rows, &a, started.elapsed().as_secs_f64(), out)
+}
+
+/// `compare --level`: every cell flown directly and through the level,
+/// as a Markdown table of RMS deviations and their ratio.
+fn compare_through_level(
+    cells: &[(usize, String)],
+    scenarios: &[Scenario],
+    registry: &Registry,
+    a: &CompareArgs,
+    options: &AutopilotOptions,
+    out: &mut dyn Write,
+) -> Result<(), SimError> {
+    for s in scenarios {
+        options.validate(s.plant_rate)?;
+    }
+    if a.out.is_some() {
+        return Err(SimError::invalid(
+            "compare --level prints a table only; drop --out",
+        ));
+    }
+    let cells: Vec<(Scenario, String)> = cells
+        .iter()
+        .map(|(i, c)| (scenarios[*i].clone(), c.clone()))
+        .collect();
+    let rows = compare_levels(&cells, registry, options, a.threads.unwrap_or(0));
+    w(out, &levels_table(&rows, options))
 }
 
 /// Runs every (scenario index, controller) cell on a pool of threads, in
@@ -517,7 +656,7 @@ fn compare_cell(
 ) -> Result<Row, SimError> {
     let stem = format!("{}__{}", s.name, controller);
     let log = dir.map(|d| d.join(format!("{stem}.mcap")));
-    let run = run_one(s, controller, registry, log.as_deref())?;
+    let run = run_one(s, controller, registry, log.as_deref(), None)?;
     if let (Some(d), true) = (dir, plots) {
         if run.series.len() >= 2 {
             plot_series(&run.series, &labels(s, controller), d.join(&stem))?;

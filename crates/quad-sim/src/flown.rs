@@ -27,8 +27,10 @@ use crate::series::Supervision;
 use quad_control::feedback_linearization::FlLqr;
 use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
+use quad_control::lqi::{DecentralizedLqi, Lqi};
 use quad_control::lqr::{DecentralizedLqr, Lqr};
 use quad_control::nmpc::{Horizon, Nmpc};
+use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::PidCascade;
 use quad_control::supervisor::Supervisor;
 use quad_control::tvlqr::TvLqr;
@@ -66,6 +68,8 @@ impl<P: SimController, F: SimController> SimController for Supervisor<f64, P, F>
 
 impl SimController for Lqr<f64> {}
 impl SimController for DecentralizedLqr<f64> {}
+impl SimController for Lqi<f64> {}
+impl SimController for DecentralizedLqi<f64> {}
 impl SimController for FlLqr<f64> {}
 impl SimController for InverseDynamics<f64> {}
 impl SimController for TvLqr {}
@@ -83,3 +87,9 @@ impl SimController for PidCascade<f64> {
     }
 }
 impl<const N: usize, H: Horizon<f64>> SimController for Nmpc<f64, N, H> {}
+/// Needs Euler angles when the controller inside does.
+impl<C: SimController + DisturbanceFeedForward<f64>> SimController for Observed<f64, C> {
+    fn needs_euler(&self) -> bool {
+        self.inner().needs_euler()
+    }
+}

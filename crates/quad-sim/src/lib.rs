@@ -5,7 +5,8 @@
 //!   controller believes, trajectory, initial state, plant rate (1 kHz RK4
 //!   by default), controller rate (zero-order hold), motor lag, disturbances
 //!   and faults ([`disturbance`]: wind with gusts and turbulence, force and
-//!   torque pulses, sensor noise, a rotor losing thrust), envelope, seed.
+//!   torque pulses, sensor noise, a rotor losing thrust), transport delays
+//!   on the measured state and the command ([`latency`]), envelope, seed.
 //! - [`catalog`]: the scenarios shipped by name (hover recovery, 1 m step,
 //!   Belkheiri's task, Beniak's circle and eight, wind gust, motor fault...).
 //! - [`Registry`] ([`registry`]): controller name -> constructor.
@@ -17,6 +18,9 @@
 //!   Leaving the envelope (NaN, crash below the floor, divergence, the
 //!   Euler singularity for a controller that reads Euler angles) stops the
 //!   run with a typed [`SimError`] and keeps everything up to that instant.
+//! - [`autopilot`]: any controller flown through a setpoint level
+//!   (collective thrust and body rates at 100 Hz over a 1 kHz rate loop by
+//!   default), and the table of its RMS deviation against direct flight.
 //! - [`log`]: streams a run to MCAP (JSON + JSON Schema channels, Foxglove
 //!   pose and transform) and reads it back; [`report`]: comparison tables
 //!   (terminal, Markdown, CSV, JSON); [`sweep`]: Monte Carlo.
@@ -49,6 +53,7 @@
 //! # Ok::<(), quad_sim::SimError>(())
 //! ```
 
+pub mod autopilot;
 pub mod catalog;
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -56,7 +61,9 @@ pub mod disturbance;
 pub mod engine;
 mod error;
 pub mod flown;
+pub mod latency;
 pub mod log;
+pub mod margins;
 pub mod parallel;
 #[cfg(feature = "plot")]
 pub mod plot;

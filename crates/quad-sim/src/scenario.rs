@@ -7,6 +7,7 @@
 
 use crate::disturbance::{Disturbances, RotorFault, SensorFault, SensorNoise, StuckRotor};
 use crate::error::SimError;
+use crate::latency::Latency;
 use quad_control::trajectory::Trajectory;
 use quad_model::{Params, State};
 use std::fmt;
@@ -112,6 +113,9 @@ pub struct Scenario {
     pub stuck: Option<StuckRotor>,
     /// Faults of the state estimate the controller sees (stale, NaN).
     pub sensor_faults: Vec<SensorFault>,
+    /// Transport delays on the state the controller sees and on the
+    /// command that reaches the rotors (see [`crate::latency`]).
+    pub latency: Latency,
     /// Failure limits.
     pub envelope: Envelope,
     /// Seed of every random stream of the run (noise, turbulence).
@@ -149,6 +153,7 @@ impl fmt::Debug for Scenario {
             .field("fault", &self.fault)
             .field("stuck", &self.stuck)
             .field("sensor_faults", &self.sensor_faults)
+            .field("latency", &self.latency)
             .field("envelope", &self.envelope)
             .field("seed", &self.seed)
             .field("controllers", &self.controllers)
@@ -158,9 +163,11 @@ impl fmt::Debug for Scenario {
 }
 
 /// The controllers of the workspace, in the order tables list them.
-pub const ALL_CONTROLLERS: [&str; 8] = [
+pub const ALL_CONTROLLERS: [&str; 10] = [
     "lqr",
     "dlqr",
+    "lqi",
+    "dlqi",
     "fl-lqr",
     "id",
     "tvlqr",
@@ -168,6 +175,11 @@ pub const ALL_CONTROLLERS: [&str; 8] = [
     "geometric",
     "pid-cascade",
 ];
+
+/// The registry's observer-augmented controllers (a law inside
+/// [`quad_control::observed::Observed`]), flown where a disturbance or a
+/// model mismatch acts: `step-1m-heavy`, the wind and the fault scenarios.
+pub const OBSERVED_CONTROLLERS: [&str; 4] = ["nmpc-obs", "fl-lqr-obs", "id-obs", "tvlqr-obs"];
 
 /// The registry's supervised controllers (a primary inside a
 /// [`quad_control::supervisor::Supervisor`] falling back to `lqr`), flown in
@@ -177,9 +189,9 @@ pub const SUPERVISED_CONTROLLERS: [&str; 2] = ["nmpc-sup", "fl-lqr-sup"];
 impl Scenario {
     /// A scenario with the defaults: the controller believes the plant's
     /// airframe, 1 kHz plant, controller at its default rate, 100 Hz
-    /// recording, no motor lag override, no disturbance, noise or faults,
-    /// the default [`Envelope`], seed 0, every controller applicable, the
-    /// thesis's tuning.
+    /// recording, no motor lag override, no disturbance, noise, faults or
+    /// delay, the default [`Envelope`], seed 0, every controller
+    /// applicable, the thesis's tuning.
     pub fn new(
         name: impl Into<String>,
         plant: Params<f64>,
@@ -204,6 +216,7 @@ impl Scenario {
             fault: None,
             stuck: None,
             sensor_faults: Vec::new(),
+            latency: Latency::NONE,
             envelope: Envelope::default(),
             seed: 0,
             controllers: ALL_CONTROLLERS.iter().map(|s| s.to_string()).collect(),
@@ -320,12 +333,15 @@ impl Scenario {
         for f in &self.sensor_faults {
             f.validate()?;
         }
+        let (state_delay, command_delay) = self.latency.steps(1.0 / self.plant_rate)?;
         Ok(Timing {
             steps: steps as u64,
             h: 1.0 / self.plant_rate,
             control_every,
             record_every,
             controller_rate: rate,
+            state_delay,
+            command_delay,
         })
     }
 
@@ -360,4 +376,8 @@ pub struct Timing {
     pub record_every: u64,
     /// The controller rate in use, Hz.
     pub controller_rate: f64,
+    /// Plant steps of delay on the state the controller sees.
+    pub state_delay: u64,
+    /// Plant steps of delay on the command that reaches the rotors.
+    pub command_delay: u64,
 }

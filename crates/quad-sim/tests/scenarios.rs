@@ -60,6 +60,16 @@ fn every_scenario_with_dlqr() {
 }
 
 #[test]
+fn every_scenario_with_lqi() {
+    every_scenario_with("lqi");
+}
+
+#[test]
+fn every_scenario_with_dlqi() {
+    every_scenario_with("dlqi");
+}
+
+#[test]
 fn every_scenario_with_fl_lqr() {
     every_scenario_with("fl-lqr");
 }
@@ -94,7 +104,8 @@ fn every_registered_controller_is_tested_here() {
     for name in Registry::builtin().names() {
         assert!(
             quad_sim::scenario::ALL_CONTROLLERS.contains(&name.as_str())
-                || quad_sim::scenario::SUPERVISED_CONTROLLERS.contains(&name.as_str()),
+                || quad_sim::scenario::SUPERVISED_CONTROLLERS.contains(&name.as_str())
+                || quad_sim::scenario::OBSERVED_CONTROLLERS.contains(&name.as_str()),
             "{name} has no test above or in tests/faults.rs"
         );
     }
