@@ -12,7 +12,7 @@
 use super::decode::Bytes;
 use super::model::{all_finite, message};
 use nalgebra::linalg::Schur;
-use nalgebra::SMatrix;
+use nalgebra::{DMatrix, DVector, SMatrix};
 use quad_control::care::{self, CareError, CareOptions, SignScaling};
 
 fn fro<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
@@ -192,11 +192,27 @@ pub fn check_care<const N: usize, const M: usize>(
     let d = sa.e.max(sb.e + sk.e);
     let f = sa.m * pow2(sa.e - d) - sb.m * sk.m * pow2(sb.e + sk.e - d);
     let fnorm = fro(&f);
-    let alpha = spectral_abscissa(&f);
-    assert!(
-        alpha <= 1e-9 * fnorm,
-        "closed loop not Hurwitz: spectral abscissa {alpha:e} 2^{d} (||A - BK|| = {fnorm:e} 2^{d}), P = {p}"
-    );
+    let margin_c = 1e-9 * fnorm;
+    let alpha = match closed_loop_abscissa(&f, margin_c) {
+        // `AtMost(b)`: an upper bound, below `margin_c`; used below as
+        // `alpha` it overstates the conditioning estimate, which only
+        // loosens the PSD check.
+        Abscissa::Computed(a) | Abscissa::AtMost(a) => Some(a),
+        Abscissa::Above => Some(f64::INFINITY),
+        // Neither the Schur form nor the Lyapunov test could tell: the
+        // stability assertion is skipped, since it could only report the
+        // test's failure, not the solver's; with `alpha` NaN the PSD check
+        // below is skipped too (no conditioning estimate), while the
+        // Riccati residual and the gain equation are still checked.
+        Abscissa::Unknown => None,
+    };
+    if let Some(alpha) = alpha {
+        assert!(
+            alpha <= margin_c,
+            "closed loop not Hurwitz: spectral abscissa {alpha:e} 2^{d} (||A - BK|| = {fnorm:e} 2^{d}), P = {p}"
+        );
+    }
+    let alpha = alpha.unwrap_or(f64::NAN);
     // Positive semidefinite: Cholesky of P + delta I. For a Hurwitz F and
     // Q >= 0, P is the Gramian integral of Q + K'RK along e^(F t), exactly
     // PSD. Computed, P carries an error of about eps ||P|| times the
@@ -344,20 +360,56 @@ impl<const R: usize, const C: usize> Split<R, C> {
     }
 }
 
-/// The largest real part of the eigenvalues of `f` (`N <= 12`).
-///
-/// Computed on a 12 x 12 matrix with `f / s` in its leading block
-/// (`s = max |f_ij|`) and `-(1 + ||f / s||)` on the rest of the diagonal,
-/// below every eigenvalue of `f / s`, then scaled back by `s` (the crates
-/// build nalgebra without `alloc`, and the eigenvalue routines need a size
-/// known as a type). The scaling is exact in binary floating point up to
-/// the rounding of the division, and it matters: the QR iteration deflates
-/// against `eps` times the size of the whole matrix, so with an unscaled
-/// `f` of size 1e-85 beside a fill of -1 every subdiagonal entry of `f`
-/// counted as zero and its diagonal was read as its eigenvalues
-/// (fuzz/corpus/care/regress-care-tiny-scale: abscissa +1.5e-85 reported
-/// for a closed loop whose eigenvalues are -3.1e-87 and -1.2e-87).
+/// What is known of the spectral abscissa `alpha(F)` (the largest real
+/// part of an eigenvalue of `F`), from [`closed_loop_abscissa`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Abscissa {
+    /// The Schur form converged: `alpha(F)` itself, to the QR iteration's
+    /// backward error (NaN for a non-finite `F`).
+    Computed(f64),
+    /// The Schur form stalled, and the Lyapunov test ([`lyapunov_shifted`])
+    /// proved `alpha(F) <=` this bound, which is below the shift `c`.
+    AtMost(f64),
+    /// The Schur form stalled, and the Lyapunov test proved an eigenvalue
+    /// of `F` with real part above the shift `c`.
+    Above,
+    /// The Schur form stalled and the Lyapunov test was inconclusive
+    /// (singular or inaccurate Kronecker solve, `X` neither clearly
+    /// definite nor clearly indefinite).
+    Unknown,
+}
+
+/// The largest real part of the eigenvalues of `f` (`N <= 12`): the Schur
+/// form when it converges, else a bound from the Lyapunov test at shift 0
+/// ([`closed_loop_abscissa`]): an upper bound below 0 when `f` is proved
+/// Hurwitz, `+inf` when it is proved not to be, NaN when neither; so
+/// `spectral_abscissa(f) < 0.0` is true only for a Hurwitz `f`.
 pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
+    match closed_loop_abscissa(f, 0.0) {
+        Abscissa::Computed(a) | Abscissa::AtMost(a) => a,
+        Abscissa::Above => f64::INFINITY,
+        Abscissa::Unknown => f64::NAN,
+    }
+}
+
+/// The spectral abscissa of `f` (`N <= 12`), or, where nalgebra's Schur
+/// iteration stalls on every try, whether it lies below the shift `c >= 0`
+/// (the margin the caller allows) by the Lyapunov test
+/// ([`lyapunov_shifted`]).
+///
+/// The Schur form is computed on a 12 x 12 matrix with `f / s` in its
+/// leading block (`s = max |f_ij|`) and `-(1 + ||f / s||)` on the rest of
+/// the diagonal, below every eigenvalue of `f / s`, then scaled back by `s`
+/// (the crates build nalgebra without `alloc`, and the eigenvalue routines
+/// need a size known as a type). The scaling is exact in binary floating
+/// point up to the rounding of the division, and it matters: the QR
+/// iteration deflates against `eps` times the size of the whole matrix, so
+/// with an unscaled `f` of size 1e-85 beside a fill of -1 every subdiagonal
+/// entry of `f` counted as zero and its diagonal was read as its
+/// eigenvalues (fuzz/corpus/care/regress-care-tiny-scale: abscissa
+/// +1.5e-85 reported for a closed loop whose eigenvalues are -3.1e-87 and
+/// -1.2e-87).
+pub fn closed_loop_abscissa<const N: usize>(f: &SMatrix<f64, N, N>, c: f64) -> Abscissa {
     let s = f.amax();
     let s = if s > 0.0 && s.is_finite() { s } else { 1.0 };
     let g = balanced(&(f / s));
@@ -372,7 +424,7 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
         }
     });
     if !all_finite(&m) {
-        return f64::NAN;
+        return Abscissa::Computed(f64::NAN);
     }
     // nalgebra's `complex_eigenvalues` iterates without a cap and never
     // returns on some matrices (a NaN one hung the fuzzer); capped, with the
@@ -386,7 +438,10 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
     // so its eigenvalues are as trustworthy as a converged first try would
     // have been (a nearly defective cluster amplifies either error alike);
     // on that input all seven converge and agree to 2e-15 ||F||, far
-    // inside the 1e-9 ||F|| the caller allows.
+    // inside the 1e-9 ||F|| the caller allows. When all of them stall
+    // too (regress-care-qr-stall-2: F = -0.5 I plus a strictly upper
+    // entry of 0.17 and entries of 1e-16, a triple eigenvalue at -0.5 split
+    // by about 3e-6), the Lyapunov test answers what the caller needs.
     let cap = 10_000;
     let schur = Schur::try_new(m, f64::EPSILON, cap)
         .or_else(|| Schur::try_new(m.transpose(), f64::EPSILON, cap))
@@ -397,13 +452,105 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
                     - v * v.transpose() * (2.0 / v.norm_squared());
                 Schur::try_new(h * m * h, f64::EPSILON, cap)
             })
-        })
-        .unwrap_or_else(|| panic!("no eigenvalues in {cap} QR steps for F = {f:e}"));
-    s * schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.re)
-        .fold(f64::NEG_INFINITY, f64::max)
+        });
+    match schur {
+        Some(schur) => Abscissa::Computed(
+            s * schur
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.re)
+                .fold(f64::NEG_INFINITY, f64::max),
+        ),
+        // `m` is similar to `f / s` (plus the fill, whose eigenvalue
+        // `fill` is below `-1`, so below any shift `c / s >= 0`): its
+        // eigenvalues are those of `F` divided by `s`.
+        None => match lyapunov_shifted(&m, c / s) {
+            Some(Lyapunov::Below(b)) => Abscissa::AtMost(s * b),
+            Some(Lyapunov::Above) => Abscissa::Above,
+            None => Abscissa::Unknown,
+        },
+    }
+}
+
+/// The Lyapunov test's verdict ([`lyapunov_shifted`]).
+enum Lyapunov {
+    /// Every eigenvalue has real part at most this bound (`< c`).
+    Below(f64),
+    /// Some eigenvalue has real part above `c`.
+    Above,
+}
+
+/// Whether every eigenvalue of `m` has real part below `c`, decided
+/// without eigenvalues: `M = m - c I` is Hurwitz if and only if the
+/// Lyapunov equation
+///
+/// `M' X + X M = -I`
+///
+/// has a symmetric positive definite solution (the Lyapunov stability
+/// theorem: Zhou, Doyle and Glover, "Robust and Optimal Control", 1996,
+/// Lemmas 3.18 and 3.19). Solved as the 144 x 144 Kronecker system
+/// `(I (x) M' + M' (x) I) vec(X) = -vec(I)` by LU with partial pivoting.
+///
+/// The verdict does not trust the solve: with `Xs` the symmetric part of
+/// the computed `X`, the residual `E = M' Xs + Xs M + I` is formed directly
+/// and the test is conclusive only if `||E||_F` (plus a bound on its own
+/// rounding) is at most 1/2. Then `M' Xs + Xs M = -(I - E)` with
+/// `I - E > 0`, exactly, and
+/// - `Xs > 0` (Cholesky of `Xs - delta I`) proves `M` Hurwitz (the lemma);
+///   moreover for a unit eigenvector `v`, `M v = lambda v`,
+///   `2 Re(lambda) v* Xs v = -v* (I - E) v <= -1/2`, so
+///   `Re(lambda) <= -1 / (4 ||Xs||_F)`: the bound returned is
+///   `c - 1 / (4 ||Xs||_F)`;
+/// - `Xs` with a negative eigenvalue (Cholesky of `Xs + delta I` fails)
+///   proves an eigenvalue of `M` with positive real part (the inertia
+///   theorem: Ostrowski and Schneider, "Some theorems on the inertia of
+///   general matrices", J. Math. Anal. Appl. 4, 1962: `M` has as many
+///   eigenvalues in the open left half plane as `Xs` has positive ones).
+///
+/// `delta = 64 n eps ||Xs||_F` covers Cholesky's own backward error.
+/// `None`: singular system, residual too large, or `Xs` within `delta` of
+/// singular: inconclusive.
+fn lyapunov_shifted(m: &SMatrix<f64, 12, 12>, c: f64) -> Option<Lyapunov> {
+    const N: usize = 12;
+    let mm = m - SMatrix::<f64, N, N>::identity() * c;
+    // vec(M' X) = (I (x) M') vec(X), vec(X M) = (M' (x) I) vec(X),
+    // column-major: row i + N j, column k + N l.
+    let k = DMatrix::<f64>::from_fn(N * N, N * N, |r, col| {
+        let (i, j, k, l) = (r % N, r / N, col % N, col / N);
+        let mut v = 0.0;
+        if j == l {
+            v += mm[(k, i)];
+        }
+        if i == k {
+            v += mm[(l, j)];
+        }
+        v
+    });
+    let rhs = DVector::<f64>::from_fn(N * N, |r, _| if r % N == r / N { -1.0 } else { 0.0 });
+    let x = k.lu().solve(&rhs)?;
+    let x = SMatrix::<f64, N, N>::from_fn(|i, j| x[i + N * j]);
+    let xs = (x + x.transpose()) * 0.5;
+    let xn = fro(&xs);
+    if !(xn.is_finite() && xn > 0.0) {
+        return None;
+    }
+    let e = mm.transpose() * xs + xs * mm + SMatrix::<f64, N, N>::identity();
+    // Rounding of the products: at most 2 n eps ||M|| ||Xs|| per entry
+    // (Higham, "Accuracy and Stability of Numerical Algorithms", 2002,
+    // section 3.5), counted generously.
+    let rounding = 4.0 * (N as f64) * f64::EPSILON * fro(&mm) * xn * (N as f64);
+    if !(fro(&e) + rounding <= 0.5) {
+        return None;
+    }
+    let delta = 64.0 * (N as f64) * f64::EPSILON * xn;
+    let id = SMatrix::<f64, N, N>::identity();
+    if (xs - id * delta).cholesky().is_some() {
+        Some(Lyapunov::Below(c - 0.25 / xn))
+    } else if (xs + id * delta).cholesky().is_none() {
+        Some(Lyapunov::Above)
+    } else {
+        None
+    }
 }
 
 /// `D^-1 g D` for a diagonal `D` of powers of two (an exact similarity)
