@@ -624,3 +624,63 @@ pub fn fuzz_care(data: &[u8]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// GIVEN the closed loop of fuzz/corpus/care/regress-care-qr-stall-2
+    /// (a triple eigenvalue at -0.5 split by about 3e-6, on which all nine
+    /// Schur tries stall) WHEN its abscissa is asked for at the caller's
+    /// margin THEN the Lyapunov fallback proves it below the margin, with
+    /// a bound below 0 (not `Unknown`, which would skip the check).
+    #[test]
+    fn stalled_schur_is_answered_by_the_lyapunov_test() {
+        let f = SMatrix::<f64, 3, 3>::new(
+            -5.000000000000001e-1,
+            1.1102230246251565e-16,
+            1.6655823031880282e-1,
+            -1.1102230246251565e-16,
+            -4.9999999999999994e-1,
+            -1.6655823031880293e-1,
+            -1.2948551696519801e-16,
+            -1.2948551696519801e-16,
+            -5e-1,
+        );
+        let c = 1e-9 * fro(&f);
+        match closed_loop_abscissa(&f, c) {
+            Abscissa::AtMost(b) => assert!(b < 0.0, "bound {b:e}"),
+            other => panic!("expected the Lyapunov bound, got {other:?}"),
+        }
+        assert!(spectral_abscissa(&f) < 0.0);
+    }
+
+    /// GIVEN diagonal matrices with known eigenvalues WHEN the Lyapunov
+    /// test is run directly THEN it proves a stable one below the shift
+    /// (with a bound above its true abscissa), an unstable one above, and
+    /// calls an eigenvalue exactly at the shift inconclusive.
+    #[test]
+    fn lyapunov_test_tells_stable_unstable_and_marginal_apart() {
+        let diag = |last: f64| {
+            SMatrix::<f64, 12, 12>::from_fn(|i, j| match (i == j, i) {
+                (true, 11) => last,
+                (true, _) => -2.0 - i as f64,
+                _ => 0.0,
+            })
+        };
+        match lyapunov_shifted(&diag(-1.0), 0.0) {
+            Some(Lyapunov::Below(b)) => assert!((-1.0..0.0).contains(&b), "bound {b:e}"),
+            _ => panic!("stable matrix not proved stable"),
+        }
+        // A negative shift: every eigenvalue (-1 .. -12) still below it.
+        assert!(matches!(
+            lyapunov_shifted(&diag(-1.0), -0.5),
+            Some(Lyapunov::Below(_))
+        ));
+        assert!(matches!(
+            lyapunov_shifted(&diag(0.5), 0.0),
+            Some(Lyapunov::Above)
+        ));
+        assert!(lyapunov_shifted(&diag(0.0), 0.0).is_none());
+    }
+}
