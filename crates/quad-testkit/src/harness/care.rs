@@ -198,6 +198,8 @@ pub fn check_care<const N: usize, const M: usize>(
         // `alpha` it overstates the conditioning estimate, which only
         // loosens the PSD check.
         Abscissa::Computed(a) | Abscissa::AtMost(a) => Some(a),
+        // Proved unstable beyond the margin: reported as an abscissa of
+        // +inf by the assertion below.
         Abscissa::Above => Some(f64::INFINITY),
         // Neither the Schur form nor the Lyapunov test could tell: the
         // stability assertion is skipped, since it could only report the
@@ -367,8 +369,8 @@ pub enum Abscissa {
     /// The Schur form converged: `alpha(F)` itself, to the QR iteration's
     /// backward error (NaN for a non-finite `F`).
     Computed(f64),
-    /// The Schur form stalled, and the Lyapunov test ([`lyapunov_shifted`])
-    /// proved `alpha(F) <=` this bound, which is below the shift `c`.
+    /// The Schur form stalled, and the Lyapunov test (see
+    /// [`closed_loop_abscissa`]) proved `alpha(F) <=` this bound, which is below the shift `c`.
     AtMost(f64),
     /// The Schur form stalled, and the Lyapunov test proved an eigenvalue
     /// of `F` with real part above the shift `c`.
@@ -394,8 +396,12 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
 
 /// The spectral abscissa of `f` (`N <= 12`), or, where nalgebra's Schur
 /// iteration stalls on every try, whether it lies below the shift `c >= 0`
-/// (the margin the caller allows) by the Lyapunov test
-/// ([`lyapunov_shifted`]).
+/// (the margin the caller allows) by the Lyapunov test: `F - c I` is
+/// Hurwitz if and only if `(F - c I)' X + X (F - c I) = -I` has a
+/// symmetric positive definite solution (Zhou, Doyle and Glover, "Robust
+/// and Optimal Control", 1996, Lemmas 3.18 and 3.19), solved as a
+/// Kronecker system and verified by its residual and a Cholesky
+/// factorization (the private `lyapunov_shifted` states the argument).
 ///
 /// The Schur form is computed on a 12 x 12 matrix with `f / s` in its
 /// leading block (`s = max |f_ij|`) and `-(1 + ||f / s||)` on the rest of
@@ -440,8 +446,9 @@ pub fn closed_loop_abscissa<const N: usize>(f: &SMatrix<f64, N, N>, c: f64) -> A
     // on that input all seven converge and agree to 2e-15 ||F||, far
     // inside the 1e-9 ||F|| the caller allows. When all of them stall
     // too (regress-care-qr-stall-2: F = -0.5 I plus a strictly upper
-    // entry of 0.17 and entries of 1e-16, a triple eigenvalue at -0.5 split
-    // by about 3e-6), the Lyapunov test answers what the caller needs.
+    // entry of 0.17 and entries of 1e-16: eigenvalues -0.5 and
+    // -0.5 +- 3.8e-9 i by numpy, a nearly defective triple), the Lyapunov
+    // test answers what the caller needs.
     let cap = 10_000;
     let schur = Schur::try_new(m, f64::EPSILON, cap)
         .or_else(|| Schur::try_new(m.transpose(), f64::EPSILON, cap))
