@@ -370,7 +370,8 @@ pub enum Abscissa {
     /// backward error (NaN for a non-finite `F`).
     Computed(f64),
     /// The Schur form stalled, and the Lyapunov test (see
-    /// [`closed_loop_abscissa`]) proved `alpha(F) <=` this bound, which is below the shift `c`.
+    /// [`closed_loop_abscissa`]) proved `alpha(F) <=` this bound, which is
+    /// below the shift `c`.
     AtMost(f64),
     /// The Schur form stalled, and the Lyapunov test proved an eigenvalue
     /// of `F` with real part above the shift `c`.
@@ -406,8 +407,7 @@ pub fn spectral_abscissa<const N: usize>(f: &SMatrix<f64, N, N>) -> f64 {
 /// The Schur form is computed on a 12 x 12 matrix with `f / s` in its
 /// leading block (`s = max |f_ij|`) and `-(1 + ||f / s||)` on the rest of
 /// the diagonal, below every eigenvalue of `f / s`, then scaled back by `s`
-/// (the crates build nalgebra without `alloc`, and the eigenvalue routines
-/// need a size known as a type). The scaling is exact in binary floating
+/// (nalgebra's eigenvalue routines need a size known as a type). The scaling is exact in binary floating
 /// point up to the rounding of the division, and it matters: the QR
 /// iteration deflates against `eps` times the size of the whole matrix, so
 /// with an unscaled `f` of size 1e-85 beside a fill of -1 every subdiagonal
