@@ -10,6 +10,10 @@
 //! controller meets its bounds (`Subject::bounds`) and the stack stayed in
 //! its region.
 //!
+//! Every controller update is measured in executed instructions
+//! ([`icount`]: QEMU `-icount shift=7` and the board's 32-bit timer, exact
+//! to the instruction) and the figures are printed per controller.
+//!
 //! No allocator, no `alloc`, no `std`: all memory is the stack and the
 //! controllers' own structs, whose sizes are printed. The stack is painted
 //! by cortex-m-rt (`paint-stack`) before `main` and repainted before each
@@ -22,7 +26,9 @@ use core::fmt::Write as _;
 use core::panic::PanicInfo;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio, hprintln};
-use quad_selftest::{run_subject, Bounds, Subject, SubjectReport};
+use quad_selftest::{run_subject_metered, Bounds, Meter, Subject, SubjectReport};
+
+mod icount;
 use quad_model::{Params, State};
 
 /// The value cortex-m-rt paints the stack with (`STACK_PAINT_VALUE`).
@@ -129,6 +135,13 @@ fn print_report(r: &SubjectReport<f32>, stack: usize) {
         rec.max_iterations,
         rec.cap_hits
     );
+    let cost = &rec.update_cost;
+    hprintln!(
+        "  instructions/update   mean {}, first {}, max after the first {}",
+        cost.mean(),
+        cost.first,
+        cost.max_after_first
+    );
     print_state("final", &rec.final_state);
     hprintln!(
         "  size_of controller    {} B; peak stack {} B",
@@ -143,9 +156,10 @@ fn print_report(r: &SubjectReport<f32>, stack: usize) {
 fn measured(
     params: &Params<f32>,
     s: Subject,
+    meter: &mut dyn Meter,
 ) -> Result<SubjectReport<f32>, quad_control::ControlError> {
     repaint();
-    run_subject(params, s)
+    run_subject_metered(params, s, meter)
 }
 
 fn describe(s: Subject) -> &'static str {
@@ -177,20 +191,47 @@ fn run() -> bool {
     hprintln!("stack region 0x{:08x}..0x{:08x} ({} B)", lo, hi, hi - lo);
 
     let mut ok = true;
+    let mut meter = match icount::Icount::calibrate() {
+        Ok(m) => {
+            hprintln!(
+                "instruction counter: QEMU -icount shift={} and timer 0, exact (1000 and 1001 nops check); a reading costs {} instructions, taken off",
+                icount::SHIFT,
+                m.overhead()
+            );
+            Some(m)
+        }
+        Err(e) => {
+            hprintln!(
+                "FAIL: instruction counts not exact (1000 and 1001 nops measured as {} and {}): run QEMU with -icount shift={}",
+                e.measured[0],
+                e.measured[1],
+                icount::SHIFT
+            );
+            ok = false;
+            None
+        }
+    };
+    let mut none = quad_selftest::NoMeter;
+    let mut costs = [quad_selftest::UpdateCost::default(); Subject::ALL.len()];
     let mut overall_peak = 0usize;
-    for s in Subject::ALL {
+    for (i, s) in Subject::ALL.into_iter().enumerate() {
         hprintln!(
             "[{}] hover recovery, 5 s, plant 1 kHz, controller {} Hz",
             s.name(),
             1000 / s.control_every()
         );
         hprintln!("  {}", describe(s));
-        let result = measured(&params, s);
+        let m: &mut dyn Meter = match &mut meter {
+            Some(m) => m,
+            None => &mut none,
+        };
+        let result = measured(&params, s, m);
         let (stack, overflow) = stack_peak();
         overall_peak = overall_peak.max(stack);
         match result {
             Ok(r) => {
                 print_report(&r, stack);
+                costs[i] = r.recovery.update_cost;
                 match r.violation() {
                     None => hprintln!("  PASS"),
                     Some(what) => {
@@ -225,6 +266,20 @@ fn run() -> bool {
         "RAM in use: {} B of 65536",
         data + bss + total_peak.max(overall_peak)
     );
+    if meter.is_some() {
+        hprintln!("instructions per update (f32, Cortex-M4F):");
+        hprintln!("icount controller      Hz         mean        first max-after-1st");
+        for (s, c) in Subject::ALL.into_iter().zip(costs.iter()) {
+            hprintln!(
+                "icount {:11} {:7} {:12} {:12} {:14}",
+                s.name(),
+                1000 / s.control_every(),
+                c.mean(),
+                c.first,
+                c.max_after_first
+            );
+        }
+    }
     hprintln!("{}", if ok { "SELFTEST PASS" } else { "SELFTEST FAIL" });
     ok
 }

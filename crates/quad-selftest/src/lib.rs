@@ -36,10 +36,13 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
+mod meter;
 mod suite;
 
+pub use meter::{Meter, NoMeter, UpdateCost};
 pub use suite::{
-    axis_care_residual, hover_care, run_subject, Subject, SubjectReport, SuiteNmpc, NMPC_HORIZON,
+    axis_care_residual, hover_care, run_subject, run_subject_metered, Subject, SubjectReport,
+    SuiteNmpc, NMPC_HORIZON,
 };
 
 use nalgebra::Vector3;
@@ -92,6 +95,9 @@ pub struct RecoveryReport<T> {
     pub max_iterations: u32,
     /// Updates that stopped at their iteration cap.
     pub cap_hits: u32,
+    /// What the controller updates cost on the [`Meter`] of the run (zero
+    /// with [`NoMeter`]).
+    pub update_cost: UpdateCost,
 }
 
 /// Pass/fail bounds on a [`RecoveryReport`] and a CARE residual.
@@ -191,7 +197,18 @@ impl<T: Real> HoverRecovery<T> {
         params: &Params<T>,
         controller: &mut C,
     ) -> Result<RecoveryReport<T>, ControlError> {
-        hover_recovery(
+        self.run_metered(params, controller, &mut NoMeter)
+    }
+
+    /// [`HoverRecovery::run`], with every controller update measured on
+    /// `meter` ([`RecoveryReport::update_cost`]).
+    pub fn run_metered<C: Controller<T> + ?Sized>(
+        &self,
+        params: &Params<T>,
+        controller: &mut C,
+        meter: &mut dyn Meter,
+    ) -> Result<RecoveryReport<T>, ControlError> {
+        hover_recovery_metered(
             params,
             controller,
             &self.x0,
@@ -199,6 +216,7 @@ impl<T: Real> HoverRecovery<T> {
             self.duration,
             self.plant_dt,
             self.control_every,
+            meter,
         )
     }
 }
@@ -219,9 +237,6 @@ impl<T: Real> HoverRecovery<T> {
 /// initial state or reference; [`ControlError::Model`] if the airframe
 /// cannot hover or the plant refuses a step (for example at the Euler
 /// singularity); any error of the controller's update.
-// Not inlined: its locals then never share a frame with a controller
-// being built, which keeps the firmware's peak stack down.
-#[inline(never)]
 pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
     params: &Params<T>,
     controller: &mut C,
@@ -230,6 +245,38 @@ pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
     duration: T,
     plant_dt: T,
     control_every: u32,
+) -> Result<RecoveryReport<T>, ControlError> {
+    hover_recovery_metered(
+        params,
+        controller,
+        x0,
+        reference,
+        duration,
+        plant_dt,
+        control_every,
+        &mut NoMeter,
+    )
+}
+
+/// [`hover_recovery`], with every controller update (the call of
+/// [`Controller::update`] alone) measured on `meter`.
+///
+/// # Errors
+///
+/// As [`hover_recovery`].
+// Not inlined: its locals then never share a frame with a controller
+// being built, which keeps the firmware's peak stack down.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub fn hover_recovery_metered<T: Real, C: Controller<T> + ?Sized>(
+    params: &Params<T>,
+    controller: &mut C,
+    x0: &State<T>,
+    reference: &Reference<T>,
+    duration: T,
+    plant_dt: T,
+    control_every: u32,
+    meter: &mut dyn Meter,
 ) -> Result<RecoveryReport<T>, ControlError> {
     if !(duration.is_finite() && duration > T::zero()) {
         return Err(ControlError::Config {
@@ -282,6 +329,7 @@ pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
         saturated_updates: 0,
         max_iterations: 0,
         cap_hits: 0,
+        update_cost: UpdateCost::default(),
     };
     if (x.position - reference.position).norm() > settle_radius {
         report.settle_time = plant_dt;
@@ -291,7 +339,11 @@ pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
     for k in 0..steps {
         let t = plant_dt * c::<T>(f64::from(k));
         if k % control_every == 0 {
-            let command = controller.update(t, &x, reference)?;
+            let start = meter.now();
+            let command = controller.update(t, &x, reference);
+            let end = meter.now();
+            let command = command?;
+            report.update_cost.add(meter.cost(start, end));
             cmd = command.rotor_speeds;
             report.control_updates += 1;
             if command.limits.any() {
@@ -378,6 +430,39 @@ mod tests {
         x0.velocity.x = f64::NAN;
         let e = hover_recovery(&p, &mut lqr, &x0, &s.reference, 1.0, 1e-3, 5);
         assert!(matches!(e, Err(ControlError::NonFinite { .. })));
+    }
+
+    /// A meter that counts its own readings: each update then costs
+    /// exactly one unit (the reading after it).
+    struct Ticks(u64);
+
+    impl Meter for Ticks {
+        fn now(&mut self) -> u64 {
+            self.0 += 1;
+            self.0
+        }
+        fn cost(&self, start: u64, end: u64) -> u64 {
+            end - start
+        }
+    }
+
+    #[test]
+    fn the_meter_is_read_around_every_update() {
+        let p = Params::<f64>::belkheiri2012();
+        let mut lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let s = HoverRecovery::<f64>::standard();
+        let r = s.run_metered(&p, &mut lqr, &mut Ticks(0)).unwrap();
+        let c = r.update_cost;
+        assert_eq!(c.count, r.control_updates);
+        assert_eq!(
+            (c.first, c.max, c.total),
+            (1, 1, u64::from(r.control_updates))
+        );
+        let plain = s
+            .run(&p, &mut Lqr::new(&p, &LqrWeights::thesis()).unwrap())
+            .unwrap();
+        assert_eq!((plain.update_cost.max, plain.update_cost.total), (0, 0));
+        assert_eq!(plain.final_state, r.final_state);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The firmware's suite: each controller built on the device from the
 //! airframe, flown through its [`HoverRecovery`] and judged by its bounds.
 
-use crate::{Bounds, HoverRecovery, RecoveryReport};
+use crate::{Bounds, HoverRecovery, Meter, NoMeter, RecoveryReport};
 use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2};
 use quad_control::care::{self, CareOptions};
 use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
@@ -202,15 +202,29 @@ pub fn run_subject<T: Real>(
     params: &Params<T>,
     subject: Subject,
 ) -> Result<SubjectReport<T>, ControlError> {
+    run_subject_metered(params, subject, &mut NoMeter)
+}
+
+/// [`run_subject`], with every controller update measured on `meter`
+/// ([`RecoveryReport::update_cost`](crate::RecoveryReport::update_cost)).
+///
+/// # Errors
+///
+/// As [`run_subject`].
+pub fn run_subject_metered<T: Real>(
+    params: &Params<T>,
+    subject: Subject,
+    meter: &mut dyn Meter,
+) -> Result<SubjectReport<T>, ControlError> {
     let scenario = subject.scenario();
     // One frame per controller (not inlined together), so the stack needed
     // is that of the largest controller, not of all three.
     let (recovery, care_residual) = match subject {
-        Subject::Lqr => run_lqr(params, &scenario)?,
-        Subject::FlLqr => run_fl_lqr(params, &scenario)?,
-        Subject::Nmpc => run_nmpc(params, &scenario)?,
+        Subject::Lqr => run_lqr(params, &scenario, meter)?,
+        Subject::FlLqr => run_fl_lqr(params, &scenario, meter)?,
+        Subject::Nmpc => run_nmpc(params, &scenario, meter)?,
         Subject::Geometric | Subject::PidCascade => {
-            (run_law(params, &scenario, subject)?, T::zero())
+            (run_law(params, &scenario, subject, meter)?, T::zero())
         }
     };
     Ok(SubjectReport {
@@ -228,16 +242,17 @@ fn run_law<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
     subject: Subject,
+    meter: &mut dyn Meter,
 ) -> Result<RecoveryReport<T>, ControlError> {
     match subject {
         Subject::Geometric => {
             let mut ctrl = Geometric::new(params, &GeometricGains::belkheiri())?;
-            fly(params, scenario, &mut ctrl)
+            fly(params, scenario, &mut ctrl, meter)
         }
         _ => {
             let rates = CascadeRates::new(c(1000.0), c(250.0), c(100.0));
             let mut ctrl = PidCascade::new(params, &PidCascadeGains::px4(), &rates)?;
-            fly(params, scenario, &mut ctrl)
+            fly(params, scenario, &mut ctrl, meter)
         }
     }
 }
@@ -250,23 +265,29 @@ fn fly<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
     ctrl: &mut dyn Controller<T>,
+    meter: &mut dyn Meter,
 ) -> Result<RecoveryReport<T>, ControlError> {
-    scenario.run(params, ctrl)
+    scenario.run_metered(params, ctrl, meter)
 }
 
 #[inline(never)]
 fn run_lqr<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
+    meter: &mut dyn Meter,
 ) -> Result<(RecoveryReport<T>, T), ControlError> {
     let mut ctrl = Lqr::new(params, &LqrWeights::thesis())?;
-    Ok((fly(params, scenario, &mut ctrl)?, ctrl.care_residual()))
+    Ok((
+        fly(params, scenario, &mut ctrl, meter)?,
+        ctrl.care_residual(),
+    ))
 }
 
 #[inline(never)]
 fn run_fl_lqr<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
+    meter: &mut dyn Meter,
 ) -> Result<(RecoveryReport<T>, T), ControlError> {
     let w = Subject::fl_lqr_weights();
     let mut ctrl = FlLqr::new(params, &FlLqrGains::from_weights(&w)?)?;
@@ -274,13 +295,14 @@ fn run_fl_lqr<T: Real>(
     for wi in &w {
         res = res.max(axis_care_residual(wi)?);
     }
-    Ok((fly(params, scenario, &mut ctrl)?, res))
+    Ok((fly(params, scenario, &mut ctrl, meter)?, res))
 }
 
 #[inline(never)]
 fn run_nmpc<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
+    meter: &mut dyn Meter,
 ) -> Result<(RecoveryReport<T>, T), ControlError> {
     let cfg = NmpcConfig::standard(params);
     let (res, _) = hover_care(params, &cfg.q, &cfg.r)?;
@@ -291,7 +313,7 @@ fn run_nmpc<T: Real>(
         Ok(c) => c,
         Err(e) => return Err(*e),
     };
-    Ok((fly(params, scenario, ctrl)?, res))
+    Ok((fly(params, scenario, ctrl, meter)?, res))
 }
 
 /// Construction in a frame of its own, so its temporaries are gone before
