@@ -362,6 +362,11 @@ def main():
         "quadctl.Nmpc gradient, cap 15": {"max_iterations": 15},
         "quadctl.Nmpc gradient, cap 8": {"max_iterations": 8},
     }
+    try:
+        quadctl.Nmpc(params, N, method="rti")
+        runs = {"quadctl.Nmpc RTI (one SQP iteration per update)": {"method": "rti"}, **runs}
+    except (ValueError, TypeError) as e:
+        print(f"quadctl.Nmpc has no RTI method in this build: {e}", file=sys.stderr)
     for name, kw in runs.items():
         res["runs"][name] = best_of(reps, lambda kw=kw: run_quadctl(params, **kw))
     if args.ipopt_json:
