@@ -21,7 +21,7 @@
 //!
 //! The cost of reading the counter is measured once ([`Icount::calibrate`])
 //! and taken off every measurement, and the calibration is checked against
-//! straight runs of `nop` of known length; without `-icount` (QEMU then
+//! counted loops of known length; without `-icount` (QEMU then
 //! runs the timer on the host's clock) the check fails and no count is
 //! reported.
 
@@ -49,15 +49,15 @@ pub struct Icount {
 /// Why no instruction count is available.
 #[derive(Clone, Copy, Debug)]
 pub struct NotExact {
-    /// Cost measured for 1000 and for 1001 `nop`s (expected 1000 and 1001
-    /// more than the empty call).
+    /// Cost measured for the loops of 1001 and of 2001 instructions, over
+    /// an empty call.
     pub measured: [u64; 2],
 }
 
 impl Icount {
     /// Starts timer 0 free-running from `u32::MAX` and measures what a
-    /// reading costs; then checks that runs of 1000 and 1001 `nop`s cost
-    /// exactly 1000 and 1001 instructions more than an empty call.
+    /// reading costs; then checks that counted loops of 1001 and 2001
+    /// instructions cost exactly that much more than an empty call.
     pub fn calibrate() -> Result<Self, NotExact> {
         // SAFETY: the CMSDK APB timer 0 of mps2-an386 is at 0x4000_0000
         // (AN386 memory map); nothing else uses it. RELOAD, then VALUE,
@@ -73,11 +73,11 @@ impl Icount {
         let b = meter.now();
         let overhead = to_instructions(b.wrapping_sub(a));
         m.overhead = overhead;
-        let empty = measure(&mut m, nops0);
-        let n1000 = measure(&mut m, nops1000);
-        let n1001 = measure(&mut m, nops1001);
-        let measured = [n1000.wrapping_sub(empty), n1001.wrapping_sub(empty)];
-        if measured == [1000, 1001] {
+        let base = measure(&mut m, empty);
+        let a = measure(&mut m, spin500);
+        let b = measure(&mut m, spin1000);
+        let measured = [a.wrapping_sub(base), b.wrapping_sub(base)];
+        if measured == [1001, 2001] {
             Ok(m)
         } else {
             Err(NotExact { measured })
@@ -118,19 +118,35 @@ fn measure(m: &mut Icount, f: fn()) -> u64 {
 }
 
 #[inline(never)]
-fn nops0() {
+fn empty() {
     // SAFETY: an empty asm block.
     unsafe { core::arch::asm!("", options(nomem, nostack)) }
 }
 
-#[inline(never)]
-fn nops1000() {
-    // SAFETY: no-ops only.
-    unsafe { core::arch::asm!(".rept 1000", "nop", ".endr", options(nomem, nostack)) }
+/// Executes exactly `1 + 2 n` instructions (a `mov` and `n` times `subs`,
+/// `bne`; `n >= 1`) between the call and the return.
+#[inline(always)]
+fn spin<const N: u32>() {
+    // SAFETY: a counted loop on a scratch register.
+    unsafe {
+        core::arch::asm!(
+            "movw {r}, #{n}",
+            "2:",
+            "subs {r}, {r}, #1",
+            "bne 2b",
+            r = out(reg) _,
+            n = const N,
+            options(nomem, nostack),
+        )
+    }
 }
 
 #[inline(never)]
-fn nops1001() {
-    // SAFETY: no-ops only.
-    unsafe { core::arch::asm!(".rept 1001", "nop", ".endr", options(nomem, nostack)) }
+fn spin500() {
+    spin::<500>();
+}
+
+#[inline(never)]
+fn spin1000() {
+    spin::<1000>();
 }

@@ -194,7 +194,7 @@ fn run() -> bool {
     let mut meter = match icount::Icount::calibrate() {
         Ok(m) => {
             hprintln!(
-                "instruction counter: QEMU -icount shift={} and timer 0, exact (1000 and 1001 nops check); a reading costs {} instructions, taken off",
+                "instruction counter: QEMU -icount shift={} and timer 0, exact (checked on loops of 1001 and 2001 instructions); a reading costs {} instructions, taken off",
                 icount::SHIFT,
                 m.overhead()
             );
@@ -202,7 +202,7 @@ fn run() -> bool {
         }
         Err(e) => {
             hprintln!(
-                "FAIL: instruction counts not exact (1000 and 1001 nops measured as {} and {}): run QEMU with -icount shift={}",
+                "FAIL: instruction counts not exact (loops of 1001 and 2001 instructions measured as {} and {}): run QEMU with -icount shift={}",
                 e.measured[0],
                 e.measured[1],
                 icount::SHIFT
