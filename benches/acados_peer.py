@@ -5,6 +5,7 @@ hand, not in CI; ``benches/acados-peer`` builds the environment and runs it).
     benches/acados-peer                 # full run, prints Markdown
     benches/acados-peer --quick         # fewer repetitions
     benches/acados-peer --json out.json
+    benches/acados-peer --frontier benches/nmpc-frontier.svg   # also the plot
 
 The problem (issue 17, "the peers' standard problem"): N = 20, dt = 0.05 s,
 12 states, the wrench decision of ``NmpcConfig::standard`` (Q = diag(10,
@@ -317,6 +318,66 @@ def best_of(n, f):
     return best
 
 
+FRONTIER_CAPS = {
+    # Gradient method: projected-gradient iterations per update.
+    "gradient": [1, 2, 3, 5, 8, 12, 15, 20, 30, 40],
+    # RTI: projected-Newton QP iterations per update (one SQP iteration).
+    "rti": [1, 2, 3, 4, 6, 8],
+}
+
+
+def frontier(params, reps):
+    """Closed-loop RMSE and solve times of both quadctl methods against
+    their iteration cap."""
+    out = {"gradient": [], "rti": []}
+    for cap in FRONTIER_CAPS["gradient"]:
+        r = best_of(reps, lambda cap=cap: run_quadctl(params, max_iterations=cap))
+        out["gradient"].append({"cap": cap, **r})
+    try:
+        quadctl.Nmpc(params, N, method="rti")
+    except (ValueError, TypeError):
+        del out["rti"]
+        return out
+    for cap in FRONTIER_CAPS["rti"]:
+        r = best_of(reps, lambda cap=cap: run_quadctl(params, method="rti", qp_iterations=cap))
+        out["rti"].append({"cap": cap, **r})
+    return out
+
+
+def plot_frontier(fr, acados, ipopt, path):
+    """Two panels against the iteration cap: tracking RMSE over IPOPT's,
+    and mean and worst solve time; acados SQP-RTI as horizontal lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    styles = {"gradient": ("tab:blue", "o", "gradient (two-metric projection)"), "rti": ("tab:red", "s", "RTI (GGN SQP, Riccati QP)")}
+    for method, rows in fr.items():
+        color, marker, label = styles[method]
+        caps = [r["cap"] for r in rows]
+        ax1.plot(caps, [100 * (r["rmse"] / ipopt["rmse"] - 1) for r in rows], marker=marker, color=color, label=label)
+        ax2.plot(caps, [1e3 * r["mean_solve"] for r in rows], marker=marker, color=color, label=f"{method}: mean")
+        ax2.plot(caps, [1e3 * r["worst_solve"] for r in rows], marker=marker, color=color, linestyle="--", label=f"{method}: worst")
+    ax1.axhline(100 * (acados["rmse"] / ipopt["rmse"] - 1), color="tab:gray", label="acados SQP-RTI")
+    ax1.axhline(0.5, color="tab:gray", linestyle=":", label="+0.5 % (issue 17 target)")
+    ax2.axhline(1e3 * acados["mean_solve"], color="tab:gray", label="acados: mean")
+    ax2.axhline(1e3 * acados["worst_solve"], color="tab:gray", linestyle="--", label="acados: worst")
+    ax1.set_ylabel("RMSE over IPOPT's (%)")
+    ax1.set_yscale("symlog", linthresh=0.1)
+    ax2.set_ylabel("solve time per update (ms)")
+    ax2.set_yscale("log")
+    ax2.set_xscale("log")
+    ax2.set_xlabel("iteration cap per update (gradient steps; RTI: QP iterations)")
+    for ax in (ax1, ax2):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    ax1.set_title("quadctl.Nmpc, step to (1, 1, 1), N = 20, dt = 0.05 s, through Python", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
 def markdown(res):
     lines = []
     c = res["cost_check"]
@@ -347,6 +408,7 @@ def main():
     ap.add_argument("--ipopt-json", help="IPOPT's closed loop, from the main environment (see --ipopt-only)")
     ap.add_argument("--ipopt-only", metavar="OUT", help="run only the IPOPT reference and write it to OUT")
     ap.add_argument("--build-dir", help="where acados generates and compiles its solvers")
+    ap.add_argument("--frontier", metavar="SVG", help="also sweep the iteration caps and plot the frontier")
     args = ap.parse_args()
     params, nmpc = problem()
     if args.ipopt_only:
@@ -371,6 +433,11 @@ def main():
         res["runs"][name] = best_of(reps, lambda kw=kw: run_quadctl(params, **kw))
     if args.ipopt_json:
         res["ipopt"] = json.loads(pathlib.Path(args.ipopt_json).read_text())
+    if args.frontier:
+        res["frontier"] = frontier(params, reps)
+        if "ipopt" in res:
+            acados = res["runs"]["acados SQP-RTI, partial-condensing HPIPM"]
+            plot_frontier(res["frontier"], acados, res["ipopt"], args.frontier)
     print(markdown(res))
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(res, indent=2))
