@@ -2,6 +2,7 @@
 //! controller of the crate returns.
 
 use crate::care::CareError;
+use crate::nmpc::QpError;
 use crate::setpoint::Level;
 use core::fmt;
 use quad_model::ModelError;
@@ -40,6 +41,8 @@ pub enum ControlError {
         /// Why not.
         reason: &'static str,
     },
+    /// The QP of a Gauss-Newton step failed (see [`crate::nmpc::rti`]).
+    Qp(QpError),
     /// The control law produced a non-finite or otherwise unusable command.
     Solver {
         /// What went wrong.
@@ -59,6 +62,12 @@ impl From<CareError> for ControlError {
     }
 }
 
+impl From<QpError> for ControlError {
+    fn from(e: QpError) -> Self {
+        ControlError::Qp(e)
+    }
+}
+
 impl fmt::Display for ControlError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -72,6 +81,7 @@ impl fmt::Display for ControlError {
             ControlError::LevelUnavailable { level, reason } => {
                 write!(f, "no {level} setpoint: {reason}")
             }
+            ControlError::Qp(e) => write!(f, "QP: {e}"),
             ControlError::Solver { reason } => write!(f, "controller: {reason}"),
         }
     }
@@ -82,6 +92,7 @@ impl core::error::Error for ControlError {
         match self {
             ControlError::Model(e) => Some(e),
             ControlError::Care(e) => Some(e),
+            ControlError::Qp(e) => Some(e),
             _ => None,
         }
     }

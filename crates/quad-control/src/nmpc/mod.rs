@@ -243,6 +243,8 @@ mod fista;
 mod line_search;
 mod metric;
 mod problem;
+pub mod rti;
+mod sensitivity;
 mod solver;
 mod spg;
 #[cfg(test)]
@@ -250,6 +252,7 @@ mod tests;
 mod two_metric;
 
 pub use config::{AttitudeReference, Decision, Method, NmpcConfig, StepRule, Terminal, MAX_MEMORY};
+pub use rti::{QpError, QpReport, RtiNmpc, RtiOptions, RtiReport, RtiSolver};
 pub use solver::{NmpcSolver, SolveReport, Stop};
 
 use crate::allocation::Allocator;
@@ -412,38 +415,65 @@ impl<T: Real, const N: usize, H: Horizon<T>> Nmpc<T, N, H> {
     ) -> Result<SolveReport<T>, ControlError> {
         self.solver.solve(x0, refs)
     }
+}
 
-    fn command(&self, u: &Vector4<T>) -> Result<Command<T>, ControlError> {
-        let p = self.solver.params();
-        match self.solver.config().decision {
-            Decision::RotorSpeeds => {
-                let (lo, hi) = self.solver.bounds();
-                let w = Vector4::from_fn(|i, _| u[i].clamp(lo[i], hi[i]));
-                if !w.iter().all(|v| v.is_finite()) {
-                    return Err(ControlError::Solver {
-                        reason: "non-finite rotor speeds",
-                    });
-                }
-                let wrench = p.mixer().wrench(&w);
-                let mut limits = crate::allocation::Limits::default();
-                for i in 0..4 {
-                    limits.low[i] = w[i] <= lo[i];
-                    limits.high[i] = w[i] >= hi[i];
-                }
-                Ok(Command {
-                    wrench,
-                    achieved: wrench,
-                    rotor_speeds: w,
-                    limits,
-                })
-            }
-            Decision::Wrench { .. } => {
-                let wrench = Wrench::from_vector(u);
-                let a = self.allocator.allocate(&wrench)?;
-                Ok(Command::from_allocation(wrench, &a))
-            }
+/// The command for decision `u` of `prob`: in rotor-speed mode the speeds
+/// clamped to the motor limits, in wrench mode the wrench allocated by
+/// `allocator` (inside the motor limits either way).
+pub(crate) fn command<T: Real, const N: usize>(
+    prob: &problem::Problem<T, N>,
+    allocator: &Allocator<T>,
+    u: &Vector4<T>,
+) -> Result<Command<T>, ControlError> {
+    if prob.rotors {
+        let (lo, hi) = (prob.lo, prob.hi);
+        let w = Vector4::from_fn(|i, _| u[i].clamp(lo[i], hi[i]));
+        if !w.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::Solver {
+                reason: "non-finite rotor speeds",
+            });
         }
+        let wrench = prob.params.mixer().wrench(&w);
+        let mut limits = crate::allocation::Limits::default();
+        for i in 0..4 {
+            limits.low[i] = w[i] <= lo[i];
+            limits.high[i] = w[i] >= hi[i];
+        }
+        Ok(Command {
+            wrench,
+            achieved: wrench,
+            rotor_speeds: w,
+            limits,
+        })
+    } else {
+        let wrench = Wrench::from_vector(u);
+        let a = allocator.allocate(&wrench)?;
+        Ok(Command::from_allocation(wrench, &a))
     }
+}
+
+/// Checks the time and the sample, sets the initial state and fills the
+/// horizon of references from `horizon` ([`Controller::update`] of both
+/// NMPC controllers).
+pub(crate) fn load_horizon<T: Real, const N: usize, H: Horizon<T>>(
+    prob: &mut problem::Problem<T, N>,
+    horizon: &H,
+    t: T,
+    state: &State<T>,
+    reference: &Reference<T>,
+) -> Result<(), ControlError> {
+    if !t.is_finite() {
+        return Err(ControlError::NonFinite { what: "time" });
+    }
+    if !reference.is_finite() {
+        return Err(ControlError::NonFinite { what: "reference" });
+    }
+    prob.set_initial_state(state)?;
+    for k in 0..N {
+        let r = horizon.reference(t, k, prob.dt, reference)?;
+        prob.set_reference(k, &r)?;
+    }
+    Ok(())
 }
 
 /// The prediction model takes the disturbance, and the cost is taken
@@ -467,23 +497,17 @@ impl<T: Real, const N: usize, H: Horizon<T>> Controller<T> for Nmpc<T, N, H> {
         state: &State<T>,
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
-        if !t.is_finite() {
-            return Err(ControlError::NonFinite { what: "time" });
-        }
-        if !reference.is_finite() {
-            return Err(ControlError::NonFinite { what: "reference" });
-        }
-        self.solver.set_initial_state(state)?;
+        load_horizon(&mut self.solver.prob, &self.horizon, t, state, reference)?;
         let dt = self.solver.config().dt;
-        for k in 0..N {
-            let r = self.horizon.reference(t, k, dt, reference)?;
-            self.solver.set_reference(k, &r)?;
-        }
         if let Some(t0) = self.last_t {
             self.solver.advance((t - t0) / dt);
         }
         self.solver.solve_current()?;
-        let cmd = self.command(&self.solver.first_input())?;
+        let cmd = command(
+            &self.solver.prob,
+            &self.allocator,
+            &self.solver.first_input(),
+        )?;
         self.last_t = Some(t);
         Ok(cmd)
     }

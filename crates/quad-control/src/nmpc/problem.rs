@@ -194,6 +194,98 @@ impl<T: Real, const N: usize> Problem<T, N> {
         Ok(u.zip_zip_map(&self.lo, &self.hi, |h, l, u| h.clamp(l, u)))
     }
 
+    /// Clamp into the box (an infinite entry goes to its bound); a NaN
+    /// entry becomes the hover value.
+    #[inline]
+    pub fn project(&self, u: &Vector4<T>) -> Vector4<T> {
+        Vector4::from_fn(|i, _| {
+            let v = u[i];
+            let (lo, hi) = (self.lo[i], self.hi[i]);
+            if v.is_finite() {
+                v.clamp(lo, hi)
+            } else if v > T::zero() {
+                hi
+            } else if v < T::zero() {
+                lo
+            } else {
+                self.hover[i]
+            }
+        })
+    }
+
+    /// Sets the disturbance of the prediction model and moves the input
+    /// the cost is taken against to the equilibrium under it
+    /// ([`Self::equilibrium_input`]). Returns the change of that input,
+    /// by which the caller shifts its warm start.
+    ///
+    /// Errors: [`crate::ControlError::NonFinite`] for NaN or infinity, an
+    /// allocation error in rotor mode; the previous disturbance is kept.
+    pub fn set_disturbance(
+        &mut self,
+        d: &Disturbance<T>,
+    ) -> Result<Vector4<T>, crate::ControlError> {
+        if !d.is_finite() {
+            return Err(crate::ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        let previous = self.dist;
+        self.dist = *d;
+        match self.equilibrium_input() {
+            Ok(u) => {
+                let shift = u - self.hover;
+                self.hover = u;
+                Ok(shift)
+            }
+            Err(e) => {
+                self.dist = previous;
+                Err(e)
+            }
+        }
+    }
+
+    /// The Gauss-Newton model of the state term at `x_i`, `i = 1..=N`, in
+    /// the convention `l(x + d) ~ l(x) + 2 w' d + d' W d`: returns the
+    /// curvature `W` adds to the weight (`Q`, or `P_f` at `N`) on roll and
+    /// pitch, `w_a` where their soft limit is active at `x` (the squared
+    /// hinge `w_a (|a| - limit)_+^2` has curvature `2 w_a` there and none
+    /// elsewhere), and `w`, half the gradient of the state term.
+    #[inline]
+    pub fn state_model(&self, x: &X<T>, i: usize) -> ([T; 2], X<T>) {
+        let g = self.state_grad(x, i) * c::<T>(0.5);
+        let hinge = |a: T| {
+            if a.abs() > self.angle_limit {
+                self.angle_weight
+            } else {
+                T::zero()
+            }
+        };
+        ([hinge(x[6]), hinge(x[7])], g)
+    }
+
+    /// The model of the input terms at step `k` in the same convention:
+    /// half the exact gradient, and the block-diagonal part of half the
+    /// Hessian, `R + S` (`+ S` again unless `k = N - 1`). The rate
+    /// penalty also couples `u_k` with `u_{k+1}` (off-diagonal blocks
+    /// `-S`); keeping the stage structure drops them (the gradient stays
+    /// exact, so a fixed point is still a stationary point of the NMPC
+    /// problem). Without a rate weight the model is exact.
+    #[inline]
+    pub fn input_model(&self, u: &[Vector4<T>; N], k: usize) -> (Matrix4<T>, Vector4<T>) {
+        let mut h = self.r;
+        let mut g = self.r * (u[k] - self.hover);
+        if self.rate_on {
+            let prev = if k == 0 { self.u_prev } else { u[k - 1] };
+            h += self.s;
+            g += self.s * (u[k] - prev);
+            if k + 1 < N {
+                h += self.s;
+                g -= self.s * (u[k + 1] - u[k]);
+            }
+        }
+        (h, g)
+    }
+
     /// Tracking error `x - target` with the yaw error wrapped to (-pi, pi].
     #[inline]
     fn error(&self, x: &X<T>, k: usize) -> X<T> {
@@ -224,7 +316,7 @@ impl<T: Real, const N: usize> Problem<T, N> {
 
     /// Cost of the state term at `x_i`, `i = 1..=N`.
     #[inline]
-    fn state_cost(&self, x: &X<T>, i: usize) -> T {
+    pub fn state_cost(&self, x: &X<T>, i: usize) -> T {
         let e = self.error(x, i - 1);
         let w = if i == N { &self.pf } else { &self.q };
         let (s, _, _, _) = self.soft(x);
@@ -245,7 +337,7 @@ impl<T: Real, const N: usize> Problem<T, N> {
 
     /// Cost of the input terms at step `k`.
     #[inline]
-    fn input_cost(&self, u: &[Vector4<T>; N], k: usize) -> T {
+    pub fn input_cost(&self, u: &[Vector4<T>; N], k: usize) -> T {
         let du = u[k] - self.hover;
         let mut j = quad(&self.r, &du);
         if self.rate_on {
@@ -253,6 +345,50 @@ impl<T: Real, const N: usize> Problem<T, N> {
             j += quad(&self.s, &(u[k] - prev));
         }
         j
+    }
+
+    /// One RK4 step of the prediction model from `x` under decision `u`.
+    pub fn step(&self, x: &X<T>, u: &Vector4<T>) -> Result<X<T>, ModelError> {
+        let (wrench, h, _) = self.input(u);
+        rk4(
+            |_, xs: &X<T>| {
+                dynamics_wrench(
+                    &self.params,
+                    &State::from_vector(xs),
+                    &wrench,
+                    h,
+                    &self.dist,
+                )
+            },
+            T::zero(),
+            x,
+            self.dt,
+        )
+    }
+
+    /// Sets the initial state.
+    ///
+    /// Errors: [`crate::ControlError::NonFinite`] for NaN or infinity.
+    pub fn set_initial_state(&mut self, x0: &State<T>) -> Result<(), crate::ControlError> {
+        if !x0.is_finite() {
+            return Err(crate::ControlError::NonFinite { what: "state" });
+        }
+        self.x0 = x0.to_vector();
+        Ok(())
+    }
+
+    /// Sets the reference of the predicted state `x_{k+1}` (`k < N`; a
+    /// larger `k` is ignored).
+    ///
+    /// Errors: [`crate::ControlError::NonFinite`] for NaN or infinity.
+    pub fn set_reference(&mut self, k: usize, r: &Reference<T>) -> Result<(), crate::ControlError> {
+        if !r.is_finite() {
+            return Err(crate::ControlError::NonFinite { what: "reference" });
+        }
+        if k < N {
+            self.targets[k] = self.target(r);
+        }
+        Ok(())
     }
 
     /// Simulates the horizon from `x0` under `u`, recording the stage

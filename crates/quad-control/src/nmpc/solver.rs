@@ -135,39 +135,7 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// hover (rotor mode), [`ControlError::Care`] if the Riccati equation has
     /// no stabilizing solution.
     pub fn new(params: &Params<T>, cfg: &NmpcConfig<T>) -> Result<Self, ControlError> {
-        const { assert!(N >= 1, "the horizon needs at least one step") };
-        cfg.validate()?;
-        let trim = params.hover();
-        let (hover, momentum, input) = match cfg.decision {
-            Decision::RotorSpeeds => {
-                let w = trim?;
-                (w, params.rotor_momentum(&w), Input::Rotors(w))
-            }
-            Decision::Wrench { .. } => {
-                // Gyroscopic momentum of the trim if it exists, else none.
-                let h = trim.map(|w| params.rotor_momentum(&w)).unwrap_or(T::zero());
-                let wrench = params.hover_wrench();
-                (
-                    wrench.to_vector(),
-                    h,
-                    Input::Wrench {
-                        wrench,
-                        rotor_momentum: h,
-                    },
-                )
-            }
-        };
-        let hover_state = State::default();
-        let lin = linearize(params, &hover_state, &input, &cfg.disturbance)?;
-        let pf = match cfg.terminal {
-            Terminal::Lqr => {
-                let sol = care::solve(&lin.a, &lin.b, &cfg.q, &cfg.r, &CareOptions::default())?;
-                sol.p / cfg.dt
-            }
-            Terminal::Stage => cfg.q,
-            Terminal::Matrix(p) => p,
-        };
-        let prob = Problem::new(params, cfg, pf, hover, momentum);
+        let (prob, lin) = setup(params, cfg)?;
         let scale = preconditioner(&prob, &lin.a, &lin.b);
         let metric = HoverMetric::new(&prob, &lin.a, &lin.b);
         let hover = prob.hover;
@@ -273,27 +241,11 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// Errors: [`ControlError::NonFinite`] for NaN or infinity, an
     /// allocation error in rotor mode; the previous disturbance is kept.
     pub fn set_disturbance(&mut self, d: &Disturbance<T>) -> Result<(), ControlError> {
-        if !d.is_finite() {
-            return Err(ControlError::NonFinite {
-                what: "disturbance",
-            });
+        let shift = self.prob.set_disturbance(d)?;
+        for k in 0..N {
+            self.u[k] = self.project(&(self.u[k] + shift));
         }
-        let previous = self.prob.dist;
-        self.prob.dist = *d;
-        match self.prob.equilibrium_input() {
-            Ok(u) => {
-                let shift = u - self.prob.hover;
-                self.prob.hover = u;
-                for k in 0..N {
-                    self.u[k] = self.project(&(self.u[k] + shift));
-                }
-                Ok(())
-            }
-            Err(e) => {
-                self.prob.dist = previous;
-                Err(e)
-            }
-        }
+        Ok(())
     }
 
     /// The disturbance the prediction model assumes.
@@ -316,19 +268,10 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
     /// between solves when time has moved on by `steps * dt`; a non-finite
     /// or non-positive `steps` leaves the warm start alone.
     pub fn advance(&mut self, steps: T) {
-        if !(steps.is_finite() && steps > T::zero()) {
+        let Some((whole, rest)) = split_steps::<T, N>(steps) else {
             return;
-        }
+        };
         self.prob.u_prev = self.u[0];
-        let nn: T = c(N as f64);
-        let s = steps.min(nn);
-        // s = whole + frac without a float-to-int cast that could misbehave.
-        let mut whole = 0usize;
-        let mut rest = s;
-        while whole < N && rest >= T::one() {
-            whole += 1;
-            rest -= T::one();
-        }
         let old = self.u;
         let at = |j: usize| old[j.min(N - 1)];
         for k in 0..N {
@@ -353,30 +296,10 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         if !refs.iter().all(|r| r.is_finite()) {
             return Err(ControlError::NonFinite { what: "reference" });
         }
-        self.prob.x0 = x0.to_vector();
+        self.prob.set_initial_state(x0)?;
         for k in 0..N {
-            self.prob.targets[k] = self.prob.target(&refs[k]);
+            self.prob.set_reference(k, &refs[k])?;
         }
-        Ok(())
-    }
-
-    /// Sets one reference (used by the controller to fill the horizon
-    /// without a buffer of references).
-    pub(crate) fn set_reference(&mut self, k: usize, r: &Reference<T>) -> Result<(), ControlError> {
-        if !r.is_finite() {
-            return Err(ControlError::NonFinite { what: "reference" });
-        }
-        if k < N {
-            self.prob.targets[k] = self.prob.target(r);
-        }
-        Ok(())
-    }
-
-    pub(crate) fn set_initial_state(&mut self, x0: &State<T>) -> Result<(), ControlError> {
-        if !x0.is_finite() {
-            return Err(ControlError::NonFinite { what: "state" });
-        }
-        self.prob.x0 = x0.to_vector();
         Ok(())
     }
 
@@ -520,24 +443,70 @@ impl<T: Real, const N: usize> NmpcSolver<T, N> {
         s.sqrt()
     }
 
-    /// Clamp into the box (an infinite entry goes to its bound); a NaN
-    /// entry becomes the hover value.
+    /// Clamp into the box ([`Problem::project`]).
     #[inline]
     pub(super) fn project(&self, u: &Vector4<T>) -> Vector4<T> {
-        Vector4::from_fn(|i, _| {
-            let v = u[i];
-            let (lo, hi) = (self.prob.lo[i], self.prob.hi[i]);
-            if v.is_finite() {
-                v.clamp(lo, hi)
-            } else if v > T::zero() {
-                hi
-            } else if v < T::zero() {
-                lo
-            } else {
-                self.prob.hover[i]
-            }
-        })
+        self.prob.project(u)
     }
+}
+
+/// `steps` (capped at `N`) as whole steps and a fraction, without a
+/// float-to-int cast that could misbehave; `None` for a non-finite or
+/// non-positive `steps`.
+pub(super) fn split_steps<T: Real, const N: usize>(steps: T) -> Option<(usize, T)> {
+    if !(steps.is_finite() && steps > T::zero()) {
+        return None;
+    }
+    let mut whole = 0usize;
+    let mut rest = steps.min(c(N as f64));
+    while whole < N && rest >= T::one() {
+        whole += 1;
+        rest -= T::one();
+    }
+    Some((whole, rest))
+}
+
+/// The problem of a configuration: validates it, finds the hover trim and
+/// solves the CARE for the terminal weight if asked to. Returns the
+/// problem and the hover linearization. Errors as [`NmpcSolver::new`];
+/// shared by every solver of the problem.
+pub(super) fn setup<T: Real, const N: usize>(
+    params: &Params<T>,
+    cfg: &NmpcConfig<T>,
+) -> Result<(Problem<T, N>, quad_model::Linearization<T>), ControlError> {
+    const { assert!(N >= 1, "the horizon needs at least one step") };
+    cfg.validate()?;
+    let trim = params.hover();
+    let (hover, momentum, input) = match cfg.decision {
+        Decision::RotorSpeeds => {
+            let w = trim?;
+            (w, params.rotor_momentum(&w), Input::Rotors(w))
+        }
+        Decision::Wrench { .. } => {
+            // Gyroscopic momentum of the trim if it exists, else none.
+            let h = trim.map(|w| params.rotor_momentum(&w)).unwrap_or(T::zero());
+            let wrench = params.hover_wrench();
+            (
+                wrench.to_vector(),
+                h,
+                Input::Wrench {
+                    wrench,
+                    rotor_momentum: h,
+                },
+            )
+        }
+    };
+    let hover_state = State::default();
+    let lin = linearize(params, &hover_state, &input, &cfg.disturbance)?;
+    let pf = match cfg.terminal {
+        Terminal::Lqr => {
+            let sol = care::solve(&lin.a, &lin.b, &cfg.q, &cfg.r, &CareOptions::default())?;
+            sol.p / cfg.dt
+        }
+        Terminal::Stage => cfg.q,
+        Terminal::Matrix(p) => p,
+    };
+    Ok((Problem::new(params, cfg, pf, hover, momentum), lin))
 }
 
 /// The Jacobi preconditioner: `D = diag(H)^(-1/2)` with `H` the Hessian of

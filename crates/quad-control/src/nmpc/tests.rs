@@ -12,7 +12,7 @@ use quad_model::{plant_step, Disturbance, Params, State};
 use quad_testkit::rng::Rng;
 use std::{print, println};
 
-fn random_state(rng: &mut Rng, tilt: f64) -> State<f64> {
+pub(super) fn random_state(rng: &mut Rng, tilt: f64) -> State<f64> {
     let mut s = State::default();
     for i in 0..3 {
         s.position[i] = rng.range(-1.0, 1.0);
@@ -208,7 +208,7 @@ fn vjp_matches_model_jacobians() {
 }
 
 /// The standard problem at its start: hover at the origin, (1, 1, 1) ahead.
-fn standard_problem() -> (Params<f64>, NmpcConfig<f64>, [Reference<f64>; 20]) {
+pub(super) fn standard_problem() -> (Params<f64>, NmpcConfig<f64>, [Reference<f64>; 20]) {
     let params = Params::<f64>::belkheiri2012();
     let cfg = NmpcConfig::standard(&params);
     let refs = [Reference::hover_at(Vector3::new(1.0, 1.0, 1.0), 0.0); 20];
@@ -216,7 +216,7 @@ fn standard_problem() -> (Params<f64>, NmpcConfig<f64>, [Reference<f64>; 20]) {
 }
 
 /// Best cost over long runs of every method from `starts`.
-fn converged_cost(
+pub(super) fn converged_cost(
     params: &Params<f64>,
     cfg: &NmpcConfig<f64>,
     x0: &State<f64>,
