@@ -19,7 +19,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Vector3, Vector4};
 use optimization_engine::{constraints::Rectangle, panoc, Problem, SolverError};
-use quad::control::nmpc::{Method, NmpcConfig, NmpcSolver};
+use quad::control::nmpc::{Method, NmpcConfig, NmpcSolver, RtiOptions, RtiSolver};
 use quad::control::{Allocator, Reference};
 use quad::model::{plant_step, Disturbance, Params, Real, State, Wrench};
 use std::cell::RefCell;
@@ -90,21 +90,99 @@ impl<T: Real, const N: usize> Loop<T, N> {
             .expect("allocate");
         self.w = a.rotor_speeds;
         let dt = nalgebra::try_convert::<T, f64>(self.solver.config().dt).unwrap_or(0.05);
-        let steps = (dt / PLANT_DT).round() as usize;
-        for _ in 0..steps {
-            let (x, _) = plant_step(
-                &self.params,
-                &self.x,
-                &self.w,
-                &self.w,
-                &Disturbance::none(),
-                lit(PLANT_DT),
-            )
-            .expect("plant");
-            self.x = x;
-        }
+        self.x = fly_period(&self.params, &self.x, &self.w, dt);
         self.t += dt;
         self.solver.advance(T::one());
+    }
+}
+
+/// The plant under rotor speeds `w` for `dt` s (1 kHz RK4 steps).
+fn fly_period<T: Real>(params: &Params<T>, x: &State<T>, w: &Vector4<T>, dt: f64) -> State<T> {
+    let steps = (dt / PLANT_DT).round() as usize;
+    let mut x = *x;
+    for _ in 0..steps {
+        x = plant_step(params, &x, w, w, &Disturbance::none(), lit(PLANT_DT))
+            .expect("plant")
+            .0;
+    }
+    x
+}
+
+/// The standard closed loop flown by the RTI solver: `prepare` (timed
+/// apart), the measurement, `feedback` (timed apart), the plant for one
+/// period, the shift.
+struct RtiLoop<T: Real, const N: usize> {
+    params: Params<T>,
+    alloc: Allocator<T>,
+    solver: RtiSolver<T, N>,
+    x: State<T>,
+    t: f64,
+}
+
+impl<T: Real, const N: usize> RtiLoop<T, N> {
+    fn new() -> Self {
+        let params = Params::<T>::belkheiri2012();
+        let cfg = NmpcConfig::standard(&params);
+        let mut solver = RtiSolver::new(&params, &cfg, &RtiOptions::default()).expect("solver");
+        let target = Vector3::new(T::one(), T::one(), T::one());
+        solver
+            .set_references(&[Reference::hover_at(target, T::zero()); N])
+            .expect("references");
+        Self {
+            alloc: Allocator::new(&params),
+            solver,
+            x: State::default(),
+            params,
+            t: 0.0,
+        }
+    }
+
+    /// One update: `(prepare, feedback)` durations.
+    fn update(&mut self) -> (Duration, Duration) {
+        if self.t >= T_END {
+            self.solver.reset();
+            self.x = State::default();
+            self.t = 0.0;
+        }
+        if self.t == 0.0 {
+            self.solver.initialize(&self.x).expect("initialize");
+        }
+        let t0 = Instant::now();
+        self.solver.prepare().expect("prepare");
+        let t1 = Instant::now();
+        let r = self.solver.feedback(&self.x);
+        let t2 = Instant::now();
+        black_box(r.expect("feedback"));
+        let u = self.solver.first_input();
+        let w = self
+            .alloc
+            .allocate(&Wrench::from_vector(&u))
+            .expect("allocate")
+            .rotor_speeds;
+        let dt = nalgebra::try_convert::<T, f64>(self.solver.config().dt).unwrap_or(0.05);
+        self.x = fly_period(&self.params, &self.x, &w, dt);
+        self.t += dt;
+        self.solver.advance(T::one());
+        (t1 - t0, t2 - t1)
+    }
+}
+
+/// The whole RTI update (preparation and feedback) and the feedback phase
+/// alone (the latency from measurement to command), along the standard
+/// closed loop.
+fn bench_rti<T: Real, const N: usize>(c: &mut Criterion, name: &str) {
+    for (phase, feedback_only) in [("update", false), ("feedback", true)] {
+        let mut lp = RtiLoop::<T, N>::new();
+        c.bench_function(&format!("nmpc_rti_{phase}/{name}"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    let (p, f) = lp.update();
+                    total += if feedback_only { f } else { p + f };
+                }
+                total
+            })
+        });
     }
 }
 
@@ -330,6 +408,10 @@ fn panoc_comparison(c: &mut Criterion) {
 }
 
 fn benches(c: &mut Criterion) {
+    bench_rti::<f64, 10>(c, "f64/N=10");
+    bench_rti::<f64, 20>(c, "f64/N=20");
+    bench_rti::<f64, 40>(c, "f64/N=40");
+    bench_rti::<f32, 20>(c, "f32/N=20");
     bench_solve::<f64, 10>(c, "nmpc_solve/f64/N=10");
     bench_solve::<f64, 20>(c, "nmpc_solve/f64/N=20");
     bench_solve::<f64, 40>(c, "nmpc_solve/f64/N=40");

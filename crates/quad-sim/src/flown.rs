@@ -29,7 +29,7 @@ use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
 use quad_control::lqi::{DecentralizedLqi, Lqi};
 use quad_control::lqr::{DecentralizedLqr, Lqr};
-use quad_control::nmpc::{Horizon, Nmpc};
+use quad_control::nmpc::{Horizon, Nmpc, RtiNmpc};
 use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::PidCascade;
 use quad_control::supervisor::Supervisor;
@@ -87,6 +87,7 @@ impl SimController for PidCascade<f64> {
     }
 }
 impl<const N: usize, H: Horizon<f64>> SimController for Nmpc<f64, N, H> {}
+impl<const N: usize, H: Horizon<f64>> SimController for RtiNmpc<f64, N, H> {}
 /// Needs Euler angles when the controller inside does.
 impl<C: SimController + DisturbanceFeedForward<f64>> SimController for Observed<f64, C> {
     fn needs_euler(&self) -> bool {

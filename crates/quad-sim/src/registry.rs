@@ -16,7 +16,7 @@ use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqi::{DecentralizedLqi, Lqi, LqiWeights};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
-use quad_control::nmpc::{Nmpc, NmpcConfig, Tracking};
+use quad_control::nmpc::{Nmpc, NmpcConfig, RtiNmpc, RtiOptions, Tracking};
 use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::supervisor::{Supervisor, SwitchPolicy};
@@ -239,6 +239,16 @@ fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Control
     Ok(Box::new(nmpc(s)?))
 }
 
+/// The same problem as `nmpc`, solved by one Gauss-Newton SQP iteration in
+/// real-time-iteration form per update.
+fn build_nmpc_rti(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
+    let cfg = NmpcConfig::standard(s.believed);
+    let tr = OwnedTrajectory(s.scenario.trajectory.clone());
+    let c: RtiNmpc<f64, NMPC_HORIZON, _> =
+        RtiNmpc::tracking(s.believed, &cfg, &RtiOptions::default(), tr)?;
+    Ok(Box::new(c))
+}
+
 /// The LQR the supervised entries fall back to: the centralized hover LQR
 /// with the scenario's weights, the simplest controller that recovers from
 /// large tilts on every shipped airframe.
@@ -379,6 +389,12 @@ impl Registry {
             summary: "nonlinear MPC by projected gradient, soft roll/pitch limits (thesis 2.3)",
             default_rate: 100.0,
             build: build_nmpc,
+        });
+        r.register(ControllerEntry {
+            name: "nmpc-rti",
+            summary: "the NMPC's problem by Gauss-Newton SQP, real-time iteration, Riccati QP",
+            default_rate: 100.0,
+            build: build_nmpc_rti,
         });
         r.register(ControllerEntry {
             name: "geometric",

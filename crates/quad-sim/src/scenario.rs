@@ -163,7 +163,7 @@ impl fmt::Debug for Scenario {
 }
 
 /// The controllers of the workspace, in the order tables list them.
-pub const ALL_CONTROLLERS: [&str; 10] = [
+pub const ALL_CONTROLLERS: [&str; 11] = [
     "lqr",
     "dlqr",
     "lqi",
@@ -172,6 +172,7 @@ pub const ALL_CONTROLLERS: [&str; 10] = [
     "id",
     "tvlqr",
     "nmpc",
+    "nmpc-rti",
     "geometric",
     "pid-cascade",
 ];

@@ -25,7 +25,10 @@
 //! state in blocks `[p, v, eta, omega]`, `p' = v`, `v'` depends on `v` and
 //! `eta`, `eta'` on `eta` and `omega`, `omega'` on `omega` only (drag,
 //! wind and the gyroscopic term included; see [`quad_model::linearize`]),
-//! so a product costs 45 % of the dense one. The test
+//! so a product costs 45 % of the dense one. The step's `Phi_x` inherits
+//! the pattern as a block upper triangle with an identity first block,
+//! which the Riccati recursion of [`super::rti`] exploits
+//! ([`mul_phi`], [`phi_tr_mul`]). The test
 //! `model_jacobian_has_the_block_pattern` holds the model to that pattern
 //! at random points, so a model term outside it fails a test instead of
 //! being dropped here.
@@ -64,6 +67,38 @@ pub(crate) fn model_mul<T: Real, const C: usize>(
         .copy_from(&(a.fixed_view::<3, 6>(6, 6) * x.fixed_rows::<6>(6)));
     out.fixed_rows_mut::<3>(9)
         .copy_from(&(a.fixed_view::<3, 3>(9, 9) * x.fixed_rows::<3>(9)));
+    out
+}
+
+/// `P Phi` for a step Jacobian `Phi_x` with the model's pattern: block
+/// upper triangular in `[p, v, eta, omega]` with an identity first block
+/// (nothing depends on the position), as the products of
+/// [`model_mul`] leave it. 56 % of the dense product's work.
+#[inline]
+pub(crate) fn mul_phi<T: Real>(p: &M12<T>, a: &M12<T>) -> M12<T> {
+    let mut out = M12::zeros();
+    out.fixed_columns_mut::<3>(0)
+        .copy_from(&p.fixed_columns::<3>(0));
+    out.fixed_columns_mut::<3>(3)
+        .copy_from(&(p.fixed_columns::<6>(0) * a.fixed_view::<6, 3>(0, 3)));
+    out.fixed_columns_mut::<3>(6)
+        .copy_from(&(p.fixed_columns::<9>(0) * a.fixed_view::<9, 3>(0, 6)));
+    out.fixed_columns_mut::<3>(9)
+        .copy_from(&(p * a.fixed_columns::<3>(9)));
+    out
+}
+
+/// `Phi' X` for a step Jacobian with the pattern of [`mul_phi`].
+#[inline]
+pub(crate) fn phi_tr_mul<T: Real>(a: &M12<T>, x: &M12<T>) -> M12<T> {
+    let mut out = M12::zeros();
+    out.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(0));
+    out.fixed_rows_mut::<3>(3)
+        .copy_from(&a.fixed_view::<6, 3>(0, 3).tr_mul(&x.fixed_rows::<6>(0)));
+    out.fixed_rows_mut::<3>(6)
+        .copy_from(&a.fixed_view::<9, 3>(0, 6).tr_mul(&x.fixed_rows::<9>(0)));
+    out.fixed_rows_mut::<3>(9)
+        .copy_from(&a.fixed_columns::<3>(9).tr_mul(x));
     out
 }
 

@@ -9,12 +9,17 @@
 //! by the time elapsed) and solves the QP of [`qp`] in the deviations:
 //!
 //! - dynamics `dx_{k+1} = Phi_x dx_k + Phi_u du_k + c_k`, with the exact RK4
-//!   step Jacobians of [`super::sensitivity`] and the defect
+//!   step Jacobians (forward chain rule through the four stage points with
+//!   the model's analytic stage Jacobians, [`quad_model::linearize`]:
+//!   `Phi_x = I + h/6 (K_1x + 2 K_2x + 2 K_3x + K_4x)`,
+//!   `K_jx = A_j (I + c_j K_(j-1)x)`) and the defect
 //!   `c_k = Phi(xbar_k, ubar_k) - xbar_{k+1}`;
 //! - `dx_0 = x0 - xbar_0` (initial value embedding);
 //! - the generalized Gauss-Newton Hessian of the cost: `Q`, `P_f`, `R`
-//!   (and the block-diagonal part of the rate weight, see
-//!   [`Problem::input_model`]) plus `w` on roll or pitch where the squared
+//!   (and the block-diagonal part of the rate weight `S`: the rate
+//!   penalty's off-diagonal blocks `-S` couple consecutive inputs and are
+//!   dropped to keep the stage structure; the gradient stays exact, so the
+//!   fixed point does not move) plus `w` on roll or pitch where the squared
 //!   hinge `w (|a| - limit)_+^2` is active at `xbar`, whose curvature is
 //!   `2 w` there; the gradient is exact;
 //! - the input box `lo - ubar_k <= du_k <= hi - ubar_k`, inside the QP.
@@ -88,7 +93,7 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
-pub(crate) mod qp;
+pub mod qp;
 #[cfg(test)]
 mod tests;
 

@@ -81,7 +81,7 @@
 //! solve returns the last iterate, which is feasible and no worse than the
 //! warm start.
 
-use super::super::sensitivity::{M12x4, M12};
+use super::super::sensitivity::{mul_phi, phi_tr_mul, M12x4, M12};
 use super::QpError;
 use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
 use quad_model::scalar::{c, Real};
@@ -275,9 +275,9 @@ impl<T: Real, const N: usize> Qp<T, N> {
         for k in (0..N).rev() {
             let (a, b) = (&self.data.a[k], &self.data.b[k]);
             let pb = p * b;
-            let pa = p * a;
+            let pa = mul_phi(&p, a);
             let mut m = self.data.r[k] + b.tr_mul(&pb);
-            let mut g = pb.tr_mul(a);
+            let mut g = b.tr_mul(&pa);
             for i in 0..4 {
                 if self.held[k][i] {
                     for j in 0..4 {
@@ -297,7 +297,7 @@ impl<T: Real, const N: usize> Qp<T, N> {
             self.gain[k] = g;
             if k > 0 {
                 let mg = minv * g;
-                let next = self.data.w_mat(k - 1) + a.tr_mul(&pa) - g.tr_mul(&mg);
+                let next = self.data.w_mat(k - 1) + phi_tr_mul(a, &pa) - g.tr_mul(&mg);
                 p = (next + next.transpose()) * c::<T>(0.5);
                 if !p.iter().all(|v| v.is_finite()) {
                     return Err(QpError::NonFinite {

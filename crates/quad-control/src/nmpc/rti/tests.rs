@@ -65,6 +65,16 @@ fn step_jacobians_match_central_differences() {
             let u = random_input(&mut rng, &prob.hover);
             let j = prob.step_jacobians(&x, &u).unwrap();
             assert_eq!(j.next, prob.step(&x, &u).unwrap());
+            // The structured Riccati products against the dense ones.
+            let m = SMatrix::<f64, 12, 12>::from_fn(|_, _| rng.range(-1.0, 1.0));
+            let sens = &super::super::sensitivity::mul_phi;
+            let e1 = (sens(&m, &j.phi_x) - m * j.phi_x).amax();
+            let e2 =
+                (super::super::sensitivity::phi_tr_mul(&j.phi_x, &m) - j.phi_x.tr_mul(&m)).amax();
+            assert!(
+                e1.max(e2) < 1e-12 * (1.0 + (m * j.phi_x).amax()),
+                "{e1:e} {e2:e}"
+            );
             for i in 0..16 {
                 let (hstep, plus, minus) = if i < 12 {
                     let h = 1e-6 * (1.0 + x[i].abs());

@@ -1,0 +1,187 @@
+//! The RTI solver of the NMPC in closed loop on the nonlinear plant, next
+//! to the gradient solver on the same problem: hover recovery (both
+//! decision modes, drag on), the standard step, the f32 build.
+//!
+//! Every loop is `quad_testkit::closed_loop`: `plant_step` (RK4) at 1 kHz,
+//! the controller at `1 / ctrl_dt` Hz with zero-order hold, rotor speeds
+//! checked against the limits at every update (it panics otherwise).
+
+use nalgebra::Vector3;
+use quad_control::nmpc::{Nmpc, NmpcConfig, RtiNmpc, RtiOptions};
+use quad_control::trajectory::Setpoint;
+use quad_control::{Controller, Reference};
+use quad_model::{Params, State};
+use quad_testkit::closed_loop::{ClosedLoop, Rates};
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Run {
+    /// Largest and RMS position error after `settle` s, error at the end, m.
+    max_err: f64,
+    rms_err: f64,
+    final_err: f64,
+    /// Largest |roll| or |pitch|, rad.
+    max_angle: f64,
+    /// Updates whose QP (or gradient solve) was not certified / hit its cap.
+    uncertified: u32,
+    updates: u32,
+}
+
+fn fly<C: Controller<f64>>(
+    params: &Params<f64>,
+    ctrl: &mut C,
+    x0: State<f64>,
+    target: Vector3<f64>,
+    t_end: f64,
+    ctrl_dt: f64,
+    settle: f64,
+) -> Run {
+    let mut run = Run::default();
+    let (mut se, mut ne) = (0.0, 0usize);
+    let goal = Reference::hover_at(target, 0.0);
+    let flight = ClosedLoop::new(params, x0, t_end).with_rates(Rates::new(1e-3, ctrl_dt));
+    flight.fly(
+        ctrl,
+        |_| goal,
+        |ctrl, s| {
+            if s.updated {
+                run.updates += 1;
+                run.uncertified += ctrl.diagnostics().cap_hit as u32;
+            }
+            let x = s.state;
+            let e = (x.position - target).norm();
+            if s.t >= settle {
+                run.max_err = run.max_err.max(e);
+                se += e * e;
+                ne += 1;
+            }
+            run.final_err = e;
+            run.max_angle = run.max_angle.max(x.euler[0].abs()).max(x.euler[1].abs());
+        },
+    );
+    run.rms_err = (se / ne.max(1) as f64).sqrt();
+    run
+}
+
+fn rti<const N: usize>(
+    params: &Params<f64>,
+    cfg: &NmpcConfig<f64>,
+    target: Vector3<f64>,
+) -> RtiNmpc<f64, N, quad_control::nmpc::Tracking<Setpoint<f64>>> {
+    RtiNmpc::tracking(
+        params,
+        cfg,
+        &RtiOptions::default(),
+        Setpoint::new(target, 0.0).unwrap(),
+    )
+    .unwrap()
+}
+
+/// The gradient solver's test `hover_recovery_on_the_nonlinear_plant`
+/// (tests/nmpc_closed_loop.rs) with the RTI solver and the same bounds.
+#[test]
+fn rti_hover_recovery_on_the_nonlinear_plant() {
+    let params = Params::<f64>::belkheiri2012_with_drag();
+    let x0 = State {
+        euler: Vector3::new(0.3, -0.25, 0.4),
+        velocity: Vector3::new(1.0, -0.8, 0.5),
+        rates: Vector3::new(0.5, -0.5, 0.3),
+        ..State::default()
+    };
+    for rotors in [false, true] {
+        let mut cfg = NmpcConfig::standard(&params);
+        if rotors {
+            cfg = cfg.to_rotor_speeds(&params).unwrap();
+        }
+        let mut ctrl = rti::<20>(&params, &cfg, Vector3::zeros());
+        let run = fly(&params, &mut ctrl, x0, Vector3::zeros(), 4.0, 0.02, 3.0);
+        println!("RTI hover recovery (rotors={rotors}): {run:?}");
+        assert!(run.max_err < 0.02, "{run:?}");
+        assert!(run.final_err < 0.01, "{run:?}");
+        assert!(run.max_angle < 0.6, "{run:?}");
+    }
+}
+
+/// The standard step to (1, 1, 1) at the prediction rate (20 Hz), one RTI
+/// iteration per update, against the gradient solver capped at 2000
+/// iterations (its converged closed loop, which BENCHMARKS.md holds to
+/// IPOPT's): the RMS position error over the whole run within 0.5 %.
+#[test]
+fn rti_step_tracks_within_half_a_percent_of_converged_gradient_solves() {
+    let params = Params::<f64>::belkheiri2012();
+    let target = Vector3::new(1.0, 1.0, 1.0);
+    let cfg = NmpcConfig::standard(&params);
+    let mut r = rti::<20>(&params, &cfg, target);
+    let rti_run = fly(&params, &mut r, State::default(), target, 5.0, cfg.dt, 0.0);
+    let conv = NmpcConfig {
+        max_iterations: 2000,
+        ..cfg
+    };
+    let mut g =
+        Nmpc::<f64, 20, _>::tracking(&params, &conv, Setpoint::new(target, 0.0).unwrap()).unwrap();
+    let g_run = fly(&params, &mut g, State::default(), target, 5.0, cfg.dt, 0.0);
+    let rel = rti_run.rms_err / g_run.rms_err - 1.0;
+    println!(
+        "standard step: RTI {rti_run:?}\n  gradient (2000 iterations) {g_run:?}\n  RTI RMS {:+.3} %",
+        rel * 100.0
+    );
+    assert!(
+        rel < 0.005,
+        "RTI RMS {} against {}",
+        rti_run.rms_err,
+        g_run.rms_err
+    );
+    assert!(rti_run.final_err < 0.01, "{rti_run:?}");
+}
+
+/// One metre along x at 50 Hz (updates between prediction steps: the
+/// trajectory is shifted by fractional steps).
+#[test]
+fn rti_one_metre_step_at_50_hz() {
+    let params = Params::<f64>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let target = Vector3::new(1.0, 0.0, 0.0);
+    let mut ctrl = rti::<20>(&params, &cfg, target);
+    let run = fly(&params, &mut ctrl, State::default(), target, 4.0, 0.02, 2.5);
+    println!("RTI 1 m step: {run:?}");
+    assert!(run.max_err < 0.01, "{run:?}");
+}
+
+#[test]
+fn rti_f32_hover_recovery() {
+    use quad_model::{plant_step, Disturbance};
+    let params = Params::<f32>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let mut ctrl = RtiNmpc::<f32, 10, _>::tracking(
+        &params,
+        &cfg,
+        &RtiOptions::default(),
+        Setpoint::new(Vector3::zeros(), 0.0).unwrap(),
+    )
+    .unwrap();
+    let mut x = State::<f32> {
+        euler: Vector3::new(0.2, -0.2, 0.1),
+        velocity: Vector3::new(0.5, 0.5, -0.5),
+        ..State::default()
+    };
+    let mut w = params.hover().unwrap();
+    for i in 0..3000 {
+        if i % 20 == 0 {
+            let c = ctrl
+                .update(i as f32 * 1e-3, &x, &Reference::default())
+                .unwrap();
+            assert!(quad_control::allocation::within_limits(
+                &params,
+                &c.rotor_speeds
+            ));
+            w = c.rotor_speeds;
+        }
+        x = plant_step(&params, &x, &w, &w, &Disturbance::none(), 1e-3)
+            .unwrap()
+            .0;
+    }
+    println!(
+        "RTI f32 hover recovery: final position error {:.2e} m",
+        x.position.norm()
+    );
+    assert!(x.position.norm() < 0.02, "{}", x.position);
+}
