@@ -124,6 +124,20 @@
 //! Beniak circle better than SPG at the same cap (`BENCHMARKS.md`, section
 //! "NMPC: memory, cap sweep, optimality").
 //!
+//! # A second solver: Gauss-Newton SQP in real-time-iteration form
+//!
+//! [`RtiSolver`] (controller: [`RtiNmpc`], registered in quad-sim as
+//! `nmpc-rti`) solves the same problem by multiple-shooting Gauss-Newton
+//! SQP, one iteration per update by default: the exact RK4 step Jacobians,
+//! a generalized Gauss-Newton Hessian (the soft limits' curvature on their
+//! active set), and a QP with the input box solved by projected Newton
+//! iterations whose steps are Riccati recursions; the work that does not
+//! need the measurement is done in [`RtiSolver::prepare`], the rest in
+//! [`RtiSolver::feedback`]. Its work per update is bounded by construction
+//! (see [`rti`]): it trades the gradient method's cheap iterations for one
+//! linearization and, usually, one factorization per update, and its
+//! fixed point is the same optimum.
+//!
 //! # Disturbance feed-forward
 //!
 //! [`NmpcSolver::set_disturbance`] (or [`crate::observed::Observed`] around
