@@ -49,7 +49,7 @@
 
 use crate::allocation::Allocator;
 use crate::controller::{Command, Controller, Diagnostics};
-use crate::error::ControlError;
+use crate::error::{check_fields, positive, ControlError};
 use crate::pid::PidGains;
 use crate::pid_cascade::PidCascadeGains;
 use crate::rate_loop::RateLoop;
@@ -82,6 +82,10 @@ impl<T: Real> AutopilotGains<T> {
     }
 }
 
+/// The name [`AutopilotRates::new`] gives an outer-loop rate that does not
+/// divide the rate-loop rate.
+pub const OUTER_NOT_DIVISOR: &str = "outer (must divide inner)";
+
 /// The rate-loop rate and how many of its calls make one outer period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AutopilotRates<T> {
@@ -95,28 +99,21 @@ impl<T: Real> AutopilotRates<T> {
     /// The rate loop at `inner` Hz and the outer loop at `outer` Hz.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] for NaN or infinite rates;
-    /// [`ControlError::Config`] unless both are positive and `outer`
-    /// divides `inner` (to `1e-9` relative) into a finite ratio.
+    /// [`ControlError::Parameter`] naming the value: `inner` or `outer`
+    /// when not finite and positive (checked in that order), and
+    /// [`OUTER_NOT_DIVISOR`] with `outer` unless `outer` divides `inner`
+    /// (to `1e-9` relative) into a finite ratio.
     pub fn new(inner: T, outer: T) -> Result<Self, ControlError> {
-        if !(inner.is_finite() && outer.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "autopilot rates",
-            });
-        }
-        if !(inner > T::zero() && outer > T::zero()) {
-            return Err(ControlError::Config {
-                reason: "autopilot rates must be positive",
-            });
-        }
+        check_fields(&[("inner", inner), ("outer", outer)], positive)?;
         let n = to_f64(inner / outer);
         // Rounded to the nearest (no `f64::round` without std).
         let k = (n + 0.5).min(f64::from(u32::MAX)) as u32;
         // An infinite ratio (a huge rate over a tiny one) would pass the
         // relative test below (`inf > inf` is false) with `k` saturated.
         if !n.is_finite() || k < 1 || (n - f64::from(k)).abs() > 1e-9 * n {
-            return Err(ControlError::Config {
-                reason: "the outer-loop rate must divide the rate-loop rate",
+            return Err(ControlError::Parameter {
+                name: OUTER_NOT_DIVISOR,
+                value: to_f64(outer),
             });
         }
         Ok(Self {
@@ -150,8 +147,9 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
     ///
     /// # Errors
     /// As [`Adapter::new`], [`RateLoop::new`] and
-    /// [`TiltPriorityGains::validate`]; [`ControlError::Config`] for
-    /// rates that [`AutopilotRates::new`] would refuse.
+    /// [`TiltPriorityGains::validate`]; [`ControlError::Parameter`] for
+    /// a rate-loop rate `inner` that is not finite and positive or an
+    /// `outer_every` of zero.
     pub fn new(
         params: &Params<T>,
         outer: C,
@@ -160,9 +158,11 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
         rates: &AutopilotRates<T>,
     ) -> Result<Self, ControlError> {
         gains.attitude.validate()?;
-        if !(rates.inner.is_finite() && rates.inner > T::zero()) || rates.outer_every == 0 {
-            return Err(ControlError::Config {
-                reason: "autopilot rates: rate-loop rate positive and finite, divisor at least 1",
+        check_fields(&[("inner", rates.inner)], positive)?;
+        if rates.outer_every == 0 {
+            return Err(ControlError::Parameter {
+                name: "outer_every",
+                value: 0.0,
             });
         }
         Ok(Self {
@@ -316,7 +316,7 @@ impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
                 reason: "no outer command to hold",
             })?,
             Setpoint::NormalizedWrench(n) => {
-                let wrench = self.adapter.wrench(n);
+                let wrench = self.adapter.wrench(n)?;
                 Command::from_allocation(wrench, &self.allocator.allocate(&wrench)?)
             }
             Setpoint::Ctbr(s) => {

@@ -71,7 +71,7 @@
 //! "A nonlinear disturbance observer for robotic manipulators", IEEE TIE
 //! 47(4), 2000.
 
-use crate::error::ControlError;
+use crate::error::{check_fields, positive, ControlError};
 use nalgebra::Vector3;
 use quad_model::scalar::{all_finite, c, to_f64, Real};
 use quad_model::{dynamics_wrench, Disturbance, Params, State, Wrench};
@@ -132,15 +132,7 @@ impl<T: Real> ObserverConfig<T> {
             ("max_force", self.max_force),
             ("max_torque", self.max_torque),
         ];
-        for (name, value) in fields {
-            if !(value.is_finite() && value > T::zero()) {
-                return Err(ControlError::Parameter {
-                    name,
-                    value: to_f64(value),
-                });
-            }
-        }
-        Ok(())
+        check_fields(&fields, positive)
     }
 }
 

@@ -4,6 +4,7 @@
 use crate::care::CareError;
 use crate::setpoint::Level;
 use core::fmt;
+use quad_model::scalar::{to_f64, Real};
 use quad_model::ModelError;
 
 /// Why a controller refused to produce a command.
@@ -45,6 +46,44 @@ pub enum ControlError {
         /// What went wrong.
         reason: &'static str,
     },
+}
+
+/// The first of `fields` (name, value) that `ok` refuses, as the
+/// [`ControlError::Parameter`] naming it and its value: the one check
+/// every configuration's `validate` runs.
+///
+/// # Errors
+/// [`ControlError::Parameter`] for the first refused field.
+pub fn check_fields<T: Real>(
+    fields: &[(&'static str, T)],
+    ok: impl Fn(T) -> bool,
+) -> Result<(), ControlError> {
+    match fields.iter().find(|&&(_, v)| !ok(v)) {
+        Some(&(name, value)) => Err(ControlError::Parameter {
+            name,
+            value: to_f64(value),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The components of `v` paired with their `names`, for
+/// [`check_fields`].
+pub fn components<T: Real, const N: usize>(
+    names: &[&'static str; N],
+    v: &nalgebra::SVector<T, N>,
+) -> [(&'static str, T); N] {
+    core::array::from_fn(|i| (names[i], v[i]))
+}
+
+/// Finite and positive (NaN is not).
+pub fn positive<T: Real>(x: T) -> bool {
+    x.is_finite() && x > T::zero()
+}
+
+/// Finite and not negative (NaN is not).
+pub fn non_negative<T: Real>(x: T) -> bool {
+    x.is_finite() && x >= T::zero()
 }
 
 impl From<ModelError> for ControlError {

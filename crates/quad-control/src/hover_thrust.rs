@@ -47,7 +47,7 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
-use crate::error::ControlError;
+use crate::error::{check_fields, positive, ControlError};
 use quad_model::scalar::{c, to_f64, Real};
 use quad_model::Params;
 
@@ -131,14 +131,7 @@ impl<T: Real> HoverThrustConfig<T> {
             ("gravity", self.gravity),
             ("unit", self.unit),
         ];
-        for (name, value) in fields {
-            if !(value.is_finite() && value > T::zero()) {
-                return Err(ControlError::Parameter {
-                    name,
-                    value: to_f64(value),
-                });
-            }
-        }
+        check_fields(&fields, positive)?;
         // (name, value, whether its square must not underflow to zero)
         let squared = [
             ("initial_std", self.initial_std, false),

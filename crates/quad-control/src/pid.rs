@@ -20,9 +20,9 @@
 //! allocator's [`crate::Limits`] and the wrench it achieved.
 
 use nalgebra::Vector3;
-use quad_model::scalar::{all_finite, Real};
+use quad_model::scalar::Real;
 
-use crate::error::ControlError;
+use crate::error::{check_fields, non_negative, positive, ControlError};
 
 /// Gains of a [`Pid3`]; every vector is per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,25 +39,59 @@ pub struct PidGains<T> {
     pub derivative_cutoff: T,
 }
 
+/// The names a [`PidGains::validate`] error gives the gains' 13 numbers:
+/// `kp.x .. kp.z`, `ki.*`, `kd.*`, `integral_limit.*`, `derivative_cutoff`,
+/// each behind the name of the loop (`rate.kp.y`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PidNames(pub [&'static str; 13]);
+
+/// [`PidNames`] for a loop called `$loop` (a string literal).
+macro_rules! pid_names {
+    ($loop:literal) => {
+        PidNames([
+            concat!($loop, ".kp.x"),
+            concat!($loop, ".kp.y"),
+            concat!($loop, ".kp.z"),
+            concat!($loop, ".ki.x"),
+            concat!($loop, ".ki.y"),
+            concat!($loop, ".ki.z"),
+            concat!($loop, ".kd.x"),
+            concat!($loop, ".kd.y"),
+            concat!($loop, ".kd.z"),
+            concat!($loop, ".integral_limit.x"),
+            concat!($loop, ".integral_limit.y"),
+            concat!($loop, ".integral_limit.z"),
+            concat!($loop, ".derivative_cutoff"),
+        ])
+    };
+}
+
+impl PidNames {
+    /// The body-rate loop's ([`crate::rate_loop`]).
+    pub const RATE: Self = pid_names!("rate");
+    /// The velocity loop's ([`crate::pid_cascade`]).
+    pub const VELOCITY: Self = pid_names!("velocity");
+}
+
 impl<T: Real> PidGains<T> {
     /// Checks that every gain is finite and non-negative, the proportional
-    /// gains and the cut-off positive.
+    /// gains and the cut-off positive, in the order of [`PidNames`].
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] or [`ControlError::Config`] naming `what`.
-    pub fn validate(&self, what: &'static str) -> Result<(), ControlError> {
-        let v = [self.kp, self.ki, self.kd, self.integral_limit];
-        if v.iter().any(|g| !all_finite(g)) || !self.derivative_cutoff.is_finite() {
-            return Err(ControlError::NonFinite { what });
+    /// [`ControlError::Parameter`] with the first bad number's name from
+    /// `names` and its value.
+    pub fn validate(&self, names: &PidNames) -> Result<(), ControlError> {
+        let n = &names.0;
+        let vectors = [self.kp, self.ki, self.kd, self.integral_limit];
+        for (k, v) in vectors.iter().enumerate() {
+            let fields = [(n[3 * k], v.x), (n[3 * k + 1], v.y), (n[3 * k + 2], v.z)];
+            if k == 0 {
+                check_fields(&fields, positive)?;
+            } else {
+                check_fields(&fields, non_negative)?;
+            }
         }
-        let negative = v.iter().any(|g| g.iter().any(|&k| !(k >= T::zero())));
-        let zero_p = self.kp.iter().any(|&k| !(k > T::zero()));
-        if negative || zero_p || !(self.derivative_cutoff > T::zero()) {
-            return Err(ControlError::Config {
-                reason: "PID gains must be non-negative, kp and the derivative cut-off positive",
-            });
-        }
-        Ok(())
+        check_fields(&[(n[12], self.derivative_cutoff)], positive)
     }
 }
 
@@ -217,19 +251,37 @@ mod tests {
     #[test]
     fn bad_gains_are_refused() {
         let mut g = gains();
-        assert!(g.validate("rate").is_ok());
+        assert!(g.validate(&PidNames::RATE).is_ok());
         g.kp.x = 0.0;
-        assert!(matches!(
-            g.validate("rate"),
-            Err(ControlError::Config { .. })
-        ));
+        assert_eq!(
+            g.validate(&PidNames::RATE),
+            Err(ControlError::Parameter {
+                name: "rate.kp.x",
+                value: 0.0
+            })
+        );
         g.kp.x = f64::NAN;
         assert!(matches!(
-            g.validate("rate"),
-            Err(ControlError::NonFinite { what: "rate" })
+            g.validate(&PidNames::VELOCITY),
+            Err(ControlError::Parameter { name: "velocity.kp.x", value }) if value.is_nan()
         ));
         let mut g = gains();
+        g.kd.z = -0.5;
+        assert_eq!(
+            g.validate(&PidNames::RATE),
+            Err(ControlError::Parameter {
+                name: "rate.kd.z",
+                value: -0.5
+            })
+        );
+        let mut g = gains();
         g.derivative_cutoff = 0.0;
-        assert!(g.validate("rate").is_err());
+        assert_eq!(
+            g.validate(&PidNames::RATE),
+            Err(ControlError::Parameter {
+                name: "rate.derivative_cutoff",
+                value: 0.0
+            })
+        );
     }
 }

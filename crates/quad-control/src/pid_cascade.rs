@@ -43,15 +43,15 @@
 use crate::allocation::Allocator;
 use crate::cascade::{attitude_target, TiltLimits};
 use crate::controller::{Command, Controller};
-use crate::error::ControlError;
+use crate::error::{check_fields, components, positive, ControlError};
 use crate::flatness::{frame, reference_attitude, DesiredAttitude};
-use crate::pid::{shortfall, Pid3, PidGains};
+use crate::pid::{shortfall, Pid3, PidGains, PidNames};
 use crate::rate_loop::RateLoop;
 use crate::reference::Reference;
 use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
 use nalgebra::{Matrix3, Vector3};
 use quad_model::rotation::rotation;
-use quad_model::scalar::{all_finite, c, Real};
+use quad_model::scalar::{c, Real};
 use quad_model::{Params, State, Wrench};
 
 /// The loop rates: the base (rate-loop) rate and the divisors of the
@@ -161,33 +161,33 @@ impl<T: Real> PidCascadeGains<T> {
         }
     }
 
-    /// Checks every gain and limit.
+    /// Checks every gain and limit: the PIDs, the attitude loop, then
+    /// `position` and `max_speed` (finite, positive), `tilt.max_tilt` in
+    /// `(0, 1.5)` rad, `tilt.min_lift` and `max_thrust` in `(0, 1]`.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] or [`ControlError::Config`].
+    /// [`ControlError::Parameter`] naming the first bad number and its
+    /// value (as [`PidGains::validate`] and
+    /// [`TiltPriorityGains::validate`] name theirs).
     pub fn validate(&self) -> Result<(), ControlError> {
-        self.velocity.validate("velocity gains")?;
-        self.rate.validate("rate gains")?;
+        self.velocity.validate(&PidNames::VELOCITY)?;
+        self.rate.validate(&PidNames::RATE)?;
         self.attitude.validate()?;
-        let t = &self.tilt;
-        let scalars = [t.max_tilt, t.min_lift, self.max_thrust];
-        if !all_finite(&self.position)
-            || !all_finite(&self.max_speed)
-            || scalars.iter().any(|x| !x.is_finite())
-        {
-            return Err(ControlError::NonFinite {
-                what: "cascade gains",
-            });
-        }
-        let pos = |v: &Vector3<T>| v.iter().all(|&k| k > T::zero());
-        let tilt_ok = t.max_tilt > T::zero() && t.max_tilt < c(1.5);
-        let lift_ok = t.min_lift > T::zero() && t.min_lift <= T::one();
-        let thrust_ok = self.max_thrust > T::zero() && self.max_thrust <= T::one();
-        if !(pos(&self.position) && pos(&self.max_speed) && tilt_ok && lift_ok && thrust_ok) {
-            return Err(ControlError::Config {
-                reason: "cascade gains, speeds and limits out of range",
-            });
-        }
+        const POSITION: [&str; 3] = ["position.x", "position.y", "position.z"];
+        const SPEED: [&str; 3] = ["max_speed.x", "max_speed.y", "max_speed.z"];
+        check_fields(&components(&POSITION, &self.position), positive)?;
+        check_fields(&components(&SPEED, &self.max_speed), positive)?;
+        check_fields(&[("tilt.max_tilt", self.tilt.max_tilt)], |x| {
+            positive(x) && x < c(1.5)
+        })?;
+        let fraction = |x: T| positive(x) && x <= T::one();
+        check_fields(
+            &[
+                ("tilt.min_lift", self.tilt.min_lift),
+                ("max_thrust", self.max_thrust),
+            ],
+            fraction,
+        )?;
         Ok(())
     }
 }
@@ -230,21 +230,21 @@ impl<T: Real> PidCascade<T> {
     /// `rates.base`.
     ///
     /// # Errors
-    /// As [`PidCascadeGains::validate`]; [`ControlError::Config`] for a base
-    /// rate that is not positive and finite or divisors of zero.
+    /// As [`PidCascadeGains::validate`]; [`ControlError::Parameter`] for a
+    /// base rate that is not positive and finite or a divisor of zero.
     pub fn new(
         params: &Params<T>,
         gains: &PidCascadeGains<T>,
         rates: &CascadeRates<T>,
     ) -> Result<Self, ControlError> {
         gains.validate()?;
-        if !(rates.base.is_finite() && rates.base > T::zero())
-            || rates.attitude_every == 0
-            || rates.position_every == 0
-        {
-            return Err(ControlError::Config {
-                reason: "cascade rates: base rate positive and finite, divisors at least 1",
-            });
+        check_fields(&[("base", rates.base)], positive)?;
+        let every = [
+            ("attitude_every", rates.attitude_every),
+            ("position_every", rates.position_every),
+        ];
+        if let Some(&(name, _)) = every.iter().find(|&&(_, n)| n == 0) {
+            return Err(ControlError::Parameter { name, value: 0.0 });
         }
         let w = params.speed_max();
         let max_total = params.mixer().wrench(&w).thrust;

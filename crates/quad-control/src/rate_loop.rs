@@ -47,10 +47,23 @@
 //! ```
 
 use crate::allocation::{Allocation, Limits};
-use crate::error::ControlError;
-use crate::pid::{shortfall, Pid3, PidGains, Shortfall};
+use crate::error::{check_fields, ControlError};
+use crate::pid::{shortfall, Pid3, PidGains, PidNames, Shortfall};
 use nalgebra::{Matrix3, Vector3};
-use quad_model::scalar::{all_finite, c, Real};
+use quad_model::scalar::{c, Real};
+
+/// The entries of the inertia as errors name them, row by row.
+const INERTIA_NAMES: [&str; 9] = [
+    "inertia.xx",
+    "inertia.xy",
+    "inertia.xz",
+    "inertia.yx",
+    "inertia.yy",
+    "inertia.yz",
+    "inertia.zx",
+    "inertia.zy",
+    "inertia.zz",
+];
 
 /// The body-rate PID and the inertia that turns its output into a torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,13 +78,14 @@ impl<T: Real> RateLoop<T> {
     /// dimensionless) on a body of inertia `inertia` (kg m^2).
     ///
     /// # Errors
-    /// As [`PidGains::validate`] (named `"rate gains"`);
-    /// [`ControlError::NonFinite`] for an inertia with NaN or infinity.
+    /// As [`PidGains::validate`] with [`PidNames::RATE`] (`rate.kp.x`,
+    /// ...); [`ControlError::Parameter`] naming the first entry of an
+    /// inertia with NaN or infinity (`inertia.xy`: row x, column y).
     pub fn new(inertia: &Matrix3<T>, gains: &PidGains<T>) -> Result<Self, ControlError> {
-        gains.validate("rate gains")?;
-        if !all_finite(inertia) {
-            return Err(ControlError::NonFinite { what: "inertia" });
-        }
+        gains.validate(&PidNames::RATE)?;
+        let entries: [(&'static str, T); 9] =
+            core::array::from_fn(|k| (INERTIA_NAMES[k], inertia[(k / 3, k % 3)]));
+        check_fields(&entries, |x| x.is_finite())?;
         Ok(Self {
             gains: *gains,
             inertia: *inertia,
@@ -212,15 +226,21 @@ mod tests {
         let p = Params::<f64>::belkheiri2012();
         let mut g = PidCascadeGains::<f64>::px4().rate;
         g.kp.y = -1.0;
-        assert!(matches!(
+        assert_eq!(
             RateLoop::new(p.inertia(), &g),
-            Err(ControlError::Config { .. })
-        ));
+            Err(ControlError::Parameter {
+                name: "rate.kp.y",
+                value: -1.0
+            })
+        );
         let mut j = *p.inertia();
-        j[(1, 1)] = f64::NAN;
+        j[(1, 2)] = f64::INFINITY;
         assert_eq!(
             RateLoop::new(&j, &PidCascadeGains::px4().rate),
-            Err(ControlError::NonFinite { what: "inertia" })
+            Err(ControlError::Parameter {
+                name: "inertia.yz",
+                value: f64::INFINITY
+            })
         );
     }
 }

@@ -72,7 +72,7 @@
 //! ```
 
 use crate::controller::Command;
-use crate::error::ControlError;
+use crate::error::{check_fields, components, positive, ControlError};
 use crate::flatness::{frame, reference_attitude, MIN_SPECIFIC_FORCE};
 use crate::reference::Reference;
 use crate::tilt_priority::quaternion;
@@ -219,9 +219,11 @@ impl<T: Real> Adapter<T> {
     /// The adapter for the airframe `params` describes.
     ///
     /// # Errors
-    /// [`ControlError::Config`] when the rotors cannot turn the body both
-    /// ways about some axis or give no thrust (the normalization would
-    /// divide by zero), or the inertia is singular.
+    /// [`ControlError::Parameter`] naming `max_thrust` or `max_torque.x`
+    /// (`.y`, `.z`) with its value when the rotors give no thrust or
+    /// cannot turn the body both ways about that axis (the normalization
+    /// would divide by zero); [`ControlError::Config`] if the inertia is
+    /// singular (which a validated [`Params`] rules out).
     pub fn new(params: &Params<T>) -> Result<Self, ControlError> {
         let e = params.mixer().effectiveness();
         let (lo, hi) = (params.speed_min(), params.speed_max());
@@ -240,12 +242,11 @@ impl<T: Real> Adapter<T> {
         let inertia_inv = inertia.try_inverse().ok_or(ControlError::Config {
             reason: "inertia is singular",
         })?;
-        let usable = |v: T| v.is_finite() && v > T::zero();
-        if !(usable(max_thrust) && max_torque.iter().all(|&m| usable(m))) {
-            return Err(ControlError::Config {
-                reason: "the rotors give no thrust or cannot turn the body both ways about an axis",
-            });
-        }
+        check_fields(&[("max_thrust", max_thrust)], positive)?;
+        check_fields(
+            &components(&["max_torque.x", "max_torque.y", "max_torque.z"], &max_torque),
+            positive,
+        )?;
         Ok(Self {
             inertia,
             inertia_inv,
@@ -298,30 +299,71 @@ impl<T: Real> Adapter<T> {
     /// `f / f_max` and `M_i / M_max,i`.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] for a wrench with NaN or infinity;
+    /// [`ControlError::NonFinite`] for a wrench with NaN or infinity, or
+    /// one so large that a fraction overflows (a torque beyond `f64::MAX`
+    /// times the largest torque: 1.75e306 N m of yaw on a Crazyflie);
     /// [`ControlError::LevelUnavailable`] for a negative thrust (rotors
     /// that only push cannot pull).
     pub fn normalize(&self, wrench: &Wrench<T>) -> Result<NormalizedWrench<T>, ControlError> {
         pushing(wrench, Level::NormalizedWrench)?;
-        Ok(NormalizedWrench {
-            thrust: wrench.thrust / self.max_thrust,
-            torque: wrench.torque.component_div(&self.max_torque),
-        })
+        let thrust = wrench.thrust / self.max_thrust;
+        let torque = wrench.torque.component_div(&self.max_torque);
+        if !(thrust.is_finite() && all_finite(&torque)) {
+            return Err(ControlError::NonFinite {
+                what: "normalized wrench (the wrench is too large)",
+            });
+        }
+        Ok(NormalizedWrench { thrust, torque })
     }
 
     /// The wrench a normalized set point stands for (the exact inverse of
     /// [`Adapter::normalize`]).
-    pub fn wrench(&self, n: &NormalizedWrench<T>) -> Wrench<T> {
-        Wrench {
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for a set point with NaN or infinity,
+    /// or one so large that the wrench overflows.
+    pub fn wrench(&self, n: &NormalizedWrench<T>) -> Result<Wrench<T>, ControlError> {
+        if !(n.thrust.is_finite() && all_finite(&n.torque)) {
+            return Err(ControlError::NonFinite {
+                what: "normalized wrench",
+            });
+        }
+        let w = Wrench {
             thrust: n.thrust * self.max_thrust,
             torque: n.torque.component_mul(&self.max_torque),
+        };
+        if !w.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "wrench (the normalized set point is too large)",
+            });
         }
+        Ok(w)
     }
 
     /// The angular acceleration torque `torque` gives at body rates
     /// `rates`: `J^-1 (M - W x J W)` (Euler's equation).
-    pub fn angular_acceleration(&self, torque: &Vector3<T>, rates: &Vector3<T>) -> Vector3<T> {
-        self.inertia_inv * (torque - rates.cross(&(self.inertia * rates)))
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] for NaN or infinity in the input, or
+    /// numbers so large that the result overflows (rates of about 1e150
+    /// rad/s make `W x J W` infinite).
+    pub fn angular_acceleration(
+        &self,
+        torque: &Vector3<T>,
+        rates: &Vector3<T>,
+    ) -> Result<Vector3<T>, ControlError> {
+        if !(all_finite(torque) && all_finite(rates)) {
+            return Err(ControlError::NonFinite {
+                what: "torque or rates",
+            });
+        }
+        let alpha = self.inertia_inv * (torque - rates.cross(&(self.inertia * rates)));
+        if !all_finite(&alpha) {
+            return Err(ControlError::NonFinite {
+                what: "angular acceleration (torque or rates too large)",
+            });
+        }
+        Ok(alpha)
     }
 
     /// CTBR from a wrench at `state`: thrust `f`, the measured rates and
@@ -330,14 +372,16 @@ impl<T: Real> Adapter<T> {
     ///
     /// # Errors
     /// [`ControlError::NonFinite`] for a wrench or state with NaN or
-    /// infinity; [`ControlError::LevelUnavailable`] for a negative thrust.
+    /// infinity, or for an angular acceleration that overflows (as
+    /// [`Adapter::angular_acceleration`]);
+    /// [`ControlError::LevelUnavailable`] for a negative thrust.
     pub fn ctbr(&self, wrench: &Wrench<T>, state: &State<T>) -> Result<Ctbr<T>, ControlError> {
         pushing(wrench, Level::Ctbr)?;
         finite_state(state)?;
         Ok(Ctbr {
             thrust: wrench.thrust,
             rates: state.rates,
-            acceleration: self.angular_acceleration(&wrench.torque, &state.rates),
+            acceleration: self.angular_acceleration(&wrench.torque, &state.rates)?,
         })
     }
 
@@ -371,7 +415,9 @@ impl<T: Real> Adapter<T> {
     /// at zero tracking error.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] for NaN or infinity in the input;
+    /// [`ControlError::NonFinite`] for NaN or infinity in the input, or a
+    /// set point that overflows (a specific force whose norm is beyond
+    /// `f64::MAX`, a reference too large for its feed-forward);
     /// [`ControlError::LevelUnavailable`] when `|A|` is below
     /// [`MIN_SPECIFIC_FORCE`] (free fall: no thrust direction, so no
     /// attitude) or `A` points below the horizon of the body (the thrust
@@ -410,12 +456,22 @@ impl<T: Real> Adapter<T> {
         // The reference's rates are in the reference frame; the set point's
         // are in the desired frame: R_d' R_r W_r.
         let rd_rr = desired.transpose() * ff.rotation;
-        Ok(ThrustAttitude {
+        let s = ThrustAttitude {
             thrust,
             attitude: quaternion(&desired),
             rates: rd_rr * ff.rate,
             acceleration: rd_rr * ff.acceleration,
-        })
+        };
+        let finite = s.thrust.is_finite()
+            && all_finite(s.attitude.as_vector())
+            && all_finite(&s.rates)
+            && all_finite(&s.acceleration);
+        if !finite {
+            return Err(ControlError::NonFinite {
+                what: "thrust and attitude set point (the force or reference is too large)",
+            });
+        }
+        Ok(s)
     }
 }
 
@@ -469,7 +525,7 @@ mod tests {
         assert!((a.max_torque().z - 2.0 * d * w2).abs() < 1e-9);
         let w = Wrench::new(7.0, 0.3, -0.2, 0.05);
         let n = a.normalize(&w).unwrap();
-        assert!((a.wrench(&n).to_vector() - w.to_vector()).norm() < 1e-12);
+        assert!((a.wrench(&n).unwrap().to_vector() - w.to_vector()).norm() < 1e-12);
         assert!(matches!(
             a.normalize(&Wrench::new(-1.0, 0.0, 0.0, 0.0)),
             Err(ControlError::LevelUnavailable {
@@ -481,6 +537,66 @@ mod tests {
             a.normalize(&Wrench::new(f64::NAN, 0.0, 0.0, 0.0)),
             Err(ControlError::NonFinite { what: "wrench" })
         );
+    }
+
+    /// A Crazyflie 2.0 as rotorpy describes it (`rotorpy/vehicles/
+    /// crazyflie_params.py`: arm 43 mm, `k_eta = 2.3e-8`, `k_m = 7.8e-10`,
+    /// speeds up to 2500 rad/s) with Förster's identified mass and inertia
+    /// (28 g, `diag(16.57, 16.66, 29.26) 1e-6 kg m^2`, "System
+    /// identification of the Crazyflie 2.0 nano quadrocopter", ETH 2015;
+    /// rotorpy's `Izz` breaks the triangle inequality): a frame whose
+    /// largest torques are far below 1 N m (yaw `2 k_m w_max^2 = 9.75e-3`).
+    fn crazyflie() -> Params<f64> {
+        use quad_model::{Airframe, RotorSpec};
+        let rotor = RotorSpec {
+            k_thrust: 2.3e-8,
+            k_torque: 7.8e-10,
+            speed_min: 0.0,
+            speed_max: 2500.0,
+            inertia: 3e-9,
+            time_constant: None,
+        };
+        let inertia = Vector3::new(16.57e-6, 16.66e-6, 29.26e-6);
+        Params::new(Airframe::symmetric_x(0.028, inertia, 0.043, rotor)).unwrap()
+    }
+
+    /// GIVEN a finite wrench whose torque is beyond `f64::MAX` times the
+    /// largest torque about its axis (on the Crazyflie, any yaw torque
+    /// above 1.75e306 N m) WHEN normalized THEN it is refused as a
+    /// non-finite result, not returned as an infinite fraction (before the
+    /// check `normalize` returned `Ok` with an infinite yaw torque); the
+    /// inverse refuses an overflowing or NaN set point the same way.
+    #[test]
+    fn normalizing_an_overflowing_wrench_is_refused() {
+        let a = Adapter::new(&crazyflie()).unwrap();
+        assert!((a.max_torque().z - 2.0 * 7.8e-10 * 2500.0 * 2500.0).abs() < 1e-15);
+        let huge = Wrench::new(1.0, 0.0, 0.0, 1e307);
+        assert_eq!(
+            a.normalize(&huge),
+            Err(ControlError::NonFinite {
+                what: "normalized wrench (the wrench is too large)"
+            })
+        );
+        // Belkheiri's frame gives 2.08 N m of pitch torque: 1e308 of it
+        // overflows.
+        let b = Adapter::new(&Params::<f64>::belkheiri2012()).unwrap();
+        assert!(b.max_torque().y > 2.0);
+        let n = NormalizedWrench {
+            thrust: 0.5,
+            torque: Vector3::new(0.0, 1e308, 0.0),
+        };
+        assert!(matches!(
+            b.wrench(&n),
+            Err(ControlError::NonFinite { .. })
+        ));
+        let n = NormalizedWrench {
+            thrust: f64::NAN,
+            torque: Vector3::zeros(),
+        };
+        assert!(matches!(
+            a.wrench(&n),
+            Err(ControlError::NonFinite { .. })
+        ));
     }
 
     /// GIVEN a spinning body and a torque WHEN converted to CTBR THEN the

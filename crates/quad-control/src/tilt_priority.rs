@@ -27,9 +27,9 @@
 //! is not unique and the full error `q^-1 q_d` is used. The feed-forward
 //! rate is added and the result clamped to the rate limits per axis.
 
-use crate::error::ControlError;
+use crate::error::{check_fields, components, positive, ControlError};
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
-use quad_model::scalar::{all_finite, c, Real};
+use quad_model::scalar::{c, Real};
 
 /// Gains and limits of the attitude loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,24 +54,25 @@ impl<T: Real> TiltPriorityGains<T> {
         }
     }
 
-    /// Checks the gains.
+    /// Checks the gains: `kp` and `max_rate` finite and positive, the yaw
+    /// weight in `(0, 1]`.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] or [`ControlError::Config`].
+    /// [`ControlError::Parameter`] naming the first bad number
+    /// (`attitude.kp.x .. .z`, `attitude.yaw_weight`,
+    /// `attitude.max_rate.x .. .z`) and its value.
     pub fn validate(&self) -> Result<(), ControlError> {
-        if !all_finite(&self.kp) || !all_finite(&self.max_rate) || !self.yaw_weight.is_finite() {
-            return Err(ControlError::NonFinite {
-                what: "attitude gains",
-            });
-        }
-        let pos = |v: &Vector3<T>| v.iter().all(|&k| k > T::zero());
-        let weight_ok = self.yaw_weight > T::zero() && self.yaw_weight <= T::one();
-        if !(pos(&self.kp) && pos(&self.max_rate) && weight_ok) {
-            return Err(ControlError::Config {
-                reason: "attitude gains and rate limits must be positive, the yaw weight in (0, 1]",
-            });
-        }
-        Ok(())
+        const KP: [&str; 3] = ["attitude.kp.x", "attitude.kp.y", "attitude.kp.z"];
+        const RATE: [&str; 3] = [
+            "attitude.max_rate.x",
+            "attitude.max_rate.y",
+            "attitude.max_rate.z",
+        ];
+        check_fields(&components(&KP, &self.kp), positive)?;
+        check_fields(&[("attitude.yaw_weight", self.yaw_weight)], |w| {
+            positive(w) && w <= T::one()
+        })?;
+        check_fields(&components(&RATE, &self.max_rate), positive)
     }
 }
 
@@ -208,12 +209,18 @@ mod tests {
     fn bad_gains_are_refused() {
         let mut g = TiltPriorityGains::<f64>::px4();
         assert!(g.validate().is_ok());
+        let param = |name, value| Err(ControlError::Parameter { name, value });
         g.yaw_weight = 0.0;
-        assert!(g.validate().is_err());
+        assert_eq!(g.validate(), param("attitude.yaw_weight", 0.0));
         g.yaw_weight = 1.5;
-        assert!(g.validate().is_err());
+        assert_eq!(g.validate(), param("attitude.yaw_weight", 1.5));
         g = TiltPriorityGains::px4();
+        g.max_rate.y = -1.0;
+        assert_eq!(g.validate(), param("attitude.max_rate.y", -1.0));
         g.kp.z = f64::NAN;
-        assert!(matches!(g.validate(), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            g.validate(),
+            Err(ControlError::Parameter { name: "attitude.kp.z", value }) if value.is_nan()
+        ));
     }
 }

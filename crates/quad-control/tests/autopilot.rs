@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 use quad_control::allocation::Allocator;
-use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
+use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates, OUTER_NOT_DIVISOR};
 use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
@@ -200,23 +200,32 @@ fn a_controller_flown_through_ctbr_reaches_a_step() {
 
 #[test]
 fn bad_rates_and_inputs_are_typed_errors() {
-    assert!(matches!(
+    let param = |name: &'static str, value: f64| Err(ControlError::Parameter { name, value });
+    assert_eq!(
         AutopilotRates::<f64>::new(1000.0, 300.0),
-        Err(ControlError::Config { .. })
-    ));
-    assert!(matches!(
+        param(OUTER_NOT_DIVISOR, 300.0)
+    );
+    assert_eq!(
         AutopilotRates::<f64>::new(100.0, 1000.0),
-        Err(ControlError::Config { .. })
-    ));
-    assert!(matches!(
+        param(OUTER_NOT_DIVISOR, 1000.0)
+    );
+    assert_eq!(
         AutopilotRates::<f64>::new(-1000.0, 100.0),
-        Err(ControlError::Config { .. })
+        param("inner", -1000.0)
+    );
+    assert_eq!(
+        AutopilotRates::<f64>::new(1000.0, f64::INFINITY),
+        param("outer", f64::INFINITY)
+    );
+    assert!(matches!(
+        AutopilotRates::<f32>::new(f32::NAN, 100.0),
+        Err(ControlError::Parameter { name: "inner", value }) if value.is_nan()
     ));
     assert_eq!(
-        AutopilotRates::<f32>::new(f32::NAN, 100.0),
-        Err(ControlError::NonFinite {
-            what: "autopilot rates"
-        })
+        AutopilotRates::<f64>::new(1000.0, 300.0)
+            .unwrap_err()
+            .to_string(),
+        "parameter outer (must divide inner) = 300 is out of range"
     );
     assert_eq!(
         AutopilotRates::<f32>::new(1000.0, 250.0).map(|r| r.outer_every),
@@ -226,18 +235,19 @@ fn bad_rates_and_inputs_are_typed_errors() {
     // no whole number of periods divides (it was accepted as u32::MAX
     // periods before the ratio had to be finite).
     for (inner, outer) in [(f64::MAX, 0.5), (1e300, 1e-300), (1e200, 5e-324)] {
-        assert!(
-            matches!(
-                AutopilotRates::<f64>::new(inner, outer),
-                Err(ControlError::Config { .. })
-            ),
+        assert_eq!(
+            AutopilotRates::<f64>::new(inner, outer),
+            param(OUTER_NOT_DIVISOR, outer),
             "{inner} / {outer}"
         );
     }
-    assert!(matches!(
+    assert_eq!(
         AutopilotRates::<f32>::new(f32::MAX, 1e-3),
-        Err(ControlError::Config { .. })
-    ));
+        Err(ControlError::Parameter {
+            name: OUTER_NOT_DIVISOR,
+            value: f64::from(1e-3_f32)
+        })
+    );
     let p = Params::<f64>::belkheiri2012();
     let rates = AutopilotRates::new(1000.0, 100.0).unwrap();
     let mut gains = AutopilotGains::px4();

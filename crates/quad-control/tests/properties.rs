@@ -12,7 +12,7 @@
 use nalgebra::{SMatrix, Vector3, Vector4};
 use proptest::prelude::*;
 use quad_control::allocation::{within_limits, Allocator};
-use quad_control::autopilot::AutopilotRates;
+use quad_control::autopilot::{AutopilotRates, OUTER_NOT_DIVISOR};
 use quad_control::care::{self, CareOptions};
 use quad_control::disturbance::{DisturbanceObserver, ObserverConfig};
 use quad_control::hover_thrust::{HoverThrustConfig, HoverThrustEstimator};
@@ -344,8 +344,10 @@ proptest! {
     /// negative, NaN and infinite ones among them): validated exactly when
     /// the weights are finite and non-negative and the limits finite and
     /// positive; otherwise refused, before any Riccati equation, with the
-    /// error that names the integral weights or limits. A design that
-    /// validates is built or refused by its CARE (huge weights).
+    /// [`ControlError::Parameter`] naming the first bad component (weights
+    /// `integral.x .. .psi` before limits `integral_limit.x .. .psi`) and
+    /// its value. A design that validates is built or refused by its CARE
+    /// (huge weights).
     #[test]
     fn lqi_weights_are_built_or_refused_by_name(
         qi in [near(20.0, 20.0), near(20.0, 20.0), near(60.0, 60.0), near(10.0, 10.0)],
@@ -353,20 +355,19 @@ proptest! {
         decentralized in any::<bool>(),
     ) {
         let w = LqiWeights { integral: Vector4::from(qi), integral_limit: Vector4::from(limits), ..LqiWeights::thesis() };
-        let weights_ok = qi.iter().all(|&q| q.is_finite() && q >= 0.0);
-        let limits_ok = limits.iter().copied().all(positive);
+        let axes = ["x", "y", "z", "psi"];
+        let weights: Vec<_> = axes.iter().zip(qi).map(|(a, v)| (*a, v)).collect();
+        let lims: Vec<_> = axes.iter().zip(limits).map(|(a, v)| (*a, v)).collect();
+        let bad = weights.iter().find(|&&(_, v)| !(v.is_finite() && v >= 0.0)).map(|&(a, v)| (format!("integral.{a}"), v))
+            .or_else(|| lims.iter().find(|&&(_, v)| !positive(v)).map(|&(a, v)| (format!("integral_limit.{a}"), v)));
         let v = w.validate();
-        prop_assert_eq!(v.is_ok(), weights_ok && limits_ok, "{:?}", v);
-        if let Err(e) = v {
-            let what = match e {
-                ControlError::NonFinite { what } | ControlError::Config { reason: what } => what,
-                other => return Err(TestCaseError::fail(format!("{other:?}"))),
-            };
-            // Non-finite numbers of either group are reported before
-            // out-of-range ones: the error names a group that is bad.
-            let named = (!weights_ok && what.contains("integral weights"))
-                || (!limits_ok && what.contains("integral limits"));
-            prop_assert!(named, "{} for {:?}", what, w);
+        match (&bad, v) {
+            (None, Ok(())) => {}
+            (Some((name, value)), Err(ControlError::Parameter { name: n, value: got })) => {
+                prop_assert_eq!(n, name.as_str());
+                prop_assert!(got == *value || (got.is_nan() && value.is_nan()), "{} vs {}", got, value);
+            }
+            (b, r) => return Err(TestCaseError::fail(format!("{b:?}: {r:?} for {w:?}"))),
         }
         let p = Params::<f64>::belkheiri2012();
         let built = if decentralized {
@@ -375,7 +376,8 @@ proptest! {
             Lqi::new(&p, &w).map(|c| *c.gain())
         };
         match (v, built) {
-            (Err(e), b) => prop_assert_eq!(b.err(), Some(e)),
+            // Compared as text: a NaN value is not equal to itself.
+            (Err(e), b) => prop_assert_eq!(format!("{:?}", b.err()), format!("{:?}", Some(e))),
             (Ok(()), Ok(k)) => prop_assert!(k.iter().all(|x| x.is_finite())),
             (Ok(()), Err(e)) => prop_assert!(matches!(e, ControlError::Care(_)), "{e:?}"),
         }
@@ -400,8 +402,9 @@ proptest! {
 
     /// Autopilot rates from any two numbers: accepted only when both are
     /// finite and positive and the outer rate divides the rate-loop rate
-    /// into a whole number of periods (which `outer_every` is); a pair
-    /// that divides is accepted with its divisor.
+    /// into a whole number of periods (which `outer_every` is), else
+    /// refused naming the rate and its value; a pair that divides is
+    /// accepted with its divisor.
     #[test]
     fn autopilot_rates_are_accepted_only_when_they_divide(
         inner in near(1000.0, 1000.0),
@@ -416,7 +419,13 @@ proptest! {
                 prop_assert!(r.outer_every >= 1 && (n - f64::from(r.outer_every)).abs() <= 1e-9 * n);
                 prop_assert_eq!(r.inner, inner);
             }
-            Err(e) => prop_assert!(matches!(e, ControlError::NonFinite { .. } | ControlError::Config { .. }), "{e:?}"),
+            Err(e) => {
+                // Refused naming the first bad rate, or the outer rate as
+                // not dividing the rate-loop rate, with its value.
+                let bad = first_bad(&[("inner", inner), ("outer", outer)], positive)
+                    .unwrap_or((OUTER_NOT_DIVISOR, outer));
+                prop_assert!(named::<()>(&Err(e), Some(bad)), "{e:?}");
+            }
         }
         let r = AutopilotRates::new(base * f64::from(periods), base);
         prop_assert_eq!(r.map(|r| r.outer_every), Ok(periods));
@@ -451,7 +460,7 @@ proptest! {
     /// The normalized-wrench level round-trips: a pushing wrench normalized
     /// and turned back is the same wrench (to rounding), on both fixture
     /// airframes; a pulling or non-finite one is refused naming the level
-    /// or the wrench. The level names round-trip through
+    /// or the wrench, and one whose fraction overflows as non-finite. The level names round-trip through
     /// [`Level::from_name`], and a set point reports the level it was
     /// asked for.
     #[test]
@@ -461,15 +470,19 @@ proptest! {
         match a.normalize(&w) {
             Ok(n) => {
                 prop_assert!(w.is_finite() && w.thrust >= 0.0);
-                // A wrench beyond f64::MAX times the largest torque (about
-                // 1e306 N m here) overflows; anything else comes back.
-                if n.thrust.is_finite() && n.torque.iter().all(|x| x.is_finite()) {
-                    let back = a.wrench(&n);
-                    let scale = w.to_vector().amax().max(f64::MIN_POSITIVE);
-                    prop_assert!((back.to_vector() - w.to_vector()).amax() <= 1e-12 * scale, "{:?} vs {:?}", back, w);
-                }
+                // What is normalized is finite and comes back.
+                prop_assert!(n.thrust.is_finite() && n.torque.iter().all(|x| x.is_finite()), "{:?}", n);
+                let back = a.wrench(&n).expect("a normalized wrench turns back");
+                let scale = w.to_vector().amax().max(f64::MIN_POSITIVE);
+                prop_assert!((back.to_vector() - w.to_vector()).amax() <= 1e-12 * scale, "{:?} vs {:?}", back, w);
             }
-            Err(ControlError::NonFinite { what }) => prop_assert!(!w.is_finite() && what == "wrench"),
+            // A wrench with NaN or infinity, or one beyond f64::MAX times
+            // the largest torque, whose fraction would overflow.
+            Err(ControlError::NonFinite { what: "wrench" }) => prop_assert!(!w.is_finite()),
+            Err(ControlError::NonFinite { .. }) => {
+                let ratio = w.torque.component_div(a.max_torque()).amax().max(w.thrust / a.max_thrust());
+                prop_assert!(w.is_finite() && !ratio.is_finite(), "{:?}", w);
+            }
             Err(ControlError::LevelUnavailable { level, .. }) => {
                 prop_assert!(w.thrust < 0.0 && level == Level::NormalizedWrench);
             }
@@ -483,7 +496,12 @@ proptest! {
                 match a.setpoint(level, &cmd, &st) {
                     Ok(s) => prop_assert_eq!(s.level(), level),
                     Err(ControlError::LevelUnavailable { level: l, .. }) => prop_assert_eq!(l, level),
-                    Err(ControlError::NonFinite { .. }) => prop_assert!(!st.is_finite()),
+                    // A state with NaN or infinity, or body rates so large
+                    // that `W x J W` overflows (Ok with an infinite
+                    // acceleration before the adapter checked).
+                    Err(ControlError::NonFinite { .. }) => prop_assert!(
+                        !st.is_finite() || a.angular_acceleration(&cmd.achieved.torque, &st.rates).is_err()
+                    ),
                     Err(e) => return Err(TestCaseError::fail(format!("{level}: {e:?}"))),
                 }
             }

@@ -63,7 +63,7 @@
 use crate::allocation::{Allocator, Limits};
 use crate::care::{self, CareOptions};
 use crate::controller::{Command, Controller};
-use crate::error::ControlError;
+use crate::error::{check_fields, components, non_negative, positive, ControlError};
 use crate::lqr::{
     hover_error, hover_linearization, subsystem_gain, Centralized, Decentralized, LqrWeights,
 };
@@ -76,6 +76,16 @@ use quad_model::{Linearization, Params, State, Wrench};
 
 /// Rows of the hover error that are integrated: x, y, z, psi.
 const INTEGRATED: [usize; 4] = [0, 1, 2, 8];
+
+/// The components of [`LqiWeights::integral`] and
+/// [`LqiWeights::integral_limit`] as errors name them.
+const INTEGRAL_NAMES: [&str; 4] = ["integral.x", "integral.y", "integral.z", "integral.psi"];
+const LIMIT_NAMES: [&str; 4] = [
+    "integral_limit.x",
+    "integral_limit.y",
+    "integral_limit.z",
+    "integral_limit.psi",
+];
 
 /// Weights and integral limits of an LQI.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,32 +157,15 @@ impl<T: Real> LqiWeights<T> {
     }
 
     /// Checks the integral weights (finite, non-negative) and limits
-    /// (finite, positive); `Q` and `R` are checked by the CARE.
+    /// (finite, positive), in the order `integral.x, .y, .z, .psi`, then
+    /// `integral_limit.x .. .psi`; `Q` and `R` are checked by the CARE.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] or [`ControlError::Config`].
+    /// [`ControlError::Parameter`] naming the first bad component (for
+    /// example `integral_limit.y`) and its value.
     pub fn validate(&self) -> Result<(), ControlError> {
-        if !all_finite(&self.integral) {
-            return Err(ControlError::NonFinite {
-                what: "LQI integral weights",
-            });
-        }
-        if !all_finite(&self.integral_limit) {
-            return Err(ControlError::NonFinite {
-                what: "LQI integral limits",
-            });
-        }
-        if self.integral.iter().any(|&w| !(w >= T::zero())) {
-            return Err(ControlError::Config {
-                reason: "LQI integral weights must be non-negative",
-            });
-        }
-        if self.integral_limit.iter().any(|&l| !(l > T::zero())) {
-            return Err(ControlError::Config {
-                reason: "LQI integral limits must be positive",
-            });
-        }
-        Ok(())
+        check_fields(&components(&INTEGRAL_NAMES, &self.integral), non_negative)?;
+        check_fields(&components(&LIMIT_NAMES, &self.integral_limit), positive)
     }
 
     /// The augmented weight `Q_a = diag(Q, Q_i)` (16 x 16).
@@ -325,8 +318,8 @@ impl<T: Real, S: IntegralSynthesis> HoverLqi<T, S> {
     /// synthesises the gain for `weights`.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] or [`ControlError::Config`] for bad
-    /// integral weights or limits, [`ControlError::Model`] if the airframe
+    /// [`ControlError::Parameter`] for bad integral weights or limits (as
+    /// [`LqiWeights::validate`]), [`ControlError::Model`] if the airframe
     /// cannot hover, [`ControlError::Care`] if a Riccati equation has no
     /// stabilizing solution (or bad `Q`, `R`).
     pub fn new(params: &Params<T>, weights: &LqiWeights<T>) -> Result<Self, ControlError> {

@@ -5,7 +5,7 @@ extern crate std;
 use super::*;
 use crate::lqr::{Lqr, LqrWeights};
 use nalgebra::Vector3;
-use std::format;
+use std::string::ToString;
 
 fn f64_weights(w: &LqiWeights<f32>) -> LqiWeights<f64> {
     LqiWeights {
@@ -165,19 +165,40 @@ fn align_reproduces_a_wrench_bumplessly() {
 fn bad_integral_weights_and_limits_are_typed_errors() {
     let p = belkheiri();
     type Spoil = fn(&mut LqiWeights<f64>);
-    let cases: [(Spoil, &str); 5] = [
-        (|w| w.integral.x = -1.0, "Config"),
-        (|w| w.integral.z = f64::NAN, "NonFinite"),
-        (|w| w.integral_limit.y = 0.0, "Config"),
-        (|w| w.integral_limit.w = -2.0, "Config"),
-        (|w| w.integral_limit.x = f64::INFINITY, "NonFinite"),
+    let cases: [(Spoil, &str, f64); 6] = [
+        (|w| w.integral.x = -1.0, "integral.x", -1.0),
+        (|w| w.integral.z = f64::NAN, "integral.z", f64::NAN),
+        (|w| w.integral_limit.y = 0.0, "integral_limit.y", 0.0),
+        (|w| w.integral_limit.w = -2.0, "integral_limit.psi", -2.0),
+        (|w| w.integral_limit.x = f64::INFINITY, "integral_limit.x", f64::INFINITY),
+        // Weights are checked before limits.
+        (
+            |w| {
+                w.integral_limit.x = 0.0;
+                w.integral.w = -3.0;
+            },
+            "integral.psi",
+            -3.0,
+        ),
     ];
-    for (spoil, kind) in cases {
+    for (spoil, name, value) in cases {
         let mut w = LqiWeights::thesis();
         spoil(&mut w);
-        let e = Lqi::new(&p, &w).unwrap_err();
-        assert!(format!("{e:?}").starts_with(kind), "{e:?}");
+        match Lqi::new(&p, &w).unwrap_err() {
+            ControlError::Parameter { name: n, value: v } => {
+                assert_eq!(n, name);
+                assert!(v == value || (v.is_nan() && value.is_nan()), "{v}");
+            }
+            e => panic!("{e:?}"),
+        }
     }
+    // The message names the value.
+    let mut w = LqiWeights::thesis();
+    w.integral_limit.y = 0.0;
+    assert_eq!(
+        Lqi::new(&p, &w).unwrap_err().to_string(),
+        "parameter integral_limit.y = 0 is out of range"
+    );
     let mut w = LqiWeights::thesis();
     w.lqr.r[(0, 0)] = -1.0;
     assert!(matches!(

@@ -30,7 +30,7 @@ use super::controllers::{check_command, drive, Role, Update, NMPC_STEPS};
 use super::decode::Bytes;
 use super::model::{check_params, message, ParamsCase};
 use nalgebra::{SMatrix, Vector3};
-use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
+use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates, OUTER_NOT_DIVISOR};
 use quad_control::cascade::TiltLimits;
 use quad_control::disturbance::{DisturbanceObserver, ObserverConfig};
 use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
@@ -339,7 +339,8 @@ fn lqi_weights(b: &mut Bytes, base: LqiWeights<f64>) -> LqiWeights<f64> {
 
 /// An LQI design: refused by [`LqiWeights::validate`] (before any CARE)
 /// exactly when an integral weight is negative or not finite or a limit
-/// is not positive and finite, with the error that names which.
+/// is not positive and finite, with the [`ControlError::Parameter`] that
+/// names the first such component (weights before limits) and its value.
 fn check_lqi<C: Controller<f64>>(
     name: &str,
     p: &Params<f64>,
@@ -347,27 +348,25 @@ fn check_lqi<C: Controller<f64>>(
     w: &LqiWeights<f64>,
     built: Result<C, ControlError>,
 ) {
-    let weights_ok = w.integral.iter().all(|&q| q.is_finite() && q >= 0.0);
-    let limits_ok = w.integral_limit.iter().all(|&l| positive(l));
+    const AXES: [&str; 4] = ["x", "y", "z", "psi"];
+    let weight_names = AXES.map(|a| format!("integral.{a}"));
+    let limit_names = AXES.map(|a| format!("integral_limit.{a}"));
+    let mut fields: Vec<(&str, f64, bool)> = Vec::with_capacity(8);
+    for i in 0..4 {
+        let q = w.integral[i];
+        fields.push((&weight_names[i], q, q.is_finite() && q >= 0.0));
+    }
+    for i in 0..4 {
+        let l = w.integral_limit[i];
+        fields.push((&limit_names[i], l, positive(l)));
+    }
     let v = w.validate();
-    assert_eq!(
-        v.is_ok(),
-        weights_ok && limits_ok,
-        "{name}: validate {v:?} for {w:?}"
-    );
+    check_named(&format!("{name} weights"), &v, &fields);
     if let Err(e) = v {
-        let named = match e {
-            ControlError::NonFinite { what } | ControlError::Config { reason: what } => {
-                (!weights_ok && what.contains("integral weights"))
-                    || (!limits_ok && what.contains("integral limits"))
-            }
-            _ => false,
-        };
         assert!(
-            named,
-            "{name}: {e:?} does not name the bad numbers of {w:?}"
+            matches!(built.as_ref().err(), Some(b) if format!("{b:?}") == format!("{e:?}")),
+            "{name}: not refused first"
         );
-        assert_eq!(built.as_ref().err(), Some(&e), "{name}: not refused first");
     }
     check_built_twice(name, p, case, built, Role::Leaf);
 }
@@ -471,11 +470,14 @@ fn autopilot_rates(b: &mut Bytes) -> Result<AutopilotRates<f64>, ControlError> {
             );
         }
         Err(e) => {
-            let typed = matches!(
-                e,
-                ControlError::NonFinite { .. } | ControlError::Config { .. }
-            );
-            assert!(typed, "autopilot rates: {e:?}");
+            // Refused naming the first bad rate, else (refused all the
+            // same) the outer rate as not dividing the rate-loop rate.
+            let fields = [
+                ("inner", inner, positive(inner)),
+                ("outer", outer, positive(outer)),
+                (OUTER_NOT_DIVISOR, outer, false),
+            ];
+            check_named("autopilot rates", &r, &fields);
             message(e);
         }
     }
