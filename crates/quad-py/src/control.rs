@@ -25,6 +25,13 @@ pub struct Allocation {
     inner: RAlloc<f64>,
 }
 
+impl Allocation {
+    /// The Rust allocation.
+    pub fn rust(&self) -> &RAlloc<f64> {
+        &self.inner
+    }
+}
+
 #[pymethods]
 impl Allocation {
     /// Rotor speeds (4,), rad/s.
@@ -396,7 +403,7 @@ impl Supervisor {
                     .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
                 if c.ctl.as_ref_dyn().name() == "moved" {
                     return Err(value_error(format!(
-                        "{name} was already moved into another Supervisor"
+                        "{name} was already moved into a Supervisor or an Autopilot"
                     )));
                 }
             }

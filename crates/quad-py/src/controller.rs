@@ -187,7 +187,7 @@ impl RController<f64> for Moved {
         _reference: &quad_control::Reference<f64>,
     ) -> Result<RCommand<f64>, quad_control::ControlError> {
         Err(quad_control::ControlError::Config {
-            reason: "this controller was moved into a Supervisor; use the supervisor",
+            reason: "this controller was moved into a Supervisor or an Autopilot; use that",
         })
     }
     fn name(&self) -> &'static str {
@@ -235,7 +235,8 @@ pub fn diagnostics_dict<'py>(
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
 /// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
-/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`.
+/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`,
+/// :class:`Autopilot`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -319,7 +320,7 @@ pub fn take(obj: &Bound<'_, Controller>, name: &str) -> PyResult<Ctl> {
         .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
     if c.ctl.as_ref_dyn().name() == "moved" {
         return Err(value_error(format!(
-            "{name} was already moved into another Supervisor"
+            "{name} was already moved into a Supervisor or an Autopilot"
         )));
     }
     Ok(std::mem::replace(&mut c.ctl, Ctl::Plain(Box::new(Moved))))

@@ -18,6 +18,10 @@
 //! - Margins that cannot be computed: `quadctl.MarginError`, a subclass of
 //!   `ValueError`, with `kind` (`"bad_rate"`, `"bad_time_constant"`,
 //!   `"unstable"`, ...) and, where there is one, the offending `value`.
+//! - A numeric parameter out of its range (`ControlError::Parameter`: a
+//!   negative bandwidth, a NaN time step, a gain of zero, a loop rate that
+//!   does not divide): `quadctl.ParameterError`, a subclass of
+//!   `ValueError`, with the parameter's `name` and the `value` given.
 //! - A control law that produced a non-finite command: `ArithmeticError`.
 //! - File errors while writing a log: `OSError`.
 
@@ -108,6 +112,36 @@ Subclass of ValueError; ``kind`` is ``bad_rate``, ``bad_time_constant``,\n\
 bad_rate -5.0"
 );
 
+create_exception!(
+    quadctl,
+    ParameterError,
+    PyValueError,
+    "A numeric parameter out of its range: not finite, negative or zero\n\
+where it must be positive, or a loop rate that does not divide the rate\n\
+it runs under.\n\n\
+Subclass of ValueError; ``name`` names the parameter as the Rust core\n\
+does (``\"dt\"``, ``\"integral_limit.y\"``, ``\"rate.kp.x\"``), ``value`` is\n\
+the value given, and the message states both.\n\n\
+>>> import quadctl\n\
+>>> try:\n\
+...     quadctl.Lqi(quadctl.Params.belkheiri2012(), limits=[2.0, 0.0, 2.0, 2.0])\n\
+... except quadctl.ParameterError as e:\n\
+...     print(e.name, e.value)\n\
+integral_limit.y 0.0"
+);
+
+/// A `quadctl.ParameterError` for parameter `name` = `value` with message
+/// `msg`.
+fn parameter(name: &str, value: f64, msg: String) -> PyErr {
+    let err = ParameterError::new_err(msg);
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("name", name);
+        let _ = v.setattr("value", value);
+    });
+    err
+}
+
 /// Margin errors as `quadctl.MarginError`.
 pub fn margins(e: RustMarginError) -> PyErr {
     let (kind, value) = match e {
@@ -166,6 +200,7 @@ pub fn control(e: ControlError) -> PyErr {
     match e {
         ControlError::Care(c) => care_error(&c, e.to_string()),
         ControlError::Solver { .. } => PyArithmeticError::new_err(e.to_string()),
+        ControlError::Parameter { name, value } => parameter(name, value, e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -188,6 +223,10 @@ pub fn sim(e: SimError) -> PyErr {
             error: ControlError::Care(c),
             ..
         } => care_error(c, e.to_string()),
+        SimError::ControllerSetup {
+            error: ControlError::Parameter { name, value },
+            ..
+        } => parameter(name, *value, e.to_string()),
         SimError::Io { .. } => PyOSError::new_err(e.to_string()),
         SimError::InvalidDelay { which, value, .. } => {
             let err = DelayError::new_err(e.to_string());

@@ -11,12 +11,14 @@ mod control;
 mod controller;
 mod convert;
 mod errors;
+mod estimate;
 mod lqi;
 mod margins;
 mod model;
 mod nmpc;
 mod nmpc_dyn;
 mod se3;
+mod setpoint;
 mod sim;
 mod trajectory;
 mod tvlqr;
@@ -33,6 +35,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("QuaternionError", py.get_type::<errors::QuaternionError>())?;
     m.add("DelayError", py.get_type::<errors::DelayError>())?;
     m.add("MarginError", py.get_type::<errors::MarginError>())?;
+    m.add("ParameterError", py.get_type::<errors::ParameterError>())?;
     m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
     m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
     // Model.
@@ -83,6 +86,12 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::Supervisor>()?;
     m.add_class::<se3::Geometric>()?;
     m.add_class::<se3::PidCascade>()?;
+    m.add_class::<setpoint::Autopilot>()?;
+    // Estimators, setpoint levels and the rate loop.
+    m.add_class::<estimate::DisturbanceObserver>()?;
+    m.add_class::<estimate::HoverThrustEstimator>()?;
+    m.add_class::<setpoint::Adapter>()?;
+    m.add_class::<setpoint::RateLoop>()?;
     // Simulation.
     m.add_class::<sim::Scenario>()?;
     m.add_class::<sim::SimResult>()?;

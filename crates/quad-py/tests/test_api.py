@@ -196,6 +196,12 @@ def calls(a, b, c, d):
     yield lambda: quadctl.Disturbance(a, b, c)
     yield lambda: quadctl.Params(1.0, a, P.rotors)
     yield lambda: quadctl.FlLqr(P, a)
+    yield lambda: quadctl.Adapter(P).normalize(a)
+    yield lambda: quadctl.Adapter(P).ctbr(a, b)
+    yield lambda: quadctl.Adapter(P).thrust_attitude_from_force(a, b, c)
+    yield lambda: quadctl.RateLoop(P, kp=a).torque(b, c, d, dt=1e-3)
+    yield lambda: quadctl.DisturbanceObserver(P).update(0.01, a, b, c, d)
+    yield lambda: quadctl.HoverThrustEstimator(P, gate=a).fuse(b, c)
 
 
 @given(JUNK, JUNK, JUNK, JUNK)

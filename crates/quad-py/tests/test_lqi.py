@@ -52,12 +52,16 @@ def test_bad_weights_are_typed_errors():
     p = quadctl.Params.belkheiri2012()
     with pytest.raises(ValueError, match="offset_free"):
         quadctl.Lqi(p, weights="nope")
-    with pytest.raises(ValueError, match="limits must be positive"):
+    # Integral weights and limits: ParameterError naming the component and
+    # its value.
+    with pytest.raises(quadctl.ParameterError, match=r"integral_limit\.y = 0 is out of range") as e:
         quadctl.Lqi(p, limits=[1.0, 0.0, 1.0, 1.0])
-    with pytest.raises(ValueError, match="non-negative"):
+    assert (e.value.name, e.value.value) == ("integral_limit.y", 0.0)
+    with pytest.raises(quadctl.ParameterError, match=r"integral\.x = -1 ") as e:
         quadctl.DecentralizedLqi(p, Qi=[-1.0, 1, 1, 1])
-    with pytest.raises(ValueError):
-        quadctl.Lqi(p, Qi=[np.nan, 1, 1, 1])
+    with pytest.raises(quadctl.ParameterError, match=r"integral\.z = NaN") as e:
+        quadctl.Lqi(p, Qi=[1.0, 1, np.nan, 1])
+    assert e.value.name == "integral.z" and np.isnan(e.value.value)
     with pytest.raises(ValueError):
         quadctl.Lqi(p, Qi=[1.0, 1.0])
     # The asymmetric frame couples the blocks beyond the CARE's 12 states.

@@ -23,9 +23,11 @@ NMPC_HORIZONS: List[int]
 SCHEDULE_CAPACITY: int
 
 __all__ = [
+    "Adapter",
     "Aero",
     "Allocation",
     "Allocator",
+    "Autopilot",
     "CareError",
     "CareResult",
     "Command",
@@ -34,8 +36,10 @@ __all__ = [
     "DecentralizedLqr",
     "DelayError",
     "Disturbance",
+    "DisturbanceObserver",
     "FlLqr",
     "Geometric",
+    "HoverThrustEstimator",
     "InverseDynamics",
     "Limits",
     "Lqi",
@@ -43,9 +47,11 @@ __all__ = [
     "MarginError",
     "NMPC_HORIZONS",
     "Nmpc",
+    "ParameterError",
     "Params",
     "PidCascade",
     "QuaternionError",
+    "RateLoop",
     "Reference",
     "Rotor",
     "SCHEDULE_CAPACITY",
@@ -797,6 +803,120 @@ class Supervisor(Controller):
     ) -> None: ...
     @property
     def status(self) -> Dict[str, Any]: ...
+
+# --- setpoint levels, rate loop, estimators ------------------------------------
+
+Level = Literal["rotor-speeds", "normalized-wrench", "ctbr", "thrust-attitude"]
+
+class ParameterError(ValueError):
+    """A numeric parameter out of its range; ``name`` names it as the Rust
+    core does (``"dt"``, ``"integral_limit.y"``), ``value`` is the value
+    given."""
+
+    name: str
+    value: float
+
+class Adapter:
+    def __init__(self, params: Params) -> None: ...
+    @property
+    def max_thrust(self) -> float: ...
+    @property
+    def max_torque(self) -> F64: ...
+    def normalize(self, wrench: ArrayLike) -> F64: ...
+    def wrench(self, normalized: ArrayLike) -> F64: ...
+    def angular_acceleration(self, torque: ArrayLike, rates: ArrayLike) -> F64: ...
+    def ctbr(self, wrench: ArrayLike, state: ArrayLike) -> Dict[str, Any]: ...
+    def thrust_attitude(self, wrench: ArrayLike, state: ArrayLike) -> Dict[str, Any]: ...
+    def thrust_attitude_from_force(
+        self, force: ArrayLike, state: ArrayLike, reference: ReferenceLike = None
+    ) -> Dict[str, Any]: ...
+    def setpoint(self, level: Level, command: Command, state: ArrayLike) -> Dict[str, Any]: ...
+
+class RateLoop:
+    def __init__(
+        self,
+        params: Params,
+        *,
+        kp: Optional[ArrayLike] = None,
+        ki: Optional[ArrayLike] = None,
+        kd: Optional[ArrayLike] = None,
+        integral_limit: Optional[ArrayLike] = None,
+        derivative_cutoff: Optional[float] = None,
+    ) -> None: ...
+    def torque(
+        self, rate_sp: ArrayLike, rates: ArrayLike, alpha_ff: Optional[ArrayLike] = None, *, dt: float
+    ) -> F64: ...
+    def integrate(
+        self, rate_sp: ArrayLike, rates: ArrayLike, demanded: ArrayLike, allocation: Allocation, *, dt: float
+    ) -> None: ...
+    @property
+    def integral(self) -> F64: ...
+    @property
+    def gains(self) -> Dict[str, Any]: ...
+    def reset(self) -> None: ...
+
+class Autopilot(Controller):
+    def __init__(
+        self,
+        params: Params,
+        outer: Controller,
+        level: Level = "ctbr",
+        *,
+        rate: float = 1000.0,
+        outer_rate: float = 100.0,
+    ) -> None: ...
+    @property
+    def level(self) -> Level: ...
+    @property
+    def rates(self) -> Tuple[float, int]: ...
+
+class DisturbanceObserver:
+    def __init__(
+        self,
+        params: Params,
+        *,
+        force_bandwidth: Optional[float] = None,
+        torque_bandwidth: Optional[float] = None,
+        max_force: Optional[float] = None,
+        max_torque: Optional[float] = None,
+    ) -> None: ...
+    def update(
+        self, dt: float, x_from: ArrayLike, x_to: ArrayLike, wrench: ArrayLike, rotor_momentum: float = 0.0
+    ) -> Disturbance: ...
+    @property
+    def force(self) -> F64: ...
+    @property
+    def torque(self) -> F64: ...
+    @property
+    def estimate(self) -> Disturbance: ...
+    @property
+    def config(self) -> Dict[str, float]: ...
+    def reset(self) -> None: ...
+
+class HoverThrustEstimator:
+    def __init__(
+        self,
+        params: Optional[Params] = None,
+        *,
+        initial: Optional[float] = None,
+        initial_std: Optional[float] = None,
+        process_noise_std: Optional[float] = None,
+        accel_var: Optional[float] = None,
+        gate: Optional[float] = None,
+        min: Optional[float] = None,
+        max: Optional[float] = None,
+        gravity: Optional[float] = None,
+        unit: Optional[float] = None,
+    ) -> None: ...
+    def predict(self, dt: float) -> None: ...
+    def fuse(self, acc_z: float, thrust_z: float) -> Dict[str, Any]: ...
+    @property
+    def hover_thrust(self) -> float: ...
+    @property
+    def variance(self) -> float: ...
+    @property
+    def accel_var(self) -> float: ...
+    def reset(self) -> None: ...
 
 # --- simulation -------------------------------------------------------------------
 
