@@ -244,7 +244,10 @@ impl<T: Real> Adapter<T> {
         })?;
         check_fields(&[("max_thrust", max_thrust)], positive)?;
         check_fields(
-            &components(&["max_torque.x", "max_torque.y", "max_torque.z"], &max_torque),
+            &components(
+                &["max_torque.x", "max_torque.y", "max_torque.z"],
+                &max_torque,
+            ),
             positive,
         )?;
         Ok(Self {
@@ -585,18 +588,12 @@ mod tests {
             thrust: 0.5,
             torque: Vector3::new(0.0, 1e308, 0.0),
         };
-        assert!(matches!(
-            b.wrench(&n),
-            Err(ControlError::NonFinite { .. })
-        ));
+        assert!(matches!(b.wrench(&n), Err(ControlError::NonFinite { .. })));
         let n = NormalizedWrench {
             thrust: f64::NAN,
             torque: Vector3::zeros(),
         };
-        assert!(matches!(
-            a.wrench(&n),
-            Err(ControlError::NonFinite { .. })
-        ));
+        assert!(matches!(a.wrench(&n), Err(ControlError::NonFinite { .. })));
     }
 
     /// GIVEN a spinning body and a torque WHEN converted to CTBR THEN the

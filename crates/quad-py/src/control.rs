@@ -1,7 +1,7 @@
 //! The allocator and the explicit controllers (LQR family, FL-LQR, inverse
 //! dynamics, supervisor), each a subclass of [`crate::controller::Controller`].
 
-use crate::controller::{plain_controller, take, Controller, Ctl, Limits, Moved};
+use crate::controller::{gain_controller, plain_controller, take, Controller, Ctl, Limits, Moved};
 use crate::convert::{guarded, mat_out, matrix, value_error, vec_out, vector};
 use crate::errors;
 use crate::model::Params;
@@ -135,89 +135,39 @@ fn weights(
     Ok(w)
 }
 
-/// Centralized LQR on the 12-state hover linearization (thesis 2.1,
-/// Belkheiri III.A), wrench input, ``u = u_hover - K (x - x_ref)``.
-///
-/// ``weights``: ``"thesis"`` (Q = diag(10, 10, 30, 0, 0, 0, 10, 10, 10, 0,
-/// 0, 0), R = I) or ``"belkheiri"`` (Q = 0.1 I, R = diag(0.1, 10, 100,
-/// 10)); ``Q`` (12, 12) and ``R`` (4, 4) override them.
-///
-/// >>> import numpy as np, quadctl
-/// >>> c = quadctl.Lqr(quadctl.Params.belkheiri2012())
-/// >>> c.gain.shape
-/// (4, 12)
-/// >>> cmd = c.update(0.0, np.zeros(12), [0.0, 0.0, 0.0])
-/// >>> round(float(cmd.achieved[0]), 2)   # at the set point: hover thrust
-/// 9.81
-#[pyclass(module = "quadctl", extends = Controller)]
-pub struct Lqr {
-    gain: SMatrix<f64, 4, 12>,
-    residual: f64,
-}
-
-#[pymethods]
-impl Lqr {
-    #[new]
-    #[pyo3(signature = (params, Q = None, R = None, *, weights = "thesis"))]
-    #[allow(non_snake_case)]
-    fn new(
-        params: &Params,
-        Q: Option<&Bound<'_, PyAny>>,
-        R: Option<&Bound<'_, PyAny>>,
-        weights: &str,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        guarded(|| {
-            let w = self::weights(weights, Q, R)?;
-            let c = RLqr::new(&params.inner, &w).map_err(errors::control)?;
-            let me = Lqr {
-                gain: *c.gain(),
-                residual: c.care_residual(),
-            };
-            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
-        })
-    }
-    /// The gain K (4, 12).
-    #[getter]
-    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat_out(py, &self.gain)
-    }
-    /// Relative residual of the Riccati solution behind the gain.
-    #[getter]
-    fn care_residual(&self) -> f64 {
-        self.residual
+gain_controller! {
+    /// Centralized LQR on the 12-state hover linearization (thesis 2.1,
+    /// Belkheiri III.A), wrench input, ``u = u_hover - K (x - x_ref)``.
+    ///
+    /// ``weights``: ``"thesis"`` (Q = diag(10, 10, 30, 0, 0, 0, 10, 10, 10, 0,
+    /// 0, 0), R = I) or ``"belkheiri"`` (Q = 0.1 I, R = diag(0.1, 10, 100,
+    /// 10)); ``Q`` (12, 12) and ``R`` (4, 4) override them.
+    ///
+    /// >>> import numpy as np, quadctl
+    /// >>> c = quadctl.Lqr(quadctl.Params.belkheiri2012())
+    /// >>> c.gain.shape
+    /// (4, 12)
+    /// >>> cmd = c.update(0.0, np.zeros(12), [0.0, 0.0, 0.0])
+    /// >>> round(float(cmd.achieved[0]), 2)   # at the set point: hover thrust
+    /// 9.81
+    Lqr(RLqr<f64>, 12) {
+        signature: (params, Q = None, R = None, *, weights = "thesis"),
+        weights: self::weights,
+        args: (Q, R),
+        gain: "The gain K (4, 12).",
+        residual: "Relative residual of the Riccati solution behind the gain.",
     }
 }
 
-/// Belkheiri's decentralized LQR (III.B): four decoupled subsystems
-/// (x-theta, y-phi, z, psi), one CARE each, with the diagonal blocks of
-/// the weights (same ``weights``, ``Q``, ``R`` as :class:`Lqr`).
-#[pyclass(module = "quadctl", extends = Controller)]
-pub struct DecentralizedLqr {
-    gain: SMatrix<f64, 4, 12>,
-}
-
-#[pymethods]
-impl DecentralizedLqr {
-    #[new]
-    #[pyo3(signature = (params, Q = None, R = None, *, weights = "thesis"))]
-    #[allow(non_snake_case)]
-    fn new(
-        params: &Params,
-        Q: Option<&Bound<'_, PyAny>>,
-        R: Option<&Bound<'_, PyAny>>,
-        weights: &str,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        guarded(|| {
-            let w = self::weights(weights, Q, R)?;
-            let c = RDlqr::new(&params.inner, &w).map_err(errors::control)?;
-            let me = DecentralizedLqr { gain: *c.gain() };
-            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
-        })
-    }
-    /// The assembled block gain K (4, 12).
-    #[getter]
-    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat_out(py, &self.gain)
+gain_controller! {
+    /// Belkheiri's decentralized LQR (III.B): four decoupled subsystems
+    /// (x-theta, y-phi, z, psi), one CARE each, with the diagonal blocks of
+    /// the weights (same ``weights``, ``Q``, ``R`` as :class:`Lqr`).
+    DecentralizedLqr(RDlqr<f64>, 12) {
+        signature: (params, Q = None, R = None, *, weights = "thesis"),
+        weights: self::weights,
+        args: (Q, R),
+        gain: "The assembled block gain K (4, 12).",
     }
 }
 

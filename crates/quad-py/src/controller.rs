@@ -305,6 +305,71 @@ impl Controller {
     }
 }
 
+/// A [`Controller`] subclass for a hover LQR-family law with a constant
+/// gain: the pyclass `$name` holding the gain (4 x `$n`) and CARE residual
+/// of the Rust controller `$rust`, built by `$rust::new(&params, &w)` from
+/// the weights `$weights(weights, $arg...)` (each `$arg` an optional
+/// array argument, `weights` the preset's name), with the getters `gain`
+/// and, where `residual` documents it, `care_residual`. One definition for
+/// `Lqr`, `DecentralizedLqr`, `Lqi` and `DecentralizedLqi`, whose Python
+/// signatures differ only in the weight arguments.
+macro_rules! gain_controller {
+    (
+        $(#[$doc:meta])*
+        $name:ident($rust:ty, $n:literal) {
+            signature: ($($sig:tt)*),
+            weights: $weights:path,
+            args: ($($arg:ident),*),
+            gain: $gain_doc:literal,
+            $(residual: $residual_doc:literal,)?
+        }
+    ) => {
+        $(#[$doc])*
+        #[pyclass(module = "quadctl", extends = Controller)]
+        pub struct $name {
+            gain: nalgebra::SMatrix<f64, 4, $n>,
+            #[allow(dead_code)] // read only where `care_residual` is exposed
+            residual: f64,
+        }
+
+        #[pymethods]
+        impl $name {
+            #[new]
+            #[pyo3(signature = ($($sig)*))]
+            #[allow(non_snake_case)]
+            fn new(
+                params: &crate::model::Params,
+                $($arg: Option<&Bound<'_, PyAny>>,)*
+                weights: &str,
+            ) -> PyResult<PyClassInitializer<Self>> {
+                crate::convert::guarded(|| {
+                    let w = $weights(weights, $($arg),*)?;
+                    let c = <$rust>::new(&params.inner, &w).map_err(crate::errors::control)?;
+                    let me = $name {
+                        gain: *c.gain(),
+                        residual: c.care_residual(),
+                    };
+                    Ok(PyClassInitializer::from(crate::controller::plain_controller(c))
+                        .add_subclass(me))
+                })
+            }
+            #[doc = $gain_doc]
+            #[getter]
+            fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+                crate::convert::mat_out(py, &self.gain)
+            }
+            $(
+                #[doc = $residual_doc]
+                #[getter]
+                fn care_residual(&self) -> f64 {
+                    self.residual
+                }
+            )?
+        }
+    };
+}
+pub(crate) use gain_controller;
+
 /// The base-class part of a controller object.
 pub fn plain_controller(c: impl SimController + Send + Sync + 'static) -> Controller {
     Controller {

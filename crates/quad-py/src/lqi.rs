@@ -1,12 +1,8 @@
 //! The LQIs (hover LQR with position and yaw integral action), each a
 //! subclass of [`crate::controller::Controller`].
 
-use crate::controller::{plain_controller, Controller};
-use crate::convert::{guarded, mat_out, matrix, value_error, vector};
-use crate::errors;
-use crate::model::Params;
-use nalgebra::SMatrix;
-use numpy::PyArray2;
+use crate::controller::{gain_controller, Controller};
+use crate::convert::{matrix, value_error, vector};
 use pyo3::prelude::*;
 use quad_control::lqi::{DecentralizedLqi as RDlqi, Lqi as RLqi, LqiWeights};
 
@@ -44,107 +40,45 @@ fn weights(
     Ok(w)
 }
 
-/// Centralized LQI on the hover linearization augmented with the
-/// integrals of the x, y, z and yaw errors (16 states, one CARE):
-/// ``u = u_hover - K_x e - K_i xi``, anti-windup while the allocator
-/// reports limits, integrals clamped to ``limits`` (m s, rad s).
-///
-/// ``weights``: ``"offset_free"`` (the thesis's Q with the altitude
-/// weight 100, Qi = (50, 50, 300, 10)), ``"thesis"`` (thesis Q, Qi = (20,
-/// 20, 60, 10)) or ``"belkheiri"`` (Belkheiri's Q and R, Qi = 0.05); all
-/// with limits 2. ``Q`` (12, 12), ``R`` (4, 4), ``Qi`` (4,) and
-/// ``limits`` (4,) override them. An airframe whose hover blocks couple
-/// (the asymmetric Beniak frame) raises :class:`CareError` with kind
-/// ``block_too_large``: use :class:`DecentralizedLqi` there.
-///
-/// >>> import numpy as np, quadctl
-/// >>> c = quadctl.Lqi(quadctl.Params.belkheiri2012())
-/// >>> c.gain.shape
-/// (4, 16)
-/// >>> cmd = c.update(0.0, np.zeros(12), [0.0, 0.0, 0.0])
-/// >>> round(float(cmd.achieved[0]), 2)   # at the set point: hover thrust
-/// 9.81
-#[pyclass(module = "quadctl", extends = Controller)]
-pub struct Lqi {
-    gain: SMatrix<f64, 4, 16>,
-    residual: f64,
-}
-
-#[pymethods]
-impl Lqi {
-    #[new]
-    #[pyo3(signature = (params, Q = None, R = None, Qi = None, limits = None, *, weights = "offset_free"))]
-    #[allow(non_snake_case)]
-    fn new(
-        params: &Params,
-        Q: Option<&Bound<'_, PyAny>>,
-        R: Option<&Bound<'_, PyAny>>,
-        Qi: Option<&Bound<'_, PyAny>>,
-        limits: Option<&Bound<'_, PyAny>>,
-        weights: &str,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        guarded(|| {
-            let w = self::weights(weights, Q, R, Qi, limits)?;
-            let c = RLqi::new(&params.inner, &w).map_err(errors::control)?;
-            let me = Lqi {
-                gain: *c.gain(),
-                residual: c.care_residual(),
-            };
-            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
-        })
-    }
-    /// The gain ``[K_x K_i]`` (4, 16).
-    #[getter]
-    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat_out(py, &self.gain)
-    }
-    /// Relative residual of the Riccati solution behind the gain.
-    #[getter]
-    fn care_residual(&self) -> f64 {
-        self.residual
+gain_controller! {
+    /// Centralized LQI on the hover linearization augmented with the
+    /// integrals of the x, y, z and yaw errors (16 states, one CARE):
+    /// ``u = u_hover - K_x e - K_i xi``, anti-windup while the allocator
+    /// reports limits, integrals clamped to ``limits`` (m s, rad s).
+    ///
+    /// ``weights``: ``"offset_free"`` (the thesis's Q with the altitude
+    /// weight 100, Qi = (50, 50, 300, 10)), ``"thesis"`` (thesis Q, Qi = (20,
+    /// 20, 60, 10)) or ``"belkheiri"`` (Belkheiri's Q and R, Qi = 0.05); all
+    /// with limits 2. ``Q`` (12, 12), ``R`` (4, 4), ``Qi`` (4,) and
+    /// ``limits`` (4,) override them. An airframe whose hover blocks couple
+    /// (the asymmetric Beniak frame) raises :class:`CareError` with kind
+    /// ``block_too_large``: use :class:`DecentralizedLqi` there.
+    ///
+    /// >>> import numpy as np, quadctl
+    /// >>> c = quadctl.Lqi(quadctl.Params.belkheiri2012())
+    /// >>> c.gain.shape
+    /// (4, 16)
+    /// >>> cmd = c.update(0.0, np.zeros(12), [0.0, 0.0, 0.0])
+    /// >>> round(float(cmd.achieved[0]), 2)   # at the set point: hover thrust
+    /// 9.81
+    Lqi(RLqi<f64>, 16) {
+        signature: (params, Q = None, R = None, Qi = None, limits = None, *, weights = "offset_free"),
+        weights: self::weights,
+        args: (Q, R, Qi, limits),
+        gain: "The gain ``[K_x K_i]`` (4, 16).",
+        residual: "Relative residual of the Riccati solution behind the gain.",
     }
 }
 
-/// Decentralized LQI: one CARE per hover subsystem with its integral
-/// (x-theta-xi_x, y-phi-xi_y, z-xi_z, psi-xi_psi), cross-couplings
-/// ignored; same arguments as :class:`Lqi`.
-#[pyclass(module = "quadctl", extends = Controller)]
-pub struct DecentralizedLqi {
-    gain: SMatrix<f64, 4, 16>,
-    residual: f64,
-}
-
-#[pymethods]
-impl DecentralizedLqi {
-    #[new]
-    #[pyo3(signature = (params, Q = None, R = None, Qi = None, limits = None, *, weights = "offset_free"))]
-    #[allow(non_snake_case)]
-    fn new(
-        params: &Params,
-        Q: Option<&Bound<'_, PyAny>>,
-        R: Option<&Bound<'_, PyAny>>,
-        Qi: Option<&Bound<'_, PyAny>>,
-        limits: Option<&Bound<'_, PyAny>>,
-        weights: &str,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        guarded(|| {
-            let w = self::weights(weights, Q, R, Qi, limits)?;
-            let c = RDlqi::new(&params.inner, &w).map_err(errors::control)?;
-            let me = DecentralizedLqi {
-                gain: *c.gain(),
-                residual: c.care_residual(),
-            };
-            Ok(PyClassInitializer::from(plain_controller(c)).add_subclass(me))
-        })
-    }
-    /// The assembled block gain ``[K_x K_i]`` (4, 16).
-    #[getter]
-    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat_out(py, &self.gain)
-    }
-    /// Largest relative residual of the subsystems' Riccati solutions.
-    #[getter]
-    fn care_residual(&self) -> f64 {
-        self.residual
+gain_controller! {
+    /// Decentralized LQI: one CARE per hover subsystem with its integral
+    /// (x-theta-xi_x, y-phi-xi_y, z-xi_z, psi-xi_psi), cross-couplings
+    /// ignored; same arguments as :class:`Lqi`.
+    DecentralizedLqi(RDlqi<f64>, 16) {
+        signature: (params, Q = None, R = None, Qi = None, limits = None, *, weights = "offset_free"),
+        weights: self::weights,
+        args: (Q, R, Qi, limits),
+        gain: "The assembled block gain ``[K_x K_i]`` (4, 16).",
+        residual: "Largest relative residual of the subsystems' Riccati solutions.",
     }
 }

@@ -95,6 +95,32 @@ pub struct Adapter {
     inner: RAdapter<f64>,
 }
 
+impl Adapter {
+    /// The CTBR or thrust-attitude set point of `wrench` (4,) at `state`
+    /// (12,).
+    fn from_wrench<'py>(
+        &self,
+        py: Python<'py>,
+        level: Level,
+        wrench: &Bound<'_, PyAny>,
+        state: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let s = guarded(|| {
+            let w = Wrench::from_vector(&vector::<4>(wrench, "wrench")?);
+            let x = state_arg(state, "state")?;
+            let s = if level == Level::Ctbr {
+                self.inner.ctbr(&w, &x).map(Setpoint::Ctbr)
+            } else {
+                self.inner
+                    .thrust_attitude(&w, &x)
+                    .map(Setpoint::ThrustAttitude)
+            };
+            s.map_err(errors::control)
+        })?;
+        setpoint_dict(py, &s)
+    }
+}
+
 #[pymethods]
 impl Adapter {
     #[new]
@@ -177,12 +203,7 @@ impl Adapter {
         wrench: &Bound<'_, PyAny>,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let s = guarded(|| {
-            let w = Wrench::from_vector(&vector::<4>(wrench, "wrench")?);
-            let x = state_arg(state, "state")?;
-            self.inner.ctbr(&w, &x).map_err(errors::control)
-        })?;
-        setpoint_dict(py, &Setpoint::Ctbr(s))
+        self.from_wrench(py, Level::Ctbr, wrench, state)
     }
 
     /// Thrust and attitude from ``wrench`` (4,) at ``state`` (12,):
@@ -194,12 +215,7 @@ impl Adapter {
         wrench: &Bound<'_, PyAny>,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let s = guarded(|| {
-            let w = Wrench::from_vector(&vector::<4>(wrench, "wrench")?);
-            let x = state_arg(state, "state")?;
-            self.inner.thrust_attitude(&w, &x).map_err(errors::control)
-        })?;
-        setpoint_dict(py, &Setpoint::ThrustAttitude(s))
+        self.from_wrench(py, Level::ThrustAttitude, wrench, state)
     }
 
     /// Thrust and attitude by differential flatness from the specific
@@ -246,11 +262,6 @@ impl Adapter {
     }
 }
 
-/// A three-vector gain: the given one or the default.
-fn gain3(v: Option<&Bound<'_, PyAny>>, name: &str, default: Vector3<f64>) -> PyResult<Vector3<f64>> {
-    vector_or::<3>(v, name, default)
-}
-
 /// The body-rate loop of an autopilot (PX4's ``RateControl`` structure in
 /// physical units): ``alpha = alpha_ff + kp (W_sp - W) + I - kd W'_f``,
 /// then the torque ``M = J alpha + W x J W``. The integral ``I`` is
@@ -290,10 +301,10 @@ impl RateLoop {
         guarded(|| {
             let d = PidCascadeGains::<f64>::px4().rate;
             let gains = PidGains {
-                kp: gain3(kp, "kp", d.kp)?,
-                ki: gain3(ki, "ki", d.ki)?,
-                kd: gain3(kd, "kd", d.kd)?,
-                integral_limit: gain3(integral_limit, "integral_limit", d.integral_limit)?,
+                kp: vector_or::<3>(kp, "kp", d.kp)?,
+                ki: vector_or::<3>(ki, "ki", d.ki)?,
+                kd: vector_or::<3>(kd, "kd", d.kd)?,
+                integral_limit: vector_or::<3>(integral_limit, "integral_limit", d.integral_limit)?,
                 derivative_cutoff: derivative_cutoff.unwrap_or(d.derivative_cutoff),
             };
             let inner = RRateLoop::new(params.inner.inertia(), &gains).map_err(errors::control)?;

@@ -170,7 +170,11 @@ fn bad_integral_weights_and_limits_are_typed_errors() {
         (|w| w.integral.z = f64::NAN, "integral.z", f64::NAN),
         (|w| w.integral_limit.y = 0.0, "integral_limit.y", 0.0),
         (|w| w.integral_limit.w = -2.0, "integral_limit.psi", -2.0),
-        (|w| w.integral_limit.x = f64::INFINITY, "integral_limit.x", f64::INFINITY),
+        (
+            |w| w.integral_limit.x = f64::INFINITY,
+            "integral_limit.x",
+            f64::INFINITY,
+        ),
         // Weights are checked before limits.
         (
             |w| {
