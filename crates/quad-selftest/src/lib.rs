@@ -43,6 +43,7 @@ pub use suite::{
 };
 
 use nalgebra::Vector3;
+use quad_control::error::{check_fields, positive};
 use quad_control::reference::{wrap_angle, Reference};
 use quad_control::{ControlError, Controller};
 use quad_model::scalar::{c, to_f64, Real};
@@ -213,9 +214,10 @@ impl<T: Real> HoverRecovery<T> {
 ///
 /// # Errors
 ///
-/// [`ControlError::Config`] if `duration` or `plant_dt` is not positive and
-/// finite, the run would take no step or more than [`MAX_PLANT_STEPS`], or
-/// `control_every` is zero; [`ControlError::NonFinite`] for a non-finite
+/// [`ControlError::Parameter`] naming the value if `duration` or
+/// `plant_dt` is not positive and finite, `control_every` is zero, or the
+/// run would take no step or more than [`MAX_PLANT_STEPS`] (the ratio
+/// `duration / plant_dt`); [`ControlError::NonFinite`] for a non-finite
 /// initial state or reference; [`ControlError::Model`] if the airframe
 /// cannot hover or the plant refuses a step (for example at the Euler
 /// singularity); any error of the controller's update.
@@ -231,19 +233,11 @@ pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
     plant_dt: T,
     control_every: u32,
 ) -> Result<RecoveryReport<T>, ControlError> {
-    if !(duration.is_finite() && duration > T::zero()) {
-        return Err(ControlError::Config {
-            reason: "duration must be positive and finite",
-        });
-    }
-    if !(plant_dt.is_finite() && plant_dt > T::zero()) {
-        return Err(ControlError::Config {
-            reason: "plant_dt must be positive and finite",
-        });
-    }
+    check_fields(&[("duration", duration), ("plant_dt", plant_dt)], positive)?;
     if control_every == 0 {
-        return Err(ControlError::Config {
-            reason: "control_every must be at least 1",
+        return Err(ControlError::Parameter {
+            name: "control_every",
+            value: 0.0,
         });
     }
     if !x0.is_finite() {
@@ -256,8 +250,9 @@ pub fn hover_recovery<T: Real, C: Controller<T> + ?Sized>(
     }
     let ratio = to_f64(duration) / to_f64(plant_dt);
     if !(ratio >= 0.5 && ratio < f64::from(MAX_PLANT_STEPS) + 0.5) {
-        return Err(ControlError::Config {
-            reason: "duration / plant_dt must round to 1..=MAX_PLANT_STEPS steps",
+        return Err(ControlError::Parameter {
+            name: "duration / plant_dt (must round to 1..=MAX_PLANT_STEPS steps)",
+            value: ratio,
         });
     }
     // In range and positive by the check above, so the cast is exact.
@@ -356,23 +351,25 @@ mod tests {
         let run = |lqr: &mut Lqr<f64>, d: f64, dt: f64, every: u32| {
             hover_recovery(&p, lqr, &s.x0, &s.reference, d, dt, every)
         };
-        for (d, dt, every) in [
-            (0.0, 1e-3, 5),
-            (f64::NAN, 1e-3, 5),
-            (1.0, 0.0, 5),
-            (1.0, -1e-3, 5),
-            (1.0, f64::INFINITY, 5),
-            (1.0, 1e-3, 0),
-            (1e4, 1e-3, 5),
-            (1e-4, 1e-3, 5),
+        let steps = "duration / plant_dt (must round to 1..=MAX_PLANT_STEPS steps)";
+        for (d, dt, every, name, value) in [
+            (0.0, 1e-3, 5, "duration", 0.0),
+            (f64::NAN, 1e-3, 5, "duration", f64::NAN),
+            (1.0, 0.0, 5, "plant_dt", 0.0),
+            (1.0, -1e-3, 5, "plant_dt", -1e-3),
+            (1.0, f64::INFINITY, 5, "plant_dt", f64::INFINITY),
+            (1.0, 1e-3, 0, "control_every", 0.0),
+            (1e4, 1e-3, 5, steps, 1e7),
+            (1e-4, 1e-3, 5, steps, 0.1),
         ] {
-            assert!(
-                matches!(
-                    run(&mut lqr, d, dt, every),
-                    Err(ControlError::Config { .. })
-                ),
-                "{d} {dt} {every}"
-            );
+            match run(&mut lqr, d, dt, every) {
+                Err(ControlError::Parameter { name: n, value: v }) => {
+                    assert_eq!(n, name, "{d} {dt} {every}");
+                    let same = v == value || (v.is_nan() && value.is_nan());
+                    assert!(same || (v - value).abs() < 1e-9 * value, "{v} vs {value}");
+                }
+                other => panic!("{d} {dt} {every}: {other:?}"),
+            }
         }
         let mut x0 = s.x0;
         x0.velocity.x = f64::NAN;

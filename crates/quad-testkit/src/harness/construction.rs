@@ -351,15 +351,15 @@ fn check_lqi<C: Controller<f64>>(
     const AXES: [&str; 4] = ["x", "y", "z", "psi"];
     let weight_names = AXES.map(|a| format!("integral.{a}"));
     let limit_names = AXES.map(|a| format!("integral_limit.{a}"));
-    let mut fields: Vec<(&str, f64, bool)> = Vec::with_capacity(8);
-    for i in 0..4 {
-        let q = w.integral[i];
-        fields.push((&weight_names[i], q, q.is_finite() && q >= 0.0));
-    }
-    for i in 0..4 {
-        let l = w.integral_limit[i];
-        fields.push((&limit_names[i], l, positive(l)));
-    }
+    let weights = weight_names
+        .iter()
+        .zip(w.integral.iter())
+        .map(|(n, &q)| (n.as_str(), q, q.is_finite() && q >= 0.0));
+    let limits = limit_names
+        .iter()
+        .zip(w.integral_limit.iter())
+        .map(|(n, &l)| (n.as_str(), l, positive(l)));
+    let fields: Vec<(&str, f64, bool)> = weights.chain(limits).collect();
     let v = w.validate();
     check_named(&format!("{name} weights"), &v, &fields);
     if let Err(e) = v {
