@@ -98,7 +98,7 @@ pub struct Adapter {
 impl Adapter {
     /// The CTBR or thrust-attitude set point of `wrench` (4,) at `state`
     /// (12,).
-    fn from_wrench<'py>(
+    fn setpoint_of<'py>(
         &self,
         py: Python<'py>,
         level: Level,
@@ -203,7 +203,7 @@ impl Adapter {
         wrench: &Bound<'_, PyAny>,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        self.from_wrench(py, Level::Ctbr, wrench, state)
+        self.setpoint_of(py, Level::Ctbr, wrench, state)
     }
 
     /// Thrust and attitude from ``wrench`` (4,) at ``state`` (12,):
@@ -215,7 +215,7 @@ impl Adapter {
         wrench: &Bound<'_, PyAny>,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        self.from_wrench(py, Level::ThrustAttitude, wrench, state)
+        self.setpoint_of(py, Level::ThrustAttitude, wrench, state)
     }
 
     /// Thrust and attitude by differential flatness from the specific
