@@ -187,7 +187,7 @@ impl RController<f64> for Moved {
         _reference: &quad_control::Reference<f64>,
     ) -> Result<RCommand<f64>, quad_control::ControlError> {
         Err(quad_control::ControlError::Config {
-            reason: "this controller was moved into a Supervisor; use the supervisor",
+            reason: "this controller was moved into a Supervisor or an Autopilot; use that",
         })
     }
     fn name(&self) -> &'static str {
@@ -235,7 +235,8 @@ pub fn diagnostics_dict<'py>(
 /// :meth:`update` maps time, measured state and reference to a
 /// :class:`Command`. Subclasses: :class:`Lqr`, :class:`DecentralizedLqr`,
 /// :class:`FlLqr`, :class:`InverseDynamics`, :class:`TvLqr`, :class:`Nmpc`,
-/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`.
+/// :class:`Supervisor`, :class:`Geometric`, :class:`PidCascade`,
+/// :class:`Autopilot`.
 /// Not constructible itself.
 #[pyclass(module = "quadctl", subclass)]
 pub struct Controller {
@@ -304,6 +305,71 @@ impl Controller {
     }
 }
 
+/// A [`Controller`] subclass for a hover LQR-family law with a constant
+/// gain: the pyclass `$name` holding the gain (4 x `$n`) and CARE residual
+/// of the Rust controller `$rust`, built by `$rust::new(&params, &w)` from
+/// the weights `$weights(weights, $arg...)` (each `$arg` an optional
+/// array argument, `weights` the preset's name), with the getters `gain`
+/// and, where `residual` documents it, `care_residual`. One definition for
+/// `Lqr`, `DecentralizedLqr`, `Lqi` and `DecentralizedLqi`, whose Python
+/// signatures differ only in the weight arguments.
+macro_rules! gain_controller {
+    (
+        $(#[$doc:meta])*
+        $name:ident($rust:ty, $n:literal) {
+            signature: ($($sig:tt)*),
+            weights: $weights:path,
+            args: ($($arg:ident),*),
+            gain: $gain_doc:literal,
+            $(residual: $residual_doc:literal,)?
+        }
+    ) => {
+        $(#[$doc])*
+        #[pyclass(module = "quadctl", extends = Controller)]
+        pub struct $name {
+            gain: nalgebra::SMatrix<f64, 4, $n>,
+            #[allow(dead_code)] // read only where `care_residual` is exposed
+            residual: f64,
+        }
+
+        #[pymethods]
+        impl $name {
+            #[new]
+            #[pyo3(signature = ($($sig)*))]
+            #[allow(non_snake_case)]
+            fn new(
+                params: &crate::model::Params,
+                $($arg: Option<&Bound<'_, PyAny>>,)*
+                weights: &str,
+            ) -> PyResult<PyClassInitializer<Self>> {
+                crate::convert::guarded(|| {
+                    let w = $weights(weights, $($arg),*)?;
+                    let c = <$rust>::new(&params.inner, &w).map_err(crate::errors::control)?;
+                    let me = $name {
+                        gain: *c.gain(),
+                        residual: c.care_residual(),
+                    };
+                    Ok(PyClassInitializer::from(crate::controller::plain_controller(c))
+                        .add_subclass(me))
+                })
+            }
+            #[doc = $gain_doc]
+            #[getter]
+            fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+                crate::convert::mat_out(py, &self.gain)
+            }
+            $(
+                #[doc = $residual_doc]
+                #[getter]
+                fn care_residual(&self) -> f64 {
+                    self.residual
+                }
+            )?
+        }
+    };
+}
+pub(crate) use gain_controller;
+
 /// The base-class part of a controller object.
 pub fn plain_controller(c: impl SimController + Send + Sync + 'static) -> Controller {
     Controller {
@@ -319,7 +385,7 @@ pub fn take(obj: &Bound<'_, Controller>, name: &str) -> PyResult<Ctl> {
         .map_err(|_| value_error(format!("{name} is in use elsewhere")))?;
     if c.ctl.as_ref_dyn().name() == "moved" {
         return Err(value_error(format!(
-            "{name} was already moved into another Supervisor"
+            "{name} was already moved into a Supervisor or an Autopilot"
         )));
     }
     Ok(std::mem::replace(&mut c.ctl, Ctl::Plain(Box::new(Moved))))
