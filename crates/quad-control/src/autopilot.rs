@@ -19,9 +19,15 @@
 //! Between outer updates the set point is propagated with its own
 //! derivatives (first-order hold of the rates, the attitude integrated
 //! with them: `q_d <- q_d Exp(W_d dt + alpha dt^2 / 2)`), and the thrust is
-//! held. A non-finite state estimate is handed to the outer controller
-//! and its own rotor command passed through (the rate loop has no rates to
-//! close). The attitude loop is PX4's `AttitudeControl` law (Brescianini,
+//! held. A non-finite state estimate (or gyro reading) is handed to the
+//! outer controller and its own rotor command passed through (the rate
+//! loop has no rates to close).
+//!
+//! [`Controller::update`] closes the rate loop on the estimate's body
+//! rates. On an autopilot the rate loop reads the gyro itself, which keeps
+//! streaming when the state estimate (a position fix, a stalled filter)
+//! does not: [`Autopilot::update_with_gyro`] takes that reading apart
+//! from the estimate, which the outer and attitude loops read. The attitude loop is PX4's `AttitudeControl` law (Brescianini,
 //! Hehn and D'Andrea, "Nonlinear quadrocopter attitude control", ETH
 //! Zurich 2013) and the rate loop PX4's `RateControl` structure, with the
 //! defaults of [`crate::pid_cascade::PidCascadeGains::px4`]: this is the
@@ -58,7 +64,7 @@ use crate::setpoint::{Adapter, Ctbr, Level, Setpoint, ThrustAttitude};
 use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
 use nalgebra::{UnitQuaternion, Vector3};
 use quad_model::rotation::rotation;
-use quad_model::scalar::{c, to_f64, Real};
+use quad_model::scalar::{all_finite, c, to_f64, Real};
 use quad_model::{Params, State, Wrench};
 
 /// Gains of the inner loops.
@@ -230,17 +236,17 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
         Ok(held)
     }
 
-    /// Closes a CTBR set point at `state` over one step `dt`: the rate
-    /// loop's torque, its allocation and anti-windup.
+    /// Closes a CTBR set point at the measured body rates `w` over one
+    /// step `dt`: the rate loop's torque, its allocation and anti-windup.
     fn close_rates(
         &mut self,
         thrust: T,
         rate_sp: &Vector3<T>,
         alpha_ff: &Vector3<T>,
-        state: &State<T>,
+        w: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, ControlError> {
-        let w = state.rates;
+        let w = *w;
         let torque = self.rate.torque(rate_sp, &w, alpha_ff, dt);
         let wrench = Wrench { thrust, torque };
         if !wrench.is_finite() {
@@ -260,6 +266,7 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
         &mut self,
         s: &ThrustAttitude<T>,
         state: &State<T>,
+        gyro: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, ControlError> {
         let r = rotation(state.roll(), state.pitch(), state.yaw());
@@ -267,7 +274,7 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
         let w_ff = rt_rd * s.rates;
         let rate_sp = rate_setpoint(&self.attitude, &quaternion(&r), &s.attitude, &w_ff);
         let alpha_ff = rt_rd * s.acceleration;
-        self.close_rates(s.thrust, &rate_sp, &alpha_ff, state, dt)
+        self.close_rates(s.thrust, &rate_sp, &alpha_ff, gyro, dt)
     }
 }
 
@@ -290,14 +297,25 @@ fn propagate<T: Real>(s: &Setpoint<T>, dt: T) -> Setpoint<T> {
     }
 }
 
-impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
-    fn update(
+impl<T: Real, C: Controller<T>> Autopilot<T, C> {
+    /// One call with the body rates `gyro` measured apart from the state
+    /// estimate `state`: the outer loop (on its schedule) and the attitude
+    /// loop read `state`, the rate loop closes on `gyro`.
+    /// [`Controller::update`] is this with `gyro = state.rates`.
+    ///
+    /// # Errors
+    /// As [`Controller::update`]. A non-finite `state` or `gyro` leaves
+    /// the rate loop without rates to close: the outer controller's own
+    /// rotor command is passed through (see the [module
+    /// documentation](self)).
+    pub fn update_with_gyro(
         &mut self,
         t: T,
         state: &State<T>,
+        gyro: &Vector3<T>,
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
-        if !state.is_finite() {
+        if !(state.is_finite() && all_finite(gyro)) {
             return self.without_estimate(t, state, reference);
         }
         let dt = T::one() / self.rates.inner;
@@ -319,13 +337,22 @@ impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
                 let wrench = self.adapter.wrench(n);
                 Command::from_allocation(wrench, &self.allocator.allocate(&wrench)?)
             }
-            Setpoint::Ctbr(s) => {
-                self.close_rates(s.thrust, &s.rates, &s.acceleration, state, dt)?
-            }
-            Setpoint::ThrustAttitude(s) => self.close_attitude(s, state, dt)?,
+            Setpoint::Ctbr(s) => self.close_rates(s.thrust, &s.rates, &s.acceleration, gyro, dt)?,
+            Setpoint::ThrustAttitude(s) => self.close_attitude(s, state, gyro, dt)?,
         };
         self.setpoint = Some(propagate(&setpoint, dt));
         Ok(command)
+    }
+}
+
+impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
+    fn update(
+        &mut self,
+        t: T,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Command<T>, ControlError> {
+        self.update_with_gyro(t, state, &state.rates, reference)
     }
 
     fn name(&self) -> &'static str {

@@ -198,6 +198,46 @@ fn a_controller_flown_through_ctbr_reaches_a_step() {
     assert!((x.position - r.position).norm() < 0.02, "{}", x.position);
 }
 
+/// GIVEN a hover CTBR set point (zero rates, zero torque) made from an
+/// estimate at rest WHEN the gyro, read apart from the estimate, measures
+/// a 1 rad/s roll rate THEN the rate loop brakes it with `-kp J_xx` (the
+/// filtered derivative is zero on the first update, and a rate about one
+/// principal axis has no gyroscopic torque), whereas on the estimate's own (zero)
+/// rates it asks for no torque; a non-finite gyro reading passes the outer
+/// law's own command through, as a non-finite estimate does.
+#[test]
+fn the_rate_loop_closes_on_the_gyro_not_on_a_stale_estimate() {
+    let p = Params::<f64>::belkheiri2012();
+    let hover = Wrench::new(p.mass() * p.gravity(), 0.0, 0.0, 0.0);
+    let rates = AutopilotRates::new(1000.0, 100.0).unwrap();
+    let gains = AutopilotGains::px4();
+    let autopilot = || {
+        let outer = FixedWrench {
+            alloc: Allocator::new(&p),
+            wrench: hover,
+        };
+        Autopilot::new(&p, outer, Level::Ctbr, &gains, &rates).unwrap()
+    };
+    let x = State::at_rest(Vector3::new(0.0, 0.0, 2.0), 0.0);
+    let r = Reference::hover_at(x.position, 0.0);
+    let (mut stale, mut live) = (autopilot(), autopilot());
+    let on_estimate = stale.update(0.0, &x, &r).unwrap();
+    assert!(on_estimate.wrench.torque.norm() < 1e-12);
+    let gyro = Vector3::new(1.0, 0.0, 0.0);
+    let on_gyro = live.update_with_gyro(0.0, &x, &gyro, &r).unwrap();
+    let expected = -gains.rate.kp.x * p.inertia()[(0, 0)];
+    let tau = on_gyro.wrench.torque;
+    assert!(
+        tau.x < 0.0 && (tau.x - expected).abs() < 1e-9 * expected.abs(),
+        "{tau} vs {expected}"
+    );
+    assert!((on_gyro.wrench.thrust - hover.thrust).abs() < 1e-12);
+    let blind = live
+        .update_with_gyro(1e-3, &x, &Vector3::new(f64::NAN, 0.0, 0.0), &r)
+        .unwrap();
+    assert_eq!(blind.wrench, hover);
+}
+
 #[test]
 fn bad_rates_and_inputs_are_typed_errors() {
     assert!(matches!(

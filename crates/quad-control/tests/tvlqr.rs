@@ -405,3 +405,37 @@ fn the_plan_ends_at_the_horizon() {
     assert!(ctrl.update(0.2, &State::default(), &r).is_ok());
     assert!(ctrl.update(0.21, &State::default(), &r).is_err());
 }
+
+/// GIVEN the Belkheiri airframe hovering at 2 m and the default 360-degree
+/// flip from t = 1 s (quad-sim's `flip` scenario, planned to 6.5 s) WHEN
+/// the time-varying LQR is synthesized on a 100 Hz and a 1 kHz grid THEN
+/// both plans exist and improve on inverse dynamics monotonically. Rotors
+/// idle near zero speed through the inverted part, where the rotors'
+/// momentum moves with the wrench as `1 / (2 w)`; with that term kept
+/// down to zero speed, both grids failed ("Riccati recursion lost
+/// positive definiteness", with `B' S B` entries of 1e16).
+#[test]
+#[cfg_attr(debug_assertions, ignore = "slow in debug builds; run with --release")]
+fn the_flip_is_planned_on_a_coarse_and_a_fine_grid() {
+    use quad_control::trajectory::{Flip, FlipShape};
+    let p = Params::<f64>::belkheiri2012();
+    let at = Vector3::new(0.0, 0.0, 2.0);
+    let flip = Flip::new(at, 1.0, FlipShape::default(), p.gravity()).unwrap();
+    for period in [0.01, 0.001] {
+        let mut cfg = TvLqrConfig::new(&p).unwrap();
+        cfg.control_period = period;
+        let (ctrl, report) = TvLqr::synthesize(&p, &flip, &State::at_rest(at, 0.0), 6.5, &cfg)
+            .unwrap_or_else(|e| panic!("{period} s: {e}"));
+        let phi = report.functional();
+        println!(
+            "flip at {period} s: Phi {phi:.4?}, stop {:?}",
+            report.stop()
+        );
+        assert!(
+            phi.len() >= 2 && phi.windows(2).all(|w| w[1] <= w[0]),
+            "{phi:?}"
+        );
+        assert!(phi[phi.len() - 1] < phi[0], "{phi:?}");
+        assert!((ctrl.horizon() - 6.5).abs() < period, "{}", ctrl.horizon());
+    }
+}

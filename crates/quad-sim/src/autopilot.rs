@@ -24,6 +24,7 @@ use crate::run::{End, Run};
 use crate::scenario::Scenario;
 use crate::series::Supervision;
 use crate::simulate;
+use nalgebra::Vector3;
 use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
 use quad_control::setpoint::Level;
 use quad_control::{Command, ControlError, Controller, Diagnostics, Reference};
@@ -129,13 +130,24 @@ impl Controller<f64> for Outer {
 }
 
 /// Reads Euler angles when its outer controller does (the attitude and
-/// rate loops read the rotation matrix only).
+/// rate loops read the rotation matrix only). Its rate loop closes on the
+/// gyro ([`Autopilot::update_with_gyro`]), which a stale estimate does
+/// not freeze.
 impl SimController for Autopilot<f64, Outer> {
     fn supervision(&self) -> Option<Supervision> {
         self.outer().0.supervision()
     }
     fn needs_euler(&self) -> bool {
         self.outer().0.needs_euler()
+    }
+    fn update_with_gyro(
+        &mut self,
+        t: f64,
+        state: &State<f64>,
+        gyro: &Vector3<f64>,
+        reference: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        Autopilot::update_with_gyro(self, t, state, gyro, reference)
     }
 }
 

@@ -93,7 +93,7 @@ pub const SCENARIOS: [Entry; 17] = [
     },
     Entry {
         name: "sensor-dropout",
-        summary: "the 1 m step; the state estimate freezes (stale) from 0.6 to 0.9 s, in the middle of the manoeuvre",
+        summary: "the 1 m step; the state estimate freezes (stale) from 0.6 to 0.9 s, in the middle of the manoeuvre (the gyro keeps streaming to an autopilot's rate loop)",
     },
     Entry {
         name: "nan-estimate",

@@ -227,10 +227,20 @@ impl StuckRotor {
 }
 
 /// What a faulty state estimate delivers to the controller.
+///
+/// Both are faults of the estimate (a lost position source, a stalled or
+/// diverged filter), not of the gyro: the body rates the gyro measures
+/// keep streaming, delayed and noisy like the estimate
+/// ([`crate::SimController::update_with_gyro`]). A controller flown
+/// directly reads the estimate alone, frozen rates included; an autopilot
+/// ([`crate::autopilot`]) closes its rate loop on the gyro while its outer
+/// and attitude loops read the frozen estimate, as on PX4, whose rate
+/// controller reads the gyro and not the estimator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EstimateFault {
     /// The estimate stops updating: the controller keeps seeing the last
     /// state from before the fault (a sensor dropout, a stalled estimator).
+    /// The gyro does not stop.
     Stale,
     /// Every component of the estimate is NaN (a diverged filter, a
     /// corrupted packet).
@@ -238,8 +248,9 @@ pub enum EstimateFault {
 }
 
 /// A state-estimate fault active for `start <= t < start + duration`. The
-/// plant is unaffected; only the state handed to the controller changes
-/// (after the sensor noise, which a stale estimate does not refresh).
+/// plant is unaffected; only the state estimate handed to the controller
+/// changes (after the sensor noise, which a stale estimate does not
+/// refresh); the gyro's body rates do not (see [`EstimateFault`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorFault {
     /// Start, s.

@@ -10,9 +10,11 @@
 //!    watch the final settling window;
 //! 3. every `control_every` steps, **sense**: the state estimate the
 //!    controller sees (the true state, delayed by the scenario's state
-//!    latency, with sensor noise, then any sensor fault: stale or NaN); and
-//!    **control**: the controller's update, whose rotor command is held
-//!    until the next update (zero-order hold);
+//!    latency, with sensor noise, then any sensor fault: stale or NaN) and
+//!    the gyro's body rates (those of the noisy state before the fault,
+//!    which freezes the estimate, not the gyro); and **control**: the
+//!    controller's update ([`SimController::update_with_gyro`]), whose
+//!    rotor command is held until the next update (zero-order hold);
 //! 4. **disturb**: the wind, force and torque acting during the step;
 //! 5. **record**: accumulate the metrics at `t` and, every `record_every`
 //!    steps, record a [`Sample`] (and stream it to the [`Sink`]);

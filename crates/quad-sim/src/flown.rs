@@ -24,6 +24,7 @@
 //! ```
 
 use crate::series::Supervision;
+use nalgebra::Vector3;
 use quad_control::feedback_linearization::FlLqr;
 use quad_control::geometric::Geometric;
 use quad_control::inverse_dynamics::InverseDynamics;
@@ -34,7 +35,8 @@ use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::PidCascade;
 use quad_control::supervisor::Supervisor;
 use quad_control::tvlqr::TvLqr;
-use quad_control::Controller;
+use quad_control::{Command, ControlError, Controller, Reference};
+use quad_model::State;
 
 /// A controller the simulator can fly.
 pub trait SimController: Controller<f64> {
@@ -52,6 +54,26 @@ pub trait SimController: Controller<f64> {
     /// attitude) answers `false` and may fly through any attitude.
     fn needs_euler(&self) -> bool {
         true
+    }
+
+    /// One update with the gyro's body rates `gyro` beside the state
+    /// estimate `state`. They differ only while a stale-estimate fault
+    /// ([`crate::disturbance::EstimateFault::Stale`]) freezes the estimate: the gyro
+    /// keeps streaming (see [`crate::disturbance::SensorFault`]). A law that closes
+    /// its own rate loop on the gyro, as an autopilot's does, overrides
+    /// this; the default flies the estimate alone.
+    ///
+    /// # Errors
+    /// As [`Controller::update`].
+    fn update_with_gyro(
+        &mut self,
+        t: f64,
+        state: &State<f64>,
+        gyro: &Vector3<f64>,
+        reference: &Reference<f64>,
+    ) -> Result<Command<f64>, ControlError> {
+        let _ = gyro;
+        self.update(t, state, reference)
     }
 }
 

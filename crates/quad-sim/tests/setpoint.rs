@@ -20,16 +20,15 @@
 //!   1.01, 1.04, 1.05). Its attitude loop is 20 rad/s, and on these smooth
 //!   references its deviation at 1 kHz is (sub-)millimetric, so the 10 ms
 //!   hold of the outer loop dominates.
-//! - `flip` / `tvlqr`: the time-varying LQR cannot be synthesized on a
-//!   100 Hz grid along the flip ("Riccati recursion lost positive
-//!   definiteness"; directly at 100 Hz it fails the same way).
-//! - `sensor-dropout` / `lqr`, `dlqr` (via CTBR: crash at 1.21 s; direct
-//!   0.449, 100 Hz direct 0.391) and `geometric` (0.341 -> 0.478, 1.40;
-//!   100 Hz direct 0.391): the sim freezes the whole state estimate for
-//!   0.3 s, gyro included, so the rate loop tracks its set-point ramp
-//!   against frozen rates; its proportional and integral terms add about
-//!   10% to the torque the outer law asks for while the vehicle flies open
-//!   loop. An autopilot's rate loop reads a live gyro.
+//!
+//! Once excluded, now asserted: `sensor-dropout` / `lqr`, `dlqr`,
+//! `geometric` (through CTBR the run crashed, or lost 40%, while the rate
+//! loop tracked against the frozen estimate's rates; it now closes on the
+//! gyro, which the dropout does not freeze, `quad_sim::SimController::
+//! update_with_gyro`: 0.449 -> 0.265, 0.449 -> 0.265, 0.341 -> 0.262), and
+//! `flip` / `tvlqr` (its plan could not be synthesized on a 100 Hz grid,
+//! "Riccati recursion lost positive definiteness", from the rotor-momentum
+//! term of rotors idling near zero speed; now 0.0512 -> 0.0508).
 //!
 //! Slow (about 400 runs, 4 min on two cores): `cargo test -p quad-sim
 //! --test setpoint -- --ignored`. The table itself: `quad-sim compare
@@ -39,15 +38,11 @@ use quad_control::setpoint::Level;
 use quad_sim::autopilot::{compare_levels, levels_table, AutopilotOptions};
 use quad_sim::{catalog, Registry, Scenario};
 
-const EXCLUDED: [(&str, &str); 8] = [
+const EXCLUDED: [(&str, &str); 4] = [
     ("belkheiri-smooth", "geometric"),
     ("beniak-circle-smooth", "geometric"),
     ("beniak-eight-smooth", "geometric"),
     ("flip", "geometric"),
-    ("flip", "tvlqr"),
-    ("sensor-dropout", "lqr"),
-    ("sensor-dropout", "dlqr"),
-    ("sensor-dropout", "geometric"),
 ];
 
 #[test]

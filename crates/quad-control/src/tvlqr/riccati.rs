@@ -22,13 +22,19 @@ type V12 = SVector<f64, 12>;
 /// The input is the wrench `[T, tau]`. Holding the allocated speeds `w`
 /// also holds the rotors' net momentum `h = sum s_i J_i w_i`, which moves
 /// with the wrench through `w_i = sqrt((E^-1 u)_i)`; that dependence,
-/// `dh/du = sum_i s_i J_i / (2 w_i) (E^-1)_i`, is added to `B` (rotors at
-/// zero speed contribute nothing, as their derivative is unbounded and they
-/// sit at a limit anyway).
+/// `dh/du = sum_i s_i J_i / (2 w_i) (E^-1)_i`, is added to `B` for the
+/// rotors above `floor` (rad/s, per rotor). Below it, down to zero speed
+/// where the derivative is unbounded, the rotor contributes nothing: the
+/// synthesis passes the bottom of the band its plan keeps free for
+/// feedback, `w_min + speed_margin (w_max - w_min)`, since a rotor there
+/// is at or near its limit, and `1 / (2 w_i)` at a speed near zero (a
+/// rotor idling through a flip) scales `B' S B` by many orders of
+/// magnitude and the Riccati recursion loses definiteness to round-off.
 pub(crate) fn discrete_jacobians(
     params: &Params<f64>,
     x: &V12,
     w: &Vector4<f64>,
+    floor: &Vector4<f64>,
     dt: f64,
     substeps: usize,
 ) -> Result<(M12, M12x4), ControlError> {
@@ -37,7 +43,7 @@ pub(crate) fn discrete_jacobians(
     let e_inv = params.mixer().inverse();
     let mut dh_du = SMatrix::<f64, 1, 4>::zeros();
     for (i, r) in params.rotors().iter().enumerate() {
-        if w[i] > 0.0 {
+        if w[i] > floor[i].max(0.0) {
             dh_du += e_inv.row(i) * (r.momentum(1.0) / (2.0 * w[i]));
         }
     }

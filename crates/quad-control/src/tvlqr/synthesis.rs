@@ -195,6 +195,9 @@ pub(crate) fn synthesize(
     let mut stop = StopReason::IterationCap;
     let mut mu = config.regularization;
     let mut factor = 1.0;
+    // The bottom of the band the plan leaves free for feedback.
+    let floor =
+        params.speed_min() + (params.speed_max() - params.speed_min()) * config.speed_margin;
 
     'outer: for it in 1..=config.max_iterations {
         let mut jac = Vec::with_capacity(steps);
@@ -203,6 +206,7 @@ pub(crate) fn synthesize(
                 params,
                 &nominal.x[k],
                 &nominal.w[k],
+                &floor,
                 problem.plant_dt,
                 problem.substeps,
             )?);

@@ -40,7 +40,7 @@ fn discrete_jacobians_match_finite_differences() {
         st.to_vector()
     };
     let x = s.to_vector();
-    let (a, b) = discrete_jacobians(&p, &x, &w.rotor_speeds, dt, sub).unwrap();
+    let (a, b) = discrete_jacobians(&p, &x, &w.rotor_speeds, &p.speed_min(), dt, sub).unwrap();
     for j in 0..12 {
         let e = 1e-6;
         let mut xp = x;

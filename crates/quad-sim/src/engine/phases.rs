@@ -12,7 +12,7 @@ use crate::rng::Rng;
 use crate::run::{End, Run};
 use crate::scenario::{Scenario, Timing};
 use crate::series::{Sample, Series, Supervision};
-use nalgebra::Vector4;
+use nalgebra::{Vector3, Vector4};
 use quad_control::metrics::MetricWeights;
 use quad_control::{Command, Diagnostics, Limits, Reference};
 use quad_model::{
@@ -79,6 +79,9 @@ pub(super) struct Loop<'a> {
     w: Vector4<f64>,
     /// The state the controller saw at its last update.
     measured: State<f64>,
+    /// The body rates the gyro measured at the last update: the noisy
+    /// rates of the fresh estimate, which no estimate fault freezes.
+    gyro: Vector3<f64>,
     /// The true Euler state of the last steps: the controller sees its
     /// output ([`crate::latency`]).
     state_delay: DelayLine<State<f64>>,
@@ -139,6 +142,7 @@ impl<'a> Loop<'a> {
             euler_branch: scenario.initial.pitch().cos().signum(),
             w,
             measured: scenario.initial,
+            gyro: scenario.initial.rates,
             state_delay: DelayLine::new(timing.state_delay, scenario.initial),
             command_delay: DelayLine::new(timing.command_delay, w),
             noise: Rng::stream(scenario.seed, 1),
@@ -257,13 +261,16 @@ impl<'a> Loop<'a> {
 
     /// Sense phase: the state estimate the controller sees at `t`, the
     /// true state (as it was the state delay ago) with sensor noise, then
-    /// any sensor fault (a stale estimate keeps the last one).
+    /// any sensor fault (a stale estimate keeps the last one); and the
+    /// gyro's body rates, those of the fresh estimate (same delay, same
+    /// noise), which the fault leaves alone.
     pub(super) fn sense(&mut self, t: f64) {
         let seen = self.state_delay.output();
         let fresh = match &self.scenario.noise {
             Some(n) => n.apply(&seen, &mut self.noise),
             None => seen,
         };
+        self.gyro = fresh.rates;
         self.measured = SensorFault::apply(&self.scenario.sensor_faults, t, fresh, &self.measured);
     }
 
@@ -276,7 +283,7 @@ impl<'a> Loop<'a> {
         t: f64,
     ) -> Result<(), SimError> {
         let start = Instant::now();
-        let out = controller.update(t, &self.measured, &self.reference);
+        let out = controller.update_with_gyro(t, &self.measured, &self.gyro, &self.reference);
         self.held.solve_time = start.elapsed().as_secs_f64();
         let command = out.map_err(|error| SimError::Controller { time: t, error })?;
         if !(command.rotor_speeds.iter().all(|v| v.is_finite())
