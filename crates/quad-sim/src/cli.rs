@@ -14,7 +14,7 @@ use crate::error::SimError;
 use crate::log::{read_log, McapSink};
 use crate::plot::{plot_series, PlotLabels};
 use crate::registry::Registry;
-use crate::report::{format_number, summary, table, Format, Row};
+use crate::report::{format_number, summary, table_with_margins, Format, Row};
 use crate::run::{End, Run, CRITERIA};
 use crate::scenario::Scenario;
 use clap::{Args, Parser, Subcommand};
@@ -53,7 +53,7 @@ enum Command {
     Run(RunArgs),
     /// Run a grid of scenarios x controllers and print a Table-4-style comparison.
     #[command(
-        after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown"
+        after_help = "Examples:\n  quad-sim compare\n  quad-sim compare --out out\n  quad-sim compare --scenarios step-1m,beniak-circle --controllers lqr,id --format markdown\n  quad-sim compare --scenarios wind-gust --controllers lqr,dlqr,nmpc --margins"
     )]
     Compare(CompareArgs),
     /// Gain, phase and delay margins and the lowest stable rate of the linear controllers.
@@ -216,6 +216,11 @@ struct CompareArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Also the gain, phase and delay margins and the lowest stable rate of
+    /// each linear controller (lqr, dlqr), as `quad-sim margins` gives them:
+    /// a table after the criteria, more columns in csv, a field in json.
+    #[arg(long)]
+    margins: bool,
     /// With --level: instead of the criteria table, each cell's RMS
     /// deviation flown directly and through the level, and their ratio.
     #[command(flatten)]
@@ -512,14 +517,47 @@ fn compare(registry: &Registry, a: CompareArgs, out: &mut dyn Write) -> Result<(
         ));
     }
     if let Some(options) = a.level.options() {
+        if a.margins {
+            return Err(SimError::invalid(
+                "--margins are those of the controllers flown directly; drop --level",
+            ));
+        }
         return compare_through_level(&cells, &scenarios, registry, &a, &options, out);
     }
+    // Cheap, and refused before anything runs if they cannot be computed.
+    let margins = if a.margins {
+        Some(cell_margins(&cells, &scenarios, registry)?)
+    } else {
+        None
+    };
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     }
     let started = std::time::Instant::now();
     let rows = run_cells(&cells, &scenarios, registry, &a)?;
-    write_compare(&rows, &a, started.elapsed().as_secs_f64(), out)
+    write_compare(
+        &rows,
+        margins.as_deref(),
+        &a,
+        started.elapsed().as_secs_f64(),
+        out,
+    )
+}
+
+/// The margins of every cell whose controller is linear
+/// ([`crate::margins::linear_margins`]), in cell order.
+fn cell_margins(
+    cells: &[(usize, String)],
+    scenarios: &[Scenario],
+    registry: &Registry,
+) -> Result<Vec<crate::margins::LinearMargins>, SimError> {
+    let mut m = Vec::new();
+    for (i, c) in cells {
+        if let Some(lm) = crate::margins::linear_margins(&scenarios[*i], c, registry)? {
+            m.push(lm);
+        }
+    }
+    Ok(m)
 }
 
 /// `compare --level`: every cell flown directly and through the level,
@@ -610,12 +648,13 @@ fn run_cells(
 /// summary and a closing line) and writes every format under `--out`.
 fn write_compare(
     rows: &[Row],
+    margins: Option<&[crate::margins::LinearMargins]>,
     a: &CompareArgs,
     wall: f64,
     out: &mut dyn Write,
 ) -> Result<(), SimError> {
     let report = |f: Format| -> Result<String, SimError> {
-        let t = table(rows, f)?;
+        let t = table_with_margins(rows, margins, f)?;
         Ok(match f {
             Format::Text => format!("{t}\n{}", summary(rows)),
             _ => t,

@@ -12,6 +12,7 @@
 //!   run has no metrics), the shape `pandas.read_csv` loads as it is.
 
 use crate::error::SimError;
+use crate::margins::{self, LinearMargins};
 use crate::run::{Criterion, End, Metrics, Run, CRITERIA};
 use comfy_table::{presets, CellAlignment, ContentArrangement, Table, TableComponent};
 use serde::Serialize;
@@ -319,11 +320,17 @@ fn markdown(rows: &[Row]) -> String {
 }
 
 /// Every criterion of every run as CSV: identity, outcome, error, then one
-/// column per criterion key.
-fn csv(rows: &[Row]) -> Result<String, csv::Error> {
+/// column per criterion key, then, with `margins`, the columns of
+/// [`margins::csv_header`] (empty for a controller without margins).
+fn csv(rows: &[Row], margins: Option<&[LinearMargins]>) -> Result<String, csv::Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["scenario", "controller", "end", "error"];
-    header.extend(CRITERIA.iter().map(|k| k.key));
+    let mut header: Vec<String> = ["scenario", "controller", "end", "error"]
+        .map(String::from)
+        .to_vec();
+    header.extend(CRITERIA.iter().map(|k| k.key.to_string()));
+    if margins.is_some() {
+        header.extend(margins::csv_header());
+    }
     w.write_record(&header)?;
     for r in rows {
         let mut record = vec![
@@ -338,6 +345,9 @@ fn csv(rows: &[Row]) -> Result<String, csv::Error> {
                 .iter()
                 .map(|k| r.value(k).map(|v| v.to_string()).unwrap_or_default()),
         );
+        if let Some(m) = margins {
+            record.extend(margins::csv_record(margins_of(m, r)));
+        }
         w.write_record(&record)?;
     }
     let bytes = w.into_inner().map_err(|e| e.into_error())?;
@@ -352,9 +362,20 @@ struct JsonRow<'a> {
     error: &'a Option<String>,
     criteria: serde_json::Map<String, serde_json::Value>,
     metrics: &'a Option<Metrics>,
+    /// With margins asked for: [`margins::json`], or null for a
+    /// controller without margins.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    margins: Option<serde_json::Value>,
 }
 
-fn json(rows: &[Row]) -> String {
+/// The margins of `row`'s scenario and controller, if among `margins`.
+fn margins_of<'a>(margins: &'a [LinearMargins], row: &Row) -> Option<&'a LinearMargins> {
+    margins
+        .iter()
+        .find(|m| m.scenario == row.scenario && m.controller == row.controller)
+}
+
+fn json(rows: &[Row], margins: Option<&[LinearMargins]>) -> String {
     let rows: Vec<JsonRow<'_>> = rows
         .iter()
         .map(|r| JsonRow {
@@ -367,6 +388,8 @@ fn json(rows: &[Row]) -> String {
                 .filter_map(|k| Some((k.key.to_string(), serde_json::json!(r.value(k)?))))
                 .collect(),
             metrics: &r.metrics,
+            margins: margins
+                .map(|m| margins_of(m, r).map_or(serde_json::Value::Null, margins::json)),
         })
         .collect();
     let mut out = serde_json::to_string_pretty(&rows).unwrap_or_else(|_| "[]".to_string());
@@ -376,13 +399,31 @@ fn json(rows: &[Row]) -> String {
 
 /// Renders `rows` as a table in `format`.
 pub fn table(rows: &[Row], format: Format) -> Result<String, SimError> {
-    Ok(match format {
-        Format::Text => text(rows),
-        Format::Markdown => markdown(rows),
-        Format::Csv => csv(rows).map_err(|e| SimError::LogFormat {
+    table_with_margins(rows, None, format)
+}
+
+/// Renders `rows` as a table in `format` and, if given, the stability
+/// margins of their linear controllers ([`crate::margins`]): in
+/// [`Format::Text`] and [`Format::Markdown`] their own table after the
+/// criteria, in [`Format::Csv`] more columns on each run's row, in
+/// [`Format::Json`] a `margins` field on each run.
+pub fn table_with_margins(
+    rows: &[Row],
+    margins: Option<&[LinearMargins]>,
+    format: Format,
+) -> Result<String, SimError> {
+    let title = "Stability margins of the linear controllers:";
+    Ok(match (format, margins) {
+        (Format::Text, None) => text(rows),
+        (Format::Text, Some(m)) => format!("{}\n{title}\n{}", text(rows), margins::text(m)),
+        (Format::Markdown, None) => markdown(rows),
+        (Format::Markdown, Some(m)) => {
+            format!("{}\n{title}\n\n{}\n", markdown(rows), margins::markdown(m))
+        }
+        (Format::Csv, m) => csv(rows, m).map_err(|e| SimError::LogFormat {
             reason: format!("CSV: {e}"),
         })?,
-        Format::Json => json(rows),
+        (Format::Json, m) => json(rows, m),
     })
 }
 

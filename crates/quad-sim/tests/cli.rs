@@ -272,6 +272,181 @@ fn compare_out_writes_logs_plots_and_tables() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The smallest delay margin of `controller` in wind-gust, s, as
+/// `quad-sim margins --format json` gives it.
+fn margins_delay(controller: &str) -> f64 {
+    let out = quad_sim()
+        .args([
+            "margins",
+            "--scenarios",
+            "wind-gust",
+            "--controllers",
+            controller,
+        ])
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v[0]["delay_margin"].as_f64().unwrap()
+}
+
+/// `compare --margins` adds the margins of the linear controllers, as
+/// `quad-sim margins` computes them, to every format: a table after the
+/// criteria (within 120 columns, one line per wrench input, none for a
+/// nonlinear controller), columns in CSV (empty for it), a field in JSON
+/// (null for it), a Markdown table; and to the tables under `--out`.
+#[test]
+fn compare_margins_adds_the_linear_controllers_margins_to_every_format() {
+    let args = [
+        "--scenarios",
+        "wind-gust",
+        "--controllers",
+        "lqr,dlqr,geometric",
+        "--duration",
+        "0.5",
+        "--margins",
+    ];
+    let (lqr, dlqr) = (margins_delay("lqr"), margins_delay("dlqr"));
+    assert!(lqr > 0.0 && dlqr > 0.0);
+
+    let text = compare(&args);
+    assert!(text.lines().all(|l| l.len() <= 120), "{text}");
+    let (criteria, rest) = text.split_once("Stability margins").unwrap();
+    assert!(criteria.contains("RMS dev") && rest.contains("Best controller"));
+    let margins = rest.split("Best controller").next().unwrap();
+    for c in ["lqr", "dlqr"] {
+        for input in ["T", "tau_x", "tau_y", "tau_z"] {
+            let pat = format!(" {c} ");
+            let n = margins
+                .lines()
+                .filter(|l| l.contains(&pat) && l.split_whitespace().nth(3) == Some(input))
+                .count();
+            assert_eq!(n, 1, "{c} {input}:\n{margins}");
+        }
+    }
+    assert!(!margins.contains("geometric"), "{margins}");
+    // The smallest delay margin, in ms, is printed on lqr's lines.
+    assert!(margins.contains(&format!("{:.1}", lqr * 1e3)), "{margins}");
+
+    let mut csv_args = args.to_vec();
+    csv_args.extend(["--format", "csv"]);
+    let (header, records) = parse_csv(&compare(&csv_args));
+    let col = |k: &str| header.iter().position(|h| h == k).unwrap();
+    assert_eq!(records.len(), 3);
+    for rec in &records {
+        let dm = &rec[col("delay_margin")];
+        match &rec[1] {
+            "lqr" => assert_eq!(dm.parse::<f64>().unwrap(), lqr),
+            "dlqr" => assert_eq!(dm.parse::<f64>().unwrap(), dlqr),
+            _ => assert!(dm.is_empty() && rec[col("gain_margin_tau_x")].is_empty()),
+        }
+        if &rec[1] != "geometric" {
+            assert_eq!(rec[col("margin_rate")].parse::<f64>().unwrap(), 1000.0);
+            assert!(rec[col("phase_margin_tau_x")].parse::<f64>().unwrap() > 0.0);
+        }
+    }
+
+    let mut json_args = args.to_vec();
+    json_args.extend(["--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&compare(&json_args)).unwrap();
+    let runs = v.as_array().unwrap();
+    assert_eq!(runs.len(), 3);
+    for r in runs {
+        match r["controller"].as_str().unwrap() {
+            "lqr" => assert_eq!(r["margins"]["delay_margin"].as_f64(), Some(lqr)),
+            "dlqr" => assert_eq!(r["margins"]["channels"].as_array().map(Vec::len), Some(4)),
+            _ => assert!(r["margins"].is_null(), "{r}"),
+        }
+    }
+    // Without the flag, no margins field.
+    let mut plain_args = args[..6].to_vec();
+    plain_args.extend(["--format", "json"]);
+    let plain: serde_json::Value = serde_json::from_str(&compare(&plain_args)).unwrap();
+    assert!(plain[0].get("margins").is_none(), "{plain}");
+
+    let mut md_args = args.to_vec();
+    md_args.extend(["--format", "markdown"]);
+    let md = compare(&md_args);
+    assert!(md.contains("| scenario | ctrl | Hz | input |"), "{md}");
+    assert!(md.contains("| wind-gust | dlqr | 1000 | tau_z |"), "{md}");
+
+    let dir = temp_dir("compare-margins");
+    quad_sim()
+        .arg("compare")
+        .args(args)
+        .args(["--no-plots", "--out"])
+        .arg(&dir)
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(dir.join("table.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().contains("delay_margin_tau_z"));
+    for f in ["table.txt", "table.md"] {
+        let t = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(t.contains("Stability margins"), "{f}");
+    }
+    let json = std::fs::read_to_string(dir.join("table.json")).unwrap();
+    assert!(json.contains("\"margins\""));
+    std::fs::remove_dir_all(&dir).ok();
+
+    // Margins are those of the controllers flown directly.
+    quad_sim()
+        .arg("compare")
+        .args(args)
+        .args(["--level", "ctbr"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--margins"));
+}
+
+/// `quad-sim margins` writes every format, from the same tables.
+#[test]
+fn margins_writes_text_markdown_csv_and_json() {
+    let run = |format: &str| {
+        let out = quad_sim()
+            .args([
+                "margins",
+                "--scenarios",
+                "step-1m,wind-gust",
+                "--format",
+                format,
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let text = run("text");
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("step-1m ")).count(),
+        8
+    );
+    assert!(text.contains("GM low") && text.contains("min Hz"), "{text}");
+    let md = run("markdown");
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| wind-gust |"))
+            .count(),
+        8
+    );
+    let csv = run("csv");
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header[..2], ["scenario", "controller"]);
+    let records: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    assert_eq!(records.len(), 4);
+    let dm = header.iter().position(|h| h == "delay_margin").unwrap();
+    let json: serde_json::Value = serde_json::from_str(&run("json")).unwrap();
+    assert_eq!(
+        records[3][dm].parse::<f64>().unwrap(),
+        json[3]["delay_margin"].as_f64().unwrap()
+    );
+}
+
 #[test]
 fn sweep_prints_statistics() {
     quad_sim()
