@@ -386,9 +386,12 @@ pub fn scenario(name: &str) -> Result<Scenario, SimError> {
             s.initial = State::at_rest(at, 0.0);
             s.initial.euler[0] = std::f64::consts::PI;
             // The time-varying LQR is synthesized along the trajectory from
-            // the initial state by iLQR, which fails from upside down (the
-            // Riccati recursion loses definiteness): a typed setup error,
-            // so neither it nor its observed version is listed.
+            // the initial state by iLQR. That failed from upside down (the
+            // Riccati recursion lost definiteness to the rotor-momentum
+            // term of idling rotors) until that term was dropped near zero
+            // speed; it now plans and flies the recovery (0.132 m RMS), but
+            // neither it nor its observed version is listed yet, so the
+            // scenario's tables and tests keep the controllers they had.
             s.controllers = with_supervised();
             s.controllers.retain(|c| c != "tvlqr" && c != "tvlqr-obs");
             s.envelope.max_distance = FAULT_ENVELOPE;

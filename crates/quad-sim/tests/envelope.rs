@@ -330,11 +330,13 @@ fn inverted_start_ends_recovered_or_reported() {
         }
         eprintln!("inverted-recovery / {c:<10} {}", run.end.label());
     }
-    // The time-varying LQR is not listed: its synthesis from upside down
-    // is refused before the run, with a typed error.
+    // The time-varying LQR is not listed. Its synthesis from upside down
+    // was refused with a typed error while the rotor-momentum term of
+    // idling rotors broke the Riccati recursion; it now plans the
+    // recovery and flies it to the end, settled.
     assert!(!s.applies_to("tvlqr"));
-    assert!(matches!(
-        simulate(&s, "tvlqr", &registry),
-        Err(SimError::ControllerSetup { .. })
-    ));
+    let run = simulate(&s, "tvlqr", &registry).unwrap();
+    assert!(run.end.is_completed(), "{:?}", run.end);
+    let last = run.series.last().unwrap();
+    assert!(last.state.velocity.norm() < 0.3 && last.state.tilt() < 0.2);
 }
