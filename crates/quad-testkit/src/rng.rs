@@ -54,6 +54,16 @@ impl Rng {
         self.unit() * 2.0 - 1.0
     }
 
+    /// Standard normal, by the Box-Muller transform (G. E. P. Box and M. E.
+    /// Muller, "A note on the generation of random normal deviates", Ann.
+    /// Math. Statist. 29(2), 1958) of two uniforms; the second deviate of
+    /// the pair is discarded to keep the state one `u64`.
+    pub fn normal(&mut self) -> f64 {
+        // 1 - unit() is in (0, 1], so the logarithm is finite.
+        let r = (-2.0 * (1.0 - self.unit()).ln()).sqrt();
+        r * (core::f64::consts::TAU * self.unit()).cos()
+    }
+
     /// A matrix of [`Rng::signed`] entries, drawn column by column.
     pub fn matrix<const R: usize, const C: usize>(&mut self) -> SMatrix<f64, R, C> {
         SMatrix::from_fn(|_, _| self.signed())
@@ -72,6 +82,26 @@ mod tests {
         let mut r = Rng::new(1);
         let x: u64 = 0x2001 ^ 0x40;
         assert_eq!(r.next_u64(), x ^ (x << 17));
+    }
+
+    /// Mean, variance and the 1.96-sigma tail of 200 000 deviates against
+    /// N(0, 1): 0 +- 0.01, 1 +- 0.015, 5 % +- 0.3 %.
+    #[test]
+    fn normal_has_the_moments_of_a_standard_normal() {
+        let mut r = Rng::new(0x5eed);
+        let n = 200_000;
+        let (mut sum, mut sq, mut tail) = (0.0, 0.0, 0);
+        for _ in 0..n {
+            let x = r.normal();
+            sum += x;
+            sq += x * x;
+            tail += usize::from(x.abs() > 1.959964);
+        }
+        let mean = sum / n as f64;
+        let var = sq / n as f64 - mean * mean;
+        let frac = tail as f64 / n as f64;
+        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.015, "{mean} {var}");
+        assert!((frac - 0.05).abs() < 0.003, "{frac}");
     }
 
     #[test]

@@ -1,0 +1,416 @@
+//! The error-state (multiplicative) extended Kalman filter: IMU
+//! propagation, gated Joseph-form updates, and the reset path. The
+//! equations are in the [crate documentation](crate#the-error-state-filter).
+
+use crate::config::Config;
+use crate::error::{non_negative, EstimateError};
+use crate::measurement::{self, Measurement, Model, Source};
+use crate::nominal::{index, step, Covariance, ErrorState, ImuSample, Nominal, ERROR_DIM};
+use nalgebra::{Matrix3, SMatrix, SVector};
+use quad_model::rotation::skew;
+use quad_model::scalar::{all_finite, c, to_f64};
+use quad_model::Real;
+
+/// Initial standard deviations of the error state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Uncertainty<T> {
+    /// Position, per axis [m].
+    pub position: T,
+    /// Velocity, per axis [m/s].
+    pub velocity: T,
+    /// Attitude, per axis of the rotation vector [rad].
+    pub attitude: T,
+    /// Gyro bias, per axis [rad/s].
+    pub gyro_bias: T,
+    /// Accelerometer bias, per axis [m/s^2].
+    pub accel_bias: T,
+}
+
+impl<T: Real> Default for Uncertainty<T> {
+    /// 1 m, 1 m/s, 0.5 rad (about 30 deg), 0.02 rad/s, 0.2 m/s^2.
+    fn default() -> Self {
+        Self {
+            position: c(1.0),
+            velocity: c(1.0),
+            attitude: c(0.5),
+            gyro_bias: c(0.02),
+            accel_bias: c(0.2),
+        }
+    }
+}
+
+impl<T: Real> Uncertainty<T> {
+    /// The diagonal covariance of these deviations, or the
+    /// [`EstimateError::Parameter`] naming a negative or non-finite one.
+    pub fn covariance(&self) -> Result<Covariance<T>, EstimateError> {
+        let blocks = [
+            ("initial position deviation", self.position),
+            ("initial velocity deviation", self.velocity),
+            ("initial attitude deviation", self.attitude),
+            ("initial gyro bias deviation", self.gyro_bias),
+            ("initial accel bias deviation", self.accel_bias),
+        ];
+        let mut p = Covariance::zeros();
+        for (b, (name, s)) in blocks.into_iter().enumerate() {
+            let s = non_negative(name, s)?;
+            for k in 0..3 {
+                p[(3 * b + k, 3 * b + k)] = s * s;
+            }
+        }
+        Ok(p)
+    }
+}
+
+/// What became of a measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fusion<T> {
+    /// Fused; `nis` is its normalized innovation squared `y^T S^-1 y`.
+    Accepted {
+        /// Normalized innovation squared.
+        nis: T,
+    },
+    /// Outside the gate: the filter is unchanged but for the source's
+    /// rejection count.
+    Rejected {
+        /// Normalized innovation squared.
+        nis: T,
+        /// The gate it exceeded.
+        threshold: T,
+    },
+    /// The filter was reinitialized from the measurement instead.
+    Reset {
+        /// Why.
+        reason: ResetReason<T>,
+    },
+}
+
+impl<T: Copy> Fusion<T> {
+    /// The NIS of an accepted or rejected measurement.
+    pub fn nis(&self) -> Option<T> {
+        match *self {
+            Fusion::Accepted { nis } | Fusion::Rejected { nis, .. } => Some(nis),
+            Fusion::Reset { .. } => None,
+        }
+    }
+
+    /// `true` for [`Fusion::Accepted`].
+    pub fn accepted(&self) -> bool {
+        matches!(self, Fusion::Accepted { .. })
+    }
+}
+
+/// Why the filter reinitialized from a measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ResetReason<T> {
+    /// The caller asked for it ([`Eskf::reset`]).
+    Requested,
+    /// The source's measurements were rejected this many times in a row
+    /// (at least [`crate::Health::max_rejections`]): the filter, not the
+    /// sensor, is taken to be wrong.
+    Rejections {
+        /// The source.
+        source: Source,
+        /// Consecutive rejections.
+        count: u32,
+    },
+    /// A variance of a component the measurement observes exceeded
+    /// [`crate::Health::max_variance`] (or was not finite).
+    Variance {
+        /// Error-state index (see [`crate::index`]).
+        index: usize,
+        /// Its variance.
+        variance: T,
+    },
+}
+
+/// Everything the filter remembers: nominal state, covariance and the
+/// rejection counts. [`Eskf::snapshot`] and [`Eskf::restore`] move it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterState<T: Real> {
+    nominal: Nominal<T>,
+    covariance: Covariance<T>,
+    rejections: [u32; 4],
+}
+
+impl<T: Real> FilterState<T> {
+    /// The nominal state.
+    pub fn nominal(&self) -> &Nominal<T> {
+        &self.nominal
+    }
+
+    /// The error-state covariance.
+    pub fn covariance(&self) -> &Covariance<T> {
+        &self.covariance
+    }
+}
+
+/// The error-state extended Kalman filter (see the [crate
+/// documentation](crate#the-error-state-filter)).
+///
+/// Its memory is its configuration and a [`FilterState`]: one 15 x 15
+/// covariance, the 16 numbers of the nominal state and four counters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Eskf<T: Real> {
+    config: Config<T>,
+    state: FilterState<T>,
+}
+
+impl<T: Real> Eskf<T> {
+    /// A filter at `nominal` with the covariance of `uncertainty`. Errors:
+    /// the first invalid parameter of `config` or `uncertainty`,
+    /// [`EstimateError::NonFinite`] for a non-finite `nominal`.
+    pub fn new(
+        config: Config<T>,
+        nominal: Nominal<T>,
+        uncertainty: Uncertainty<T>,
+    ) -> Result<Self, EstimateError> {
+        config.validate()?;
+        let covariance = uncertainty.covariance()?;
+        if !nominal.is_finite() {
+            return Err(EstimateError::NonFinite {
+                what: "initial state",
+            });
+        }
+        let mut nominal = nominal;
+        nominal.attitude = quad_model::attitude(nominal.attitude.into_inner())?;
+        Ok(Self {
+            config,
+            state: FilterState {
+                nominal,
+                covariance,
+                rejections: [0; 4],
+            },
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config<T> {
+        &self.config
+    }
+
+    /// The nominal state: the estimate.
+    pub fn nominal(&self) -> &Nominal<T> {
+        &self.state.nominal
+    }
+
+    /// The error-state covariance, symmetric positive semi-definite.
+    pub fn covariance(&self) -> &Covariance<T> {
+        &self.state.covariance
+    }
+
+    /// Consecutive rejections of `source`'s measurements.
+    pub fn rejections(&self, source: Source) -> u32 {
+        self.state.rejections[source as usize]
+    }
+
+    /// A copy of everything the filter remembers.
+    pub fn snapshot(&self) -> FilterState<T> {
+        self.state
+    }
+
+    /// Back to a [`Eskf::snapshot`] (of this or another filter).
+    pub fn restore(&mut self, state: &FilterState<T>) {
+        self.state = *state;
+    }
+
+    /// Propagates over `dt` seconds with the IMU sample held (see
+    /// [`crate::nominal`]'s step and the crate documentation):
+    /// `P <- F P F^T + Q dt`, then symmetrized.
+    ///
+    /// Errors (the filter unchanged): [`EstimateError::NonFinite`] for the
+    /// sample, [`EstimateError::Parameter`] for `dt` not in `(0, max_dt]`,
+    /// [`EstimateError::Diverged`] if the result would not be finite.
+    pub fn propagate(&mut self, imu: &ImuSample<T>, dt: T) -> Result<(), EstimateError> {
+        imu.validate()?;
+        if !(dt > T::zero() && dt <= self.config.max_dt) {
+            return Err(EstimateError::Parameter {
+                name: "dt",
+                value: to_f64(dt),
+            });
+        }
+        let (nominal, f) = step(&self.state.nominal, imu, self.config.gravity, dt);
+        let n = &self.config.imu;
+        let mut p = f * self.state.covariance * f.transpose();
+        let densities = [
+            (index::VELOCITY, n.accel_density),
+            (index::ATTITUDE, n.gyro_density),
+            (index::GYRO_BIAS, n.gyro_bias_walk),
+            (index::ACCEL_BIAS, n.accel_bias_walk),
+        ];
+        for (block, sigma) in densities {
+            for k in block..block + 3 {
+                p[(k, k)] += sigma * sigma * dt;
+            }
+        }
+        self.commit(nominal, symmetric(&p), "propagation")
+    }
+
+    /// Fuses one measurement, gated, or resets from it (see the crate
+    /// documentation for the order of the checks).
+    ///
+    /// Errors (the filter unchanged): [`EstimateError::NonFinite`] or
+    /// [`EstimateError::Model`] for a bad measurement,
+    /// [`EstimateError::InnovationNotPositive`],
+    /// [`EstimateError::Diverged`].
+    pub fn fuse(&mut self, m: &Measurement<T>) -> Result<Fusion<T>, EstimateError> {
+        let m = m.validated()?;
+        if let Some(reason) = self.reset_reason(&m) {
+            self.reset_from(&m)?;
+            return Ok(Fusion::Reset { reason });
+        }
+        let (x, n) = (&self.state.nominal, &self.config.noise);
+        let what = m.what();
+        let fused = match m {
+            Measurement::Pose { position, attitude } => {
+                self.correct(what, &measurement::pose(x, n, &position, &attitude))
+            }
+            Measurement::GpsPosition(p) => self.correct(what, &measurement::gps_position(x, n, &p)),
+            Measurement::GpsVelocity(v) => self.correct(what, &measurement::gps_velocity(x, n, &v)),
+            Measurement::Baro(z) => self.correct(what, &measurement::baro(x, n, z)),
+        }?;
+        let count = &mut self.state.rejections[m.source() as usize];
+        *count = if fused.accepted() {
+            0
+        } else {
+            count.saturating_add(1)
+        };
+        Ok(fused)
+    }
+
+    /// Reinitializes the components `m` observes from it (a pose: position
+    /// and attitude; GPS: position or velocity; barometer: altitude): the
+    /// nominal values become the measured ones, their covariance the
+    /// measurement noise, their correlations with the rest zero. Same
+    /// errors as [`Eskf::fuse`].
+    pub fn reset(&mut self, m: &Measurement<T>) -> Result<(), EstimateError> {
+        self.reset_from(&m.validated()?)
+    }
+
+    /// Why `m` should reset the filter rather than be fused, if it should.
+    fn reset_reason(&self, m: &Measurement<T>) -> Option<ResetReason<T>> {
+        let source = m.source();
+        let count = self.state.rejections[source as usize];
+        if count >= self.config.health.max_rejections {
+            return Some(ResetReason::Rejections { source, count });
+        }
+        let p = &self.state.covariance;
+        let observed: &[usize] = match m {
+            Measurement::Pose { .. } => &[0, 1, 2, 6, 7, 8],
+            Measurement::GpsPosition(_) => &[0, 1, 2],
+            Measurement::GpsVelocity(_) => &[3, 4, 5],
+            Measurement::Baro(_) => &[2],
+        };
+        observed
+            .iter()
+            .find(|&&k| !(p[(k, k)] <= self.config.health.max_variance))
+            .map(|&k| ResetReason::Variance {
+                index: k,
+                variance: p[(k, k)],
+            })
+    }
+
+    fn reset_from(&mut self, m: &Measurement<T>) -> Result<(), EstimateError> {
+        let (x, n) = (&self.state.nominal, &self.config.noise);
+        let (indices, sigma): (&[usize], SVector<T, 6>) = match *m {
+            Measurement::Pose { position, attitude } => {
+                let model = measurement::pose(x, n, &position, &attitude);
+                (&[0, 1, 2, 6, 7, 8], model.sigma)
+            }
+            Measurement::GpsPosition(p) => {
+                let s = measurement::gps_position(x, n, &p).sigma;
+                (
+                    &[0, 1, 2],
+                    SVector::<T, 6>::new(s[0], s[1], s[2], s[2], s[2], s[2]),
+                )
+            }
+            Measurement::GpsVelocity(_) => (&[3, 4, 5], SVector::repeat(n.gps_velocity)),
+            Measurement::Baro(_) => (&[2], SVector::repeat(n.baro)),
+        };
+        let mut p = self.state.covariance;
+        for (j, &k) in indices.iter().enumerate() {
+            p.row_mut(k).fill(T::zero());
+            p.column_mut(k).fill(T::zero());
+            p[(k, k)] = sigma[j] * sigma[j];
+        }
+        let nominal = measurement::overwrite(x, m);
+        self.commit(nominal, p, "reset")?;
+        self.state.rejections[m.source() as usize] = 0;
+        Ok(())
+    }
+
+    /// The gated Joseph-form update for a measurement of dimension `M`
+    /// (crate documentation, steps 1-5). Commits only an accepted update.
+    fn correct<const M: usize>(
+        &mut self,
+        what: &'static str,
+        model: &Model<T, M>,
+    ) -> Result<Fusion<T>, EstimateError> {
+        let p = &self.state.covariance;
+        // P H^T: the observed columns of P; H P H^T: their observed rows.
+        let mut pht = SMatrix::<T, ERROR_DIM, M>::zeros();
+        for (j, &k) in model.indices.iter().enumerate() {
+            pht.set_column(j, &p.column(k));
+        }
+        let r = SMatrix::<T, M, M>::from_diagonal(&model.sigma.component_mul(&model.sigma));
+        let mut s = r;
+        for (i, &k) in model.indices.iter().enumerate() {
+            for j in 0..M {
+                s[(i, j)] += pht[(k, j)];
+            }
+        }
+        let s = symmetric(&s);
+        let chol = s
+            .cholesky()
+            .ok_or(EstimateError::InnovationNotPositive { what })?;
+        let nis = model.residual.dot(&chol.solve(&model.residual));
+        if !nis.is_finite() {
+            return Err(EstimateError::Diverged { what });
+        }
+        let threshold = self.config.gate.threshold[M - 1];
+        if !(nis <= threshold) {
+            return Ok(Fusion::Rejected { nis, threshold });
+        }
+        let k = chol.solve(&pht.transpose()).transpose();
+        let dx: ErrorState<T> = k * model.residual;
+        let mut a = Covariance::identity();
+        for (j, &col) in model.indices.iter().enumerate() {
+            let kj = k.column(j);
+            a.column_mut(col).axpy(-T::one(), &kj, T::one());
+        }
+        let joseph = a * p * a.transpose() + k * r * k.transpose();
+        let g = reset_jacobian(&dx);
+        let p_new = g * joseph * g.transpose();
+        let nominal = self.state.nominal.inject(&dx);
+        self.commit(nominal, symmetric(&p_new), what)?;
+        Ok(Fusion::Accepted { nis })
+    }
+
+    fn commit(
+        &mut self,
+        nominal: Nominal<T>,
+        p: Covariance<T>,
+        what: &'static str,
+    ) -> Result<(), EstimateError> {
+        if !(nominal.is_finite() && all_finite(&p)) {
+            return Err(EstimateError::Diverged { what });
+        }
+        self.state.nominal = nominal;
+        self.state.covariance = p;
+        Ok(())
+    }
+}
+
+/// `(P + P^T) / 2`.
+fn symmetric<T: Real, const N: usize>(p: &SMatrix<T, N, N>) -> SMatrix<T, N, N> {
+    (p + p.transpose()) * c::<T>(0.5)
+}
+
+/// The Jacobian of the error reset after injecting `dx` (Solà eq. 287):
+/// identity but for `I - [dtheta / 2]x` on the attitude block.
+fn reset_jacobian<T: Real>(dx: &ErrorState<T>) -> Covariance<T> {
+    let half = dx.fixed_rows::<3>(index::ATTITUDE) * c::<T>(0.5);
+    let mut g = Covariance::identity();
+    g.fixed_view_mut::<3, 3>(index::ATTITUDE, index::ATTITUDE)
+        .copy_from(&(Matrix3::identity() - skew(&half.into_owned())));
+    g
+}
