@@ -4,12 +4,14 @@
 //! quad workspace.
 
 pub mod config;
+pub mod delayed;
 pub mod error;
 pub mod eskf;
 pub mod measurement;
 pub mod nominal;
 
 pub use config::{Config, Gate, Health, ImuNoise, MeasurementNoise, CHI2_999};
+pub use delayed::Delayed;
 pub use error::EstimateError;
 pub use eskf::{Eskf, FilterState, Fusion, ResetReason, Uncertainty};
 pub use measurement::{Measurement, Source};
