@@ -83,6 +83,11 @@ fn corpus_mcap_read() {
     replay("mcap_read");
 }
 
+#[test]
+fn corpus_estimator() {
+    replay("estimator");
+}
+
 /// GIVEN the closed loop of fuzz/corpus/care/regress-marginal-closed-loop
 /// (gains of 3e9 on dynamics of 1e2, its slowest closed-loop pair at
 /// -0.081) WHEN its nonzero entries of A and B move by up to 4 ulps THEN

@@ -186,6 +186,14 @@ pub struct Config<T> {
     /// Longest accepted IMU interval [s]; a longer gap is a lost stream,
     /// not something to integrate over.
     pub max_dt: T,
+    /// Largest accepted gyro component [rad/s] (default 100, beyond the
+    /// 35 rad/s full scale of MEMS gyros).
+    pub max_gyro: T,
+    /// Largest accepted accelerometer component [m/s^2] (default 1000,
+    /// beyond the 24 g full scale of MEMS accelerometers). With both
+    /// bounds the covariance grows at most polynomially between
+    /// measurements, whatever the samples.
+    pub max_accel: T,
 }
 
 impl<T: Real> Default for Config<T> {
@@ -197,6 +205,8 @@ impl<T: Real> Default for Config<T> {
             health: Health::default(),
             gravity: c(9.81),
             max_dt: c(0.1),
+            max_gyro: c(100.0),
+            max_accel: c(1000.0),
         }
     }
 }
@@ -210,6 +220,8 @@ impl<T: Real> Config<T> {
         self.health.validate()?;
         positive("gravity", self.gravity)?;
         positive("max_dt", self.max_dt)?;
+        positive("max_gyro", self.max_gyro)?;
+        positive("max_accel", self.max_accel)?;
         Ok(())
     }
 

@@ -21,6 +21,16 @@ pub enum EstimateError {
         /// Its value.
         value: f64,
     },
+    /// A sample lies outside the range the filter accepts (beyond any
+    /// IMU's full scale: a corrupted sample, not a measurement).
+    OutOfRange {
+        /// Which input.
+        what: &'static str,
+        /// Its largest absolute component.
+        value: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// A quaternion was refused by the model (zero or degenerate).
     Model(ModelError),
     /// The innovation covariance `S = H P H^T + R` is not numerically
@@ -70,6 +80,9 @@ impl fmt::Display for EstimateError {
             EstimateError::NonFinite { what } => write!(f, "{what} contains NaN or infinity"),
             EstimateError::Parameter { name, value } => {
                 write!(f, "parameter {name} = {value} is out of range")
+            }
+            EstimateError::OutOfRange { what, value, limit } => {
+                write!(f, "{what} of magnitude {value} exceeds {limit}")
             }
             EstimateError::Model(e) => write!(f, "model: {e}"),
             EstimateError::InnovationNotPositive { what } => {

@@ -218,10 +218,24 @@ impl<T: Real> Eskf<T> {
     /// `P <- F P F^T + Q dt`, then symmetrized.
     ///
     /// Errors (the filter unchanged): [`EstimateError::NonFinite`] for the
-    /// sample, [`EstimateError::Parameter`] for `dt` not in `(0, max_dt]`,
+    /// sample, [`EstimateError::OutOfRange`] for a component beyond
+    /// `max_gyro` or `max_accel`, [`EstimateError::Parameter`] for `dt`
+    /// not in `(0, max_dt]`,
     /// [`EstimateError::Diverged`] if the result would not be finite.
     pub fn propagate(&mut self, imu: &ImuSample<T>, dt: T) -> Result<(), EstimateError> {
         imu.validate()?;
+        for (what, v, limit) in [
+            ("gyro", imu.gyro, self.config.max_gyro),
+            ("accel", imu.accel, self.config.max_accel),
+        ] {
+            if !(v.amax() <= limit) {
+                return Err(EstimateError::OutOfRange {
+                    what,
+                    value: to_f64(v.amax()),
+                    limit: to_f64(limit),
+                });
+            }
+        }
         if !(dt > T::zero() && dt <= self.config.max_dt) {
             return Err(EstimateError::Parameter {
                 name: "dt",

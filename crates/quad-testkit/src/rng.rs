@@ -100,7 +100,10 @@ mod tests {
         let mean = sum / n as f64;
         let var = sq / n as f64 - mean * mean;
         let frac = tail as f64 / n as f64;
-        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.015, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.01 && (var - 1.0).abs() < 0.015,
+            "{mean} {var}"
+        );
         assert!((frac - 0.05).abs() < 0.003, "{frac}");
     }
 

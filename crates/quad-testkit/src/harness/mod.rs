@@ -15,6 +15,7 @@
 //! | `allocator`    | a preset and up to 16 wrenches                        |
 //! | `controllers`  | a prebuilt controller and a sequence of updates       |
 //! | `construction` | an airframe and one controller design on it           |
+//! | `estimator`    | a stream of IMU samples and measurements (any stamps) |
 //! | `mcap_read`    | bytes read as an MCAP log (feature `sim`)             |
 //!
 //! Everything here depends only on the workspace crates and `std` (no
@@ -25,6 +26,7 @@ pub mod care;
 pub mod construction;
 pub mod controllers;
 pub mod decode;
+pub mod estimator;
 #[cfg(feature = "sim")]
 pub mod log;
 pub mod model;
@@ -32,13 +34,14 @@ pub mod quaternion;
 
 /// The fuzz targets, by name (the file names under `fuzz/fuzz_targets/`
 /// and the directories under `fuzz/corpus/`).
-pub const TARGETS: [&str; 6] = [
+pub const TARGETS: [&str; 7] = [
     "params",
     "care",
     "allocator",
     "controllers",
     "construction",
     "mcap_read",
+    "estimator",
 ];
 
 /// The `params` target: airframe construction and the model on it
@@ -66,6 +69,7 @@ pub fn run(name: &str, data: &[u8]) {
         "controllers" => controllers::fuzz_controllers(data),
         "construction" => construction::fuzz_construction(data),
         "mcap_read" => log::fuzz_mcap_read(data),
+        "estimator" => estimator::fuzz_estimator(data),
         _ => panic!("unknown fuzz target {name}"),
     }
 }
