@@ -54,17 +54,17 @@ impl<T: Real> ImuNoise<T> {
 /// 0.1 m/s) and a MEMS barometer (0.3 m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeasurementNoise<T> {
-    /// Mocap position, per axis [m].
+    /// Mocap position, per axis \[m\].
     pub mocap_position: T,
-    /// Mocap attitude, per axis of the rotation vector [rad].
+    /// Mocap attitude, per axis of the rotation vector \[rad\].
     pub mocap_attitude: T,
-    /// GPS horizontal position, per axis [m].
+    /// GPS horizontal position, per axis \[m\].
     pub gps_horizontal: T,
-    /// GPS vertical position [m].
+    /// GPS vertical position \[m\].
     pub gps_vertical: T,
-    /// GPS velocity, per axis [m/s].
+    /// GPS velocity, per axis \[m/s\].
     pub gps_velocity: T,
-    /// Barometric altitude [m].
+    /// Barometric altitude \[m\].
     pub baro: T,
 }
 
@@ -181,15 +181,15 @@ pub struct Config<T> {
     pub gate: Gate<T>,
     /// Reset triggers.
     pub health: Health<T>,
-    /// Gravitational acceleration, along world -z [m/s^2].
+    /// Gravitational acceleration, along world -z \[m/s^2\].
     pub gravity: T,
-    /// Longest accepted IMU interval [s]; a longer gap is a lost stream,
+    /// Longest accepted IMU interval \[s\]; a longer gap is a lost stream,
     /// not something to integrate over.
     pub max_dt: T,
-    /// Largest accepted gyro component [rad/s] (default 100, beyond the
+    /// Largest accepted gyro component \[rad/s\] (default 100, beyond the
     /// 35 rad/s full scale of MEMS gyros).
     pub max_gyro: T,
-    /// Largest accepted accelerometer component [m/s^2] (default 1000,
+    /// Largest accepted accelerometer component \[m/s^2\] (default 1000,
     /// beyond the 24 g full scale of MEMS accelerometers). With both
     /// bounds the covariance grows at most polynomially between
     /// measurements, whatever the samples.

@@ -65,7 +65,7 @@ pub struct Delayed<T: Real, const N: usize> {
 }
 
 impl<T: Real, const N: usize> Delayed<T, N> {
-    /// The filter at the present `now` [us], with an empty history. Fails
+    /// The filter at the present `now` \[us\], with an empty history. Fails
     /// with [`EstimateError::Parameter`] for `N = 0`.
     pub fn new(filter: Eskf<T>, now: u64) -> Result<Self, EstimateError> {
         if N == 0 {
@@ -96,12 +96,12 @@ impl<T: Real, const N: usize> Delayed<T, N> {
         &self.filter
     }
 
-    /// The present [us]: the stamp of the last IMU sample.
+    /// The present \[us\]: the stamp of the last IMU sample.
     pub fn now(&self) -> u64 {
         self.now
     }
 
-    /// Measurements must be stamped after this [us] (`None`: only at the
+    /// Measurements must be stamped after this \[us\] (`None`: only at the
     /// present, the history is empty).
     pub fn oldest(&self) -> Option<u64> {
         (self.len > 0).then(|| self.slot(0).start)
@@ -125,7 +125,7 @@ impl<T: Real, const N: usize> Delayed<T, N> {
         &mut self.slots[(self.head + i) % N]
     }
 
-    /// Propagates to `stamp` [us] with `imu` held since the present (see
+    /// Propagates to `stamp` \[us\] with `imu` held since the present (see
     /// [`Eskf::propagate`]) and records the interval. Errors: those of
     /// [`Eskf::propagate`], [`EstimateError::NotMonotonic`] for a stamp
     /// not after the present; the filter and history unchanged.
@@ -155,7 +155,7 @@ impl<T: Real, const N: usize> Delayed<T, N> {
         Ok(())
     }
 
-    /// Fuses `m` stamped `stamp` [us] at its time (see the module
+    /// Fuses `m` stamped `stamp` \[us\] at its time (see the module
     /// documentation). Errors: those of [`Eskf::fuse`],
     /// [`EstimateError::TooOld`], [`EstimateError::FromTheFuture`]; on
     /// any error the filter and its history are as before.

@@ -14,15 +14,15 @@ use quad_model::Real;
 /// Initial standard deviations of the error state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Uncertainty<T> {
-    /// Position, per axis [m].
+    /// Position, per axis \[m\].
     pub position: T,
-    /// Velocity, per axis [m/s].
+    /// Velocity, per axis \[m/s\].
     pub velocity: T,
-    /// Attitude, per axis of the rotation vector [rad].
+    /// Attitude, per axis of the rotation vector \[rad\].
     pub attitude: T,
-    /// Gyro bias, per axis [rad/s].
+    /// Gyro bias, per axis \[rad/s\].
     pub gyro_bias: T,
-    /// Accelerometer bias, per axis [m/s^2].
+    /// Accelerometer bias, per axis \[m/s^2\].
     pub accel_bias: T,
 }
 

@@ -72,7 +72,7 @@
 //!    `P <- (I - K H) P (I - K H)^T + K R K^T` (Bucy and Joseph, 1968),
 //!    positive semi-definite for any gain, then symmetrized `(P + P^T)/2`;
 //! 5. injection `x̂ <- x̂ (+) dx` and the reset of the error (Solà eq.
-//!    284-287): `P <- G P G^T`, `G = I - [dtheta/2]x` on the attitude
+//!    284-287): `P <- G P G^T`, `G = I - \[dtheta/2\]x` on the attitude
 //!    block.
 //!
 //! **Reset path.** Before fusing, a measurement resets the components it

@@ -34,7 +34,7 @@ use quad_model::Real;
 /// Gains of the complementary filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MahonyGains<T> {
-    /// Proportional gain `k_P` [rad/s]: the attitude correction's
+    /// Proportional gain `k_P` \[rad/s\]: the attitude correction's
     /// bandwidth. Default 1 rad/s (Mahony et al. sec. VI use 1).
     pub kp: T,
     /// Integral gain `k_I` [rad/s^2 per rad]: the bias estimate's.
@@ -103,7 +103,7 @@ impl<T: Real> Mahony<T> {
         &self.attitude
     }
 
-    /// The gyro bias estimate [rad/s].
+    /// The gyro bias estimate \[rad/s\].
     pub fn bias(&self) -> &Vector3<T> {
         &self.bias
     }

@@ -17,19 +17,19 @@ use quad_model::{attitude, Real};
 /// A measurement, in world coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Measurement<T: Real> {
-    /// A motion-capture pose: position [m] and attitude (body to world).
+    /// A motion-capture pose: position \[m\] and attitude (body to world).
     /// The quaternion is renormalized (see [`quad_model::attitude`]).
     Pose {
-        /// Position [m].
+        /// Position \[m\].
         position: Vector3<T>,
         /// Attitude, body to world.
         attitude: UnitQuaternion<T>,
     },
-    /// A GPS position, already in the local world frame [m].
+    /// A GPS position, already in the local world frame \[m\].
     GpsPosition(Vector3<T>),
-    /// A GPS velocity, world frame [m/s].
+    /// A GPS velocity, world frame \[m/s\].
     GpsVelocity(Vector3<T>),
-    /// A barometric altitude, world z [m] (no baro offset is estimated:
+    /// A barometric altitude, world z \[m\] (no baro offset is estimated:
     /// a drifting or frozen barometer shows up as rejections).
     Baro(T),
 }

@@ -12,16 +12,16 @@ pub const ERROR_DIM: usize = 15;
 
 /// Offsets of the blocks of the error state (each 3 long).
 pub mod index {
-    /// Position error, world frame [m].
+    /// Position error, world frame \[m\].
     pub const POSITION: usize = 0;
-    /// Velocity error, world frame [m/s].
+    /// Velocity error, world frame \[m/s\].
     pub const VELOCITY: usize = 3;
-    /// Attitude error, a rotation vector in the body frame [rad]:
+    /// Attitude error, a rotation vector in the body frame \[rad\]:
     /// `q_true = q (x) Exp(dtheta)`.
     pub const ATTITUDE: usize = 6;
-    /// Gyro bias error [rad/s].
+    /// Gyro bias error \[rad/s\].
     pub const GYRO_BIAS: usize = 9;
-    /// Accelerometer bias error [m/s^2].
+    /// Accelerometer bias error \[m/s^2\].
     pub const ACCEL_BIAS: usize = 12;
 }
 
@@ -33,10 +33,10 @@ pub type ErrorState<T> = SVector<T, ERROR_DIM>;
 /// One IMU sample, body frame, held over the interval that follows it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuSample<T: Real> {
-    /// Gyro: body rates plus bias and noise [rad/s].
+    /// Gyro: body rates plus bias and noise \[rad/s\].
     pub gyro: Vector3<T>,
     /// Accelerometer: specific force `R^T (a - g)` plus bias and noise
-    /// [m/s^2] (at rest and level it reads `+g` along body z).
+    /// \[m/s^2\] (at rest and level it reads `+g` along body z).
     pub accel: Vector3<T>,
 }
 
@@ -56,15 +56,15 @@ impl<T: Real> ImuSample<T> {
 /// The nominal state of the error-state filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Nominal<T: Real> {
-    /// Position, world frame [m].
+    /// Position, world frame \[m\].
     pub position: Vector3<T>,
-    /// Velocity, world frame [m/s].
+    /// Velocity, world frame \[m/s\].
     pub velocity: Vector3<T>,
     /// Attitude, body to world (Hamilton, as [`RigidState::attitude`]).
     pub attitude: UnitQuaternion<T>,
-    /// Gyro bias [rad/s].
+    /// Gyro bias \[rad/s\].
     pub gyro_bias: Vector3<T>,
-    /// Accelerometer bias [m/s^2].
+    /// Accelerometer bias \[m/s^2\].
     pub accel_bias: Vector3<T>,
 }
 

@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use core::f64::consts::FRAC_PI_6;
 use nalgebra::{UnitQuaternion, Vector3};
 use quad_estimate::{Config, Uncertainty};
 
@@ -73,7 +74,7 @@ fn converges_from_a_wrong_attitude_and_bias() {
     s.gyro_bias = Vector3::new(0.02, -0.02, 0.02);
     let truth0 = s.nominal(&truth(flight.path, 0.0));
     let mut start = truth0;
-    start.attitude = truth0.attitude * UnitQuaternion::from_euler_angles(0.5236, 0.0, 0.5236);
+    start.attitude = truth0.attitude * UnitQuaternion::from_euler_angles(FRAC_PI_6, 0.0, FRAC_PI_6);
     start.gyro_bias = Vector3::zeros();
     let r = fly(
         &flight,

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use core::f64::consts::FRAC_PI_6;
 use nalgebra::{UnitQuaternion, Vector3};
 use quad_estimate::{EstimateError, ImuSample, Mahony, MahonyGains};
 
@@ -17,7 +18,7 @@ fn converges_with_a_heading_reference() {
     let mut s = Sensors::new(31, 1e-3, (0.0, 0.0));
     s.gyro_bias = Vector3::new(0.02, -0.01, 0.015);
     let k = truth(Path::Hover, 0.0);
-    let wrong = k.q * UnitQuaternion::from_euler_angles(0.5236, 0.349, 0.698);
+    let wrong = k.q * UnitQuaternion::from_euler_angles(FRAC_PI_6, 0.349, 0.698);
     let mut f = Mahony::new(MahonyGains::default(), wrong, G).unwrap();
     for _ in 0..60_000 {
         let imu = s.imu(&k);
@@ -43,7 +44,7 @@ fn gravity_alone_fixes_the_tilt() {
     let mut s = Sensors::new(32, 1e-3, (0.0, 0.0));
     s.gyro_bias = Vector3::new(0.02, -0.01, 0.0);
     let k = truth(Path::Hover, 0.0);
-    let wrong = k.q * UnitQuaternion::from_euler_angles(0.5236, 0.349, 0.0);
+    let wrong = k.q * UnitQuaternion::from_euler_angles(FRAC_PI_6, 0.349, 0.0);
     let mut f = Mahony::new(MahonyGains::default(), wrong, G).unwrap();
     for _ in 0..60_000 {
         f.update(&s.imu(&k), 1e-3).unwrap();
@@ -79,8 +80,10 @@ fn bad_inputs_are_typed_errors() {
         })
     ));
     assert_eq!(f, before);
-    let mut g = MahonyGains::<f64>::default();
-    g.kp = 0.0;
+    let g = MahonyGains::<f64> {
+        kp: 0.0,
+        ..Default::default()
+    };
     assert!(matches!(
         Mahony::new(g, UnitQuaternion::identity(), G),
         Err(EstimateError::Parameter { name: "kp", .. })

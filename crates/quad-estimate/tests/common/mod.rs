@@ -340,7 +340,7 @@ pub fn fly<T: Real>(
     let mut f = Eskf::new(config, start_t, uc).expect("valid filter");
     let steps = (flight.seconds * IMU_HZ as f64).round() as usize;
     let dt = 1.0 / IMU_HZ as f64;
-    let every = |hz: u32| if hz == 0 { 0 } else { (IMU_HZ / hz) as usize };
+    let every = |hz: u32| IMU_HZ.checked_div(hz).unwrap_or(0) as usize;
     let (m_every, g_every, b_every) = (
         every(flight.mocap_hz),
         every(flight.gps_hz),

@@ -28,11 +28,11 @@ pub const MAX_OPS: usize = 64;
 pub enum Op {
     /// An IMU sample `dt_us` after the present.
     Imu {
-        /// Body rates [rad/s].
+        /// Body rates \[rad/s\].
         gyro: Vector3<f64>,
-        /// Specific force [m/s^2].
+        /// Specific force \[m/s^2\].
         accel: Vector3<f64>,
-        /// Interval [us] (0 is a stamp that does not advance).
+        /// Interval \[us\] (0 is a stamp that does not advance).
         dt_us: u64,
     },
     /// A measurement stamped `age_us` before the present.
@@ -43,7 +43,7 @@ pub enum Op {
         v: Vector3<f64>,
         /// Quaternion components `[w, x, y, z]` of a pose.
         q: [f64; 4],
-        /// Age [us].
+        /// Age \[us\].
         age_us: u64,
     },
 }
