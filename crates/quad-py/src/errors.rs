@@ -166,6 +166,7 @@ pub fn control(e: ControlError) -> PyErr {
     match e {
         ControlError::Care(c) => care_error(&c, e.to_string()),
         ControlError::Solver { .. } => PyArithmeticError::new_err(e.to_string()),
+        ControlError::Qp(q) => crate::nmpc_dyn::qp_error(q, e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }

@@ -33,6 +33,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("QuaternionError", py.get_type::<errors::QuaternionError>())?;
     m.add("DelayError", py.get_type::<errors::DelayError>())?;
     m.add("MarginError", py.get_type::<errors::MarginError>())?;
+    m.add("QpError", py.get_type::<nmpc_dyn::QpError>())?;
     m.add("NMPC_HORIZONS", nmpc::HORIZONS.to_vec())?;
     m.add("SCHEDULE_CAPACITY", trajectory::SCHEDULE_CAPACITY)?;
     // Model.

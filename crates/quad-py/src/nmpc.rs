@@ -8,7 +8,7 @@ use crate::controller::{diagnostics_dict, Controller, Ctl};
 use crate::convert::{array_any, guarded, mat_out, matrix, rows_out, value_error, vec_out, vector};
 use crate::errors;
 use crate::model::{dist_arg, state_arg, Disturbance, Params};
-use crate::nmpc_dyn::NmpcDyn;
+use crate::nmpc_dyn::{make_rti, NmpcDyn, Report};
 use crate::trajectory::{Reference, SharedTraj, Trajectory};
 use nalgebra::{SMatrix, SVector, Vector4};
 use numpy::{PyArray1, PyArray2};
@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::nmpc::{
     AttitudeReference, Decision, HoldReference, Horizon, Method, Nmpc as RNmpc, NmpcConfig,
-    SolveReport, StepRule, Stop, Terminal, Tracking,
+    RtiOptions, RtiReport, SolveReport, StepRule, Stop, Terminal, Tracking,
 };
 use quad_control::reference::Reference as RRef;
 use quad_control::{ControlError, Controller as RController};
@@ -60,13 +60,16 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
     fn config(&self) -> NmpcConfig<f64> {
         *self.solver().config()
     }
+    fn rti_options(&self) -> Option<RtiOptions> {
+        None
+    }
     fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError> {
         let mut arr = [RRef::default(); N];
         arr.copy_from_slice(&refs[..N]);
         self.solver_mut().set_problem(x0, &arr)
     }
-    fn solve_current(&mut self) -> Result<SolveReport<f64>, ControlError> {
-        self.solver_mut().solve_current()
+    fn solve_current(&mut self) -> Result<Report, ControlError> {
+        self.solver_mut().solve_current().map(Report::Gradient)
     }
     fn cost(
         &mut self,
@@ -84,18 +87,19 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
     fn inputs(&self) -> Vec<Vector4<f64>> {
         self.solver().inputs().to_vec()
     }
-    fn set_inputs(&mut self, u: &[Vector4<f64>]) {
+    fn set_inputs(&mut self, u: &[Vector4<f64>]) -> Result<(), ControlError> {
         let mut arr = [Vector4::zeros(); N];
         arr.copy_from_slice(&u[..N]);
         self.solver_mut().set_inputs(&arr);
+        Ok(())
     }
     fn predicted(&self) -> Vec<SVector<f64, 12>> {
         (0..=N)
             .map(|i| self.solver().predicted(i).to_vector())
             .collect()
     }
-    fn report(&self) -> SolveReport<f64> {
-        *self.solver().report()
+    fn report(&self) -> Report {
+        Report::Gradient(*self.solver().report())
     }
     fn terminal_weight(&self) -> SMatrix<f64, 12, 12> {
         *self.solver().terminal_weight()
@@ -106,8 +110,8 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
     fn hover_input(&self) -> Vector4<f64> {
         self.solver().hover_input()
     }
-    fn scaling(&self) -> Vec<Vector4<f64>> {
-        self.solver().scaling().to_vec()
+    fn scaling(&self) -> Option<Vec<Vector4<f64>>> {
+        Some(self.solver().scaling().to_vec())
     }
     fn reset_solver(&mut self) {
         self.solver_mut().reset();
@@ -136,6 +140,20 @@ macro_rules! build_table {
                 _ => None,
             }
         }
+
+        /// The RTI NMPC with horizon `n`, if `n` is one of [`HORIZONS`].
+        pub fn build_rti(
+            n: usize,
+            params: &RParams<f64>,
+            cfg: &NmpcConfig<f64>,
+            opts: &RtiOptions,
+            h: PyHorizon,
+        ) -> Option<Result<Box<dyn NmpcDyn>, ControlError>> {
+            match n {
+                $($n => Some(make_rti::<$n>(params, cfg, opts, h)),)*
+                _ => None,
+            }
+        }
     };
 }
 
@@ -149,7 +167,38 @@ fn stop_str(s: Stop) -> &'static str {
     }
 }
 
-fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py, PyDict>> {
+fn report_dict<'py>(py: Python<'py>, r: &Report) -> PyResult<Bound<'py, PyDict>> {
+    match r {
+        Report::Gradient(r) => gradient_report_dict(py, r),
+        Report::Rti(r) => rti_report_dict(py, r),
+    }
+}
+
+/// The RTI report: the keys shared with the gradient methods
+/// (``iterations`` counts QP iterations, ``cap_hit`` means the QP was not
+/// certified) and the RTI's own.
+fn rti_report_dict<'py>(py: Python<'py>, r: &RtiReport<f64>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let g = r.diagnostics();
+    d.set_item("cost_before", g.cost_before)?;
+    d.set_item("cost_after", g.cost_after)?;
+    d.set_item("iterations", g.iterations)?;
+    d.set_item("cap_hit", g.cap_hit)?;
+    d.set_item("stop", if g.cap_hit { "cap" } else { "converged" })?;
+    d.set_item("violation", r.violation)?;
+    d.set_item("sqp_iterations", r.sqp_iterations)?;
+    d.set_item("qp_iterations", r.qp_iterations)?;
+    d.set_item("factorizations", r.qp.factorizations)?;
+    d.set_item("held", r.qp.held)?;
+    d.set_item("defect", r.defect)?;
+    d.set_item("step", r.step)?;
+    Ok(d)
+}
+
+fn gradient_report_dict<'py>(
+    py: Python<'py>,
+    r: &SolveReport<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("cost_before", r.cost_before)?;
     d.set_item("cost_after", r.cost_after)?;
@@ -164,8 +213,11 @@ fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py
     Ok(d)
 }
 
-/// Nonlinear MPC minimised by a bounded number of projected-gradient steps
-/// (thesis 2.3) over an RK4 prediction of the full model.
+/// Nonlinear MPC over an RK4 prediction of the full model, minimised by a
+/// bounded number of projected-gradient steps (thesis 2.3; the default) or,
+/// with ``method="rti"``, by a Gauss-Newton SQP in real-time-iteration
+/// form (multiple shooting, exact RK4 Jacobians, a Riccati QP with the
+/// input box inside it; bounded work per update).
 ///
 /// Defaults are the workspace's standard problem (``dt = 0.05``, Q =
 /// diag(10, 10, 30, 1, 1, 1, 1, 1, 1, 0.1, 0.1, 0.1), R = diag(0.1, 1, 1,
@@ -186,7 +238,16 @@ fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py
 /// ``attitude`` (``"level"`` or ``"flat"``), ``max_iterations``,
 /// ``max_backtracks``, ``tolerance``, ``method`` (``"two_metric"``, the
 /// default: the gradient scaled by the inverse hover Hessian on the free
-/// inputs; ``"spg"``: spectral projected gradient; ``"fista"``),
+/// inputs; ``"spg"``: spectral projected gradient; ``"fista"``; ``"rti"``:
+/// the real-time iteration, which takes ``sqp_iterations`` (SQP iterations
+/// per update, default 1) and ``qp_iterations`` (cap on projected Newton
+/// iterations, i.e. Riccati factorizations, per QP, default 8) and refuses
+/// the gradient-only options ``max_iterations``, ``tolerance``,
+/// ``step_rule``, ``memory``, ``step_min``, ``step_max``; its
+/// :attr:`scaling` does not exist and its :attr:`report` counts QP
+/// iterations, with ``sqp_iterations``, ``factorizations``, ``held``,
+/// ``defect`` and ``step``; a QP that cannot be solved raises
+/// :class:`QpError`),
 /// ``step_rule`` (``"bb"`` or ``"armijo"``, for SPG), ``memory``
 /// (non-monotone line-search memory; 1 is monotone), ``armijo``,
 /// ``step_min``, ``step_max``, ``disturbance`` (assumed by the prediction
@@ -198,6 +259,10 @@ fn report_dict<'py>(py: Python<'py>, r: &SolveReport<f64>) -> PyResult<Bound<'py
 /// >>> sol = mpc.solve(np.zeros(12), quadctl.Reference([1.0, 1.0, 1.0]))
 /// >>> sol["cost_after"] < sol["cost_before"], mpc.inputs.shape
 /// (True, (20, 4))
+/// >>> rti = quadctl.Nmpc(p, horizon=20, method="rti", qp_iterations=4)
+/// >>> rep = rti.solve(np.zeros(12), quadctl.Reference([1.0, 1.0, 1.0]))
+/// >>> rep["stop"], rti.config["qp_iterations"]
+/// ('converged', 4)
 #[pyclass(module = "quadctl", extends = Controller)]
 pub struct Nmpc {
     n: usize,
@@ -282,7 +347,8 @@ impl Nmpc {
         terminal = None, angle_limit = None, angle_weight = None, decision = "wrench",
         wrench_lo = None, wrench_hi = None, attitude = "level", max_iterations = None,
         max_backtracks = None, tolerance = None, method = None, step_rule = None, memory = None,
-        armijo = None, step_min = None, step_max = None, disturbance = None
+        armijo = None, step_min = None, step_max = None, disturbance = None,
+        sqp_iterations = None, qp_iterations = None
     ))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
@@ -310,6 +376,8 @@ impl Nmpc {
         step_min: Option<f64>,
         step_max: Option<f64>,
         disturbance: Option<&Disturbance>,
+        sqp_iterations: Option<u32>,
+        qp_iterations: Option<u32>,
     ) -> PyResult<PyClassInitializer<Self>> {
         guarded(|| {
             let p = &params.inner;
@@ -390,14 +458,34 @@ impl Nmpc {
             if let Some(v) = tolerance {
                 cfg.tolerance = v;
             }
-            if let Some(m) = method {
+            let rti = method == Some("rti");
+            if rti {
+                let gradient_only = [
+                    ("max_iterations", max_iterations.is_some()),
+                    ("tolerance", tolerance.is_some()),
+                    ("step_rule", step_rule.is_some()),
+                    ("memory", memory.is_some()),
+                    ("step_min", step_min.is_some()),
+                    ("step_max", step_max.is_some()),
+                ];
+                if let Some((name, _)) = gradient_only.iter().find(|(_, given)| *given) {
+                    return Err(value_error(format!(
+                        "{name} applies to the gradient methods; method=\"rti\" takes sqp_iterations and qp_iterations"
+                    )));
+                }
+            } else if sqp_iterations.is_some() || qp_iterations.is_some() {
+                return Err(value_error(
+                    "sqp_iterations and qp_iterations apply to method=\"rti\" only",
+                ));
+            }
+            if let Some(m) = method.filter(|_| !rti) {
                 cfg.method = match m {
                     "two_metric" => Method::TwoMetric,
                     "spg" => Method::Spg,
                     "fista" => Method::Fista,
                     _ => {
                         return Err(value_error(format!(
-                            "method must be \"two_metric\", \"spg\" or \"fista\", got {m:?}"
+                            "method must be \"two_metric\", \"spg\", \"fista\" or \"rti\", got {m:?}"
                         )))
                     }
                 };
@@ -432,7 +520,19 @@ impl Nmpc {
                 Some(t) => PyHorizon::Track(Tracking(SharedTraj(t.inner.clone()))),
                 None => PyHorizon::Hold(HoldReference),
             };
-            let ctl = match build(horizon, p, &cfg, h) {
+            let built = if rti {
+                let mut opts = RtiOptions::default();
+                if let Some(v) = sqp_iterations {
+                    opts.sqp_iterations = v;
+                }
+                if let Some(v) = qp_iterations {
+                    opts.qp_iterations = v;
+                }
+                build_rti(horizon, p, &cfg, &opts, h)
+            } else {
+                build(horizon, p, &cfg, h)
+            };
+            let ctl = match built {
                 Some(r) => r.map_err(errors::control)?,
                 None => {
                     return Err(value_error(format!(
@@ -489,14 +589,20 @@ impl Nmpc {
         d.set_item("max_iterations", c.max_iterations)?;
         d.set_item("max_backtracks", c.max_backtracks)?;
         d.set_item("tolerance", c.tolerance)?;
+        let rti = n.rti_options();
         d.set_item(
             "method",
-            match c.method {
-                Method::TwoMetric => "two_metric",
-                Method::Spg => "spg",
-                Method::Fista => "fista",
+            match (rti, c.method) {
+                (Some(_), _) => "rti",
+                (None, Method::TwoMetric) => "two_metric",
+                (None, Method::Spg) => "spg",
+                (None, Method::Fista) => "fista",
             },
         )?;
+        if let Some(o) = rti {
+            d.set_item("sqp_iterations", o.sqp_iterations)?;
+            d.set_item("qp_iterations", o.qp_iterations)?;
+        }
         d.set_item("memory", c.memory)?;
         d.set_item(
             "attitude",
@@ -600,8 +706,9 @@ impl Nmpc {
     fn set_inputs(mut slf: PyRefMut<'_, Self>, inputs: &Bound<'_, PyAny>) -> PyResult<()> {
         let n = slf.n;
         let u = inputs_arg(inputs, n, "inputs")?;
-        nmpc_mut(&mut slf)?.set_inputs(&u);
-        Ok(())
+        nmpc_mut(&mut slf)?
+            .set_inputs(&u)
+            .map_err(errors::control)
     }
 
     /// The predicted states x_0..x_N (N + 1, 12) under :attr:`inputs` after
@@ -659,8 +766,12 @@ impl Nmpc {
     #[getter]
     fn scaling<'py>(slf: PyRef<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = slf.n;
-        let data: Vec<f64> = nmpc_ref(&slf)?
-            .scaling()
+        let Some(scaling) = nmpc_ref(&slf)?.scaling() else {
+            return Err(value_error(
+                "scaling is the gradient methods' preconditioner; method=\"rti\" has none",
+            ));
+        };
+        let data: Vec<f64> = scaling
             .iter()
             .flat_map(|v| v.iter().copied())
             .collect();

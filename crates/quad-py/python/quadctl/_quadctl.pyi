@@ -45,6 +45,7 @@ __all__ = [
     "Nmpc",
     "Params",
     "PidCascade",
+    "QpError",
     "QuaternionError",
     "Reference",
     "Rotor",
@@ -96,6 +97,13 @@ class CareError(ValueError):
         "inaccurate",
         "numerical_overflow",
     ]
+
+class QpError(ArithmeticError):
+    """The QP of an RTI step could not be solved."""
+
+    kind: Literal["not_positive_definite", "non_finite"]
+    stage: int
+    what: Optional[str]
 
 # --- model -------------------------------------------------------------------
 
@@ -744,13 +752,15 @@ class Nmpc(Controller):
         max_iterations: Optional[int] = None,
         max_backtracks: Optional[int] = None,
         tolerance: Optional[float] = None,
-        method: Optional[Literal["two_metric", "spg", "fista"]] = None,
+        method: Optional[Literal["two_metric", "spg", "fista", "rti"]] = None,
         step_rule: Optional[Literal["bb", "barzilai_borwein", "armijo"]] = None,
         memory: Optional[int] = None,
         armijo: Optional[float] = None,
         step_min: Optional[float] = None,
         step_max: Optional[float] = None,
         disturbance: Optional[Disturbance] = None,
+        sqp_iterations: Optional[int] = None,
+        qp_iterations: Optional[int] = None,
     ) -> None: ...
     @property
     def horizon(self) -> int: ...

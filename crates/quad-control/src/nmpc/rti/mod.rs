@@ -333,6 +333,51 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         &self.report
     }
 
+    /// Sets the initial state and the references (as
+    /// [`super::NmpcSolver::set_problem`]) without solving.
+    ///
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity in the state
+    /// or a reference.
+    pub fn set_problem(
+        &mut self,
+        x0: &State<T>,
+        refs: &[Reference<T>; N],
+    ) -> Result<(), ControlError> {
+        self.prob.set_initial_state(x0)?;
+        self.set_references(refs)
+    }
+
+    /// The initial state last set (by [`Self::set_problem`],
+    /// [`Self::initialize`] or an update).
+    pub fn initial_state(&self) -> State<T> {
+        State::from_vector(&self.prob.x0)
+    }
+
+    /// The terminal weight `P_f` in use.
+    pub fn terminal_weight(&self) -> &nalgebra::SMatrix<T, 12, 12> {
+        &self.prob.pf
+    }
+
+    /// The cost of the problem last set at `u` (used as is, not projected),
+    /// simulated from the initial state, and its exact gradient into `grad`
+    /// if given: the same function and adjoint as
+    /// [`super::NmpcSolver::cost_and_gradient`], for checking a solution.
+    /// The rollout lives on the stack (`48 N` scalars).
+    ///
+    /// Errors: [`ControlError::Model`] if the prediction fails.
+    pub fn cost_and_gradient(
+        &self,
+        u: &[Vector4<T>; N],
+        grad: Option<&mut [Vector4<T>; N]>,
+    ) -> Result<T, ControlError> {
+        let mut ro = super::problem::Rollout::zeroed();
+        let j = self.prob.rollout(u, &mut ro)?;
+        if let Some(g) = grad {
+            self.prob.gradient(u, &ro, g)?;
+        }
+        Ok(j)
+    }
+
     /// Sets the references (`refs[k]` for the predicted state `x_{k+1}`).
     ///
     /// Errors: [`ControlError::NonFinite`].
@@ -558,8 +603,7 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         x0: &State<T>,
         refs: &[Reference<T>; N],
     ) -> Result<RtiReport<T>, ControlError> {
-        self.prob.set_initial_state(x0)?;
-        self.set_references(refs)?;
+        self.set_problem(x0, refs)?;
         self.solve_current()
     }
 
