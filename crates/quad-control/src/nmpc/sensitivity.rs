@@ -28,7 +28,7 @@
 //! so a product costs 45 % of the dense one. The step's `Phi_x` inherits
 //! the pattern as a block upper triangle with an identity first block,
 //! which the Riccati recursion of [`super::rti`] exploits
-//! ([`mul_phi`], [`phi_tr_mul`]). The test
+//! ([`congruence`], [`phi_tr_mul`]). The test
 //! `model_jacobian_has_the_block_pattern` holds the model to that pattern
 //! at random points, so a model term outside it fails a test instead of
 //! being dropped here.
@@ -70,28 +70,56 @@ pub(crate) fn model_mul<T: Real, const C: usize>(
     out
 }
 
-/// `P Phi` for a step Jacobian `Phi_x` with the model's pattern: block
-/// upper triangular in `[p, v, eta, omega]` with an identity first block
-/// (nothing depends on the position), as the products of
-/// [`model_mul`] leave it. 56 % of the dense product's work.
+/// `Phi' P Phi` for a symmetric `P` and a step Jacobian `Phi_x` with the
+/// model's pattern: block upper triangular in `[p, v, eta, omega]` with an
+/// identity first block (nothing depends on the position), as the
+/// products of [`model_mul`] leave it. Only the upper block triangle is
+/// formed, from the rows of `P Phi` it reads (block column `j` of `P Phi`
+/// down to block row `j`), and mirrored: 40 % of the dense product's work.
+/// The diagonal blocks are symmetric only to rounding.
 #[inline]
-pub(crate) fn mul_phi<T: Real>(p: &M12<T>, a: &M12<T>) -> M12<T> {
+pub(crate) fn congruence<T: Real>(p: &M12<T>, a: &M12<T>) -> M12<T> {
+    let (a1, a2, a3) = (
+        a.fixed_view::<6, 3>(0, 3),
+        a.fixed_view::<9, 3>(0, 6),
+        a.fixed_columns::<3>(9),
+    );
+    let pa1 = p.fixed_view::<6, 6>(0, 0) * a1;
+    let pa2 = p.fixed_view::<9, 9>(0, 0) * a2;
+    let pa3 = p * a3;
     let mut out = M12::zeros();
-    out.fixed_columns_mut::<3>(0)
-        .copy_from(&p.fixed_columns::<3>(0));
-    out.fixed_columns_mut::<3>(3)
-        .copy_from(&(p.fixed_columns::<6>(0) * a.fixed_view::<6, 3>(0, 3)));
-    out.fixed_columns_mut::<3>(6)
-        .copy_from(&(p.fixed_columns::<9>(0) * a.fixed_view::<9, 3>(0, 6)));
-    out.fixed_columns_mut::<3>(9)
-        .copy_from(&(p * a.fixed_columns::<3>(9)));
+    out.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&p.fixed_view::<3, 3>(0, 0));
+    out.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&pa1.fixed_rows::<3>(0));
+    out.fixed_view_mut::<3, 3>(0, 6)
+        .copy_from(&pa2.fixed_rows::<3>(0));
+    out.fixed_view_mut::<3, 3>(0, 9)
+        .copy_from(&pa3.fixed_rows::<3>(0));
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&a1.tr_mul(&pa1));
+    out.fixed_view_mut::<3, 3>(3, 6)
+        .copy_from(&a1.tr_mul(&pa2.fixed_rows::<6>(0)));
+    out.fixed_view_mut::<3, 3>(3, 9)
+        .copy_from(&a1.tr_mul(&pa3.fixed_rows::<6>(0)));
+    out.fixed_view_mut::<3, 3>(6, 6).copy_from(&a2.tr_mul(&pa2));
+    out.fixed_view_mut::<3, 3>(6, 9)
+        .copy_from(&a2.tr_mul(&pa3.fixed_rows::<9>(0)));
+    out.fixed_view_mut::<3, 3>(9, 9).copy_from(&a3.tr_mul(&pa3));
+    for i in 3..12 {
+        for j in 0..(i / 3) * 3 {
+            out[(i, j)] = out[(j, i)];
+        }
+    }
     out
 }
 
-/// `Phi' X` for a step Jacobian with the pattern of [`mul_phi`].
+/// `Phi' X` for a step Jacobian with the pattern of [`congruence`].
 #[inline]
-pub(crate) fn phi_tr_mul<T: Real>(a: &M12<T>, x: &M12<T>) -> M12<T> {
-    let mut out = M12::zeros();
+pub(crate) fn phi_tr_mul<T: Real, const C: usize>(
+    a: &M12<T>,
+    x: &SMatrix<T, 12, C>,
+) -> SMatrix<T, 12, C> {
+    let mut out = SMatrix::<T, 12, C>::zeros();
     out.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(0));
     out.fixed_rows_mut::<3>(3)
         .copy_from(&a.fixed_view::<6, 3>(0, 3).tr_mul(&x.fixed_rows::<6>(0)));

@@ -81,7 +81,7 @@
 //! solve returns the last iterate, which is feasible and no worse than the
 //! warm start.
 
-use super::super::sensitivity::{mul_phi, phi_tr_mul, M12x4, M12};
+use super::super::sensitivity::{congruence, phi_tr_mul, M12x4, M12};
 use super::QpError;
 use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
 use quad_model::scalar::{c, Real};
@@ -159,8 +159,16 @@ impl<T: Real> Default for QpReport<T> {
     }
 }
 
-fn fin<'a, T: Real + 'a>(mut it: impl Iterator<Item = &'a T>) -> bool {
-    it.all(|v| v.is_finite())
+/// Whether every entry is finite, without early exit (a branch-free fold
+/// the compiler vectorizes: the check runs on every update).
+fn fin<T: Real>(parts: &[&[T]]) -> bool {
+    let mut ok = true;
+    for part in parts {
+        for v in part.iter() {
+            ok &= v.is_finite();
+        }
+    }
+    ok
 }
 
 impl<T: Real, const N: usize> QpData<T, N> {
@@ -187,15 +195,15 @@ impl<T: Real, const N: usize> QpData<T, N> {
     /// one and its stage.
     pub fn check(&self) -> Result<(), QpError> {
         for k in 0..N {
-            let what = if !fin(self.a[k].iter().chain(self.b[k].iter())) {
+            let what = if !fin(&[self.a[k].as_slice(), self.b[k].as_slice()]) {
                 Some("dynamics Jacobians")
-            } else if !fin(self.c[k].iter()) {
+            } else if !fin(&[self.c[k].as_slice()]) {
                 Some("defect")
-            } else if !fin(self.hinge[k].iter().chain(self.wv[k].iter())) {
+            } else if !fin(&[&self.hinge[k], self.wv[k].as_slice()]) {
                 Some("state cost")
-            } else if !fin(self.r[k].iter().chain(self.rv[k].iter())) {
+            } else if !fin(&[self.r[k].as_slice(), self.rv[k].as_slice()]) {
                 Some("input cost")
-            } else if !fin(self.lo[k].iter().chain(self.hi[k].iter())) {
+            } else if !fin(&[self.lo[k].as_slice(), self.hi[k].as_slice()]) {
                 Some("input box")
             } else {
                 None
@@ -260,7 +268,12 @@ impl<T: Real, const N: usize> Qp<T, N> {
         self.valid = false;
     }
 
-    /// Factors the face of `self.held` unless already factored.
+    /// Factors the face of `self.held` unless already factored. The
+    /// recursion runs backwards and `P_k` depends on the held sets of the
+    /// stages `k..N` only, so after a change of the held set it restarts at
+    /// the last stage that changed, from the stored `P_{k+1}`: the active
+    /// set of a step response changes early in the horizon, where a
+    /// refactorization is then a few stages, not `N`.
     ///
     /// Errors: [`QpError::NotPositiveDefinite`] when a block `M_k` has no
     /// Cholesky factor, [`QpError::NonFinite`] when the recursion
@@ -269,15 +282,27 @@ impl<T: Real, const N: usize> Qp<T, N> {
         if self.valid && self.factored == self.held {
             return Ok(());
         }
+        let top = if self.valid {
+            (0..N)
+                .rev()
+                .find(|&k| self.factored[k] != self.held[k])
+                .unwrap_or(N - 1)
+        } else {
+            N - 1
+        };
+        let mut p = if self.valid {
+            self.pn[top]
+        } else {
+            self.data.w_mat(N - 1)
+        };
         self.valid = false;
         *count += 1;
-        let mut p = self.data.w_mat(N - 1);
-        for k in (0..N).rev() {
+        for k in (0..=top).rev() {
             let (a, b) = (&self.data.a[k], &self.data.b[k]);
             let pb = p * b;
-            let pa = mul_phi(&p, a);
             let mut m = self.data.r[k] + b.tr_mul(&pb);
-            let mut g = b.tr_mul(&pa);
+            // `B' P A = (A' P B)'`, by the pattern of `A`.
+            let mut g = phi_tr_mul(a, &pb).transpose();
             for i in 0..4 {
                 if self.held[k][i] {
                     for j in 0..4 {
@@ -297,7 +322,17 @@ impl<T: Real, const N: usize> Qp<T, N> {
             self.gain[k] = g;
             if k > 0 {
                 let mg = minv * g;
-                let next = self.data.w_mat(k - 1) + phi_tr_mul(a, &pa) - g.tr_mul(&mg);
+                // `G' M^-1 G` is symmetric: its upper triangle, mirrored.
+                let mut next = self.data.w_mat(k - 1) + congruence(&p, a);
+                for j in 0..12 {
+                    for i in 0..=j {
+                        let v = g.column(i).dot(&mg.column(j));
+                        next[(i, j)] -= v;
+                        if i != j {
+                            next[(j, i)] -= v;
+                        }
+                    }
+                }
                 p = (next + next.transpose()) * c::<T>(0.5);
                 if !p.iter().all(|v| v.is_finite()) {
                     return Err(QpError::NonFinite {

@@ -67,12 +67,15 @@ fn step_jacobians_match_central_differences() {
             assert_eq!(j.next, prob.step(&x, &u).unwrap());
             // The structured Riccati products against the dense ones.
             let m = SMatrix::<f64, 12, 12>::from_fn(|_, _| rng.range(-1.0, 1.0));
-            let sens = &super::super::sensitivity::mul_phi;
-            let e1 = (sens(&m, &j.phi_x) - m * j.phi_x).amax();
+            let m = m + m.transpose();
+            let sens = &super::super::sensitivity::congruence;
+            let dense = j.phi_x.tr_mul(&(m * j.phi_x));
+            let e1 = (sens(&m, &j.phi_x) - dense).amax();
+            let b = SMatrix::<f64, 12, 4>::from_fn(|_, _| rng.range(-1.0, 1.0));
             let e2 =
-                (super::super::sensitivity::phi_tr_mul(&j.phi_x, &m) - j.phi_x.tr_mul(&m)).amax();
+                (super::super::sensitivity::phi_tr_mul(&j.phi_x, &b) - j.phi_x.tr_mul(&b)).amax();
             assert!(
-                e1.max(e2) < 1e-12 * (1.0 + (m * j.phi_x).amax()),
+                e1.max(e2) < 1e-12 * (1.0 + dense.amax()),
                 "{e1:e} {e2:e}"
             );
             for i in 0..16 {
