@@ -73,17 +73,24 @@ def problem():
 
 
 def closed_loop(step, params):
-    """Runs the step response; ``step(t, x)`` returns the wrench (4,)."""
+    """Runs the step response; ``step(t, x)`` returns the wrench (4,).
+
+    Each call is timed twice: wall clock (what the loop waits for) and the
+    thread's CPU time (the same without the time the scheduler gave to
+    other processes: on a loaded machine a preempted call costs a whole
+    scheduler slice of wall time, which says nothing about the solver)."""
     model = NumpyModel(params)
     sub = int(round(DT * PLANT_RATE))
     h = 1.0 / PLANT_RATE
     x = np.zeros(12)
-    times, errs = [], []
+    times, cpu, errs = [], [], []
     for k in range(STEPS):
         errs.append(np.linalg.norm(x[:3] - TARGET))
+        c0 = time.thread_time_ns()
         t0 = time.perf_counter()
         u = np.asarray(step(k * DT, x), dtype=float)
         times.append(time.perf_counter() - t0)
+        cpu.append(1e-9 * (time.thread_time_ns() - c0))
         for _ in range(sub):
             x = model.rk4_step_wrench(x, u, h)
     errs.append(np.linalg.norm(x[:3] - TARGET))
@@ -95,6 +102,9 @@ def closed_loop(step, params):
         "p95_solve": float(np.percentile(times, 95)),
         "worst_solve": float(np.max(rest)),
         "first_solve": times[0],
+        "mean_cpu": float(np.mean(cpu)),
+        "p95_cpu": float(np.percentile(cpu, 95)),
+        "worst_cpu": float(np.max(cpu[1:])),
         "rmse": float(np.sqrt(np.mean(errs**2))),
         "final_error": float(errs[-1]),
     }
@@ -388,16 +398,35 @@ def markdown(res):
     )
     lines.append("")
     ip = res.get("ipopt")
-    lines.append("| solver | mean ms | median ms | p95 ms | worst ms (after the first) | first ms | RMSE | vs IPOPT |")
-    lines.append("|---|---|---|---|---|---|---|---|")
+    lines.append(
+        "| solver | mean ms | median ms | p95 ms | worst ms (after the first) | first ms "
+        "| CPU mean / p95 / worst ms | RMSE | vs IPOPT |"
+    )
+    lines.append("|---|---|---|---|---|---|---|---|---|")
     for name, r in res["runs"].items():
         vs = f"{100 * (r['rmse'] / ip['rmse'] - 1):+.2f} %" if ip else "n/a"
         lines.append(
             f"| {name} | {1e3 * r['mean_solve']:.3f} | {1e3 * r['median_solve']:.3f} | {1e3 * r['p95_solve']:.3f} "
-            f"| {1e3 * r['worst_solve']:.3f} | {1e3 * r['first_solve']:.3f} | {r['rmse']:.5f} m | {vs} |"
+            f"| {1e3 * r['worst_solve']:.3f} | {1e3 * r['first_solve']:.3f} "
+            f"| {1e3 * r['mean_cpu']:.3f} / {1e3 * r['p95_cpu']:.3f} / {1e3 * r['worst_cpu']:.3f} "
+            f"| {r['rmse']:.5f} m | {vs} |"
         )
     if ip:
-        lines.append(f"| IPOPT (tol 1e-8, reference) | {1e3 * ip['mean_solve']:.2f} | | | | | {ip['rmse']:.5f} m | |")
+        lines.append(f"| IPOPT (tol 1e-8, reference) | {1e3 * ip['mean_solve']:.2f} | | | | | | {ip['rmse']:.5f} m | |")
+    ac = res["runs"].get("acados SQP-RTI, partial-condensing HPIPM")
+    rti = res["runs"].get("quadctl.Nmpc RTI (one SQP iteration per update)")
+    if ac and rti:
+        # Issue 17: the RTI at most 1/3 of acados's mean, p95 and worst,
+        # RMSE within 0.5 % of IPOPT's.
+        def ratios(keys):
+            return ", ".join(f"{k.split('_')[0]} {rti[k] / ac[k]:.2f}" for k in keys)
+
+        lines.append("")
+        lines.append(
+            f"RTI over acados (target at most 0.33 each): wall clock {ratios(['mean_solve', 'p95_solve', 'worst_solve'])}; "
+            f"thread CPU time {ratios(['mean_cpu', 'p95_cpu', 'worst_cpu'])}"
+            + (f"; RTI RMSE {100 * (rti['rmse'] / ip['rmse'] - 1):+.2f} % of IPOPT's (target within 0.5 %)." if ip else ".")
+        )
     return "\n".join(lines)
 
 

@@ -52,7 +52,9 @@
 //!
 //! Per SQP iteration: one linearization as above, at most
 //! [`RtiOptions::qp_iterations`] Riccati factorizations (each `N` stages of
-//! fixed 12 x 12 and 12 x 4 products and one 4 x 4 Cholesky) and at most
+//! fixed 12 x 12 and 12 x 4 products and one 4 x 4 Cholesky; after a
+//! change of the held set only the stages up to the last one that changed,
+//! see [`qp`]) and at most
 //! `qp_iterations * (max_backtracks + 3)` linear passes over the horizon
 //! ([`NmpcConfig::max_backtracks`]). Per update: that times
 //! [`RtiOptions::sqp_iterations`]. Every loop is bounded by `N` or a cap;
