@@ -169,10 +169,23 @@ fn describe(s: Subject) -> &'static str {
             "axis gains by CARE: position Q = diag(10, 10), attitude Q = diag(1e4, 100), R = 1"
         }
         Subject::Nmpc => "NmpcConfig::standard, N = 10 x 50 ms, terminal weight by CARE",
+        Subject::NmpcRti => {
+            "the same problem by the real-time iteration: Gauss-Newton SQP, Riccati QP, 1 SQP / <= 8 QP iterations"
+        }
         Subject::Geometric => "Lee et al. SE(3), GeometricGains::belkheiri, no CARE",
         Subject::PidCascade => "PX4-style cascade: rate 1 kHz, attitude 250 Hz, position 100 Hz",
     }
 }
+
+/// Subjects of the suite the device skips. The RTI NMPC (f32, N = 10) is
+/// 25,880 B and its construction (`RtiSolver::new` builds the problem,
+/// the CARE's terminal weight and the QP's buffers by value, moved through
+/// `Result`s) overflowed the stack: the stack pointer went 38-61 KB below
+/// the bottom of RAM, i.e. about 100-125 KB of stack where 64 KiB is all
+/// the RAM (measured with the subject flown, issue 17). It flies the same
+/// hover recovery in f32 on the host (`quad-selftest/tests/agreement.rs`).
+/// Flash is not the limit: with it, the image was 249,660 B of 262,144.
+const NOT_ON_DEVICE: [Subject; 1] = [Subject::NmpcRti];
 
 /// Runs the suite; `true` when everything passed.
 #[inline(never)]
@@ -215,6 +228,13 @@ fn run() -> bool {
     let mut costs = [quad_selftest::UpdateCost::default(); Subject::ALL.len()];
     let mut overall_peak = 0usize;
     for (i, s) in Subject::ALL.into_iter().enumerate() {
+        if NOT_ON_DEVICE.contains(&s) {
+            hprintln!(
+                "[{}] not flown on the device: it does not fit the 64 KiB of RAM (see NOT_ON_DEVICE)",
+                s.name()
+            );
+            continue;
+        }
         hprintln!(
             "[{}] hover recovery, 5 s, plant 1 kHz, controller {} Hz",
             s.name(),
@@ -270,6 +290,9 @@ fn run() -> bool {
         hprintln!("instructions per update (f32, Cortex-M4F):");
         hprintln!("icount controller      Hz         mean        first max-after-1st");
         for (s, c) in Subject::ALL.into_iter().zip(costs.iter()) {
+            if NOT_ON_DEVICE.contains(&s) {
+                continue;
+            }
             hprintln!(
                 "icount {:11} {:7} {:12} {:12} {:14}",
                 s.name(),

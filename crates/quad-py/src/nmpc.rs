@@ -483,11 +483,9 @@ impl Nmpc {
                     "two_metric" => Method::TwoMetric,
                     "spg" => Method::Spg,
                     "fista" => Method::Fista,
-                    _ => {
-                        return Err(value_error(format!(
-                            "method must be \"two_metric\", \"spg\", \"fista\" or \"rti\", got {m:?}"
-                        )))
-                    }
+                    _ => return Err(value_error(format!(
+                        "method must be \"two_metric\", \"spg\", \"fista\" or \"rti\", got {m:?}"
+                    ))),
                 };
             }
             if let Some(v) = memory {
@@ -706,9 +704,7 @@ impl Nmpc {
     fn set_inputs(mut slf: PyRefMut<'_, Self>, inputs: &Bound<'_, PyAny>) -> PyResult<()> {
         let n = slf.n;
         let u = inputs_arg(inputs, n, "inputs")?;
-        nmpc_mut(&mut slf)?
-            .set_inputs(&u)
-            .map_err(errors::control)
+        nmpc_mut(&mut slf)?.set_inputs(&u).map_err(errors::control)
     }
 
     /// The predicted states x_0..x_N (N + 1, 12) under :attr:`inputs` after
@@ -771,10 +767,7 @@ impl Nmpc {
                 "scaling is the gradient methods' preconditioner; method=\"rti\" has none",
             ));
         };
-        let data: Vec<f64> = scaling
-            .iter()
-            .flat_map(|v| v.iter().copied())
-            .collect();
+        let data: Vec<f64> = scaling.iter().flat_map(|v| v.iter().copied()).collect();
         Ok(rows_out(py, n, 4, data))
     }
 

@@ -42,7 +42,7 @@ mod suite;
 pub use meter::{Meter, NoMeter, UpdateCost};
 pub use suite::{
     axis_care_residual, hover_care, run_subject, run_subject_metered, Subject, SubjectReport,
-    SuiteNmpc, NMPC_HORIZON,
+    SuiteNmpc, SuiteRtiNmpc, NMPC_HORIZON,
 };
 
 use nalgebra::Vector3;

@@ -7,7 +7,7 @@ use quad_control::care::{self, CareOptions};
 use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
 use quad_control::geometric::{Geometric, GeometricGains};
 use quad_control::lqr::{hover_linearization, Lqr, LqrWeights};
-use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig, RtiNmpc, RtiOptions};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::{ControlError, Controller};
 use quad_model::scalar::{c, Real};
@@ -61,6 +61,10 @@ pub const NMPC_HORIZON: usize = 10;
 /// The NMPC of the self-test suite.
 pub type SuiteNmpc<T> = Nmpc<T, NMPC_HORIZON, HoldReference>;
 
+/// The RTI NMPC of the self-test suite (same problem and horizon as
+/// [`SuiteNmpc`]).
+pub type SuiteRtiNmpc<T> = RtiNmpc<T, NMPC_HORIZON, HoldReference>;
+
 /// The controllers of the self-test suite, each built on the device from the
 /// airframe (gains by the CARE solver at construction).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,6 +76,10 @@ pub enum Subject {
     /// NMPC, [`NmpcConfig::standard`], horizon [`NMPC_HORIZON`], set point
     /// held over the horizon.
     Nmpc,
+    /// The same NMPC problem solved by the real-time iteration
+    /// ([`RtiNmpc`], [`RtiOptions::default`]: one SQP iteration, at most
+    /// 8 QP iterations per update).
+    NmpcRti,
     /// Geometric SE(3) control, [`GeometricGains::belkheiri`] (no CARE).
     Geometric,
     /// The P/PID cascade, [`PidCascadeGains::px4`], called at 1 kHz with
@@ -81,10 +89,11 @@ pub enum Subject {
 
 impl Subject {
     /// Every subject, in the order the firmware runs them.
-    pub const ALL: [Subject; 5] = [
+    pub const ALL: [Subject; 6] = [
         Subject::Lqr,
         Subject::FlLqr,
         Subject::Nmpc,
+        Subject::NmpcRti,
         Subject::Geometric,
         Subject::PidCascade,
     ];
@@ -95,6 +104,7 @@ impl Subject {
             Subject::Lqr => "lqr",
             Subject::FlLqr => "fl-lqr",
             Subject::Nmpc => "nmpc",
+            Subject::NmpcRti => "nmpc-rti",
             Subject::Geometric => "geometric",
             Subject::PidCascade => "pid-cascade",
         }
@@ -104,7 +114,8 @@ impl Subject {
     /// for the FL-LQR, whose acceleration inversion limits the commanded
     /// tilt to 0.6 rad (it peaks at the initial 0.44); 0.7 rad for the
     /// NMPC, whose limit on roll and pitch (0.5 rad) is soft and is
-    /// overshot during the recovery (peaks of 0.53-0.58 rad); 1.2 rad for
+    /// overshot during the recovery (peaks of 0.53-0.58 rad), and for its
+    /// RTI solver; 1.2 rad for
     /// the LQR with the thesis's weights, which has no tilt limit and peaks
     /// at 1.06 rad while its torque saturates; 1.4 rad for the geometric
     /// controller, which has none either and peaks at 1.30 rad; 0.8 rad for
@@ -114,7 +125,7 @@ impl Subject {
         let max_tilt = match self {
             Subject::Lqr => c(1.2),
             Subject::FlLqr => b.max_tilt,
-            Subject::Nmpc => c(0.7),
+            Subject::Nmpc | Subject::NmpcRti => c(0.7),
             Subject::Geometric => c(GEOMETRIC_MAX_TILT),
             Subject::PidCascade => c(CASCADE_MAX_TILT),
         };
@@ -136,12 +147,12 @@ impl Subject {
     }
 
     /// Plant steps (1 kHz) per controller update: 5 (200 Hz) for the
-    /// explicit control laws, 10 (100 Hz) for the NMPC, whose prediction
+    /// explicit control laws, 10 (100 Hz) for the NMPCs, whose prediction
     /// step is 50 ms and whose solve costs far more.
     pub fn control_every(self) -> u32 {
         match self {
             Subject::Lqr | Subject::FlLqr | Subject::Geometric => 5,
-            Subject::Nmpc => 10,
+            Subject::Nmpc | Subject::NmpcRti => 10,
             Subject::PidCascade => 1,
         }
     }
@@ -159,6 +170,7 @@ impl Subject {
             Subject::Lqr => core::mem::size_of::<Lqr<T>>(),
             Subject::FlLqr => core::mem::size_of::<FlLqr<T>>(),
             Subject::Nmpc => core::mem::size_of::<SuiteNmpc<T>>(),
+            Subject::NmpcRti => core::mem::size_of::<SuiteRtiNmpc<T>>(),
             Subject::Geometric => core::mem::size_of::<Geometric<T>>(),
             Subject::PidCascade => core::mem::size_of::<PidCascade<T>>(),
         }
@@ -223,6 +235,7 @@ pub fn run_subject_metered<T: Real>(
         Subject::Lqr => run_lqr(params, &scenario, meter)?,
         Subject::FlLqr => run_fl_lqr(params, &scenario, meter)?,
         Subject::Nmpc => run_nmpc(params, &scenario, meter)?,
+        Subject::NmpcRti => run_nmpc_rti(params, &scenario, meter)?,
         Subject::Geometric | Subject::PidCascade => {
             (run_law(params, &scenario, subject, meter)?, T::zero())
         }
@@ -324,4 +337,28 @@ fn build_nmpc<T: Real>(
     cfg: &NmpcConfig<T>,
 ) -> Result<SuiteNmpc<T>, ControlError> {
     SuiteNmpc::holding(params, cfg)
+}
+
+#[inline(never)]
+fn run_nmpc_rti<T: Real>(
+    params: &Params<T>,
+    scenario: &HoverRecovery<T>,
+    meter: &mut dyn Meter,
+) -> Result<(RecoveryReport<T>, T), ControlError> {
+    let cfg = NmpcConfig::standard(params);
+    let (res, _) = hover_care(params, &cfg.q, &cfg.r)?;
+    let mut built = build_nmpc_rti(params, &cfg);
+    let ctrl = match &mut built {
+        Ok(c) => c,
+        Err(e) => return Err(*e),
+    };
+    Ok((fly(params, scenario, ctrl, meter)?, res))
+}
+
+#[inline(never)]
+fn build_nmpc_rti<T: Real>(
+    params: &Params<T>,
+    cfg: &NmpcConfig<T>,
+) -> Result<SuiteRtiNmpc<T>, ControlError> {
+    SuiteRtiNmpc::holding(params, cfg, &RtiOptions::default())
 }

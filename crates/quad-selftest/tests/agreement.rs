@@ -39,7 +39,7 @@ fn tolerance(s: Subject) -> Tolerance {
             final_error: 1e-4,
             tilt: 1e-4,
         },
-        Subject::Nmpc => Tolerance {
+        Subject::Nmpc | Subject::NmpcRti => Tolerance {
             checkpoint: [5e-2, 5e-3, 1e-3, 1e-3, 1e-3],
             final_error: 1e-3,
             tilt: 0.1,
@@ -155,6 +155,11 @@ fn pid_cascade_f32_passes_and_agrees_with_f64() {
 #[test]
 fn nmpc_f32_passes_and_agrees_with_f64() {
     check(Subject::Nmpc);
+}
+
+#[test]
+fn nmpc_rti_f32_passes_and_agrees_with_f64() {
+    check(Subject::NmpcRti);
 }
 
 /// f32 controllers are smaller than f64 ones (sizes on a 64-bit host; the

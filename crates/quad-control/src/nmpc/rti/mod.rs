@@ -271,22 +271,34 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         opts: &RtiOptions,
     ) -> Result<Self, ControlError> {
         opts.validate()?;
-        let (prob, _) = super::solver::setup::<T, N>(params, cfg)?;
-        let mut qp = Qp::zeroed();
-        qp.data.wq = prob.q;
-        qp.data.wf = prob.pf;
-        Ok(Self {
+        let prob = Self::build_problem(params, cfg)?;
+        // Built in one place and returned as is: on a microcontroller
+        // every extra copy of the QP's buffers is stack.
+        let mut s = Self {
             us: [prob.hover; N],
             prob,
             cfg: *cfg,
             opts: *opts,
             xs: [X::zeros(); N],
             x_end: X::zeros(),
-            qp,
+            qp: Qp::zeroed(),
             initialized: false,
             prepared: false,
             report: RtiReport::default(),
-        })
+        };
+        s.qp.data.wq = s.prob.q;
+        s.qp.data.wf = s.prob.pf;
+        Ok(s)
+    }
+
+    /// The problem, in a frame of its own (the terminal weight's CARE
+    /// needs a deep stack, gone before the solver's buffers are built).
+    #[inline(never)]
+    fn build_problem(
+        params: &Params<T>,
+        cfg: &NmpcConfig<T>,
+    ) -> Result<Problem<T, N>, ControlError> {
+        Ok(super::solver::setup::<T, N>(params, cfg)?.0)
     }
 
     /// The configuration.

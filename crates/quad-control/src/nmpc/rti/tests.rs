@@ -74,10 +74,7 @@ fn step_jacobians_match_central_differences() {
             let b = SMatrix::<f64, 12, 4>::from_fn(|_, _| rng.range(-1.0, 1.0));
             let e2 =
                 (super::super::sensitivity::phi_tr_mul(&j.phi_x, &b) - j.phi_x.tr_mul(&b)).amax();
-            assert!(
-                e1.max(e2) < 1e-12 * (1.0 + dense.amax()),
-                "{e1:e} {e2:e}"
-            );
+            assert!(e1.max(e2) < 1e-12 * (1.0 + dense.amax()), "{e1:e} {e2:e}");
             for i in 0..16 {
                 let (hstep, plus, minus) = if i < 12 {
                     let h = 1e-6 * (1.0 + x[i].abs());
