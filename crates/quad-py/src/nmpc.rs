@@ -483,9 +483,11 @@ impl Nmpc {
                     "two_metric" => Method::TwoMetric,
                     "spg" => Method::Spg,
                     "fista" => Method::Fista,
-                    _ => return Err(value_error(format!(
+                    _ => {
+                        return Err(value_error(format!(
                         "method must be \"two_metric\", \"spg\", \"fista\" or \"rti\", got {m:?}"
-                    ))),
+                    )))
+                    }
                 };
             }
             if let Some(v) = memory {
