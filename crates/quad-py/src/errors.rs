@@ -201,6 +201,7 @@ pub fn control(e: ControlError) -> PyErr {
         ControlError::Care(c) => care_error(&c, e.to_string()),
         ControlError::Solver { .. } => PyArithmeticError::new_err(e.to_string()),
         ControlError::Parameter { name, value } => parameter(name, value, e.to_string()),
+        ControlError::Qp(q) => crate::nmpc_dyn::qp_error(q, e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }

@@ -52,7 +52,9 @@
 //!
 //! Per SQP iteration: one linearization as above, at most
 //! [`RtiOptions::qp_iterations`] Riccati factorizations (each `N` stages of
-//! fixed 12 x 12 and 12 x 4 products and one 4 x 4 Cholesky) and at most
+//! fixed 12 x 12 and 12 x 4 products and one 4 x 4 Cholesky; after a
+//! change of the held set only the stages up to the last one that changed,
+//! see [`qp`]) and at most
 //! `qp_iterations * (max_backtracks + 3)` linear passes over the horizon
 //! ([`NmpcConfig::max_backtracks`]). Per update: that times
 //! [`RtiOptions::sqp_iterations`]. Every loop is bounded by `N` or a cap;
@@ -269,22 +271,34 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         opts: &RtiOptions,
     ) -> Result<Self, ControlError> {
         opts.validate()?;
-        let (prob, _) = super::solver::setup::<T, N>(params, cfg)?;
-        let mut qp = Qp::zeroed();
-        qp.data.wq = prob.q;
-        qp.data.wf = prob.pf;
-        Ok(Self {
+        let prob = Self::build_problem(params, cfg)?;
+        // Built in one place and returned as is: on a microcontroller
+        // every extra copy of the QP's buffers is stack.
+        let mut s = Self {
             us: [prob.hover; N],
             prob,
             cfg: *cfg,
             opts: *opts,
             xs: [X::zeros(); N],
             x_end: X::zeros(),
-            qp,
+            qp: Qp::zeroed(),
             initialized: false,
             prepared: false,
             report: RtiReport::default(),
-        })
+        };
+        s.qp.data.wq = s.prob.q;
+        s.qp.data.wf = s.prob.pf;
+        Ok(s)
+    }
+
+    /// The problem, in a frame of its own (the terminal weight's CARE
+    /// needs a deep stack, gone before the solver's buffers are built).
+    #[inline(never)]
+    fn build_problem(
+        params: &Params<T>,
+        cfg: &NmpcConfig<T>,
+    ) -> Result<Problem<T, N>, ControlError> {
+        Ok(super::solver::setup::<T, N>(params, cfg)?.0)
     }
 
     /// The configuration.
@@ -331,6 +345,51 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
     /// The report of the last update.
     pub fn report(&self) -> &RtiReport<T> {
         &self.report
+    }
+
+    /// Sets the initial state and the references (as
+    /// [`super::NmpcSolver::set_problem`]) without solving.
+    ///
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity in the state
+    /// or a reference.
+    pub fn set_problem(
+        &mut self,
+        x0: &State<T>,
+        refs: &[Reference<T>; N],
+    ) -> Result<(), ControlError> {
+        self.prob.set_initial_state(x0)?;
+        self.set_references(refs)
+    }
+
+    /// The initial state last set (by [`Self::set_problem`],
+    /// [`Self::initialize`] or an update).
+    pub fn initial_state(&self) -> State<T> {
+        State::from_vector(&self.prob.x0)
+    }
+
+    /// The terminal weight `P_f` in use.
+    pub fn terminal_weight(&self) -> &nalgebra::SMatrix<T, 12, 12> {
+        &self.prob.pf
+    }
+
+    /// The cost of the problem last set at `u` (used as is, not projected),
+    /// simulated from the initial state, and its exact gradient into `grad`
+    /// if given: the same function and adjoint as
+    /// [`super::NmpcSolver::cost_and_gradient`], for checking a solution.
+    /// The rollout lives on the stack (`48 N` scalars).
+    ///
+    /// Errors: [`ControlError::Model`] if the prediction fails.
+    pub fn cost_and_gradient(
+        &self,
+        u: &[Vector4<T>; N],
+        grad: Option<&mut [Vector4<T>; N]>,
+    ) -> Result<T, ControlError> {
+        let mut ro = super::problem::Rollout::zeroed();
+        let j = self.prob.rollout(u, &mut ro)?;
+        if let Some(g) = grad {
+            self.prob.gradient(u, &ro, g)?;
+        }
+        Ok(j)
     }
 
     /// Sets the references (`refs[k]` for the predicted state `x_{k+1}`).
@@ -558,8 +617,7 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         x0: &State<T>,
         refs: &[Reference<T>; N],
     ) -> Result<RtiReport<T>, ControlError> {
-        self.prob.set_initial_state(x0)?;
-        self.set_references(refs)?;
+        self.set_problem(x0, refs)?;
         self.solve_current()
     }
 
