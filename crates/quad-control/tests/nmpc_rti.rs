@@ -76,6 +76,27 @@ fn rti<const N: usize>(
     .unwrap()
 }
 
+/// A position of 1e300 m: every QP datum is finite but the cost overflows;
+/// the update is refused with a typed error instead of a report whose
+/// cost is infinite.
+#[test]
+fn rti_refuses_an_overflowing_cost() {
+    let p = Params::<f64>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&p);
+    let mut c = rti::<10>(&p, &cfg, Vector3::zeros());
+    let x = State::at_rest(Vector3::new(1e300, 0.0, 0.0), 0.0);
+    match c.update(0.0, &x, &Reference::hover_at(Vector3::zeros(), 0.0)) {
+        Err(quad_control::ControlError::NonFinite { .. }) => {}
+        other => panic!("expected a NonFinite error, got {other:?}"),
+    }
+    let ok = c.update(
+        0.0,
+        &State::at_rest(Vector3::zeros(), 0.0),
+        &Reference::hover_at(Vector3::zeros(), 0.0),
+    );
+    assert!(ok.is_ok(), "{ok:?}");
+}
+
 /// The gradient solver's test `hover_recovery_on_the_nonlinear_plant`
 /// (tests/nmpc_closed_loop.rs) with the RTI solver and the same bounds.
 #[test]

@@ -514,8 +514,9 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
     /// one from the last initial state ([`Self::initialize`]).
     ///
     /// Errors: [`ControlError::Model`] when the model refuses a
-    /// linearization point, [`ControlError::Qp`] for non-finite QP data or
-    /// a Riccati block that is not positive definite.
+    /// linearization point, [`ControlError::NonFinite`] when the cost at it
+    /// overflows, [`ControlError::Qp`] for non-finite QP data or a Riccati
+    /// block that is not positive definite.
     pub fn prepare(&mut self) -> Result<(), ControlError> {
         self.prepared = false;
         if !self.initialized {
@@ -550,6 +551,13 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
             d.lo[k] = self.prob.lo - self.us[k];
             d.hi[k] = self.prob.hi - self.us[k];
             cost += self.prob.input_cost(&self.us, k) + self.prob.state_cost(&xn, k + 1);
+        }
+        // Finite QP data can still sum to an infinite cost (errors of 1e300
+        // m squared); the report must not carry it silently.
+        if !cost.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "NMPC cost at the linearization point",
+            });
         }
         self.qp.invalidate();
         self.qp.data.check()?;
