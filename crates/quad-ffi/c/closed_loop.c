@@ -12,11 +12,24 @@
  * figures and, for the bit-for-bit check, the final state in hex floats.
  * Exit status 0 on success.
  */
+#include "quad.h"
+
+#ifdef QUAD_DEVICE
+/* Bare metal (device.c): no C library. memcpy and memset are the Rust
+ * library's; sqrt and fabs are FPU instructions. */
+void *memcpy(void *, const void *, size_t);
+void *memset(void *, int, size_t);
+void device_puts(const char *s);
+void device_put_hex(uint32_t v);
+void device_put_uint(uint32_t v);
+#define sqrtf __builtin_sqrtf
+#define fabsf __builtin_fabsf
+#define NAN __builtin_nanf("")
+#else
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-
-#include "quad.h"
+#endif
 
 #ifdef QUAD_F32
 typedef float real;
@@ -24,7 +37,6 @@ typedef float real;
 #define SS(name) name##F32
 #define R(x) ((float)(x))
 #define SQRT sqrtf
-#define FMOD fmodf
 #define FABS fabsf
 #define SCALAR "f32"
 #else
@@ -33,7 +45,6 @@ typedef double real;
 #define SS(name) name##F64
 #define R(x) ((double)(x))
 #define SQRT sqrt
-#define FMOD fmod
 #define FABS fabs
 #define SCALAR "f64"
 #endif
@@ -51,24 +62,57 @@ static real norm3(const real a[3], const real b[3]) {
     return SQRT(s);
 }
 
-/* quad_control::reference::wrap_angle */
+/* quad_control::reference::wrap_angle for the yaw errors of this run
+ * (|a| < 3 pi; the Rust one takes an exact fmod for any size). */
 static real wrap_angle(real a) {
     const real pi = R(3.14159265358979323846264338327950288);
     const real two_pi = R(6.28318530717958647692528676655900577);
-    if (a > -pi && a <= pi) return a;
-    real r = FMOD(a, two_pi);
-    if (r <= -pi) r += two_pi;
-    else if (r > pi) r -= two_pi;
-    return r;
+    if (a <= -pi) a += two_pi;
+    else if (a > pi) a -= two_pi;
+    return a;
 }
+
+#ifdef QUAD_DEVICE
+static void say(const char *s) { device_puts(s); }
+#else
+static void say(const char *s) { fputs(s, stdout); }
+#endif
 
 static int check(enum QuadStatus s, const char *what) {
     if (s != QUAD_STATUS_OK) {
-        printf("FAIL: %s: %s\n", what, quad_status_str((int)s));
+        say("FAIL: ");
+        say(what);
+        say(": ");
+        say(quad_status_str((int)s));
+        say("\n");
         return 1;
     }
     return 0;
 }
+
+#ifdef QUAD_DEVICE
+/* The device prints exact bits; scripts/test-ffi formats them as the
+ * firmware does. */
+static void figure(const char *name, float v) {
+    union {
+        float f;
+        uint32_t u;
+    } b = {v};
+    say("bits ");
+    say(name);
+    say(" ");
+    device_put_hex(b.u);
+    say("\n");
+}
+
+static void count(const char *name, unsigned v) {
+    say("count ");
+    say(name);
+    say(" ");
+    device_put_uint(v);
+    say("\n");
+}
+#endif
 
 int main(void) {
     static SS(QuadParams) params;
@@ -130,6 +174,18 @@ int main(void) {
     real att_err = max_r(max_r(FABS(x.euler[0]), FABS(x.euler[1])),
                          FABS(wrap_angle(x.euler[2] - ref.yaw)));
 
+#ifdef QUAD_DEVICE
+    say("[lqr] hover recovery from C (f32, Cortex-M4F), 5 s, plant 1 kHz, controller 200 Hz\n");
+    figure("final_position_error", pos_err);
+    figure("final_attitude_error", att_err);
+    figure("max_tilt", max_tilt);
+    figure("settle_time", settle_time);
+    figure("final_speed_error", vel_err);
+    count("saturated", saturated);
+    count("updates", updates);
+    count("sizeof_params", (unsigned)sizeof params);
+    count("sizeof_lqr", (unsigned)sizeof lqr);
+#else
     printf("[lqr] hover recovery from C (%s), 5 s, plant 1 kHz, controller 200 Hz\n", SCALAR);
     printf("  final position error  %.3e m\n", (double)pos_err);
     printf("  final attitude error  %.3e rad\n", (double)att_err);
@@ -137,8 +193,7 @@ int main(void) {
     printf("  settled (5 cm) at     %.3f s; final speed error %.3e m/s\n", (double)settle_time,
            (double)vel_err);
     printf("  %u plant steps, %u updates, %u saturated\n", steps, updates, saturated);
-    printf("  sizeof QuadParams%s %u B, QuadLqr%s %u B\n", SCALAR, (unsigned)sizeof params, SCALAR,
-           (unsigned)sizeof lqr);
+    printf("  sizeof params %u B, lqr %u B\n", (unsigned)sizeof params, (unsigned)sizeof lqr);
     /* Exact figures for the bit-for-bit comparison. */
     printf("hex position_error %a\n", (double)pos_err);
     printf("hex max_tilt %a\n", (double)max_tilt);
@@ -147,6 +202,8 @@ int main(void) {
     for (int i = 0; i < 12; i++) printf(" %a", (double)xs[i]);
     printf("\n");
 
+#endif
+
     /* Refusals come back as codes, never as a crash. */
     SS(QuadCommand) c;
     SS(QuadState) bad = x;
@@ -154,9 +211,9 @@ int main(void) {
     if (S(quad_lqr_update)(&lqr, R(0), &bad, &ref, &c) != QUAD_STATUS_NON_FINITE ||
         S(quad_lqr_update)(NULL, R(0), &x, &ref, &c) != QUAD_STATUS_NULL_POINTER ||
         S(quad_lqr_init)(&lqr, 8, &params, NULL) != QUAD_STATUS_BUFFER_TOO_SMALL) {
-        printf("FAIL: bad arguments not refused\n");
+        say("FAIL: bad arguments not refused\n");
         return 1;
     }
-    printf("C CLOSED LOOP PASS\n");
+    say("C CLOSED LOOP PASS\n");
     return 0;
 }

@@ -5,7 +5,8 @@
 //! `f32`.
 //!
 //! The compiler is `$CC` or `cc`; without one the test is skipped with a
-//! message (scripts/test-ffi installs gcc, so CI never skips).
+//! message, unless `QUAD_FFI_REQUIRE_CC=1` (set by scripts/test and
+//! scripts/test-ffi, which install gcc first), when it fails.
 
 use quad_control::lqr::{Lqr, LqrWeights};
 use quad_model::scalar::Real;
@@ -121,6 +122,8 @@ fn same_as_rust<T: Real>(out: &str) {
 #[test]
 fn c_closed_loop_reproduces_rust_bit_for_bit() {
     let Some(cc) = compiler() else {
+        let required = std::env::var_os("QUAD_FFI_REQUIRE_CC").is_some_and(|v| v == "1");
+        assert!(!required, "no C compiler and QUAD_FFI_REQUIRE_CC=1");
         eprintln!("SKIPPED: no C compiler (set CC or install gcc; scripts/test-ffi does)");
         return;
     };
