@@ -158,7 +158,10 @@ pub unsafe extern "C" fn quad_plant_step_f64(
 /// Tilt of the body z axis from the world z axis,
 /// `acos(cos(roll) cos(pitch))`, rad.
 #[no_mangle]
-pub unsafe extern "C" fn quad_state_tilt_f64(state: *const QuadStateF64, tilt: *mut f64) -> QuadStatus {
+pub unsafe extern "C" fn quad_state_tilt_f64(
+    state: *const QuadStateF64,
+    tilt: *mut f64,
+) -> QuadStatus {
     unsafe { imp::state_tilt(state, tilt) }
 }
 
@@ -231,7 +234,10 @@ pub unsafe extern "C" fn quad_lqr_init_f64(
 ) -> QuadStatus {
     unsafe {
         imp::controller_init::<f64, _>(lqr, size, params, |p| {
-            ctl(Lqr::new(p, &imp::lqr_weights(weights, LqrWeights::thesis())?))
+            ctl(Lqr::new(
+                p,
+                &imp::lqr_weights(weights, LqrWeights::thesis())?,
+            ))
         })
     }
 }
@@ -303,7 +309,11 @@ pub unsafe extern "C" fn quad_lqi_init_f64(
     size: usize,
     params: *const QuadParamsF64,
 ) -> QuadStatus {
-    unsafe { imp::controller_init::<f64, _>(lqi, size, params, |p| ctl(Lqi::new(p, &LqiWeights::thesis()))) }
+    unsafe {
+        imp::controller_init::<f64, _>(lqi, size, params, |p| {
+            ctl(Lqi::new(p, &LqiWeights::thesis()))
+        })
+    }
 }
 
 /// One update of the LQI (as `quad_lqr_update_f64`; integrates the error).
@@ -703,7 +713,12 @@ pub unsafe extern "C" fn quad_supervisor_init_f64(
             let primary = ctl(FlLqr::new(p, &imp::fl_lqr_gains(fl_weights)?))?;
             let lw = imp::lqr_weights(lqr_weights, LqrWeights::thesis())?;
             let fallback = ctl(Lqr::new(p, &lw))?;
-            ctl(Supervisor::new(p, primary, fallback, &imp::switch_policy(policy)?))
+            ctl(Supervisor::new(
+                p,
+                primary,
+                fallback,
+                &imp::switch_policy(policy)?,
+            ))
         })
     }
 }

@@ -64,9 +64,9 @@ where
     Params<T>: Object,
 {
     call(|| unsafe {
-        let inertia = read(inertia)?;
-        let r = read(rotor)?;
         init(p, size, || {
+            let inertia = read(inertia)?;
+            let r = read(rotor)?;
             all_finite(&[mass, arm, r.k_thrust, r.k_torque, r.speed_min])?;
             all_finite(&[r.speed_max, r.inertia, r.time_constant])?;
             all_finite(inertia)?;
@@ -184,10 +184,7 @@ where
     Params<T>: Object,
     Allocator<T>: Object,
 {
-    call(|| unsafe {
-        let params = get::<Params<T>>(p)?;
-        init(a, size, || Ok(Allocator::new(params)))
-    })
+    call(|| unsafe { init(a, size, || Ok(Allocator::new(get::<Params<T>>(p)?))) })
 }
 
 pub(crate) unsafe fn allocate<T: Real>(
@@ -253,7 +250,9 @@ pub(crate) unsafe fn lqr_weights<T: Real>(
 
 /// The FL-LQR gains from six axis weights at `w`, or
 /// `FlLqrGains::agile` (the self-test's) for NULL.
-pub(crate) unsafe fn fl_lqr_gains<T: Real>(w: *const [QuadAxisWeights; 6]) -> AbiResult<FlLqrGains<T>> {
+pub(crate) unsafe fn fl_lqr_gains<T: Real>(
+    w: *const [QuadAxisWeights; 6],
+) -> AbiResult<FlLqrGains<T>> {
     if w.is_null() {
         return ctl(FlLqrGains::agile());
     }
@@ -304,7 +303,12 @@ pub(crate) unsafe fn geometric_gains<T: Real>(
     for k in [&g.kx, &g.kv, &g.kr, &g.kw] {
         all_finite(k)?;
     }
-    Ok(GeometricGains::new(v3(&g.kx), v3(&g.kv), v3(&g.kr), v3(&g.kw)))
+    Ok(GeometricGains::new(
+        v3(&g.kx),
+        v3(&g.kv),
+        v3(&g.kr),
+        v3(&g.kw),
+    ))
 }
 
 /// The cascade rates at `r`, or `default` for NULL.
@@ -338,8 +342,16 @@ pub(crate) fn nmpc_config<T: Real>(p: &Params<T>, max_iterations: u32) -> NmpcCo
 pub(crate) fn rti_options(sqp_iterations: u32, qp_iterations: u32) -> RtiOptions {
     let d = RtiOptions::default();
     RtiOptions {
-        sqp_iterations: if sqp_iterations == 0 { d.sqp_iterations } else { sqp_iterations },
-        qp_iterations: if qp_iterations == 0 { d.qp_iterations } else { qp_iterations },
+        sqp_iterations: if sqp_iterations == 0 {
+            d.sqp_iterations
+        } else {
+            sqp_iterations
+        },
+        qp_iterations: if qp_iterations == 0 {
+            d.qp_iterations
+        } else {
+            qp_iterations
+        },
     }
 }
 
@@ -353,10 +365,7 @@ pub(crate) unsafe fn controller_init<T: Real, C: Object>(
 where
     Params<T>: Object,
 {
-    call(|| unsafe {
-        let params = get::<Params<T>>(p)?;
-        init(c, size, || make(params))
-    })
+    call(|| unsafe { init(c, size, || make(get::<Params<T>>(p)?)) })
 }
 
 /// One update of the controller at `c`: the state and reference are

@@ -72,8 +72,9 @@ pub(crate) unsafe fn put<X>(p: *mut X, v: X) {
 }
 
 /// Builds a `V` with `make` into the caller's opaque object at `p` of
-/// `size` bytes. The object is marked not initialized first, so that a
-/// failed init leaves nothing usable behind.
+/// `size` bytes. The object is marked not initialized before `make` runs
+/// (so `make` reads the other arguments), so that a failed init leaves
+/// nothing usable behind.
 ///
 /// # Safety
 /// A non-null, aligned `p` points to `size` writable bytes.

@@ -138,10 +138,7 @@ mod tests {
         let s = guard(|| panic!("a bug"));
         assert_eq!(s, QuadStatus::Panic);
         assert_eq!(guard(|| Ok(())), QuadStatus::Ok);
-        assert_eq!(
-            guard(|| Err(QuadStatus::NonFinite)),
-            QuadStatus::NonFinite
-        );
+        assert_eq!(guard(|| Err(QuadStatus::NonFinite)), QuadStatus::NonFinite);
     }
 
     #[test]

@@ -45,14 +45,29 @@ fn run_c(cc: &str, f32: bool) -> String {
     ));
     let mut build = Command::new(cc);
     build
-        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off"])
+        .args([
+            "-std=c11",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-ffp-contract=off",
+        ])
         .arg("-I")
         .arg(dir.join("include"))
         .arg(dir.join("c/closed_loop.c"))
         .arg(staticlib())
         // What the Rust standard library of a host staticlib needs
         // (`rustc --print native-static-libs`).
-        .args(["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"])
+        .args([
+            "-lgcc_s",
+            "-lutil",
+            "-lrt",
+            "-lpthread",
+            "-lm",
+            "-ldl",
+            "-lc",
+        ])
         .arg("-o")
         .arg(&exe);
     if f32 {
@@ -102,13 +117,19 @@ fn field<'a>(out: &'a str, key: &str) -> Vec<&'a str> {
 fn same_as_rust<T: Real>(out: &str) {
     let params = Params::<T>::belkheiri2012();
     let mut lqr = Lqr::new(&params, &LqrWeights::thesis()).unwrap();
-    let r = HoverRecovery::<T>::standard().run(&params, &mut lqr).unwrap();
+    let r = HoverRecovery::<T>::standard()
+        .run(&params, &mut lqr)
+        .unwrap();
     let to64 = |x: T| quad_model::scalar::to_f64(x);
     let state: Vec<f64> = field(out, "hex state").into_iter().map(hex_float).collect();
     let want: Vec<f64> = r.final_state.to_vector().iter().map(|&x| to64(x)).collect();
     assert_eq!(state.len(), 12);
     for (i, (c, rust)) in state.iter().zip(&want).enumerate() {
-        assert_eq!(c.to_bits(), rust.to_bits(), "state[{i}]: C {c:e}, Rust {rust:e}");
+        assert_eq!(
+            c.to_bits(),
+            rust.to_bits(),
+            "state[{i}]: C {c:e}, Rust {rust:e}"
+        );
     }
     let pos = hex_float(field(out, "hex position_error")[0]);
     assert_eq!(pos.to_bits(), to64(r.final_position_error).to_bits());
