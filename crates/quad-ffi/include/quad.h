@@ -1432,7 +1432,9 @@ enum QuadStatus quad_params_mass_f32(const struct QuadParamsF32 *params, float *
  * One step of the plant, `dt` seconds: RK4 of the rigid body with the
  * first-order motor lag from rotor speeds `speeds` towards the commanded
  * `command` (both rad/s, clamped to the rotor limits), no disturbance
- * (`plant_step` of quad-model). Writes the next state and rotor speeds.
+ * (`plant_step` of quad-model). Writes the next state and rotor speeds;
+ * `state_out` may be `state` and `speeds_out` may be `speeds` (an update
+ * in place).
  */
 enum QuadStatus quad_plant_step_f32(const struct QuadParamsF32 *params,
                                     const QuadStateF32 *state,
@@ -1827,7 +1829,9 @@ enum QuadStatus quad_params_mass_f64(const struct QuadParamsF64 *params, double 
  * One step of the plant, `dt` seconds: RK4 of the rigid body with the
  * first-order motor lag from rotor speeds `speeds` towards the commanded
  * `command` (both rad/s, clamped to the rotor limits), no disturbance
- * (`plant_step` of quad-model). Writes the next state and rotor speeds.
+ * (`plant_step` of quad-model). Writes the next state and rotor speeds;
+ * `state_out` may be `state` and `speeds_out` may be `speeds` (an update
+ * in place).
  */
 enum QuadStatus quad_plant_step_f64(const struct QuadParamsF64 *params,
                                     const QuadStateF64 *state,

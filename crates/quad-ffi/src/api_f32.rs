@@ -141,7 +141,9 @@ pub unsafe extern "C" fn quad_params_mass_f32(
 /// One step of the plant, `dt` seconds: RK4 of the rigid body with the
 /// first-order motor lag from rotor speeds `speeds` towards the commanded
 /// `command` (both rad/s, clamped to the rotor limits), no disturbance
-/// (`plant_step` of quad-model). Writes the next state and rotor speeds.
+/// (`plant_step` of quad-model). Writes the next state and rotor speeds;
+/// `state_out` may be `state` and `speeds_out` may be `speeds` (an update
+/// in place).
 #[no_mangle]
 pub unsafe extern "C" fn quad_plant_step_f32(
     params: *const QuadParamsF32,

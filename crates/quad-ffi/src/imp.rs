@@ -133,15 +133,16 @@ where
 {
     call(|| unsafe {
         let params = get::<Params<T>>(p)?;
-        let x = read(state)?.to_state()?;
-        let w = read(speeds)?;
-        let u = read(command)?;
-        all_finite(w)?;
-        all_finite(u)?;
+        let x = read(state)?.state()?;
+        // Copies: the outputs may be the inputs (an update in place).
+        let w = *read(speeds)?;
+        let u = *read(command)?;
+        all_finite(&w)?;
+        all_finite(&u)?;
         finite(dt)?;
         let (xo, wo) = (out(state_out)?, out(speeds_out)?);
         let (x2, w2) =
-            quad_model::plant_step(params, &x, &v4(w), &v4(u), &Disturbance::none(), dt)?;
+            quad_model::plant_step(params, &x, &v4(&w), &v4(&u), &Disturbance::none(), dt)?;
         put(xo, QuadState::from_state(&x2));
         put(wo, a4(&w2));
         Ok(())
@@ -150,7 +151,7 @@ where
 
 pub(crate) unsafe fn state_tilt<T: Real>(state: *const QuadState<T>, tilt: *mut T) -> QuadStatus {
     call(|| unsafe {
-        let x = read(state)?.to_state()?;
+        let x = read(state)?.state()?;
         let o = out(tilt)?;
         put(o, x.tilt());
         Ok(())
@@ -197,8 +198,8 @@ where
 {
     call(|| unsafe {
         let alloc = get::<Allocator<T>>(a)?;
-        let w = read(wrench)?;
-        all_finite(w)?;
+        let w = *read(wrench)?;
+        all_finite(&w)?;
         let o = out(result)?;
         let r = ctl(alloc.allocate(&Wrench::new(w[0], w[1], w[2], w[3])))?;
         put(o, r.into());
@@ -383,11 +384,11 @@ pub(crate) unsafe fn update<T: Real, C: Object + Controller<T>>(
         let ctrl = get_mut::<C>(c)?;
         let s = read(state)?;
         let x = if checked_state {
-            s.to_state()?
+            s.state()?
         } else {
-            s.to_state_unchecked()
+            s.state_unchecked()
         };
-        let r = read(reference)?.to_reference()?;
+        let r = read(reference)?.reference()?;
         finite(t)?;
         let o = out(command)?;
         put(o, ctl(ctrl.update(t, &x, &r))?.into());

@@ -71,10 +71,10 @@ fn limits_mask(l: &Limits) -> u32 {
         m |= u32::from(l.low[i]) * (QUAD_LIMIT_LOW << i);
         m |= u32::from(l.high[i]) * (QUAD_LIMIT_HIGH << i);
     }
-    m | u32::from(l.roll_pitch_scaled) * QUAD_LIMIT_ROLL_PITCH_SCALED
-        | u32::from(l.thrust_shifted) * QUAD_LIMIT_THRUST_SHIFTED
-        | u32::from(l.yaw_scaled) * QUAD_LIMIT_YAW_SCALED
-        | u32::from(l.clipped) * QUAD_LIMIT_CLIPPED
+    m | (u32::from(l.roll_pitch_scaled) * QUAD_LIMIT_ROLL_PITCH_SCALED)
+        | (u32::from(l.thrust_shifted) * QUAD_LIMIT_THRUST_SHIFTED)
+        | (u32::from(l.yaw_scaled) * QUAD_LIMIT_YAW_SCALED)
+        | (u32::from(l.clipped) * QUAD_LIMIT_CLIPPED)
 }
 
 /// What a controller commands at one update.
@@ -297,8 +297,8 @@ pub(crate) fn store<T: Real, const R: usize, const C: usize>(m: &SMatrix<T, R, C
 
 impl<T: Real> QuadState<T> {
     /// The state, refused with `NonFinite` if any component is not finite.
-    pub(crate) fn to_state(&self) -> AbiResult<State<T>> {
-        let s = self.to_state_unchecked();
+    pub(crate) fn state(&self) -> AbiResult<State<T>> {
+        let s = self.state_unchecked();
         if s.is_finite() {
             Ok(s)
         } else {
@@ -308,7 +308,7 @@ impl<T: Real> QuadState<T> {
 
     /// The state as it is (for the supervisor, which handles non-finite
     /// states itself).
-    pub(crate) fn to_state_unchecked(&self) -> State<T> {
+    pub(crate) fn state_unchecked(&self) -> State<T> {
         State {
             position: v3(&self.position),
             velocity: v3(&self.velocity),
@@ -331,7 +331,7 @@ impl<T: Real> QuadState<T> {
 impl<T: Real> QuadReference<T> {
     /// The reference, refused with `NonFinite` if any component is not
     /// finite.
-    pub(crate) fn to_reference(&self) -> AbiResult<Reference<T>> {
+    pub(crate) fn reference(&self) -> AbiResult<Reference<T>> {
         let r = Reference {
             position: v3(&self.position),
             velocity: v3(&self.velocity),

@@ -35,11 +35,17 @@ fn staticlib() -> PathBuf {
     panic!("no libquad_ffi.a beside {}", exe.display());
 }
 
-/// Compiles and runs the C program; its standard output.
+/// Compiles and runs `c/closed_loop.c`; its standard output.
 fn run_c(cc: &str, f32: bool) -> String {
+    run_c_file(cc, "closed_loop.c", f32)
+}
+
+/// Compiles and runs `c/<file>`; its standard output.
+fn run_c_file(cc: &str, file: &str, f32: bool) -> String {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let exe = std::env::temp_dir().join(format!(
-        "quad-ffi-closed-loop-{}-{}",
+        "quad-ffi-{}-{}-{}",
+        file.trim_end_matches(".c"),
         if f32 { "f32" } else { "f64" },
         std::process::id()
     ));
@@ -55,7 +61,7 @@ fn run_c(cc: &str, f32: bool) -> String {
         ])
         .arg("-I")
         .arg(dir.join("include"))
-        .arg(dir.join("c/closed_loop.c"))
+        .arg(dir.join("c").join(file))
         .arg(staticlib())
         // What the Rust standard library of a host staticlib needs
         // (`rustc --print native-static-libs`).
@@ -156,4 +162,27 @@ fn c_closed_loop_reproduces_rust_bit_for_bit() {
     let out32 = run_c(&cc, true);
     print!("{out32}");
     same_as_rust::<f32>(&out32);
+}
+
+#[test]
+fn the_readme_example_is_c_example_c_and_runs() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let example = std::fs::read_to_string(dir.join("c/example.c")).unwrap();
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    assert!(
+        readme.contains(&format!("```c\n{example}```")),
+        "README.md does not show c/example.c verbatim"
+    );
+    let Some(cc) = compiler() else {
+        let required = std::env::var_os("QUAD_FFI_REQUIRE_CC").is_some_and(|v| v == "1");
+        assert!(!required, "no C compiler and QUAD_FFI_REQUIRE_CC=1");
+        eprintln!("SKIPPED: no C compiler");
+        return;
+    };
+    let out = run_c_file(&cc, "example.c", false);
+    let line = out.lines().next().unwrap_or_default();
+    assert!(
+        readme.contains(&format!("It prints `{line}`")),
+        "README: {line}"
+    );
 }

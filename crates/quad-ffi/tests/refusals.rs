@@ -8,8 +8,14 @@ use std::ptr::{null, null_mut};
 
 /// Zeroed (so not initialized: the tag is 0) memory for an opaque object.
 fn zeroed<T>() -> Box<T> {
-    // SAFETY: the opaque structs are byte arrays: all zeros is valid.
-    unsafe { Box::<T>::new_zeroed().assume_init() }
+    let layout = std::alloc::Layout::new::<T>();
+    // SAFETY: the opaque structs are non-empty byte arrays, for which all
+    // zeros is a valid value; the allocation has their layout.
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout).cast::<T>();
+        assert!(!p.is_null());
+        Box::from_raw(p)
+    }
 }
 
 fn params64() -> Box<QuadParamsF64> {
@@ -28,12 +34,16 @@ fn params32() -> Box<QuadParamsF32> {
 
 /// The self-test's start: 1 m and 0.3 rad off the hover at (0, 0, 2).
 fn start<T: From<f32> + Copy + Default>() -> (QuadState<T>, QuadReference<T>) {
-    let mut x = QuadState::<T>::default();
-    x.position = [1.0.into(), (-1.0).into(), 3.0.into()];
-    x.euler = [0.3.into(), (-0.3).into(), 0.8.into()];
-    let mut r = QuadReference::<T>::default();
-    r.position = [0.0.into(), 0.0.into(), 2.0.into()];
-    r.yaw = 0.5.into();
+    let x = QuadState::<T> {
+        position: [1.0.into(), (-1.0).into(), 3.0.into()],
+        euler: [0.3.into(), (-0.3).into(), 0.8.into()],
+        ..Default::default()
+    };
+    let r = QuadReference::<T> {
+        position: [0.0.into(), 0.0.into(), 2.0.into()],
+        yaw: 0.5.into(),
+        ..Default::default()
+    };
     (x, r)
 }
 
