@@ -552,6 +552,8 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
             d.hi[k] = self.prob.hi - self.us[k];
             cost += self.prob.input_cost(&self.us, k) + self.prob.state_cost(&xn, k + 1);
         }
+        self.qp.invalidate();
+        self.qp.data.check()?;
         // Finite QP data can still sum to an infinite cost (errors of 1e300
         // m squared); the report must not carry it silently.
         if !cost.is_finite() {
@@ -559,8 +561,6 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
                 what: "NMPC cost at the linearization point",
             });
         }
-        self.qp.invalidate();
-        self.qp.data.check()?;
         let mut rep = RtiReport {
             cost,
             defect,
