@@ -39,6 +39,13 @@ pub fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     }
 }
 
+/// The first `N` entries of a per-stage slice as the fixed-size array the
+/// core's horizon-`N` solvers take (the caller has checked the length
+/// against the horizon).
+pub fn horizon_array<T: Copy, const N: usize>(s: &[T]) -> [T; N] {
+    core::array::from_fn(|i| s[i])
+}
+
 /// `ValueError(message)`.
 pub fn value_error(msg: impl Into<String>) -> PyErr {
     PyValueError::new_err(msg.into())

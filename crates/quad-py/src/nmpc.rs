@@ -5,7 +5,9 @@
 //! supported lengths ([`HORIZONS`]) behind the object-safe [`NmpcDyn`].
 
 use crate::controller::{diagnostics_dict, Controller, Ctl};
-use crate::convert::{array_any, guarded, mat_out, matrix, rows_out, value_error, vec_out, vector};
+use crate::convert::{
+    array_any, guarded, horizon_array, mat_out, matrix, rows_out, value_error, vec_out, vector,
+};
 use crate::errors;
 use crate::model::{dist_arg, state_arg, Disturbance, Params};
 use crate::nmpc_dyn::{make_rti, NmpcDyn, Report};
@@ -64,8 +66,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         None
     }
     fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError> {
-        let mut arr = [RRef::default(); N];
-        arr.copy_from_slice(&refs[..N]);
+        let arr: [RRef<f64>; N] = horizon_array(refs);
         self.solver_mut().set_problem(x0, &arr)
     }
     fn solve_current(&mut self) -> Result<Report, ControlError> {
@@ -76,8 +77,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         u: &[Vector4<f64>],
         grad: bool,
     ) -> Result<(f64, Vec<Vector4<f64>>), ControlError> {
-        let mut arr = [Vector4::zeros(); N];
-        arr.copy_from_slice(&u[..N]);
+        let arr: [Vector4<f64>; N] = horizon_array(u);
         let mut g = [Vector4::zeros(); N];
         let j = self
             .solver_mut()
@@ -88,8 +88,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         self.solver().inputs().to_vec()
     }
     fn set_inputs(&mut self, u: &[Vector4<f64>]) -> Result<(), ControlError> {
-        let mut arr = [Vector4::zeros(); N];
-        arr.copy_from_slice(&u[..N]);
+        let arr: [Vector4<f64>; N] = horizon_array(u);
         self.solver_mut().set_inputs(&arr);
         Ok(())
     }

@@ -5,6 +5,7 @@
 //! `nmpc` implements it for the gradient controller and this module for
 //! the RTI controller, each for every supported horizon.
 
+use crate::convert::horizon_array;
 use crate::nmpc::PyHorizon;
 use nalgebra::{SMatrix, SVector, Vector4};
 use pyo3::create_exception;
@@ -69,8 +70,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         Some(*self.solver().options())
     }
     fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError> {
-        let mut arr = [RRef::default(); N];
-        arr.copy_from_slice(&refs[..N]);
+        let arr: [RRef<f64>; N] = horizon_array(refs);
         self.solver_mut().set_problem(x0, &arr)
     }
     fn solve_current(&mut self) -> Result<Report, ControlError> {
@@ -81,8 +81,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         u: &[Vector4<f64>],
         grad: bool,
     ) -> Result<(f64, Vec<Vector4<f64>>), ControlError> {
-        let mut arr = [Vector4::zeros(); N];
-        arr.copy_from_slice(&u[..N]);
+        let arr: [Vector4<f64>; N] = horizon_array(u);
         let mut g = [Vector4::zeros(); N];
         let j = self
             .solver()
@@ -93,8 +92,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         self.solver().inputs().to_vec()
     }
     fn set_inputs(&mut self, u: &[Vector4<f64>]) -> Result<(), ControlError> {
-        let mut arr = [Vector4::zeros(); N];
-        arr.copy_from_slice(&u[..N]);
+        let arr: [Vector4<f64>; N] = horizon_array(u);
         let x0 = self.solver().initial_state();
         self.solver_mut().set_inputs(&x0, &arr)
     }
