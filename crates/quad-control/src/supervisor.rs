@@ -110,9 +110,11 @@ pub struct EstimatorHealth<T> {
 /// Bounds on [`EstimatorHealth`] beyond which the primary is not trusted.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HealthLimits<T> {
-    /// Largest recent NIS per degree of freedom (default 4: a consistent
-    /// filter's average of ten chi-square draws per dof stays within
-    /// 1 +- 0.4 at three deviations).
+    /// Largest recent NIS per degree of freedom (default 4). For a
+    /// consistent filter NIS/m has variance 2/m; averaged exponentially
+    /// with weight w (quad-sim uses 0.1) its variance shrinks by
+    /// w/(2 - w), so at three deviations it stays within 1 +- 0.40 for a
+    /// 6-dof pose and 1 +- 0.56 for a 3-dof GPS fix: 4 is far beyond both.
     pub max_nis_per_dof: T,
     /// Largest position deviation, m (default 1).
     pub max_position_sigma: T,

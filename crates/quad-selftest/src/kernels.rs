@@ -97,7 +97,8 @@ fn metered<R>(meter: &mut dyn Meter, f: impl FnOnce() -> R) -> (u64, R) {
 /// - `lqr-update`: the whole [`Controller::update`] of the centralized LQR
 ///   (error, gain, allocation, command) from the same state;
 /// - `care-hover`: [`care::solve`] of the 12-state hover problem with
-///   [`LqrWeights::thesis`] (what [`Lqr::new`] solves).
+///   [`LqrWeights::thesis`] (the equation [`Lqr::new`] solves through
+///   [`care::solve_lqr`], without that function's check that `Q >= 0`).
 ///
 /// # Errors
 ///

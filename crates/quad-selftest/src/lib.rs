@@ -178,7 +178,8 @@ impl<T: Real> HoverRecovery<T> {
     /// The firmware's scenario: hover at `(0, 0, 2)` m with yaw 0.5 rad,
     /// starting at rest 1 m off in x, y and z with roll 0.3, pitch -0.3 and
     /// yaw 0.8 rad (0.3 off); 5 s with the plant at 1 kHz and the controller
-    /// at 200 Hz. (The same start as `tests/closed_loop_lqr.rs`, shorter.)
+    /// at 200 Hz. (The same start as quad-control's
+    /// `tests/integration/closed_loop_lqr.rs`, shorter.)
     pub fn standard() -> Self {
         let reference = Reference::hover_at(Vector3::new(T::zero(), T::zero(), c(2.0)), c(0.5));
         let mut x0 = State::at_rest(

@@ -33,14 +33,14 @@ use quad_model::Params;
 ///
 /// # Errors
 ///
-/// As [`hover_linearization`] and [`care::solve`].
+/// As [`hover_linearization`] and [`care::solve_lqr`].
 pub fn hover_care<T: Real>(
     params: &Params<T>,
     q: &SMatrix<T, 12, 12>,
     r: &Matrix4<T>,
 ) -> Result<(T, SMatrix<T, 12, 12>), ControlError> {
     let (lin, _) = hover_linearization(params)?;
-    let sol = care::solve(&lin.a, &lin.b, q, r, &CareOptions::default())?;
+    let sol = care::solve_lqr(&lin.a, &lin.b, q, r, &CareOptions::default())?;
     Ok((sol.residual, sol.p))
 }
 
@@ -50,12 +50,12 @@ pub fn hover_care<T: Real>(
 ///
 /// # Errors
 ///
-/// As [`care::solve`].
+/// As [`care::solve_lqr`].
 pub fn axis_care_residual<T: Real>(w: &AxisWeights<T>) -> Result<T, ControlError> {
     let a = Matrix2::new(T::zero(), T::one(), T::zero(), T::zero());
     let b = Vector2::new(T::zero(), T::one());
     let q = Matrix2::from_diagonal(&Vector2::new(w.q_pos, w.q_vel));
-    let sol = care::solve(&a, &b, &q, &Matrix1::new(w.r), &CareOptions::default())?;
+    let sol = care::solve_lqr(&a, &b, &q, &Matrix1::new(w.r), &CareOptions::default())?;
     Ok(sol.residual)
 }
 

@@ -160,8 +160,9 @@ struct EstimatorArgs {
     estimator: Option<String>,
     /// The sensors the estimator fuses: `mocap` (IMU 1 kHz, mocap 100 Hz
     /// with 10 ms latency) or `gps` (IMU, GPS 10 Hz with 100 ms, barometer).
-    #[arg(long, default_value = "mocap", value_name = "SUITE")]
-    sensors: String,
+    /// Default `mocap`; only with `--estimator`.
+    #[arg(long, value_name = "SUITE", requires = "estimator")]
+    sensors: Option<String>,
 }
 
 impl EstimatorArgs {
@@ -170,7 +171,7 @@ impl EstimatorArgs {
         match &self.estimator {
             Some(e) => Ok(Some(crate::estimation::Estimation::named(
                 e,
-                &self.sensors,
+                self.sensors.as_deref().unwrap_or("mocap"),
             )?)),
             None => Ok(None),
         }

@@ -674,3 +674,74 @@ fn a_run_through_ctbr_is_labelled_and_bad_levels_and_rates_are_refused() {
         .stdout(predicate::str::contains("| step-1m | lqr |"))
         .stdout(predicate::str::contains("ratio"));
 }
+
+/// `--estimator` flies the controller on the EKF's estimate and logs the
+/// sensor streams and the estimate; `--sensors` picks the suite and means
+/// nothing without it.
+#[test]
+fn a_run_on_the_estimate_logs_sensors_and_bad_estimator_flags_are_refused() {
+    let dir = temp_dir("estimated");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("estimated.mcap");
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "lqr", "--duration", "1.5"])
+        .args(["--estimator", "ekf", "--sensors", "mocap"])
+        .arg("--out")
+        .arg(&log)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("step-1m / lqr: completed"));
+    let bytes = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let topics: Vec<&str> = summary
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    for t in ["/imu", "/mocap", "/estimate"] {
+        assert!(topics.contains(&t), "{t} missing from {topics:?}");
+    }
+    assert!(!topics.contains(&"/gps"), "{topics:?}");
+
+    // Without --estimator the suite would be silently ignored.
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "lqr", "--sensors", "gps"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--estimator"));
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "lqr", "--estimator", "ukf"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("ukf"))
+        .stderr(predicate::str::contains("ekf"));
+    quad_sim()
+        .args(["run", "-s", "step-1m", "-c", "lqr", "--estimator", "ekf"])
+        .args(["--sensors", "lidar"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("lidar"));
+}
+
+/// `compare --estimator` prints each cell flown on the perfect state and on
+/// the estimate side by side, and refuses the options whose output it does
+/// not produce.
+#[test]
+fn compare_on_the_estimate_prints_both_columns() {
+    quad_sim()
+        .args(["compare", "--scenarios", "step-1m", "--controllers", "lqr"])
+        .args(["--duration", "1.5", "--estimator", "ekf"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("RMS perfect [m]"))
+        .stdout(predicate::str::contains("RMS estimated [m]"))
+        .stdout(predicate::str::contains("| step-1m | lqr |"));
+    quad_sim()
+        .args(["compare", "--scenarios", "step-1m", "--controllers", "lqr"])
+        .args(["--estimator", "ekf", "--margins"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(
+            "drop --level, --margins and --out",
+        ));
+}

@@ -9,7 +9,7 @@
 //! max |P_ij|`, smallest at least `-1e-9` of the
 //! largest in f64, `-1e-5` in f32); a refused input
 //! (`Err`) leaves the filter exactly as it was; an `Ok` only for finite
-//! inputs. quad-estimate's tests/properties.rs replays the check on
+//! inputs. quad-estimate's tests/integration/properties.rs replays the check on
 //! proptest-generated streams.
 
 use super::decode::Bytes;

@@ -11,7 +11,7 @@
 //! [`ModelError::NonFiniteInput`], the rest with
 //! [`ModelError::DegenerateQuaternion`]. From a state so built, the Euler
 //! angles rebuild its rotation, and the plant keeps the contract of
-//! [`super::model::check_rigid_at`]. quad-model's tests/properties.rs
+//! [`super::model::check_rigid_at`]. quad-model's tests/integration/properties.rs
 //! replays the same checks on proptest-generated quaternions.
 
 use super::decode::Bytes;
