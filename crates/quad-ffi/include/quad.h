@@ -175,6 +175,16 @@
 #define QUAD_SUPERVISOR_F32_SIZE 1432
 
 /**
+ * Bytes of `QuadEskfF64`.
+ */
+#define QUAD_ESKF_F64_SIZE 2160
+
+/**
+ * Bytes of `QuadEskfF32`.
+ */
+#define QUAD_ESKF_F32_SIZE 1096
+
+/**
  * Bit of a limits mask: rotor `i` (0..=3) ended at its lower speed limit
  * (`QUAD_LIMIT_LOW << i`).
  */
@@ -247,7 +257,7 @@ typedef enum QuadStatus {
   QUAD_STATUS_INVALID_ARGUMENT = 6,
   /**
    * The airframe model refused (invalid airframe, Euler singularity,
-   * bad time step).
+   * bad time step, a zero quaternion).
    */
   QUAD_STATUS_MODEL = 7,
   /**
@@ -275,6 +285,12 @@ typedef enum QuadStatus {
    * bare-metal targets a panic is a permanent undefined instruction).
    */
   QUAD_STATUS_PANIC = 13,
+  /**
+   * The state estimator's update failed: its innovation covariance is
+   * not positive definite, or the step would leave a non-finite state
+   * or covariance (the filter is unchanged).
+   */
+  QUAD_STATUS_ESTIMATOR = 14,
 } QuadStatus;
 
 /**
@@ -332,6 +348,101 @@ enum QuadFrameShape
 typedef enum QuadFrameShape QuadFrameShape;
 #else
 typedef uint32_t QuadFrameShape;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * `QuadFusion::outcome`.
+ */
+enum QuadFusionOutcome
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Fused.
+   */
+  QUAD_FUSION_OUTCOME_ACCEPTED = 0,
+  /**
+   * Outside the gate: not fused.
+   */
+  QUAD_FUSION_OUTCOME_REJECTED = 1,
+  /**
+   * The observed components were reinitialized from the measurement.
+   */
+  QUAD_FUSION_OUTCOME_RESET = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum QuadFusionOutcome QuadFusionOutcome;
+#else
+typedef uint32_t QuadFusionOutcome;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * `QuadFusion::reset_reason`.
+ */
+enum QuadResetReason
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Not a reset.
+   */
+  QUAD_RESET_REASON_NONE = 0,
+  /**
+   * Asked for.
+   */
+  QUAD_RESET_REASON_REQUESTED = 1,
+  /**
+   * The source was rejected `max_rejections` times in a row.
+   */
+  QUAD_RESET_REASON_REJECTIONS = 2,
+  /**
+   * An observed variance exceeded `max_variance`.
+   */
+  QUAD_RESET_REASON_VARIANCE = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum QuadResetReason QuadResetReason;
+#else
+typedef uint32_t QuadResetReason;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
+ * Where a measurement comes from (`QuadFusion::reset_source`).
+ */
+enum QuadSource
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Mocap pose.
+   */
+  QUAD_SOURCE_MOCAP = 0,
+  /**
+   * GPS position.
+   */
+  QUAD_SOURCE_GPS_POSITION = 1,
+  /**
+   * GPS velocity.
+   */
+  QUAD_SOURCE_GPS_VELOCITY = 2,
+  /**
+   * Barometer.
+   */
+  QUAD_SOURCE_BARO = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum QuadSource QuadSource;
+#else
+typedef uint32_t QuadSource;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -839,12 +950,304 @@ typedef struct QuadSupervisorStatus_f32 {
    * Time of the last switch, s (0 if never).
    */
   float last_time;
+  /**
+   * Updates at which the estimator's health (given by
+   * `quad_supervisor_set_estimator_health_*`) broke a bound of the
+   * health limits; the primary was not asked then.
+   */
+  uint32_t estimator_faults;
 } QuadSupervisorStatus_f32;
 
 /**
  * Supervisor status, float.
  */
 typedef struct QuadSupervisorStatus_f32 QuadSupervisorStatusF32;
+
+/**
+ * The state estimator's health, the fault signal of the supervisor
+ * (quad-control's `EstimatorHealth`): `quad_eskf_health_*` computes it,
+ * `quad_supervisor_set_estimator_health_*` hands it over.
+ */
+typedef struct QuadEstimatorHealth_f32 {
+  /**
+   * Recent normalized innovation squared per degree of freedom of the
+   * position source (1 for a consistent filter).
+   */
+  float nis_per_dof;
+  /**
+   * Largest position standard deviation, m.
+   */
+  float position_sigma;
+  /**
+   * Largest attitude standard deviation, rad.
+   */
+  float attitude_sigma;
+  /**
+   * Consecutive rejections of the most-rejected source.
+   */
+  uint32_t consecutive_rejections;
+} QuadEstimatorHealth_f32;
+
+/**
+ * Estimator health, float.
+ */
+typedef struct QuadEstimatorHealth_f32 QuadEstimatorHealthF32;
+
+/**
+ * Bounds on the estimator's health beyond which the supervisor hands
+ * over to its fallback (quad-control's `HealthLimits`; the bounds are
+ * inclusive). Defaults: NIS per dof 4, position deviation 1 m, attitude
+ * deviation 0.1 rad, 5 rejections.
+ */
+typedef struct QuadHealthLimits_f32 {
+  /**
+   * Largest recent NIS per degree of freedom.
+   */
+  float max_nis_per_dof;
+  /**
+   * Largest position deviation, m.
+   */
+  float max_position_sigma;
+  /**
+   * Largest attitude deviation, rad.
+   */
+  float max_attitude_sigma;
+  /**
+   * Most consecutive rejections.
+   */
+  uint32_t max_rejections;
+} QuadHealthLimits_f32;
+
+/**
+ * Supervisor health limits, float.
+ */
+typedef struct QuadHealthLimits_f32 QuadHealthLimitsF32;
+
+/**
+ * Configuration of the error-state EKF (quad-estimate's `Config`) and its
+ * initial standard deviations (`Uncertainty`), flat.
+ * `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
+ * mocap at 1 mm and 0.2 deg, a consumer GNSS, a MEMS barometer, gates at
+ * the 99.9 % points of chi-square.
+ */
+typedef struct QuadEskfConfig_f32 {
+  /**
+   * Gyro white noise density, rad/s/sqrt(Hz).
+   */
+  float gyro_density;
+  /**
+   * Accelerometer white noise density, m/s^2/sqrt(Hz).
+   */
+  float accel_density;
+  /**
+   * Gyro bias random walk, rad/s^2/sqrt(Hz).
+   */
+  float gyro_bias_walk;
+  /**
+   * Accelerometer bias random walk, m/s^3/sqrt(Hz).
+   */
+  float accel_bias_walk;
+  /**
+   * Mocap position deviation, per axis, m.
+   */
+  float mocap_position;
+  /**
+   * Mocap attitude deviation, per axis of the rotation vector, rad.
+   */
+  float mocap_attitude;
+  /**
+   * GPS horizontal position deviation, per axis, m.
+   */
+  float gps_horizontal;
+  /**
+   * GPS vertical position deviation, m.
+   */
+  float gps_vertical;
+  /**
+   * GPS velocity deviation, per axis, m/s.
+   */
+  float gps_velocity;
+  /**
+   * Barometric altitude deviation, m.
+   */
+  float baro;
+  /**
+   * NIS gate by measurement dimension `m` (index `m - 1`): a
+   * measurement whose `y^T S^-1 y` exceeds it is rejected.
+   */
+  float gate[6];
+  /**
+   * Largest variance of an observed error component (SI units squared)
+   * before a measurement resets what it observes instead of fusing.
+   */
+  float max_variance;
+  /**
+   * Gravitational acceleration along world -z, m/s^2.
+   */
+  float gravity;
+  /**
+   * Longest accepted IMU interval, s.
+   */
+  float max_dt;
+  /**
+   * Largest accepted gyro component, rad/s.
+   */
+  float max_gyro;
+  /**
+   * Largest accepted accelerometer component, m/s^2.
+   */
+  float max_accel;
+  /**
+   * Initial position deviation, per axis, m.
+   */
+  float initial_position;
+  /**
+   * Initial velocity deviation, per axis, m/s.
+   */
+  float initial_velocity;
+  /**
+   * Initial attitude deviation, per axis, rad.
+   */
+  float initial_attitude;
+  /**
+   * Initial gyro bias deviation, per axis, rad/s.
+   */
+  float initial_gyro_bias;
+  /**
+   * Initial accelerometer bias deviation, per axis, m/s^2.
+   */
+  float initial_accel_bias;
+  /**
+   * Consecutive rejections of one source after which its next
+   * measurement resets what it observes (at least 1).
+   */
+  uint32_t max_rejections;
+} QuadEskfConfig_f32;
+
+/**
+ * EKF configuration and initial deviations, float.
+ */
+typedef struct QuadEskfConfig_f32 QuadEskfConfigF32;
+
+/**
+ * The error-state (multiplicative) EKF of quad-estimate (float): nominal
+ * position, velocity, attitude and IMU biases, a 15-state error
+ * covariance, IMU propagation, gated Joseph-form updates from a mocap
+ * pose, GPS and a barometer, and a reset path (Sola 2017, sec. 5-7).
+ */
+typedef struct QUAD_ALIGNED(8) QuadEskfF32 {
+  uint8_t opaque[QUAD_ESKF_F32_SIZE];
+} QuadEskfF32;
+
+/**
+ * What became of a measurement (`quad_eskf_fuse_*`).
+ */
+typedef struct QuadFusion_f32 {
+  /**
+   * A `QuadFusionOutcome`: accepted, rejected by the gate (the filter
+   * unchanged but for the source's rejection count) or reset from it.
+   */
+  uint32_t outcome;
+  /**
+   * For a reset, a `QuadResetReason`; 0 otherwise.
+   */
+  uint32_t reset_reason;
+  /**
+   * For a reset after rejections: the `QuadSource` and the count.
+   */
+  uint32_t reset_source;
+  /**
+   * Consecutive rejections that caused a reset (0 otherwise).
+   */
+  uint32_t reset_count;
+  /**
+   * For a reset by variance: the error-state index (0..15: position,
+   * velocity, attitude, gyro bias, accel bias, 3 each).
+   */
+  uint32_t reset_index;
+  /**
+   * Normalized innovation squared `y^T S^-1 y` (accepted or rejected;
+   * 0 for a reset).
+   */
+  float nis;
+  /**
+   * The gate it exceeded (rejected; 0 otherwise).
+   */
+  float threshold;
+  /**
+   * For a reset by variance: the variance (0 otherwise).
+   */
+  float reset_variance;
+} QuadFusion_f32;
+
+/**
+ * What became of a measurement, float.
+ */
+typedef struct QuadFusion_f32 QuadFusionF32;
+
+/**
+ * Standard deviations of the EKF's error state (square roots of the
+ * covariance's diagonal), per axis.
+ */
+typedef struct QuadEskfDeviations_f32 {
+  /**
+   * Position, m.
+   */
+  float position[3];
+  /**
+   * Velocity, m/s.
+   */
+  float velocity[3];
+  /**
+   * Attitude (rotation vector in the body frame), rad.
+   */
+  float attitude[3];
+  /**
+   * Gyro bias, rad/s.
+   */
+  float gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  float accel_bias[3];
+} QuadEskfDeviations_f32;
+
+/**
+ * EKF standard deviations, float.
+ */
+typedef struct QuadEskfDeviations_f32 QuadEskfDeviationsF32;
+
+/**
+ * The EKF's nominal state: the estimate, with the attitude as a
+ * quaternion and the IMU bias estimates.
+ */
+typedef struct QuadEskfNominal_f32 {
+  /**
+   * Position, world frame, m.
+   */
+  float position[3];
+  /**
+   * Velocity, world frame, m/s.
+   */
+  float velocity[3];
+  /**
+   * Attitude, body to world, unit quaternion `[w, x, y, z]` (Hamilton).
+   */
+  float attitude[4];
+  /**
+   * Gyro bias, rad/s.
+   */
+  float gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  float accel_bias[3];
+} QuadEskfNominal_f32;
+
+/**
+ * EKF nominal state, float.
+ */
+typedef struct QuadEskfNominal_f32 QuadEskfNominalF32;
 
 /**
  * What a CARE solve reports besides `P` and `K`.
@@ -1357,12 +1760,304 @@ typedef struct QuadSupervisorStatus_f64 {
    * Time of the last switch, s (0 if never).
    */
   double last_time;
+  /**
+   * Updates at which the estimator's health (given by
+   * `quad_supervisor_set_estimator_health_*`) broke a bound of the
+   * health limits; the primary was not asked then.
+   */
+  uint32_t estimator_faults;
 } QuadSupervisorStatus_f64;
 
 /**
  * Supervisor status, double.
  */
 typedef struct QuadSupervisorStatus_f64 QuadSupervisorStatusF64;
+
+/**
+ * The state estimator's health, the fault signal of the supervisor
+ * (quad-control's `EstimatorHealth`): `quad_eskf_health_*` computes it,
+ * `quad_supervisor_set_estimator_health_*` hands it over.
+ */
+typedef struct QuadEstimatorHealth_f64 {
+  /**
+   * Recent normalized innovation squared per degree of freedom of the
+   * position source (1 for a consistent filter).
+   */
+  double nis_per_dof;
+  /**
+   * Largest position standard deviation, m.
+   */
+  double position_sigma;
+  /**
+   * Largest attitude standard deviation, rad.
+   */
+  double attitude_sigma;
+  /**
+   * Consecutive rejections of the most-rejected source.
+   */
+  uint32_t consecutive_rejections;
+} QuadEstimatorHealth_f64;
+
+/**
+ * Estimator health, double.
+ */
+typedef struct QuadEstimatorHealth_f64 QuadEstimatorHealthF64;
+
+/**
+ * Bounds on the estimator's health beyond which the supervisor hands
+ * over to its fallback (quad-control's `HealthLimits`; the bounds are
+ * inclusive). Defaults: NIS per dof 4, position deviation 1 m, attitude
+ * deviation 0.1 rad, 5 rejections.
+ */
+typedef struct QuadHealthLimits_f64 {
+  /**
+   * Largest recent NIS per degree of freedom.
+   */
+  double max_nis_per_dof;
+  /**
+   * Largest position deviation, m.
+   */
+  double max_position_sigma;
+  /**
+   * Largest attitude deviation, rad.
+   */
+  double max_attitude_sigma;
+  /**
+   * Most consecutive rejections.
+   */
+  uint32_t max_rejections;
+} QuadHealthLimits_f64;
+
+/**
+ * Supervisor health limits, double.
+ */
+typedef struct QuadHealthLimits_f64 QuadHealthLimitsF64;
+
+/**
+ * Configuration of the error-state EKF (quad-estimate's `Config`) and its
+ * initial standard deviations (`Uncertainty`), flat.
+ * `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
+ * mocap at 1 mm and 0.2 deg, a consumer GNSS, a MEMS barometer, gates at
+ * the 99.9 % points of chi-square.
+ */
+typedef struct QuadEskfConfig_f64 {
+  /**
+   * Gyro white noise density, rad/s/sqrt(Hz).
+   */
+  double gyro_density;
+  /**
+   * Accelerometer white noise density, m/s^2/sqrt(Hz).
+   */
+  double accel_density;
+  /**
+   * Gyro bias random walk, rad/s^2/sqrt(Hz).
+   */
+  double gyro_bias_walk;
+  /**
+   * Accelerometer bias random walk, m/s^3/sqrt(Hz).
+   */
+  double accel_bias_walk;
+  /**
+   * Mocap position deviation, per axis, m.
+   */
+  double mocap_position;
+  /**
+   * Mocap attitude deviation, per axis of the rotation vector, rad.
+   */
+  double mocap_attitude;
+  /**
+   * GPS horizontal position deviation, per axis, m.
+   */
+  double gps_horizontal;
+  /**
+   * GPS vertical position deviation, m.
+   */
+  double gps_vertical;
+  /**
+   * GPS velocity deviation, per axis, m/s.
+   */
+  double gps_velocity;
+  /**
+   * Barometric altitude deviation, m.
+   */
+  double baro;
+  /**
+   * NIS gate by measurement dimension `m` (index `m - 1`): a
+   * measurement whose `y^T S^-1 y` exceeds it is rejected.
+   */
+  double gate[6];
+  /**
+   * Largest variance of an observed error component (SI units squared)
+   * before a measurement resets what it observes instead of fusing.
+   */
+  double max_variance;
+  /**
+   * Gravitational acceleration along world -z, m/s^2.
+   */
+  double gravity;
+  /**
+   * Longest accepted IMU interval, s.
+   */
+  double max_dt;
+  /**
+   * Largest accepted gyro component, rad/s.
+   */
+  double max_gyro;
+  /**
+   * Largest accepted accelerometer component, m/s^2.
+   */
+  double max_accel;
+  /**
+   * Initial position deviation, per axis, m.
+   */
+  double initial_position;
+  /**
+   * Initial velocity deviation, per axis, m/s.
+   */
+  double initial_velocity;
+  /**
+   * Initial attitude deviation, per axis, rad.
+   */
+  double initial_attitude;
+  /**
+   * Initial gyro bias deviation, per axis, rad/s.
+   */
+  double initial_gyro_bias;
+  /**
+   * Initial accelerometer bias deviation, per axis, m/s^2.
+   */
+  double initial_accel_bias;
+  /**
+   * Consecutive rejections of one source after which its next
+   * measurement resets what it observes (at least 1).
+   */
+  uint32_t max_rejections;
+} QuadEskfConfig_f64;
+
+/**
+ * EKF configuration and initial deviations, double.
+ */
+typedef struct QuadEskfConfig_f64 QuadEskfConfigF64;
+
+/**
+ * The error-state (multiplicative) EKF of quad-estimate (double): nominal
+ * position, velocity, attitude and IMU biases, a 15-state error
+ * covariance, IMU propagation, gated Joseph-form updates from a mocap
+ * pose, GPS and a barometer, and a reset path (Sola 2017, sec. 5-7).
+ */
+typedef struct QUAD_ALIGNED(8) QuadEskfF64 {
+  uint8_t opaque[QUAD_ESKF_F64_SIZE];
+} QuadEskfF64;
+
+/**
+ * What became of a measurement (`quad_eskf_fuse_*`).
+ */
+typedef struct QuadFusion_f64 {
+  /**
+   * A `QuadFusionOutcome`: accepted, rejected by the gate (the filter
+   * unchanged but for the source's rejection count) or reset from it.
+   */
+  uint32_t outcome;
+  /**
+   * For a reset, a `QuadResetReason`; 0 otherwise.
+   */
+  uint32_t reset_reason;
+  /**
+   * For a reset after rejections: the `QuadSource` and the count.
+   */
+  uint32_t reset_source;
+  /**
+   * Consecutive rejections that caused a reset (0 otherwise).
+   */
+  uint32_t reset_count;
+  /**
+   * For a reset by variance: the error-state index (0..15: position,
+   * velocity, attitude, gyro bias, accel bias, 3 each).
+   */
+  uint32_t reset_index;
+  /**
+   * Normalized innovation squared `y^T S^-1 y` (accepted or rejected;
+   * 0 for a reset).
+   */
+  double nis;
+  /**
+   * The gate it exceeded (rejected; 0 otherwise).
+   */
+  double threshold;
+  /**
+   * For a reset by variance: the variance (0 otherwise).
+   */
+  double reset_variance;
+} QuadFusion_f64;
+
+/**
+ * What became of a measurement, double.
+ */
+typedef struct QuadFusion_f64 QuadFusionF64;
+
+/**
+ * Standard deviations of the EKF's error state (square roots of the
+ * covariance's diagonal), per axis.
+ */
+typedef struct QuadEskfDeviations_f64 {
+  /**
+   * Position, m.
+   */
+  double position[3];
+  /**
+   * Velocity, m/s.
+   */
+  double velocity[3];
+  /**
+   * Attitude (rotation vector in the body frame), rad.
+   */
+  double attitude[3];
+  /**
+   * Gyro bias, rad/s.
+   */
+  double gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  double accel_bias[3];
+} QuadEskfDeviations_f64;
+
+/**
+ * EKF standard deviations, double.
+ */
+typedef struct QuadEskfDeviations_f64 QuadEskfDeviationsF64;
+
+/**
+ * The EKF's nominal state: the estimate, with the attitude as a
+ * quaternion and the IMU bias estimates.
+ */
+typedef struct QuadEskfNominal_f64 {
+  /**
+   * Position, world frame, m.
+   */
+  double position[3];
+  /**
+   * Velocity, world frame, m/s.
+   */
+  double velocity[3];
+  /**
+   * Attitude, body to world, unit quaternion `[w, x, y, z]` (Hamilton).
+   */
+  double attitude[4];
+  /**
+   * Gyro bias, rad/s.
+   */
+  double gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  double accel_bias[3];
+} QuadEskfNominal_f64;
+
+/**
+ * EKF nominal state, double.
+ */
+typedef struct QuadEskfNominal_f64 QuadEskfNominalF64;
 
 /**
  * What a CARE solve reports besides `P` and `K`.
@@ -1771,6 +2466,116 @@ enum QuadStatus quad_supervisor_status_f32(const struct QuadSupervisorF32 *super
                                            QuadSupervisorStatusF32 *status);
 
 /**
+ * Hands the state estimator's health (`quad_eskf_health_f32`) to the
+ * supervisor for its next updates, until replaced; before the first call
+ * no health check is made. When the health breaks a bound of the health
+ * limits (`quad_supervisor_set_health_limits_f32`) the supervisor hands
+ * over to its fallback (switch reason 6) and stays there until the
+ * health is back. A NaN figure is such a fault, not a refusal.
+ */
+enum QuadStatus quad_supervisor_set_estimator_health_f32(struct QuadSupervisorF32 *supervisor,
+                                                         const QuadEstimatorHealthF32 *health);
+
+/**
+ * Replaces the supervisor's bounds on the estimator's health (defaults:
+ * NIS per dof 4, position deviation 1 m, attitude deviation 0.1 rad, 5
+ * rejections). `QUAD_STATUS_CONFIG` for a bound that is not positive.
+ */
+enum QuadStatus quad_supervisor_set_health_limits_f32(struct QuadSupervisorF32 *supervisor,
+                                                      const QuadHealthLimitsF32 *limits);
+
+/**
+ * Fills `config` with the EKF's defaults (see `QuadEskfConfigF32`).
+ */
+enum QuadStatus quad_eskf_config_default_f32(QuadEskfConfigF32 *config);
+
+/**
+ * Builds the EKF with `config` (NULL: the defaults) at the position,
+ * velocity and attitude (Euler angles) of `initial`, biases zero; its
+ * body rates are the state's until the first propagation.
+ * `QUAD_STATUS_INVALID_ARGUMENT` for a parameter out of range.
+ */
+enum QuadStatus quad_eskf_init_f32(struct QuadEskfF32 *eskf,
+                                   size_t size,
+                                   const QuadEskfConfigF32 *config,
+                                   const QuadStateF32 *initial);
+
+/**
+ * Propagates the EKF over `dt` seconds with the IMU sample held: `gyro`
+ * rad/s and `accel` (specific force, `+g` along body z at rest) m/s^2,
+ * body frame. `QUAD_STATUS_INVALID_ARGUMENT` for `dt <= 0`, `dt` beyond
+ * `max_dt` or a sample beyond `max_gyro`/`max_accel`;
+ * `QUAD_STATUS_ESTIMATOR` if the result would not be finite. On failure
+ * the filter is unchanged.
+ */
+enum QuadStatus quad_eskf_propagate_f32(struct QuadEskfF32 *eskf,
+                                        const float (*gyro)[3],
+                                        const float (*accel)[3],
+                                        float dt);
+
+/**
+ * Fuses a mocap pose, `position` m and `attitude` a quaternion
+ * `[w, x, y, z]` body to world (renormalized), gated; writes the verdict
+ * to `fusion`. A rejected pose leaves the filter unchanged but for the
+ * mocap's rejection count. `QUAD_STATUS_MODEL` for a zero quaternion,
+ * `QUAD_STATUS_ESTIMATOR` if the update fails (the filter unchanged).
+ */
+enum QuadStatus quad_eskf_fuse_pose_f32(struct QuadEskfF32 *eskf,
+                                        const float (*position)[3],
+                                        const float (*attitude)[4],
+                                        QuadFusionF32 *fusion);
+
+/**
+ * Fuses a GPS position (local world frame, m), as
+ * `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_position_f32(struct QuadEskfF32 *eskf,
+                                                const float (*position)[3],
+                                                QuadFusionF32 *fusion);
+
+/**
+ * Fuses a GPS velocity (world frame, m/s), as `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_velocity_f32(struct QuadEskfF32 *eskf,
+                                                const float (*velocity)[3],
+                                                QuadFusionF32 *fusion);
+
+/**
+ * Fuses a barometric altitude (world z, m), as `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_baro_f32(struct QuadEskfF32 *eskf,
+                                        float altitude,
+                                        QuadFusionF32 *fusion);
+
+/**
+ * The estimate as the controllers take it: position, velocity, Euler
+ * angles of the attitude and body rates (the last gyro sample minus the
+ * gyro bias estimate), and, unless `deviations` is NULL, the standard
+ * deviations of the error state. The Euler angles are the principal ones
+ * (`near` NULL) or those on the branch nearest `near` (pass the last
+ * state's angles to continue a yaw past +-pi).
+ */
+enum QuadStatus quad_eskf_state_f32(const struct QuadEskfF32 *eskf,
+                                    const float (*near)[3],
+                                    QuadStateF32 *state,
+                                    QuadEskfDeviationsF32 *deviations);
+
+/**
+ * The EKF's nominal state: the quaternion and the IMU bias estimates.
+ */
+enum QuadStatus quad_eskf_nominal_f32(const struct QuadEskfF32 *eskf, QuadEskfNominalF32 *nominal);
+
+/**
+ * The EKF's health for the supervisor: the exponential average (weight
+ * 0.1, from 1) of the position source's (mocap, GPS position) NIS per
+ * degree of freedom, including rejected measurements; the largest
+ * position and attitude deviations; the most consecutive rejections of
+ * a source.
+ */
+enum QuadStatus quad_eskf_health_f32(const struct QuadEskfF32 *eskf,
+                                     QuadEstimatorHealthF32 *health);
+
+/**
  * Solves the continuous algebraic Riccati equation
  * `A'P + PA - PBR^-1B'P + Q = 0` for the stabilizing `P` (n x n) and the
  * gain `K = R^-1 B'P` (m x n) by the Hamiltonian matrix sign function with
@@ -2166,6 +2971,116 @@ enum QuadStatus quad_supervisor_update_f64(struct QuadSupervisorF64 *supervisor,
  */
 enum QuadStatus quad_supervisor_status_f64(const struct QuadSupervisorF64 *supervisor,
                                            QuadSupervisorStatusF64 *status);
+
+/**
+ * Hands the state estimator's health (`quad_eskf_health_f64`) to the
+ * supervisor for its next updates, until replaced; before the first call
+ * no health check is made. When the health breaks a bound of the health
+ * limits (`quad_supervisor_set_health_limits_f64`) the supervisor hands
+ * over to its fallback (switch reason 6) and stays there until the
+ * health is back. A NaN figure is such a fault, not a refusal.
+ */
+enum QuadStatus quad_supervisor_set_estimator_health_f64(struct QuadSupervisorF64 *supervisor,
+                                                         const QuadEstimatorHealthF64 *health);
+
+/**
+ * Replaces the supervisor's bounds on the estimator's health (defaults:
+ * NIS per dof 4, position deviation 1 m, attitude deviation 0.1 rad, 5
+ * rejections). `QUAD_STATUS_CONFIG` for a bound that is not positive.
+ */
+enum QuadStatus quad_supervisor_set_health_limits_f64(struct QuadSupervisorF64 *supervisor,
+                                                      const QuadHealthLimitsF64 *limits);
+
+/**
+ * Fills `config` with the EKF's defaults (see `QuadEskfConfigF64`).
+ */
+enum QuadStatus quad_eskf_config_default_f64(QuadEskfConfigF64 *config);
+
+/**
+ * Builds the EKF with `config` (NULL: the defaults) at the position,
+ * velocity and attitude (Euler angles) of `initial`, biases zero; its
+ * body rates are the state's until the first propagation.
+ * `QUAD_STATUS_INVALID_ARGUMENT` for a parameter out of range.
+ */
+enum QuadStatus quad_eskf_init_f64(struct QuadEskfF64 *eskf,
+                                   size_t size,
+                                   const QuadEskfConfigF64 *config,
+                                   const QuadStateF64 *initial);
+
+/**
+ * Propagates the EKF over `dt` seconds with the IMU sample held: `gyro`
+ * rad/s and `accel` (specific force, `+g` along body z at rest) m/s^2,
+ * body frame. `QUAD_STATUS_INVALID_ARGUMENT` for `dt <= 0`, `dt` beyond
+ * `max_dt` or a sample beyond `max_gyro`/`max_accel`;
+ * `QUAD_STATUS_ESTIMATOR` if the result would not be finite. On failure
+ * the filter is unchanged.
+ */
+enum QuadStatus quad_eskf_propagate_f64(struct QuadEskfF64 *eskf,
+                                        const double (*gyro)[3],
+                                        const double (*accel)[3],
+                                        double dt);
+
+/**
+ * Fuses a mocap pose, `position` m and `attitude` a quaternion
+ * `[w, x, y, z]` body to world (renormalized), gated; writes the verdict
+ * to `fusion`. A rejected pose leaves the filter unchanged but for the
+ * mocap's rejection count. `QUAD_STATUS_MODEL` for a zero quaternion,
+ * `QUAD_STATUS_ESTIMATOR` if the update fails (the filter unchanged).
+ */
+enum QuadStatus quad_eskf_fuse_pose_f64(struct QuadEskfF64 *eskf,
+                                        const double (*position)[3],
+                                        const double (*attitude)[4],
+                                        QuadFusionF64 *fusion);
+
+/**
+ * Fuses a GPS position (local world frame, m), as
+ * `quad_eskf_fuse_pose_f64`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_position_f64(struct QuadEskfF64 *eskf,
+                                                const double (*position)[3],
+                                                QuadFusionF64 *fusion);
+
+/**
+ * Fuses a GPS velocity (world frame, m/s), as `quad_eskf_fuse_pose_f64`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_velocity_f64(struct QuadEskfF64 *eskf,
+                                                const double (*velocity)[3],
+                                                QuadFusionF64 *fusion);
+
+/**
+ * Fuses a barometric altitude (world z, m), as `quad_eskf_fuse_pose_f64`.
+ */
+enum QuadStatus quad_eskf_fuse_baro_f64(struct QuadEskfF64 *eskf,
+                                        double altitude,
+                                        QuadFusionF64 *fusion);
+
+/**
+ * The estimate as the controllers take it: position, velocity, Euler
+ * angles of the attitude and body rates (the last gyro sample minus the
+ * gyro bias estimate), and, unless `deviations` is NULL, the standard
+ * deviations of the error state. The Euler angles are the principal ones
+ * (`near` NULL) or those on the branch nearest `near` (pass the last
+ * state's angles to continue a yaw past +-pi).
+ */
+enum QuadStatus quad_eskf_state_f64(const struct QuadEskfF64 *eskf,
+                                    const double (*near)[3],
+                                    QuadStateF64 *state,
+                                    QuadEskfDeviationsF64 *deviations);
+
+/**
+ * The EKF's nominal state: the quaternion and the IMU bias estimates.
+ */
+enum QuadStatus quad_eskf_nominal_f64(const struct QuadEskfF64 *eskf, QuadEskfNominalF64 *nominal);
+
+/**
+ * The EKF's health for the supervisor: the exponential average (weight
+ * 0.1, from 1) of the position source's (mocap, GPS position) NIS per
+ * degree of freedom, including rejected measurements; the largest
+ * position and attitude deviations; the most consecutive rejections of
+ * a source.
+ */
+enum QuadStatus quad_eskf_health_f64(const struct QuadEskfF64 *eskf,
+                                     QuadEstimatorHealthF64 *health);
 
 /**
  * Solves the continuous algebraic Riccati equation

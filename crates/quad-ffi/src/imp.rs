@@ -14,10 +14,12 @@ use quad_control::lqr::LqrWeights;
 use quad_control::nmpc::rti::RtiOptions;
 use quad_control::nmpc::NmpcConfig;
 use quad_control::pid_cascade::CascadeRates;
-use quad_control::supervisor::{Active, Supervisor, SwitchPolicy, SwitchReason};
+use quad_control::supervisor::{Active, HealthLimits, Supervisor, SwitchPolicy, SwitchReason};
 use quad_control::{Allocator, ControlError, Controller};
 use quad_model::scalar::Real;
-use quad_model::{Airframe, Disturbance, Params, RotorSpec, Wrench};
+use quad_estimate::{Config, Eskf, ImuSample, Measurement, Nominal, Source, Uncertainty};
+use quad_model::{Airframe, Disturbance, Params, RigidState, RotorSpec, Wrench};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// Runs `body` in the guard with its errors converted to a status.
 pub(crate) fn call(body: impl FnOnce() -> AbiResult) -> QuadStatus {
@@ -470,6 +472,271 @@ where
                 held: s.held,
                 last_reason,
                 last_time,
+                estimator_faults: s.estimator_faults,
+            },
+        );
+        Ok(())
+    })
+}
+
+/// Hands the estimator's health to the supervisor for its next updates.
+/// Not refused when a figure is NaN: that is a fault the supervisor acts
+/// on (it switches to the fallback).
+pub(crate) unsafe fn supervisor_set_health<T: Real, P, F>(
+    c: *mut <Supervisor<T, P, F> as Object>::Opaque,
+    health: *const QuadEstimatorHealth<T>,
+) -> QuadStatus
+where
+    P: Controller<T>,
+    F: Controller<T>,
+    Supervisor<T, P, F>: Object,
+{
+    call(|| unsafe {
+        let sup = get_mut::<Supervisor<T, P, F>>(c)?;
+        let h = read(health)?.health();
+        sup.set_estimator_health(&h);
+        Ok(())
+    })
+}
+
+/// Replaces the supervisor's health limits.
+pub(crate) unsafe fn supervisor_set_limits<T: Real, P, F>(
+    c: *mut <Supervisor<T, P, F> as Object>::Opaque,
+    limits: *const QuadHealthLimits<T>,
+) -> QuadStatus
+where
+    P: Controller<T> + Clone,
+    F: Controller<T> + Clone,
+    Supervisor<T, P, F>: Object,
+{
+    call(|| unsafe {
+        let sup = get_mut::<Supervisor<T, P, F>>(c)?;
+        let l = read(limits)?;
+        all_finite(&[l.max_nis_per_dof, l.max_position_sigma, l.max_attitude_sigma])?;
+        let limits = HealthLimits {
+            max_nis_per_dof: l.max_nis_per_dof,
+            max_position_sigma: l.max_position_sigma,
+            max_attitude_sigma: l.max_attitude_sigma,
+            max_rejections: l.max_rejections,
+        };
+        *sup = ctl(sup.clone().with_health_limits(limits))?;
+        Ok(())
+    })
+}
+
+// ---- estimator --------------------------------------------------------------
+
+/// The error-state EKF of the ABI: quad-estimate's [`Eskf`], the last gyro
+/// sample (the body rates of the state, bias-corrected) and the running
+/// NIS average of its health.
+#[derive(Clone, Debug)]
+pub(crate) struct EskfCell<T: Real> {
+    eskf: Eskf<T>,
+    gyro: Vector3<T>,
+    /// Exponential average of the position source's (mocap pose, GPS
+    /// position) NIS per degree of freedom, weight 0.1 (about the last
+    /// ten measurements), from 1: quad-sim's estimator loop's figure.
+    nis_average: T,
+}
+
+pub(crate) unsafe fn eskf_config_default<T: Real>(config: *mut QuadEskfConfig<T>) -> QuadStatus {
+    call(|| unsafe {
+        let o = out(config)?;
+        put(
+            o,
+            QuadEskfConfig::from_parts(&Config::default(), &Uncertainty::default()),
+        );
+        Ok(())
+    })
+}
+
+pub(crate) unsafe fn eskf_init<T: Real>(
+    e: *mut <EskfCell<T> as Object>::Opaque,
+    size: usize,
+    config: *const QuadEskfConfig<T>,
+    initial: *const QuadState<T>,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        init(e, size, || {
+            let (cfg, u) = if config.is_null() {
+                (Config::default(), Uncertainty::default())
+            } else {
+                read(config)?.to_parts()?
+            };
+            let x = read(initial)?.state()?;
+            let rigid = RigidState::from_euler(&x)?;
+            let nominal = Nominal {
+                position: rigid.position,
+                velocity: rigid.velocity,
+                attitude: rigid.attitude,
+                ..Nominal::default()
+            };
+            Ok(EskfCell {
+                eskf: Eskf::new(cfg, nominal, u)?,
+                gyro: rigid.rates,
+                nis_average: T::one(),
+            })
+        })
+    })
+}
+
+pub(crate) unsafe fn eskf_propagate<T: Real>(
+    e: *mut <EskfCell<T> as Object>::Opaque,
+    gyro: *const [T; 3],
+    accel: *const [T; 3],
+    dt: T,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        let cell = get_mut::<EskfCell<T>>(e)?;
+        let (g, a) = (read(gyro)?, read(accel)?);
+        all_finite(g)?;
+        all_finite(a)?;
+        finite(dt)?;
+        if !(dt > T::zero()) {
+            return Err(QuadStatus::InvalidArgument);
+        }
+        let imu = ImuSample::new(v3(g), v3(a));
+        cell.eskf.propagate(&imu, dt)?;
+        cell.gyro = imu.gyro;
+        Ok(())
+    })
+}
+
+/// Fuses the measurement `m` builds (reading and checking the caller's
+/// arrays) and writes the verdict.
+pub(crate) unsafe fn eskf_fuse<T: Real>(
+    e: *mut <EskfCell<T> as Object>::Opaque,
+    m: impl FnOnce() -> AbiResult<Measurement<T>>,
+    fusion: *mut QuadFusion<T>,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        let cell = get_mut::<EskfCell<T>>(e)?;
+        let m = m()?;
+        let o = out(fusion)?;
+        let f = cell.eskf.fuse(&m)?;
+        let position_source = matches!(m.source(), Source::Mocap | Source::GpsPosition);
+        if let (true, Some(nis)) = (position_source, f.nis()) {
+            let per_dof = nis / quad_model::scalar::c::<T>(m.dim() as f64);
+            cell.nis_average += quad_model::scalar::c::<T>(0.1) * (per_dof - cell.nis_average);
+        }
+        put(o, f.into());
+        Ok(())
+    })
+}
+
+/// A mocap pose: `position` (m) and `attitude` `[w, x, y, z]`
+/// (renormalized by the filter).
+pub(crate) unsafe fn pose<T: Real>(
+    position: *const [T; 3],
+    attitude: *const [T; 4],
+) -> AbiResult<Measurement<T>> {
+    // SAFETY: by the contract, readable when non-null and aligned.
+    let (p, q) = unsafe { (read(position)?, read(attitude)?) };
+    all_finite(p)?;
+    all_finite(q)?;
+    Ok(Measurement::Pose {
+        position: v3(p),
+        attitude: UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])),
+    })
+}
+
+/// A 3-vector measurement (`GpsPosition` or `GpsVelocity`).
+pub(crate) unsafe fn vector3<T: Real>(
+    v: *const [T; 3],
+    make: fn(Vector3<T>) -> Measurement<T>,
+) -> AbiResult<Measurement<T>> {
+    // SAFETY: by the contract, readable when non-null and aligned.
+    let v = unsafe { read(v)? };
+    all_finite(v)?;
+    Ok(make(v3(v)))
+}
+
+/// A barometric altitude.
+pub(crate) fn baro<T: Real>(z: T) -> AbiResult<Measurement<T>> {
+    Ok(Measurement::Baro(finite(z)?))
+}
+
+pub(crate) unsafe fn eskf_state<T: Real>(
+    e: *const <EskfCell<T> as Object>::Opaque,
+    near: *const [T; 3],
+    state: *mut QuadState<T>,
+    deviations: *mut QuadEskfDeviations<T>,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        let cell = get::<EskfCell<T>>(e)?;
+        let near = if near.is_null() {
+            None
+        } else {
+            let n = read(near)?;
+            all_finite(n)?;
+            Some(v3(n))
+        };
+        let so = out(state)?;
+        let dev = if deviations.is_null() {
+            None
+        } else {
+            Some(out(deviations)?)
+        };
+        let rigid = cell.eskf.nominal().rigid(&cell.gyro);
+        let x = match near {
+            None => rigid.to_euler()?,
+            Some(n) => rigid.to_euler_near(&n)?,
+        };
+        put(so, QuadState::from_state(&x));
+        if let Some(d) = dev {
+            put(d, cell.eskf.covariance().into());
+        }
+        Ok(())
+    })
+}
+
+pub(crate) unsafe fn eskf_nominal<T: Real>(
+    e: *const <EskfCell<T> as Object>::Opaque,
+    nominal: *mut QuadEskfNominal<T>,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        let cell = get::<EskfCell<T>>(e)?;
+        let o = out(nominal)?;
+        put(o, cell.eskf.nominal().into());
+        Ok(())
+    })
+}
+
+pub(crate) unsafe fn eskf_health<T: Real>(
+    e: *const <EskfCell<T> as Object>::Opaque,
+    health: *mut QuadEstimatorHealth<T>,
+) -> QuadStatus
+where
+    EskfCell<T>: Object,
+{
+    call(|| unsafe {
+        let cell = get::<EskfCell<T>>(e)?;
+        let o = out(health)?;
+        let d = QuadEskfDeviations::from(cell.eskf.covariance());
+        let max3 = |v: [T; 3]| v[0].max(v[1]).max(v[2]);
+        let rejections = Source::ALL.iter().map(|&s| cell.eskf.rejections(s)).max();
+        put(
+            o,
+            QuadEstimatorHealth {
+                nis_per_dof: cell.nis_average,
+                position_sigma: max3(d.position),
+                attitude_sigma: max3(d.attitude),
+                consecutive_rejections: rejections.unwrap_or(0),
             },
         );
         Ok(())

@@ -60,3 +60,7 @@ pub const QUAD_RTI20_F32_SIZE: usize = 47008;
 pub const QUAD_SUPERVISOR_F64_SIZE: usize = 2776;
 /// Bytes of `QuadSupervisorF32`.
 pub const QUAD_SUPERVISOR_F32_SIZE: usize = 1432;
+/// Bytes of `QuadEskfF64`.
+pub const QUAD_ESKF_F64_SIZE: usize = 2160;
+/// Bytes of `QuadEskfF32`.
+pub const QUAD_ESKF_F32_SIZE: usize = 1096;

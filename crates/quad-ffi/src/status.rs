@@ -3,6 +3,7 @@
 
 use quad_control::care::CareError;
 use quad_control::ControlError;
+use quad_estimate::EstimateError;
 use quad_model::ModelError;
 
 /// What a call of the C ABI did. `QUAD_STATUS_OK` (zero) is success; every
@@ -30,7 +31,7 @@ pub enum QuadStatus {
     /// An argument is out of its range (an enum value, a size, a parameter).
     InvalidArgument = 6,
     /// The airframe model refused (invalid airframe, Euler singularity,
-    /// bad time step).
+    /// bad time step, a zero quaternion).
     Model = 7,
     /// The airframe cannot hover within its rotor speed limits.
     HoverInfeasible = 8,
@@ -45,6 +46,10 @@ pub enum QuadStatus {
     /// A Rust panic was caught (a bug in quad; host builds only: on
     /// bare-metal targets a panic is a permanent undefined instruction).
     Panic = 13,
+    /// The state estimator's update failed: its innovation covariance is
+    /// not positive definite, or the step would leave a non-finite state
+    /// or covariance (the filter is unchanged).
+    Estimator = 14,
 }
 
 /// `Result` of the ABI's internals: the error is the status to return.
@@ -86,6 +91,21 @@ impl From<ControlError> for QuadStatus {
     }
 }
 
+impl From<EstimateError> for QuadStatus {
+    fn from(e: EstimateError) -> Self {
+        match e {
+            EstimateError::NonFinite { .. } => QuadStatus::NonFinite,
+            EstimateError::Model(m) => m.into(),
+            EstimateError::Parameter { .. }
+            | EstimateError::OutOfRange { .. }
+            | EstimateError::TooOld { .. }
+            | EstimateError::FromTheFuture { .. }
+            | EstimateError::NotMonotonic { .. } => QuadStatus::InvalidArgument,
+            _ => QuadStatus::Estimator,
+        }
+    }
+}
+
 /// A static, NUL-terminated English description of `status` (never NULL;
 /// an unknown value gives "unknown status").
 #[no_mangle]
@@ -105,6 +125,7 @@ pub extern "C" fn quad_status_str(status: i32) -> *const core::ffi::c_char {
         11 => c"the controller's solver failed",
         12 => c"unsupported problem size",
         13 => c"a Rust panic was caught (a bug in quad)",
+        14 => c"the state estimator's update failed",
         _ => c"unknown status",
     };
     s.as_ptr()
@@ -143,7 +164,7 @@ mod tests {
 
     #[test]
     fn every_status_has_a_description() {
-        for code in 0..=13 {
+        for code in 0..=14 {
             // SAFETY: quad_status_str returns a static C string.
             let s = unsafe { core::ffi::CStr::from_ptr(quad_status_str(code)) };
             assert_ne!(s.to_str().unwrap(), "unknown status", "{code}");

@@ -5,7 +5,12 @@
 use crate::status::{AbiResult, QuadStatus};
 use nalgebra::{SMatrix, Vector3, Vector4};
 use quad_control::allocation::{Allocation, Limits};
+use quad_control::supervisor::EstimatorHealth;
 use quad_control::{Command, Diagnostics, Reference};
+use quad_estimate::{
+    index, Config, Covariance, Fusion, Gate, Health, ImuNoise, MeasurementNoise, Nominal,
+    ResetReason, Uncertainty,
+};
 use quad_model::scalar::Real;
 use quad_model::{State, Wrench};
 
@@ -234,6 +239,10 @@ pub struct QuadSupervisorStatus<T> {
     pub last_reason: u32,
     /// Time of the last switch, s (0 if never).
     pub last_time: T,
+    /// Updates at which the estimator's health (given by
+    /// `quad_supervisor_set_estimator_health_*`) broke a bound of the
+    /// health limits; the primary was not asked then.
+    pub estimator_faults: u32,
 }
 
 /// What a CARE solve reports besides `P` and `K`.
@@ -442,4 +451,377 @@ pub enum QuadFrameShape {
     Plus = 0,
     /// Rotors at 45 degrees to the body axes ("x").
     X = 1,
+}
+
+/// Configuration of the error-state EKF (quad-estimate's `Config`) and its
+/// initial standard deviations (`Uncertainty`), flat.
+/// `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
+/// mocap at 1 mm and 0.2 deg, a consumer GNSS, a MEMS barometer, gates at
+/// the 99.9 % points of chi-square.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadEskfConfig<T> {
+    /// Gyro white noise density, rad/s/sqrt(Hz).
+    pub gyro_density: T,
+    /// Accelerometer white noise density, m/s^2/sqrt(Hz).
+    pub accel_density: T,
+    /// Gyro bias random walk, rad/s^2/sqrt(Hz).
+    pub gyro_bias_walk: T,
+    /// Accelerometer bias random walk, m/s^3/sqrt(Hz).
+    pub accel_bias_walk: T,
+    /// Mocap position deviation, per axis, m.
+    pub mocap_position: T,
+    /// Mocap attitude deviation, per axis of the rotation vector, rad.
+    pub mocap_attitude: T,
+    /// GPS horizontal position deviation, per axis, m.
+    pub gps_horizontal: T,
+    /// GPS vertical position deviation, m.
+    pub gps_vertical: T,
+    /// GPS velocity deviation, per axis, m/s.
+    pub gps_velocity: T,
+    /// Barometric altitude deviation, m.
+    pub baro: T,
+    /// NIS gate by measurement dimension `m` (index `m - 1`): a
+    /// measurement whose `y^T S^-1 y` exceeds it is rejected.
+    pub gate: [T; 6],
+    /// Largest variance of an observed error component (SI units squared)
+    /// before a measurement resets what it observes instead of fusing.
+    pub max_variance: T,
+    /// Gravitational acceleration along world -z, m/s^2.
+    pub gravity: T,
+    /// Longest accepted IMU interval, s.
+    pub max_dt: T,
+    /// Largest accepted gyro component, rad/s.
+    pub max_gyro: T,
+    /// Largest accepted accelerometer component, m/s^2.
+    pub max_accel: T,
+    /// Initial position deviation, per axis, m.
+    pub initial_position: T,
+    /// Initial velocity deviation, per axis, m/s.
+    pub initial_velocity: T,
+    /// Initial attitude deviation, per axis, rad.
+    pub initial_attitude: T,
+    /// Initial gyro bias deviation, per axis, rad/s.
+    pub initial_gyro_bias: T,
+    /// Initial accelerometer bias deviation, per axis, m/s^2.
+    pub initial_accel_bias: T,
+    /// Consecutive rejections of one source after which its next
+    /// measurement resets what it observes (at least 1).
+    pub max_rejections: u32,
+}
+
+impl<T: Real> QuadEskfConfig<T> {
+    /// The flat form of a configuration and initial deviations.
+    pub(crate) fn from_parts(c: &Config<T>, u: &Uncertainty<T>) -> Self {
+        Self {
+            gyro_density: c.imu.gyro_density,
+            accel_density: c.imu.accel_density,
+            gyro_bias_walk: c.imu.gyro_bias_walk,
+            accel_bias_walk: c.imu.accel_bias_walk,
+            mocap_position: c.noise.mocap_position,
+            mocap_attitude: c.noise.mocap_attitude,
+            gps_horizontal: c.noise.gps_horizontal,
+            gps_vertical: c.noise.gps_vertical,
+            gps_velocity: c.noise.gps_velocity,
+            baro: c.noise.baro,
+            gate: c.gate.threshold,
+            max_variance: c.health.max_variance,
+            gravity: c.gravity,
+            max_dt: c.max_dt,
+            max_gyro: c.max_gyro,
+            max_accel: c.max_accel,
+            initial_position: u.position,
+            initial_velocity: u.velocity,
+            initial_attitude: u.attitude,
+            initial_gyro_bias: u.gyro_bias,
+            initial_accel_bias: u.accel_bias,
+            max_rejections: c.health.max_rejections,
+        }
+    }
+
+    /// The configuration and initial deviations, refused with `NonFinite`
+    /// if a number is not finite (ranges are the filter's to check).
+    pub(crate) fn to_parts(&self) -> AbiResult<(Config<T>, Uncertainty<T>)> {
+        all_finite(&[
+            self.gyro_density,
+            self.accel_density,
+            self.gyro_bias_walk,
+            self.accel_bias_walk,
+            self.mocap_position,
+            self.mocap_attitude,
+            self.gps_horizontal,
+            self.gps_vertical,
+            self.gps_velocity,
+            self.baro,
+            self.max_variance,
+            self.gravity,
+            self.max_dt,
+            self.max_gyro,
+            self.max_accel,
+            self.initial_position,
+            self.initial_velocity,
+            self.initial_attitude,
+            self.initial_gyro_bias,
+            self.initial_accel_bias,
+        ])?;
+        all_finite(&self.gate)?;
+        let config = Config {
+            imu: ImuNoise {
+                gyro_density: self.gyro_density,
+                accel_density: self.accel_density,
+                gyro_bias_walk: self.gyro_bias_walk,
+                accel_bias_walk: self.accel_bias_walk,
+            },
+            noise: MeasurementNoise {
+                mocap_position: self.mocap_position,
+                mocap_attitude: self.mocap_attitude,
+                gps_horizontal: self.gps_horizontal,
+                gps_vertical: self.gps_vertical,
+                gps_velocity: self.gps_velocity,
+                baro: self.baro,
+            },
+            gate: Gate {
+                threshold: self.gate,
+            },
+            health: Health {
+                max_rejections: self.max_rejections,
+                max_variance: self.max_variance,
+            },
+            gravity: self.gravity,
+            max_dt: self.max_dt,
+            max_gyro: self.max_gyro,
+            max_accel: self.max_accel,
+        };
+        let uncertainty = Uncertainty {
+            position: self.initial_position,
+            velocity: self.initial_velocity,
+            attitude: self.initial_attitude,
+            gyro_bias: self.initial_gyro_bias,
+            accel_bias: self.initial_accel_bias,
+        };
+        Ok((config, uncertainty))
+    }
+}
+
+/// The EKF's nominal state: the estimate, with the attitude as a
+/// quaternion and the IMU bias estimates.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuadEskfNominal<T> {
+    /// Position, world frame, m.
+    pub position: [T; 3],
+    /// Velocity, world frame, m/s.
+    pub velocity: [T; 3],
+    /// Attitude, body to world, unit quaternion `[w, x, y, z]` (Hamilton).
+    pub attitude: [T; 4],
+    /// Gyro bias, rad/s.
+    pub gyro_bias: [T; 3],
+    /// Accelerometer bias, m/s^2.
+    pub accel_bias: [T; 3],
+}
+
+impl<T: Real> From<&Nominal<T>> for QuadEskfNominal<T> {
+    fn from(n: &Nominal<T>) -> Self {
+        let a = |v: &Vector3<T>| [v.x, v.y, v.z];
+        let q = n.attitude.quaternion();
+        Self {
+            position: a(&n.position),
+            velocity: a(&n.velocity),
+            attitude: [q.w, q.i, q.j, q.k],
+            gyro_bias: a(&n.gyro_bias),
+            accel_bias: a(&n.accel_bias),
+        }
+    }
+}
+
+/// Standard deviations of the EKF's error state (square roots of the
+/// covariance's diagonal), per axis.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuadEskfDeviations<T> {
+    /// Position, m.
+    pub position: [T; 3],
+    /// Velocity, m/s.
+    pub velocity: [T; 3],
+    /// Attitude (rotation vector in the body frame), rad.
+    pub attitude: [T; 3],
+    /// Gyro bias, rad/s.
+    pub gyro_bias: [T; 3],
+    /// Accelerometer bias, m/s^2.
+    pub accel_bias: [T; 3],
+}
+
+impl<T: Real> From<&Covariance<T>> for QuadEskfDeviations<T> {
+    fn from(p: &Covariance<T>) -> Self {
+        let s = |k: usize| core::array::from_fn(|i| p[(k + i, k + i)].max(T::zero()).sqrt());
+        Self {
+            position: s(index::POSITION),
+            velocity: s(index::VELOCITY),
+            attitude: s(index::ATTITUDE),
+            gyro_bias: s(index::GYRO_BIAS),
+            accel_bias: s(index::ACCEL_BIAS),
+        }
+    }
+}
+
+/// What became of a measurement (`quad_eskf_fuse_*`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuadFusion<T> {
+    /// A `QuadFusionOutcome`: accepted, rejected by the gate (the filter
+    /// unchanged but for the source's rejection count) or reset from it.
+    pub outcome: u32,
+    /// For a reset, a `QuadResetReason`; 0 otherwise.
+    pub reset_reason: u32,
+    /// For a reset after rejections: the `QuadSource` and the count.
+    pub reset_source: u32,
+    /// Consecutive rejections that caused a reset (0 otherwise).
+    pub reset_count: u32,
+    /// For a reset by variance: the error-state index (0..15: position,
+    /// velocity, attitude, gyro bias, accel bias, 3 each).
+    pub reset_index: u32,
+    /// Normalized innovation squared `y^T S^-1 y` (accepted or rejected;
+    /// 0 for a reset).
+    pub nis: T,
+    /// The gate it exceeded (rejected; 0 otherwise).
+    pub threshold: T,
+    /// For a reset by variance: the variance (0 otherwise).
+    pub reset_variance: T,
+}
+
+impl<T: Real> From<Fusion<T>> for QuadFusion<T> {
+    fn from(f: Fusion<T>) -> Self {
+        let z = Self {
+            outcome: 0,
+            reset_reason: 0,
+            reset_source: 0,
+            reset_count: 0,
+            reset_index: 0,
+            nis: T::zero(),
+            threshold: T::zero(),
+            reset_variance: T::zero(),
+        };
+        match f {
+            Fusion::Accepted { nis } => Self {
+                outcome: QuadFusionOutcome::Accepted as u32,
+                nis,
+                ..z
+            },
+            Fusion::Rejected { nis, threshold } => Self {
+                outcome: QuadFusionOutcome::Rejected as u32,
+                nis,
+                threshold,
+                ..z
+            },
+            Fusion::Reset { reason } => {
+                let outcome = QuadFusionOutcome::Reset as u32;
+                match reason {
+                    ResetReason::Requested => Self {
+                        outcome,
+                        reset_reason: QuadResetReason::Requested as u32,
+                        ..z
+                    },
+                    ResetReason::Rejections { source, count } => Self {
+                        outcome,
+                        reset_reason: QuadResetReason::Rejections as u32,
+                        reset_source: source as u32,
+                        reset_count: count,
+                        ..z
+                    },
+                    ResetReason::Variance { index, variance } => Self {
+                        outcome,
+                        reset_reason: QuadResetReason::Variance as u32,
+                        reset_index: u32::try_from(index).unwrap_or(u32::MAX),
+                        reset_variance: variance,
+                        ..z
+                    },
+                }
+            }
+        }
+    }
+}
+
+/// `QuadFusion::outcome`.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuadFusionOutcome {
+    /// Fused.
+    Accepted = 0,
+    /// Outside the gate: not fused.
+    Rejected = 1,
+    /// The observed components were reinitialized from the measurement.
+    Reset = 2,
+}
+
+/// `QuadFusion::reset_reason`.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuadResetReason {
+    /// Not a reset.
+    None = 0,
+    /// Asked for.
+    Requested = 1,
+    /// The source was rejected `max_rejections` times in a row.
+    Rejections = 2,
+    /// An observed variance exceeded `max_variance`.
+    Variance = 3,
+}
+
+/// Where a measurement comes from (`QuadFusion::reset_source`).
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuadSource {
+    /// Mocap pose.
+    Mocap = 0,
+    /// GPS position.
+    GpsPosition = 1,
+    /// GPS velocity.
+    GpsVelocity = 2,
+    /// Barometer.
+    Baro = 3,
+}
+
+/// The state estimator's health, the fault signal of the supervisor
+/// (quad-control's `EstimatorHealth`): `quad_eskf_health_*` computes it,
+/// `quad_supervisor_set_estimator_health_*` hands it over.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuadEstimatorHealth<T> {
+    /// Recent normalized innovation squared per degree of freedom of the
+    /// position source (1 for a consistent filter).
+    pub nis_per_dof: T,
+    /// Largest position standard deviation, m.
+    pub position_sigma: T,
+    /// Largest attitude standard deviation, rad.
+    pub attitude_sigma: T,
+    /// Consecutive rejections of the most-rejected source.
+    pub consecutive_rejections: u32,
+}
+
+impl<T: Real> QuadEstimatorHealth<T> {
+    pub(crate) fn health(&self) -> EstimatorHealth<T> {
+        EstimatorHealth {
+            nis_per_dof: self.nis_per_dof,
+            position_sigma: self.position_sigma,
+            attitude_sigma: self.attitude_sigma,
+            consecutive_rejections: self.consecutive_rejections,
+        }
+    }
+}
+
+/// Bounds on the estimator's health beyond which the supervisor hands
+/// over to its fallback (quad-control's `HealthLimits`; the bounds are
+/// inclusive). Defaults: NIS per dof 4, position deviation 1 m, attitude
+/// deviation 0.1 rad, 5 rejections.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadHealthLimits<T> {
+    /// Largest recent NIS per degree of freedom.
+    pub max_nis_per_dof: T,
+    /// Largest position deviation, m.
+    pub max_position_sigma: T,
+    /// Largest attitude deviation, rad.
+    pub max_attitude_sigma: T,
+    /// Most consecutive rejections.
+    pub max_rejections: u32,
 }
