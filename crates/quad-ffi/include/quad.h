@@ -2148,6 +2148,13 @@ enum QuadStatus quad_plant_step_f32(const struct QuadParamsF32 *params,
 enum QuadStatus quad_state_tilt_f32(const QuadStateF32 *state, float *tilt);
 
 /**
+ * The attitude of the state's Euler angles as a unit quaternion
+ * `[w, x, y, z]`, body to world, `q = q_z(psi) q_y(theta) q_x(phi)`
+ * (Hamilton): the form of a mocap pose (`quad_eskf_fuse_pose_f32`).
+ */
+enum QuadStatus quad_state_attitude_f32(const QuadStateF32 *state, float (*attitude)[4]);
+
+/**
  * A hover set point at `position` (m) with `yaw` (rad), all derivatives
  * zero.
  */
@@ -2653,6 +2660,13 @@ enum QuadStatus quad_plant_step_f64(const struct QuadParamsF64 *params,
  * `acos(cos(roll) cos(pitch))`, rad.
  */
 enum QuadStatus quad_state_tilt_f64(const QuadStateF64 *state, double *tilt);
+
+/**
+ * The attitude of the state's Euler angles as a unit quaternion
+ * `[w, x, y, z]`, body to world, `q = q_z(psi) q_y(theta) q_x(phi)`
+ * (Hamilton): the form of a mocap pose (`quad_eskf_fuse_pose_f64`).
+ */
+enum QuadStatus quad_state_attitude_f64(const QuadStateF64 *state, double (*attitude)[4]);
 
 /**
  * A hover set point at `position` (m) with `yaw` (rad), all derivatives

@@ -180,6 +180,17 @@ pub unsafe extern "C" fn quad_state_tilt_f32(
     unsafe { imp::state_tilt(state, tilt) }
 }
 
+/// The attitude of the state's Euler angles as a unit quaternion
+/// `[w, x, y, z]`, body to world, `q = q_z(psi) q_y(theta) q_x(phi)`
+/// (Hamilton): the form of a mocap pose (`quad_eskf_fuse_pose_f32`).
+#[no_mangle]
+pub unsafe extern "C" fn quad_state_attitude_f32(
+    state: *const QuadStateF32,
+    attitude: *mut [f32; 4],
+) -> QuadStatus {
+    unsafe { imp::state_attitude(state, attitude) }
+}
+
 /// A hover set point at `position` (m) with `yaw` (rad), all derivatives
 /// zero.
 #[no_mangle]

@@ -5,6 +5,7 @@
 use crate::memory::{get, get_mut, init, out, put, read, Object};
 use crate::status::{guard, AbiResult, QuadStatus};
 use crate::types::*;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use quad_control::care::{self, CareOptions};
 use quad_control::cascade::TiltLimits;
 use quad_control::feedback_linearization::{AxisWeights, FlLqrGains};
@@ -16,10 +17,9 @@ use quad_control::nmpc::NmpcConfig;
 use quad_control::pid_cascade::CascadeRates;
 use quad_control::supervisor::{Active, HealthLimits, Supervisor, SwitchPolicy, SwitchReason};
 use quad_control::{Allocator, ControlError, Controller};
-use quad_model::scalar::Real;
 use quad_estimate::{Config, Eskf, ImuSample, Measurement, Nominal, Source, Uncertainty};
+use quad_model::scalar::Real;
 use quad_model::{Airframe, Disturbance, Params, RigidState, RotorSpec, Wrench};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// Runs `body` in the guard with its errors converted to a status.
 pub(crate) fn call(body: impl FnOnce() -> AbiResult) -> QuadStatus {
@@ -156,6 +156,20 @@ pub(crate) unsafe fn state_tilt<T: Real>(state: *const QuadState<T>, tilt: *mut 
         let x = read(state)?.state()?;
         let o = out(tilt)?;
         put(o, x.tilt());
+        Ok(())
+    })
+}
+
+pub(crate) unsafe fn state_attitude<T: Real>(
+    state: *const QuadState<T>,
+    attitude: *mut [T; 4],
+) -> QuadStatus {
+    call(|| unsafe {
+        let x = read(state)?.state()?;
+        let o = out(attitude)?;
+        let q = RigidState::from_euler(&x)?.attitude;
+        let q = q.quaternion();
+        put(o, [q.w, q.i, q.j, q.k]);
         Ok(())
     })
 }
@@ -512,7 +526,11 @@ where
     call(|| unsafe {
         let sup = get_mut::<Supervisor<T, P, F>>(c)?;
         let l = read(limits)?;
-        all_finite(&[l.max_nis_per_dof, l.max_position_sigma, l.max_attitude_sigma])?;
+        all_finite(&[
+            l.max_nis_per_dof,
+            l.max_position_sigma,
+            l.max_attitude_sigma,
+        ])?;
         let limits = HealthLimits {
             max_nis_per_dof: l.max_nis_per_dof,
             max_position_sigma: l.max_position_sigma,
@@ -564,7 +582,7 @@ where
             let (cfg, u) = if config.is_null() {
                 (Config::default(), Uncertainty::default())
             } else {
-                read(config)?.to_parts()?
+                read(config)?.parts()?
             };
             let x = read(initial)?.state()?;
             let rigid = RigidState::from_euler(&x)?;

@@ -541,7 +541,7 @@ impl<T: Real> QuadEskfConfig<T> {
 
     /// The configuration and initial deviations, refused with `NonFinite`
     /// if a number is not finite (ranges are the filter's to check).
-    pub(crate) fn to_parts(&self) -> AbiResult<(Config<T>, Uncertainty<T>)> {
+    pub(crate) fn parts(&self) -> AbiResult<(Config<T>, Uncertainty<T>)> {
         all_finite(&[
             self.gyro_density,
             self.accel_density,
