@@ -1153,7 +1153,8 @@ typedef struct QuadFusion_f32 {
    */
   uint32_t reset_reason;
   /**
-   * For a reset after rejections: the `QuadSource` and the count.
+   * For a reset after rejections: the `QuadSource` whose measurements
+   * were rejected (0 otherwise).
    */
   uint32_t reset_source;
   /**
@@ -1963,7 +1964,8 @@ typedef struct QuadFusion_f64 {
    */
   uint32_t reset_reason;
   /**
-   * For a reset after rejections: the `QuadSource` and the count.
+   * For a reset after rejections: the `QuadSource` whose measurements
+   * were rejected (0 otherwise).
    */
   uint32_t reset_source;
   /**

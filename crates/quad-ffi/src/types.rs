@@ -673,7 +673,8 @@ pub struct QuadFusion<T> {
     pub outcome: u32,
     /// For a reset, a `QuadResetReason`; 0 otherwise.
     pub reset_reason: u32,
-    /// For a reset after rejections: the `QuadSource` and the count.
+    /// For a reset after rejections: the `QuadSource` whose measurements
+    /// were rejected (0 otherwise).
     pub reset_source: u32,
     /// Consecutive rejections that caused a reset (0 otherwise).
     pub reset_count: u32,
