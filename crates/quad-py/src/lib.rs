@@ -45,6 +45,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Rotor>()?;
     m.add_class::<model::Aero>()?;
     m.add_class::<model::Params>()?;
+    m.add_function(wrap_pyfunction!(model::_params_restore, m)?)?;
     m.add_class::<model::Disturbance>()?;
     m.add_function(wrap_pyfunction!(model::dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(model::dynamics_wrench, m)?)?;
@@ -71,6 +72,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // References and trajectories.
     m.add_class::<trajectory::Reference>()?;
     m.add_class::<trajectory::Trajectory>()?;
+    m.add_function(wrap_pyfunction!(trajectory::_trajectory_restore, m)?)?;
     // Control.
     m.add_class::<controller::Limits>()?;
     m.add_class::<controller::Command>()?;
@@ -97,6 +99,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<setpoint::RateLoop>()?;
     // Simulation.
     m.add_class::<sim::Scenario>()?;
+    m.add_function(wrap_pyfunction!(sim::_scenario_restore, m)?)?;
     m.add_class::<sim::SimResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     // Vectorized plants for the Gymnasium environments.

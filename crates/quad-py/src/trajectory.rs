@@ -180,6 +180,94 @@ impl RTraj<f64> for SharedTraj {
 pub struct Trajectory {
     pub inner: Shared,
     desc: String,
+    recipe: Recipe,
+}
+
+/// An argument of a `Trajectory` constructor, as it was validated.
+#[derive(Clone, Debug)]
+pub enum Arg {
+    F(f64),
+    OptF(Option<f64>),
+    B(bool),
+    S(String),
+    V3([f64; 3]),
+    /// `(time, position, yaw)` entries of `steps` and `min_jerk`.
+    Entries(Vec<(f64, [f64; 3], f64)>),
+}
+
+impl Arg {
+    fn object<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Arg::F(v) => v.into_pyobject(py)?.into_any(),
+            Arg::OptF(v) => v.into_pyobject(py)?.into_any(),
+            Arg::B(v) => pyo3::types::PyBool::new(py, *v).to_owned().into_any(),
+            Arg::S(v) => v.into_pyobject(py)?.into_any(),
+            Arg::V3(v) => v.into_pyobject(py)?.into_any(),
+            Arg::Entries(v) => v.clone().into_pyobject(py)?.into_any(),
+        })
+    }
+}
+
+fn v3(v: &Vector3<f64>) -> Arg {
+    Arg::V3([v.x, v.y, v.z])
+}
+
+/// How a trajectory was made, kept so that it pickles (`__reduce__`
+/// rebuilds it from the same validated numbers, so the copy samples the
+/// same bits).
+#[derive(Clone, Debug)]
+pub enum Recipe {
+    /// ``Trajectory.<constructor>(*args, **kwargs)``.
+    Call(&'static str, Vec<Arg>, Vec<(&'static str, Arg)>),
+    /// The trajectory of the shipped scenario of that name.
+    Builtin(String),
+}
+
+/// The constructors [`Recipe::Call`] may name.
+const CONSTRUCTORS: [&str; 10] = [
+    "setpoint",
+    "steps",
+    "min_jerk",
+    "circle",
+    "lemniscate",
+    "flip",
+    "belkheiri_steps",
+    "belkheiri_smooth",
+    "beniak_circle",
+    "beniak_eight",
+];
+
+fn call(ctor: &'static str, args: Vec<Arg>, kwargs: Vec<(&'static str, Arg)>) -> Recipe {
+    debug_assert!(CONSTRUCTORS.contains(&ctor));
+    Recipe::Call(ctor, args, kwargs)
+}
+
+/// Rebuilds a pickled :class:`Trajectory` (what its ``__reduce__`` names):
+/// ``kind`` is a constructor of ``Trajectory`` called with ``args`` and
+/// ``kwargs``, or ``"scenario"`` for the trajectory of the shipped scenario
+/// ``args[0]``.
+#[pyfunction]
+pub fn _trajectory_restore<'py>(
+    py: Python<'py>,
+    kind: &str,
+    args: &Bound<'py, pyo3::types::PyTuple>,
+    kwargs: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if kind == "scenario" {
+        let name: String = args.get_item(0)?.extract()?;
+        let s = guarded(|| quad_sim::catalog::scenario(&name).map_err(errors::sim))?;
+        let t = Trajectory::from_shared(s.trajectory, Recipe::Builtin(name));
+        return Ok(Bound::new(py, t)?.into_any());
+    }
+    if !CONSTRUCTORS.contains(&kind) {
+        return Err(value_error(format!(
+            "no Trajectory constructor {kind:?} (known: {})",
+            CONSTRUCTORS.join(", ")
+        )));
+    }
+    py.get_type::<Trajectory>()
+        .getattr(kind)?
+        .call(args, Some(kwargs))
 }
 
 fn plane(s: &str) -> PyResult<Plane> {
@@ -231,18 +319,41 @@ fn entries(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<(f64, Vector3<f64
 }
 
 impl Trajectory {
-    /// A Python handle on a trajectory that Rust already holds.
-    pub fn from_shared(inner: Shared) -> Self {
+    /// A Python handle on a trajectory that Rust already holds, made as
+    /// `recipe` says.
+    pub fn from_shared(inner: Shared, recipe: Recipe) -> Self {
         let desc = format!("<{}>", inner.name());
-        Self { inner, desc }
+        Self {
+            inner,
+            desc,
+            recipe,
+        }
     }
 
-    fn wrap<T: RTraj<f64> + Send + Sync + 'static>(t: T, desc: String) -> Self {
+    /// How this trajectory was made.
+    pub fn recipe(&self) -> &Recipe {
+        &self.recipe
+    }
+
+    fn wrap<T: RTraj<f64> + Send + Sync + 'static>(t: T, desc: String, recipe: Recipe) -> Self {
         Self {
             inner: Arc::new(t),
             desc,
+            recipe,
         }
     }
+}
+
+fn entries_arg(e: &[(f64, Vector3<f64>, f64)]) -> Arg {
+    Arg::Entries(e.iter().map(|&(t, p, y)| (t, [p.x, p.y, p.z], y)).collect())
+}
+
+fn periodic_kwargs(initial_phase: f64, reverse: bool, ramp: f64) -> Vec<(&'static str, Arg)> {
+    vec![
+        ("initial_phase", Arg::F(initial_phase)),
+        ("reverse", Arg::B(reverse)),
+        ("ramp", Arg::F(ramp)),
+    ]
 }
 
 fn sample_all(tr: &Shared, times: &[f64]) -> Result<Vec<RRef<f64>>, TrajectoryError> {
@@ -260,6 +371,7 @@ impl Trajectory {
         Ok(Self::wrap(
             s,
             format!("setpoint({:?}, yaw={yaw:?})", p.as_slice()),
+            call("setpoint", vec![v3(&p), Arg::F(yaw)], vec![]),
         ))
     }
 
@@ -275,7 +387,8 @@ impl Trajectory {
         if let Some(end) = end_time {
             s = s.with_end_time(end).map_err(errors::trajectory)?;
         }
-        Ok(Self::wrap(s, format!("steps({} entries)", v.len())))
+        let recipe = call("steps", vec![entries_arg(&e), Arg::OptF(end_time)], vec![]);
+        Ok(Self::wrap(s, format!("steps({} entries)", v.len()), recipe))
     }
 
     /// Rest-to-rest minimum-jerk segments through ``waypoints``, a sequence
@@ -285,7 +398,12 @@ impl Trajectory {
         let e = entries(waypoints, "waypoints")?;
         let v: Vec<Waypoint<f64>> = e.iter().map(|&(t, p, y)| Waypoint::new(t, p, y)).collect();
         let s = MinJerkWaypoints::<f64, SCHEDULE_CAPACITY>::new(&v).map_err(errors::trajectory)?;
-        Ok(Self::wrap(s, format!("min_jerk({} waypoints)", v.len())))
+        let recipe = call("min_jerk", vec![entries_arg(&e)], vec![]);
+        Ok(Self::wrap(
+            s,
+            format!("min_jerk({} waypoints)", v.len()),
+            recipe,
+        ))
     }
 
     /// A circle about ``centre`` of ``radius`` (m) at ``angular_speed``
@@ -314,6 +432,11 @@ impl Trajectory {
         Ok(Self::wrap(
             s,
             format!("circle(centre={:?}, radius={radius:?}, angular_speed={angular_speed:?}, plane={plane:?})", c.as_slice()),
+            call(
+                "circle",
+                vec![v3(&c), Arg::F(radius), Arg::F(angular_speed), Arg::S(plane.into())],
+                periodic_kwargs(initial_phase, reverse, ramp),
+            ),
         ))
     }
 
@@ -344,6 +467,17 @@ impl Trajectory {
         Ok(Self::wrap(
             s,
             format!("lemniscate(centre={:?}, half_width={half_width:?}, half_height={half_height:?}, period={period:?}, plane={plane:?})", c.as_slice()),
+            call(
+                "lemniscate",
+                vec![
+                    v3(&c),
+                    Arg::F(half_width),
+                    Arg::F(half_height),
+                    Arg::F(period),
+                    Arg::S(plane.into()),
+                ],
+                periodic_kwargs(initial_phase, reverse, ramp),
+            ),
         ))
     }
 
@@ -379,6 +513,17 @@ impl Trajectory {
         Ok(Self::wrap(
             f,
             format!("flip(start={:?}, start_time={start_time:?}, flip_time={flip_time:?}, climb_time={climb_time:?}, beta={beta:?}, heading={heading:?})", p.as_slice()),
+            call(
+                "flip",
+                vec![v3(&p), Arg::F(start_time)],
+                vec![
+                    ("flip_time", Arg::F(flip_time)),
+                    ("climb_time", Arg::F(climb_time)),
+                    ("beta", Arg::F(beta)),
+                    ("heading", Arg::F(heading)),
+                    ("gravity", Arg::F(gravity)),
+                ],
+            ),
         ))
     }
 
@@ -386,13 +531,21 @@ impl Trajectory {
     /// t = 0, (0, 0, 1) m from t = 10 s; 20 s.
     #[staticmethod]
     fn belkheiri_steps() -> Self {
-        Self::wrap(tr::belkheiri_steps::<f64>(), "belkheiri_steps()".into())
+        Self::wrap(
+            tr::belkheiri_steps::<f64>(),
+            "belkheiri_steps()".into(),
+            call("belkheiri_steps", vec![], vec![]),
+        )
     }
 
     /// Belkheiri et al. section V through minimum-jerk segments.
     #[staticmethod]
     fn belkheiri_smooth() -> Self {
-        Self::wrap(tr::belkheiri_smooth::<f64>(), "belkheiri_smooth()".into())
+        Self::wrap(
+            tr::belkheiri_smooth::<f64>(),
+            "belkheiri_smooth()".into(),
+            call("belkheiri_smooth", vec![], vec![]),
+        )
     }
 
     /// Beniak and Gudzenko eq. 22-24 (vertical circle). ``smooth=True``
@@ -487,6 +640,38 @@ impl Trajectory {
     fn __repr__(&self) -> String {
         format!("Trajectory.{}", self.desc)
     }
+
+    /// Pickles as the constructor call that made it (or the shipped
+    /// scenario it came from): the copy samples the same bits.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+        let restore = py
+            .import("quadctl._quadctl")?
+            .getattr("_trajectory_restore")?;
+        let kwargs = PyDict::new(py);
+        let (kind, args) = match &self.recipe {
+            Recipe::Call(ctor, args, kw) => {
+                for (k, v) in kw {
+                    kwargs.set_item(k, v.object(py)?)?;
+                }
+                let a: Vec<Bound<'py, PyAny>> =
+                    args.iter().map(|a| a.object(py)).collect::<PyResult<_>>()?;
+                (*ctor, pyo3::types::PyTuple::new(py, a)?)
+            }
+            Recipe::Builtin(name) => ("scenario", pyo3::types::PyTuple::new(py, [name])?),
+        };
+        let t = pyo3::types::PyTuple::new(
+            py,
+            [
+                kind.into_pyobject(py)?.into_any(),
+                args.into_any(),
+                kwargs.into_any(),
+            ],
+        )?;
+        Ok((restore, t))
+    }
 }
 
 fn beniak(
@@ -514,5 +699,13 @@ fn beniak(
     Ok(Trajectory::wrap(
         t,
         format!("{which}(smooth={})", if smooth { "True" } else { "False" }),
+        call(
+            which,
+            vec![Arg::B(smooth)],
+            vec![
+                ("lift_off", Arg::F(lift_off)),
+                ("transition", Arg::F(transition)),
+            ],
+        ),
     ))
 }

@@ -44,3 +44,29 @@ AIRFRAMES = {
     "belkheiri2012_with_drag": quadctl.Params.belkheiri2012_with_drag,
     "beniak2016_hoverable": quadctl.Params.beniak2016_hoverable,
 }
+
+
+def customized_scenario():
+    """A shipped scenario changed through every kind of attribute Python
+    offers (airframes, trajectory, wind, noise, estimation, faults,
+    delays, envelope, seed): what pickling must carry to the workers."""
+    s = quadctl.Scenario.builtin("step-1m")
+    s.name = "step-1m-custom"
+    s.duration = 1.0
+    s.plant = s.plant.replace(mass=1.1, com=[0.002, -0.001, 0.0])
+    s.believed = quadctl.Params.belkheiri2012_with_drag()
+    s.trajectory = quadctl.Trajectory.circle([0, 0, 1], 0.3, 1.5, "xz", initial_phase=0.2, ramp=0.3)
+    s.initial = quadctl.state_at_rest([0.1, -0.1, 0.9], yaw=0.05)
+    s.wind = [0.4, -0.2, 0.1]
+    s.noise = "typical"
+    s.estimation = "ekf"
+    s.fault = (1, 0.6, 0.9)
+    s.sensor_faults = [(0.3, 0.02, "stale")]
+    s.settle = None
+    s.floor = -5.0
+    s.max_distance = 20.0
+    s.state_delay = 0.002
+    s.command_delay = 0.001
+    s.motor_time_constant = 0.02
+    s.seed = 12345
+    return s

@@ -16,6 +16,7 @@ import time
 import pytest
 
 import quadctl
+from conftest import customized_scenario
 
 # Short runs: the point is the plumbing, not the flight.
 KW = dict(dispersion={"mass": 0.1, "inertia": 0.1, "wind": 0.5}, runs=24, seed=11, duration=1.0)
@@ -163,9 +164,8 @@ def test_bad_input_names_the_argument():
     with pytest.raises(quadctl.SweepError, match="executor.*cluster unreachable") as e:
         quadctl.sweep("step-1m", "lqr", runs=3, duration=0.5, executor=RaisingExecutor())
     assert len(e.value.result) == 1  # run 0, timed here before any task
-    s = quadctl.Scenario.builtin("step-1m")
-    with cf.ProcessPoolExecutor(1) as ex, pytest.raises(TypeError, match="scenario"):
-        quadctl.sweep(s, "lqr", runs=2, executor=ex)
+    with pytest.raises(TypeError, match="scenario"):
+        quadctl.sweep(3, "lqr", runs=2)
 
 
 def test_a_scenario_object_in_this_process(reference):
@@ -175,20 +175,126 @@ def test_a_scenario_object_in_this_process(reference):
     assert exact(quadctl.sweep(s, "lqr", **kw)) == exact(reference)
 
 
-def test_dask_local_cluster_is_bit_identical(reference):
-    distributed = pytest.importorskip("distributed")
+# A customized scenario (it pickles) and its runs on this process's threads.
+CUSTOM_KW = {k: v for k, v in KW.items() if k != "duration"}
+
+
+@pytest.fixture(scope="module")
+def custom_reference():
+    return quadctl.sweep(customized_scenario(), "lqr", chunk_size=1, **CUSTOM_KW)
+
+
+def test_a_customized_scenario_on_a_process_pool_is_bit_identical(custom_reference):
+    with cf.ProcessPoolExecutor(2) as ex:
+        r = quadctl.sweep(customized_scenario(), "lqr", executor=ex, chunk_size=5, **CUSTOM_KW)
+    assert r.scenario == "step-1m-custom" and r.failures == custom_reference.failures
+    assert exact(r) == exact(custom_reference) and stats(r) == stats(custom_reference)
+
+
+class KillAfter(cf.Executor):
+    """Submits to `inner`; once `after` chunk tasks have finished (so the
+    campaign is under way, other chunks queued or running), calls `kill`
+    once, from another thread (a lost worker mid-campaign)."""
+
+    def __init__(self, inner, after, kill):
+        self.inner, self.after, self.kill = inner, after, kill
+        self.finished, self.killed, self.lock = 0, None, threading.Lock()
+
+    def _done(self, _):
+        with self.lock:
+            self.finished += 1
+            go = self.finished == self.after
+        if go:
+            threading.Thread(target=self._kill).start()
+
+    def _kill(self):
+        self.killed = self.kill()
+
+    def submit(self, fn, *args, **kwargs):
+        f = self.inner.submit(fn, *args, **kwargs)
+        if getattr(fn, "__name__", "") == "_task":
+            f.add_done_callback(self._done)
+        return f
+
+
+# The worker-loss campaigns: enough chunks that some are still queued when
+# the worker dies after the second one.
+LOSS_KW = dict(CUSTOM_KW, runs=40)
+
+
+@pytest.fixture(scope="module")
+def loss_reference():
+    return quadctl.sweep(customized_scenario(), "lqr", **LOSS_KW)
+
+
+@pytest.fixture(scope="module")
+def dask_client():
+    distributed = pytest.importorskip("distributed", reason="Dask distributed is not installed")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, distributed.Client(cluster) as client:
-        r = quadctl.sweep("step-1m", "lqr", executor=client.get_executor(), chunk_size=4, **KW)
+        yield client
+
+
+def test_dask_local_cluster_is_bit_identical(reference, dask_client):
+    r = quadctl.sweep("step-1m", "lqr", executor=dask_client.get_executor(), chunk_size=4, **KW)
     assert exact(r) == exact(reference) and stats(r) == stats(reference)
 
 
-def test_ray_local_cluster_is_bit_identical(reference):
-    ray = pytest.importorskip("ray")
+def test_dask_a_killed_worker_is_retried(loss_reference, dask_client):
+    pids = sorted(dask_client.run(os.getpid).values())
+    assert len(pids) == 2
+
+    def kill():
+        os.kill(pids[0], signal.SIGKILL)
+        return pids[0]
+
+    ex = KillAfter(dask_client.get_executor(), 2, kill)
+    r = quadctl.sweep(customized_scenario(), "lqr", executor=ex, chunk_size=2, **LOSS_KW)
+    assert ex.killed == pids[0] and ex.finished >= 19  # every chunk came back
+    assert r.complete and exact(r) == exact(loss_reference)
+    # The nanny replaced the worker: the killed process is gone.
+    dask_client.wait_for_workers(2, timeout=60)
+    assert pids[0] not in dask_client.run(os.getpid).values()
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    ray = pytest.importorskip("ray", reason="Ray is not installed")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
-    try:
-        r = quadctl.sweep("step-1m", "lqr", executor=quadctl.RayExecutor(), chunk_size=4, **KW)
-    finally:
-        ray.shutdown()
+    yield ray
+    ray.shutdown()
+
+
+def test_ray_local_cluster_is_bit_identical(reference, ray_cluster):
+    r = quadctl.sweep("step-1m", "lqr", executor=quadctl.RayExecutor(), chunk_size=4, **KW)
     assert exact(r) == exact(reference) and stats(r) == stats(reference)
+
+
+def ray_task_workers():
+    """Ray worker processes running a sweep chunk (Ray titles a worker
+    with the task it runs: ``ray::_task``)."""
+    import psutil
+
+    out = []
+    for p in psutil.process_iter(["pid", "cmdline"]):
+        cmd = p.info["cmdline"] or []
+        if cmd and cmd[0].startswith("ray::_task"):
+            out.append(p.info["pid"])
+    return out
+
+
+def test_ray_a_killed_worker_is_retried(loss_reference, ray_cluster):
+    def kill():
+        for _ in range(2000):
+            pids = ray_task_workers()
+            if pids:
+                os.kill(pids[0], signal.SIGKILL)
+                return pids[0]
+            time.sleep(0.001)
+        return None
+
+    ex = KillAfter(quadctl.RayExecutor(), 2, kill)
+    r = quadctl.sweep(customized_scenario(), "lqr", executor=ex, chunk_size=2, **LOSS_KW)
+    assert ex.killed is not None  # a worker died while running a chunk
+    assert r.complete and exact(r) == exact(loss_reference)

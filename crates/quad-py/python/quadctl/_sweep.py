@@ -181,7 +181,8 @@ def sweep(
 ) -> SweepResult:
     """Monte Carlo over parameter dispersions: ``runs`` closed-loop runs of
     ``scenario`` (a shipped name such as ``"step-1m"``, or a
-    :class:`Scenario` when the executor shares this process) flown by the
+    :class:`Scenario`, customized or not: it pickles, so it goes to the
+    workers of any executor and runs there the same bits) flown by the
     registered ``controller`` (``"lqr"``, ...) on plants dispersed by
     ``dispersion`` (``mass``, ``inertia``, ``drag``: relative half-widths;
     ``wind``: m/s; missing entries at quad-sim's defaults 0.1, 0.15, 0.3,
@@ -249,13 +250,6 @@ def sweep(
         owned.append(ex)
     else:
         ex = executor
-    if not isinstance(scenario, str) and not isinstance(ex, cf.ThreadPoolExecutor):
-        for e in owned:
-            e.shutdown(wait=False)
-        raise TypeError(
-            "scenario must be a shipped scenario name (str) when the executor runs in other "
-            "processes (a quadctl.Scenario cannot be pickled)"
-        )
     args = (scenario, controller, runs, seed)
     rows: List[tuple] = []
     task_times: List[float] = []

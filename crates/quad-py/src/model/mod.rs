@@ -6,7 +6,7 @@ mod plant;
 mod rigid;
 mod rotor;
 
-pub use params::Params;
+pub use params::{_params_restore, Params};
 pub use plant::*;
 pub use rigid::*;
 pub use rotor::{Aero, Rotor};

@@ -470,10 +470,107 @@ impl Params {
         )
     }
 
+    /// Pickles as its airframe's numbers (:func:`_params_restore` validates
+    /// them again, which derives the same mixer bit for bit).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (AirframeTuple,))> {
+        let restore = py.import("quadctl._quadctl")?.getattr("_params_restore")?;
+        Ok((restore, (airframe_tuple(self.inner.airframe()),)))
+    }
+
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<Params>()
             .map(|o| o.get().inner == self.inner)
             .unwrap_or(false)
     }
+}
+
+/// A rotor as pickled: position, spin (+1 ccw, -1 cw), k_thrust, k_torque,
+/// speed_min, speed_max, inertia, time_constant.
+type RotorTuple = ([f64; 3], i8, f64, f64, f64, f64, f64, Option<f64>);
+/// Drag as pickled: c_a, c_b, c_dx, c_dy, rho, c_drag, area, quadratic.
+type AeroTuple = (f64, f64, f64, f64, f64, f64, f64, [f64; 3]);
+/// An airframe as pickled: mass, inertia (row-major), com, gravity,
+/// rotors, aero.
+type AirframeTuple = (f64, [f64; 9], [f64; 3], f64, [RotorTuple; 4], AeroTuple);
+
+fn airframe_tuple(f: &qm::Airframe<f64>) -> AirframeTuple {
+    let v3 = |v: &Vector3<f64>| [v.x, v.y, v.z];
+    let i = f.inertia.transpose();
+    let mut inertia = [0.0; 9];
+    inertia.copy_from_slice(i.as_slice());
+    let r = |r: &qm::Rotor<f64>| -> RotorTuple {
+        (
+            v3(&r.position),
+            r.spin.sign::<f64>() as i8,
+            r.k_thrust,
+            r.k_torque,
+            r.speed_min,
+            r.speed_max,
+            r.inertia,
+            r.time_constant,
+        )
+    };
+    let a = &f.aero;
+    (
+        f.mass,
+        inertia,
+        v3(&f.com),
+        f.gravity,
+        [
+            r(&f.rotors[0]),
+            r(&f.rotors[1]),
+            r(&f.rotors[2]),
+            r(&f.rotors[3]),
+        ],
+        (
+            a.c_a,
+            a.c_b,
+            a.c_dx,
+            a.c_dy,
+            a.rho,
+            a.c_drag,
+            a.area,
+            v3(&a.quadratic),
+        ),
+    )
+}
+
+/// Rebuilds a pickled :class:`Params` from its airframe's numbers (what
+/// ``Params.__reduce__`` names), validating them as the constructor does.
+#[pyfunction]
+pub fn _params_restore(frame: AirframeTuple) -> PyResult<Params> {
+    let (mass, inertia, com, gravity, rotors, aero) = frame;
+    let rotor = |r: &RotorTuple| qm::Rotor {
+        position: Vector3::from(r.0),
+        spin: if r.1 < 0 { qm::Spin::Cw } else { qm::Spin::Ccw },
+        k_thrust: r.2,
+        k_torque: r.3,
+        speed_min: r.4,
+        speed_max: r.5,
+        inertia: r.6,
+        time_constant: r.7,
+    };
+    Params::build(qm::Airframe {
+        mass,
+        inertia: Matrix3::from_row_slice(&inertia),
+        com: Vector3::from(com),
+        gravity,
+        rotors: [
+            rotor(&rotors[0]),
+            rotor(&rotors[1]),
+            rotor(&rotors[2]),
+            rotor(&rotors[3]),
+        ],
+        aero: qm::Aero {
+            c_a: aero.0,
+            c_b: aero.1,
+            c_dx: aero.2,
+            c_dy: aero.3,
+            rho: aero.4,
+            c_drag: aero.5,
+            area: aero.6,
+            quadratic: Vector3::from(aero.7),
+        },
+    })
 }

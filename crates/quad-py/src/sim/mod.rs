@@ -12,4 +12,4 @@ mod scenario;
 
 pub use result::SimResult;
 pub use run::simulate;
-pub use scenario::Scenario;
+pub use scenario::{_scenario_restore, Scenario};

@@ -6,7 +6,7 @@ use super::args::{
 use crate::convert::{guarded, vec_out, vector, vector_or};
 use crate::errors;
 use crate::model::{state_arg, Params};
-use crate::trajectory::Trajectory;
+use crate::trajectory::{Recipe, Trajectory};
 use nalgebra::Vector3;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -45,6 +45,10 @@ use quad_sim::{catalog, Envelope, Registry, Scenario as RScenario};
 /// to the rotors, rounded to whole plant steps; a negative or non-finite
 /// one raises :class:`DelayError` when the scenario runs).
 ///
+/// A scenario pickles (so it goes to the workers of a process pool, Ray or
+/// Dask): the copy is the shipped scenario it was taken from (if any) with
+/// every attribute above set as in the original, and runs the same bits.
+///
 /// >>> import quadctl
 /// >>> s = quadctl.Scenario.builtin("step-1m")
 /// >>> s.duration, s.plant_rate
@@ -53,6 +57,101 @@ use quad_sim::{catalog, Envelope, Registry, Scenario as RScenario};
 #[derive(Clone)]
 pub struct Scenario {
     pub inner: RScenario,
+    /// The shipped scenario this one was taken from (`builtin`), for what
+    /// Python cannot set (description, pulses, gusts, turbulence, the
+    /// controllers it lists, a custom sensor suite).
+    base: Option<String>,
+    /// How the trajectory was made (it pickles through it).
+    recipe: Recipe,
+}
+
+/// What `Scenario.__reduce__` returns: the restoring function and its
+/// arguments (the base scenario's name, the state).
+type Reduced<'py> = (Bound<'py, PyAny>, (Option<String>, Bound<'py, PyDict>));
+
+/// What a pickled scenario records, in the order `_scenario_restore` sets
+/// it: every read-write attribute.
+const STATE: [&str; 23] = [
+    "name",
+    "plant",
+    "believed",
+    "trajectory",
+    "initial",
+    "duration",
+    "plant_rate",
+    "controller_rate",
+    "record_rate",
+    "motor_time_constant",
+    "wind",
+    "noise",
+    "fault",
+    "stuck",
+    "sensor_faults",
+    "estimation",
+    "settle",
+    "floor",
+    "max_distance",
+    "state_delay",
+    "command_delay",
+    "seed",
+    "tuning",
+];
+
+/// Rebuilds a pickled :class:`Scenario` (what its ``__reduce__`` names):
+/// the shipped scenario ``base`` (or, for None, one built with the
+/// constructor's defaults) with the attributes in ``state`` set.
+#[pyfunction]
+pub fn _scenario_restore<'py>(
+    py: Python<'py>,
+    base: Option<String>,
+    state: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, Scenario>> {
+    let item = |k: &str| -> PyResult<Bound<'py, PyAny>> {
+        state
+            .get_item(k)?
+            .ok_or_else(|| crate::convert::value_error(format!("scenario state lacks {k:?}")))
+    };
+    let s = match &base {
+        Some(name) => Scenario::builtin(name)?,
+        None => {
+            let plant = item("plant")?;
+            let traj = item("trajectory")?;
+            Scenario::new(
+                &item("name")?.extract::<String>()?,
+                &plant.extract::<Params>()?,
+                traj.cast::<Trajectory>()?.get(),
+                None,
+                item("duration")?.extract()?,
+                None,
+                1000.0,
+                None,
+                100.0,
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+                50.0,
+                None,
+                0,
+                "thesis",
+                0.0,
+                0.0,
+            )?
+        }
+    };
+    let obj = Bound::new(py, s)?;
+    for k in STATE {
+        let v = item(k)?;
+        // A sensor suite Python cannot name stays the base's.
+        if k == "estimation" && !v.is_none() && v.get_item(1)?.extract::<String>()? == "custom" {
+            continue;
+        }
+        obj.setattr(k, v)?;
+    }
+    Ok(obj)
 }
 
 #[pymethods]
@@ -141,7 +240,11 @@ impl Scenario {
             state: state_delay,
             command: command_delay,
         };
-        Ok(Self { inner: s })
+        Ok(Self {
+            inner: s,
+            base: None,
+            recipe: trajectory.recipe().clone(),
+        })
     }
 
     /// A shipped scenario by name (see :meth:`names`).
@@ -150,6 +253,8 @@ impl Scenario {
         guarded(|| {
             Ok(Self {
                 inner: catalog::scenario(name).map_err(errors::sim)?,
+                base: Some(name.to_string()),
+                recipe: Recipe::Builtin(name.to_string()),
             })
         })
     }
@@ -443,16 +548,31 @@ impl Scenario {
     /// The trajectory.
     #[getter]
     fn trajectory(&self) -> Trajectory {
-        Trajectory::from_shared(self.inner.trajectory.clone())
+        Trajectory::from_shared(self.inner.trajectory.clone(), self.recipe.clone())
     }
     #[setter]
     fn set_trajectory(&mut self, t: &Trajectory) {
         self.inner.trajectory = t.inner.clone();
+        self.recipe = t.recipe().clone();
     }
 
     /// A copy.
     fn copy(&self) -> Self {
         self.clone()
+    }
+
+    /// Pickles as the shipped scenario it came from (or None) and every
+    /// read-write attribute (see the class documentation).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        let py = slf.py();
+        let state = PyDict::new(py);
+        for k in STATE {
+            state.set_item(k, slf.getattr(k)?)?;
+        }
+        let restore = py
+            .import("quadctl._quadctl")?
+            .getattr("_scenario_restore")?;
+        Ok((restore, (slf.borrow().base.clone(), state)))
     }
 
     fn __repr__(&self) -> String {
