@@ -108,6 +108,7 @@ fn quadctl_ext(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SWEEP_METRIC_FIELDS", sweep::METRIC_FIELDS.to_vec())?;
     m.add_function(wrap_pyfunction!(sweep::_sweep_check, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::_sweep_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::_sweep_chunk_series, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::_sweep_summary, m)?)?;
     // Stability margins.
     m.add_function(wrap_pyfunction!(margins::loop_margins, m)?)?;

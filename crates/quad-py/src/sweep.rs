@@ -11,13 +11,17 @@
 
 use crate::convert::{guarded, value_error};
 use crate::errors;
-use crate::sim::Scenario;
+use crate::sim::{Scenario, SimResult};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use quad_sim::log::McapSink;
 use quad_sim::run::Metrics;
 use quad_sim::scenario::Scenario as RScenario;
-use quad_sim::sweep::{check_sweep, summarize, sweep_run, Dispersion, SweepConfig, SweepRun};
-use quad_sim::{Registry, SimError};
+use quad_sim::sweep::{
+    check_sweep, summarize, sweep_run_logged, Dispersion, SweepConfig, SweepRun,
+};
+use quad_sim::{Registry, Run, SimError};
+use std::path::{Path, PathBuf};
 
 /// The fields of a run's metrics tuple, in order.
 pub const METRIC_FIELDS: [&str; 18] = [
@@ -190,11 +194,74 @@ pub fn _sweep_check(
     })
 }
 
+fn run_tuple(r: SweepRun) -> RunTuple {
+    (
+        r.index,
+        r.mass,
+        r.end,
+        r.error,
+        r.metrics.as_ref().map(metrics_tuple),
+    )
+}
+
+/// The file of run `index`'s trace in `dir`, with extension `ext`
+/// (``run-0000042.mcap``; `quadctl.sweep` names them the same way).
+pub fn trace_path(dir: &Path, index: usize, ext: &str) -> PathBuf {
+    dir.join(format!("run-{index:07}.{ext}"))
+}
+
+/// Runs ``start..stop`` of a sweep, without the GIL: each run's MCAP log
+/// written to `mcap` (a directory) if given, each run's [`Run`] kept if
+/// `keep`.
+#[allow(clippy::too_many_arguments)]
+fn chunk(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    controller: &str,
+    runs: usize,
+    seed: u64,
+    (start, stop): (usize, usize),
+    dispersion: Option<&Bound<'_, PyDict>>,
+    duration: Option<f64>,
+    mcap: Option<&Path>,
+    keep: bool,
+) -> PyResult<Vec<(SweepRun, Option<Run>)>> {
+    let mut s = scenario_arg(scenario)?;
+    if let Some(d) = duration {
+        s.duration = crate::convert::finite(d, "duration")?;
+    }
+    let cfg = config(runs, seed, dispersion)?;
+    if !(start <= stop && stop <= runs) {
+        return Err(value_error(format!(
+            "chunk {start}..{stop} is not inside 0..{runs}"
+        )));
+    }
+    let registry = Registry::builtin();
+    py.detach(|| {
+        (start..stop)
+            .map(|i| {
+                let Some(dir) = mcap else {
+                    let (r, run) = sweep_run_logged(&s, controller, &registry, &cfg, i, None);
+                    return Ok((r, run.filter(|_| keep)));
+                };
+                let mut sink = McapSink::create(trace_path(dir, i, "mcap"))?;
+                let (r, run) =
+                    sweep_run_logged(&s, controller, &registry, &cfg, i, Some(&mut sink));
+                sink.finish()?;
+                Ok((r, run.filter(|_| keep)))
+            })
+            .collect::<Result<Vec<_>, SimError>>()
+    })
+    .map_err(errors::sim)
+}
+
 /// Runs ``start <= i < stop`` of a sweep of ``runs`` runs (one task of
 /// :func:`quadctl.sweep`), in this thread without the GIL; returns them
-/// as tuples ``(index, mass, end, error, metrics)``.
+/// as tuples ``(index, mass, end, error, metrics)``. With ``mcap`` (a
+/// directory), each run's trace is written there as quad-sim's MCAP log
+/// (``run-0000042.mcap``).
 #[pyfunction]
-#[pyo3(signature = (scenario, controller, runs, seed, start, stop, dispersion = None, duration = None))]
+#[pyo3(signature = (scenario, controller, runs, seed, start, stop, dispersion = None, duration = None, mcap = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _sweep_chunk(
     py: Python<'_>,
@@ -206,35 +273,58 @@ pub fn _sweep_chunk(
     stop: usize,
     dispersion: Option<&Bound<'_, PyDict>>,
     duration: Option<f64>,
+    mcap: Option<PathBuf>,
 ) -> PyResult<Vec<RunTuple>> {
     guarded(|| {
-        let mut s = scenario_arg(scenario)?;
-        if let Some(d) = duration {
-            s.duration = crate::convert::finite(d, "duration")?;
-        }
-        let cfg = config(runs, seed, dispersion)?;
-        if !(start <= stop && stop <= runs) {
-            return Err(value_error(format!(
-                "chunk {start}..{stop} is not inside 0..{runs}"
-            )));
-        }
-        let registry = Registry::builtin();
-        let out: Vec<SweepRun> = py.detach(|| {
-            (start..stop)
-                .map(|i| sweep_run(&s, controller, &registry, &cfg, i))
-                .collect()
-        });
+        let out = chunk(
+            py,
+            scenario,
+            controller,
+            runs,
+            seed,
+            (start, stop),
+            dispersion,
+            duration,
+            mcap.as_deref(),
+            false,
+        )?;
+        Ok(out.into_iter().map(|(r, _)| run_tuple(r)).collect())
+    })
+}
+
+/// :func:`_sweep_chunk` keeping each run's series: a list of ``(run
+/// tuple, SimResult or None)`` (None for a run that could not be set up),
+/// for the Parquet traces of :func:`quadctl.sweep`.
+#[pyfunction]
+#[pyo3(signature = (scenario, controller, runs, seed, start, stop, dispersion = None, duration = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn _sweep_chunk_series(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    controller: &str,
+    runs: usize,
+    seed: u64,
+    start: usize,
+    stop: usize,
+    dispersion: Option<&Bound<'_, PyDict>>,
+    duration: Option<f64>,
+) -> PyResult<Vec<(RunTuple, Option<SimResult>)>> {
+    guarded(|| {
+        let out = chunk(
+            py,
+            scenario,
+            controller,
+            runs,
+            seed,
+            (start, stop),
+            dispersion,
+            duration,
+            None,
+            true,
+        )?;
         Ok(out
             .into_iter()
-            .map(|r| {
-                (
-                    r.index,
-                    r.mass,
-                    r.end,
-                    r.error,
-                    r.metrics.as_ref().map(metrics_tuple),
-                )
-            })
+            .map(|(r, run)| (run_tuple(r), run.map(SimResult::from_run)))
             .collect())
     })
 }

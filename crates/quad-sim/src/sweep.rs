@@ -20,7 +20,7 @@
 use crate::error::SimError;
 use crate::registry::Registry;
 use crate::rng::Rng;
-use crate::run::{Metrics, CRITERIA};
+use crate::run::{Metrics, Run, CRITERIA};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
 use quad_model::Params;
@@ -230,29 +230,51 @@ pub fn sweep_run(
     config: &SweepConfig,
     index: usize,
 ) -> SweepRun {
+    sweep_run_logged(scenario, controller, registry, config, index, None).0
+}
+
+/// [`sweep_run`] streaming the run's recorded samples to `sink` (its trace:
+/// an MCAP log with [`crate::log::McapSink`]), and returning the [`Run`]
+/// itself with its series (None when the run could not be set up). The
+/// [`SweepRun`] is the same as [`sweep_run`]'s: logging does not change the
+/// run.
+pub fn sweep_run_logged(
+    scenario: &Scenario,
+    controller: &str,
+    registry: &Registry,
+    config: &SweepConfig,
+    index: usize,
+    sink: Option<&mut dyn crate::engine::Sink>,
+) -> (SweepRun, Option<Run>) {
     let i = index;
     let mut rng = Rng::stream(config.seed, 1000 + i as u64);
     let drawn = disperse(scenario, &config.dispersion, &mut rng)
         .map(|s| s.with_seed(config.seed.wrapping_add(i as u64)));
     let out = drawn.and_then(|s| {
         let mass = s.plant.mass();
-        crate::engine::simulate(&s, controller, registry).map(|r| (mass, r))
+        crate::engine::simulate_logged(&s, controller, registry, sink).map(|r| (mass, r))
     });
     match out {
-        Ok((mass, run)) => SweepRun {
-            index: i,
-            mass,
-            end: run.end.label().to_string(),
-            error: run.result().err().map(|e| e.to_string()),
-            metrics: run.metrics,
-        },
-        Err(e) => SweepRun {
-            index: i,
-            mass: f64::NAN,
-            end: e.kind().to_string(),
-            error: Some(e.to_string()),
-            metrics: None,
-        },
+        Ok((mass, run)) => (
+            SweepRun {
+                index: i,
+                mass,
+                end: run.end.label().to_string(),
+                error: run.result().err().map(|e| e.to_string()),
+                metrics: run.metrics,
+            },
+            Some(run),
+        ),
+        Err(e) => (
+            SweepRun {
+                index: i,
+                mass: f64::NAN,
+                end: e.kind().to_string(),
+                error: Some(e.to_string()),
+                metrics: None,
+            },
+            None,
+        ),
     }
 }
 

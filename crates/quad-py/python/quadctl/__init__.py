@@ -38,11 +38,12 @@ STATE_LABELS = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q"
 WRENCH_LABELS = ("T", "tau_x", "tau_y", "tau_z")
 """Names of the 4 wrench components, in order."""
 
-from ._sweep import RayExecutor, SweepError, SweepResult, sweep  # noqa: E402
+from ._sweep import RayExecutor, SweepError, SweepResult, sweep, trace_path, trace_table  # noqa: E402
 
 __all__ = sorted(
     [name for name in dir(_ext) if not name.startswith("_")]
     + ["STATE_LABELS", "WRENCH_LABELS", "sweep", "SweepResult", "SweepError", "RayExecutor"]
+    + ["trace_path", "trace_table"]
 )
 
 # Show the public package, not the private extension module, in help() and

@@ -11,17 +11,82 @@ from typing import Any, Callable, Dict, List, Optional, Union
 
 from . import _quadctl as _ext
 
-__all__ = ["sweep", "SweepResult", "SweepError", "RayExecutor"]
+__all__ = ["sweep", "SweepResult", "SweepError", "RayExecutor", "trace_path", "trace_table"]
 
 # Per-task overhead allowed, as a share of the task's run time.
 _OVERHEAD_SHARE = 0.05
 
 
-def _task(scenario, controller, runs, seed, start, stop, dispersion, duration):
+# The trace formats of ``sweep(traces=...)`` and their file extensions.
+TRACE_FORMATS = {"parquet": "parquet", "mcap": "mcap"}
+
+
+def trace_path(directory, index, fmt="parquet"):
+    """The file of run ``index``'s trace in ``directory``
+    (``run-0000042.parquet``), as :func:`sweep` names them."""
+    return os.path.join(os.fspath(directory), f"run-{index:07d}.{TRACE_FORMATS[fmt]}")
+
+
+def trace_table(result, **metadata):
+    """A run's series (a :class:`SimResult`) as a ``pyarrow.Table``, one
+    row per recorded sample: ``t``, the state (``x`` ... ``r``, true
+    plant), the reference position (``ref_x``, ``ref_y``, ``ref_z``), the
+    wrench the rotors produce (``T``, ``tau_x``, ``tau_y``, ``tau_z``),
+    the commanded and actual rotor speeds (``rotor_command_0`` ...,
+    ``rotor_speed_0`` ..., rad/s) and the wind (``wind_x`` ...), float64;
+    ``metadata`` (and the run's ``end``, ``scenario``, ``controller``) as
+    the schema's metadata (strings). Needs pyarrow."""
+    import pyarrow as pa
+
+    from . import STATE_LABELS, WRENCH_LABELS
+
+    cols = {"t": result.t}
+    for name, arr, labels in [
+        ("state", result.state, STATE_LABELS),
+        ("reference_position", result.reference_position, ("ref_x", "ref_y", "ref_z")),
+        ("applied", result.applied, WRENCH_LABELS),
+        ("rotor_command", result.rotor_command, [f"rotor_command_{i}" for i in range(4)]),
+        ("rotor_speeds", result.rotor_speeds, [f"rotor_speed_{i}" for i in range(4)]),
+        ("wind", result.wind, ("wind_x", "wind_y", "wind_z")),
+    ]:
+        for j, label in enumerate(labels):
+            cols[label] = arr[:, j]
+    meta = {"scenario": result.scenario, "controller": result.controller, "end": result.end}
+    meta.update(metadata)
+    table = pa.table(cols)
+    return table.replace_schema_metadata({str(k): str(v) for k, v in meta.items()})
+
+
+def _write_parquet(path, table):
+    """Writes atomically: a task rerun after a lost worker never leaves a
+    half-written file behind."""
+    import pyarrow.parquet as pq
+
+    tmp = f"{path}.{os.getpid()}.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def _task(scenario, controller, runs, seed, start, stop, dispersion, duration, traces=None):
     """One chunk of runs (what the workers execute); returns the runs and
-    the time they took in the worker, s."""
+    the time they took in the worker, s. ``traces``: None or ``(directory,
+    format)``, each run's trace written there (see :func:`sweep`)."""
     t0 = time.perf_counter()
-    rows = _ext._sweep_chunk(scenario, controller, runs, seed, start, stop, dispersion, duration)
+    args = (scenario, controller, runs, seed, start, stop, dispersion, duration)
+    if traces is None:
+        rows = _ext._sweep_chunk(*args)
+    else:
+        directory, fmt = traces
+        os.makedirs(directory, exist_ok=True)
+        if fmt == "mcap":
+            rows = _ext._sweep_chunk(*args, mcap=directory)
+        else:
+            rows = []
+            for row, res in _ext._sweep_chunk_series(*args):
+                rows.append(row)
+                if res is not None:
+                    table = trace_table(res, index=row[0], seed=seed, mass=repr(row[1]))
+                    _write_parquet(trace_path(directory, row[0], fmt), table)
     return rows, time.perf_counter() - t0
 
 
@@ -37,6 +102,8 @@ class SweepResult:
     as a dict of equal-length columns (``index``, ``mass``, ``end``,
     ``error`` and every criterion), ready for ``pandas.DataFrame(result.runs)``
     (:meth:`to_pandas`) or ``pyarrow.table(result.runs)`` (:meth:`to_arrow`).
+    With ``sweep(traces=...)``, ``runs["trace"]`` is each run's trace
+    file (None for a run that could not be set up).
     ``complete`` is False for the partial result of an interrupted
     campaign (``len(result)`` runs of ``requested``). ``timing``: chunk
     size, number of tasks, mean task time in the workers, the measured
@@ -44,7 +111,7 @@ class SweepResult:
     task's time, and the wall time, s.
     """
 
-    def __init__(self, name, controller, rows, requested, timing):
+    def __init__(self, name, controller, rows, requested, timing, traces=None):
         s = _ext._sweep_summary(name, controller, rows)
         rows = sorted(rows, key=lambda r: r[0])
         self.scenario = name
@@ -62,6 +129,11 @@ class SweepResult:
             "error": [r[3] for r in rows],
         }
         runs.update(s["criteria"])
+        if traces is not None:
+            # A run that could not be set up has no trace.
+            runs["trace"] = [
+                trace_path(traces[0], r[0], traces[1]) if r[4] is not None else None for r in rows
+            ]
         self.runs = runs
         self._rows = rows
 
@@ -178,6 +250,8 @@ def sweep(
     chunk_size: Optional[int] = None,
     duration: Optional[float] = None,
     retries: int = 2,
+    traces=None,
+    trace_format: str = "parquet",
 ) -> SweepResult:
     """Monte Carlo over parameter dispersions: ``runs`` closed-loop runs of
     ``scenario`` (a shipped name such as ``"step-1m"``, or a
@@ -204,6 +278,15 @@ def sweep(
     If a chunk still fails, or the campaign is interrupted, a
     :class:`SweepError` is raised whose ``result`` holds the runs that
     finished.
+
+    Only per-run metrics come back. ``traces`` (a directory, created if
+    missing; on a cluster, one every worker can write to) also writes each
+    run's recorded series there, one file per run named by
+    :func:`trace_path` (``run-0000042.parquet``) as the worker finishes
+    it, so a large campaign never holds its trajectories in memory:
+    ``trace_format="parquet"`` (the default; needs pyarrow on the
+    workers): the table of :func:`trace_table`; ``"mcap"``: quad-sim's
+    MCAP log of the run (as ``simulate(..., mcap=...)`` writes it).
 
     Returns a :class:`SweepResult`. Bad input raises before any run:
     ``ValueError`` (``ParameterError`` for a dispersion out of range,
@@ -236,6 +319,17 @@ def sweep(
                 f"or None, got {type(executor).__name__}"
             )
         factory = executor
+    if trace_format not in TRACE_FORMATS:
+        raise ValueError(
+            f"trace_format must be one of {', '.join(map(repr, TRACE_FORMATS))}, got {trace_format!r}"
+        )
+    if traces is not None:
+        if not isinstance(traces, (str, os.PathLike)):
+            raise TypeError(f"traces must be a directory (str or os.PathLike) or None, got {type(traces).__name__}")
+        traces = (os.path.abspath(os.fspath(traces)), trace_format)
+        if trace_format == "parquet":
+            import pyarrow  # noqa: F401 - fail here, not in every worker
+        os.makedirs(traces[0], exist_ok=True)
     name = _ext._sweep_check(scenario, controller, runs, seed, dispersion, duration)
 
     wall0 = time.perf_counter()
@@ -257,14 +351,14 @@ def sweep(
 
     def partial(msg, chunk=None, cause=None):
         timing["wall"] = time.perf_counter() - wall0
-        res = SweepResult(name, controller, rows, runs, timing)
+        res = SweepResult(name, controller, rows, runs, timing, traces)
         err = SweepError(msg, res, chunk)
         return err
 
     try:
         # The cost of one run here and one no-op task on the executor (the
         # first no-op also starts the workers, so it is not counted).
-        first, t_run = _task(*args, 0, 1, dispersion, duration)
+        first, t_run = _task(*args, 0, 1, dispersion, duration, traces)
         rows.extend(first)
         for attempt in range(retries + 2):
             try:
@@ -296,7 +390,7 @@ def sweep(
         pending: Dict[cf.Future, tuple] = {}
 
         def submit(c):
-            pending[ex.submit(_task, *args, c[0], c[1], dispersion, duration)] = c
+            pending[ex.submit(_task, *args, c[0], c[1], dispersion, duration, traces)] = c
 
         for c in chunks:
             submit(c)
@@ -364,4 +458,4 @@ def sweep(
         overhead_share=overhead / mean_task if mean_task > 0 else float("nan"),
         wall=time.perf_counter() - wall0,
     )
-    return SweepResult(name, controller, rows, runs, timing)
+    return SweepResult(name, controller, rows, runs, timing, traces)

@@ -25,6 +25,11 @@ pub struct SimResult {
 }
 
 impl SimResult {
+    /// A result of a run flown without a log.
+    pub fn from_run(run: Run) -> Self {
+        Self { run, mcap: None }
+    }
+
     fn rows<const N: usize>(
         &self,
         py: Python<'_>,
