@@ -40,10 +40,21 @@ pub fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 }
 
 /// The first `N` entries of a per-stage slice as the fixed-size array the
-/// core's horizon-`N` solvers take (the caller has checked the length
-/// against the horizon).
-pub fn horizon_array<T: Copy, const N: usize>(s: &[T]) -> [T; N] {
-    core::array::from_fn(|i| s[i])
+/// core's horizon-`N` solvers take. The callers check the length against
+/// the horizon with a message naming the argument; a short slice that got
+/// past them is still a typed error here, not an index panic.
+///
+/// # Errors
+/// [`quad_control::ControlError::Config`] when `s` has fewer than `N`
+/// entries.
+pub fn horizon_array<T: Copy, const N: usize>(
+    s: &[T],
+) -> Result<[T; N], quad_control::ControlError> {
+    s.get(..N)
+        .and_then(|h| <[T; N]>::try_from(h).ok())
+        .ok_or(quad_control::ControlError::Config {
+            reason: "a per-stage array is shorter than the horizon",
+        })
 }
 
 /// `ValueError(message)`.

@@ -66,7 +66,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         None
     }
     fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError> {
-        let arr: [RRef<f64>; N] = horizon_array(refs);
+        let arr: [RRef<f64>; N] = horizon_array(refs)?;
         self.solver_mut().set_problem(x0, &arr)
     }
     fn solve_current(&mut self) -> Result<Report, ControlError> {
@@ -77,7 +77,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         u: &[Vector4<f64>],
         grad: bool,
     ) -> Result<(f64, Vec<Vector4<f64>>), ControlError> {
-        let arr: [Vector4<f64>; N] = horizon_array(u);
+        let arr: [Vector4<f64>; N] = horizon_array(u)?;
         let mut g = [Vector4::zeros(); N];
         let j = self
             .solver_mut()
@@ -88,7 +88,7 @@ impl<const N: usize> NmpcDyn for RNmpc<f64, N, PyHorizon> {
         self.solver().inputs().to_vec()
     }
     fn set_inputs(&mut self, u: &[Vector4<f64>]) -> Result<(), ControlError> {
-        let arr: [Vector4<f64>; N] = horizon_array(u);
+        let arr: [Vector4<f64>; N] = horizon_array(u)?;
         self.solver_mut().set_inputs(&arr);
         Ok(())
     }

@@ -70,7 +70,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         Some(*self.solver().options())
     }
     fn set_problem(&mut self, x0: &State<f64>, refs: &[RRef<f64>]) -> Result<(), ControlError> {
-        let arr: [RRef<f64>; N] = horizon_array(refs);
+        let arr: [RRef<f64>; N] = horizon_array(refs)?;
         self.solver_mut().set_problem(x0, &arr)
     }
     fn solve_current(&mut self) -> Result<Report, ControlError> {
@@ -81,7 +81,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         u: &[Vector4<f64>],
         grad: bool,
     ) -> Result<(f64, Vec<Vector4<f64>>), ControlError> {
-        let arr: [Vector4<f64>; N] = horizon_array(u);
+        let arr: [Vector4<f64>; N] = horizon_array(u)?;
         let mut g = [Vector4::zeros(); N];
         let j = self
             .solver()
@@ -92,7 +92,7 @@ impl<const N: usize> NmpcDyn for RtiNmpc<f64, N, PyHorizon> {
         self.solver().inputs().to_vec()
     }
     fn set_inputs(&mut self, u: &[Vector4<f64>]) -> Result<(), ControlError> {
-        let arr: [Vector4<f64>; N] = horizon_array(u);
+        let arr: [Vector4<f64>; N] = horizon_array(u)?;
         let x0 = self.solver().initial_state();
         self.solver_mut().set_inputs(&x0, &arr)
     }

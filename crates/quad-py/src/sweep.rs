@@ -102,8 +102,8 @@ fn metrics_from(t: &MetricsTuple) -> Metrics {
 /// A run as it crosses process boundaries.
 type RunTuple = (usize, f64, String, Option<String>, Option<MetricsTuple>);
 
-/// The scenario argument: a shipped name or a `Scenario`.
-fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<RScenario> {
+/// The scenario argument: a shipped name or a `Scenario` (also the gym's).
+pub(crate) fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<RScenario> {
     if let Ok(name) = obj.extract::<String>() {
         return quad_sim::catalog::scenario(&name).map_err(errors::sim);
     }
@@ -115,11 +115,27 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<RScenario> {
     }
 }
 
-/// The dispersion argument: a dict with any of ``mass``, ``inertia``,
-/// ``drag``, ``wind`` (missing ones at quad-sim's defaults), or None for
-/// the defaults.
-fn dispersion_arg(d: Option<&Bound<'_, PyDict>>) -> PyResult<Dispersion> {
-    let mut out = Dispersion::default();
+/// The scenario a sweep flies: the argument, with its duration overridden
+/// when one is given.
+fn swept_scenario(obj: &Bound<'_, PyAny>, duration: Option<f64>) -> PyResult<RScenario> {
+    let mut s = scenario_arg(obj)?;
+    if let Some(d) = duration {
+        s.duration = crate::convert::finite(d, "duration")?;
+    }
+    Ok(s)
+}
+
+/// The plant dispersions of a dispersion dict: any of ``mass``,
+/// ``inertia``, ``drag``, ``wind`` over `base` (the missing ones keep its
+/// values), checked by quad-sim's [`Dispersion::validate`]. Keys in
+/// `extra` are the caller's to read (the gym's ``motor``, ``latency``);
+/// any other key is refused. Shared by the sweep and the gym.
+pub(crate) fn dispersion_arg(
+    d: Option<&Bound<'_, PyDict>>,
+    base: Dispersion,
+    extra: &[&str],
+) -> PyResult<Dispersion> {
+    let mut out = base;
     let Some(d) = d else { return Ok(out) };
     for (k, v) in d.iter() {
         let key: String = k.extract().unwrap_or_default();
@@ -128,10 +144,14 @@ fn dispersion_arg(d: Option<&Bound<'_, PyDict>>) -> PyResult<Dispersion> {
             "inertia" => &mut out.inertia,
             "drag" => &mut out.drag,
             "wind" => &mut out.wind,
+            k if extra.contains(&k) => continue,
             _ => {
+                let mut known = vec!["mass", "inertia", "drag", "wind"];
+                known.extend_from_slice(extra);
                 return Err(value_error(format!(
-                    "dispersion has no entry {key:?} (known: mass, inertia, drag, wind)"
-                )))
+                    "dispersion has no entry {key:?} (known: {})",
+                    known.join(", ")
+                )));
             }
         };
         *slot = v.extract::<f64>().map_err(|_| {
@@ -163,7 +183,7 @@ fn config(runs: usize, seed: u64, dispersion: Option<&Bound<'_, PyDict>>) -> PyR
     Ok(SweepConfig {
         runs,
         seed,
-        dispersion: dispersion_arg(dispersion)?,
+        dispersion: dispersion_arg(dispersion, Dispersion::default(), &[])?,
         threads: 1,
     })
 }
@@ -181,14 +201,8 @@ pub fn _sweep_check(
     duration: Option<f64>,
 ) -> PyResult<String> {
     guarded(|| {
-        let mut s = scenario_arg(scenario)?;
-        if let Some(d) = duration {
-            s.duration = crate::convert::finite(d, "duration")?;
-        }
+        let s = swept_scenario(scenario, duration)?;
         let cfg = config(runs, seed, dispersion)?;
-        if runs == 0 {
-            return Err(value_error("runs must be at least 1, got 0"));
-        }
         check_sweep(&s, controller, &Registry::builtin(), &cfg).map_err(errors::sim)?;
         Ok(s.name.clone())
     })
@@ -226,10 +240,7 @@ fn chunk(
     mcap: Option<&Path>,
     keep: bool,
 ) -> PyResult<Vec<(SweepRun, Option<Run>)>> {
-    let mut s = scenario_arg(scenario)?;
-    if let Some(d) = duration {
-        s.duration = crate::convert::finite(d, "duration")?;
-    }
+    let s = swept_scenario(scenario, duration)?;
     let cfg = config(runs, seed, dispersion)?;
     if !(start <= stop && stop <= runs) {
         return Err(value_error(format!(

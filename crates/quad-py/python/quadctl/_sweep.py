@@ -349,7 +349,7 @@ def sweep(
     task_times: List[float] = []
     timing: Dict[str, Any] = {}
 
-    def partial(msg, chunk=None, cause=None):
+    def partial(msg, chunk=None):
         timing["wall"] = time.perf_counter() - wall0
         res = SweepResult(name, controller, rows, runs, timing, traces)
         err = SweepError(msg, res, chunk)

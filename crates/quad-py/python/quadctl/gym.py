@@ -153,7 +153,6 @@ class QuadEnv(gym.Env):
         self.observation_space = _OBS
         self.action_space = _ACT
         self.dt = self._plant.dt
-        self._started = False
 
     @property
     def plant(self) -> VecPlant:
@@ -162,8 +161,7 @@ class QuadEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        obs = self._plant.reset(_seed(seed) if (seed is not None or self._started) else None)
-        self._started = True
+        obs = self._plant.reset(_seed(seed))
         return obs[0], {"time": 0.0, "mass": float(self._plant.masses()[0])}
 
     def step(self, action):

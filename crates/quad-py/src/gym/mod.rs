@@ -20,7 +20,6 @@
 
 use crate::convert::{as_f64_array, guarded, rows_out, value_error, vec1_out};
 use crate::errors;
-use crate::sim::Scenario;
 use nalgebra::{Vector3, Vector4};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -187,12 +186,20 @@ fn model_code(e: &ModelError) -> u8 {
 }
 
 impl Config {
-    fn reference(&self, v: &Vehicle, t: f64) -> Result<Reference<f64>, u8> {
-        let r = match &v.path {
+    /// The reference of `path` at time `t`.
+    fn sample(
+        &self,
+        path: &Path,
+        t: f64,
+    ) -> Result<Reference<f64>, quad_control::trajectory::TrajectoryError> {
+        match path {
             Path::Scenario => self.base.trajectory.sample(t),
             Path::MinJerk(m) => m.sample(t),
-        };
-        r.map_err(|_| 6)
+        }
+    }
+
+    fn reference(&self, v: &Vehicle, t: f64) -> Result<Reference<f64>, u8> {
+        self.sample(&v.path, t).map_err(|_| 6)
     }
 
     /// A fresh vehicle for episode `episode` of vehicle `index`.
@@ -234,11 +241,9 @@ impl Config {
             }
             _ => Path::Scenario,
         };
-        let r0 = match &path {
-            Path::Scenario => self.base.trajectory.sample(0.0),
-            Path::MinJerk(m) => m.sample(0.0),
-        }
-        .map_err(|error| SimError::Trajectory { time: 0.0, error })?;
+        let r0 = self
+            .sample(&path, 0.0)
+            .map_err(|error| SimError::Trajectory { time: 0.0, error })?;
         let st = &self.start;
         let u = |rng: &mut Rng, a: f64| rng.uniform_in(-a, a);
         let position = r0.position

@@ -34,10 +34,6 @@ fn spread(d: Option<&Bound<'_, PyDict>>, key: &str, default: f64, max: f64) -> P
     } else {
         Err(errors::control(ControlError::Parameter {
             name: match key {
-                "mass" => "dispersion.mass",
-                "inertia" => "dispersion.inertia",
-                "drag" => "dispersion.drag",
-                "wind" => "dispersion.wind",
                 "motor" => "dispersion.motor",
                 "latency" => "dispersion.latency",
                 "position" => "start.position",
@@ -130,17 +126,7 @@ impl VecPlant {
                     _ => "hover-recovery",
                 })
                 .map_err(errors::sim)?,
-                Some(s) => {
-                    if let Ok(name) = s.extract::<String>() {
-                        quad_sim::catalog::scenario(&name).map_err(errors::sim)?
-                    } else if let Ok(sc) = s.cast::<Scenario>() {
-                        sc.borrow().inner.clone()
-                    } else {
-                        return Err(crate::convert::type_error(
-                            "scenario must be a scenario name or a quadctl.Scenario",
-                        ));
-                    }
-                }
+                Some(s) => crate::sweep::scenario_arg(s)?,
             };
             let control_rate = positive("control_rate", control_rate)?;
             let timing = base.validate(control_rate).map_err(|e| match e {
@@ -156,28 +142,18 @@ impl VecPlant {
             };
             let max_steps = (duration / timing.h).round().max(1.0) as u64;
             check_keys(
-                dispersion,
-                "dispersion",
-                &["mass", "inertia", "drag", "wind", "motor", "latency"],
-            )?;
-            check_keys(
                 start,
                 "start",
                 &["position", "velocity", "tilt", "yaw", "rates"],
             )?;
-            let none = Dispersion {
+            // Unlike a sweep's, the gym's plant is nominal unless asked.
+            let nominal = Dispersion {
                 mass: 0.0,
                 inertia: 0.0,
                 drag: 0.0,
                 wind: 0.0,
             };
-            let d = Dispersion {
-                mass: spread(dispersion, "mass", none.mass, 0.9)?,
-                inertia: spread(dispersion, "inertia", none.inertia, 0.9)?,
-                drag: spread(dispersion, "drag", none.drag, 1.0)?,
-                wind: spread(dispersion, "wind", none.wind, 50.0)?,
-            };
-            d.validate().map_err(errors::sim)?;
+            let d = crate::sweep::dispersion_arg(dispersion, nominal, &["motor", "latency"])?;
             let motor = spread(dispersion, "motor", 0.0, 0.9)?;
             let latency = spread(dispersion, "latency", 0.0, 0.5)?;
             let (pos_default, tilt_default) = match task {
@@ -262,7 +238,6 @@ impl VecPlant {
                 seed,
                 threads,
             };
-            p.vehicles.reserve(num_envs as usize);
             let cfg = &p.cfg;
             p.vehicles = (0..num_envs as usize)
                 .map(|i| cfg.vehicle(seed, i, 0))
