@@ -34,6 +34,9 @@ use quad_model::Params;
 /// # Errors
 ///
 /// As [`hover_linearization`] and [`care::solve`].
+// Not inlined: its linearization and CARE would otherwise stay in the
+// frame of the NMPC runs, under the controller for the whole flight.
+#[inline(never)]
 pub fn hover_care<T: Real>(
     params: &Params<T>,
     q: &SMatrix<T, 12, 12>,
@@ -436,6 +439,10 @@ fn build_nmpc<T: Real>(
     SuiteNmpc::holding(params, cfg)
 }
 
+/// The RTI NMPC is built where it flies: an unconfigured controller in
+/// this frame, configured in place by [`configure_nmpc_rti`] (its 25 KB
+/// are never moved; built by value, `RtiNmpc::new` inlined into a
+/// construction frame of 59,648 B).
 #[cfg(feature = "nmpc-rti")]
 #[inline(never)]
 fn run_nmpc_rti<T: Real>(
@@ -445,19 +452,19 @@ fn run_nmpc_rti<T: Real>(
 ) -> Result<(RecoveryReport<T>, T), ControlError> {
     let cfg = NmpcConfig::standard(params);
     let (res, _) = hover_care(params, &cfg.q, &cfg.r)?;
-    let mut built = build_nmpc_rti(params, &cfg);
-    let ctrl = match &mut built {
-        Ok(c) => c,
-        Err(e) => return Err(*e),
-    };
-    Ok((fly(params, scenario, ctrl, meter)?, res))
+    let mut ctrl = SuiteRtiNmpc::unconfigured(params, HoldReference);
+    configure_nmpc_rti(&mut ctrl, params, &cfg)?;
+    Ok((fly(params, scenario, &mut ctrl, meter)?, res))
 }
 
+/// The configuration (the problem's CARE) in a frame of its own, gone
+/// before the closed loop runs.
 #[cfg(feature = "nmpc-rti")]
 #[inline(never)]
-fn build_nmpc_rti<T: Real>(
+fn configure_nmpc_rti<T: Real>(
+    ctrl: &mut SuiteRtiNmpc<T>,
     params: &Params<T>,
     cfg: &NmpcConfig<T>,
-) -> Result<SuiteRtiNmpc<T>, ControlError> {
-    SuiteRtiNmpc::holding(params, cfg, &RtiOptions::default())
+) -> Result<(), ControlError> {
+    ctrl.configure(params, cfg, &RtiOptions::default())
 }

@@ -252,6 +252,8 @@ pub struct RtiSolver<T, const N: usize> {
     x_end: X<T>,
     us: [Vector4<T>; N],
     qp: Qp<T, N>,
+    /// Whether [`RtiSolver::configure`] succeeded.
+    configured: bool,
     initialized: bool,
     prepared: bool,
     report: RtiReport<T>,
@@ -261,7 +263,9 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
     /// Builds the solver for the same problem as [`super::NmpcSolver::new`]
     /// (whose iteration settings other than `max_backtracks` and `armijo`
     /// it does not use). The trajectory starts at hover inputs, not yet
-    /// simulated (see [`Self::initialize`]).
+    /// simulated (see [`Self::initialize`]). The same as
+    /// [`Self::unconfigured`] followed by [`Self::configure`], which builds
+    /// the solver where it is to live instead of returning it by value.
     ///
     /// Errors: as [`super::NmpcSolver::new`], and [`ControlError::Config`]
     /// for bad options.
@@ -270,35 +274,102 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
         cfg: &NmpcConfig<T>,
         opts: &RtiOptions,
     ) -> Result<Self, ControlError> {
-        opts.validate()?;
-        let prob = Self::build_problem(params, cfg)?;
-        // Built in one place and returned as is: on a microcontroller
-        // every extra copy of the QP's buffers is stack.
-        let mut s = Self {
-            us: [prob.hover; N],
-            prob,
-            cfg: *cfg,
-            opts: *opts,
-            xs: [X::zeros(); N],
-            x_end: X::zeros(),
-            qp: Qp::zeroed(),
-            initialized: false,
-            prepared: false,
-            report: RtiReport::default(),
-        };
-        s.qp.data.wq = s.prob.q;
-        s.qp.data.wf = s.prob.pf;
+        let mut s = Self::unconfigured(params);
+        s.configure(params, cfg, opts)?;
         Ok(s)
     }
 
-    /// The problem, in a frame of its own (the terminal weight's CARE
-    /// needs a deep stack, gone before the solver's buffers are built).
+    /// The solver's memory, not configured: zeroed buffers and a
+    /// placeholder problem ([`NmpcConfig::standard`] for `params`, no
+    /// CARE), on which every solve ([`Self::prepare`],
+    /// [`Self::solve_current`], [`Self::solve`]) refuses with
+    /// [`ControlError::Config`] until [`Self::configure`] succeeds.
+    /// Infallible and cheap: build it where it is to stay (e.g. the frame
+    /// that runs the control loop) and configure it there, so that the
+    /// solver's buffers (`size_of::<RtiSolver<f32, 10>>()` is about 25 KB,
+    /// see [`Self::configure`]) are never moved through a `Result`. Not
+    /// inlined, so that the caller's slot is its return slot and no copy
+    /// of the solver lands in the caller's frame.
+    #[inline(never)]
+    pub fn unconfigured(params: &Params<T>) -> Self {
+        let placeholder = NmpcConfig::standard(params);
+        let hover = Vector4::zeros();
+        Self {
+            prob: Problem::new(params, &placeholder, placeholder.q, hover, T::zero()),
+            cfg: placeholder,
+            opts: RtiOptions::default(),
+            xs: [X::zeros(); N],
+            x_end: X::zeros(),
+            us: [hover; N],
+            qp: Qp::zeroed(),
+            configured: false,
+            initialized: false,
+            prepared: false,
+            report: RtiReport::default(),
+        }
+    }
+
+    /// Sets the solver up, in place, for the problem of `params` and `cfg`
+    /// (as [`Self::new`]): validates the options and the configuration,
+    /// finds the hover trim, solves the terminal weight's CARE if asked
+    /// to, and resets the trajectory to hover inputs (not yet simulated).
+    /// The only temporary the size of a part of the solver is the
+    /// problem (`Problem<f32, 10>`, about 2.3 KB); the QP's buffers are
+    /// written where they are.
+    ///
+    /// Errors: as [`Self::new`]. On an error nothing is changed: an
+    /// unconfigured solver stays unconfigured (and refuses to solve), a
+    /// configured one keeps its problem and trajectory.
+    pub fn configure(
+        &mut self,
+        params: &Params<T>,
+        cfg: &NmpcConfig<T>,
+        opts: &RtiOptions,
+    ) -> Result<(), ControlError> {
+        opts.validate()?;
+        Self::build_problem(params, cfg, &mut self.prob)?;
+        self.cfg = *cfg;
+        self.opts = *opts;
+        self.xs.fill(X::zeros());
+        self.x_end = X::zeros();
+        // Every other buffer of the QP is written before it is read (by
+        // `prepare`, `factor` after `invalidate`, and the passes).
+        self.qp.data.wq = self.prob.q;
+        self.qp.data.wf = self.prob.pf;
+        self.qp.invalidate();
+        self.configured = true;
+        self.reset();
+        Ok(())
+    }
+
+    /// Whether a [`Self::configure`] (or [`Self::new`]) succeeded: only
+    /// then does the solver solve.
+    pub fn is_configured(&self) -> bool {
+        self.configured
+    }
+
+    /// [`ControlError::Config`] on an unconfigured solver.
+    fn check_configured(&self) -> Result<(), ControlError> {
+        if self.configured {
+            Ok(())
+        } else {
+            Err(ControlError::Config {
+                reason: "the RTI solver is not configured (configure it first)",
+            })
+        }
+    }
+
+    /// The problem into `out`, in a frame of its own (the terminal
+    /// weight's CARE needs a deep stack, gone before the solver runs);
+    /// `out` is left alone on an error.
     #[inline(never)]
     fn build_problem(
         params: &Params<T>,
         cfg: &NmpcConfig<T>,
-    ) -> Result<Problem<T, N>, ControlError> {
-        Ok(super::solver::setup::<T, N>(params, cfg)?.0)
+        out: &mut Problem<T, N>,
+    ) -> Result<(), ControlError> {
+        *out = super::solver::setup::<T, N>(params, cfg)?.0;
+        Ok(())
     }
 
     /// The configuration.
@@ -513,12 +584,14 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
     /// the previous solution. Without a trajectory yet, it first simulates
     /// one from the last initial state ([`Self::initialize`]).
     ///
-    /// Errors: [`ControlError::Model`] when the model refuses a
-    /// linearization point, [`ControlError::NonFinite`] when the cost at it
-    /// overflows, [`ControlError::Qp`] for non-finite QP data or a Riccati
-    /// block that is not positive definite.
+    /// Errors: [`ControlError::Config`] on an unconfigured solver
+    /// ([`Self::unconfigured`]), [`ControlError::Model`] when the model
+    /// refuses a linearization point, [`ControlError::NonFinite`] when the
+    /// cost at it overflows, [`ControlError::Qp`] for non-finite QP data or
+    /// a Riccati block that is not positive definite.
     pub fn prepare(&mut self) -> Result<(), ControlError> {
         self.prepared = false;
+        self.check_configured()?;
         if !self.initialized {
             let x0 = State::from_vector(&self.prob.x0);
             self.initialize(&x0)?;
@@ -631,6 +704,7 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
 
     /// [`Self::solve`] for the problem last set.
     pub fn solve_current(&mut self) -> Result<RtiReport<T>, ControlError> {
+        self.check_configured()?;
         let x0 = State::from_vector(&self.prob.x0);
         if !self.initialized {
             self.initialize(&x0)?;
@@ -724,7 +798,8 @@ impl<T: Real, const N: usize> RtiNmpc<T, N, HoldReference> {
 }
 
 impl<T: Real, const N: usize, H: Horizon<T>> RtiNmpc<T, N, H> {
-    /// The controller taking its references from `horizon`. Errors as
+    /// The controller taking its references from `horizon`: the same as
+    /// [`Self::unconfigured`] followed by [`Self::configure`]. Errors as
     /// [`RtiSolver::new`].
     pub fn new(
         params: &Params<T>,
@@ -732,12 +807,46 @@ impl<T: Real, const N: usize, H: Horizon<T>> RtiNmpc<T, N, H> {
         opts: &RtiOptions,
         horizon: H,
     ) -> Result<Self, ControlError> {
-        Ok(Self {
-            solver: RtiSolver::new(params, config, opts)?,
+        let mut s = Self::unconfigured(params, horizon);
+        s.configure(params, config, opts)?;
+        Ok(s)
+    }
+
+    /// The controller's memory, not configured ([`RtiSolver::unconfigured`]):
+    /// its updates refuse with [`ControlError::Config`] until
+    /// [`Self::configure`] succeeds. For building the controller where it
+    /// is to stay, on a microcontroller's stack or in a `static`, without
+    /// moving its buffers.
+    #[inline(never)]
+    pub fn unconfigured(params: &Params<T>, horizon: H) -> Self {
+        Self {
+            solver: RtiSolver::unconfigured(params),
             horizon,
             allocator: Allocator::new(params),
             last_t: None,
-        })
+        }
+    }
+
+    /// Sets the controller up in place for `params` and `config`
+    /// ([`RtiSolver::configure`]; the allocator follows `params`) and
+    /// forgets the time of the last update.
+    ///
+    /// Errors: as [`RtiSolver::new`]; on an error nothing is changed.
+    pub fn configure(
+        &mut self,
+        params: &Params<T>,
+        config: &NmpcConfig<T>,
+        opts: &RtiOptions,
+    ) -> Result<(), ControlError> {
+        self.solver.configure(params, config, opts)?;
+        self.allocator = Allocator::new(params);
+        self.last_t = None;
+        Ok(())
+    }
+
+    /// Whether the controller is configured ([`RtiSolver::is_configured`]).
+    pub fn is_configured(&self) -> bool {
+        self.solver.is_configured()
     }
 
     /// The solver.
@@ -780,6 +889,7 @@ impl<T: Real, const N: usize, H: Horizon<T>> Controller<T> for RtiNmpc<T, N, H> 
         state: &State<T>,
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
+        self.solver.check_configured()?;
         load_horizon(
             self.solver.problem_mut(),
             &self.horizon,

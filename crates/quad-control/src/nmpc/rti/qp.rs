@@ -159,6 +159,13 @@ impl<T: Real> Default for QpReport<T> {
     }
 }
 
+/// `[v; N]`, written straight into the caller's slot: not inlined, so
+/// that a buffer of the QP is not built in a temporary and copied.
+#[inline(never)]
+fn filled<A: Copy, const N: usize>(v: A) -> [A; N] {
+    [v; N]
+}
+
 /// Whether every entry is finite, without early exit (a branch-free fold
 /// the compiler vectorizes: the check runs on every update).
 fn fin<T: Real>(parts: &[&[T]]) -> bool {
@@ -172,6 +179,24 @@ fn fin<T: Real>(parts: &[&[T]]) -> bool {
 }
 
 impl<T: Real, const N: usize> QpData<T, N> {
+    /// Zeroed data, built in the caller's return slot ([`Qp::zeroed`]).
+    #[inline(never)]
+    fn zeroed() -> Self {
+        Self {
+            a: filled(M12::zeros()),
+            b: filled(M12x4::zeros()),
+            c: filled(X::zeros()),
+            wq: M12::zeros(),
+            wf: M12::zeros(),
+            hinge: filled([T::zero(); 2]),
+            wv: filled(X::zeros()),
+            r: filled(Matrix4::zeros()),
+            rv: filled(Vector4::zeros()),
+            lo: filled(Vector4::zeros()),
+            hi: filled(Vector4::zeros()),
+        }
+    }
+
     /// `W_{k+1}`.
     #[inline]
     pub fn w_mat(&self, k: usize) -> M12<T> {
@@ -232,34 +257,27 @@ impl<T: Real, const N: usize> QpData<T, N> {
 }
 
 impl<T: Real, const N: usize> Qp<T, N> {
+    /// Zeroed buffers. Built in the caller's return slot: not inlined, and
+    /// each array by [`filled`], so that no copy of the QP's 21 KB
+    /// (f32, `N = 10`) is made on the way (the firmware's RTI NMPC builds
+    /// in place on a 64 KiB part).
+    #[inline(never)]
     pub fn zeroed() -> Self {
         Self {
-            data: QpData {
-                a: [M12::zeros(); N],
-                b: [M12x4::zeros(); N],
-                c: [X::zeros(); N],
-                wq: M12::zeros(),
-                wf: M12::zeros(),
-                hinge: [[T::zero(); 2]; N],
-                wv: [X::zeros(); N],
-                r: [Matrix4::zeros(); N],
-                rv: [Vector4::zeros(); N],
-                lo: [Vector4::zeros(); N],
-                hi: [Vector4::zeros(); N],
-            },
-            pn: [M12::zeros(); N],
-            minv: [Matrix4::zeros(); N],
-            gain: [M4x12::zeros(); N],
-            e: [Vector4::zeros(); N],
-            factored: [[false; 4]; N],
-            held: [[false; 4]; N],
+            data: QpData::zeroed(),
+            pn: filled(M12::zeros()),
+            minv: filled(Matrix4::zeros()),
+            gain: filled(M4x12::zeros()),
+            e: filled(Vector4::zeros()),
+            factored: filled([false; 4]),
+            held: filled([false; 4]),
             valid: false,
-            du: [Vector4::zeros(); N],
-            trial: [Vector4::zeros(); N],
-            grad: [Vector4::zeros(); N],
-            delta: [Vector4::zeros(); N],
-            dx: [X::zeros(); N],
-            dx_trial: [X::zeros(); N],
+            du: filled(Vector4::zeros()),
+            trial: filled(Vector4::zeros()),
+            grad: filled(Vector4::zeros()),
+            delta: filled(Vector4::zeros()),
+            dx: filled(X::zeros()),
+            dx_trial: filled(X::zeros()),
         }
     }
 
