@@ -6,9 +6,12 @@ use super::super::tests::{converged_cost, random_state, standard_problem};
 use super::*;
 use crate::nmpc::NmpcSolver;
 use nalgebra::{Matrix4, SMatrix, SVector, Vector3};
-use quad_model::linearize;
+use quad_model::scalar::c;
+use quad_model::{linearize, plant_step};
 use quad_testkit::rng::Rng;
-use std::println;
+use std::string::String;
+use std::vec::Vec;
+use std::{format, println};
 
 /// Every airframe and decision mode the tests cover, with a wind so that
 /// the drag terms are exercised.
@@ -398,4 +401,158 @@ fn memory_is_fixed() {
     let n10 = core::mem::size_of::<RtiSolver<f32, 10>>();
     println!("size_of RtiSolver<f64, 20> = {n20} B, <f32, 10> = {n10} B");
     assert!(n20 < 96 * 1024, "{n20}");
+}
+
+/// The `Debug` text of every update's result (command or error) of `ctrl`
+/// flying the self-test's hover recovery for `updates` updates at 100 Hz
+/// (plant `plant_step` at 1 kHz, zero-order hold). `Debug` prints each
+/// float with the shortest digits that round-trip, so equal texts are
+/// bit-identical results.
+fn flown<T: Real, C: Controller<T>>(
+    params: &Params<T>,
+    ctrl: &mut C,
+    updates: usize,
+) -> Vec<String> {
+    let mut x = State::<T>::default();
+    x.position = Vector3::new(T::one(), T::one(), T::one());
+    x.euler = Vector3::new(c(0.3), c(-0.3), c(0.8));
+    let goal = Reference::hover_at(Vector3::new(T::zero(), T::zero(), c(2.0)), c(0.5));
+    let mut w = params.hover().unwrap();
+    let mut out = Vec::new();
+    for i in 0..updates * 10 {
+        let t = c::<T>(i as f64 * 1e-3);
+        if i % 10 == 0 {
+            let r = ctrl.update(t, &x, &goal);
+            if let Ok(cmd) = &r {
+                w = cmd.rotor_speeds;
+            }
+            out.push(format!("{r:?}"));
+        }
+        x = plant_step(params, &x, &w, &w, &Disturbance::none(), c(1e-3))
+            .unwrap()
+            .0;
+    }
+    out
+}
+
+/// The in-place path (`unconfigured` + `configure`) gives bit-identical
+/// commands to the by-value `new`, in f64 (N = 20, both decision modes)
+/// and in the firmware's f32, N = 10; so does a controller reconfigured
+/// after it flew another configuration (every buffer `configure` does not
+/// reset must be written before it is read).
+#[test]
+fn in_place_construction_matches_by_value() {
+    let opts = RtiOptions::default();
+    for (params, cfg) in problems() {
+        let mut by_value = RtiNmpc::<f64, 20, _>::holding(&params, &cfg, &opts).unwrap();
+        let want = flown(&params, &mut by_value, 150);
+        assert!(want.iter().all(|r| r.starts_with("Ok(")), "{want:?}");
+
+        let mut in_place = RtiNmpc::<f64, 20, _>::unconfigured(&params, HoldReference);
+        assert!(!in_place.is_configured());
+        in_place.configure(&params, &cfg, &opts).unwrap();
+        assert!(in_place.is_configured());
+        assert_eq!(flown(&params, &mut in_place, 150), want);
+
+        // Fly another problem (rate weight, other step, fewer QP
+        // iterations), then reconfigure for this one.
+        let mut other = cfg;
+        other.dt = 0.04;
+        other.rate = Matrix4::identity() * 0.01;
+        let few = RtiOptions {
+            qp_iterations: 2,
+            ..opts
+        };
+        in_place.configure(&params, &other, &few).unwrap();
+        flown(&params, &mut in_place, 40);
+        in_place.configure(&params, &cfg, &opts).unwrap();
+        assert_eq!(flown(&params, &mut in_place, 150), want);
+    }
+
+    let params = Params::<f32>::belkheiri2012();
+    let cfg = NmpcConfig::standard(&params);
+    let mut by_value = RtiNmpc::<f32, 10, _>::holding(&params, &cfg, &opts).unwrap();
+    let want = flown(&params, &mut by_value, 300);
+    let mut in_place = RtiNmpc::<f32, 10, _>::unconfigured(&params, HoldReference);
+    in_place.configure(&params, &cfg, &opts).unwrap();
+    assert_eq!(flown(&params, &mut in_place, 300), want);
+}
+
+/// A bad configuration through the in-place path: the typed error, no
+/// panic, and the object as it was: unconfigured (every update and solve
+/// refused with `ControlError::Config`) or, when it was configured, still
+/// flying its previous configuration bit for bit.
+#[test]
+fn bad_config_in_place_is_typed_and_keeps_the_object_usable() {
+    let (params, cfg, refs) = standard_problem();
+    let opts = RtiOptions::default();
+    let zero_qp = RtiOptions {
+        qp_iterations: 0,
+        ..opts
+    };
+    let mut bad_dt = cfg;
+    bad_dt.dt = -0.05;
+    let mut nan_q = cfg;
+    nan_q.q[(3, 3)] = f64::NAN;
+    let bad: [(NmpcConfig<f64>, RtiOptions); 3] = [(cfg, zero_qp), (bad_dt, opts), (nan_q, opts)];
+
+    let mut s = RtiNmpc::<f64, 20, _>::unconfigured(&params, HoldReference);
+    let goal = Reference::hover_at(Vector3::new(1.0, 1.0, 1.0), 0.0);
+    for (bc, bo) in &bad {
+        let e = s.configure(&params, bc, bo).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ControlError::Config { .. } | ControlError::NonFinite { .. }
+            ),
+            "{e:?}"
+        );
+        assert!(!s.is_configured());
+        assert!(matches!(
+            s.update(0.0, &State::default(), &goal),
+            Err(ControlError::Config { .. })
+        ));
+        let solver = s.solver_mut();
+        assert!(matches!(
+            solver.solve(&State::default(), &refs),
+            Err(ControlError::Config { .. })
+        ));
+        assert!(matches!(solver.prepare(), Err(ControlError::Config { .. })));
+        assert!(matches!(
+            solver.feedback(&State::default()),
+            Err(ControlError::Config { .. })
+        ));
+    }
+    assert_eq!(
+        s.configure(&params, &cfg, &zero_qp),
+        Err(ControlError::Config {
+            reason: "qp_iterations must be at least 1"
+        })
+    );
+    assert_eq!(
+        s.configure(&params, &bad_dt, &opts),
+        Err(ControlError::Config {
+            reason: "dt must be positive and finite"
+        })
+    );
+    assert_eq!(
+        s.configure(&params, &nan_q, &opts),
+        Err(ControlError::NonFinite { what: "weights" })
+    );
+
+    // Still usable: a good configuration then flies as the by-value one.
+    let mut fresh = RtiNmpc::<f64, 20, _>::holding(&params, &cfg, &opts).unwrap();
+    let want = flown(&params, &mut fresh, 60);
+    s.configure(&params, &cfg, &opts).unwrap();
+    let mut twin = s.clone();
+    assert_eq!(flown(&params, &mut s, 60), want);
+
+    // A configured controller keeps flying its configuration after a
+    // refused one, bit for bit like its untouched twin.
+    let tail = flown(&params, &mut twin.clone(), 30);
+    for (bc, bo) in &bad {
+        assert!(twin.configure(&params, bc, bo).is_err());
+        assert!(twin.is_configured());
+    }
+    assert_eq!(flown(&params, &mut twin, 30), tail);
 }
