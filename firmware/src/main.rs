@@ -402,13 +402,8 @@ fn run() -> bool {
         total_peak.max(overall_peak)
     );
     hprintln!(
-        "RAM in use: {} B of {}",
-        data + bss + total_peak.max(overall_peak),
-        if cfg!(feature = "ram-1m") {
-            1 << 20
-        } else {
-            65536
-        }
+        "RAM in use: {} B of 65536",
+        data + bss + total_peak.max(overall_peak)
     );
     if meter.is_some() {
         hprintln!("instructions per update (f32, Cortex-M4F):");

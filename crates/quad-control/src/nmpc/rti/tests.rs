@@ -400,6 +400,17 @@ fn memory_is_fixed() {
     let n20 = core::mem::size_of::<RtiSolver<f64, 20>>();
     let n10 = core::mem::size_of::<RtiSolver<f32, 10>>();
     println!("size_of RtiSolver<f64, 20> = {n20} B, <f32, 10> = {n10} B");
+    // Where the firmware's RTI NMPC (f32, N = 10) puts its RAM.
+    println!(
+        "f32, N = 10: RtiNmpc {} B = RtiSolver {} B (Qp {} B of which QpData {} B, \
+         Problem {} B) + Allocator {} B + the rest",
+        core::mem::size_of::<RtiNmpc<f32, 10, HoldReference>>(),
+        n10,
+        core::mem::size_of::<Qp<f32, 10>>(),
+        core::mem::size_of::<qp::QpData<f32, 10>>(),
+        core::mem::size_of::<Problem<f32, 10>>(),
+        core::mem::size_of::<Allocator<f32>>(),
+    );
     assert!(n20 < 96 * 1024, "{n20}");
 }
 
