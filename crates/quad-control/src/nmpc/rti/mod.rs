@@ -314,7 +314,7 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
     /// finds the hover trim, solves the terminal weight's CARE if asked
     /// to, and resets the trajectory to hover inputs (not yet simulated).
     /// The only temporary the size of a part of the solver is the
-    /// problem (`Problem<f32, 10>`, about 2.3 KB); the QP's buffers are
+    /// problem (`Problem<f32, 10>`, 2,380 B); the QP's buffers are
     /// written where they are.
     ///
     /// Errors: as [`Self::new`]. On an error nothing is changed: an
