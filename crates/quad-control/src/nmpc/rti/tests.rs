@@ -424,9 +424,11 @@ fn flown<T: Real, C: Controller<T>>(
     ctrl: &mut C,
     updates: usize,
 ) -> Vec<String> {
-    let mut x = State::<T>::default();
-    x.position = Vector3::new(T::one(), T::one(), T::one());
-    x.euler = Vector3::new(c(0.3), c(-0.3), c(0.8));
+    let mut x = State::<T> {
+        position: Vector3::new(T::one(), T::one(), T::one()),
+        euler: Vector3::new(c(0.3), c(-0.3), c(0.8)),
+        ..State::default()
+    };
     let goal = Reference::hover_at(Vector3::new(T::zero(), T::zero(), c(2.0)), c(0.5));
     let mut w = params.hover().unwrap();
     let mut out = Vec::new();
