@@ -467,9 +467,10 @@ fn in_place_construction_matches_by_value() {
         assert!(in_place.is_configured());
         assert_eq!(flown(&params, &mut in_place, 150), want);
 
-        // Fly another problem (rate weight, other step, fewer QP
-        // iterations), then reconfigure for this one.
+        // Fly another problem (twice the state weight, a rate weight,
+        // another step, fewer QP iterations), then reconfigure for this one.
         let mut other = cfg;
+        other.q *= 2.0;
         other.dt = 0.04;
         other.rate = Matrix4::identity() * 0.01;
         let few = RtiOptions {
