@@ -10,37 +10,37 @@
 use nalgebra::Vector3;
 use quad_control::nmpc::{AttitudeReference, Horizon, Nmpc, NmpcConfig, Terminal, Tracking};
 use quad_control::trajectory::{beniak_circle_smooth, Beniak, Setpoint, Trajectory};
-use quad_control::Reference;
+use quad_control::{Controller, Reference};
 use quad_model::{Params, State};
 use quad_testkit::closed_loop::{ClosedLoop, Rates};
 
-/// Outcome of a closed-loop run.
+/// Outcome of a closed-loop run (also of the RTI solver's, `nmpc_rti`).
 #[derive(Debug, Default, Clone, Copy)]
-struct Run {
+pub(super) struct Run {
     /// Largest position error after `settle` s, m.
-    max_err: f64,
+    pub max_err: f64,
     /// Root-mean-square position error after `settle` s, m.
-    rms_err: f64,
+    pub rms_err: f64,
     /// Position error at the end, m.
-    final_err: f64,
+    pub final_err: f64,
     /// Largest |roll| or |pitch| over the run, rad.
-    max_angle: f64,
+    pub max_angle: f64,
     /// Mean iterations per solve.
-    mean_iters: f64,
-    /// Solves that hit the cap.
-    capped: u32,
-    solves: u32,
+    pub mean_iters: f64,
+    /// Solves that hit the cap (for the RTI: whose QP was not certified).
+    pub capped: u32,
+    pub solves: u32,
     /// Largest excursion past the final reference along the direction
     /// from the start to it, m.
-    overshoot: f64,
+    pub overshoot: f64,
 }
 
 /// Flies `ctrl` from `x0` after `reference` for `t_end` s with the
 /// controller every `ctrl_dt` s; errors after `settle` s count towards the
 /// largest and RMS error.
-fn closed_loop<H: Horizon<f64>, const N: usize>(
+pub(super) fn closed_loop<C: Controller<f64>>(
     params: &Params<f64>,
-    ctrl: &mut Nmpc<f64, N, H>,
+    ctrl: &mut C,
     x0: State<f64>,
     reference: impl Fn(f64) -> Reference<f64>,
     t_end: f64,
@@ -56,7 +56,7 @@ fn closed_loop<H: Horizon<f64>, const N: usize>(
     let flight = ClosedLoop::new(params, x0, t_end).with_rates(Rates::new(1e-3, ctrl_dt));
     flight.fly(ctrl, &reference, |ctrl, s| {
         if s.updated {
-            let rep = ctrl.report();
+            let rep = ctrl.diagnostics();
             iters += rep.iterations as u64;
             run.capped += rep.cap_hit as u32;
             run.solves += 1;

@@ -2,30 +2,20 @@
 //! to the gradient solver on the same problem: hover recovery (both
 //! decision modes, drag on), the standard step, the f32 build.
 //!
-//! Every loop is `quad_testkit::closed_loop`: `plant_step` (RK4) at 1 kHz,
-//! the controller at `1 / ctrl_dt` Hz with zero-order hold, rotor speeds
-//! checked against the limits at every update (it panics otherwise).
+//! The f64 loops are `nmpc_closed_loop`'s, on `quad_testkit::closed_loop`:
+//! `plant_step` (RK4) at 1 kHz, the controller at `1 / ctrl_dt` Hz with
+//! zero-order hold, rotor speeds checked against the limits at every
+//! update (it panics otherwise). `ClosedLoop` is f64 only, so the f32
+//! recovery flies its own loop.
 
+use super::nmpc_closed_loop::{closed_loop, Run};
 use nalgebra::Vector3;
 use quad_control::nmpc::{Nmpc, NmpcConfig, RtiNmpc, RtiOptions};
 use quad_control::trajectory::Setpoint;
 use quad_control::{Controller, Reference};
 use quad_model::{Params, State};
-use quad_testkit::closed_loop::{ClosedLoop, Rates};
 
-#[derive(Debug, Default, Clone, Copy)]
-struct Run {
-    /// Largest and RMS position error after `settle` s, error at the end, m.
-    max_err: f64,
-    rms_err: f64,
-    final_err: f64,
-    /// Largest |roll| or |pitch|, rad.
-    max_angle: f64,
-    /// Updates whose QP (or gradient solve) was not certified / hit its cap.
-    uncertified: u32,
-    updates: u32,
-}
-
+/// [`closed_loop`] to hover at `target`.
 fn fly<C: Controller<f64>>(
     params: &Params<f64>,
     ctrl: &mut C,
@@ -35,31 +25,8 @@ fn fly<C: Controller<f64>>(
     ctrl_dt: f64,
     settle: f64,
 ) -> Run {
-    let mut run = Run::default();
-    let (mut se, mut ne) = (0.0, 0usize);
     let goal = Reference::hover_at(target, 0.0);
-    let flight = ClosedLoop::new(params, x0, t_end).with_rates(Rates::new(1e-3, ctrl_dt));
-    flight.fly(
-        ctrl,
-        |_| goal,
-        |ctrl, s| {
-            if s.updated {
-                run.updates += 1;
-                run.uncertified += ctrl.diagnostics().cap_hit as u32;
-            }
-            let x = s.state;
-            let e = (x.position - target).norm();
-            if s.t >= settle {
-                run.max_err = run.max_err.max(e);
-                se += e * e;
-                ne += 1;
-            }
-            run.final_err = e;
-            run.max_angle = run.max_angle.max(x.euler[0].abs()).max(x.euler[1].abs());
-        },
-    );
-    run.rms_err = (se / ne.max(1) as f64).sqrt();
-    run
+    closed_loop(params, ctrl, x0, |_| goal, t_end, ctrl_dt, settle)
 }
 
 fn rti<const N: usize>(
