@@ -165,7 +165,7 @@ pub(crate) fn dispersion_arg(
             expected,
         } => {
             let name = what.trim_start_matches('-');
-            let msg = format!("dispersion[{name:?}] must be {expected}, got {value}");
+            let msg = format!("dispersion.{name} must be {expected}, got {value}");
             let err = crate::errors::ParameterError::new_err(msg);
             Python::attach(|py| {
                 let v = err.value(py);
