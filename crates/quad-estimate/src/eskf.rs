@@ -215,7 +215,9 @@ impl<T: Real> Eskf<T> {
 
     /// Propagates over `dt` seconds with the IMU sample held (see
     /// [`crate::nominal`]'s step and the crate documentation):
-    /// `P <- F P F^T + Q dt`, then symmetrized.
+    /// `P <- F P F^T + Q dt`, then symmetrized. `F` is applied by its
+    /// blocks, twice: `F P F^T = F (F P)^T` for the symmetric `P`, without
+    /// a dense 15 x 15 product.
     ///
     /// Errors (the filter unchanged): [`EstimateError::NonFinite`] for the
     /// sample, [`EstimateError::OutOfRange`] for a component beyond
@@ -244,7 +246,13 @@ impl<T: Real> Eskf<T> {
         }
         let (nominal, f) = step(&self.state.nominal, imu, self.config.gravity, dt);
         let n = &self.config.imu;
-        let mut p = f * self.state.covariance * f.transpose();
+        // F (F P)^T = F P^T F^T = F P F^T: P is symmetric (every commit
+        // symmetrizes it).
+        let mut p = self.state.covariance;
+        f.apply(&mut p);
+        transpose(&mut p);
+        f.apply(&mut p);
+        symmetrize(&mut p);
         let densities = [
             (index::VELOCITY, n.accel_density),
             (index::ATTITUDE, n.gyro_density),
@@ -256,7 +264,7 @@ impl<T: Real> Eskf<T> {
                 p[(k, k)] += sigma * sigma * dt;
             }
         }
-        self.commit(nominal, symmetric(&p), "propagation")
+        self.commit(nominal, p, "propagation")
     }
 
     /// Fuses one measurement, gated, or resets from it (see the crate
@@ -365,8 +373,7 @@ impl<T: Real> Eskf<T> {
         for (j, &k) in model.indices.iter().enumerate() {
             pht.set_column(j, &p.column(k));
         }
-        let r = SMatrix::<T, M, M>::from_diagonal(&model.sigma.component_mul(&model.sigma));
-        let mut s = r;
+        let mut s = SMatrix::<T, M, M>::from_diagonal(&model.sigma.component_mul(&model.sigma));
         for (i, &k) in model.indices.iter().enumerate() {
             for j in 0..M {
                 s[(i, j)] += pht[(k, j)];
@@ -386,16 +393,11 @@ impl<T: Real> Eskf<T> {
         }
         let k = chol.solve(&pht.transpose()).transpose();
         let dx: ErrorState<T> = k * model.residual;
-        let mut a = Covariance::identity();
-        for (j, &col) in model.indices.iter().enumerate() {
-            let kj = k.column(j);
-            a.column_mut(col).axpy(-T::one(), &kj, T::one());
-        }
-        let joseph = a * p * a.transpose() + k * r * k.transpose();
-        let g = reset_jacobian(&dx);
-        let p_new = g * joseph * g.transpose();
+        let r = model.sigma.component_mul(&model.sigma);
+        let mut p_new = joseph(p, &pht, &k, &model.indices, &r);
+        reset_covariance(&mut p_new, &dx);
         let nominal = self.state.nominal.inject(&dx);
-        self.commit(nominal, symmetric(&p_new), what)?;
+        self.commit(nominal, p_new, what)?;
         Ok(Fusion::Accepted { nis })
     }
 
@@ -414,17 +416,224 @@ impl<T: Real> Eskf<T> {
     }
 }
 
+/// `P <- (P + P^T) / 2` in place, pair by pair.
+fn symmetrize<T: Real>(p: &mut Covariance<T>) {
+    let half = c::<T>(0.5);
+    let a = &mut p.data.0; // a[column][row]
+    for i in 0..ERROR_DIM {
+        for j in i + 1..ERROR_DIM {
+            let mean = (a[j][i] + a[i][j]) * half;
+            a[j][i] = mean;
+            a[i][j] = mean;
+        }
+    }
+}
+
+/// `P <- P^T` in place.
+fn transpose<T: Real>(p: &mut Covariance<T>) {
+    let a = &mut p.data.0;
+    for i in 0..ERROR_DIM {
+        for j in i + 1..ERROR_DIM {
+            let t = a[j][i];
+            a[j][i] = a[i][j];
+            a[i][j] = t;
+        }
+    }
+}
+
 /// `(P + P^T) / 2`.
 fn symmetric<T: Real, const N: usize>(p: &SMatrix<T, N, N>) -> SMatrix<T, N, N> {
     (p + p.transpose()) * c::<T>(0.5)
 }
 
-/// The Jacobian of the error reset after injecting `dx` (Solà eq. 287):
-/// identity but for `I - [dtheta / 2]x` on the attitude block.
-fn reset_jacobian<T: Real>(dx: &ErrorState<T>) -> Covariance<T> {
-    let half = dx.fixed_rows::<3>(index::ATTITUDE) * c::<T>(0.5);
-    let mut g = Covariance::identity();
-    g.fixed_view_mut::<3, 3>(index::ATTITUDE, index::ATTITUDE)
-        .copy_from(&(Matrix3::identity() - skew(&half.into_owned())));
-    g
+/// The Joseph form `(I - K H) P (I - K H)^T + K R K^T` (Bucy and Joseph,
+/// 1968) for a selection `H` (rows `indices` of the identity), `U = P H^T`
+/// and a diagonal `R = diag(r)`, without forming `I - K H`. With
+/// `A = I - K H`: `A P = P - K U^T`, `(A P) H^T = W = U - K (H U)`, so
+///
+/// ```text
+/// A P A^T + K R K^T = P - K U^T - W K^T + K R K^T = P - K V^T - W K^T,
+/// V = U - K R,
+/// ```
+///
+/// the same matrix for any gain `K` (so positive semi-definite for any
+/// `K`, the point of the Joseph form), at `2 M` multiplications per
+/// element. Only the upper triangle is computed and mirrored: the result
+/// is exactly symmetric.
+fn joseph<T: Real, const M: usize>(
+    p: &Covariance<T>,
+    u: &SMatrix<T, ERROR_DIM, M>,
+    k: &SMatrix<T, ERROR_DIM, M>,
+    indices: &[usize; M],
+    r: &SVector<T, M>,
+) -> Covariance<T> {
+    let mut hu = SMatrix::<T, M, M>::zeros();
+    for (i, &row) in indices.iter().enumerate() {
+        hu.set_row(i, &u.row(row));
+    }
+    let w = u - k * hu;
+    let mut v = *u;
+    for j in 0..M {
+        v.column_mut(j).axpy(-r[j], &k.column(j), T::one());
+    }
+    // Column-major arrays: k[m][i] = K_im.
+    let (k, v, w) = (&k.data.0, &v.data.0, &w.data.0);
+    let mut out = *p;
+    let o = &mut out.data.0;
+    for i in 0..ERROR_DIM {
+        for j in i..ERROR_DIM {
+            let mut sum = o[j][i];
+            for m in 0..M {
+                sum -= k[m][i] * v[m][j] + w[m][i] * k[m][j];
+            }
+            o[j][i] = sum;
+            o[i][j] = sum;
+        }
+    }
+    out
+}
+
+/// The covariance after the reset of the error that follows the
+/// injection of `dx` (Solà eq. 284-287): `G P G^T` with `G` the identity
+/// but for `G_a = I - [dtheta / 2]x` on the attitude block, so only the
+/// attitude rows and columns change: `(G P G^T)_{a,j} = G_a P_{a,j}`,
+/// `(G P G^T)_{a,a} = G_a P_{a,a} G_a^T`. Exactly symmetric for a
+/// symmetric `P` (the attitude block is symmetrized).
+fn reset_covariance<T: Real>(p: &mut Covariance<T>, dx: &ErrorState<T>) {
+    const A: usize = index::ATTITUDE;
+    let half = dx.fixed_rows::<3>(A) * c::<T>(0.5);
+    let g = Matrix3::identity() - skew(&half.into_owned());
+    let rows = g * p.fixed_rows::<3>(A);
+    let block = symmetric(&(rows.fixed_columns::<3>(A) * g.transpose()));
+    p.fixed_rows_mut::<3>(A).copy_from(&rows);
+    p.fixed_columns_mut::<3>(A).copy_from(&rows.transpose());
+    p.fixed_view_mut::<3, 3>(A, A).copy_from(&block);
+}
+
+#[cfg(test)]
+mod tests {
+    //! The blockwise propagation and update against the dense formulas
+    //! they replace (kept here only, as the reference).
+    extern crate std;
+    use super::*;
+    use crate::nominal::tests::dense;
+    use std::eprintln;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    /// The dense `F P F^T + Q dt`, symmetrized.
+    fn dense_propagation<T: Real>(f: &Eskf<T>, imu: &ImuSample<T>, dt: T) -> Covariance<T> {
+        let (_, t) = step(f.nominal(), imu, f.config.gravity, dt);
+        let fd = dense(&t);
+        let mut p = fd * f.covariance() * fd.transpose();
+        let n = &f.config.imu;
+        for (block, sigma) in [
+            (index::VELOCITY, n.accel_density),
+            (index::ATTITUDE, n.gyro_density),
+            (index::GYRO_BIAS, n.gyro_bias_walk),
+            (index::ACCEL_BIAS, n.accel_bias_walk),
+        ] {
+            for k in block..block + 3 {
+                p[(k, k)] += sigma * sigma * dt;
+            }
+        }
+        symmetric(&p)
+    }
+
+    /// The dense Joseph update with the full `I - K H` and the dense reset
+    /// Jacobian `G`, symmetrized.
+    fn dense_update<T: Real, const M: usize>(
+        p: &Covariance<T>,
+        model: &Model<T, M>,
+    ) -> Covariance<T> {
+        let mut h = SMatrix::<T, M, ERROR_DIM>::zeros();
+        for (i, &k) in model.indices.iter().enumerate() {
+            h[(i, k)] = T::one();
+        }
+        let r = SMatrix::<T, M, M>::from_diagonal(&model.sigma.component_mul(&model.sigma));
+        let s = h * p * h.transpose() + r;
+        let k = p * h.transpose() * s.try_inverse().unwrap();
+        let dx = k * model.residual;
+        let a = Covariance::identity() - k * h;
+        let joseph = a * p * a.transpose() + k * r * k.transpose();
+        let half = dx.fixed_rows::<3>(index::ATTITUDE) * c::<T>(0.5);
+        let mut g = Covariance::identity();
+        g.fixed_view_mut::<3, 3>(index::ATTITUDE, index::ATTITUDE)
+            .copy_from(&(Matrix3::identity() - skew(&half.into_owned())));
+        symmetric(&(g * joseph * g.transpose()))
+    }
+
+    fn relative<T: Real>(a: &Covariance<T>, reference: &Covariance<T>) -> f64 {
+        to_f64((a - reference).amax() / reference.amax())
+    }
+
+    /// A flight with correlated covariance: a turning, accelerating IMU
+    /// and every measurement type, each step compared with the dense
+    /// formulas from the same prior; the worst relative difference
+    /// `max |P - P_dense| / max |P_dense|` must be below `tol`.
+    fn blockwise_equals_dense<T: Real>(tol: f64) {
+        let start = Nominal::at_rest(
+            Vector3::new(c(0.1), c(-0.2), c(1.0)),
+            UnitQuaternion::from_euler_angles(c(0.1), c(-0.2), c(0.7)),
+        );
+        let mut f = Eskf::<T>::new(Config::default(), start, Uncertainty::default()).unwrap();
+        let dt = c::<T>(2e-3);
+        let (mut worst_p, mut worst_u) = (0.0f64, 0.0f64);
+        for i in 0..400 {
+            let t = c::<T>(i as f64 * 2e-3);
+            let imu = ImuSample::new(
+                Vector3::new(t.sin() * c(0.5), c(-0.3), t.cos() * c(0.8)),
+                Vector3::new(c(0.6), t.cos() * c(-0.4), c(9.9)),
+            );
+            let reference = dense_propagation(&f, &imu, dt);
+            f.propagate(&imu, dt).unwrap();
+            worst_p = worst_p.max(relative(f.covariance(), &reference));
+            let x = *f.nominal();
+            let off = Vector3::new(c(0.003), c(-0.002), c(0.004));
+            let m = match i % 10 {
+                4 => Measurement::GpsPosition(x.position + off),
+                6 => Measurement::GpsVelocity(x.velocity - off),
+                8 => Measurement::Baro(x.position[2] + c(0.01)),
+                9 => Measurement::Pose {
+                    position: x.position + off * c::<T>(0.1),
+                    attitude: x.attitude
+                        * UnitQuaternion::from_euler_angles(c(0.0004), c(-0.0006), c(0.0002)),
+                },
+                _ => continue,
+            };
+            let (p, n) = (*f.covariance(), f.config.noise);
+            let reference = match m {
+                Measurement::Pose { position, attitude } => {
+                    dense_update(&p, &measurement::pose(&x, &n, &position, &attitude))
+                }
+                Measurement::GpsPosition(z) => {
+                    dense_update(&p, &measurement::gps_position(&x, &n, &z))
+                }
+                Measurement::GpsVelocity(z) => {
+                    dense_update(&p, &measurement::gps_velocity(&x, &n, &z))
+                }
+                Measurement::Baro(z) => dense_update(&p, &measurement::baro(&x, &n, z)),
+            };
+            assert!(f.fuse(&m).unwrap().accepted(), "step {i}");
+            worst_u = worst_u.max(relative(f.covariance(), &reference));
+            let cov = f.covariance();
+            assert_eq!(cov, &cov.transpose(), "step {i}: not symmetric");
+        }
+        eprintln!("worst relative difference: propagation {worst_p:e}, update {worst_u:e}");
+        assert!(
+            worst_p < tol && worst_u < tol,
+            "propagation {worst_p:e}, update {worst_u:e} (tolerance {tol:e})"
+        );
+        // Positive semi-definite at the end: a Cholesky factor exists.
+        assert!(f.covariance().cholesky().is_some());
+    }
+
+    #[test]
+    fn blockwise_propagation_and_update_equal_the_dense_formulas_f64() {
+        blockwise_equals_dense::<f64>(1e-14);
+    }
+
+    #[test]
+    fn blockwise_propagation_and_update_equal_the_dense_formulas_f32() {
+        blockwise_equals_dense::<f32>(4e-6);
+    }
 }

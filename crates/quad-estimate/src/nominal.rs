@@ -3,7 +3,6 @@
 
 use crate::error::{finite, EstimateError};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
-use quad_model::rotation::skew;
 use quad_model::scalar::{all_finite, c};
 use quad_model::{Real, RigidState};
 
@@ -143,7 +142,8 @@ impl<T: Real> Nominal<T> {
 
 /// One step of the nominal kinematics over `dt` with the IMU sample held
 /// (Solà eq. 260, biases constant), and the error-state transition matrix
-/// `F` of the same step (Solà eq. 269-270, in this crate's block order):
+/// `F` of the same step (Solà eq. 269-270, in this crate's block order),
+/// kept as its blocks ([`Transition`]):
 ///
 /// ```text
 /// a = R (a_m - b_a) + g,   w = w_m - b_g,   R = R(q)
@@ -167,7 +167,7 @@ pub(crate) fn step<T: Real>(
     imu: &ImuSample<T>,
     gravity: T,
     dt: T,
-) -> (Nominal<T>, Covariance<T>) {
+) -> (Nominal<T>, Transition<T>) {
     let r = x.attitude.to_rotation_matrix().into_inner();
     let f_body = imu.accel - x.accel_bias;
     let w = imu.gyro - x.gyro_bias;
@@ -179,31 +179,118 @@ pub(crate) fn step<T: Real>(
         attitude: UnitQuaternion::new_normalize((x.attitude * dq).into_inner()),
         ..*x
     };
-    let mut f = Covariance::identity();
-    let i3 = Matrix3::identity();
-    let mut put = |row: usize, col: usize, m: Matrix3<T>| {
-        f.fixed_view_mut::<3, 3>(row, col).copy_from(&m);
+    let f = Transition {
+        r,
+        f_body,
+        rot_t: dq.to_rotation_matrix().into_inner().transpose(),
+        dt,
     };
-    use index::*;
-    put(POSITION, VELOCITY, i3 * dt);
-    let half_dt2 = dt * dt * c::<T>(0.5);
-    let r_f = r * skew(&f_body);
-    put(POSITION, ATTITUDE, -r_f * half_dt2);
-    put(POSITION, ACCEL_BIAS, -r * half_dt2);
-    put(VELOCITY, ATTITUDE, -r_f * dt);
-    put(VELOCITY, ACCEL_BIAS, -r * dt);
-    put(
-        ATTITUDE,
-        ATTITUDE,
-        dq.to_rotation_matrix().into_inner().transpose(),
-    );
-    put(ATTITUDE, GYRO_BIAS, -i3 * dt);
     (next, f)
 }
 
+/// The error-state transition matrix `F` of one [`step`] by its blocks:
+/// of its 25 3 x 3 blocks, 5 are the identity, 14 zero, 2 multiples of
+/// the identity; the rest are `R`, `R [a_m - b_a]x` and `Exp(w dt)^T`
+/// times a scalar. [`Transition::apply`] multiplies by `F` without
+/// forming it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Transition<T: Real> {
+    /// `R(q)`, body to world, at the start of the step.
+    pub r: Matrix3<T>,
+    /// `a_m - b_a`, the specific force in the body frame.
+    pub f_body: Vector3<T>,
+    /// `Exp(w dt)^T`.
+    pub rot_t: Matrix3<T>,
+    /// The step \[s\].
+    pub dt: T,
+}
+
+impl<T: Real> Transition<T> {
+    /// `M <- F M` in place, column by column: with `m_p`, `m_v`, ... the
+    /// 3-blocks of a column of `M` and `c = -R ([a_m - b_a]x m_theta +
+    /// m_ba) dt` shared by the position and velocity rows,
+    ///
+    /// ```text
+    /// m_p     <- m_p + dt m_v + (dt/2) c
+    /// m_v     <- m_v + c
+    /// m_theta <- Exp(w dt)^T m_theta - dt m_bg
+    /// m_bg, m_ba unchanged
+    /// ```
+    ///
+    /// 39 multiplications per column (585 in all) instead of the 3375 of
+    /// the dense product; equal to it to rounding (the test module keeps
+    /// the dense `F`).
+    pub fn apply(&self, m: &mut Covariance<T>) {
+        use index::*;
+        let dt = self.dt;
+        let half_dt = dt * c::<T>(0.5);
+        let f = [self.f_body[0], self.f_body[1], self.f_body[2]];
+        // The columns of M as arrays (nalgebra's storage is column-major):
+        // written out, without the generic products' loops.
+        for col in m.data.0.iter_mut() {
+            let block = |k: usize| [col[k], col[k + 1], col[k + 2]];
+            let (p, v, theta, bg, ba) = (
+                block(POSITION),
+                block(VELOCITY),
+                block(ATTITUDE),
+                block(GYRO_BIAS),
+                block(ACCEL_BIAS),
+            );
+            let cross = [
+                f[1] * theta[2] - f[2] * theta[1] + ba[0],
+                f[2] * theta[0] - f[0] * theta[2] + ba[1],
+                f[0] * theta[1] - f[1] * theta[0] + ba[2],
+            ];
+            let shared = mat_vec(&self.r, &cross);
+            let rotated = mat_vec(&self.rot_t, &theta);
+            for i in 0..3 {
+                let s = -shared[i] * dt;
+                col[POSITION + i] = p[i] + v[i] * dt + s * half_dt;
+                col[VELOCITY + i] = v[i] + s;
+                col[ATTITUDE + i] = rotated[i] - bg[i] * dt;
+            }
+        }
+    }
+}
+
+/// `m v` for a 3 x 3 matrix, written out.
+#[inline(always)]
+fn mat_vec<T: Real>(m: &Matrix3<T>, v: &[T; 3]) -> [T; 3] {
+    let a = &m.data.0; // a[column][row]
+    [
+        a[0][0] * v[0] + a[1][0] * v[1] + a[2][0] * v[2],
+        a[0][1] * v[0] + a[1][1] * v[1] + a[2][1] * v[2],
+        a[0][2] * v[0] + a[1][2] * v[1] + a[2][2] * v[2],
+    ]
+}
+
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    use quad_model::rotation::skew;
+
+    /// The dense `F` of [`step`]'s documentation, the reference
+    /// [`Transition::apply`] and the filter's propagation are tested
+    /// against.
+    pub(crate) fn dense<T: Real>(t: &Transition<T>) -> Covariance<T> {
+        let mut f = Covariance::identity();
+        let i3 = Matrix3::identity();
+        let mut put = |row: usize, col: usize, m: Matrix3<T>| {
+            f.fixed_view_mut::<3, 3>(row, col).copy_from(&m);
+        };
+        use index::*;
+        let dt = t.dt;
+        put(POSITION, VELOCITY, i3 * dt);
+        let half_dt2 = dt * dt * c::<T>(0.5);
+        let r_f = t.r * skew(&t.f_body);
+        put(POSITION, ATTITUDE, -r_f * half_dt2);
+        put(POSITION, ACCEL_BIAS, -t.r * half_dt2);
+        put(VELOCITY, ATTITUDE, -r_f * dt);
+        put(VELOCITY, ACCEL_BIAS, -t.r * dt);
+        put(ATTITUDE, ATTITUDE, t.rot_t);
+        put(ATTITUDE, GYRO_BIAS, -i3 * dt);
+        f
+    }
 
     fn state() -> Nominal<f64> {
         Nominal {
@@ -223,7 +310,8 @@ mod tests {
         let x = state();
         let imu = ImuSample::new(Vector3::new(0.4, -0.3, 0.8), Vector3::new(0.6, -0.4, 9.9));
         let dt = 0.01;
-        let (next, f) = step(&x, &imu, 9.81, dt);
+        let (next, t) = step(&x, &imu, 9.81, dt);
+        let f = dense(&t);
         let h = 1e-6;
         for k in 0..ERROR_DIM {
             let mut e = ErrorState::zeros();
@@ -234,6 +322,23 @@ mod tests {
             let err = (col - f.column(k)).amax();
             // F drops O(|w| dt^2) ~ 1e-4 of the bias-attitude coupling.
             assert!(err < 2e-4, "column {k}: {err:e}");
+        }
+    }
+
+    /// `F M` by blocks against the dense product, for a full `M` with
+    /// entries of both signs: equal to rounding (relative 1e-14).
+    #[test]
+    fn blockwise_product_is_the_dense_one() {
+        let x = state();
+        let imu = ImuSample::new(Vector3::new(0.4, -0.3, 0.8), Vector3::new(0.6, -0.4, 9.9));
+        for dt in [1e-3, 0.01, 0.05] {
+            let (_, t) = step(&x, &imu, 9.81, dt);
+            let m = Covariance::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 4.7);
+            let dense = dense(&t) * m;
+            let mut blockwise = m;
+            t.apply(&mut blockwise);
+            let err = (blockwise - dense).amax() / dense.amax();
+            assert!(err < 1e-14, "dt {dt}: {err:e}");
         }
     }
 
