@@ -391,7 +391,7 @@ impl<T: Real> Eskf<T> {
         if !(nis <= threshold) {
             return Ok(Fusion::Rejected { nis, threshold });
         }
-        let k = chol.solve(&pht.transpose()).transpose();
+        let k = gain(chol.l_dirty(), &pht);
         let dx: ErrorState<T> = k * model.residual;
         let r = model.sigma.component_mul(&model.sigma);
         let mut p_new = joseph(p, &pht, &k, &model.indices, &r);
@@ -446,6 +446,36 @@ fn symmetric<T: Real, const N: usize>(p: &SMatrix<T, N, N>) -> SMatrix<T, N, N> 
     (p + p.transpose()) * c::<T>(0.5)
 }
 
+/// The gain `K = U S^-1` from the Cholesky factor `L` of `S = L L^T`
+/// (only its lower triangle is read), row by row: `K_i^T = L^-T (L^-1
+/// U_i^T)`, forward then back substitution.
+fn gain<T: Real, const M: usize>(
+    l: &SMatrix<T, M, M>,
+    u: &SMatrix<T, ERROR_DIM, M>,
+) -> SMatrix<T, ERROR_DIM, M> {
+    let (l, u) = (&l.data.0, &u.data.0); // l[column][row]
+    let mut k = SMatrix::<T, ERROR_DIM, M>::zeros();
+    let ka = &mut k.data.0;
+    for i in 0..ERROR_DIM {
+        let mut y = [T::zero(); M];
+        for r in 0..M {
+            let mut sum = u[r][i];
+            for col in 0..r {
+                sum -= l[col][r] * y[col];
+            }
+            y[r] = sum / l[r][r];
+        }
+        for r in (0..M).rev() {
+            let mut sum = y[r];
+            for row in r + 1..M {
+                sum -= l[r][row] * ka[row][i];
+            }
+            ka[r][i] = sum / l[r][r];
+        }
+    }
+    k
+}
+
 /// The Joseph form `(I - K H) P (I - K H)^T + K R K^T` (Bucy and Joseph,
 /// 1968) for a selection `H` (rows `indices` of the identity), `U = P H^T`
 /// and a diagonal `R = diag(r)`, without forming `I - K H`. With
@@ -467,17 +497,20 @@ fn joseph<T: Real, const M: usize>(
     indices: &[usize; M],
     r: &SVector<T, M>,
 ) -> Covariance<T> {
-    let mut hu = SMatrix::<T, M, M>::zeros();
-    for (i, &row) in indices.iter().enumerate() {
-        hu.set_row(i, &u.row(row));
-    }
-    let w = u - k * hu;
-    let mut v = *u;
-    for j in 0..M {
-        v.column_mut(j).axpy(-r[j], &k.column(j), T::one());
-    }
     // Column-major arrays: k[m][i] = K_im.
-    let (k, v, w) = (&k.data.0, &v.data.0, &w.data.0);
+    let (k, u) = (&k.data.0, &u.data.0);
+    let (mut v, mut w) = ([[T::zero(); ERROR_DIM]; M], [[T::zero(); ERROR_DIM]; M]);
+    for m in 0..M {
+        for i in 0..ERROR_DIM {
+            // W = U - K (H U), (H U)_nm = U_{indices[n], m}; V = U - K R.
+            let mut sum = u[m][i];
+            for (n, &row) in indices.iter().enumerate() {
+                sum -= k[n][i] * u[m][row];
+            }
+            w[m][i] = sum;
+            v[m][i] = u[m][i] - k[m][i] * r[m];
+        }
+    }
     let mut out = *p;
     let o = &mut out.data.0;
     for i in 0..ERROR_DIM {
