@@ -550,8 +550,8 @@ mod tests {
     extern crate std;
     use super::*;
     use crate::nominal::tests::dense;
-    use std::eprintln;
     use nalgebra::{UnitQuaternion, Vector3};
+    use std::eprintln;
 
     /// The dense `F P F^T + Q dt`, symmetrized.
     fn dense_propagation<T: Real>(f: &Eskf<T>, imu: &ImuSample<T>, dt: T) -> Covariance<T> {

@@ -12,6 +12,8 @@
 //!   ([`Measurement`]); a reset path that says why ([`ResetReason`]).
 //! - [`Delayed`]: the filter with a bounded history, so that delayed and
 //!   out-of-sequence measurements are fused at their time.
+//! - [`FrozenDetector`]: frozen-sensor detection (a measurement equal to
+//!   its source's previous one), with a typed verdict ([`Freshness`]).
 //! - [`Mahony`]: Mahony's complementary filter with gyro-bias estimation,
 //!   the light option (attitude only, no covariance).
 //!
@@ -133,6 +135,7 @@ pub mod config;
 pub mod delayed;
 pub mod error;
 pub mod eskf;
+pub mod frozen;
 pub mod mahony;
 pub mod measurement;
 pub mod nominal;
@@ -141,6 +144,7 @@ pub use config::{Config, Gate, Health, ImuNoise, MeasurementNoise, CHI2_999};
 pub use delayed::Delayed;
 pub use error::EstimateError;
 pub use eskf::{Eskf, FilterState, Fusion, ResetReason, Uncertainty};
+pub use frozen::{Freshness, FrozenDetector};
 pub use mahony::{Mahony, MahonyGains};
 pub use measurement::{Measurement, Source};
 pub use nominal::{index, Covariance, ErrorState, ImuSample, Nominal, ERROR_DIM};

@@ -5,8 +5,9 @@
 //! `H` is a set of rows of the identity: for the pose `H = [I 0 0 0 0; 0 0
 //! I 0 0]` (to first order, Solà eq. 278-280: `Log(q^-1 q_m) = dtheta +
 //! noise`), for GPS `[I 0 0 0 0]` or `[0 I 0 0 0]`, for the barometer the
-//! third row of `[I 0 0 0 0]`. The filter exploits that (`P H^T` are
-//! columns of `P`) but computes the Joseph form with the full `I - K H`.
+//! third row of `[I 0 0 0 0]`. The filter exploits that: `P H^T` are
+//! columns of `P`, `H P H^T` their rows, and the Joseph form is computed
+//! from them without forming `I - K H` (see [`crate::Eskf::fuse`]).
 
 use crate::config::MeasurementNoise;
 use crate::error::{finite, EstimateError};
