@@ -61,6 +61,7 @@ use crate::pid_cascade::PidCascadeGains;
 use crate::rate_loop::RateLoop;
 use crate::reference::Reference;
 use crate::setpoint::{Adapter, Ctbr, Level, Setpoint, ThrustAttitude};
+use crate::supervisor::EstimatorHealth;
 use crate::tilt_priority::{quaternion, rate_setpoint, TiltPriorityGains};
 use nalgebra::{UnitQuaternion, Vector3};
 use quad_model::rotation::rotation;
@@ -357,6 +358,12 @@ impl<T: Real, C: Controller<T>> Controller<T> for Autopilot<T, C> {
 
     fn name(&self) -> &'static str {
         self.outer.name()
+    }
+
+    /// Passed to the outer controller (the rate and attitude loops have no
+    /// use for it).
+    fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
+        self.outer.set_estimator_health(health);
     }
 
     fn reset(&mut self) {

@@ -3,6 +3,7 @@
 use crate::allocation::{Allocation, Limits};
 use crate::error::ControlError;
 use crate::reference::Reference;
+use crate::supervisor::EstimatorHealth;
 use nalgebra::Vector4;
 use quad_model::{Real, State, Wrench};
 
@@ -67,6 +68,17 @@ pub trait Controller<T: Real> {
 
     /// Forgets any memory (warm starts, integrators). Default: nothing to forget.
     fn reset(&mut self) {}
+
+    /// The state estimator's health for the next updates (until replaced),
+    /// given by a caller that flies on an estimate. A
+    /// [`crate::supervisor::Supervisor`] checks it against its
+    /// [`crate::supervisor::HealthLimits`]; a wrapper ([`crate::observed::Observed`],
+    /// [`crate::autopilot::Autopilot`], the supervisor itself) passes it to
+    /// the controllers inside, so a supervisor anywhere in the stack sees
+    /// it. Default: ignored (a law with no use for it).
+    fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
+        let _ = health;
+    }
 
     /// Diagnostics of the last update. Default: all zero.
     fn diagnostics(&self) -> Diagnostics<T> {

@@ -29,6 +29,7 @@ use crate::controller::{Command, Controller, Diagnostics};
 use crate::disturbance::{DisturbanceObserver, ObserverConfig};
 use crate::error::ControlError;
 use crate::reference::Reference;
+use crate::supervisor::EstimatorHealth;
 use quad_model::{Disturbance, Params, Real, State, Wrench};
 
 /// A control law that compensates a given external force (world frame, N)
@@ -131,6 +132,11 @@ impl<T: Real, C: Controller<T> + DisturbanceFeedForward<T>> Controller<T> for Ob
 
     fn name(&self) -> &'static str {
         self.inner.name()
+    }
+
+    /// Passed to the controller inside.
+    fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
+        self.inner.set_estimator_health(health);
     }
 
     fn reset(&mut self) {

@@ -10,7 +10,7 @@
 //! - the vehicle's tilt (`acos(cos phi cos theta)`) exceeds the envelope:
 //!   a primary that let the vehicle get there is not trusted with it;
 //! - the state estimator reports bad health ([`EstimatorHealth`], given by
-//!   [`Supervisor::set_estimator_health`] before an update, checked against
+//!   [`Controller::set_estimator_health`] before an update, checked against
 //!   [`HealthLimits`]): innovations larger than the filter's covariance
 //!   explains, a covariance beyond its bound, or a run of rejected
 //!   measurements. The state is then less trustworthy than the filter
@@ -54,10 +54,11 @@
 use crate::allocation::within_limits;
 use crate::controller::{Command, Controller, Diagnostics};
 use crate::error::ControlError;
+use crate::observed::DisturbanceFeedForward;
 use crate::reference::Reference;
 use nalgebra::Vector4;
 use quad_model::scalar::{all_finite, c, Real};
-use quad_model::{Params, State};
+use quad_model::{Disturbance, Params, State};
 
 /// When the supervisor switches: the tilt envelope of the primary, the
 /// return to it, and how long a command is held through a non-finite state.
@@ -318,12 +319,6 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
         Ok(self)
     }
 
-    /// The estimator's health for the next updates (until replaced). Until
-    /// it is first given, no health check is made (a perfect state).
-    pub fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
-        self.health = Some(*health);
-    }
-
     /// The switching status.
     pub fn status(&self) -> SupervisorStatus<T> {
         self.status
@@ -363,6 +358,16 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
 }
 
 impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T, P, F> {
+    /// The estimator's health for the next updates (until replaced), also
+    /// passed to the primary and the fallback (a supervisor inside either
+    /// sees it too). Until it is first given, no health check is made (a
+    /// perfect state).
+    fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
+        self.health = Some(*health);
+        self.primary.set_estimator_health(health);
+        self.fallback.set_estimator_health(health);
+    }
+
     fn update(
         &mut self,
         t: T,
@@ -456,6 +461,33 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Supervisor<T, P, F> {
             });
         }
         Ok(cmd)
+    }
+}
+
+/// Both controllers compensate the disturbance, so that whichever is in
+/// charge flies with it (a supervisor inside
+/// [`crate::observed::Observed`]).
+impl<T: Real, P, F> DisturbanceFeedForward<T> for Supervisor<T, P, F>
+where
+    P: Controller<T> + DisturbanceFeedForward<T>,
+    F: Controller<T> + DisturbanceFeedForward<T>,
+{
+    /// Errors: [`ControlError::NonFinite`] for NaN or infinity, checked
+    /// before either controller is changed (both keep the previous
+    /// disturbance); otherwise as the primary's and the fallback's.
+    fn set_disturbance(&mut self, disturbance: &Disturbance<T>) -> Result<(), ControlError> {
+        if !disturbance.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "disturbance",
+            });
+        }
+        self.primary.set_disturbance(disturbance)?;
+        self.fallback.set_disturbance(disturbance)
+    }
+
+    /// The primary's.
+    fn disturbance(&self) -> Disturbance<T> {
+        self.primary.disturbance()
     }
 }
 
@@ -702,5 +734,96 @@ mod tests {
             ..HealthLimits::default()
         };
         assert!(sup2.with_health_limits(bad_limits).is_err());
+    }
+
+    /// GIVEN a supervisor inside an autopilot, inside the disturbance
+    /// observer, and as another supervisor's fallback, WHEN the outermost wrapper
+    /// is given a bad estimator health, THEN the supervisor inside hands
+    /// over to its fallback for an estimator fault, and back once the
+    /// health is good again.
+    #[test]
+    fn wrappers_pass_the_estimator_health_to_a_supervisor_inside() {
+        use crate::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
+        use crate::disturbance::ObserverConfig;
+        use crate::feedback_linearization::{FlLqr, FlLqrGains};
+        use crate::observed::Observed;
+        use crate::setpoint::Level;
+        let p = Params::<f64>::belkheiri2012();
+        let r = Reference::default();
+        let s = State::default();
+        let mut bad = healthy();
+        bad.consecutive_rejections = 50;
+        let lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let policy = SwitchPolicy::default();
+        let inner = || Supervisor::new(&p, lqr, lqr, &policy).unwrap();
+        let step = |c: &mut dyn Controller<f64>, h: &EstimatorHealth<f64>, t: f64| {
+            c.set_estimator_health(h);
+            c.update(t, &s, &r).unwrap();
+        };
+        let expect = |st: SupervisorStatus<f64>, active: Active| {
+            assert_eq!(st.active, active, "{st:?}");
+            assert_eq!(
+                st.last_estimator_fault.map(|x| x.1),
+                Some(HealthFault::Rejections(50)),
+                "{st:?}"
+            );
+            if active == Active::Fallback {
+                assert_eq!(
+                    st.last_switch.map(|x| x.1),
+                    Some(SwitchReason::EstimatorFault)
+                );
+            }
+        };
+
+        let rates = AutopilotRates::new(1000.0, 100.0).unwrap();
+        let mut ap =
+            Autopilot::new(&p, inner(), Level::Ctbr, &AutopilotGains::px4(), &rates).unwrap();
+        step(&mut ap, &bad, 0.0);
+        expect(ap.outer().status(), Active::Fallback);
+        // The outer loop runs at every tenth rate-loop update (100 of 1000 Hz).
+        for k in 0..10 {
+            step(&mut ap, &healthy(), 1.5 + k as f64 * 1e-3);
+        }
+        expect(ap.outer().status(), Active::Primary);
+
+        let fl = FlLqr::new(&p, &FlLqrGains::belkheiri().unwrap()).unwrap();
+        let sv = Supervisor::new(&p, fl.clone(), fl, &policy).unwrap();
+        let mut obs = Observed::new(&p, &ObserverConfig::standard(&p), sv).unwrap();
+        step(&mut obs, &bad, 0.0);
+        expect(obs.inner().status(), Active::Fallback);
+        step(&mut obs, &healthy(), 1.5);
+        expect(obs.inner().status(), Active::Primary);
+
+        // A supervisor as the fallback of another: the outer one hands over
+        // to it and it, seeing the same health, to its own fallback.
+        let mut outer = Supervisor::new(&p, lqr, inner(), &policy).unwrap();
+        step(&mut outer, &bad, 0.0);
+        expect(outer.status(), Active::Fallback);
+        expect(outer.fallback().status(), Active::Fallback);
+    }
+
+    /// A disturbance reaches both controllers of a supervisor; a
+    /// non-finite one is refused and changes neither.
+    #[test]
+    fn a_supervisor_feeds_the_disturbance_to_both_controllers() {
+        use crate::feedback_linearization::{FlLqr, FlLqrGains};
+        let p = Params::<f64>::belkheiri2012();
+        let fl = FlLqr::new(&p, &FlLqrGains::belkheiri().unwrap()).unwrap();
+        let mut sv = Supervisor::new(&p, fl.clone(), fl, &SwitchPolicy::default()).unwrap();
+        let d = Disturbance {
+            force: nalgebra::Vector3::new(0.1, -0.2, 0.3),
+            torque: nalgebra::Vector3::new(0.01, 0.0, -0.01),
+            ..Disturbance::none()
+        };
+        sv.set_disturbance(&d).unwrap();
+        assert_eq!(sv.primary().disturbance(), d);
+        assert_eq!(sv.fallback().disturbance(), d);
+        let nan = Disturbance {
+            force: nalgebra::Vector3::new(f64::NAN, 0.0, 0.0),
+            ..d
+        };
+        assert!(sv.set_disturbance(&nan).is_err());
+        assert_eq!(sv.primary().disturbance(), d);
+        assert_eq!(sv.fallback().disturbance(), d);
     }
 }

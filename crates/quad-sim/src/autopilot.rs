@@ -27,6 +27,7 @@ use crate::simulate;
 use nalgebra::Vector3;
 use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
 use quad_control::setpoint::Level;
+use quad_control::supervisor::EstimatorHealth;
 use quad_control::{Command, ControlError, Controller, Diagnostics, Reference};
 use quad_model::State;
 
@@ -126,6 +127,9 @@ impl Controller<f64> for Outer {
     }
     fn diagnostics(&self) -> Diagnostics<f64> {
         self.0.diagnostics()
+    }
+    fn set_estimator_health(&mut self, health: &EstimatorHealth<f64>) {
+        self.0.set_estimator_health(health);
     }
 }
 

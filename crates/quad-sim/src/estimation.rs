@@ -17,15 +17,16 @@
 //! are drawn from the suite's deviations, which the initial bias
 //! uncertainty matches.
 //!
-//! A measurement bit-identical to its source's previous one is not fused
-//! ([`Outcome::Frozen`]): a live sensor's noise never repeats a reading
+//! A measurement equal to its source's previous one is not fused
+//! ([`Outcome::Frozen`], the verdict of quad-estimate's
+//! [`FrozenDetector`]): a live sensor's noise never repeats a reading
 //! exactly, and a stuck barometer that the filter keeps fusing as fresh
 //! white-noise readings drags the altitude with it unseen by the gate
 //! (the estimate follows it, so its innovations stay small).
 //!
 //! [`EstimatorHealth`] (innovation statistics and the covariance bound) is
 //! handed to the controller before every update
-//! ([`crate::SimController::estimator_health`]), so a supervisor can use it
+//! ([`quad_control::Controller::set_estimator_health`]), so a supervisor can use it
 //! as a fault signal.
 
 use crate::error::SimError;
@@ -34,7 +35,8 @@ use crate::sensors::{Delivery, SensorStreams, SensorSuite, StreamKind, Truth};
 use nalgebra::Vector3;
 use quad_control::supervisor::EstimatorHealth;
 use quad_estimate::{
-    index, Config, Delayed, Eskf, EstimateError, Fusion, ImuSample, Nominal, Source, Uncertainty,
+    index, Config, Delayed, Eskf, EstimateError, FrozenDetector, Fusion, ImuSample, Nominal,
+    Source, Uncertainty,
 };
 use quad_model::{RigidState, State};
 
@@ -138,7 +140,7 @@ pub enum Outcome {
     Reset,
     /// Older than the history (not fused).
     TooOld,
-    /// Bit-identical to the source's previous measurement: a stuck sensor
+    /// Equal to the source's previous measurement ([`FrozenDetector`]): a stuck sensor
     /// (a live sensor's noise never repeats a reading exactly), not fused.
     Frozen,
 }
@@ -239,9 +241,8 @@ pub(crate) struct Estimator {
     /// freedom (weight 0.1: about the last ten measurements).
     nis_average: f64,
     err_sq: (f64, f64, u64),
-    /// The last measurement of each source ([`Source`] order), to tell a
-    /// frozen sensor.
-    last: [Option<quad_estimate::Measurement<f64>>; 4],
+    /// Tells a frozen sensor.
+    frozen: FrozenDetector<f64>,
 }
 
 /// Microseconds of the simulation clock.
@@ -295,7 +296,7 @@ impl Estimator {
             nis_count: 0,
             nis_average: 1.0,
             err_sq: (0.0, 0.0, 0),
-            last: [None; 4],
+            frozen: FrozenDetector::new(),
         };
         s.fuse_delivered(0)?;
         Ok(s)
@@ -338,10 +339,7 @@ impl Estimator {
                 continue;
             }
             self.pending.remove(i);
-            let source = d.measurement.source() as usize;
-            let repeated = self.last[source] == Some(d.measurement);
-            self.last[source] = Some(d.measurement);
-            let fused = if repeated {
+            let fused = if self.frozen.check(&d.measurement).is_frozen() {
                 Err(None)
             } else {
                 self.filter.fuse(&d.measurement, stamp).map_err(Some)

@@ -33,7 +33,7 @@ use quad_control::lqr::{DecentralizedLqr, Lqr};
 use quad_control::nmpc::{Horizon, Nmpc, RtiNmpc};
 use quad_control::observed::{DisturbanceFeedForward, Observed};
 use quad_control::pid_cascade::PidCascade;
-use quad_control::supervisor::{EstimatorHealth, Supervisor};
+use quad_control::supervisor::Supervisor;
 use quad_control::tvlqr::TvLqr;
 use quad_control::{Command, ControlError, Controller, Reference};
 use quad_model::State;
@@ -75,14 +75,6 @@ pub trait SimController: Controller<f64> {
         let _ = gyro;
         self.update(t, state, reference)
     }
-
-    /// The state estimator's health, given before every update when the
-    /// run flies estimated ([`crate::estimation`]). A supervisor uses it
-    /// as a fault signal ([`Supervisor::set_estimator_health`]); the
-    /// default ignores it.
-    fn estimator_health(&mut self, health: &EstimatorHealth<f64>) {
-        let _ = health;
-    }
 }
 
 /// Needs Euler angles when either of its controllers does: either may be
@@ -93,9 +85,6 @@ impl<P: SimController, F: SimController> SimController for Supervisor<f64, P, F>
     }
     fn needs_euler(&self) -> bool {
         self.primary().needs_euler() || self.fallback().needs_euler()
-    }
-    fn estimator_health(&mut self, health: &EstimatorHealth<f64>) {
-        self.set_estimator_health(health);
     }
 }
 

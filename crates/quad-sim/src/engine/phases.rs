@@ -289,7 +289,7 @@ impl<'a> Loop<'a> {
         t: f64,
     ) -> Result<(), SimError> {
         if let Some(e) = &self.estimator {
-            controller.estimator_health(&e.health());
+            controller.set_estimator_health(&e.health());
         }
         let start = Instant::now();
         let out = controller.update_with_gyro(t, &self.measured, &self.gyro, &self.reference);
