@@ -787,7 +787,7 @@ mod tests {
         expect(ap.outer().status(), Active::Primary);
 
         let fl = FlLqr::new(&p, &FlLqrGains::belkheiri().unwrap()).unwrap();
-        let sv = Supervisor::new(&p, fl.clone(), fl, &policy).unwrap();
+        let sv = Supervisor::new(&p, fl, fl, &policy).unwrap();
         let mut obs = Observed::new(&p, &ObserverConfig::standard(&p), sv).unwrap();
         step(&mut obs, &bad, 0.0);
         expect(obs.inner().status(), Active::Fallback);
@@ -809,7 +809,7 @@ mod tests {
         use crate::feedback_linearization::{FlLqr, FlLqrGains};
         let p = Params::<f64>::belkheiri2012();
         let fl = FlLqr::new(&p, &FlLqrGains::belkheiri().unwrap()).unwrap();
-        let mut sv = Supervisor::new(&p, fl.clone(), fl, &SwitchPolicy::default()).unwrap();
+        let mut sv = Supervisor::new(&p, fl, fl, &SwitchPolicy::default()).unwrap();
         let d = Disturbance {
             force: nalgebra::Vector3::new(0.1, -0.2, 0.3),
             torque: nalgebra::Vector3::new(0.01, 0.0, -0.01),

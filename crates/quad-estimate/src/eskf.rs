@@ -417,6 +417,7 @@ impl<T: Real> Eskf<T> {
 }
 
 /// `P <- (P + P^T) / 2` in place, pair by pair.
+#[allow(clippy::needless_range_loop)] // the pairs (i, j) and (j, i)
 fn symmetrize<T: Real>(p: &mut Covariance<T>) {
     let half = c::<T>(0.5);
     let a = &mut p.data.0; // a[column][row]
@@ -430,6 +431,7 @@ fn symmetrize<T: Real>(p: &mut Covariance<T>) {
 }
 
 /// `P <- P^T` in place.
+#[allow(clippy::needless_range_loop)] // the pairs (i, j) and (j, i)
 fn transpose<T: Real>(p: &mut Covariance<T>) {
     let a = &mut p.data.0;
     for i in 0..ERROR_DIM {

@@ -46,8 +46,17 @@ fn show(rows: &[EstimateRow]) -> String {
 /// controller: the estimated figures of those cells, 1.0-1.3 mm (3.6 mm on
 /// the circle), are two to six times the estimate's error. fl-lqr on
 /// belkheiri-smooth (19 mm perfect) is the one cell well above that floor
-/// that misses: its feedback linearization differentiates the measured
-/// rates, and the gyro noise it amplifies costs 9 mm.
+/// that misses. Removing one sensor imperfection at a time (seed 0,
+/// estimated RMS against 27.9 mm): gyro white noise 28.7 mm (so not the
+/// gyro noise), accelerometer white noise 25.6, IMU turn-on biases, bias
+/// walks and scale errors 27.9, mocap latency 25.2, mocap noise (1e-6,
+/// the estimate then 0.20 mm and 0.023 deg RMS) 24.6. No single one
+/// accounts for the 8.7 mm (each at most 3.2), and with an estimate
+/// twenty times better than the mocap's noise the loop is still 5.5 mm
+/// (29 %) worse than on the true state: the rest is not the estimate's
+/// error; unverified candidates are the rates (the last gyro sample, held
+/// over its interval, against the true rates at the update) and the
+/// estimated loop's lack of the scenario's own noise model.
 #[test]
 fn estimated_flight_is_within_25_percent_of_perfect_state_where_listed() {
     let met = cells(&[
