@@ -46,17 +46,22 @@ fn show(rows: &[EstimateRow]) -> String {
 /// controller: the estimated figures of those cells, 1.0-1.3 mm (3.6 mm on
 /// the circle), are two to six times the estimate's error. fl-lqr on
 /// belkheiri-smooth (19 mm perfect) is the one cell well above that floor
-/// that misses. Removing one sensor imperfection at a time (seed 0,
-/// estimated RMS against 27.9 mm): gyro white noise 28.7 mm (so not the
-/// gyro noise), accelerometer white noise 25.6, IMU turn-on biases, bias
-/// walks and scale errors 27.9, mocap latency 25.2, mocap noise (1e-6,
-/// the estimate then 0.20 mm and 0.023 deg RMS) 24.6. No single one
-/// accounts for the 8.7 mm (each at most 3.2), and with an estimate
-/// twenty times better than the mocap's noise the loop is still 5.5 mm
-/// (29 %) worse than on the true state: the rest is not the estimate's
-/// error; unverified candidates are the rates (the last gyro sample, held
-/// over its interval, against the true rates at the update) and the
-/// estimated loop's lack of the scenario's own noise model.
+/// that misses (27.9 mm). Measured (seed 0, `SensorSuite::mocap`): with
+/// ideal sensors (no IMU noise, biases or scale errors, no mocap latency,
+/// mocap noise 1e-6) it flies 18.9 mm (0.99), so the loop itself (gyro
+/// rates held over the IMU interval, delayed fusion) costs nothing; adding
+/// back one imperfection at a time: gyro white noise 19.0 mm, mocap
+/// latency 18.9 (the delay compensation is exact), mocap position noise
+/// 18.5 (a 0.44 mm position estimate error costs nothing), accelerometer
+/// white noise 21.7 (velocity estimate), IMU biases and scale errors 23.5
+/// (attitude estimate 0.014 deg RMS), mocap attitude noise 22.9 (attitude
+/// 0.025 deg RMS). The gap is the attitude (and velocity) estimate, not
+/// the delay or the gyro: a tilt error of 0.02 deg is a horizontal
+/// acceleration error of g * 3.5e-4 = 3.4 mm/s^2, which a position loop
+/// of bandwidth w leaves as about 3.4 mm / w^2 (w in rad/s; the law's
+/// bandwidth on this tuning is not measured here). The filter is
+/// consistent (NEES, NIS) at these figures, so this is the sensors and
+/// the law's sensitivity to tilt, not an estimator defect; not fixed.
 #[test]
 fn estimated_flight_is_within_25_percent_of_perfect_state_where_listed() {
     let met = cells(&[
