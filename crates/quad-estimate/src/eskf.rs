@@ -5,7 +5,7 @@
 use crate::config::Config;
 use crate::error::{non_negative, EstimateError};
 use crate::measurement::{self, Measurement, Model, Source};
-use crate::nominal::{index, step, Covariance, ErrorState, ImuSample, Nominal, ERROR_DIM};
+use crate::nominal::{index, mat_vec, step, Covariance, ErrorState, ImuSample, Nominal, ERROR_DIM};
 use nalgebra::{Matrix3, SMatrix, SVector};
 use quad_model::rotation::skew;
 use quad_model::scalar::{all_finite, c, to_f64};
@@ -371,7 +371,7 @@ impl<T: Real> Eskf<T> {
         // P H^T: the observed columns of P; H P H^T: their observed rows.
         let mut pht = SMatrix::<T, ERROR_DIM, M>::zeros();
         for (j, &k) in model.indices.iter().enumerate() {
-            pht.set_column(j, &p.column(k));
+            pht.data.0[j] = p.data.0[k];
         }
         let mut s = SMatrix::<T, M, M>::from_diagonal(&model.sigma.component_mul(&model.sigma));
         for (i, &k) in model.indices.iter().enumerate() {
@@ -538,10 +538,20 @@ fn reset_covariance<T: Real>(p: &mut Covariance<T>, dx: &ErrorState<T>) {
     const A: usize = index::ATTITUDE;
     let half = dx.fixed_rows::<3>(A) * c::<T>(0.5);
     let g = Matrix3::identity() - skew(&half.into_owned());
-    let rows = g * p.fixed_rows::<3>(A);
-    let block = symmetric(&(rows.fixed_columns::<3>(A) * g.transpose()));
-    p.fixed_rows_mut::<3>(A).copy_from(&rows);
-    p.fixed_columns_mut::<3>(A).copy_from(&rows.transpose());
+    // Column j of the attitude rows: G_a P_{a,j}; mirrored into row j.
+    let a = &mut p.data.0; // a[column][row]
+    for j in 0..ERROR_DIM {
+        let rotated = mat_vec(&g, &[a[j][A], a[j][A + 1], a[j][A + 2]]);
+        for (i, v) in rotated.into_iter().enumerate() {
+            a[j][A + i] = v;
+            if !(A..A + 3).contains(&j) {
+                a[A + i][j] = v;
+            }
+        }
+    }
+    // The attitude block is now G_a P_aa; times G_a^T, symmetrized.
+    let rows = p.fixed_view::<3, 3>(A, A).into_owned();
+    let block = symmetric(&(rows * g.transpose()));
     p.fixed_view_mut::<3, 3>(A, A).copy_from(&block);
 }
 

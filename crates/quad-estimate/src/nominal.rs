@@ -255,7 +255,7 @@ impl<T: Real> Transition<T> {
 
 /// `m v` for a 3 x 3 matrix, written out.
 #[inline(always)]
-fn mat_vec<T: Real>(m: &Matrix3<T>, v: &[T; 3]) -> [T; 3] {
+pub(crate) fn mat_vec<T: Real>(m: &Matrix3<T>, v: &[T; 3]) -> [T; 3] {
     let a = &m.data.0; // a[column][row]
     [
         a[0][0] * v[0] + a[1][0] * v[1] + a[2][0] * v[2],
