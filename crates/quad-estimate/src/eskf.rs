@@ -534,6 +534,7 @@ fn joseph<T: Real, const M: usize>(
 /// attitude rows and columns change: `(G P G^T)_{a,j} = G_a P_{a,j}`,
 /// `(G P G^T)_{a,a} = G_a P_{a,a} G_a^T`. Exactly symmetric for a
 /// symmetric `P` (the attitude block is symmetrized).
+#[allow(clippy::needless_range_loop)] // column j and its mirror, row j
 fn reset_covariance<T: Real>(p: &mut Covariance<T>, dx: &ErrorState<T>) {
     const A: usize = index::ATTITUDE;
     let half = dx.fixed_rows::<3>(A) * c::<T>(0.5);
