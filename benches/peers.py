@@ -15,7 +15,8 @@ The problems are the same for every tool (see BENCHMARKS.md):
 - CARE: the 12-state hover linearization of the Belkheiri airframe (and of
   the asymmetric Beniak airframe) with the thesis's weights
   Q = diag(10, 10, 30, 0, 0, 0, 10, 10, 10, 0, 0, 0), R = I and Belkheiri's
-  Q = 0.1 I, R = diag(0.1, 10, 100, 10).
+  Q = 0.1 I, R = diag(0.1, 10, 100, 10); and a random dense 12-state,
+  4-input system (no block structure, ``random_care_problem``, seed 0).
 - NMPC: closed-loop step from hover at the origin to (1, 1, 1) over 5 s,
   N = 20, dt = 0.05 s, RK4, Q = diag(10, 10, 30, 1, 1, 1, 1, 1, 1, 0.1, 0.1,
   0.1), R = diag(0.1, 1, 1, 1) on the deviation from hover, 0 <= T <= 2 m g,
@@ -122,6 +123,15 @@ def machine():
 # --- CARE --------------------------------------------------------------------------
 
 
+def random_care_problem(n, m, rng):
+    """A dense CARE as quad_testkit::fixtures::random_care_problem builds
+    one: ``A = 2 U``, ``B = U``, ``Q = C'C + 0.01 I``, ``R = D'D + 0.1 I``
+    with ``U``, ``C``, ``D`` uniform in [-1, 1): no block structure."""
+    u = lambda r, c: rng.uniform(-1.0, 1.0, (r, c))  # noqa: E731
+    a, b, c, d = 2.0 * u(n, n), u(n, m), u(n, n), u(m, m)
+    return a, b, c.T @ c + 0.01 * np.eye(n), d.T @ d + 0.1 * np.eye(m)
+
+
 def bench_care():
     import control
     import scipy.linalg
@@ -133,10 +143,14 @@ def bench_care():
         "Belkheiri airframe, thesis weights": ("belkheiri2012", *thesis),
         "Belkheiri airframe, Belkheiri weights": ("belkheiri2012", *belk),
         "asymmetric airframe, thesis weights": ("beniak2016_hoverable", *thesis),
+        "random dense system": (None, None, None),
     }
     rows = []
     for label, (frame, q, r) in problems.items():
-        a, b, _ = quadctl.hover_linearization(getattr(quadctl.Params, frame)())
+        if frame is None:
+            a, b, q, r = random_care_problem(12, 4, np.random.default_rng(0))
+        else:
+            a, b, _ = quadctl.hover_linearization(getattr(quadctl.Params, frame)())
         a, b, q, r = (np.ascontiguousarray(x, dtype=float) for x in (a, b, q, r))
         n, m = b.shape
 

@@ -332,8 +332,15 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
 /// the saved arithmetic for these orders, while full rows of compile-time
 /// length vectorize completely: on the 24 x 24 kernel full rows measured
 /// faster than the upper triangle alone (`BENCHMARKS.md`, section "CARE
-/// solve times", has what the solver takes). Symmetry is kept to rounding
-/// level.
+/// solve times", has what the solver takes). Issue 21 tried a blocked
+/// upper storage as well: rows in three groups of `D / 3`, each updated
+/// from its group's first column on, so that every row keeps a
+/// compile-time length and two thirds of the multiply-adds remain. On the
+/// dense 12-state, 4-input problem of `benches/care.rs` (6 sweeps of
+/// order 24 per solve, about 54 % of the solve's samples) it was no faster
+/// than full rows within the run-to-run spread (task clock of 5000 solves,
+/// best of 6: 202 ms against 212 ms, means 244 ms against 229 ms), so the
+/// full rows stay. Symmetry is kept to rounding level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
     piv_tol: T,
@@ -795,16 +802,15 @@ mod tests {
     use super::*;
     use quad_testkit::rng::Rng;
 
-    #[test]
-    fn sweep_inverts_symmetric_indefinite_matrices() {
+    fn check_sweep<const D: usize>(seed: u64) {
         // Zero diagonal forces 2 x 2 pivots; the rest is a generic
         // indefinite matrix.
-        let mut rng = Rng::new(0x1234_5678_9abc_def1);
+        let mut rng = Rng::new(seed);
         let mut u = || rng.signed();
         for case in 0..20 {
-            let mut a = [[0.0f64; 8]; 8];
-            for i in 0..8 {
-                for j in i..8 {
+            let mut a = [[0.0f64; D]; D];
+            for i in 0..D {
+                for j in i..D {
                     let v = u();
                     a[i][j] = v;
                     a[j][i] = v;
@@ -815,19 +821,31 @@ mod tests {
             }
             let mut w = a;
             let det = sweep_inverse(&mut w, 1e-14).unwrap();
-            let mut prod = [[0.0; 8]; 8];
+            let mut prod = [[0.0; D]; D];
             matmul(&mut prod, &a, &w);
             for (i, row) in prod.iter().enumerate() {
                 for (j, &v) in row.iter().enumerate() {
                     let want = if i == j { -1.0 } else { 0.0 };
-                    assert!((v - want).abs() < 1e-10, "case {case}: {v} at {i},{j}");
+                    assert!(
+                        (v - want).abs() < 1e-10,
+                        "D {D} case {case}: {v} at {i},{j}"
+                    );
                 }
             }
             let mut g = a;
             let det_gj = invert(&mut g, 1e-14).unwrap();
-            let (r1, r2) = (det.root(8).unwrap(), det_gj.root(8).unwrap());
+            let (r1, r2) = (det.root(D).unwrap(), det_gj.root(D).unwrap());
             assert!((r1 - r2).abs() < 1e-12 * r2);
         }
+    }
+
+    #[test]
+    fn sweep_inverts_symmetric_indefinite_matrices() {
+        check_sweep::<8>(0x1234_5678_9abc_def1);
+        // The order of a dense 12-state block, and one that is not a
+        // multiple of 4.
+        check_sweep::<24>(0x0bad_cafe_1234_5678);
+        check_sweep::<18>(0x5eed_0f18_0000_0001);
     }
 
     #[test]
