@@ -316,78 +316,6 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
     Ok(det)
 }
 
-/// Smallest order for which [`sweep_inverse`] updates only an upper block
-/// triangle.
-pub(super) const SWEEP_HALF_MIN: usize = 16;
-
-/// The row groups of [`sweep_inverse`]'s upper storage for order `D`: rows
-/// `[0, w)`, `[w, 2w)` and `[2w, D)` store the columns from `0`, `w` and
-/// `2w` on, with `w` the even number at or below `D / 3`.
-#[inline(always)]
-const fn sweep_group_width(d: usize) -> usize {
-    d / 3 / 2 * 2
-}
-
-/// First stored column of row `i` in [`sweep_inverse`]'s upper storage.
-#[inline(always)]
-fn stored_from<const D: usize>(i: usize) -> usize {
-    let w = sweep_group_width(D);
-    if i < w {
-        0
-    } else if i < 2 * w {
-        w
-    } else {
-        2 * w
-    }
-}
-
-/// The 1 x 1 sweep update of rows `rows`, which store the columns from
-/// `c0` on: `a_ij -= w_i v_j`, `a_ik = w_i` with `w_i = v_i f`. Always
-/// inlined with a constant `c0`, so that every row update has a
-/// compile-time length, unrolls completely and keeps `v` in registers.
-#[inline(always)]
-fn sweep_rows<T: RealField + Copy, const D: usize>(
-    a: &mut [[T; D]; D],
-    rows: core::ops::Range<usize>,
-    c0: usize,
-    v: &[T; D],
-    f: T,
-    k: usize,
-) {
-    for i in rows {
-        let w = v[i] * f;
-        // Hamiltonians of hover-like systems are sparse in the first
-        // steps; skipping zero multipliers is exact.
-        if i == k || w == T::zero() {
-            continue;
-        }
-        let row = &mut a[i];
-        for (x, &vv) in row[c0..].iter_mut().zip(&v[c0..]) {
-            *x -= w * vv;
-        }
-        if k >= c0 {
-            row[k] = w;
-        }
-    }
-}
-
-/// Row `k` of the symmetric matrix whose upper part `a` stores (all of
-/// `a[k]` when `half` is false), into `v`.
-#[inline(always)]
-fn sym_row<T: RealField + Copy, const D: usize>(
-    a: &[[T; D]; D],
-    k: usize,
-    half: bool,
-    v: &mut [T; D],
-) {
-    *v = a[k];
-    if half {
-        for (j, x) in v[..k].iter_mut().enumerate() {
-            *x = a[j][k];
-        }
-    }
-}
-
 /// Overwrites the symmetric `a` with `-a^-1` and returns `|det a|`.
 ///
 /// The symmetric Gauss-Jordan sweep (Goodnight 1979, "A tutorial on the
@@ -399,41 +327,24 @@ fn sym_row<T: RealField + Copy, const D: usize>(
 /// solving symmetric linear systems"), with a 2 x 2 pivot block where the
 /// diagonal is small against the off-diagonal, as in the indefinite `J H`.
 ///
-/// Because the sweep keeps the matrix symmetric, one triangle determines
-/// the other. Below order [`SWEEP_HALF_MIN`] both triangles are stored and
-/// updated: full rows of compile-time length vectorize completely, while
-/// rows of varying length cost more in loop overhead than the saved
-/// arithmetic. From that order on (the dense blocks of 8 to 12 states,
-/// where the sweeps are most of the solve) the rows fall into three
-/// groups ([`sweep_group_width`]), each storing the columns from its first
-/// row on, so that every row update still has a compile-time length and
-/// keeps the pivot row in registers: `(3 + 2 + 1) / 9 = 2/3` of the
-/// multiply-adds of full rows for `D = 24`. The lower triangle is read
-/// through the upper one (`a_ji = a_ij`) and copied into place at the end.
-/// Each stored entry gets the same operations as in the full update, and
-/// the result is exactly symmetric.
-///
-/// Measured on the dense 12-state, 4-input problem of `benches/care.rs`
-/// (6 sweeps of order 24, about 54 % of the solve's samples; task clock
-/// of 3000 solves, median of 30 interleaved runs, issue 21): full rows
-/// 130.4 ms, the three groups 125.6 ms, and the exact upper triangle in
-/// chunks of 4 (row `i` from column `i - i % 4` on, runtime lengths)
-/// 155.5 ms. The multiply-adds are not all of a sweep's time: the pivot
-/// search, the row copies and the per-row multipliers stay.
+/// Both triangles are stored and updated: updating only one would halve the
+/// multiply-adds, but rows of varying length cost more in loop overhead than
+/// the saved arithmetic for these orders, while full rows of compile-time
+/// length vectorize completely: on the 24 x 24 kernel full rows measured
+/// faster than the upper triangle alone (`BENCHMARKS.md`, section "CARE
+/// solve times", has what the solver takes). Issue 21 tried a blocked
+/// upper storage as well: rows in three groups of `D / 3`, each updated
+/// from its group's first column on, so that every row keeps a
+/// compile-time length and two thirds of the multiply-adds remain. On the
+/// dense 12-state, 4-input problem of `benches/care.rs` (6 sweeps of
+/// order 24 per solve, about 54 % of the solve's samples) it was no faster
+/// than full rows within the run-to-run spread (task clock of 5000 solves,
+/// best of 6: 202 ms against 212 ms, means 244 ms against 229 ms), so the
+/// full rows stay. Symmetry is kept to rounding level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
-    let half = D >= SWEEP_HALF_MIN;
-    // Entry (i, j) of the symmetric matrix from the upper storage.
-    let at = |a: &[[T; D]; D], i: usize, j: usize| {
-        if half && j < i {
-            a[j][i]
-        } else {
-            a[i][j]
-        }
-    };
-    let gw = sweep_group_width(D);
     let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
     // The unswept indices; sweeping one swap-removes it.
     let mut rem = [0usize; D];
@@ -458,7 +369,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
         let mut si = 0;
         let mut lambda = T::zero();
         for (t, &i) in rem[..nrem].iter().enumerate().skip(1) {
-            let v = abs(at(a, r, i));
+            let v = abs(a[r][i]);
             if s == D || v > lambda {
                 s = i;
                 si = t;
@@ -472,7 +383,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
             let mut sigma = T::zero();
             for &i in &rem[..nrem] {
                 if i != s {
-                    sigma = sigma.max(abs(at(a, s, i)));
+                    sigma = sigma.max(abs(a[s][i]));
                 }
             }
             if arr * sigma >= alpha * lambda * lambda {
@@ -493,18 +404,21 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 }
                 det.mul(abs(d));
                 let f = if k == r { fr } else { T::one() / d };
-                let mut v = [T::zero(); D];
-                sym_row(a, k, half, &mut v);
+                let mut v = a[k];
                 v[k] = T::zero();
-                if half {
-                    sweep_rows(a, 0..gw, 0, &v, f, k);
-                    sweep_rows(a, gw..2 * gw, gw, &v, f, k);
-                    sweep_rows(a, 2 * gw..D, 2 * gw, &v, f, k);
-                } else {
-                    sweep_rows(a, 0..D, 0, &v, f, k);
+                for (i, row) in a.iter_mut().enumerate() {
+                    let w = v[i] * f;
+                    // Hamiltonians of hover-like systems are sparse in the
+                    // first steps; skipping zero multipliers is exact.
+                    if i == k || w == T::zero() {
+                        continue;
+                    }
+                    for (x, &vv) in row.iter_mut().zip(&v) {
+                        *x -= w * vv;
+                    }
+                    row[k] = w;
                 }
-                let c0 = if half { stored_from::<D>(k) } else { 0 };
-                for (x, &vv) in a[k][c0..].iter_mut().zip(&v[c0..]) {
+                for (x, &vv) in a[k].iter_mut().zip(&v) {
                     *x = vv * f;
                 }
                 a[k][k] = -f;
@@ -515,7 +429,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 if !(lambda > piv_tol) {
                     return Err(());
                 }
-                let (e11, e12, e22) = (a[k][k], at(a, k, l), a[l][l]);
+                let (e11, e12, e22) = (a[k][k], a[k][l], a[l][l]);
                 // Bunch-Kaufman bounds |det E| below by (1 - alpha^2) lambda^2.
                 let de = e11 * e22 - e12 * e12;
                 if !(abs(de) > T::zero()) {
@@ -523,9 +437,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 }
                 det.mul(abs(de));
                 let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
-                let (mut v1, mut v2) = ([T::zero(); D], [T::zero(); D]);
-                sym_row(a, k, half, &mut v1);
-                sym_row(a, l, half, &mut v2);
+                let (mut v1, mut v2) = (a[k], a[l]);
                 for v in [&mut v1, &mut v2] {
                     v[k] = T::zero();
                     v[l] = T::zero();
@@ -536,16 +448,11 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                     }
                     let w1 = v1[i] * f11 + v2[i] * f12;
                     let w2 = v1[i] * f12 + v2[i] * f22;
-                    let c0 = if half { stored_from::<D>(i) } else { 0 };
-                    for ((x, &p), &q) in row[c0..].iter_mut().zip(&v1[c0..]).zip(&v2[c0..]) {
+                    for ((x, &p), &q) in row.iter_mut().zip(&v1).zip(&v2) {
                         *x -= w1 * p + w2 * q;
                     }
-                    if k >= c0 {
-                        row[k] = w1;
-                    }
-                    if l >= c0 {
-                        row[l] = w2;
-                    }
+                    row[k] = w1;
+                    row[l] = w2;
                 }
                 for j in 0..D {
                     let (p, q) = (v1[j], v2[j]);
@@ -565,13 +472,11 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
             }
         }
     }
-    if nrem != 0 {
-        return Err(());
+    if nrem == 0 {
+        Ok(det)
+    } else {
+        Err(())
     }
-    if half {
-        mirror_upper(a);
-    }
-    Ok(det)
 }
 
 /// Copies the upper triangle of `a` into its lower triangle.
