@@ -332,15 +332,21 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
 /// the saved arithmetic for these orders, while full rows of compile-time
 /// length vectorize completely: on the 24 x 24 kernel full rows measured
 /// faster than the upper triangle alone (`BENCHMARKS.md`, section "CARE
-/// solve times", has what the solver takes). Issue 21 tried a blocked
-/// upper storage as well: rows in three groups of `D / 3`, each updated
-/// from its group's first column on, so that every row keeps a
-/// compile-time length and two thirds of the multiply-adds remain. On the
-/// dense 12-state, 4-input problem of `benches/care.rs` (6 sweeps of
-/// order 24 per solve, about 54 % of the solve's samples) it was no faster
-/// than full rows within the run-to-run spread (task clock of 5000 solves,
-/// best of 6: 202 ms against 212 ms, means 244 ms against 229 ms), so the
-/// full rows stay. Symmetry is kept to rounding level.
+/// solve times", has what the solver takes). Issue 21 tried two upper
+/// storages for orders from 16 on, on the dense 12-state, 4-input problem
+/// of `benches/care.rs` (6 sweeps of order 24 per solve, about 54 % of the
+/// solve's samples): the exact upper triangle in chunks of 4 columns (row
+/// `i` from column `i - i % 4` on, runtime lengths) and three row groups
+/// of `D / 3`, each row updated from its group's first column on
+/// (compile-time lengths, 2/3 of the multiply-adds). Task clock of 3000
+/// f64 solves, median of 30 interleaved runs: full rows 130.4 ms, chunks
+/// 155.5 ms, groups 125.6 ms (-3.7 %); criterion medians on a loaded
+/// machine, three runs each, groups over full rows: f64 0.97, f32 1.10,
+/// with a spread of 7 % on kernels the change did not touch. The
+/// multiply-adds are not all of a sweep's time (the pivot search, the row
+/// copy and the multipliers stay), and a gain that small did not justify
+/// a second storage, so the full rows stay. Symmetry is kept to rounding
+/// level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
     piv_tol: T,
