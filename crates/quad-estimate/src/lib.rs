@@ -14,6 +14,8 @@
 //!   out-of-sequence measurements are fused at their time.
 //! - [`FrozenDetector`]: frozen-sensor detection (a measurement equal to
 //!   its source's previous one), with a typed verdict ([`Freshness`]).
+//! - [`NisAverage`], [`Eskf::health_figures`]: the figures a supervisor
+//!   judges the filter by ([`monitor`]).
 //! - [`Mahony`]: Mahony's complementary filter with gyro-bias estimation,
 //!   the light option (attitude only, no covariance).
 //!
@@ -138,6 +140,7 @@ pub mod eskf;
 pub mod frozen;
 pub mod mahony;
 pub mod measurement;
+pub mod monitor;
 pub mod nominal;
 
 pub use config::{Config, Gate, Health, ImuNoise, MeasurementNoise, CHI2_999};
@@ -147,6 +150,7 @@ pub use eskf::{Eskf, FilterState, Fusion, ResetReason, Uncertainty};
 pub use frozen::{Freshness, FrozenDetector};
 pub use mahony::{Mahony, MahonyGains};
 pub use measurement::{Measurement, Source};
+pub use monitor::{HealthFigures, NisAverage};
 pub use nominal::{index, Covariance, ErrorState, ImuSample, Nominal, ERROR_DIM};
 
 /// The README's example, compiled and run as a doctest.

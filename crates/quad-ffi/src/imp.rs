@@ -17,7 +17,8 @@ use quad_control::nmpc::NmpcConfig;
 use quad_control::pid_cascade::CascadeRates;
 use quad_control::supervisor::{Active, HealthLimits, Supervisor, SwitchPolicy, SwitchReason};
 use quad_control::{Allocator, ControlError, Controller};
-use quad_estimate::{Config, Eskf, ImuSample, Measurement, Nominal, Source, Uncertainty};
+use quad_estimate::monitor::position_nis_per_dof;
+use quad_estimate::{Config, Eskf, ImuSample, Measurement, NisAverage, Nominal, Uncertainty};
 use quad_model::scalar::Real;
 use quad_model::{Airframe, Disturbance, Params, RigidState, RotorSpec, Wrench};
 
@@ -551,10 +552,9 @@ where
 pub(crate) struct EskfCell<T: Real> {
     eskf: Eskf<T>,
     gyro: Vector3<T>,
-    /// Exponential average of the position source's (mocap pose, GPS
-    /// position) NIS per degree of freedom, weight 0.1 (about the last
-    /// ten measurements), from 1: quad-sim's estimator loop's figure.
-    nis_average: T,
+    /// The recent NIS of the position source, for the health figures
+    /// (the same average as quad-sim's estimator loop).
+    nis_average: NisAverage<T>,
 }
 
 pub(crate) unsafe fn eskf_config_default<T: Real>(config: *mut QuadEskfConfig<T>) -> QuadStatus {
@@ -595,7 +595,7 @@ where
             Ok(EskfCell {
                 eskf: Eskf::new(cfg, nominal, u)?,
                 gyro: rigid.rates,
-                nis_average: T::one(),
+                nis_average: NisAverage::default(),
             })
         })
     })
@@ -641,10 +641,8 @@ where
         let m = m()?;
         let o = out(fusion)?;
         let f = cell.eskf.fuse(&m)?;
-        let position_source = matches!(m.source(), Source::Mocap | Source::GpsPosition);
-        if let (true, Some(nis)) = (position_source, f.nis()) {
-            let per_dof = nis / quad_model::scalar::c::<T>(m.dim() as f64);
-            cell.nis_average += quad_model::scalar::c::<T>(0.1) * (per_dof - cell.nis_average);
+        if let Some(per_dof) = f.nis().and_then(|n| position_nis_per_dof(&m, n)) {
+            cell.nis_average.add(per_dof);
         }
         put(o, f.into());
         Ok(())
@@ -745,16 +743,14 @@ where
     call(|| unsafe {
         let cell = get::<EskfCell<T>>(e)?;
         let o = out(health)?;
-        let d = QuadEskfDeviations::from(cell.eskf.covariance());
-        let max3 = |v: [T; 3]| v[0].max(v[1]).max(v[2]);
-        let rejections = Source::ALL.iter().map(|&s| cell.eskf.rejections(s)).max();
+        let h = cell.eskf.health_figures(&cell.nis_average);
         put(
             o,
             QuadEstimatorHealth {
-                nis_per_dof: cell.nis_average,
-                position_sigma: max3(d.position),
-                attitude_sigma: max3(d.attitude),
-                consecutive_rejections: rejections.unwrap_or(0),
+                nis_per_dof: h.nis_per_dof,
+                position_sigma: h.position_sigma,
+                attitude_sigma: h.attitude_sigma,
+                consecutive_rejections: h.consecutive_rejections,
             },
         );
         Ok(())

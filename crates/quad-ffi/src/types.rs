@@ -653,7 +653,7 @@ pub struct QuadEskfDeviations<T> {
 
 impl<T: Real> From<&Covariance<T>> for QuadEskfDeviations<T> {
     fn from(p: &Covariance<T>) -> Self {
-        let s = |k: usize| core::array::from_fn(|i| p[(k + i, k + i)].max(T::zero()).sqrt());
+        let s = |k: usize| quad_estimate::monitor::deviations3(p, k);
         Self {
             position: s(index::POSITION),
             velocity: s(index::VELOCITY),

@@ -31,12 +31,13 @@
 
 use crate::error::SimError;
 use crate::rng::Rng;
-use crate::sensors::{Delivery, SensorStreams, SensorSuite, StreamKind, Truth};
+use crate::sensors::{Delivery, SensorStreams, SensorSuite, Truth};
 use nalgebra::Vector3;
 use quad_control::supervisor::EstimatorHealth;
+use quad_estimate::monitor::{deviations3, position_nis_per_dof};
 use quad_estimate::{
-    index, Config, Delayed, Eskf, EstimateError, FrozenDetector, Fusion, ImuSample, Nominal,
-    Source, Uncertainty,
+    index, Config, Delayed, Eskf, EstimateError, FrozenDetector, Fusion, ImuSample, NisAverage,
+    Nominal, Uncertainty,
 };
 use quad_model::{RigidState, State};
 
@@ -237,9 +238,8 @@ pub(crate) struct Estimator {
     summary: EstimationSummary,
     nis_sum: f64,
     nis_count: u64,
-    /// Exponential average of the position source's NIS per degree of
-    /// freedom (weight 0.1: about the last ten measurements).
-    nis_average: f64,
+    /// The recent NIS of the position source, for the health figures.
+    nis_average: NisAverage<f64>,
     err_sq: (f64, f64, u64),
     /// Tells a frozen sensor.
     frozen: FrozenDetector<f64>,
@@ -294,7 +294,7 @@ impl Estimator {
             summary: EstimationSummary::default(),
             nis_sum: 0.0,
             nis_count: 0,
-            nis_average: 1.0,
+            nis_average: NisAverage::default(),
             err_sq: (0.0, 0.0, 0),
             frozen: FrozenDetector::new(),
         };
@@ -367,11 +367,11 @@ impl Estimator {
                 }
                 Err(Some(error)) => return Err(SimError::Estimator { time: t, error }),
             };
-            if let (true, Some(nis)) = (self.is_position_source(&d), outcome.nis()) {
-                let per_dof = nis / d.measurement.dim() as f64;
+            let nis = outcome.nis();
+            if let Some(per_dof) = nis.and_then(|n| position_nis_per_dof(&d.measurement, n)) {
                 self.nis_sum += per_dof;
                 self.nis_count += 1;
-                self.nis_average += 0.1 * (per_dof - self.nis_average);
+                self.nis_average.add(per_dof);
             }
             self.events.push(SensorEvent::Measurement {
                 delivery: d,
@@ -382,14 +382,6 @@ impl Estimator {
     }
 
     /// Mocap poses, or GPS positions when there is no mocap.
-    fn is_position_source(&self, d: &Delivery) -> bool {
-        match d.kind {
-            StreamKind::Mocap => true,
-            StreamKind::Gps => matches!(d.measurement, quad_estimate::Measurement::GpsPosition(_)),
-            StreamKind::Baro => false,
-        }
-    }
-
     /// The state the controller sees, Euler angles continued from `near`,
     /// and the bias-corrected gyro rates.
     pub(crate) fn state(
@@ -407,25 +399,12 @@ impl Estimator {
 
     /// Innovation statistics and the covariance bound now.
     pub(crate) fn health(&self) -> EstimatorHealth<f64> {
-        let f = self.filter.filter();
-        let p = f.covariance();
-        let sigma = |k: usize| p[(k, k)].max(0.0).sqrt();
-        let pos = (0..3)
-            .map(|i| sigma(index::POSITION + i))
-            .fold(0.0, f64::max);
-        let att = (0..3)
-            .map(|i| sigma(index::ATTITUDE + i))
-            .fold(0.0, f64::max);
-        let rejections = Source::ALL
-            .iter()
-            .map(|s| f.rejections(*s))
-            .max()
-            .unwrap_or(0);
+        let h = self.filter.filter().health_figures(&self.nis_average);
         EstimatorHealth {
-            nis_per_dof: self.nis_average,
-            position_sigma: pos,
-            attitude_sigma: att,
-            consecutive_rejections: rejections,
+            nis_per_dof: h.nis_per_dof,
+            position_sigma: h.position_sigma,
+            attitude_sigma: h.attitude_sigma,
+            consecutive_rejections: h.consecutive_rejections,
         }
     }
 
@@ -433,7 +412,7 @@ impl Estimator {
     pub(crate) fn mark(&mut self, t: f64) {
         let f = self.filter.filter();
         let p = f.covariance();
-        let s = |k: usize| Vector3::from_fn(|i, _| p[(k + i, k + i)].max(0.0).sqrt());
+        let s = |k: usize| Vector3::from(deviations3(p, k));
         self.events.push(SensorEvent::Estimate {
             t,
             nominal: *f.nominal(),
