@@ -51,7 +51,7 @@
 
 use crate::error::ControlError;
 use nalgebra::Vector4;
-use quad_model::scalar::{all_finite, c, Real};
+use quad_model::scalar::{all_finite, c, sqrt, Real};
 use quad_model::{Params, Wrench};
 
 /// Which limits an allocation ran into.
@@ -131,11 +131,17 @@ impl<T: Real> Allocator<T> {
         if !wrench.is_finite() {
             return Err(ControlError::NonFinite { what: "wrench" });
         }
-        let col = |j: usize| self.e_inv.column(j).into_owned();
-        let ct = col(0);
-        let r = col(1) * wrench.torque[0] + col(2) * wrench.torque[1];
-        let y = col(3) * wrench.torque[2];
-        let u = ct * wrench.thrust + r + y;
+        // Element by element, the same operations in the same order as the
+        // column expressions `ct = E^-1[:, 0]`, `r = E^-1[:, 1] tau_x +
+        // E^-1[:, 2] tau_y`, `y = E^-1[:, 3] tau_z`, `u = ct T + r + y`
+        // (so the same bits), without nalgebra's generic column copies and
+        // vector operations, which `opt-level = "z"` leaves as calls.
+        let m = &self.e_inv;
+        let (tx, ty, tz) = (wrench.torque[0], wrench.torque[1], wrench.torque[2]);
+        let ct = map4(|i| m[(i, 0)]);
+        let r = map4(|i| m[(i, 1)] * tx + m[(i, 2)] * ty);
+        let y = map4(|i| m[(i, 3)] * tz);
+        let u = map4(|i| ct[i] * wrench.thrust + r[i] + y[i]);
         if self.inside(&u) {
             return Ok(self.finish(u, T::one(), T::one(), Limits::default()));
         }
@@ -212,8 +218,8 @@ impl<T: Real> Allocator<T> {
     fn finish(&self, u: Vector4<T>, s: T, k: T, mut limits: Limits) -> Allocation<T> {
         // Rounding can leave u a hair outside the box; the square root of a
         // clamped value keeps speeds inside their limits whatever happens.
-        let w = Vector4::from_fn(|i, _| {
-            let v = u[i].max(T::zero()).sqrt();
+        let w = map4(|i| {
+            let v = sqrt(u[i].max(T::zero()));
             v.clamp(self.w_min[i], self.w_max[i])
         });
         let tol = c::<T>(1e-9);
@@ -221,7 +227,7 @@ impl<T: Real> Allocator<T> {
             limits.low[i] = w[i] <= self.w_min[i] + tol * self.w_max[i];
             limits.high[i] = w[i] >= self.w_max[i] * (T::one() - tol);
         }
-        let achieved = Wrench::from_vector(&(self.e * w.component_mul(&w)));
+        let achieved = Wrench::from_vector(&(self.e * map4(|i| w[i] * w[i])));
         Allocation {
             rotor_speeds: w,
             achieved,
@@ -230,6 +236,13 @@ impl<T: Real> Allocator<T> {
             limits,
         }
     }
+}
+
+/// `[f(0), f(1), f(2), f(3)]`, inlined: the allocator's element-wise
+/// vector arithmetic.
+#[inline(always)]
+fn map4<T: Real>(f: impl Fn(usize) -> T) -> Vector4<T> {
+    Vector4::new(f(0), f(1), f(2), f(3))
 }
 
 /// One linear inequality `t T + s S + k K <= b` in the thrust `T` and the

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use quad_model::rotation::euler_rates_to_body;
-use quad_model::scalar::{c, Real};
+use quad_model::scalar::{c, sin_cos, Real};
 use quad_model::State;
 
 /// Limits applied when inverting a desired acceleration.
@@ -64,7 +64,7 @@ pub fn attitude_target<T: Real>(
         a.x *= s;
         a.y *= s;
     }
-    let (sp, cp) = psi.sin_cos();
+    let (sp, cp) = sin_cos(psi);
     let ax = cp * a.x + sp * a.y;
     let ay = -sp * a.x + cp * a.y;
     AttitudeTarget {
@@ -98,8 +98,8 @@ pub fn euler_torque<T: Real>(
     // eta' from the body rates (W is invertible away from the singularity,
     // which the model refuses anyway).
     let eta_d = quad_model::rotation::body_to_euler_rates(phi, theta) * omega;
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
     let (fd, td, pd) = (eta_d.x, eta_d.y, eta_d.z);
     let wdot_eta = Vector3::new(
         -ct * td * pd,

@@ -50,7 +50,7 @@
 
 use crate::reference::Reference;
 use nalgebra::{Matrix3, Vector3};
-use quad_model::scalar::{c, Real};
+use quad_model::scalar::{c, sin_cos, Real};
 
 /// Specific force (m/s^2) below which the thrust axis counts as undefined.
 pub const MIN_SPECIFIC_FORCE: f64 = 1e-3;
@@ -113,7 +113,7 @@ pub fn desired_attitude<T: Real>(
     f: &ThrustAndHeading<T>,
     current: &Matrix3<T>,
 ) -> DesiredAttitude<T> {
-    let (s, co) = f.yaw.sin_cos();
+    let (s, co) = sin_cos(f.yaw);
     let h = Vector3::new(co, s, T::zero());
     let h_perp = Vector3::new(-s, co, T::zero());
     if f.force.norm() < c(MIN_SPECIFIC_FORCE) {
@@ -166,7 +166,7 @@ fn fallback<T: Real>(b3: &Vector3<T>, h: &Vector3<T>, current: &Matrix3<T>) -> D
 /// derivatives (`current` where the map is undefined, as in
 /// [`desired_attitude`]), and whether it was.
 pub fn frame<T: Real>(force: &Vector3<T>, yaw: T, current: &Matrix3<T>) -> (Matrix3<T>, bool) {
-    let (s, co) = yaw.sin_cos();
+    let (s, co) = sin_cos(yaw);
     let h = Vector3::new(co, s, T::zero());
     let n = force.norm();
     let b3 = if n < c(MIN_SPECIFIC_FORCE) {

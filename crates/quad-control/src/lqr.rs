@@ -29,8 +29,8 @@ use crate::controller::{Command, Controller};
 use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use core::marker::PhantomData;
-use nalgebra::{SMatrix, SVector, Vector3, Vector4};
-use quad_model::scalar::{all_finite, c, Real};
+use nalgebra::{SMatrix, SVector, Vector4};
+use quad_model::scalar::{all_finite, c, sin_cos, Real};
 use quad_model::{linearize, Disturbance, Input, Linearization, Params, State, Wrench};
 
 /// State and input weights of an LQR, `J = integral x'Qx + u'Ru`.
@@ -92,20 +92,29 @@ pub fn hover_error<T: Real>(
     if !reference.is_finite() {
         return Err(ControlError::NonFinite { what: "reference" });
     }
-    let (s, co) = state.yaw().sin_cos();
-    let to_yaw = |v: Vector3<T>| Vector3::new(co * v.x + s * v.y, -s * v.x + co * v.y, v.z);
-    let mut e = SVector::<T, 12>::zeros();
-    e.fixed_rows_mut::<3>(0)
-        .copy_from(&to_yaw(state.position - reference.position));
-    e.fixed_rows_mut::<3>(3)
-        .copy_from(&to_yaw(state.velocity - reference.velocity));
-    e[6] = state.roll();
-    e[7] = state.pitch();
-    e[8] = wrap_angle(state.yaw() - reference.yaw);
-    e[9] = state.rates.x;
-    e[10] = state.rates.y;
-    e[11] = state.rates.z - reference.yaw_rate;
-    Ok(e)
+    let (s, co) = sin_cos(state.yaw());
+    // Written out component by component (the same operations in the same
+    // order as the rotated vector differences, so the same bits): at
+    // `opt-level = "z"` the firmware called nalgebra's `zeros`, `sub` and
+    // `copy_from` for each block.
+    let (p, pr) = (&state.position, &reference.position);
+    let (v, vr) = (&state.velocity, &reference.velocity);
+    let (dx, dy) = (p.x - pr.x, p.y - pr.y);
+    let (dvx, dvy) = (v.x - vr.x, v.y - vr.y);
+    Ok(SVector::<T, 12>::from([
+        co * dx + s * dy,
+        -s * dx + co * dy,
+        p.z - pr.z,
+        co * dvx + s * dvy,
+        -s * dvx + co * dvy,
+        v.z - vr.z,
+        state.roll(),
+        state.pitch(),
+        wrap_angle(state.yaw() - reference.yaw),
+        state.rates.x,
+        state.rates.y,
+        state.rates.z - reference.yaw_rate,
+    ]))
 }
 
 /// How a hover LQR's gain is synthesised from the hover linearization and

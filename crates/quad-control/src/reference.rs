@@ -29,6 +29,7 @@
 //! ```
 
 use nalgebra::{RealField, SVector, Vector3};
+use quad_model::scalar::all_finite;
 
 /// One sample of the desired motion of the centre of mass and of the heading.
 ///
@@ -130,12 +131,11 @@ impl<T: RealField + Copy> Reference<T> {
     /// Whether every number in the sample is finite. Controllers should refuse
     /// a sample for which this is false.
     pub fn is_finite(&self) -> bool {
-        let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
-        v(&self.position)
-            && v(&self.velocity)
-            && v(&self.acceleration)
-            && v(&self.jerk)
-            && v(&self.snap)
+        all_finite(&self.position)
+            && all_finite(&self.velocity)
+            && all_finite(&self.acceleration)
+            && all_finite(&self.jerk)
+            && all_finite(&self.snap)
             && self.yaw.is_finite()
             && self.yaw_rate.is_finite()
             && self.yaw_acceleration.is_finite()

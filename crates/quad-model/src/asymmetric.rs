@@ -20,7 +20,7 @@
 use crate::error::{Field, ModelError};
 use crate::params::Airframe;
 use crate::rotor::{Rotor, Spin};
-use crate::scalar::{all_finite, c, to_f64, Real};
+use crate::scalar::{all_finite, c, sin_cos, to_f64, Real};
 use crate::Aero;
 use nalgebra::{Matrix3, Vector3};
 
@@ -170,7 +170,7 @@ impl<T: Real> BeniakGeometry<T> {
     /// Rotor hub positions from the geometric centre in the paper's
     /// numbering (Table 1, motors 1 to 4 = elements 5 to 8).
     pub fn rotor_positions(&self) -> [Vector3<T>; 4] {
-        let (sa, ca) = self.alpha.sin_cos();
+        let (sa, ca) = sin_cos(self.alpha);
         let h = self.hub_height();
         let e1 = self.l - self.ls;
         let e3 = self.l2() - self.ls;
@@ -193,7 +193,7 @@ impl<T: Real> BeniakGeometry<T> {
         self.check()?;
         let half = c::<T>(0.5);
         let twelfth = T::one() / c(12.0);
-        let (sa, ca) = self.alpha.sin_cos();
+        let (sa, ca) = sin_cos(self.alpha);
         let z2 = -(self.h1 + self.h2) * half;
         let z3 = (self.h1 + self.h3) * half;
         let shift = (self.l1 - self.l2()) * half;

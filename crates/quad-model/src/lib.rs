@@ -1,5 +1,7 @@
 #![no_std]
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: the one exception is `f32math::vsqrt`, an
+// `asm!` block compiled only for Arm hard-float targets (its SAFETY note).
+#![deny(unsafe_code)]
 //! quad-model: the `no_std`, allocation-free quadrotor plant of the quad
 //! workspace.
 //!
@@ -45,6 +47,7 @@ mod airframes;
 mod asymmetric;
 mod dynamics;
 mod error;
+pub mod f32math;
 mod integrate;
 mod linearize;
 mod mixer;

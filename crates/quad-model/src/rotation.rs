@@ -1,15 +1,15 @@
 //! Rotation matrix and Euler-rate kinematics (thesis eq. 4-7 and 19-23).
 
-use crate::scalar::{c, Real};
+use crate::scalar::{c, sin_cos, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// `R = Rz(psi) Ry(theta) Rx(phi)`, body to world (thesis eq. 7; Beniak's
 /// `Rot(eta)`; Belkheiri's `R`).
 #[inline]
 pub fn rotation<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
+    let (sp, cp) = sin_cos(psi);
     Matrix3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -26,9 +26,9 @@ pub fn rotation<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
 /// The partial derivatives `(dR/dphi, dR/dtheta, dR/dpsi)` of [`rotation`],
 /// used by the analytic linearization.
 pub fn rotation_partials<T: Real>(phi: T, theta: T, psi: T) -> [Matrix3<T>; 3] {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
+    let (sp, cp) = sin_cos(psi);
     let z = T::zero();
     let d_phi = Matrix3::new(
         z,
@@ -70,8 +70,8 @@ pub fn rotation_partials<T: Real>(phi: T, theta: T, psi: T) -> [Matrix3<T>; 3] {
 /// (thesis eq. 22; Beniak's `Lambda`, eq. 2).
 #[inline]
 pub fn euler_rates_to_body<T: Real>(phi: T, theta: T) -> Matrix3<T> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
     let z = T::zero();
     let o = T::one();
     Matrix3::new(o, z, -st, z, cf, sf * ct, z, -sf, cf * ct)
@@ -81,8 +81,8 @@ pub fn euler_rates_to_body<T: Real>(phi: T, theta: T) -> Matrix3<T> {
 /// keep `cos(theta)` away from zero; [`crate::dynamics`] checks it.
 #[inline]
 pub fn body_to_euler_rates<T: Real>(phi: T, theta: T) -> Matrix3<T> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
     let tt = st / ct;
     let z = T::zero();
     Matrix3::new(T::one(), tt * sf, tt * cf, z, cf, -sf, z, sf / ct, cf / ct)
@@ -90,8 +90,8 @@ pub fn body_to_euler_rates<T: Real>(phi: T, theta: T) -> Matrix3<T> {
 
 /// The partial derivatives `(dW^-1/dphi, dW^-1/dtheta)` of [`body_to_euler_rates`].
 pub fn body_to_euler_rates_partials<T: Real>(phi: T, theta: T) -> [Matrix3<T>; 2] {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let (sf, cf) = sin_cos(phi);
+    let (st, ct) = sin_cos(theta);
     let tt = st / ct;
     let sec2 = T::one() / (ct * ct);
     let z = T::zero();
@@ -182,7 +182,7 @@ fn locked<T: Real>(r: &Matrix3<T>) -> bool {
 
 /// `[phi, theta, psi]` of `r` for the given `psi` (see [`euler_from_rotation`]).
 fn angles_given_yaw<T: Real>(r: &Matrix3<T>, psi: T) -> Vector3<T> {
-    let (sp, cp) = psi.sin_cos();
+    let (sp, cp) = sin_cos(psi);
     let phi = (sp * r[(0, 2)] - cp * r[(1, 2)]).atan2(cp * r[(1, 1)] - sp * r[(0, 1)]);
     let theta = (-r[(2, 0)]).atan2(cp * r[(0, 0)] + sp * r[(1, 0)]);
     Vector3::new(phi, theta, psi)

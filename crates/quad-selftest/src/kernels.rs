@@ -19,7 +19,7 @@ use quad_control::lqr::{hover_error, hover_linearization, Lqr, LqrWeights};
 use quad_control::{ControlError, Controller};
 #[cfg(feature = "estimator")]
 use quad_estimate::{Config, Eskf, ImuSample, Measurement, Nominal, Uncertainty};
-use quad_model::scalar::{c, Real};
+use quad_model::scalar::{c, sin_cos, sqrt, Real};
 use quad_model::{Params, State};
 
 /// What a kernel measurement can fail with: the error of the kernel itself
@@ -89,8 +89,10 @@ fn metered<R>(meter: &mut dyn Meter, f: impl FnOnce() -> R) -> (u64, R) {
 ///   hover wrench (inside the rotor box: the common case);
 /// - `alloc-saturated`: the same with a roll torque the rotors cannot
 ///   give (the Fourier-Motzkin path that scales torques and shifts thrust);
-/// - `sin-cos`, `sqrt`: one `sin_cos` and one `sqrt` of the scalar (what
-///   the error's yaw rotation and the allocation's rotor speeds call);
+/// - `sin-cos`, `sqrt`: one [`sin_cos`] and one [`sqrt`] of
+///   `quad_model::scalar` (what the error's yaw rotation and the
+///   allocation's rotor speeds call: for `f32`, `quad_model::f32math`'s
+///   single-precision kernels and, on the device, `vsqrt.f32`);
 /// - `lqr-error`: [`hover_error`] 1 cm and 0.01 rad off the recovery's set
 ///   point (where the recovery spends most of its updates);
 /// - `lqr-gain`: `u_hover - K e`, the 4 x 12 gain product;
@@ -136,8 +138,8 @@ pub fn measure_kernels<T: Real>(
         hover.to_vector() - black_box(lqr.gain()) * black_box(&e)
     });
     let yaw = x0.yaw();
-    let (sin_cos, _) = metered(meter, || black_box(yaw).sin_cos());
-    let (sqrt, _) = metered(meter, || black_box(yaw).sqrt());
+    let (sin_cos, _) = metered(meter, || sin_cos(black_box(yaw)));
+    let (sqrt, _) = metered(meter, || sqrt(black_box(yaw)));
     let mut ctrl = lqr;
     let (lqr_update, cmd) = metered(meter, || {
         ctrl.update(T::zero(), black_box(&x0), black_box(&reference))
@@ -154,8 +156,8 @@ pub fn measure_kernels<T: Real>(
             "allocation of a saturating roll torque",
             alloc_saturated,
         ),
-        k("sin-cos", "one sin_cos (libm sincosf)", sin_cos),
-        k("sqrt", "one sqrt (libm sqrtf)", sqrt),
+        k("sin-cos", "one scalar::sin_cos (f32math in f32)", sin_cos),
+        k("sqrt", "one scalar::sqrt (vsqrt.f32 on the M4F)", sqrt),
         k("lqr-error", "hover_error (LQR step 1)", lqr_error),
         k("lqr-gain", "u_hover - K e (LQR step 2)", lqr_gain),
         k("lqr-update", "LQR update with allocation", lqr_update),

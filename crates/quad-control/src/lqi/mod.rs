@@ -71,7 +71,7 @@ use crate::pid::shortfall;
 use crate::reference::Reference;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector, Vector4};
-use quad_model::scalar::{all_finite, c, Real};
+use quad_model::scalar::{all_finite, c, sin_cos, Real};
 use quad_model::{Linearization, Params, State, Wrench};
 
 /// Rows of the hover error that are integrated: x, y, z, psi.
@@ -452,7 +452,7 @@ impl<T: Real, S: IntegralSynthesis> HoverLqi<T, S> {
 
 /// Integrals in the yaw frame rotated into the world frame (x, y only).
 fn to_world<T: Real>(v: &Vector4<T>, yaw: T) -> Vector4<T> {
-    let (s, co) = yaw.sin_cos();
+    let (s, co) = sin_cos(yaw);
     Vector4::new(co * v.x - s * v.y, s * v.x + co * v.y, v.z, v.w)
 }
 

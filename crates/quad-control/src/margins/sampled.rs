@@ -5,7 +5,7 @@
 use super::expm::expm;
 use super::{LoopModel, MarginError, W};
 use nalgebra::{Complex, SMatrix, Schur};
-use quad_model::scalar::Real;
+use quad_model::scalar::{sin_cos, Real};
 
 /// Iteration cap of nalgebra's Schur (QR) iteration for the spectral radius.
 const SCHUR_ITERATIONS: usize = 100 * W;
@@ -106,7 +106,7 @@ pub(super) struct Channel<T> {
 impl<T: Real> Channel<T> {
     /// `L_i(exp(j theta))`, `theta = omega T` in `[0, pi]`.
     pub(super) fn at(&self, theta: T) -> Result<Complex<T>, MarginError> {
-        let (s, co) = theta.sin_cos();
+        let (s, co) = sin_cos(theta);
         let z = Complex::new(co, s);
         let m = SMatrix::<Complex<T>, W, W>::from_fn(|r, col| {
             let d = if r == col {

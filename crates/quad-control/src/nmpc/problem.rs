@@ -7,7 +7,7 @@ use nalgebra::{Matrix4, SMatrix, SVector, Vector3, Vector4};
 use quad_model::rotation::{
     body_to_euler_rates, body_to_euler_rates_partials, rotation, rotation_partials,
 };
-use quad_model::scalar::{c, Real};
+use quad_model::scalar::{c, sin_cos, Real};
 use quad_model::{dynamics_wrench, rk4, Disturbance, Input, ModelError, Params, State, Wrench};
 
 pub(crate) type X<T> = SVector<T, 12>;
@@ -154,7 +154,7 @@ impl<T: Real, const N: usize> Problem<T, N> {
             } else {
                 Vector3::zeros()
             };
-            let (sp, cp) = r.yaw.sin_cos();
+            let (sp, cp) = sin_cos(r.yaw);
             let (fx, fy, fz) = (acc.x - push.x, acc.y - push.y, acc.z + g - push.z);
             // Thrust direction seen from the yawed frame: R e3 rotated by
             // -psi is (sin theta cos phi, -sin phi, cos theta cos phi).

@@ -3,6 +3,7 @@
 //! "every trajectory is analytic".
 
 use nalgebra::{RealField, Vector3};
+use quad_model::scalar::sin_cos;
 
 use super::profile::{
     c, checked, finite, finite3, positive, rest, smoothstep, to_reference, Jet, PhaseRamp,
@@ -205,7 +206,7 @@ impl<T: RealField + Copy> Flip<T> {
         }
         shape.validate()?;
         let gravity = positive(gravity, "gravity")?;
-        let (s, co) = shape.heading.sin_cos();
+        let (s, co) = sin_cos(shape.heading);
         let mut flip = Self {
             start,
             start_time,
@@ -294,7 +295,7 @@ impl<T: RealField + Copy> Flip<T> {
 
     /// `b3(phi)` and `d b3 / d phi`.
     fn axes(&self, phi: T) -> (Vector3<T>, Vector3<T>) {
-        let (s, co) = phi.sin_cos();
+        let (s, co) = sin_cos(phi);
         let up = Vector3::z();
         (up * co + self.lateral * s, self.lateral * co - up * s)
     }

@@ -4,6 +4,7 @@
 //! derivatives through sin and cos. Crate-private: the public types wrap them.
 
 use nalgebra::{RealField, Vector3};
+use quad_model::scalar::sin_cos;
 
 use super::TrajectoryError;
 use crate::reference::Reference;
@@ -169,14 +170,14 @@ pub(crate) fn compose<T: RealField + Copy>(f: Derivs<T>, th: Derivs<T>) -> Deriv
 
 /// cos(k x) and its first four derivatives in x.
 pub(crate) fn cos_derivs<T: RealField + Copy>(k: T, x: T) -> Derivs<T> {
-    let (s, co) = (k * x).sin_cos();
+    let (s, co) = sin_cos(k * x);
     let k2 = k * k;
     [co, -k * s, -k2 * co, k2 * k * s, k2 * k2 * co]
 }
 
 /// sin(k x) and its first four derivatives in x.
 pub(crate) fn sin_derivs<T: RealField + Copy>(k: T, x: T) -> Derivs<T> {
-    let (s, co) = (k * x).sin_cos();
+    let (s, co) = sin_cos(k * x);
     let k2 = k * k;
     [s, k * co, -k2 * s, -k2 * k * co, k2 * k2 * s]
 }
