@@ -51,7 +51,7 @@
 
 use crate::error::ControlError;
 use nalgebra::Vector4;
-use quad_model::scalar::{all_finite, c, sqrt, Real};
+use quad_model::scalar::{all_finite, c, mat_vec, sqrt, Real};
 use quad_model::{Params, Wrench};
 
 /// Which limits an allocation ran into.
@@ -227,7 +227,7 @@ impl<T: Real> Allocator<T> {
             limits.low[i] = w[i] <= self.w_min[i] + tol * self.w_max[i];
             limits.high[i] = w[i] >= self.w_max[i] * (T::one() - tol);
         }
-        let achieved = Wrench::from_vector(&(self.e * map4(|i| w[i] * w[i])));
+        let achieved = Wrench::from_vector(&mat_vec(&self.e, &map4(|i| w[i] * w[i])));
         Allocation {
             rotor_speeds: w,
             achieved,

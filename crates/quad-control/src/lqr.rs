@@ -30,7 +30,7 @@ use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector, Vector4};
-use quad_model::scalar::{all_finite, c, sin_cos, Real};
+use quad_model::scalar::{all_finite, c, mat_vec, sin_cos, Real};
 use quad_model::{linearize, Disturbance, Input, Linearization, Params, State, Wrench};
 
 /// State and input weights of an LQR, `J = integral x'Qx + u'Ru`.
@@ -211,7 +211,7 @@ impl<T: Real, S: GainSynthesis> Controller<T> for HoverLqr<T, S> {
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
         let e = hover_error(state, reference)?;
-        let u = self.hover.to_vector() - self.k * e;
+        let u = self.hover.to_vector() - mat_vec(&self.k, &e);
         if !all_finite(&u) {
             return Err(ControlError::Solver {
                 reason: "LQR produced a non-finite wrench",

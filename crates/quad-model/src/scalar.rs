@@ -40,6 +40,28 @@ pub fn all_finite<T: Real, const R: usize, const C: usize>(m: &nalgebra::SMatrix
     m.as_slice().iter().all(|&x| finite(x))
 }
 
+/// `m x`, summed column by column (`y = m[:, 0] x_0`, then
+/// `y += m[:, j] x_j` for `j = 1, 2, ...`): the operations of nalgebra's
+/// `m * x` (its `gemv`, one `axpy` per column) in the same order, so the
+/// same bits, as plain loops over the column-major storage. At
+/// `opt-level = "z"` the firmware ran nalgebra's generic version through
+/// calls for every column; a hot path that wants the product cheap on the
+/// device calls this.
+#[inline]
+pub fn mat_vec<T: Real, const R: usize, const C: usize>(
+    m: &nalgebra::SMatrix<T, R, C>,
+    x: &nalgebra::SVector<T, C>,
+) -> nalgebra::SVector<T, R> {
+    let mut y = [T::zero(); R];
+    let columns = m.as_slice().chunks_exact(R.max(1)).zip(x.as_slice());
+    for (j, (col, &xj)) in columns.enumerate() {
+        for (yi, &a) in y.iter_mut().zip(col) {
+            *yi = if j == 0 { a * xj } else { a * xj + *yi };
+        }
+    }
+    nalgebra::SVector::from(y)
+}
+
 /// `sign(x) * x^2`, the signed square used for rotor thrust (Beniak eq. 9):
 /// a rotor spun backwards pushes the other way.
 #[inline(always)]
@@ -94,6 +116,41 @@ pub fn sqrt<T: Real>(x: T) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mat_vec_is_nalgebras_product_bit_for_bit() {
+        // A fixed pseudo-random sequence (xorshift) of mixed magnitudes and
+        // signs, so that a different summation order would round differently.
+        let mut st = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            let m = (st >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            m * 10f64.powi((st % 7) as i32 - 3)
+        };
+        let mut differs_from_row_dots = false;
+        for _ in 0..2000 {
+            let k = nalgebra::SMatrix::<f64, 4, 12>::from_fn(|_, _| next());
+            let e = nalgebra::SVector::<f64, 12>::from_fn(|_, _| next());
+            let y = mat_vec(&k, &e);
+            assert_eq!(y, k * e);
+            let (k32, e32) = (k.map(|v| v as f32), e.map(|v| v as f32));
+            assert_eq!(mat_vec(&k32, &e32), k32 * e32);
+            let m = nalgebra::Matrix4::<f64>::from_fn(|_, _| next());
+            let v = nalgebra::Vector4::<f64>::from_fn(|_, _| next());
+            assert_eq!(mat_vec(&m, &v), m * v);
+            // The check can fail: another order gives other bits.
+            let rev = (0..4).map(|i| (0..12).rev().fold(0.0, |a, j| a + k[(i, j)] * e[j]));
+            differs_from_row_dots |= rev.zip(y.iter()).any(|(a, &b)| a != b);
+        }
+        assert!(differs_from_row_dots);
+        let z = nalgebra::SMatrix::<f64, 3, 0>::zeros();
+        assert_eq!(
+            mat_vec(&z, &nalgebra::SVector::<f64, 0>::zeros()),
+            nalgebra::Vector3::zeros()
+        );
+    }
 
     #[test]
     fn f32_takes_the_kernels_and_f64_the_realfield_methods() {
