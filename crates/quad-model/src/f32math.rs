@@ -22,10 +22,10 @@
 /// Computed from 80 digits of pi (bit patterns `0x3fc90000`, `0x39fda000`,
 /// `0x33a22000`, `0x2c346000`, `0x248d3132`).
 const P1: f32 = 1.570_312_5;
-const P2: f32 = 4.837_512_969_970_703e-4;
-const P3: f32 = 7.549_533_620_476_723e-8;
-const P4: f32 = 2.563_282_919_254_561_4e-12;
-const P5: f32 = 6.123_234_262_925_839e-17;
+const P2: f32 = 0.0004837513;
+const P3: f32 = 7.5495336e-8;
+const P4: f32 = 2.563283e-12;
+const P5: f32 = 6.123234e-17;
 
 /// Largest `|x|` reduced here; beyond it [`sin_cos`] falls back to the
 /// `RealField` method (`libm`'s `sincosf` on the device). `q = round(|x| 2/pi)`
@@ -36,12 +36,15 @@ pub const SIN_COS_REDUCED_MAX: f32 = 4096.0;
 
 /// `sin r` for `|r| <= pi/4 (1 + 2^-20)`: Cephes's single-precision minimax
 /// polynomial (S. L. Moshier, Cephes Math Library 2.2, `sinf.c`, 1989):
-/// `r + r^3 (s1 + s2 r^2 + s3 r^4)`.
+/// `r + r^3 (s1 + s2 r^2 + s3 r^4)`. The literals are the shortest
+/// decimals of the `f32`s nearest Cephes's printed coefficients
+/// (`-1.6666654611E-1`, `8.3321608736E-3`, `-1.9515295891E-4`; likewise
+/// `cos_kernel`'s and the `Pi` above), the same bits.
 #[inline(always)]
 fn sin_kernel(r: f32, z: f32) -> f32 {
-    const S1: f32 = -1.666_665_461_1e-1;
-    const S2: f32 = 8.332_160_873_6e-3;
-    const S3: f32 = -1.951_529_589_1e-4;
+    const S1: f32 = -0.16666655;
+    const S2: f32 = 0.008332161;
+    const S3: f32 = -0.00019515296;
     ((S3 * z + S2) * z + S1) * z * r + r
 }
 
@@ -49,9 +52,9 @@ fn sin_kernel(r: f32, z: f32) -> f32 {
 /// (Moshier, as above): `1 - r^2/2 + r^4 (c1 + c2 r^2 + c3 r^4)`.
 #[inline(always)]
 fn cos_kernel(z: f32) -> f32 {
-    const C1: f32 = 4.166_664_568_298_827e-2;
-    const C2: f32 = -1.388_731_625_493_765e-3;
-    const C3: f32 = 2.443_315_711_809_948e-5;
+    const C1: f32 = 0.041666646;
+    const C2: f32 = -0.0013887316;
+    const C3: f32 = 2.4433157e-5;
     ((C3 * z + C2) * z + C1) * z * z - 0.5 * z + 1.0
 }
 
