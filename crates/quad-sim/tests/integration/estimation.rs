@@ -211,7 +211,13 @@ fn a_frozen_barometer_is_ridden_through_and_the_run_recovers() {
     );
     // Baro at 50 Hz from 0.5 s to 6 s, the first frozen capture at 0.5 s.
     assert_eq!(s.frozen, 275, "{s:?}");
-    assert!(s.position_rms < 1.0, "{s:?}");
+    println!(
+        "estimate position RMS: frozen baro {:.4} m, clean {:.4} m",
+        s.position_rms, c.position_rms
+    );
+    // Riding on GPS and the IMU alone, the estimate stays near the clean
+    // run's accuracy; fused, the frozen reading drags it 1.1 m off.
+    assert!(s.position_rms < 2.0 * c.position_rms, "{s:?}\n{c:?}");
     let last = run.series.last().unwrap();
     let err = (last.state.position - last.reference.position).norm();
     assert!(err < 1.5, "{err} m off at the end; {s:?}");
