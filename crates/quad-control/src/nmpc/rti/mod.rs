@@ -95,18 +95,19 @@
 //! # Ok::<(), quad_control::ControlError>(())
 //! ```
 
+mod controller;
 pub mod qp;
 #[cfg(test)]
 mod tests;
 
+pub use controller::RtiNmpc;
+
 pub use qp::QpReport;
 
 use super::problem::{Problem, X};
-use super::{command, load_horizon, HoldReference, Horizon, NmpcConfig, Tracking};
-use crate::allocation::Allocator;
-use crate::controller::{Command, Controller, Diagnostics};
+use super::NmpcConfig;
+use crate::controller::Diagnostics;
 use crate::reference::{wrap_angle, Reference};
-use crate::trajectory::Trajectory;
 use crate::ControlError;
 use core::fmt;
 use nalgebra::Vector4;
@@ -754,176 +755,5 @@ impl<T: Real, const N: usize> RtiSolver<T, N> {
 
     pub(crate) fn problem(&self) -> &Problem<T, N> {
         &self.prob
-    }
-}
-
-/// The RTI solver as a [`Controller`], wired as [`super::Nmpc`]: at each
-/// update the trajectory is shifted by the time elapsed, the references
-/// are filled from `horizon`, then one [`RtiSolver::prepare`] and
-/// [`RtiSolver::feedback`] (times [`RtiOptions::sqp_iterations`]) run and
-/// the first input is applied (directly in rotor-speed mode, through the
-/// allocator in wrench mode). A failed update is retried once from hover
-/// inputs simulated from the measured state.
-#[derive(Clone, Debug)]
-pub struct RtiNmpc<T, const N: usize, H> {
-    solver: RtiSolver<T, N>,
-    horizon: H,
-    allocator: Allocator<T>,
-    last_t: Option<T>,
-}
-
-impl<T: Real, const N: usize, Tr: Trajectory<T>> RtiNmpc<T, N, Tracking<Tr>> {
-    /// The controller tracking `trajectory`. Errors as [`RtiSolver::new`].
-    pub fn tracking(
-        params: &Params<T>,
-        config: &NmpcConfig<T>,
-        opts: &RtiOptions,
-        trajectory: Tr,
-    ) -> Result<Self, ControlError> {
-        Self::new(params, config, opts, Tracking(trajectory))
-    }
-}
-
-impl<T: Real, const N: usize> RtiNmpc<T, N, HoldReference> {
-    /// The controller extrapolating the sample passed to
-    /// [`Controller::update`] ([`HoldReference`]). Errors as
-    /// [`RtiSolver::new`].
-    pub fn holding(
-        params: &Params<T>,
-        config: &NmpcConfig<T>,
-        opts: &RtiOptions,
-    ) -> Result<Self, ControlError> {
-        Self::new(params, config, opts, HoldReference)
-    }
-}
-
-impl<T: Real, const N: usize, H: Horizon<T>> RtiNmpc<T, N, H> {
-    /// The controller taking its references from `horizon`: the same as
-    /// [`Self::unconfigured`] followed by [`Self::configure`]. Errors as
-    /// [`RtiSolver::new`].
-    pub fn new(
-        params: &Params<T>,
-        config: &NmpcConfig<T>,
-        opts: &RtiOptions,
-        horizon: H,
-    ) -> Result<Self, ControlError> {
-        let mut s = Self::unconfigured(params, horizon);
-        s.configure(params, config, opts)?;
-        Ok(s)
-    }
-
-    /// The controller's memory, not configured ([`RtiSolver::unconfigured`]):
-    /// its updates refuse with [`ControlError::Config`] until
-    /// [`Self::configure`] succeeds. For building the controller where it
-    /// is to stay, on a microcontroller's stack or in a `static`, without
-    /// moving its buffers.
-    #[inline(never)]
-    pub fn unconfigured(params: &Params<T>, horizon: H) -> Self {
-        Self {
-            solver: RtiSolver::unconfigured(params),
-            horizon,
-            allocator: Allocator::new(params),
-            last_t: None,
-        }
-    }
-
-    /// Sets the controller up in place for `params` and `config`
-    /// ([`RtiSolver::configure`]; the allocator follows `params`) and
-    /// forgets the time of the last update.
-    ///
-    /// Errors: as [`RtiSolver::new`]; on an error nothing is changed.
-    pub fn configure(
-        &mut self,
-        params: &Params<T>,
-        config: &NmpcConfig<T>,
-        opts: &RtiOptions,
-    ) -> Result<(), ControlError> {
-        self.solver.configure(params, config, opts)?;
-        self.allocator = Allocator::new(params);
-        self.last_t = None;
-        Ok(())
-    }
-
-    /// Whether the controller is configured ([`RtiSolver::is_configured`]).
-    pub fn is_configured(&self) -> bool {
-        self.solver.is_configured()
-    }
-
-    /// The solver.
-    pub fn solver(&self) -> &RtiSolver<T, N> {
-        &self.solver
-    }
-
-    /// The solver, mutably.
-    pub fn solver_mut(&mut self) -> &mut RtiSolver<T, N> {
-        &mut self.solver
-    }
-
-    /// The reference source.
-    pub fn horizon(&self) -> &H {
-        &self.horizon
-    }
-
-    /// The report of the last update.
-    pub fn report(&self) -> &RtiReport<T> {
-        self.solver.report()
-    }
-}
-
-impl<T: Real, const N: usize, H: Horizon<T>> crate::observed::DisturbanceFeedForward<T>
-    for RtiNmpc<T, N, H>
-{
-    fn set_disturbance(&mut self, d: &Disturbance<T>) -> Result<(), ControlError> {
-        self.solver.set_disturbance(d)
-    }
-
-    fn disturbance(&self) -> Disturbance<T> {
-        *self.solver.disturbance()
-    }
-}
-
-impl<T: Real, const N: usize, H: Horizon<T>> Controller<T> for RtiNmpc<T, N, H> {
-    fn update(
-        &mut self,
-        t: T,
-        state: &State<T>,
-        reference: &Reference<T>,
-    ) -> Result<Command<T>, ControlError> {
-        self.solver.check_configured()?;
-        load_horizon(
-            self.solver.problem_mut(),
-            &self.horizon,
-            t,
-            state,
-            reference,
-        )?;
-        if let Some(t0) = self.last_t {
-            self.solver.advance((t - t0) / self.solver.config().dt);
-        }
-        if self.solver.solve_current().is_err() {
-            self.solver.reset();
-            self.solver.initialize(state)?;
-            self.solver.solve_current()?;
-        }
-        let cmd = command(
-            self.solver.problem(),
-            &self.allocator,
-            &self.solver.first_input(),
-        )?;
-        self.last_t = Some(t);
-        Ok(cmd)
-    }
-
-    fn name(&self) -> &'static str {
-        "nmpc-rti"
-    }
-
-    fn reset(&mut self) {
-        self.solver.reset();
-        self.last_t = None;
-    }
-
-    fn diagnostics(&self) -> Diagnostics<T> {
-        self.solver.report().diagnostics()
     }
 }

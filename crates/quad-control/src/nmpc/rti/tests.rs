@@ -4,7 +4,9 @@
 
 use super::super::tests::{converged_cost, random_state, standard_problem};
 use super::*;
-use crate::nmpc::NmpcSolver;
+use crate::allocation::Allocator;
+use crate::controller::Controller;
+use crate::nmpc::{HoldReference, NmpcSolver};
 use nalgebra::{Matrix4, SMatrix, SVector, Vector3};
 use quad_model::scalar::c;
 use quad_model::{linearize, plant_step};
