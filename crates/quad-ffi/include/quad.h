@@ -1024,233 +1024,6 @@ typedef struct QuadHealthLimits_f32 {
 typedef struct QuadHealthLimits_f32 QuadHealthLimitsF32;
 
 /**
- * Configuration of the error-state EKF (quad-estimate's `Config`) and its
- * initial standard deviations (`Uncertainty`), flat.
- * `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
- * mocap at 1 mm and 0.2 deg, a consumer GNSS, a MEMS barometer, gates at
- * the 99.9 % points of chi-square.
- */
-typedef struct QuadEskfConfig_f32 {
-  /**
-   * Gyro white noise density, rad/s/sqrt(Hz).
-   */
-  float gyro_density;
-  /**
-   * Accelerometer white noise density, m/s^2/sqrt(Hz).
-   */
-  float accel_density;
-  /**
-   * Gyro bias random walk, rad/s^2/sqrt(Hz).
-   */
-  float gyro_bias_walk;
-  /**
-   * Accelerometer bias random walk, m/s^3/sqrt(Hz).
-   */
-  float accel_bias_walk;
-  /**
-   * Mocap position deviation, per axis, m.
-   */
-  float mocap_position;
-  /**
-   * Mocap attitude deviation, per axis of the rotation vector, rad.
-   */
-  float mocap_attitude;
-  /**
-   * GPS horizontal position deviation, per axis, m.
-   */
-  float gps_horizontal;
-  /**
-   * GPS vertical position deviation, m.
-   */
-  float gps_vertical;
-  /**
-   * GPS velocity deviation, per axis, m/s.
-   */
-  float gps_velocity;
-  /**
-   * Barometric altitude deviation, m.
-   */
-  float baro;
-  /**
-   * NIS gate by measurement dimension `m` (index `m - 1`): a
-   * measurement whose `y^T S^-1 y` exceeds it is rejected.
-   */
-  float gate[6];
-  /**
-   * Largest variance of an observed error component (SI units squared)
-   * before a measurement resets what it observes instead of fusing.
-   */
-  float max_variance;
-  /**
-   * Gravitational acceleration along world -z, m/s^2.
-   */
-  float gravity;
-  /**
-   * Longest accepted IMU interval, s.
-   */
-  float max_dt;
-  /**
-   * Largest accepted gyro component, rad/s.
-   */
-  float max_gyro;
-  /**
-   * Largest accepted accelerometer component, m/s^2.
-   */
-  float max_accel;
-  /**
-   * Initial position deviation, per axis, m.
-   */
-  float initial_position;
-  /**
-   * Initial velocity deviation, per axis, m/s.
-   */
-  float initial_velocity;
-  /**
-   * Initial attitude deviation, per axis, rad.
-   */
-  float initial_attitude;
-  /**
-   * Initial gyro bias deviation, per axis, rad/s.
-   */
-  float initial_gyro_bias;
-  /**
-   * Initial accelerometer bias deviation, per axis, m/s^2.
-   */
-  float initial_accel_bias;
-  /**
-   * Consecutive rejections of one source after which its next
-   * measurement resets what it observes (at least 1).
-   */
-  uint32_t max_rejections;
-} QuadEskfConfig_f32;
-
-/**
- * EKF configuration and initial deviations, float.
- */
-typedef struct QuadEskfConfig_f32 QuadEskfConfigF32;
-
-/**
- * The error-state (multiplicative) EKF of quad-estimate (float): nominal
- * position, velocity, attitude and IMU biases, a 15-state error
- * covariance, IMU propagation, gated Joseph-form updates from a mocap
- * pose, GPS and a barometer, and a reset path (Sola 2017, sec. 5-7).
- */
-typedef struct QUAD_ALIGNED(8) QuadEskfF32 {
-  uint8_t opaque[QUAD_ESKF_F32_SIZE];
-} QuadEskfF32;
-
-/**
- * What became of a measurement (`quad_eskf_fuse_*`).
- */
-typedef struct QuadFusion_f32 {
-  /**
-   * A `QuadFusionOutcome`: accepted, rejected by the gate (the filter
-   * unchanged but for the source's rejection count) or reset from it.
-   */
-  uint32_t outcome;
-  /**
-   * For a reset, a `QuadResetReason`; 0 otherwise.
-   */
-  uint32_t reset_reason;
-  /**
-   * For a reset after rejections: the `QuadSource` whose measurements
-   * were rejected (0 otherwise).
-   */
-  uint32_t reset_source;
-  /**
-   * Consecutive rejections that caused a reset (0 otherwise).
-   */
-  uint32_t reset_count;
-  /**
-   * For a reset by variance: the error-state index (0..15: position,
-   * velocity, attitude, gyro bias, accel bias, 3 each).
-   */
-  uint32_t reset_index;
-  /**
-   * Normalized innovation squared `y^T S^-1 y` (accepted or rejected;
-   * 0 for a reset).
-   */
-  float nis;
-  /**
-   * The gate it exceeded (rejected; 0 otherwise).
-   */
-  float threshold;
-  /**
-   * For a reset by variance: the variance (0 otherwise).
-   */
-  float reset_variance;
-} QuadFusion_f32;
-
-/**
- * What became of a measurement, float.
- */
-typedef struct QuadFusion_f32 QuadFusionF32;
-
-/**
- * Standard deviations of the EKF's error state (square roots of the
- * covariance's diagonal), per axis.
- */
-typedef struct QuadEskfDeviations_f32 {
-  /**
-   * Position, m.
-   */
-  float position[3];
-  /**
-   * Velocity, m/s.
-   */
-  float velocity[3];
-  /**
-   * Attitude (rotation vector in the body frame), rad.
-   */
-  float attitude[3];
-  /**
-   * Gyro bias, rad/s.
-   */
-  float gyro_bias[3];
-  /**
-   * Accelerometer bias, m/s^2.
-   */
-  float accel_bias[3];
-} QuadEskfDeviations_f32;
-
-/**
- * EKF standard deviations, float.
- */
-typedef struct QuadEskfDeviations_f32 QuadEskfDeviationsF32;
-
-/**
- * The EKF's nominal state: the estimate, with the attitude as a
- * quaternion and the IMU bias estimates.
- */
-typedef struct QuadEskfNominal_f32 {
-  /**
-   * Position, world frame, m.
-   */
-  float position[3];
-  /**
-   * Velocity, world frame, m/s.
-   */
-  float velocity[3];
-  /**
-   * Attitude, body to world, unit quaternion `[w, x, y, z]` (Hamilton).
-   */
-  float attitude[4];
-  /**
-   * Gyro bias, rad/s.
-   */
-  float gyro_bias[3];
-  /**
-   * Accelerometer bias, m/s^2.
-   */
-  float accel_bias[3];
-} QuadEskfNominal_f32;
-
-/**
- * EKF nominal state, float.
- */
-typedef struct QuadEskfNominal_f32 QuadEskfNominalF32;
-
-/**
  * What a CARE solve reports besides `P` and `K`.
  */
 typedef struct QuadCareInfo_f32 {
@@ -1835,6 +1608,260 @@ typedef struct QuadHealthLimits_f64 {
 typedef struct QuadHealthLimits_f64 QuadHealthLimitsF64;
 
 /**
+ * What a CARE solve reports besides `P` and `K`.
+ */
+typedef struct QuadCareInfo_f64 {
+  /**
+   * Newton steps of the sign iteration (largest over the blocks).
+   */
+  uint32_t sign_iterations;
+  /**
+   * Newton-Kleinman refinement steps kept.
+   */
+  uint32_t refinement_steps;
+  /**
+   * Independent blocks the problem decoupled into.
+   */
+  uint32_t blocks;
+  /**
+   * Relative residual of the Riccati equation.
+   */
+  double residual;
+} QuadCareInfo_f64;
+
+/**
+ * CARE statistics, double.
+ */
+typedef struct QuadCareInfo_f64 QuadCareInfoF64;
+
+/**
+ * Configuration of the error-state EKF (quad-estimate's `Config`) and its
+ * initial standard deviations (`Uncertainty`), flat.
+ * `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
+ * mocap at 1 mm and 0.2 deg, a consumer GNSS, a MEMS barometer, gates at
+ * the 99.9 % points of chi-square.
+ */
+typedef struct QuadEskfConfig_f32 {
+  /**
+   * Gyro white noise density, rad/s/sqrt(Hz).
+   */
+  float gyro_density;
+  /**
+   * Accelerometer white noise density, m/s^2/sqrt(Hz).
+   */
+  float accel_density;
+  /**
+   * Gyro bias random walk, rad/s^2/sqrt(Hz).
+   */
+  float gyro_bias_walk;
+  /**
+   * Accelerometer bias random walk, m/s^3/sqrt(Hz).
+   */
+  float accel_bias_walk;
+  /**
+   * Mocap position deviation, per axis, m.
+   */
+  float mocap_position;
+  /**
+   * Mocap attitude deviation, per axis of the rotation vector, rad.
+   */
+  float mocap_attitude;
+  /**
+   * GPS horizontal position deviation, per axis, m.
+   */
+  float gps_horizontal;
+  /**
+   * GPS vertical position deviation, m.
+   */
+  float gps_vertical;
+  /**
+   * GPS velocity deviation, per axis, m/s.
+   */
+  float gps_velocity;
+  /**
+   * Barometric altitude deviation, m.
+   */
+  float baro;
+  /**
+   * NIS gate by measurement dimension `m` (index `m - 1`): a
+   * measurement whose `y^T S^-1 y` exceeds it is rejected.
+   */
+  float gate[6];
+  /**
+   * Largest variance of an observed error component (SI units squared)
+   * before a measurement resets what it observes instead of fusing.
+   */
+  float max_variance;
+  /**
+   * Gravitational acceleration along world -z, m/s^2.
+   */
+  float gravity;
+  /**
+   * Longest accepted IMU interval, s.
+   */
+  float max_dt;
+  /**
+   * Largest accepted gyro component, rad/s.
+   */
+  float max_gyro;
+  /**
+   * Largest accepted accelerometer component, m/s^2.
+   */
+  float max_accel;
+  /**
+   * Initial position deviation, per axis, m.
+   */
+  float initial_position;
+  /**
+   * Initial velocity deviation, per axis, m/s.
+   */
+  float initial_velocity;
+  /**
+   * Initial attitude deviation, per axis, rad.
+   */
+  float initial_attitude;
+  /**
+   * Initial gyro bias deviation, per axis, rad/s.
+   */
+  float initial_gyro_bias;
+  /**
+   * Initial accelerometer bias deviation, per axis, m/s^2.
+   */
+  float initial_accel_bias;
+  /**
+   * Consecutive rejections of one source after which its next
+   * measurement resets what it observes (at least 1).
+   */
+  uint32_t max_rejections;
+} QuadEskfConfig_f32;
+
+/**
+ * EKF configuration and initial deviations, float.
+ */
+typedef struct QuadEskfConfig_f32 QuadEskfConfigF32;
+
+/**
+ * The error-state (multiplicative) EKF of quad-estimate (float): nominal
+ * position, velocity, attitude and IMU biases, a 15-state error
+ * covariance, IMU propagation, gated Joseph-form updates from a mocap
+ * pose, GPS and a barometer, and a reset path (Sola 2017, sec. 5-7).
+ */
+typedef struct QUAD_ALIGNED(8) QuadEskfF32 {
+  uint8_t opaque[QUAD_ESKF_F32_SIZE];
+} QuadEskfF32;
+
+/**
+ * What became of a measurement (`quad_eskf_fuse_*`).
+ */
+typedef struct QuadFusion_f32 {
+  /**
+   * A `QuadFusionOutcome`: accepted, rejected by the gate (the filter
+   * unchanged but for the source's rejection count) or reset from it.
+   */
+  uint32_t outcome;
+  /**
+   * For a reset, a `QuadResetReason`; 0 otherwise.
+   */
+  uint32_t reset_reason;
+  /**
+   * For a reset after rejections: the `QuadSource` whose measurements
+   * were rejected (0 otherwise).
+   */
+  uint32_t reset_source;
+  /**
+   * Consecutive rejections that caused a reset (0 otherwise).
+   */
+  uint32_t reset_count;
+  /**
+   * For a reset by variance: the error-state index (0..15: position,
+   * velocity, attitude, gyro bias, accel bias, 3 each).
+   */
+  uint32_t reset_index;
+  /**
+   * Normalized innovation squared `y^T S^-1 y` (accepted or rejected;
+   * 0 for a reset).
+   */
+  float nis;
+  /**
+   * The gate it exceeded (rejected; 0 otherwise).
+   */
+  float threshold;
+  /**
+   * For a reset by variance: the variance (0 otherwise).
+   */
+  float reset_variance;
+} QuadFusion_f32;
+
+/**
+ * What became of a measurement, float.
+ */
+typedef struct QuadFusion_f32 QuadFusionF32;
+
+/**
+ * Standard deviations of the EKF's error state (square roots of the
+ * covariance's diagonal), per axis.
+ */
+typedef struct QuadEskfDeviations_f32 {
+  /**
+   * Position, m.
+   */
+  float position[3];
+  /**
+   * Velocity, m/s.
+   */
+  float velocity[3];
+  /**
+   * Attitude (rotation vector in the body frame), rad.
+   */
+  float attitude[3];
+  /**
+   * Gyro bias, rad/s.
+   */
+  float gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  float accel_bias[3];
+} QuadEskfDeviations_f32;
+
+/**
+ * EKF standard deviations, float.
+ */
+typedef struct QuadEskfDeviations_f32 QuadEskfDeviationsF32;
+
+/**
+ * The EKF's nominal state: the estimate, with the attitude as a
+ * quaternion and the IMU bias estimates.
+ */
+typedef struct QuadEskfNominal_f32 {
+  /**
+   * Position, world frame, m.
+   */
+  float position[3];
+  /**
+   * Velocity, world frame, m/s.
+   */
+  float velocity[3];
+  /**
+   * Attitude, body to world, unit quaternion `[w, x, y, z]` (Hamilton).
+   */
+  float attitude[4];
+  /**
+   * Gyro bias, rad/s.
+   */
+  float gyro_bias[3];
+  /**
+   * Accelerometer bias, m/s^2.
+   */
+  float accel_bias[3];
+} QuadEskfNominal_f32;
+
+/**
+ * EKF nominal state, float.
+ */
+typedef struct QuadEskfNominal_f32 QuadEskfNominalF32;
+
+/**
  * Configuration of the error-state EKF (quad-estimate's `Config`) and its
  * initial standard deviations (`Uncertainty`), flat.
  * `quad_eskf_config_default_*` fills the defaults: a BMI088-class IMU,
@@ -2060,33 +2087,6 @@ typedef struct QuadEskfNominal_f64 {
  * EKF nominal state, double.
  */
 typedef struct QuadEskfNominal_f64 QuadEskfNominalF64;
-
-/**
- * What a CARE solve reports besides `P` and `K`.
- */
-typedef struct QuadCareInfo_f64 {
-  /**
-   * Newton steps of the sign iteration (largest over the blocks).
-   */
-  uint32_t sign_iterations;
-  /**
-   * Newton-Kleinman refinement steps kept.
-   */
-  uint32_t refinement_steps;
-  /**
-   * Independent blocks the problem decoupled into.
-   */
-  uint32_t blocks;
-  /**
-   * Relative residual of the Riccati equation.
-   */
-  double residual;
-} QuadCareInfo_f64;
-
-/**
- * CARE statistics, double.
- */
-typedef struct QuadCareInfo_f64 QuadCareInfoF64;
 
 #ifdef __cplusplus
 extern "C" {
@@ -2492,97 +2492,6 @@ enum QuadStatus quad_supervisor_set_estimator_health_f32(struct QuadSupervisorF3
  */
 enum QuadStatus quad_supervisor_set_health_limits_f32(struct QuadSupervisorF32 *supervisor,
                                                       const QuadHealthLimitsF32 *limits);
-
-/**
- * Fills `config` with the EKF's defaults (see `QuadEskfConfigF32`).
- */
-enum QuadStatus quad_eskf_config_default_f32(QuadEskfConfigF32 *config);
-
-/**
- * Builds the EKF with `config` (NULL: the defaults) at the position,
- * velocity and attitude (Euler angles) of `initial`, biases zero; its
- * body rates are the state's until the first propagation.
- * `QUAD_STATUS_INVALID_ARGUMENT` for a parameter out of range.
- */
-enum QuadStatus quad_eskf_init_f32(struct QuadEskfF32 *eskf,
-                                   size_t size,
-                                   const QuadEskfConfigF32 *config,
-                                   const QuadStateF32 *initial);
-
-/**
- * Propagates the EKF over `dt` seconds with the IMU sample held: `gyro`
- * rad/s and `accel` (specific force, `+g` along body z at rest) m/s^2,
- * body frame. `QUAD_STATUS_INVALID_ARGUMENT` for `dt <= 0`, `dt` beyond
- * `max_dt` or a sample beyond `max_gyro`/`max_accel`;
- * `QUAD_STATUS_ESTIMATOR` if the result would not be finite. On failure
- * the filter is unchanged.
- */
-enum QuadStatus quad_eskf_propagate_f32(struct QuadEskfF32 *eskf,
-                                        const float (*gyro)[3],
-                                        const float (*accel)[3],
-                                        float dt);
-
-/**
- * Fuses a mocap pose, `position` m and `attitude` a quaternion
- * `[w, x, y, z]` body to world (renormalized), gated; writes the verdict
- * to `fusion`. A rejected pose leaves the filter unchanged but for the
- * mocap's rejection count. `QUAD_STATUS_MODEL` for a zero quaternion,
- * `QUAD_STATUS_ESTIMATOR` if the update fails (the filter unchanged).
- */
-enum QuadStatus quad_eskf_fuse_pose_f32(struct QuadEskfF32 *eskf,
-                                        const float (*position)[3],
-                                        const float (*attitude)[4],
-                                        QuadFusionF32 *fusion);
-
-/**
- * Fuses a GPS position (local world frame, m), as
- * `quad_eskf_fuse_pose_f32`.
- */
-enum QuadStatus quad_eskf_fuse_gps_position_f32(struct QuadEskfF32 *eskf,
-                                                const float (*position)[3],
-                                                QuadFusionF32 *fusion);
-
-/**
- * Fuses a GPS velocity (world frame, m/s), as `quad_eskf_fuse_pose_f32`.
- */
-enum QuadStatus quad_eskf_fuse_gps_velocity_f32(struct QuadEskfF32 *eskf,
-                                                const float (*velocity)[3],
-                                                QuadFusionF32 *fusion);
-
-/**
- * Fuses a barometric altitude (world z, m), as `quad_eskf_fuse_pose_f32`.
- */
-enum QuadStatus quad_eskf_fuse_baro_f32(struct QuadEskfF32 *eskf,
-                                        float altitude,
-                                        QuadFusionF32 *fusion);
-
-/**
- * The estimate as the controllers take it: position, velocity, Euler
- * angles of the attitude and body rates (the last gyro sample minus the
- * gyro bias estimate), and, unless `deviations` is NULL, the standard
- * deviations of the error state. The Euler angles are the principal ones
- * (`near` NULL) or those on the branch nearest `near` (pass the last
- * state's angles to continue a yaw past +-pi).
- */
-enum QuadStatus quad_eskf_state_f32(const struct QuadEskfF32 *eskf,
-                                    const float (*near)[3],
-                                    QuadStateF32 *state,
-                                    QuadEskfDeviationsF32 *deviations);
-
-/**
- * The EKF's nominal state: the quaternion and the IMU bias estimates.
- */
-enum QuadStatus quad_eskf_nominal_f32(const struct QuadEskfF32 *eskf, QuadEskfNominalF32 *nominal);
-
-/**
- * The EKF's health for the supervisor: the exponential average (weight
- * 0.1, from 1) of the position source's (mocap, GPS position) NIS per
- * degree of freedom, including rejected measurements; the largest
- * position and attitude deviations; the most consecutive rejections of
- * a source.
- */
-enum QuadStatus quad_eskf_health_f32(const struct QuadEskfF32 *eskf,
-                                     QuadEstimatorHealthF32 *health);
 
 /**
  * Solves the continuous algebraic Riccati equation
@@ -3008,6 +2917,119 @@ enum QuadStatus quad_supervisor_set_health_limits_f64(struct QuadSupervisorF64 *
                                                       const QuadHealthLimitsF64 *limits);
 
 /**
+ * Solves the continuous algebraic Riccati equation
+ * `A'P + PA - PBR^-1B'P + Q = 0` for the stabilizing `P` (n x n) and the
+ * gain `K = R^-1 B'P` (m x n) by the Hamiltonian matrix sign function with
+ * Newton-Kleinman refinement (quad-control's `care::solve`). All matrices
+ * row-major: `a` n x n, `b` n x m, `q` n x n, `r` m x m.
+ *
+ * Sizes built in: (n, m) = (2, 1) (one FL-LQR axis), (12, 4) (the hover
+ * LQR), (16, 4) (the LQI); others give `QUAD_STATUS_UNSUPPORTED`.
+ * `QUAD_STATUS_CARE` when the problem has no stabilizing solution or the
+ * solver cannot certify one.
+ */
+enum QuadStatus quad_care_solve_f64(size_t n,
+                                    size_t m,
+                                    const double *a,
+                                    const double *b,
+                                    const double *q,
+                                    const double *r,
+                                    double *p,
+                                    double *k,
+                                    QuadCareInfoF64 *info);
+
+/**
+ * Fills `config` with the EKF's defaults (see `QuadEskfConfigF32`).
+ */
+enum QuadStatus quad_eskf_config_default_f32(QuadEskfConfigF32 *config);
+
+/**
+ * Builds the EKF with `config` (NULL: the defaults) at the position,
+ * velocity and attitude (Euler angles) of `initial`, biases zero; its
+ * body rates are the state's until the first propagation.
+ * `QUAD_STATUS_INVALID_ARGUMENT` for a parameter out of range.
+ */
+enum QuadStatus quad_eskf_init_f32(struct QuadEskfF32 *eskf,
+                                   size_t size,
+                                   const QuadEskfConfigF32 *config,
+                                   const QuadStateF32 *initial);
+
+/**
+ * Propagates the EKF over `dt` seconds with the IMU sample held: `gyro`
+ * rad/s and `accel` (specific force, `+g` along body z at rest) m/s^2,
+ * body frame. `QUAD_STATUS_INVALID_ARGUMENT` for `dt <= 0`, `dt` beyond
+ * `max_dt` or a sample beyond `max_gyro`/`max_accel`;
+ * `QUAD_STATUS_ESTIMATOR` if the result would not be finite. On failure
+ * the filter is unchanged.
+ */
+enum QuadStatus quad_eskf_propagate_f32(struct QuadEskfF32 *eskf,
+                                        const float (*gyro)[3],
+                                        const float (*accel)[3],
+                                        float dt);
+
+/**
+ * Fuses a mocap pose, `position` m and `attitude` a quaternion
+ * `[w, x, y, z]` body to world (renormalized), gated; writes the verdict
+ * to `fusion`. A rejected pose leaves the filter unchanged but for the
+ * mocap's rejection count. `QUAD_STATUS_MODEL` for a zero quaternion,
+ * `QUAD_STATUS_ESTIMATOR` if the update fails (the filter unchanged).
+ */
+enum QuadStatus quad_eskf_fuse_pose_f32(struct QuadEskfF32 *eskf,
+                                        const float (*position)[3],
+                                        const float (*attitude)[4],
+                                        QuadFusionF32 *fusion);
+
+/**
+ * Fuses a GPS position (local world frame, m), as
+ * `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_position_f32(struct QuadEskfF32 *eskf,
+                                                const float (*position)[3],
+                                                QuadFusionF32 *fusion);
+
+/**
+ * Fuses a GPS velocity (world frame, m/s), as `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_gps_velocity_f32(struct QuadEskfF32 *eskf,
+                                                const float (*velocity)[3],
+                                                QuadFusionF32 *fusion);
+
+/**
+ * Fuses a barometric altitude (world z, m), as `quad_eskf_fuse_pose_f32`.
+ */
+enum QuadStatus quad_eskf_fuse_baro_f32(struct QuadEskfF32 *eskf,
+                                        float altitude,
+                                        QuadFusionF32 *fusion);
+
+/**
+ * The estimate as the controllers take it: position, velocity, Euler
+ * angles of the attitude and body rates (the last gyro sample minus the
+ * gyro bias estimate), and, unless `deviations` is NULL, the standard
+ * deviations of the error state. The Euler angles are the principal ones
+ * (`near` NULL) or those on the branch nearest `near` (pass the last
+ * state's angles to continue a yaw past +-pi).
+ */
+enum QuadStatus quad_eskf_state_f32(const struct QuadEskfF32 *eskf,
+                                    const float (*near)[3],
+                                    QuadStateF32 *state,
+                                    QuadEskfDeviationsF32 *deviations);
+
+/**
+ * The EKF's nominal state: the quaternion and the IMU bias estimates.
+ */
+enum QuadStatus quad_eskf_nominal_f32(const struct QuadEskfF32 *eskf, QuadEskfNominalF32 *nominal);
+
+/**
+ * The EKF's health for the supervisor: the exponential average (weight
+ * 0.1, from 1) of the position source's (mocap, GPS position) NIS per
+ * degree of freedom, including rejected measurements; the largest
+ * position and attitude deviations; the most consecutive rejections of
+ * a source.
+ */
+enum QuadStatus quad_eskf_health_f32(const struct QuadEskfF32 *eskf,
+                                     QuadEstimatorHealthF32 *health);
+
+/**
  * Fills `config` with the EKF's defaults (see `QuadEskfConfigF64`).
  */
 enum QuadStatus quad_eskf_config_default_f64(QuadEskfConfigF64 *config);
@@ -3097,28 +3119,6 @@ enum QuadStatus quad_eskf_nominal_f64(const struct QuadEskfF64 *eskf, QuadEskfNo
  */
 enum QuadStatus quad_eskf_health_f64(const struct QuadEskfF64 *eskf,
                                      QuadEstimatorHealthF64 *health);
-
-/**
- * Solves the continuous algebraic Riccati equation
- * `A'P + PA - PBR^-1B'P + Q = 0` for the stabilizing `P` (n x n) and the
- * gain `K = R^-1 B'P` (m x n) by the Hamiltonian matrix sign function with
- * Newton-Kleinman refinement (quad-control's `care::solve`). All matrices
- * row-major: `a` n x n, `b` n x m, `q` n x n, `r` m x m.
- *
- * Sizes built in: (n, m) = (2, 1) (one FL-LQR axis), (12, 4) (the hover
- * LQR), (16, 4) (the LQI); others give `QUAD_STATUS_UNSUPPORTED`.
- * `QUAD_STATUS_CARE` when the problem has no stabilizing solution or the
- * solver cannot certify one.
- */
-enum QuadStatus quad_care_solve_f64(size_t n,
-                                    size_t m,
-                                    const double *a,
-                                    const double *b,
-                                    const double *q,
-                                    const double *r,
-                                    double *p,
-                                    double *k,
-                                    QuadCareInfoF64 *info);
 
 /**
  * A static, NUL-terminated English description of `status` (never NULL;

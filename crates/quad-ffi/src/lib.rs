@@ -52,6 +52,8 @@ extern crate std;
 
 mod api_f32;
 mod api_f64;
+mod eskf_f32;
+mod eskf_f64;
 mod imp;
 mod memory;
 mod sizes;
@@ -60,6 +62,8 @@ mod types;
 
 pub use api_f32::*;
 pub use api_f64::*;
+pub use eskf_f32::*;
+pub use eskf_f64::*;
 pub use memory::QUAD_ALIGN;
 pub use sizes::*;
 pub use status::{quad_status_str, QuadStatus};

@@ -1,7 +1,7 @@
 //! The committed C header and the generated `f32` entry points are up to
 //! date: cbindgen (as a library, so no tool needs installing) regenerates
-//! `include/quad.h` from the crate, and `src/api_f32.rs` is regenerated
-//! from `src/api_f64.rs`; each test fails when the committed file differs.
+//! `include/quad.h` from the crate, and `src/api_f32.rs` and `src/eskf_f32.rs` are regenerated
+//! from their `_f64` files; each test fails when the committed file differs.
 //! `QUAD_FFI_BLESS=1` rewrites the files instead.
 
 use std::path::{Path, PathBuf};
@@ -37,12 +37,13 @@ fn check(path: &Path, want: &str) {
     );
 }
 
-/// `api_f32.rs` from `api_f64.rs`: the first line says it is generated,
-/// then the scalar's names are replaced.
-fn f32_api(f64_api: &str) -> String {
+/// The `float` file from the `double` one named `source` (`api_f64.rs`,
+/// `eskf_f64.rs`): the first line says it is generated, then the scalar's
+/// names are replaced.
+fn f32_api(source: &str, f64_api: &str) -> String {
     let body = f64_api.split_once('\n').map_or("", |(_, b)| b);
-    let mut s = String::from(
-        "//! GENERATED from `api_f64.rs` by `tests/header.rs`: edit that file, then \
+    let mut s = format!(
+        "//! GENERATED from `{source}` by `tests/header.rs`: edit that file, then \
          `QUAD_FFI_BLESS=1 cargo test -p quad-ffi --test header`.\n",
     );
     s.push_str(
@@ -57,8 +58,10 @@ fn f32_api(f64_api: &str) -> String {
 #[test]
 fn f32_entry_points_are_generated_from_f64() {
     let dir = crate_dir().join("src");
-    let f64_api = std::fs::read_to_string(dir.join("api_f64.rs")).unwrap();
-    check(&dir.join("api_f32.rs"), &f32_api(&f64_api));
+    for (source, generated) in [("api_f64.rs", "api_f32.rs"), ("eskf_f64.rs", "eskf_f32.rs")] {
+        let f64_api = std::fs::read_to_string(dir.join(source)).unwrap();
+        check(&dir.join(generated), &f32_api(source, &f64_api));
+    }
 }
 
 #[test]
