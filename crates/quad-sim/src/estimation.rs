@@ -147,7 +147,7 @@ pub enum Outcome {
 }
 
 impl Outcome {
-    /// `"accepted"`, `"rejected"`, `"reset"` or `"too-old"`.
+    /// `"accepted"`, `"rejected"`, `"reset"`, `"too-old"` or `"frozen"`.
     pub fn label(&self) -> &'static str {
         match self {
             Outcome::Accepted(_) => "accepted",

@@ -7,7 +7,7 @@
 
 use super::{derived, QuaternionMsg, Vec3};
 use crate::estimation::{Outcome, SensorEvent};
-use crate::sensors::{Delivery, StreamKind};
+use crate::sensors::Delivery;
 use nalgebra::UnitQuaternion;
 use quad_estimate::Measurement;
 use schemars::JsonSchema;
@@ -38,7 +38,8 @@ pub struct ImuMsg {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(title = "quad.Fusion")]
 pub struct FusionMsg {
-    /// `accepted`, `rejected` (gated out), `reset` or `too-old`.
+    /// `accepted`, `rejected` (gated out), `reset`, `too-old` or `frozen`
+    /// (a stuck sensor, not fused).
     pub outcome: String,
     /// NIS `y^T S^-1 y`, when gated.
     pub nis: Option<f64>,
@@ -140,18 +141,10 @@ pub(crate) fn event_message(e: &SensorEvent) -> (&'static str, f64, Value) {
         SensorEvent::Measurement { delivery, outcome } => {
             let t = delivery.arrival;
             let fusion = FusionMsg::new(delivery, outcome);
-            match (delivery.kind, delivery.measurement) {
-                (StreamKind::Mocap, Measurement::Pose { position, attitude }) => (
-                    super::super::topics::MOCAP,
-                    t,
-                    json(&MocapMsg {
-                        t,
-                        position: (&position).into(),
-                        attitude: quaternion(&attitude),
-                        fusion,
-                    }),
-                ),
-                (_, Measurement::GpsPosition(p)) => (
+            // The topic follows the measurement: a pose is a motion-capture pose
+            // whichever stream delivered it.
+            match delivery.measurement {
+                Measurement::GpsPosition(p) => (
                     super::super::topics::GPS,
                     t,
                     json(&GpsMsg {
@@ -161,7 +154,7 @@ pub(crate) fn event_message(e: &SensorEvent) -> (&'static str, f64, Value) {
                         fusion,
                     }),
                 ),
-                (_, Measurement::GpsVelocity(vel)) => (
+                Measurement::GpsVelocity(vel) => (
                     super::super::topics::GPS,
                     t,
                     json(&GpsMsg {
@@ -171,7 +164,7 @@ pub(crate) fn event_message(e: &SensorEvent) -> (&'static str, f64, Value) {
                         fusion,
                     }),
                 ),
-                (_, Measurement::Baro(z)) => (
+                Measurement::Baro(z) => (
                     super::super::topics::BARO,
                     t,
                     json(&BaroMsg {
@@ -180,7 +173,7 @@ pub(crate) fn event_message(e: &SensorEvent) -> (&'static str, f64, Value) {
                         fusion,
                     }),
                 ),
-                (_, Measurement::Pose { position, attitude }) => (
+                Measurement::Pose { position, attitude } => (
                     super::super::topics::MOCAP,
                     t,
                     json(&MocapMsg {
