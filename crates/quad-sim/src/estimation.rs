@@ -112,6 +112,13 @@ impl Estimation {
     /// Checks the sensors, the filter and that the history covers the
     /// longest latency.
     pub fn validate(&self, plant_rate: f64) -> Result<(), SimError> {
+        self.validate_with_history(plant_rate, HISTORY)
+    }
+
+    /// [`Estimation::validate`] for an [`Estimator`] with a history of
+    /// `history` IMU intervals: the longest latency must be shorter than
+    /// `history` IMU periods.
+    pub fn validate_with_history(&self, plant_rate: f64, history: usize) -> Result<(), SimError> {
         self.sensors.validate(plant_rate)?;
         self.filter
             .validate()
@@ -119,7 +126,7 @@ impl Estimation {
         self.initial
             .covariance()
             .map_err(|e| SimError::invalid(format!("estimator start: {e}")))?;
-        let window = HISTORY as f64 / self.sensors.imu.rate;
+        let window = history as f64 / self.sensors.imu.rate;
         if self.sensors.max_latency() >= window {
             return Err(SimError::invalid(format!(
                 "sensor latency {} s must be below the estimator's history of {window} s",
@@ -226,15 +233,29 @@ pub struct EstimationSummary {
     pub final_health: EstimatorHealth<f64>,
 }
 
-/// The estimator in the loop (see the [module documentation](self)).
-pub(crate) struct Estimator {
+/// The estimator in the loop (see the [module documentation](self)): the
+/// sensor streams and the filter with a history of `N` IMU intervals
+/// ([`HISTORY`] in a simulated run).
+///
+/// # Memory
+///
+/// The history dominates: each of its `N` slots holds a filter state, the
+/// nominal state and the 15 x 15 covariance in f64 (1,800 of its bytes),
+/// so the filter of [`HISTORY`] = 160 slots takes about 330 KB. A caller
+/// that holds many (the Gymnasium vector environment) picks the shortest
+/// `N` that covers its sensors' latency
+/// ([`Estimation::validate_with_history`]) and turns the event log off
+/// ([`Estimator::without_events`]); [`Estimator::footprint`] counts the
+/// bytes.
+pub struct Estimator<const N: usize = HISTORY> {
     streams: SensorStreams,
-    filter: Box<Delayed<f64, HISTORY>>,
+    filter: Box<Delayed<f64, N>>,
     h: f64,
     gyro: Vector3<f64>,
     pending: Vec<Delivery>,
     delivered: Vec<Delivery>,
-    events: Vec<SensorEvent>,
+    /// `None`: events are not recorded ([`Estimator::without_events`]).
+    events: Option<Vec<SensorEvent>>,
     summary: EstimationSummary,
     nis_sum: f64,
     nis_count: u64,
@@ -258,10 +279,13 @@ fn truth_of(x: &RigidState<f64>) -> Truth {
     }
 }
 
-impl Estimator {
+impl<const N: usize> Estimator<N> {
     /// The estimator of `e` at the true initial state `truth`, the plant
-    /// stepped every `h` s under `gravity`, noise from `rng`.
-    pub(crate) fn new(
+    /// stepped every `h` s under `gravity`, noise from `rng`. Check `e`
+    /// first ([`Estimation::validate_with_history`] with `N`): a latency
+    /// beyond the history makes its measurements
+    /// [`Outcome::TooOld`].
+    pub fn new(
         e: &Estimation,
         truth: &RigidState<f64>,
         h: f64,
@@ -290,7 +314,7 @@ impl Estimator {
             gyro: truth.rates,
             pending: Vec::new(),
             delivered: Vec::new(),
-            events: Vec::new(),
+            events: Some(Vec::new()),
             summary: EstimationSummary::default(),
             nis_sum: 0.0,
             nis_count: 0,
@@ -302,16 +326,45 @@ impl Estimator {
         Ok(s)
     }
 
+    /// This estimator without its event log ([`SensorEvent`]s for a
+    /// recorder), which grows by an IMU sample per IMU period until
+    /// drained: for a caller that never drains it.
+    pub fn without_events(mut self) -> Self {
+        self.events = None;
+        self
+    }
+
+    fn record(&mut self, event: SensorEvent) {
+        if let Some(e) = self.events.as_mut() {
+            e.push(event);
+        }
+    }
+
+    /// Bytes held now: the struct, the boxed filter with its history and
+    /// the capacity of its buffers and of the sensor streams' queues (the
+    /// allocator's own overhead not counted).
+    pub fn footprint(&self) -> usize {
+        use std::mem::size_of;
+        size_of::<Self>()
+            + size_of::<Delayed<f64, N>>()
+            + (self.pending.capacity() + self.delivered.capacity()) * size_of::<Delivery>()
+            + self
+                .events
+                .as_ref()
+                .map_or(0, |e| e.capacity() * size_of::<SensorEvent>())
+            + self.streams.heap_bytes()
+    }
+
     /// After the plant step that ends at step `k` with the truth `x`:
     /// the IMU sample, propagation, the measurements delivered now.
-    pub(crate) fn step(&mut self, k: u64, x: &RigidState<f64>) -> Result<(), SimError> {
+    pub fn step(&mut self, k: u64, x: &RigidState<f64>) -> Result<(), SimError> {
         let t = k as f64 * self.h;
         if let Some(sample) = self.streams.observe(k, &truth_of(x)) {
             self.filter
                 .propagate(&sample, micros(t))
                 .map_err(|error| SimError::Estimator { time: t, error })?;
             self.gyro = sample.gyro;
-            self.events.push(SensorEvent::Imu { t, sample });
+            self.record(SensorEvent::Imu { t, sample });
         }
         self.fuse_delivered(k)?;
         let est = self.filter.filter().nominal();
@@ -373,7 +426,7 @@ impl Estimator {
                 self.nis_count += 1;
                 self.nis_average.add(per_dof);
             }
-            self.events.push(SensorEvent::Measurement {
+            self.record(SensorEvent::Measurement {
                 delivery: d,
                 outcome,
             });
@@ -381,15 +434,19 @@ impl Estimator {
         Ok(())
     }
 
-    /// Mocap poses, or GPS positions when there is no mocap.
+    /// The estimate now: the filter's nominal position, velocity and
+    /// attitude with the latest gyro sample minus the estimated bias.
+    pub fn estimate(&self) -> RigidState<f64> {
+        self.filter.filter().nominal().rigid(&self.gyro)
+    }
+
     /// The state the controller sees, Euler angles continued from `near`,
     /// and the bias-corrected gyro rates.
     pub(crate) fn state(
         &self,
         near: &Vector3<f64>,
     ) -> Result<(State<f64>, Vector3<f64>), SimError> {
-        let x = self.filter.filter().nominal();
-        let rigid = x.rigid(&self.gyro);
+        let rigid = self.estimate();
         let s = rigid.to_euler_near(near).map_err(|e| SimError::NonFinite {
             time: self.filter.now() as f64 * 1e-6,
             what: format!("state estimate in Euler angles ({e})"),
@@ -398,7 +455,7 @@ impl Estimator {
     }
 
     /// Innovation statistics and the covariance bound now.
-    pub(crate) fn health(&self) -> EstimatorHealth<f64> {
+    pub fn health(&self) -> EstimatorHealth<f64> {
         let h = self.filter.filter().health_figures(&self.nis_average);
         EstimatorHealth {
             nis_per_dof: h.nis_per_dof,
@@ -413,22 +470,23 @@ impl Estimator {
         let f = self.filter.filter();
         let p = f.covariance();
         let s = |k: usize| Vector3::from(deviations3(p, k));
-        self.events.push(SensorEvent::Estimate {
+        let health = self.health();
+        self.record(SensorEvent::Estimate {
             t,
             nominal: *f.nominal(),
             position_sigma: s(index::POSITION),
             attitude_sigma: s(index::ATTITUDE),
-            health: self.health(),
+            health,
         });
     }
 
-    /// The events since the last call.
-    pub(crate) fn drain(&mut self) -> std::vec::Drain<'_, SensorEvent> {
-        self.events.drain(..)
+    /// The events since the last call (none without the log).
+    pub(crate) fn drain(&mut self) -> impl Iterator<Item = SensorEvent> + '_ {
+        self.events.iter_mut().flat_map(|e| e.drain(..))
     }
 
     /// The run's figures.
-    pub(crate) fn summary(&self) -> EstimationSummary {
+    pub fn summary(&self) -> EstimationSummary {
         let mut s = self.summary;
         let (p, a, n) = self.err_sq;
         if n > 0 {

@@ -562,6 +562,19 @@ impl SensorStreams {
         &self.imu
     }
 
+    /// Bytes these streams hold on the heap: their queues' capacity (the
+    /// allocator's own overhead not counted).
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.streams.capacity() * size_of::<Stream>()
+            + self
+                .streams
+                .iter()
+                .map(|s| s.queue.capacity() * size_of::<(u64, Delivery)>()
+                    + s.config.faults.capacity() * size_of::<StreamFault>())
+                .sum::<usize>()
+    }
+
     /// IMU period \[s\].
     pub fn imu_period(&self) -> f64 {
         self.imu_every as f64 * self.h

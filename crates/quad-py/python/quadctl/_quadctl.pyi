@@ -1152,6 +1152,8 @@ class VecPlant:
         *,
         task: Literal["hover", "track", "min-jerk"] = "hover",
         action: Literal["rotor-speeds", "normalized-wrench", "ctbr"] = "ctbr",
+        observation: Literal["state", "estimate"] = "state",
+        sensors: Optional[Literal["mocap", "gps"]] = None,
         scenario: Union[str, Scenario, None] = None,
         control_rate: float = 100.0,
         episode_duration: Optional[float] = None,
@@ -1163,6 +1165,10 @@ class VecPlant:
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...
+    @property
+    def observation(self) -> Literal["state", "estimate"]: ...
+    @property
+    def bytes_per_vehicle(self) -> int: ...
     @property
     def substeps(self) -> int: ...
     @property

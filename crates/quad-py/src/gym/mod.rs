@@ -17,6 +17,24 @@
 //! the actions it was given, never on the number of vehicles or threads. So
 //! vehicle 0 of N with seed `s` is the single environment with seed `s`,
 //! bit for bit.
+//!
+//! # Observed through the sensors
+//!
+//! With [`Observation::Estimate`] each vehicle also carries quad-sim's
+//! [`Estimator`]: its sensor streams ([`quad_sim::sensors`]: IMU, mocap or
+//! GPS and barometer, with their noise, biases and latency) drawn from the
+//! truth after every plant step, and quad-estimate's error-state EKF fusing
+//! them, stepped inside the same vectorized call. The observation is then
+//! the filter's estimate (the rate loop of the CTBR action reads the
+//! bias-corrected gyro too); reward and termination stay on the truth.
+//! The sensors' noise is drawn from the vehicle's stream after the rest
+//! of its episode, so the true-state draws do not change with the option.
+//!
+//! The filter's history of delayed measurements is what costs memory
+//! (each slot a 15 x 15 f64 covariance): a vehicle keeps [`SHORT_HISTORY`]
+//! IMU intervals when its sensors' latency fits in them (mocap's 10 ms),
+//! else quad-sim's [`HISTORY`] (GPS's 100 ms), and no event log.
+//! [`VecPlant`]'s `bytes_per_vehicle` counts it.
 
 use crate::convert::{as_f64_array, guarded, rows_out, value_error, vec1_out};
 use crate::errors;
@@ -35,11 +53,12 @@ use quad_sim::latency::DelayLine;
 use quad_sim::rng::Rng;
 use quad_sim::scenario::Scenario as RScenario;
 use quad_sim::sweep::{disperse, Dispersion};
+use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::SimError;
 
 /// Why an episode ended, by code (index): `REASONS[code]`. Code 0: it has
 /// not ended (or was truncated by the time limit, which is not a failure).
-pub const REASONS: [&str; 7] = [
+pub const REASONS: [&str; 8] = [
     "",
     "crashed",
     "diverged",
@@ -47,7 +66,17 @@ pub const REASONS: [&str; 7] = [
     "plant",
     "controller",
     "trajectory",
+    "estimator",
 ];
+
+/// Code of [`REASONS`]' `"estimator"`: the filter refused a sample or its
+/// estimate is not finite.
+const ESTIMATOR: u8 = 7;
+
+/// IMU intervals of history of a vehicle's filter when its sensors'
+/// latency fits (16 ms at 1 kHz, above mocap's 10 ms): about 34 KB
+/// instead of the 330 KB of quad-sim's [`HISTORY`].
+pub const SHORT_HISTORY: usize = 16;
 
 /// Length of the observation: position and velocity errors (world), the
 /// attitude quaternion `[w, x, y, z]` with `w >= 0`, body rates.
@@ -75,6 +104,72 @@ impl Action {
             _ => Err(value_error(format!(
                 "action must be \"rotor-speeds\", \"normalized-wrench\" or \"ctbr\", got {s:?}"
             ))),
+        }
+    }
+}
+
+/// What a vehicle's observation is made of.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Observation {
+    /// The true state.
+    State,
+    /// The estimate of quad-sim's [`Estimator`] (sensors and EKF).
+    Estimate,
+}
+
+impl Observation {
+    fn from_name(s: &str) -> PyResult<Self> {
+        match s {
+            "state" => Ok(Self::State),
+            "estimate" => Ok(Self::Estimate),
+            _ => Err(value_error(format!(
+                "observation must be \"state\" or \"estimate\", got {s:?}"
+            ))),
+        }
+    }
+}
+
+/// A vehicle's estimator, its history the shortest that covers its
+/// sensors' latency (see the [module documentation](self)).
+enum Filter {
+    Short(Estimator<SHORT_HISTORY>),
+    Long(Estimator<HISTORY>),
+}
+
+impl Filter {
+    fn new(
+        e: &Estimation,
+        short: bool,
+        x: &RigidState<f64>,
+        h: f64,
+        gravity: f64,
+        rng: Rng,
+    ) -> Result<Self, SimError> {
+        Ok(if short {
+            Self::Short(Estimator::new(e, x, h, gravity, rng)?.without_events())
+        } else {
+            Self::Long(Estimator::new(e, x, h, gravity, rng)?.without_events())
+        })
+    }
+
+    fn step(&mut self, k: u64, x: &RigidState<f64>) -> Result<(), SimError> {
+        match self {
+            Self::Short(f) => f.step(k, x),
+            Self::Long(f) => f.step(k, x),
+        }
+    }
+
+    fn estimate(&self) -> RigidState<f64> {
+        match self {
+            Self::Short(f) => f.estimate(),
+            Self::Long(f) => f.estimate(),
+        }
+    }
+
+    fn footprint(&self) -> usize {
+        match self {
+            Self::Short(f) => f.footprint(),
+            Self::Long(f) => f.footprint(),
         }
     }
 }
@@ -139,6 +234,9 @@ struct Config {
     /// Time between random waypoints, s.
     segment: f64,
     base_command_delay: u64,
+    /// The sensors and filter of [`Observation::Estimate`], and whether
+    /// [`SHORT_HISTORY`] covers their latency.
+    estimation: Option<(Estimation, bool)>,
 }
 
 enum Path {
@@ -157,6 +255,8 @@ struct Vehicle {
     wind: Vector3<f64>,
     delay: DelayLine<Vector4<f64>>,
     path: Path,
+    /// The estimator, observing with [`Observation::Estimate`].
+    filter: Option<Filter>,
     k: u64,
     episode: u64,
     /// The episode ended at the last step: the next step resets it.
@@ -278,6 +378,18 @@ impl Config {
             let (lo, hi) = (plant.speed_min(), plant.speed_max());
             (lo + hi) * 0.5
         });
+        // Last, so that the other draws are those of the true-state option.
+        let filter = match &self.estimation {
+            Some((e, short)) => Some(Filter::new(
+                e,
+                *short,
+                &x,
+                self.h,
+                plant.gravity(),
+                Rng::stream(rng.next_u64(), 3),
+            )?),
+            None => None,
+        };
         let gains = PidCascadeGains::<f64>::px4().rate;
         let ctl = |e: ControlError| SimError::ControllerSetup {
             controller: "gym".to_string(),
@@ -293,19 +405,31 @@ impl Config {
             wind: s.disturbances.wind.constant,
             delay: DelayLine::new(delay_steps, w),
             path,
+            filter,
             k: 0,
             episode,
             ended: false,
         })
     }
 
-    /// Observation and reward of `v` against `r`.
+    /// What `v` observes of its state: the truth, or its estimator's
+    /// estimate.
+    fn seen(v: &Vehicle) -> RigidState<f64> {
+        match &v.filter {
+            Some(f) => f.estimate(),
+            None => v.x,
+        }
+    }
+
+    /// Observation of `v` against `r` (the seen state's, [`Config::seen`])
+    /// and reward (the truth's).
     fn observe(&self, v: &Vehicle, r: &Reference<f64>) -> ([f64; OBS], f64) {
-        let ep = v.x.position - r.position;
-        let ev = v.x.velocity - r.velocity;
-        let q = v.x.attitude.quaternion();
+        let x = Self::seen(v);
+        let ep = x.position - r.position;
+        let ev = x.velocity - r.velocity;
+        let q = x.attitude.quaternion();
         let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-        let w = v.x.rates;
+        let w = x.rates;
         let obs = [
             ep.x,
             ep.y,
@@ -324,6 +448,11 @@ impl Config {
         // Positive and bounded, so that ending an episode early never pays
         // (with a cost that can go below -1 per step, a policy learns to
         // crash rather than fly on far from the reference).
+        let (ep, ev, w) = (
+            v.x.position - r.position,
+            v.x.velocity - r.velocity,
+            v.x.rates,
+        );
         let cost = ep.norm() + 0.1 * ev.norm() + 0.5 * v.x.tilt() + 0.05 * w.norm();
         let reward = 1.0 / (1.0 + cost);
         (obs, reward)
@@ -351,7 +480,7 @@ impl Config {
             Action::Ctbr => {
                 let thrust = half(a[0]) * v.adapter.max_thrust();
                 let sp = Vector3::new(a[1], a[2], a[3]).component_mul(&self.max_rates);
-                let rates = v.x.rates;
+                let rates = Self::seen(v).rates;
                 let torque = v.rate.torque(&sp, &rates, &Vector3::zeros(), self.h);
                 let wrench = Wrench { thrust, torque };
                 if !wrench.is_finite() {
@@ -406,6 +535,12 @@ impl Config {
                 }
                 Err(e) => {
                     stop = Some(model_code(&e));
+                    break;
+                }
+            }
+            if let Some(f) = v.filter.as_mut() {
+                if f.step(v.k, &v.x).is_err() || !f.estimate().is_finite() {
+                    stop = Some(ESTIMATOR);
                     break;
                 }
             }

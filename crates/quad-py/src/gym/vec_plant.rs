@@ -14,6 +14,10 @@ use super::*;
 /// every vehicle in one call without the GIL, on ``threads`` threads (0:
 /// one per core). A vehicle whose episode ended is reset by its next
 /// step (the action ignored, reward 0): Gymnasium's next-step autoreset.
+///
+/// ``observation="estimate"`` observes each vehicle through its sensors
+/// (``sensors="mocap"`` or ``"gps"``; default the scenario's estimation,
+/// else mocap) and quad-sim's error-state EKF, stepped in the same call.
 #[pyclass(module = "quadctl")]
 pub struct VecPlant {
     cfg: Config,
@@ -63,6 +67,37 @@ fn check_keys(d: Option<&Bound<'_, PyDict>>, what: &str, keys: &[&str]) -> PyRes
     Ok(())
 }
 
+/// The sensors and filter of `observation` (`sensors` a suite name, or
+/// the scenario's, else mocap), and whether [`SHORT_HISTORY`] covers their
+/// latency.
+fn estimation_arg(
+    observation: Observation,
+    sensors: Option<&str>,
+    base: &RScenario,
+) -> PyResult<Option<(Estimation, bool)>> {
+    if observation == Observation::State {
+        return match sensors {
+            None => Ok(None),
+            Some(_) => Err(value_error(
+                "sensors applies to observation=\"estimate\" only",
+            )),
+        };
+    }
+    let e = match (sensors, &base.estimation) {
+        (Some(name), _) => Estimation::named("ekf", name).map_err(|_| {
+            value_error(format!("sensors must be \"mocap\" or \"gps\", got {name:?}"))
+        })?,
+        (None, Some(e)) => e.clone(),
+        (None, None) => Estimation::new(quad_sim::sensors::SensorSuite::mocap()),
+    };
+    if e.validate_with_history(base.plant_rate, SHORT_HISTORY).is_ok() {
+        return Ok(Some((e, true)));
+    }
+    e.validate(base.plant_rate)
+        .map_err(|err| value_error(format!("sensors: {err}")))?;
+    Ok(Some((e, false)))
+}
+
 fn positive(name: &'static str, v: f64) -> PyResult<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -97,12 +132,14 @@ impl VecPlant {
     const OBSERVATION_SIZE: usize = OBS;
 
     #[new]
-    #[pyo3(signature = (num_envs, *, task = "hover", action = "ctbr", scenario = None, control_rate = 100.0, episode_duration = None, dispersion = None, start = None, max_rates = None, threads = 0, seed = 0))]
+    #[pyo3(signature = (num_envs, *, task = "hover", action = "ctbr", observation = "state", sensors = None, scenario = None, control_rate = 100.0, episode_duration = None, dispersion = None, start = None, max_rates = None, threads = 0, seed = 0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
         task: &str,
         action: &str,
+        observation: &str,
+        sensors: Option<&str>,
         scenario: Option<&Bound<'_, PyAny>>,
         control_rate: f64,
         episode_duration: Option<f64>,
@@ -120,6 +157,7 @@ impl VecPlant {
             }
             let task = Task::from_name(task)?;
             let action = Action::from_name(action)?;
+            let observation = Observation::from_name(observation)?;
             let base = match scenario {
                 None => quad_sim::catalog::scenario(match task {
                     Task::Track => "beniak-circle",
@@ -128,6 +166,7 @@ impl VecPlant {
                 .map_err(errors::sim)?,
                 Some(s) => crate::sweep::scenario_arg(s)?,
             };
+            let estimation = estimation_arg(observation, sensors, &base)?;
             let control_rate = positive("control_rate", control_rate)?;
             let timing = base.validate(control_rate).map_err(|e| match e {
                 SimError::InvalidScenario { .. } => value_error(format!(
@@ -224,6 +263,7 @@ impl VecPlant {
                 box_half: Vector3::new(2.0, 2.0, 0.5),
                 segment: duration / (MIN_JERK_POINTS - 1) as f64,
                 base_command_delay,
+                estimation,
                 base,
             };
             // Asked once: on Linux the answer reads the cgroup files, which
@@ -251,6 +291,29 @@ impl VecPlant {
     #[getter]
     fn num_envs(&self) -> usize {
         self.vehicles.len()
+    }
+
+    /// ``"state"`` or ``"estimate"``: what the observation is made of.
+    #[getter]
+    fn observation(&self) -> &'static str {
+        match self.cfg.estimation {
+            None => "state",
+            Some(_) => "estimate",
+        }
+    }
+
+    /// Bytes a vehicle holds, on average over the fleet: its struct and,
+    /// observing the estimate, its estimator (the filter with its history,
+    /// the sensor queues), the allocator's own overhead not counted.
+    #[getter]
+    fn bytes_per_vehicle(&self) -> usize {
+        let n = self.vehicles.len().max(1);
+        let total: usize = self
+            .vehicles
+            .iter()
+            .map(|v| std::mem::size_of::<Vehicle>() + v.filter.as_ref().map_or(0, Filter::footprint))
+            .sum();
+        total / n
     }
 
     /// Plant steps per environment step.
