@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import List, NamedTuple
 
 import numpy as np
 
@@ -41,24 +42,56 @@ ENV_KW = dict(
 )
 
 
+class Outcome(NamedTuple):
+    """What a run of :func:`main` did (a named tuple, not a dataclass: the
+    test loads this file without registering it as a module)."""
+
+    rate: float
+    """Success rate of the evaluation episodes."""
+    steps: int
+    """Environment steps trained on."""
+    wall: float
+    """Training wall-clock time, s."""
+    lengths: List[int]
+    """Environment steps of each evaluation episode."""
+    updates: int
+    """Gradient updates PPO made."""
+    initial: np.ndarray
+    """The policy's parameters before training, flattened."""
+    final: np.ndarray
+    """The policy's parameters after training, flattened."""
+
+
+def parameters(model):
+    """The policy's parameters, flattened into one float64 array."""
+    return np.concatenate(
+        [p.detach().cpu().numpy().ravel() for p in model.policy.parameters()]
+    ).astype(np.float64)
+
+
 def evaluate(model, episodes, seed):
+    """Success rate and the length (steps) of each episode."""
     env = QuadEnv(**ENV_KW)
     ok = survived = 0
     errors = []
+    lengths = []
     for e in range(episodes):
         obs, _ = env.reset(seed=seed + e)
+        n = 0
         while True:
             action, _ = model.predict(obs, deterministic=True)
             obs, _, term, trunc, info = env.step(action)
+            n += 1
             if term or trunc:
                 break
+        lengths.append(n)
         survived += int(trunc and not term)
         if trunc and not term:
             errors.append(float(np.linalg.norm(obs[:3])))
         ok += int(trunc and not term and np.linalg.norm(obs[:3]) < 0.2)
     med = f"{np.median(errors):.2f} m" if errors else "n/a"
     print(f"survived {survived}/{episodes} episodes; median final distance of those {med}")
-    return ok / episodes
+    return ok / episodes, lengths
 
 
 def main(argv=None):
@@ -78,24 +111,30 @@ def main(argv=None):
     torch.set_num_threads(1)
     budget = 5.0 if args.smoke else args.budget
 
+    n_steps = 64 if args.smoke else 512
+    # The smoke version always trains on two rollouts (two PPO updates),
+    # however slow the machine, so that its test can check the update.
+    floor = 2 * n_steps * args.envs if args.smoke else 0
+
     class Budget(BaseCallback):
         def _on_step(self):
-            return time.perf_counter() - t0 < budget
+            return self.num_timesteps <= floor or time.perf_counter() - t0 < budget
 
     venv = make_vec_env(lambda: QuadEnv(**ENV_KW), n_envs=args.envs, seed=args.seed)
     model = PPO(
-        "MlpPolicy", venv, n_steps=64 if args.smoke else 512,
-        batch_size=min(256, (64 if args.smoke else 512) * args.envs), learning_rate=3e-4,
+        "MlpPolicy", venv, n_steps=n_steps,
+        batch_size=min(256, n_steps * args.envs), learning_rate=3e-4,
         gamma=0.99, gae_lambda=0.95, ent_coef=0.0, seed=args.seed, verbose=0,
         policy_kwargs=dict(net_arch=[64, 64]),
     )
+    initial = parameters(model)
     t0 = time.perf_counter()
     model.learn(total_timesteps=10**9, callback=Budget())
     wall = time.perf_counter() - t0
     episodes = 2 if args.smoke else args.episodes
-    rate = evaluate(model, episodes, seed=10_000 + args.seed)
+    rate, lengths = evaluate(model, episodes, seed=10_000 + args.seed)
     print(f"trained {model.num_timesteps} steps in {wall:.0f} s; success {rate:.0%} of {episodes} episodes")
-    return rate, model.num_timesteps, wall
+    return Outcome(rate, model.num_timesteps, wall, lengths, model._n_updates, initial, parameters(model))
 
 
 if __name__ == "__main__":

@@ -201,5 +201,16 @@ def test_ppo_example_smoke():
     spec = importlib.util.spec_from_file_location("ppo_hover", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    rate, steps, wall = mod.main(["--smoke", "--envs", "2"])
-    assert steps > 0 and 0.0 <= rate <= 1.0
+    out = mod.main(["--smoke", "--envs", "2"])
+    # Two full rollouts of 64 steps per environment were collected and
+    # trained on (the smoke version's floor, whatever the machine's speed).
+    assert out.steps >= 2 * 64 * 2
+    assert out.updates >= 2 * 10  # two train() calls of 10 epochs each
+    # Training moved the policy, to finite numbers.
+    assert out.initial.shape == out.final.shape and out.final.size > 1000
+    assert np.isfinite(out.final).all()
+    assert np.abs(out.final - out.initial).max() > 1e-6
+    # The evaluation flew its two episodes, each at least one step and at
+    # most the 3 s episode (300 steps at 100 Hz).
+    assert len(out.lengths) == 2 and all(1 <= n <= 300 for n in out.lengths)
+    assert out.rate in (0.0, 0.5, 1.0) and out.wall > 0.0

@@ -608,3 +608,65 @@ pub fn estimates_table(rows: &[EstimateRow]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::SensorSuite;
+    use nalgebra::UnitQuaternion;
+
+    fn at_rest() -> RigidState<f64> {
+        RigidState {
+            position: Vector3::new(0.0, 0.0, 1.0),
+            velocity: Vector3::zeros(),
+            attitude: UnitQuaternion::identity(),
+            rates: Vector3::zeros(),
+        }
+    }
+
+    fn run<const N: usize>(e: &Estimation, events: bool, steps: u64) -> Estimator<N> {
+        let x = at_rest();
+        let mut f = Estimator::<N>::new(e, &x, 1e-3, 9.81, Rng::new(7)).unwrap();
+        if !events {
+            f = f.without_events();
+        }
+        for k in 1..=steps {
+            f.step(k, &x).unwrap();
+        }
+        f
+    }
+
+    #[test]
+    fn a_history_that_covers_the_latency_gives_the_same_estimate_in_a_tenth_of_the_memory() {
+        let e = Estimation::new(SensorSuite::mocap());
+        e.validate_with_history(1000.0, 16).unwrap();
+        let short = run::<16>(&e, false, 1000);
+        let long = run::<HISTORY>(&e, false, 1000);
+        assert_eq!(short.estimate(), long.estimate());
+        assert_eq!(short.summary(), long.summary());
+        assert!(short.summary().accepted >= 99, "{:?}", short.summary());
+        // Each slot holds the 15 x 15 f64 covariance (1,800 B) and the
+        // nominal state; measured 35,392 B and 330,512 B.
+        let (s, l) = (short.footprint(), long.footprint());
+        assert!((16 * 1_800..40_000).contains(&s), "{s}");
+        assert!((HISTORY * 1_800..340_000).contains(&l), "{l}");
+    }
+
+    #[test]
+    fn a_history_shorter_than_the_latency_is_refused() {
+        let e = Estimation::new(SensorSuite::gps());
+        assert!(e.validate_with_history(1000.0, 16).is_err());
+        e.validate(1000.0).unwrap();
+    }
+
+    #[test]
+    fn without_events_the_log_does_not_grow() {
+        let e = Estimation::new(SensorSuite::mocap());
+        let mut logged = run::<16>(&e, true, 500);
+        let mut quiet = run::<16>(&e, false, 500);
+        assert_eq!(logged.estimate(), quiet.estimate());
+        assert!(logged.drain().count() >= 500);
+        assert_eq!(quiet.drain().count(), 0);
+        assert!(quiet.footprint() < logged.footprint());
+    }
+}

@@ -37,11 +37,33 @@ Actions (``action=``), four numbers in ``[-1, 1]`` (clipped)
     ``a1..a3`` times ``max_rates`` (default (6, 6, 3) rad/s) through the
     rate loop (:class:`quadctl.RateLoop`, PX4 gains) at the plant rate.
 
-Observation, float64 (13,)
-    The true state relative to the reference: position error (3, m, world),
+Observation (``observation=``), float64 (13,)
+    The state relative to the reference: position error (3, m, world),
     velocity error (3, m/s, world), attitude quaternion ``[w, x, y, z]``
-    with ``w >= 0`` (body to world), body rates (3, rad/s). (An estimator's
-    output is not offered yet.)
+    with ``w >= 0`` (body to world), body rates (3, rad/s).
+    ``"state"`` (default): the true state. ``"estimate"``: the state as
+    the vehicle knows it, through quad-sim's sensor models and
+    quad-estimate's error-state EKF (the ``quad-sim --estimator ekf``
+    loop), stepped in Rust inside the same vectorized call: after every
+    plant step the IMU sample of the step propagates the filter and the
+    measurements due then (after their latency) are fused at their
+    capture time; the observation is the filter's position, velocity and
+    attitude and the latest gyro sample minus its estimated bias.
+    ``sensors="mocap"`` (IMU at 1 kHz, pose at 100 Hz with 10 ms latency,
+    1 mm and 0.2 deg) or ``"gps"`` (position and velocity at 10 Hz with
+    100 ms latency, 1 m / 1.5 m and 0.1 m/s, a barometer at 50 Hz); by
+    default the scenario's ``estimation``, else mocap. The filter starts
+    at the true initial state with zero bias estimates; the IMU's turn-on
+    biases, its noise and the measurements' are drawn from the vehicle's
+    own stream, so the option keeps the determinism below. The ``"ctbr"``
+    rate loop then reads the bias-corrected gyro too; reward and
+    termination stay on the true state. Memory per vehicle
+    (``VecPlant.bytes_per_vehicle``): about 1 KB observing the state, 36 KB
+    through mocap (the filter keeps 16 IMU intervals of history for the
+    delayed measurements, each a 15 x 15 float64 covariance), 330 KB
+    through GPS (160 intervals, to cover its latency). ``info["reason"]``
+    is ``"estimator"`` if the filter refuses a sample or its estimate is
+    not finite.
 
 Reward, per step
     ``1 / (1 + c)`` with the cost ``c = |e_p| + 0.1 |e_v| + 0.5 tilt +
@@ -80,8 +102,9 @@ Seeding and determinism
     step ignores its action and returns the new episode's first
     observation with reward 0).
 
-Bad input: an unknown task or action, ``num_envs < 1``, actions of the
-wrong shape or with NaN raise ``ValueError`` naming the argument.
+Bad input: an unknown task, action, observation or sensor suite,
+``sensors`` without ``observation="estimate"``, ``num_envs < 1``, actions
+of the wrong shape or with NaN raise ``ValueError`` naming the argument.
 
 >>> import numpy as np
 >>> from quadctl.gym import QuadVectorEnv
@@ -92,6 +115,10 @@ wrong shape or with NaN raise ``ValueError`` naming the argument.
 >>> obs, reward, terminated, truncated, info = env.step(np.zeros((64, 4)))
 >>> reward.shape, info["reason"].shape
 ((64,), (64,))
+>>> env = QuadVectorEnv(4, observation="estimate", sensors="mocap")
+>>> obs, info = env.reset(seed=0)
+>>> obs.shape, env.plant.observation
+((4, 13), 'estimate')
 """
 
 from __future__ import annotations
@@ -139,7 +166,7 @@ class QuadEnv(gym.Env):
     observations, rewards and termination).
 
     Keyword arguments are those of :class:`quadctl.VecPlant`: ``task``,
-    ``action``, ``scenario``, ``control_rate``, ``episode_duration``,
+    ``action``, ``observation``, ``sensors``, ``scenario``, ``control_rate``, ``episode_duration``,
     ``dispersion``, ``start``, ``max_rates``.
     """
 

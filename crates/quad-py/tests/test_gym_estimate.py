@@ -1,0 +1,147 @@
+"""quadctl.gym with observation="estimate": each vehicle observed through
+quad-sim's sensor models and quad-estimate's error-state EKF, stepped in
+the same Rust call. Gymnasium's env_checker, bit-for-bit determinism (any
+thread count), N = 1 against the single env, the estimate against the
+truth, the truth unchanged by the option, the memory per vehicle, bad
+options."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import quadctl
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from quadctl.gym import QuadEnv, QuadVectorEnv  # noqa: E402
+
+from test_gym import ACTIONS, rollout, same  # noqa: E402
+
+# Mocap's deviations are 1 mm and 0.2 deg (quad-estimate's
+# MeasurementNoise::default); the filter fused at 100 Hz stays within a few
+# millimetres of the truth while flying a hover.
+STILL = {"position": [0.2, 0.2, 0.1], "velocity": 0.2, "tilt": 0.1, "yaw": 0.5, "rates": 0.2}
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+@pytest.mark.parametrize("sensors", ["mocap", "gps"])
+def test_env_checker_passes_observing_the_estimate(action, sensors):
+    env = QuadEnv(task="hover", action=action, observation="estimate", sensors=sensors)
+    assert env.plant.observation == "estimate"
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*infinity.*")
+        check_env(env, skip_render_check=True)
+
+
+def test_estimate_same_seed_same_trajectory_bit_for_bit_any_thread_count():
+    # 520 vehicles: threads=2 splits them (256 per thread and more); short
+    # episodes so that autoresets (a fresh filter) happen in the window.
+    kw = dict(task="hover", action="ctbr", observation="estimate", episode_duration=0.3,
+              dispersion={"mass": 0.1, "wind": 1.0, "latency": 0.01})
+    a = rollout(QuadVectorEnv(520, threads=1, **kw), seed=5, steps=50, n=520)
+    b = rollout(QuadVectorEnv(520, threads=2, **kw), seed=5, steps=50, n=520)
+    same(a, b)
+    assert any(x.dtype == bool and x.any() for x in a[1:])
+    c = rollout(QuadVectorEnv(520, threads=1, **kw), seed=6, steps=2, n=520)
+    assert a[2].tobytes() != c[2].tobytes()
+
+
+@pytest.mark.parametrize("sensors", ["mocap", "gps"])
+def test_estimate_vector_env_with_one_vehicle_is_the_single_env(sensors):
+    kw = dict(task="min-jerk", action="ctbr", observation="estimate", sensors=sensors,
+              episode_duration=0.3, dispersion={"mass": 0.1, "motor": 0.2})
+    single, vec = QuadEnv(**kw), QuadVectorEnv(1, **kw)
+    o1, _ = single.reset(seed=11)
+    o2, _ = vec.reset(seed=11)
+    assert o1.tobytes() == o2[0].tobytes()
+    rng = np.random.default_rng(2)
+    ends = 0
+    for _ in range(120):
+        a = rng.uniform(-1, 1, 4).astype(np.float32)
+        o1, r1, te1, tr1, i1 = single.step(a)
+        o2, r2, te2, tr2, i2 = vec.step(a[None])
+        assert o1.tobytes() == o2[0].tobytes()
+        assert r1 == r2[0] and te1 == te2[0] and tr1 == tr2[0] and i1["reason"] == i2["reason"][0]
+        if te1 or tr1:
+            ends += 1
+            o1, _ = single.reset()
+            o2, _, _, _, _ = vec.step(a[None])
+            assert o1.tobytes() == o2[0].tobytes()
+    assert ends >= 3
+
+
+def hover_action(env):
+    """CTBR thrust of the nominal hover, no rates."""
+    m = env.plant.masses()[0]
+    t = 2 * 9.81 * m / quadctl.Adapter(quadctl.Params.belkheiri2012()).max_thrust - 1
+    return np.array([t, 0, 0, 0], dtype=np.float32)
+
+
+def test_the_estimate_follows_the_truth_but_is_not_it():
+    env = QuadEnv(task="hover", action="ctbr", observation="estimate", start=STILL,
+                  episode_duration=2.0)
+    obs, _ = env.reset(seed=1)
+    a = hover_action(env)
+    pos_err, att_err, differs = [], [], 0
+    for _ in range(100):  # 1 s
+        obs, r, te, tr, info = env.step(a)
+        assert not te, info
+        truth = env.plant.states()[0]
+        # Observation: position error to the reference (hover at 1 m over
+        # the origin, hover-recovery's), so the estimate is obs + reference.
+        est_p = obs[:3] + np.array([0.0, 0.0, 1.0])
+        pos_err.append(np.linalg.norm(est_p - truth[:3]))
+        q_est, q_true = obs[6:10], truth[6:10]
+        att_err.append(2 * np.arccos(min(1.0, abs(float(q_est @ q_true)))))
+        differs += int(est_p.tobytes() != truth[:3].tobytes())
+    # Through mocap (1 mm, 0.2 deg, 10 ms latency): within 2 cm and 1 deg
+    # all along, and never the truth itself.
+    assert max(pos_err) < 0.02, max(pos_err)
+    assert max(att_err) < np.radians(1.0), np.degrees(max(att_err))
+    assert differs == 100 and max(pos_err) > 0.0
+
+
+def test_the_truth_does_not_depend_on_the_observation():
+    # Rotor-speed actions do not go through the estimate (the CTBR rate
+    # loop does): the true trajectory is the same observed either way, the
+    # observations differ.
+    kw = dict(task="hover", action="rotor-speeds", dispersion={"mass": 0.1, "wind": 1.0})
+    a, b = QuadVectorEnv(8, observation="state", **kw), QuadVectorEnv(8, observation="estimate", **kw)
+    oa, _ = a.reset(seed=3)
+    ob, _ = b.reset(seed=3)
+    assert a.plant.states().tobytes() == b.plant.states().tobytes()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        act = rng.uniform(-0.2, 0.2, (8, 4))
+        oa, ra, *_ = a.step(act)
+        ob, rb, *_ = b.step(act)
+        assert a.plant.states().tobytes() == b.plant.states().tobytes()
+        # The reward is the truth's too.
+        assert ra.tobytes() == rb.tobytes()
+    assert oa.tobytes() != ob.tobytes()
+
+
+def test_memory_per_vehicle():
+    # The filter's history dominates: 16 IMU intervals with mocap (10 ms
+    # latency), 160 with GPS (100 ms), each interval a 15 x 15 f64
+    # covariance and the nominal state.
+    state = QuadVectorEnv(4).plant.bytes_per_vehicle
+    mocap = QuadVectorEnv(4, observation="estimate").plant.bytes_per_vehicle
+    gps = QuadVectorEnv(4, observation="estimate", sensors="gps").plant.bytes_per_vehicle
+    assert state < 2_000, state
+    # 4096 vehicles observing through mocap in under 200 MB.
+    assert 16 * 1_800 < mocap < 50_000, mocap
+    assert 160 * 1_800 < gps < 400_000, gps
+
+
+def test_bad_observation_options_name_the_argument():
+    with pytest.raises(ValueError, match="observation"):
+        QuadEnv(observation="truth")
+    with pytest.raises(ValueError, match="sensors"):
+        QuadEnv(observation="estimate", sensors="lidar")
+    with pytest.raises(ValueError, match="sensors"):
+        QuadEnv(sensors="mocap")  # only with observation="estimate"
+    with pytest.raises(ValueError, match="observation"):
+        QuadVectorEnv(2, observation="")
