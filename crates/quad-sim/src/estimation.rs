@@ -241,7 +241,9 @@ pub struct EstimationSummary {
 ///
 /// The history dominates: each of its `N` slots holds a filter state, the
 /// nominal state and the 15 x 15 covariance in f64 (1,800 of its bytes),
-/// so the filter of [`HISTORY`] = 160 slots takes about 330 KB. A caller
+/// so the estimator of [`HISTORY`] = 160 slots takes 338 KB (38 KB with
+/// 16 slots; measured by [`Estimator::footprint`] after 1 s with mocap,
+/// this module's tests). A caller
 /// that holds many (the Gymnasium vector environment) picks the shortest
 /// `N` that covers its sensors' latency
 /// ([`Estimation::validate_with_history`]) and turns the event log off
@@ -646,7 +648,7 @@ mod tests {
         assert_eq!(short.summary(), long.summary());
         assert!(short.summary().accepted >= 99, "{:?}", short.summary());
         // Each slot holds the 15 x 15 f64 covariance (1,800 B) and the
-        // nominal state; measured 35,392 B and 330,512 B.
+        // nominal state; measured 38,368 B and 337,888 B.
         let (s, l) = (short.footprint(), long.footprint());
         assert!((16 * 1_800..40_000).contains(&s), "{s}");
         assert!((HISTORY * 1_800..340_000).contains(&l), "{l}");

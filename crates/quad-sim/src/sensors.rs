@@ -570,8 +570,10 @@ impl SensorStreams {
             + self
                 .streams
                 .iter()
-                .map(|s| s.queue.capacity() * size_of::<(u64, Delivery)>()
-                    + s.config.faults.capacity() * size_of::<StreamFault>())
+                .map(|s| {
+                    s.queue.capacity() * size_of::<(u64, Delivery)>()
+                        + s.config.faults.capacity() * size_of::<StreamFault>()
+                })
                 .sum::<usize>()
     }
 

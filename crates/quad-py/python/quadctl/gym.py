@@ -58,10 +58,13 @@ Observation (``observation=``), float64 (13,)
     own stream, so the option keeps the determinism below. The ``"ctbr"``
     rate loop then reads the bias-corrected gyro too; reward and
     termination stay on the true state. Memory per vehicle
-    (``VecPlant.bytes_per_vehicle``): about 1 KB observing the state, 36 KB
+    (``VecPlant.bytes_per_vehicle``): 3 KB observing the state, 41 KB
     through mocap (the filter keeps 16 IMU intervals of history for the
-    delayed measurements, each a 15 x 15 float64 covariance), 330 KB
-    through GPS (160 intervals, to cover its latency). ``info["reason"]``
+    delayed measurements, each a 15 x 15 float64 covariance: 170 MB for
+    4096 vehicles), 341 KB through GPS (160 intervals, to cover its
+    100 ms latency). The estimate costs time too: measured here under
+    load, about 30,000 vehicle-steps per CPU-second through mocap against
+    160,000 observing the state (10 plant steps each). ``info["reason"]``
     is ``"estimator"`` if the filter refuses a sample or its estimate is
     not finite.
 

@@ -49,11 +49,11 @@ use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
 use quad_model::{rigid_plant_step, Disturbance, ModelError, Params, RigidState, State, Wrench};
+use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
 use quad_sim::rng::Rng;
 use quad_sim::scenario::Scenario as RScenario;
 use quad_sim::sweep::{disperse, Dispersion};
-use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::SimError;
 
 /// Why an episode ended, by code (index): `REASONS[code]`. Code 0: it has
@@ -74,8 +74,8 @@ pub const REASONS: [&str; 8] = [
 const ESTIMATOR: u8 = 7;
 
 /// IMU intervals of history of a vehicle's filter when its sensors'
-/// latency fits (16 ms at 1 kHz, above mocap's 10 ms): about 34 KB
-/// instead of the 330 KB of quad-sim's [`HISTORY`].
+/// latency fits (16 ms at 1 kHz, above mocap's 10 ms): the estimator
+/// takes 38 KB instead of the 338 KB of quad-sim's [`HISTORY`].
 pub const SHORT_HISTORY: usize = 16;
 
 /// Length of the observation: position and velocity errors (world), the

@@ -85,12 +85,16 @@ fn estimation_arg(
     }
     let e = match (sensors, &base.estimation) {
         (Some(name), _) => Estimation::named("ekf", name).map_err(|_| {
-            value_error(format!("sensors must be \"mocap\" or \"gps\", got {name:?}"))
+            value_error(format!(
+                "sensors must be \"mocap\" or \"gps\", got {name:?}"
+            ))
         })?,
         (None, Some(e)) => e.clone(),
         (None, None) => Estimation::new(quad_sim::sensors::SensorSuite::mocap()),
     };
-    if e.validate_with_history(base.plant_rate, SHORT_HISTORY).is_ok() {
+    if e.validate_with_history(base.plant_rate, SHORT_HISTORY)
+        .is_ok()
+    {
         return Ok(Some((e, true)));
     }
     e.validate(base.plant_rate)
@@ -311,7 +315,9 @@ impl VecPlant {
         let total: usize = self
             .vehicles
             .iter()
-            .map(|v| std::mem::size_of::<Vehicle>() + v.filter.as_ref().map_or(0, Filter::footprint))
+            .map(|v| {
+                std::mem::size_of::<Vehicle>() + v.filter.as_ref().map_or(0, Filter::footprint)
+            })
             .sum();
         total / n
     }
