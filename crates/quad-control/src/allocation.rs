@@ -50,9 +50,46 @@
 //! ```
 
 use crate::error::ControlError;
-use nalgebra::Vector4;
-use quad_model::scalar::{all_finite, c, mat_vec, sqrt, Real};
+use nalgebra::{SMatrix, Vector4};
+#[cfg(doc)]
+use quad_model::scalar::mat_vec;
+use quad_model::scalar::{all_finite, c, sqrt, Real};
 use quad_model::{Params, Wrench};
+
+/// `[e(0), e(1), e(2), e(3)]` with the index a literal in each: the
+/// allocator's element-wise arithmetic, unrolled (a closure or a loop stays
+/// a call or a loop at `opt-level = "z"`).
+macro_rules! each4 {
+    (|$i:ident| $e:expr) => {
+        [
+            {
+                let $i = 0usize;
+                $e
+            },
+            {
+                let $i = 1usize;
+                $e
+            },
+            {
+                let $i = 2usize;
+                $e
+            },
+            {
+                let $i = 3usize;
+                $e
+            },
+        ]
+    };
+}
+pub(crate) use each4;
+
+/// The column-major storage of a fixed-size matrix, `m[j][i] = m(i, j)`:
+/// indexing it with constants is a plain load, where nalgebra's `Index`
+/// is a bounds-checked call at `opt-level = "z"`.
+#[inline(always)]
+pub(crate) fn cols<T, const R: usize, const C: usize>(m: &SMatrix<T, R, C>) -> &[[T; R]; C] {
+    &m.data.0
+}
 
 /// Which limits an allocation ran into.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -131,20 +168,24 @@ impl<T: Real> Allocator<T> {
         if !wrench.is_finite() {
             return Err(ControlError::NonFinite { what: "wrench" });
         }
-        // Element by element, the same operations in the same order as the
-        // column expressions `ct = E^-1[:, 0]`, `r = E^-1[:, 1] tau_x +
-        // E^-1[:, 2] tau_y`, `y = E^-1[:, 3] tau_z`, `u = ct T + r + y`
-        // (so the same bits), without nalgebra's generic column copies and
-        // vector operations, which `opt-level = "z"` leaves as calls.
-        let m = &self.e_inv;
-        let (tx, ty, tz) = (wrench.torque[0], wrench.torque[1], wrench.torque[2]);
-        let ct = map4(|i| m[(i, 0)]);
-        let r = map4(|i| m[(i, 1)] * tx + m[(i, 2)] * ty);
-        let y = map4(|i| m[(i, 3)] * tz);
-        let u = map4(|i| ct[i] * wrench.thrust + r[i] + y[i]);
+        // Element by element on the column-major arrays, the same
+        // operations in the same order as the column expressions
+        // `ct = E^-1[:, 0]`, `r = E^-1[:, 1] tau_x + E^-1[:, 2] tau_y`,
+        // `y = E^-1[:, 3] tau_z`, `u = ct T + r + y` (so the same bits): at
+        // `opt-level = "z"` nalgebra's indexing, closures and vector
+        // operations stay calls (with bounds checks), constant indices into
+        // the storage arrays are plain loads.
+        let m = cols(&self.e_inv);
+        let tau = &cols(&wrench.torque)[0];
+        let (th, tx, ty, tz) = (wrench.thrust, tau[0], tau[1], tau[2]);
+        let ct = each4!(|i| m[0][i]);
+        let r = each4!(|i| m[1][i] * tx + m[2][i] * ty);
+        let y = each4!(|i| m[3][i] * tz);
+        let u = each4!(|i| ct[i] * th + r[i] + y[i]);
         if self.inside(&u) {
-            return Ok(self.finish(u, T::one(), T::one(), Limits::default()));
+            return Ok(self.finish(&u, T::one(), T::one(), Limits::default()));
         }
+        let (ct, r, y) = (Vector4::from(ct), Vector4::from(r), Vector4::from(y));
 
         let mut limits = Limits::default();
         // Constraints a_t T + a_s s + a_k k <= b.
@@ -176,8 +217,9 @@ impl<T: Real> Allocator<T> {
             Some(s) => s,
             None => {
                 limits.clipped = true;
-                let u = u.zip_zip_map(&self.lo, &self.hi, |x, l, h| x.clamp(l, h));
-                return Ok(self.finish(u, T::zero(), T::zero(), limits));
+                let (lo, hi) = (&cols(&self.lo)[0], &cols(&self.hi)[0]);
+                let u = each4!(|i| u[i].clamp(lo[i], hi[i]));
+                return Ok(self.finish(&u, T::zero(), T::zero(), limits));
             }
         };
         limits.roll_pitch_scaled = s < T::one();
@@ -207,42 +249,60 @@ impl<T: Real> Allocator<T> {
         let k = k.max(T::zero());
         limits.yaw_scaled = k < T::one();
         let u = base + y * k;
-        Ok(self.finish(u, s, k, limits))
+        Ok(self.finish(&cols(&u)[0], s, k, limits))
     }
 
-    #[inline]
-    fn inside(&self, u: &Vector4<T>) -> bool {
-        (0..4).all(|i| u[i] >= self.lo[i] && u[i] <= self.hi[i])
+    #[inline(always)]
+    fn inside(&self, u: &[T; 4]) -> bool {
+        let (lo, hi) = (&cols(&self.lo)[0], &cols(&self.hi)[0]);
+        u[0] >= lo[0]
+            && u[0] <= hi[0]
+            && u[1] >= lo[1]
+            && u[1] <= hi[1]
+            && u[2] >= lo[2]
+            && u[2] <= hi[2]
+            && u[3] >= lo[3]
+            && u[3] <= hi[3]
     }
 
-    fn finish(&self, u: Vector4<T>, s: T, k: T, mut limits: Limits) -> Allocation<T> {
+    /// The rotor speeds `sqrt(u)` inside their limits, the limits they
+    /// touch and the wrench they produce, `E w^2`: written out on the
+    /// storage arrays, the same operations in the same order as
+    /// `sqrt(max(u, 0)).clamp(w_min, w_max)` and [`mat_vec`] (so the same
+    /// bits), without `opt-level = "z"`'s calls (`fmaxf`, indexing).
+    fn finish(&self, u: &[T; 4], s: T, k: T, mut limits: Limits) -> Allocation<T> {
+        let (w_min, w_max) = (&cols(&self.w_min)[0], &cols(&self.w_max)[0]);
+        let z = T::zero();
         // Rounding can leave u a hair outside the box; the square root of a
-        // clamped value keeps speeds inside their limits whatever happens.
-        let w = map4(|i| {
-            let v = sqrt(u[i].max(T::zero()));
-            v.clamp(self.w_min[i], self.w_max[i])
+        // clamped value keeps speeds inside their limits whatever happens
+        // (`max(u, 0)` as a comparison: NaN gives 0, as `max` does).
+        let w = each4!(|i| {
+            let v = sqrt(if u[i] > z { u[i] } else { z });
+            if v < w_min[i] {
+                w_min[i]
+            } else if v > w_max[i] {
+                w_max[i]
+            } else {
+                v
+            }
         });
         let tol = c::<T>(1e-9);
-        for i in 0..4 {
-            limits.low[i] = w[i] <= self.w_min[i] + tol * self.w_max[i];
-            limits.high[i] = w[i] >= self.w_max[i] * (T::one() - tol);
-        }
-        let achieved = Wrench::from_vector(&mat_vec(&self.e, &map4(|i| w[i] * w[i])));
+        limits.low = each4!(|i| w[i] <= w_min[i] + tol * w_max[i]);
+        limits.high = each4!(|i| w[i] >= w_max[i] * (T::one() - tol));
+        let e = cols(&self.e);
+        let w2 = each4!(|i| w[i] * w[i]);
+        // `E w^2` column by column, as `mat_vec` sums it.
+        let a = each4!(|i| {
+            e[3][i] * w2[3] + (e[2][i] * w2[2] + (e[1][i] * w2[1] + e[0][i] * w2[0]))
+        });
         Allocation {
-            rotor_speeds: w,
-            achieved,
+            rotor_speeds: Vector4::from(w),
+            achieved: Wrench::new(a[0], a[1], a[2], a[3]),
             roll_pitch_scale: s,
             yaw_scale: k,
             limits,
         }
     }
-}
-
-/// `[f(0), f(1), f(2), f(3)]`, inlined: the allocator's element-wise
-/// vector arithmetic.
-#[inline(always)]
-fn map4<T: Real>(f: impl Fn(usize) -> T) -> Vector4<T> {
-    Vector4::new(f(0), f(1), f(2), f(3))
 }
 
 /// One linear inequality `t T + s S + k K <= b` in the thrust `T` and the
@@ -357,6 +417,50 @@ mod tests {
             }
             lo <= hi
         })
+    }
+
+    /// The written-out inverse and `finish` give the bits of nalgebra's
+    /// expressions they replace (`E^-1` columns, `sqrt(max(u, 0))` clamped,
+    /// `mat_vec(E, w^2)`), in f64 and f32, inside and outside the box.
+    #[test]
+    fn unrolled_arithmetic_has_the_bits_of_the_vector_expressions() {
+        fn check<T: Real>(p: &Params<T>, rng: &mut Rng) {
+            let a = Allocator::new(p);
+            let h = p.hover_wrench();
+            for _ in 0..500 {
+                let g = |rng: &mut Rng, x: T| x * c::<T>(rng.range(0.0, 2.0)) + c(rng.signed());
+                let wrench = Wrench::new(
+                    g(rng, h.thrust),
+                    c::<T>(rng.signed()),
+                    c::<T>(rng.signed()),
+                    c::<T>(rng.signed() * 0.1),
+                );
+                let out = a.allocate(&wrench).unwrap();
+                let m = a.e_inv;
+                let u = m.column(0) * wrench.thrust
+                    + (m.column(1) * wrench.torque.x + m.column(2) * wrench.torque.y)
+                    + m.column(3) * wrench.torque.z;
+                if !out.limits.roll_pitch_scaled
+                    && !out.limits.thrust_shifted
+                    && !out.limits.yaw_scaled
+                {
+                    let w = u.zip_zip_map(&a.w_min, &a.w_max, |x, l, h| {
+                        sqrt(x.max(T::zero())).clamp(l, h)
+                    });
+                    assert_eq!(out.rotor_speeds, w);
+                }
+                let w2 = out.rotor_speeds.component_mul(&out.rotor_speeds);
+                assert_eq!(
+                    out.achieved.to_vector(),
+                    quad_model::scalar::mat_vec(&a.e, &w2)
+                );
+            }
+        }
+        let mut rng = Rng::new(11);
+        check(&Params::<f64>::belkheiri2012(), &mut rng);
+        check(&Params::<f32>::belkheiri2012(), &mut rng);
+        check(&Params::<f64>::beniak2016_hoverable(), &mut rng);
+        check(&Params::<f32>::beniak2016_hoverable(), &mut rng);
     }
 
     #[test]

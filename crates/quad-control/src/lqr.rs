@@ -23,14 +23,16 @@
 //! into horizontal acceleration; with it missing, `x` and `y` would be
 //! uncontrollable, so our linearization keeps it (as Belkheiri's `A` does).
 
-use crate::allocation::Allocator;
+use crate::allocation::{cols, each4, Allocator};
 use crate::care::{self, CareOptions};
 use crate::controller::{Command, Controller};
 use crate::error::ControlError;
 use crate::reference::{wrap_angle, Reference};
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector, Vector4};
-use quad_model::scalar::{all_finite, c, mat_vec, sin_cos, Real};
+#[cfg(any(doc, test))]
+use quad_model::scalar::mat_vec;
+use quad_model::scalar::{c, finite, sin_cos, Real};
 use quad_model::{linearize, Disturbance, Input, Linearization, Params, State, Wrench};
 
 /// State and input weights of an LQR, `J = integral x'Qx + u'Ru`.
@@ -115,6 +117,38 @@ pub fn hover_error<T: Real>(
         state.rates.y,
         state.rates.z - reference.yaw_rate,
     ]))
+}
+
+/// The law `u = u_hover - K e` for the gain `k` (4 x 12) and the error `e`
+/// of [`hover_error`], as `[T, tau_x, tau_y, tau_z]`.
+///
+/// The product is written out on the column-major storage in the order of
+/// [`mat_vec`] (`K e = K[:, 11] e_11 + (... + (K[:, 1] e_1 + K[:, 0] e_0))`,
+/// then `u_hover - K e` element by element), so it gives the bits of
+/// `hover.to_vector() - mat_vec(k, e)`: at `opt-level = "z"` the loops of
+/// `mat_vec` stay loops with their index arithmetic (about 12 instructions
+/// per entry on the Cortex-M4F), straight-line code is a load, a multiply
+/// and an add.
+#[inline]
+pub fn hover_law<T: Real>(hover: &Wrench<T>, k: &SMatrix<T, 4, 12>, e: &SVector<T, 12>) -> [T; 4] {
+    let (k, e) = (cols(k), &cols(e)[0]);
+    let tau = &cols(&hover.torque)[0];
+    let h = [hover.thrust, tau[0], tau[1], tau[2]];
+    each4!(|i| {
+        let mut y = k[0][i] * e[0];
+        y = k[1][i] * e[1] + y;
+        y = k[2][i] * e[2] + y;
+        y = k[3][i] * e[3] + y;
+        y = k[4][i] * e[4] + y;
+        y = k[5][i] * e[5] + y;
+        y = k[6][i] * e[6] + y;
+        y = k[7][i] * e[7] + y;
+        y = k[8][i] * e[8] + y;
+        y = k[9][i] * e[9] + y;
+        y = k[10][i] * e[10] + y;
+        y = k[11][i] * e[11] + y;
+        h[i] - y
+    })
 }
 
 /// How a hover LQR's gain is synthesised from the hover linearization and
@@ -211,13 +245,13 @@ impl<T: Real, S: GainSynthesis> Controller<T> for HoverLqr<T, S> {
         reference: &Reference<T>,
     ) -> Result<Command<T>, ControlError> {
         let e = hover_error(state, reference)?;
-        let u = self.hover.to_vector() - mat_vec(&self.k, &e);
-        if !all_finite(&u) {
+        let u = hover_law(&self.hover, &self.k, &e);
+        if !(finite(u[0]) && finite(u[1]) && finite(u[2]) && finite(u[3])) {
             return Err(ControlError::Solver {
                 reason: "LQR produced a non-finite wrench",
             });
         }
-        let wrench = Wrench::from_vector(&u);
+        let wrench = Wrench::new(u[0], u[1], u[2], u[3]);
         let alloc = self.allocator.allocate(&wrench)?;
         Ok(Command::from_allocation(wrench, &alloc))
     }
@@ -305,4 +339,41 @@ pub(crate) fn subsystem_gain<T: Real, const NX: usize, const D: usize>(
         k[(input, s)] = sol.k[(0, i)];
     }
     Ok(sol.residual)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quad_testkit::rng::Rng;
+
+    /// [`hover_law`] gives the bits of `hover - mat_vec(K, e)` (f64, f32).
+    #[test]
+    fn hover_law_has_the_bits_of_the_gain_product() {
+        let mut rng = Rng::new(3);
+        for _ in 0..200 {
+            let k = rng.matrix::<4, 12>() * 10.0;
+            let e = rng.matrix::<12, 1>();
+            let h = Wrench::new(
+                9.81 + rng.signed(),
+                rng.signed(),
+                rng.signed(),
+                rng.signed(),
+            );
+            assert_eq!(
+                Vector4::from(hover_law(&h, &k, &e)),
+                h.to_vector() - mat_vec(&k, &e)
+            );
+            let (k, e) = (k.cast::<f32>(), e.cast::<f32>());
+            let h = Wrench::new(
+                h.thrust as f32,
+                h.torque.x as f32,
+                h.torque.y as f32,
+                h.torque.z as f32,
+            );
+            assert_eq!(
+                Vector4::from(hover_law(&h, &k, &e)),
+                h.to_vector() - mat_vec(&k, &e)
+            );
+        }
+    }
 }

@@ -15,11 +15,11 @@ use core::hint::black_box;
 use nalgebra::UnitQuaternion;
 use nalgebra::Vector3;
 use quad_control::care::{self, CareOptions};
-use quad_control::lqr::{hover_error, hover_linearization, Lqr, LqrWeights};
+use quad_control::lqr::{hover_error, hover_law, hover_linearization, Lqr, LqrWeights};
 use quad_control::{ControlError, Controller};
 #[cfg(feature = "estimator")]
 use quad_estimate::{Config, Eskf, ImuSample, Measurement, Nominal, Uncertainty};
-use quad_model::scalar::{c, mat_vec, sin_cos, sqrt, Real};
+use quad_model::scalar::{c, sin_cos, sqrt, Real};
 use quad_model::{Params, State};
 
 /// What a kernel measurement can fail with: the error of the kernel itself
@@ -96,7 +96,7 @@ fn metered<R>(meter: &mut dyn Meter, f: impl FnOnce() -> R) -> (u64, R) {
 /// - `lqr-error`: [`hover_error`] 1 cm and 0.01 rad off the recovery's set
 ///   point (where the recovery spends most of its updates);
 /// - `lqr-gain`: `u_hover - K e`, the 4 x 12 gain product
-///   ([`mat_vec`], as the controller computes it);
+///   ([`hover_law`], as the controller computes it);
 /// - `lqr-update`: the whole [`Controller::update`] of the centralized LQR
 ///   (error, gain, allocation, command) from the same state;
 /// - `care-hover`: [`care::solve`] of the 12-state hover problem with
@@ -137,7 +137,7 @@ pub fn measure_kernels<T: Real>(
     let (lqr_error, e) = metered(meter, || hover_error(black_box(&x0), black_box(&reference)));
     let e = e?;
     let (lqr_gain, _) = metered(meter, || {
-        hover.to_vector() - mat_vec(black_box(lqr.gain()), black_box(&e))
+        hover_law(black_box(&hover), black_box(lqr.gain()), black_box(&e))
     });
     let yaw = x0.yaw();
     let (sin_cos, _) = metered(meter, || sin_cos(black_box(yaw)));
