@@ -99,6 +99,17 @@ fn print_state(label: &str, x: &State<f32>) {
     );
 }
 
+/// [`stack_peak`], with the check every measured region makes: a stack
+/// that reached the bottom of its region prints a failure and clears `ok`.
+fn checked_peak(ok: &mut bool) -> usize {
+    let (stack, overflow) = stack_peak();
+    if overflow {
+        hprintln!("  FAIL: the stack reached the bottom of its region");
+        *ok = false;
+    }
+    stack
+}
+
 fn print_report(r: &SubjectReport<f32>, stack: usize) {
     let rec = &r.recovery;
     let b: &Bounds<f32> = &r.bounds;
@@ -216,12 +227,7 @@ fn kernels(params: &Params<f32>, meter: &mut dyn Meter, ok: &mut bool) {
         hprintln!("[nmpc caps] one NMPC update (N = 10) at the step onset per iteration cap");
         repaint();
         let r = quad_selftest::nmpc_cap_costs(params, meter);
-        let (stack, overflow) = stack_peak();
-        hprintln!("  peak stack {} B", stack);
-        if overflow {
-            hprintln!("  FAIL: the stack reached the bottom of its region");
-            *ok = false;
-        }
+        hprintln!("  peak stack {} B", checked_peak(ok));
         match r {
             Ok(costs) => {
                 for (cap, (cost, it)) in quad_selftest::NMPC_CAPS.iter().zip(costs) {
@@ -249,12 +255,7 @@ fn report_kernels(
     r: Result<&[quad_selftest::KernelCost], &quad_selftest::KernelError>,
     ok: &mut bool,
 ) {
-    let (stack, overflow) = stack_peak();
-    hprintln!("  peak stack {} B", stack);
-    if overflow {
-        hprintln!("  FAIL: the stack reached the bottom of its region");
-        *ok = false;
-    }
+    hprintln!("  peak stack {} B", checked_peak(ok));
     match r {
         Ok(ks) => {
             for k in ks {
@@ -328,7 +329,7 @@ fn run() -> bool {
             None => &mut none,
         };
         let result = measured(&params, s, m);
-        let (stack, overflow) = stack_peak();
+        let stack = checked_peak(&mut ok);
         overall_peak = overall_peak.max(stack);
         match result {
             Ok(r) => {
@@ -347,10 +348,6 @@ fn run() -> bool {
                 ok = false;
             }
         }
-        if overflow {
-            hprintln!("  FAIL: the stack reached the bottom of its region");
-            ok = false;
-        }
     }
     #[cfg(feature = "estimator")]
     let estimated_cost = {
@@ -364,12 +361,8 @@ fn run() -> bool {
             None => &mut none,
         };
         let result = estimated(&params, m);
-        let (stack, overflow) = stack_peak();
+        let stack = checked_peak(&mut ok);
         overall_peak = overall_peak.max(stack);
-        if overflow {
-            hprintln!("  FAIL: the stack reached the bottom of its region");
-            ok = false;
-        }
         match result {
             Ok(r) => {
                 print_report(&r, stack);

@@ -267,19 +267,7 @@ fn expect_accepted<T: Copy>(f: quad_estimate::Fusion<T>) -> Result<(), KernelErr
 #[cfg(all(test, feature = "estimator"))]
 mod tests {
     use super::*;
-
-    /// Counts its own readings, so every kernel costs exactly one unit.
-    struct Ticks(u64);
-
-    impl Meter for Ticks {
-        fn now(&mut self) -> u64 {
-            self.0 += 1;
-            self.0
-        }
-        fn cost(&self, start: u64, end: u64) -> u64 {
-            end - start
-        }
-    }
+    use crate::meter::Ticks;
 
     #[test]
     fn every_kernel_is_measured_once_and_succeeds() {

@@ -475,6 +475,7 @@ fn checkpoint_step(j: usize, steps: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::meter::Ticks;
     use quad_control::feedback_linearization::FlLqrGains;
     use quad_control::lqr::{Lqr, LqrWeights};
 
@@ -510,20 +511,6 @@ mod tests {
         x0.velocity.x = f64::NAN;
         let e = hover_recovery(&p, &mut lqr, &x0, &s.reference, 1.0, 1e-3, 5);
         assert!(matches!(e, Err(ControlError::NonFinite { .. })));
-    }
-
-    /// A meter that counts its own readings: each update then costs
-    /// exactly one unit (the reading after it).
-    struct Ticks(u64);
-
-    impl Meter for Ticks {
-        fn now(&mut self) -> u64 {
-            self.0 += 1;
-            self.0
-        }
-        fn cost(&self, start: u64, end: u64) -> u64 {
-            end - start
-        }
     }
 
     #[test]

@@ -30,6 +30,24 @@ impl Meter for NoMeter {
     }
 }
 
+/// A meter that counts its own readings, for the tests: whatever is
+/// measured between two readings costs exactly one unit (the reading after
+/// it).
+#[cfg(test)]
+pub(crate) struct Ticks(pub(crate) u64);
+
+#[cfg(test)]
+impl Meter for Ticks {
+    fn now(&mut self) -> u64 {
+        self.0 += 1;
+        self.0
+    }
+
+    fn cost(&self, start: u64, end: u64) -> u64 {
+        end - start
+    }
+}
+
 /// The costs of a run's controller updates, in the meter's unit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct UpdateCost {

@@ -1,28 +1,35 @@
 //! The firmware's suite: each controller built on the device from the
 //! airframe, flown through its [`HoverRecovery`] and judged by its bounds.
 
-// With a subject's feature off, its imports and helpers go unused.
-#![cfg_attr(
-    not(all(
-        feature = "lqr",
-        feature = "fl-lqr",
-        feature = "nmpc",
-        feature = "nmpc-rti",
-        feature = "geometric",
-        feature = "pid-cascade"
-    )),
-    allow(unused_imports, dead_code, unreachable_code, unused_variables)
-)]
-
 use crate::{Bounds, HoverRecovery, Meter, NoMeter, RecoveryReport};
 use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2};
 use quad_control::care::{self, CareOptions};
-use quad_control::feedback_linearization::{AxisWeights, FlLqr, FlLqrGains};
-use quad_control::geometric::{Geometric, GeometricGains};
+use quad_control::feedback_linearization::{AxisWeights, FlLqr};
+use quad_control::geometric::Geometric;
 use quad_control::lqr::{hover_linearization, Lqr, LqrWeights};
-use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig, RtiNmpc, RtiOptions};
-use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
-use quad_control::{ControlError, Controller};
+use quad_control::nmpc::{HoldReference, Nmpc, RtiNmpc};
+use quad_control::pid_cascade::PidCascade;
+use quad_control::ControlError;
+// What only some subjects' runs use (and the documentation links to).
+#[cfg(any(doc, feature = "fl-lqr"))]
+use quad_control::feedback_linearization::FlLqrGains;
+#[cfg(any(doc, feature = "geometric"))]
+use quad_control::geometric::GeometricGains;
+#[cfg(any(doc, feature = "nmpc", feature = "nmpc-rti"))]
+use quad_control::nmpc::NmpcConfig;
+#[cfg(any(doc, feature = "nmpc-rti"))]
+use quad_control::nmpc::RtiOptions;
+#[cfg(feature = "pid-cascade")]
+use quad_control::pid_cascade::{CascadeRates, PidCascadeGains};
+#[cfg(any(
+    feature = "lqr",
+    feature = "fl-lqr",
+    feature = "nmpc",
+    feature = "nmpc-rti",
+    feature = "geometric",
+    feature = "pid-cascade"
+))]
+use quad_control::Controller;
 use quad_model::scalar::{c, Real};
 use quad_model::Params;
 
@@ -253,6 +260,17 @@ pub fn run_subject<T: Real>(
 /// # Errors
 ///
 /// As [`run_subject`].
+#[cfg_attr(
+    not(any(
+        feature = "lqr",
+        feature = "fl-lqr",
+        feature = "nmpc",
+        feature = "nmpc-rti",
+        feature = "geometric",
+        feature = "pid-cascade"
+    )),
+    allow(unused_variables)
+)]
 pub fn run_subject_metered<T: Real>(
     params: &Params<T>,
     subject: Subject,
@@ -261,26 +279,25 @@ pub fn run_subject_metered<T: Real>(
     let scenario: HoverRecovery<T> = subject.scenario();
     // One frame per controller (not inlined together), so the stack needed
     // is that of the largest controller, not of all three.
-    let (recovery, care_residual) = match subject {
+    let flown: Result<(RecoveryReport<T>, T), ControlError> = match subject {
         #[cfg(feature = "lqr")]
-        Subject::Lqr => run_lqr(params, &scenario, meter)?,
+        Subject::Lqr => run_lqr(params, &scenario, meter),
         #[cfg(feature = "fl-lqr")]
-        Subject::FlLqr => run_fl_lqr(params, &scenario, meter)?,
+        Subject::FlLqr => run_fl_lqr(params, &scenario, meter),
         #[cfg(feature = "nmpc")]
-        Subject::Nmpc => run_nmpc(params, &scenario, meter)?,
+        Subject::Nmpc => run_nmpc(params, &scenario, meter),
         #[cfg(feature = "nmpc-rti")]
-        Subject::NmpcRti => run_nmpc_rti(params, &scenario, meter)?,
+        Subject::NmpcRti => run_nmpc_rti(params, &scenario, meter),
         #[cfg(any(feature = "geometric", feature = "pid-cascade"))]
         Subject::Geometric | Subject::PidCascade if subject.available() => {
-            (run_law(params, &scenario, subject, meter)?, T::zero())
+            run_law(params, &scenario, subject, meter).map(|r| (r, T::zero()))
         }
         #[allow(unreachable_patterns)]
-        _ => {
-            return Err(ControlError::Config {
-                reason: "subject not compiled in (cargo feature of quad-selftest)",
-            })
-        }
+        _ => Err(ControlError::Config {
+            reason: "subject not compiled in (cargo feature of quad-selftest)",
+        }),
     };
+    let (recovery, care_residual) = flown?;
     Ok(SubjectReport {
         subject,
         recovery,
@@ -322,6 +339,14 @@ fn run_law<T: Real>(
 /// closed loop: one copy of its code in the firmware's flash instead of
 /// one per controller (with five controllers, the copies no longer fit in
 /// 256 KiB).
+#[cfg(any(
+    feature = "lqr",
+    feature = "fl-lqr",
+    feature = "nmpc",
+    feature = "nmpc-rti",
+    feature = "geometric",
+    feature = "pid-cascade"
+))]
 fn fly<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
