@@ -19,7 +19,7 @@ use quad_control::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use quad_control::lqi::{Lqi, LqiWeights};
 use quad_control::lqr::{DecentralizedLqr, Lqr, LqrWeights};
 use quad_control::nmpc::rti::RtiNmpc;
-use quad_control::nmpc::{HoldReference, Nmpc, NmpcConfig};
+use quad_control::nmpc::{HoldReference, Nmpc};
 use quad_control::pid_cascade::{CascadeRates, PidCascade, PidCascadeGains};
 use quad_control::supervisor::Supervisor;
 use quad_control::Allocator;
@@ -628,12 +628,7 @@ pub unsafe extern "C" fn quad_rti10_init_f32(
     sqp_iterations: u32,
     qp_iterations: u32,
 ) -> QuadStatus {
-    unsafe {
-        imp::controller_init::<f32, _>(rti, size, params, |p| {
-            let opts = imp::rti_options(sqp_iterations, qp_iterations);
-            ctl(Rti10F32::holding(p, &NmpcConfig::standard(p), &opts))
-        })
-    }
+    unsafe { imp::rti_init::<f32, 10>(rti, size, params, sqp_iterations, qp_iterations) }
 }
 
 /// One update of the N = 10 RTI NMPC.
@@ -678,12 +673,7 @@ pub unsafe extern "C" fn quad_rti20_init_f32(
     sqp_iterations: u32,
     qp_iterations: u32,
 ) -> QuadStatus {
-    unsafe {
-        imp::controller_init::<f32, _>(rti, size, params, |p| {
-            let opts = imp::rti_options(sqp_iterations, qp_iterations);
-            ctl(Rti20F32::holding(p, &NmpcConfig::standard(p), &opts))
-        })
-    }
+    unsafe { imp::rti_init::<f32, 20>(rti, size, params, sqp_iterations, qp_iterations) }
 }
 
 /// One update of the N = 20 RTI NMPC.

@@ -2,7 +2,7 @@
 //! and `f32` entry points (`api_f64`, `api_f32`) only name their types and
 //! call these, inside [`guard`].
 
-use crate::memory::{get, get_mut, init, out, put, read, Object};
+use crate::memory::{get, get_mut, init, init_in_place, out, put, read, Object};
 use crate::status::{guard, AbiResult, QuadStatus};
 use crate::types::*;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -12,8 +12,8 @@ use quad_control::feedback_linearization::{AxisWeights, FlLqrGains};
 use quad_control::geometric::GeometricGains;
 use quad_control::inverse_dynamics::InverseDynamicsGains;
 use quad_control::lqr::LqrWeights;
-use quad_control::nmpc::rti::RtiOptions;
-use quad_control::nmpc::NmpcConfig;
+use quad_control::nmpc::rti::{RtiNmpc, RtiOptions};
+use quad_control::nmpc::{HoldReference, NmpcConfig};
 use quad_control::pid_cascade::CascadeRates;
 use quad_control::supervisor::{Active, HealthLimits, Supervisor, SwitchPolicy, SwitchReason};
 use quad_control::{Allocator, ControlError, Controller};
@@ -384,6 +384,32 @@ where
     Params<T>: Object,
 {
     call(|| unsafe { init(c, size, || make(get::<Params<T>>(p)?)) })
+}
+
+/// Builds the RTI NMPC of horizon `N` (`NmpcConfig::standard`, the
+/// options of [`rti_options`]) for the airframe at `p` into the object at
+/// `c`, in place: `RtiNmpc::unconfigured` written into the object, then
+/// `configure`d there (as the firmware builds it), where a controller
+/// built by value is moved through the stack.
+pub(crate) unsafe fn rti_init<T: Real, const N: usize>(
+    c: *mut <RtiNmpc<T, N, HoldReference> as Object>::Opaque,
+    size: usize,
+    p: *const <Params<T> as Object>::Opaque,
+    sqp_iterations: u32,
+    qp_iterations: u32,
+) -> QuadStatus
+where
+    Params<T>: Object,
+    RtiNmpc<T, N, HoldReference>: Object,
+{
+    call(|| unsafe {
+        init_in_place(c, size, |v: *mut RtiNmpc<T, N, HoldReference>| {
+            let params = get::<Params<T>>(p)?;
+            v.write(RtiNmpc::unconfigured(params, HoldReference));
+            let opts = rti_options(sqp_iterations, qp_iterations);
+            ctl((*v).configure(params, &NmpcConfig::standard(params), &opts))
+        })
+    })
 }
 
 /// One update of the controller at `c`: the state and reference are

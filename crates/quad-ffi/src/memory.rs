@@ -99,6 +99,36 @@ pub(crate) unsafe fn init<V: Object>(
     Ok(())
 }
 
+/// Builds a `V` in place in the caller's opaque object at `p` of `size`
+/// bytes: as [`init`], but `build` writes the value through the pointer it
+/// is given (e.g. an unconfigured controller, then configured through
+/// `&mut`), so a large object is never returned by value and moved (each
+/// move is another copy of it on the stack). The object is tagged only when
+/// `build` succeeds.
+///
+/// # Safety
+/// A non-null, aligned `p` points to `size` writable bytes; `build` leaves
+/// a valid `V` at the pointer when it returns `Ok`.
+pub(crate) unsafe fn init_in_place<V: Object>(
+    p: *mut V::Opaque,
+    size: usize,
+    build: impl FnOnce(*mut V) -> AbiResult,
+) -> AbiResult {
+    #[allow(clippy::let_unit_value)]
+    let () = V::FITS;
+    check_ptr(p)?;
+    if size < size_of::<Slot<V>>() {
+        return Err(QuadStatus::BufferTooSmall);
+    }
+    let slot = p.cast::<Slot<V>>();
+    // SAFETY: as in `init`.
+    unsafe { core::ptr::addr_of_mut!((*slot).tag).write(NO_TAG) };
+    build(unsafe { core::ptr::addr_of_mut!((*slot).value) })?;
+    // SAFETY: as above.
+    unsafe { core::ptr::addr_of_mut!((*slot).tag).write(V::TAG) };
+    Ok(())
+}
+
 /// The value in an initialized object.
 ///
 /// # Safety
