@@ -99,15 +99,27 @@ fn print_state(label: &str, x: &State<f32>) {
     );
 }
 
-/// [`stack_peak`], with the check every measured region makes: a stack
-/// that reached the bottom of its region prints a failure and clears `ok`.
-fn checked_peak(ok: &mut bool) -> usize {
-    let (stack, overflow) = stack_peak();
-    if overflow {
-        hprintln!("  FAIL: the stack reached the bottom of its region");
-        *ok = false;
+/// What the run found so far: whether everything passed, and the largest
+/// peak stack of the regions measured (the kernels' included: the RAM
+/// figure is the largest of them all).
+struct Verdict {
+    ok: bool,
+    peak: usize,
+}
+
+impl Verdict {
+    /// [`stack_peak`] of the region just run, with the check every
+    /// measured region makes: a stack that reached the bottom of its region
+    /// prints a failure and fails the run.
+    fn stack(&mut self) -> usize {
+        let (stack, overflow) = stack_peak();
+        self.peak = self.peak.max(stack);
+        if overflow {
+            hprintln!("  FAIL: the stack reached the bottom of its region");
+            self.ok = false;
+        }
+        stack
     }
-    stack
 }
 
 fn print_report(r: &SubjectReport<f32>, stack: usize) {
@@ -201,9 +213,9 @@ fn describe(s: Subject) -> &'static str {
 /// One call of each building block (allocation, the LQR's steps, the
 /// hover CARE; the ESKF's steps in an image with the `estimator` feature),
 /// measured in instructions after repainting the stack, printed as
-/// `icount-kernel` lines; clears `ok` on an error or a stack overflow.
+/// `icount-kernel` lines; fails `v` on an error or a stack overflow.
 #[inline(never)]
-fn kernels(params: &Params<f32>, meter: &mut dyn Meter, ok: &mut bool) {
+fn kernels(params: &Params<f32>, meter: &mut dyn Meter, v: &mut Verdict) {
     #[cfg(feature = "kernels")]
     {
         hprintln!(
@@ -211,7 +223,7 @@ fn kernels(params: &Params<f32>, meter: &mut dyn Meter, ok: &mut bool) {
         );
         repaint();
         let r = quad_selftest::measure_kernels(params, meter);
-        report_kernels(r.as_ref().map(|k| &k[..]), ok);
+        report_kernels(r.as_ref().map(|k| &k[..]), v);
     }
     #[cfg(feature = "estimator")]
     {
@@ -220,14 +232,14 @@ fn kernels(params: &Params<f32>, meter: &mut dyn Meter, ok: &mut bool) {
         );
         repaint();
         let r = quad_selftest::measure_estimator::<f32>(meter);
-        report_kernels(r.as_ref().map(|k| &k[..]), ok);
+        report_kernels(r.as_ref().map(|k| &k[..]), v);
     }
     #[cfg(feature = "nmpc")]
     {
         hprintln!("[nmpc caps] one NMPC update (N = 10) at the step onset per iteration cap");
         repaint();
         let r = quad_selftest::nmpc_cap_costs(params, meter);
-        hprintln!("  peak stack {} B", checked_peak(ok));
+        hprintln!("  peak stack {} B", v.stack());
         match r {
             Ok(costs) => {
                 for (cap, (cost, it)) in quad_selftest::NMPC_CAPS.iter().zip(costs) {
@@ -243,19 +255,19 @@ fn kernels(params: &Params<f32>, meter: &mut dyn Meter, ok: &mut bool) {
             }
             Err(e) => {
                 hprintln!("  FAIL: {}", e);
-                *ok = false;
+                v.ok = false;
             }
         }
     }
-    let _ = (params, meter, ok);
+    let _ = (params, meter, v);
 }
 
 #[cfg(feature = "kernels")]
 fn report_kernels(
     r: Result<&[quad_selftest::KernelCost], &quad_selftest::KernelError>,
-    ok: &mut bool,
+    v: &mut Verdict,
 ) {
-    hprintln!("  peak stack {} B", checked_peak(ok));
+    hprintln!("  peak stack {} B", v.stack());
     match r {
         Ok(ks) => {
             for k in ks {
@@ -265,7 +277,7 @@ fn report_kernels(
         }
         Err(e) => {
             hprintln!("  FAIL: {}", e);
-            *ok = false;
+            v.ok = false;
         }
     }
 }
@@ -286,7 +298,7 @@ fn run() -> bool {
     let (lo, hi) = stack_region();
     hprintln!("stack region 0x{:08x}..0x{:08x} ({} B)", lo, hi, hi - lo);
 
-    let mut ok = true;
+    let mut v = Verdict { ok: true, peak: 0 };
     let mut meter = match icount::Icount::calibrate() {
         Ok(m) => {
             hprintln!(
@@ -303,16 +315,15 @@ fn run() -> bool {
                 e.measured[1],
                 icount::SHIFT
             );
-            ok = false;
+            v.ok = false;
             None
         }
     };
     let mut none = quad_selftest::NoMeter;
     if let Some(m) = &mut meter {
-        kernels(&params, m, &mut ok);
+        kernels(&params, m, &mut v);
     }
     let mut costs = [quad_selftest::UpdateCost::default(); Subject::ALL.len()];
-    let mut overall_peak = 0usize;
     for (i, s) in Subject::ALL.into_iter().enumerate() {
         if !s.available() {
             hprintln!("[{}] not in this image (cargo feature)", s.name());
@@ -329,8 +340,7 @@ fn run() -> bool {
             None => &mut none,
         };
         let result = measured(&params, s, m);
-        let stack = checked_peak(&mut ok);
-        overall_peak = overall_peak.max(stack);
+        let stack = v.stack();
         match result {
             Ok(r) => {
                 print_report(&r, stack);
@@ -339,13 +349,13 @@ fn run() -> bool {
                     None => hprintln!("  PASS"),
                     Some(what) => {
                         hprintln!("  FAIL: {} out of bounds", what);
-                        ok = false;
+                        v.ok = false;
                     }
                 }
             }
             Err(e) => {
                 hprintln!("  FAIL: {}", e);
-                ok = false;
+                v.ok = false;
             }
         }
     }
@@ -361,8 +371,7 @@ fn run() -> bool {
             None => &mut none,
         };
         let result = estimated(&params, m);
-        let stack = checked_peak(&mut ok);
-        overall_peak = overall_peak.max(stack);
+        let stack = v.stack();
         match result {
             Ok(r) => {
                 print_report(&r, stack);
@@ -370,14 +379,14 @@ fn run() -> bool {
                     None => hprintln!("  PASS"),
                     Some(what) => {
                         hprintln!("  FAIL: {} out of bounds", what);
-                        ok = false;
+                        v.ok = false;
                     }
                 }
                 Some(r.recovery.update_cost)
             }
             Err(e) => {
                 hprintln!("  FAIL: {}", e);
-                ok = false;
+                v.ok = false;
                 None
             }
         }
@@ -391,12 +400,12 @@ fn run() -> bool {
         "static RAM: .data {} B, .bss {} B; peak stack {} B (over the whole run {} B)",
         data,
         bss,
-        overall_peak,
-        total_peak.max(overall_peak)
+        v.peak,
+        total_peak.max(v.peak)
     );
     hprintln!(
         "RAM in use: {} B of 65536",
-        data + bss + total_peak.max(overall_peak)
+        data + bss + total_peak.max(v.peak)
     );
     if meter.is_some() {
         hprintln!("instructions per update (f32, Cortex-M4F):");
@@ -426,8 +435,15 @@ fn run() -> bool {
             );
         }
     }
-    hprintln!("{}", if ok { "SELFTEST PASS" } else { "SELFTEST FAIL" });
-    ok
+    hprintln!(
+        "{}",
+        if v.ok {
+            "SELFTEST PASS"
+        } else {
+            "SELFTEST FAIL"
+        }
+    );
+    v.ok
 }
 
 #[entry]
