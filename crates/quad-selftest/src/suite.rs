@@ -6,11 +6,13 @@ use nalgebra::{Matrix1, Matrix2, Matrix4, SMatrix, Vector2};
 use quad_control::care::{self, CareOptions};
 use quad_control::feedback_linearization::{AxisWeights, FlLqr};
 use quad_control::geometric::Geometric;
-use quad_control::lqr::{hover_linearization, Lqr, LqrWeights};
+use quad_control::lqr::{hover_linearization, Lqr};
 use quad_control::nmpc::{HoldReference, Nmpc, RtiNmpc};
 use quad_control::pid_cascade::PidCascade;
 use quad_control::ControlError;
 // What only some subjects' runs use (and the documentation links to).
+#[cfg(any(doc, feature = "lqr"))]
+use quad_control::lqr::LqrWeights;
 #[cfg(any(doc, feature = "fl-lqr"))]
 use quad_control::feedback_linearization::FlLqrGains;
 #[cfg(any(doc, feature = "geometric"))]
@@ -407,6 +409,7 @@ fn run_nmpc<T: Real>(
 
 /// The iteration caps [`nmpc_cap_costs`] measures the suite's NMPC at
 /// (40 is [`NmpcConfig::standard`]'s).
+#[cfg(feature = "nmpc")]
 pub const NMPC_CAPS: [u32; 5] = [1, 2, 5, 10, 40];
 
 /// One update of the suite's NMPC ([`SuiteNmpc`], N = [`NMPC_HORIZON`])
