@@ -10,12 +10,25 @@
  * Rust and compares bit for bit (build with -ffp-contract=off).
  *
  * Build with -DQUAD_F32 for float, else double. Exit status 0 on success.
+ * With -DQUAD_DEVICE (and -DQUAD_F32) it is the bare-metal program of
+ * device.c: no C library, the figures printed as exact hex floats only;
+ * scripts/test-ffi runs it under QEMU and tests/c_closed_loop.rs holds its
+ * output to the same Rust loop (QUAD_FFI_DEVICE_ESTIMATED_LOG).
  */
 #include "quad.h"
 
+#ifdef QUAD_DEVICE
+/* Bare metal (device.c): memcpy and memset are the Rust library's. */
+void *memcpy(void *, const void *, size_t);
+void *memset(void *, int, size_t);
+void device_puts(const char *s);
+void device_put_uint(uint32_t v);
+#define NAN __builtin_nanf("")
+#else
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#endif
 
 #ifdef QUAD_F32
 typedef float real;
@@ -31,18 +44,62 @@ typedef double real;
 #define SCALAR "f64"
 #endif
 
+#ifdef QUAD_DEVICE
+static void say(const char *s) { device_puts(s); }
+
+/* A float as the hex float `0x<m>p<e>` (the value m 2^e, m an integer),
+ * exact, in the form tests/c_closed_loop.rs reads (`%a` without printf). */
+static void say_hex_float(float v) {
+    union {
+        float f;
+        uint32_t u;
+    } b = {v};
+    uint32_t frac = b.u & 0x7fffffu, bexp = (b.u >> 23) & 0xffu;
+    uint32_t m = bexp == 0 ? frac : (frac | 0x800000u);
+    int e = bexp == 0 ? -149 : (int)bexp - 150;
+    char buf[12];
+    int i = 11;
+    buf[i] = 0;
+    do {
+        buf[--i] = "0123456789abcdef"[m & 0xf];
+        m >>= 4;
+    } while (m != 0);
+    say(b.u >> 31 ? "-0x" : "0x");
+    say(&buf[i]);
+    say(e < 0 ? "p-" : "p");
+    device_put_uint((uint32_t)(e < 0 ? -e : e));
+}
+
+static void say_uint(unsigned v) { device_put_uint(v); }
+#else
+static void say(const char *s) { fputs(s, stdout); }
+static void say_uint(unsigned v) { printf("%u", v); }
+#endif
+
 static int check(enum QuadStatus s, const char *what) {
     if (s != QUAD_STATUS_OK) {
-        printf("FAIL: %s: %s\n", what, quad_status_str((int)s));
+        say("FAIL: ");
+        say(what);
+        say(": ");
+        say(quad_status_str((int)s));
+        say("\n");
         return 1;
     }
     return 0;
 }
 
 static void hex(const char *name, const real *v, int n) {
-    printf("hex %s", name);
-    for (int i = 0; i < n; i++) printf(" %a", (double)v[i]);
-    printf("\n");
+    say("hex ");
+    say(name);
+    for (int i = 0; i < n; i++) {
+#ifdef QUAD_DEVICE
+        say(" ");
+        say_hex_float(v[i]);
+#else
+        printf(" %a", (double)v[i]);
+#endif
+    }
+    say("\n");
 }
 
 int main(void) {
@@ -150,6 +207,9 @@ int main(void) {
         check(S(quad_supervisor_status)(&sup, &st), "status"))
         return 1;
 
+#ifdef QUAD_DEVICE
+    say("[lqr on ekf] from C (f32, Cortex-M4F), 3 s, plant and IMU 1 kHz, mocap 100 Hz, LQR 200 Hz\n");
+#else
     real dx = x.position[0] - ref.position[0], dy = x.position[1] - ref.position[1],
          dz = x.position[2] - ref.position[2];
     real ex = final_est.position[0] - x.position[0], ey = final_est.position[1] - x.position[1],
@@ -165,6 +225,7 @@ int main(void) {
     printf("  supervisor: switch reason %u before the GPS fix, %u after (%u on the fallback)\n",
            reason_before, st.last_reason, st.active);
     printf("  sizeof eskf %u B\n", (unsigned)sizeof eskf);
+#endif
     hex("state", &x.position[0], 12);
     hex("estimate", &final_est.position[0], 12);
     hex("deviations", &dev.position[0], 15);
@@ -174,8 +235,17 @@ int main(void) {
     hex("health", h, 4);
     const real verdicts[3] = {gps.nis, vel.nis, baro.nis};
     hex("verdicts", verdicts, 3);
-    printf("counts %u %u %u %u %u %u %u %u %u\n", accepted, rejected, resets, gps.outcome,
-           vel.outcome, baro.outcome, after.consecutive_rejections, reason_before, st.last_reason);
+    const unsigned counts[9] = {accepted,    rejected,
+                                resets,      gps.outcome,
+                                vel.outcome, baro.outcome,
+                                after.consecutive_rejections, reason_before,
+                                st.last_reason};
+    say("counts");
+    for (int i = 0; i < 9; i++) {
+        say(" ");
+        say_uint(counts[i]);
+    }
+    say("\n");
 
     /* Refusals come back as codes; a failed init leaves no filter. */
     const real zero3[3] = {R(0), R(0), R(0)};
@@ -185,9 +255,9 @@ int main(void) {
         S(quad_eskf_init)(&eskf, 8, NULL, &x) != QUAD_STATUS_BUFFER_TOO_SMALL ||
         S(quad_eskf_init)(&eskf, sizeof eskf, NULL, NULL) != QUAD_STATUS_NULL_POINTER ||
         S(quad_eskf_state)(&eskf, NULL, &final_est, NULL) != QUAD_STATUS_NOT_INITIALIZED) {
-        printf("FAIL: bad arguments not refused\n");
+        say("FAIL: bad arguments not refused\n");
         return 1;
     }
-    printf("C ESTIMATED LOOP PASS\n");
+    say("C ESTIMATED LOOP PASS\n");
     return 0;
 }

@@ -6,7 +6,10 @@
 //!
 //! `c/estimated_loop.c` flies the LQR on the error-state EKF's estimate
 //! (a simulated IMU propagating it, mocap poses fused) and reproduces the
-//! same loop written here in Rust on quad-estimate's `Eskf`, bit for bit.
+//! same loop written here in Rust on quad-estimate's `Eskf`, bit for bit;
+//! its device build (QEMU, f32) is held to the same loop when
+//! `scripts/test-ffi device` passes its output in
+//! `QUAD_FFI_DEVICE_ESTIMATED_LOG`.
 //!
 //! The compiler is `$CC` or `cc`; without one the test is skipped with a
 //! message, unless `QUAD_FFI_REQUIRE_CC=1` (set by scripts/test and
@@ -366,4 +369,21 @@ fn c_estimated_loop_reproduces_rust_bit_for_bit() {
     let out32 = run_c_file(&cc, "estimated_loop.c", true);
     print!("{out32}");
     same_estimated_loop_as_rust::<f32>(&out32);
+}
+
+/// The device build of `c/estimated_loop.c` (`-DQUAD_DEVICE -DQUAD_F32`,
+/// linked against the thumbv7em static library, run under QEMU
+/// mps2-an386 by `scripts/test-ffi device`, which points
+/// `QUAD_FFI_DEVICE_ESTIMATED_LOG` at its output) reproduces the same loop
+/// in Rust on the host, bit for bit. Without the variable there is no
+/// device output to check and the test says so.
+#[test]
+fn device_estimated_loop_reproduces_rust_bit_for_bit() {
+    let Some(log) = std::env::var_os("QUAD_FFI_DEVICE_ESTIMATED_LOG") else {
+        eprintln!("SKIPPED: no device output (scripts/test-ffi device sets QUAD_FFI_DEVICE_ESTIMATED_LOG)");
+        return;
+    };
+    let out = std::fs::read_to_string(&log).unwrap_or_else(|e| panic!("{log:?}: {e}"));
+    print!("{out}");
+    same_estimated_loop_as_rust::<f32>(&out);
 }

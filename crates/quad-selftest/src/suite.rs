@@ -11,12 +11,12 @@ use quad_control::nmpc::{HoldReference, Nmpc, RtiNmpc};
 use quad_control::pid_cascade::PidCascade;
 use quad_control::ControlError;
 // What only some subjects' runs use (and the documentation links to).
-#[cfg(any(doc, feature = "lqr"))]
-use quad_control::lqr::LqrWeights;
 #[cfg(any(doc, feature = "fl-lqr"))]
 use quad_control::feedback_linearization::FlLqrGains;
 #[cfg(any(doc, feature = "geometric"))]
 use quad_control::geometric::GeometricGains;
+#[cfg(any(doc, feature = "lqr"))]
+use quad_control::lqr::LqrWeights;
 #[cfg(any(doc, feature = "nmpc", feature = "nmpc-rti"))]
 use quad_control::nmpc::NmpcConfig;
 #[cfg(any(doc, feature = "nmpc-rti"))]
