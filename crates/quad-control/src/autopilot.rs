@@ -5,7 +5,8 @@
 //!
 //! ```text
 //! every outer_every calls:  cmd = outer.update(t, x, r)
-//!                           s   = Adapter::setpoint(level, cmd, x)     (crate::setpoint)
+//!                           s   = outer.ctbr(x, r) at CTBR if the law has it, else
+//!                                 Adapter::setpoint(level, cmd, x at the gyro's rates)
 //! every call (rate loop):   rotor speeds  s                           (held)
 //!                           normalized    allocate(Adapter::wrench(s))
 //!                           CTBR          W_sp = W_s + alpha_s (t - t_s)
@@ -15,6 +16,17 @@
 //!                                         (crate::tilt_priority), then as CTBR
 //!                           allocate [f_s, M], rate integrator anti-windup
 //! ```
+//!
+//! A law that states its own body-rate set point ([`Controller::ctbr`]:
+//! the geometric controller's attitude loop, `W_sp = W_d - (k_R / k_W)
+//! e_R` with the reference's rate feed-forward) gives it at
+//! [`Level::Ctbr`] in place of the conversion of its wrench: between outer
+//! updates the rate loop then holds its attitude error, not the torque
+//! that error asked for. The conversion of a wrench ([`Adapter::ctbr`])
+//! starts the rate ramp at the gyro's rates: the set point reproduces the
+//! torque the law asked for about the rates the vehicle has, which a stale
+//! estimate's rates would not (the rate loop would hold the vehicle at the
+//! rates it had when the estimate froze).
 //!
 //! Between outer updates the set point is propagated with its own
 //! derivatives (first-order hold of the rates, the attitude integrated
@@ -86,6 +98,23 @@ impl<T: Real> AutopilotGains<T> {
             rate: g.rate,
             attitude: g.attitude,
         }
+    }
+}
+
+impl<T: Real> AutopilotGains<T> {
+    /// [`AutopilotGains::px4`] with a rate loop four times stiffer: `kp 80
+    /// 1/s` roll and pitch, `24 1/s` yaw (integral and derivative as
+    /// PX4's). A rate loop must be faster than the attitude loop above it:
+    /// PX4's 20 and 10 1/s are slower than the geometric law's own rate
+    /// damping (`k_W` 36 and 14.4 1/s on Belkheiri's airframe,
+    /// [`crate::geometric::GeometricGains::belkheiri`]), so that law flown
+    /// through CTBR lost 1.42x, 2.53x and 1.37x of its RMS deviation on
+    /// `belkheiri-smooth`, `flip` and `beniak-eight-smooth` even with the
+    /// outer loop at 1 kHz. At a 1 kHz rate loop `kp dt = 0.08`.
+    pub fn stiff() -> Self {
+        let mut g = Self::px4();
+        g.rate.kp = Vector3::new(c(80.0), c(80.0), c(24.0));
+        g
     }
 }
 
@@ -325,7 +354,14 @@ impl<T: Real, C: Controller<T>> Autopilot<T, C> {
                 let cmd = self.outer.update(t, state, reference)?;
                 self.outer_command = Some(cmd);
                 self.outer_in = self.rates.outer_every;
-                self.adapter.setpoint(self.level, &cmd, state)?
+                match (self.level, self.outer.ctbr(state, reference)) {
+                    (Level::Ctbr, Some(s)) => Setpoint::Ctbr(s?),
+                    _ => {
+                        let mut at_gyro = *state;
+                        at_gyro.rates = *gyro;
+                        self.adapter.setpoint(self.level, &cmd, &at_gyro)?
+                    }
+                }
             }
             (_, Some(s)) => s,
         };

@@ -3,6 +3,7 @@
 use crate::allocation::{Allocation, Limits};
 use crate::error::ControlError;
 use crate::reference::Reference;
+use crate::setpoint::Ctbr;
 use crate::supervisor::EstimatorHealth;
 use nalgebra::Vector4;
 use quad_model::{Real, State, Wrench};
@@ -78,6 +79,22 @@ pub trait Controller<T: Real> {
     /// it. Default: ignored (a law with no use for it).
     fn set_estimator_health(&mut self, health: &EstimatorHealth<T>) {
         let _ = health;
+    }
+
+    /// Collective thrust and body rates at `state` as the law itself states
+    /// them, for a law whose attitude loop has an explicit body-rate set
+    /// point (the geometric controller: [`crate::geometric::Geometric::ctbr`]).
+    /// An autopilot flying the law through [`crate::setpoint::Level::Ctbr`]
+    /// takes these instead of converting the wrench
+    /// ([`crate::setpoint::Adapter::ctbr`]). Default: `None` (the law gives
+    /// a wrench only).
+    fn ctbr(
+        &self,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Option<Result<Ctbr<T>, ControlError>> {
+        let _ = (state, reference);
+        None
     }
 
     /// Diagnostics of the last update. Default: all zero.

@@ -92,6 +92,7 @@ use crate::controller::{Command, Controller};
 use crate::error::ControlError;
 use crate::flatness::{frame, reference_attitude, vee_skew, DesiredAttitude};
 use crate::reference::Reference;
+use crate::setpoint::Ctbr;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use quad_model::rotation::rotation;
 use quad_model::scalar::{all_finite, c, Real};
@@ -323,6 +324,58 @@ impl<T: Real> Geometric<T> {
     }
 }
 
+impl<T: Real> Geometric<T> {
+    /// The law as collective thrust and body rates: the thrust `f` of
+    /// [`Geometric::terms`] and the rate set point of its attitude loop.
+    ///
+    /// The law's angular acceleration is a rate loop of gain `k_W` around
+    /// an attitude loop of gain `k_R / k_W`:
+    ///
+    /// ```text
+    /// alpha = -k_R e_R - k_W (W - W_d) + W_d'_body
+    ///       = k_W (W_sp - W) + W_d'_body,   W_sp = W_d - (k_R / k_W) e_R
+    /// W_d'_body = d/dt (R' R_r W_r) = -W x W_d + R' R_r W_r'
+    /// ```
+    ///
+    /// (per body axis, `/` component-wise), so the set point is `W_sp` and
+    /// its rate of change the feed-forward `W_d'_body`: an autopilot's rate
+    /// loop closes `W_sp` on the gyro at its own rate, and between outer
+    /// updates only the attitude error is held, not the torque it asks
+    /// for. This is the body-rate output of Mellinger and Kumar's and
+    /// Lee's SE(3) laws on PX4 offboard and Crazyflie (rate feed-forward
+    /// from the reference's jerk, [`crate::flatness`], plus a P term on the
+    /// attitude error).
+    ///
+    /// # Errors
+    /// As [`Geometric::terms`].
+    pub fn ctbr(
+        &self,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Result<Ctbr<T>, ControlError> {
+        let t = self.terms(state, reference)?;
+        let g = &self.gains;
+        let w_d = state.rates - t.e_w;
+        let r = rotation(state.roll(), state.pitch(), state.yaw());
+        let rt_rr = r.transpose() * t.feed_forward.rotation;
+        let acceleration = rt_rr * t.feed_forward.acceleration - state.rates.cross(&w_d);
+        let rates = w_d - g.kr.component_div(&g.kw).component_mul(&t.e_r);
+        // Rotors that only push: a thrust the law asks below zero (the body
+        // upside down) is none, as the allocator makes it flown directly.
+        let thrust = t.wrench.thrust.max(T::zero());
+        if !(all_finite(&rates) && all_finite(&acceleration)) {
+            return Err(ControlError::Solver {
+                reason: "geometric control produced non-finite body rates",
+            });
+        }
+        Ok(Ctbr {
+            thrust,
+            rates,
+            acceleration,
+        })
+    }
+}
+
 /// The attitude error of the error rotation `e = R_d' R`: the paper's
 /// `1/2 vee(e - e')` (`sin(theta)` times the axis), or for
 /// [`AttitudeError::Saturated`] beyond a quarter turn (`tr(e) < 1`) the
@@ -355,6 +408,14 @@ impl<T: Real> Controller<T> for Geometric<T> {
 
     fn name(&self) -> &'static str {
         "geometric"
+    }
+
+    fn ctbr(
+        &self,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Option<Result<Ctbr<T>, ControlError>> {
+        Some(Geometric::ctbr(self, state, reference))
     }
 }
 
@@ -455,6 +516,52 @@ mod tests {
         let mut bad = GeometricGains::belkheiri();
         bad.min_lift = Some(1.5);
         assert!(Geometric::new(&p, &bad).is_err());
+    }
+
+    /// GIVEN a tilted, spinning vehicle off a curved reference WHEN the law
+    /// is given as CTBR THEN a rate loop of gain `k_W` (no integral, no
+    /// derivative) on that set point asks for the law's own torque, and a
+    /// vehicle upside down above its set point gets no thrust rather than
+    /// a negative one.
+    #[test]
+    fn ctbr_through_a_rate_loop_of_gain_kw_is_the_law() {
+        use crate::pid::PidGains;
+        use crate::rate_loop::RateLoop;
+        let p = Params::<f64>::belkheiri2012();
+        let c = lee();
+        let r = Reference::new(
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(1.0, 0.5, 0.0),
+            Vector3::new(3.0, -2.0, 1.0),
+            0.3,
+        )
+        .with_jerk(Vector3::new(1.0, 2.0, -1.0))
+        .with_yaw_rate(0.5);
+        let mut x = State::at_rest(Vector3::new(0.1, -0.1, 1.2), 0.1);
+        x.euler = Vector3::new(0.3, -0.2, 0.1);
+        x.rates = Vector3::new(0.5, -0.4, 0.2);
+        let law = c.terms(&x, &r).unwrap().wrench;
+        let s = c.ctbr(&x, &r).unwrap();
+        assert_eq!(s.thrust, law.thrust);
+        let g = PidGains {
+            kp: c.gains().kw,
+            ki: Vector3::zeros(),
+            kd: Vector3::zeros(),
+            integral_limit: Vector3::repeat(1.0),
+            derivative_cutoff: 100.0,
+        };
+        let mut rl = RateLoop::new(p.inertia(), &g).unwrap();
+        let m = rl.torque(&s.rates, &x.rates, &s.acceleration, 1e-3);
+        assert!(
+            (m - law.torque).norm() < 1e-12 * law.torque.norm(),
+            "{m} {}",
+            law.torque
+        );
+        let mut up = State::at_rest(Vector3::new(0.0, 0.0, 3.0), 0.0);
+        up.euler.x = 3.0;
+        let hover = Reference::hover_at(Vector3::new(0.0, 0.0, 1.0), 0.0);
+        assert!(c.terms(&up, &hover).unwrap().wrench.thrust < 0.0);
+        assert_eq!(c.ctbr(&up, &hover).unwrap().thrust, 0.0);
     }
 
     #[test]

@@ -26,7 +26,7 @@ use crate::series::Supervision;
 use crate::simulate;
 use nalgebra::Vector3;
 use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates};
-use quad_control::setpoint::Level;
+use quad_control::setpoint::{Ctbr, Level};
 use quad_control::supervisor::EstimatorHealth;
 use quad_control::{Command, ControlError, Controller, Diagnostics, Reference};
 use quad_model::State;
@@ -122,6 +122,13 @@ impl Controller<f64> for Outer {
     fn name(&self) -> &'static str {
         self.0.name()
     }
+    fn ctbr(
+        &self,
+        state: &State<f64>,
+        reference: &Reference<f64>,
+    ) -> Option<Result<Ctbr<f64>, ControlError>> {
+        self.0.ctbr(state, reference)
+    }
     fn reset(&mut self) {
         self.0.reset();
     }
@@ -184,7 +191,7 @@ pub fn simulate_autopilot(
         &s.believed,
         outer,
         options.level,
-        &AutopilotGains::px4(),
+        &AutopilotGains::stiff(),
         &rates,
     )
     .map_err(|error| SimError::ControllerSetup {
