@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 use quad_control::allocation::Allocator;
 use quad_control::autopilot::{Autopilot, AutopilotGains, AutopilotRates, OUTER_NOT_DIVISOR};
 use quad_control::geometric::{Geometric, GeometricGains};
+use quad_control::pid::time_constant;
 use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
 use quad_control::setpoint::{Adapter, Level, Setpoint};
@@ -198,13 +199,16 @@ fn a_controller_flown_through_ctbr_reaches_a_step() {
     assert!((x.position - r.position).norm() < 0.02, "{}", x.position);
 }
 
-/// GIVEN a hover CTBR set point (zero rates, zero torque) made from an
-/// estimate at rest WHEN the gyro, read apart from the estimate, measures
-/// a 1 rad/s roll rate THEN the rate loop brakes it with `-kp J_xx` (the
-/// filtered derivative is zero on the first update, and a rate about one
-/// principal axis has no gyroscopic torque), whereas on the estimate's own (zero)
-/// rates it asks for no torque; a non-finite gyro reading passes the outer
-/// law's own command through, as a non-finite estimate does.
+/// GIVEN a hover wrench (zero torque) converted to CTBR at an estimate at
+/// rest WHEN the gyro, read apart from the estimate, measures a 1 rad/s
+/// roll rate THEN the set point's rates start at the gyro's, not the
+/// estimate's, so that the rate loop reproduces the law's (zero) torque
+/// about the rates the vehicle has instead of braking it to the rates of
+/// a stale estimate (a rate about one principal axis has no gyroscopic
+/// torque); the next update closes the rates on the gyro: a reading
+/// 0.1 rad/s above the set point gets `-kp J_xx 0.1` plus the filtered
+/// derivative's share. A non-finite gyro reading passes the outer law's
+/// own command through, as a non-finite estimate does.
 #[test]
 fn the_rate_loop_closes_on_the_gyro_not_on_a_stale_estimate() {
     let p = Params::<f64>::belkheiri2012();
@@ -225,15 +229,37 @@ fn the_rate_loop_closes_on_the_gyro_not_on_a_stale_estimate() {
     assert!(on_estimate.wrench.torque.norm() < 1e-12);
     let gyro = Vector3::new(1.0, 0.0, 0.0);
     let on_gyro = live.update_with_gyro(0.0, &x, &gyro, &r).unwrap();
-    let expected = -gains.rate.kp.x * p.inertia()[(0, 0)];
-    let tau = on_gyro.wrench.torque;
     assert!(
-        tau.x < 0.0 && (tau.x - expected).abs() < 1e-9 * expected.abs(),
-        "{tau} vs {expected}"
+        on_gyro.wrench.torque.norm() < 1e-12,
+        "{}",
+        on_gyro.wrench.torque
     );
     assert!((on_gyro.wrench.thrust - hover.thrust).abs() < 1e-12);
+    let Some(Setpoint::Ctbr(s)) = live.setpoint() else {
+        panic!("no CTBR set point")
+    };
+    assert!((s.rates - gyro).norm() < 1e-12, "{}", s.rates);
+    let Some(Setpoint::Ctbr(s)) = stale.setpoint() else {
+        panic!("no CTBR set point")
+    };
+    assert!(s.rates.norm() < 1e-12, "{}", s.rates);
+    let fast = Vector3::new(1.1, 0.0, 0.0);
+    let tau = live
+        .update_with_gyro(1e-3, &x, &fast, &r)
+        .unwrap()
+        .wrench
+        .torque;
+    let j = p.inertia()[(0, 0)];
+    let proportional = -gains.rate.kp.x * j * 0.1;
+    let tau_f = time_constant(gains.rate.derivative_cutoff);
+    let derivative = -gains.rate.kd.x * j * (0.1 / 1e-3) * (1e-3 / (1e-3 + tau_f));
+    let expected = proportional + derivative;
+    assert!(
+        (tau.x - expected).abs() < 1e-9 * expected.abs(),
+        "{tau} vs {expected}"
+    );
     let blind = live
-        .update_with_gyro(1e-3, &x, &Vector3::new(f64::NAN, 0.0, 0.0), &r)
+        .update_with_gyro(2e-3, &x, &Vector3::new(f64::NAN, 0.0, 0.0), &r)
         .unwrap();
     assert_eq!(blind.wrench, hover);
 }
