@@ -155,6 +155,13 @@ impl RController<f64> for Ctl {
     fn diagnostics(&self) -> Diagnostics<f64> {
         self.as_ref_dyn().diagnostics()
     }
+    fn ctbr(
+        &self,
+        state: &quad_model::State<f64>,
+        reference: &quad_control::Reference<f64>,
+    ) -> Option<Result<quad_control::setpoint::Ctbr<f64>, quad_control::ControlError>> {
+        self.as_ref_dyn().ctbr(state, reference)
+    }
 }
 
 /// `quadctl.simulate` logs a supervisor's switching status like quad-sim's
