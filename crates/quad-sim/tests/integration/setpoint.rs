@@ -21,8 +21,8 @@
 //!
 //! - `flip` / `geometric`: 3.18e-4 -> 2.33e-3 (7.32), 100 Hz direct
 //!   2.23e-3. The outer rate, not the interface: through CTBR with the
-//!   outer loop at 1 kHz it is 3.5e-4 (measured with kp 60), and the law
-//!   flown directly at 100 Hz loses as much. Likely the thrust, held for
+//!   outer loop at 1 kHz it is 3.09e-4 (0.97), and the law flown directly
+//!   at 100 Hz loses as much. Likely the thrust, held for
 //!   10 ms while the flip takes it from 2.1 g to 0.3 g and back within
 //!   half a second: ramping it with its rate (`m (A' . b3 + A . b3')`,
 //!   `A'` from the reference's jerk) was tried and not kept, 2.35 here
@@ -40,8 +40,10 @@
 //!   ramp reproduces its stale torque as the law flown directly applies
 //!   it, yet these laws' integrators and observers, updated on the frozen
 //!   state every 10 ms instead of every 1 ms, leave the vehicle elsewhere
-//!   when the estimate comes back; why the LQI then crashes through CTBR
-//!   and not directly was not established on this branch.
+//!   when the estimate comes back. With the outer loop at 1 kHz the LQI
+//!   through CTBR flies as directly (0.291, 1.00), so its crash is the 100
+//!   Hz outer rate on the frozen estimate; why flown directly at 100 Hz it
+//!   does not crash was not established on this branch.
 //!
 //! Once excluded, now asserted (figures of this branch): `belkheiri-smooth`
 //! / `geometric` (1.21e-5 -> 9.21e-6, 0.76; was 1.14), `beniak-circle-smooth`
