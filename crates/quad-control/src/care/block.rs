@@ -211,6 +211,30 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
 /// place: passing these arrays out by value (through a `Result`) copies them
 /// in every block, which costs time on the host and Thumb-2 code in each of
 /// the twelve instances (firmware flash has no room for it).
+// A build with `care-blocks-only` that names no order (a firmware linking
+// the crate without solving a CARE) has no kernel that calls this; the
+// allow keeps it, and what it calls, from being reported as dead there.
+#[cfg_attr(
+    all(
+        feature = "care-blocks-only",
+        not(any(
+            feature = "care-blocks-all",
+            feature = "care-block-1",
+            feature = "care-block-2",
+            feature = "care-block-3",
+            feature = "care-block-4",
+            feature = "care-block-5",
+            feature = "care-block-6",
+            feature = "care-block-7",
+            feature = "care-block-8",
+            feature = "care-block-9",
+            feature = "care-block-10",
+            feature = "care-block-11",
+            feature = "care-block-12",
+        ))
+    ),
+    allow(dead_code)
+)]
 pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     src: &Source<'_, T>,
     idx: &Indices,

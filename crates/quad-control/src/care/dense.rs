@@ -615,21 +615,55 @@ impl<T: RealField + Copy> Dw<T> {
     }
 }
 
+/// Largest condition number `kappa_2(R)` that [`cholesky_dw`] accepts for
+/// an `m x m` `R` in the precision of `T`: `1 / (16 m eps)`, about `1.4e14`
+/// (`m = 2`) and `7.0e13` (`m = 4`) in `f64`, `2.6e5` and `1.3e5` in `f32`.
+///
+/// `G = B R^-1 B'` is formed from a double-word factor: `L L' = R + E`
+/// with `|E| <= c m eps^2 |R|` (Higham 2002, Thm. 10.3, in a unit roundoff
+/// of order `eps^2`), so the relative error of `G` is about
+///
+/// ```text
+/// kappa(R) m eps^2  +  m eps        (factor, then the rounding of W = B L^-T)
+/// ```
+///
+/// and `kappa(R) <= 1 / (16 m eps)` keeps the first term at most `eps / 16`,
+/// below the residual target `16 eps` ([`CareOptions::residual_target`]
+/// (super::CareOptions::residual_target)) that the reported residual is
+/// measured against: the `G` the solver certifies its `P` for is `B R^-1 B'`
+/// to working precision, so the reported residual is the residual of the
+/// caller's equation. It is also the point where `R` is singular to working
+/// precision: a relative change of `16 m eps` in its entries can make an
+/// `R` of that condition number singular, so beyond it `R^-1` is not
+/// determined by the data as stored.
+pub(super) fn max_r_condition<T: RealField + Copy>(m: usize) -> T {
+    T::one() / (T::default_epsilon() * c(16.0 * m.max(1) as f64))
+}
+
 /// Cholesky factor `L` (lower) of the leading `m x m` block of `r`, in
-/// double-word arithmetic ([`Dw`]), or `None` when a pivot is at or below
-/// `1e-9 r_jj` (condition numbers above about `4e9`).
+/// double-word arithmetic ([`Dw`]), or `None` when `r` is not positive
+/// definite or its condition number may exceed [`max_r_condition`].
 ///
 /// A working-precision factor is the exact factor of `R + E` with
 /// `|E| <= m eps |R|`, which moves `R^-1` (and `G = B R^-1 B'`) by a
 /// relative `cond(R) eps`: `1e-6` at a condition number of `1e10` (two
 /// inputs that act almost alike), far above the residual the solver
-/// certifies. In double-word arithmetic that error is `cond(R) eps^2`, so
-/// `G` is accurate to working precision well beyond the bound. The bound
-/// is where an independent check in working precision can still confirm
-/// the answer (the `care` fuzz harness recomputes the residual with a
-/// working-precision `R^-1`; with pivots down to `16 m eps` it found an
-/// `R` whose answer it could not confirm, residual `6e-4` against `2e-17`
-/// reported, which was not resolved in the time of issue 21).
+/// certifies. In double-word arithmetic that error is `cond(R) eps^2`.
+///
+/// The condition number is bounded from the pivots `d_j = l_jj^2`,
+/// without an eigenvalue computation: with `rho = ||R||_inf` (the largest
+/// absolute row sum, at least `lambda_max`) and
+/// `det R = prod d_j = prod lambda_i >= lambda_min lambda_max^(m-1)`,
+///
+/// ```text
+/// kappa_2(R) = lambda_max / lambda_min <= rho^m / det R = prod_j (rho / d_j),
+/// ```
+///
+/// each factor at least 1. The bound exceeds `kappa` by
+/// `(rho / lambda_max)^m <= m^(m/2)` times `lambda_max / lambda_i` over
+/// the other eigenvalues: for CAREX 2.2's `R = [1 + e, 1; 1, 1]` it is
+/// `(2 + e)^2 / e`, `kappa (1 + O(e))`; for a diagonal `R` it is at most
+/// `(max r_jj / min r_jj)^m`.
 pub(super) fn cholesky_dw<T: RealField + Copy>(
     r: &[[T; MMAX]; MMAX],
     m: usize,
@@ -637,13 +671,20 @@ pub(super) fn cholesky_dw<T: RealField + Copy>(
     let split = splitter::<T>();
     let mut l = [[Dw::of(T::zero()); MMAX]; MMAX];
     let m = m.min(MMAX);
-    let tol_rel: T = c(1e-9);
+    let mut rho = T::zero();
+    for row in r.iter().take(m) {
+        rho = rho.max(row[..m].iter().fold(T::zero(), |s, &v| s + abs(v)));
+    }
+    let kmax = max_r_condition::<T>(m);
+    let mut kappa = T::one();
     for j in 0..m {
         let mut s = Dw::of(r[j][j]);
         for k in 0..j {
             s = s.add(l[j][k].mul(l[j][k], split).neg());
         }
-        if !(s.hi > r[j][j] * tol_rel && s.hi.is_finite()) {
+        // Written so that NaN fails too; an infinite factor fails the bound.
+        kappa *= rho / s.hi;
+        if !(s.hi > T::zero() && s.hi.is_finite() && kappa <= kmax) {
             return None;
         }
         let ljj = s.sqrt(split);

@@ -6,13 +6,48 @@ use super::graph::power_of_two_near;
 use super::CareError;
 use nalgebra::RealField;
 
+/// The diagonal of `D` and the factor `L` of `D R D` ([`factor_r`]).
+type Factor<T> = ([T; MMAX], [[Dw<T>; MMAX]; MMAX]);
+
+/// The equilibration `D` of the leading `m x m` block of `r` (powers of
+/// two near `r_jj^(-1/2)`, exact) and the double-word Cholesky factor `L`
+/// of `D R D` ([`cholesky_dw`]), or [`CareError::RNotPositiveDefinite`]
+/// for an `R` that is not positive definite or whose `D R D` may have a
+/// condition number above
+/// [`max_r_condition`](super::dense::max_r_condition). Scaling the inputs
+/// by `D` (`B -> B D`, `R -> D R D`) changes neither `G` nor `P`, so the
+/// bound is on the condition number that the inputs' units do not make.
+pub(super) fn factor_r<T: RealField + Copy>(
+    r: &[[T; MMAX]; MMAX],
+    m: usize,
+) -> Result<Factor<T>, CareError> {
+    let m = m.min(MMAX);
+    let mut d = [T::one(); MMAX];
+    for j in 0..m {
+        if !(r[j][j] > T::zero()) {
+            return Err(CareError::RNotPositiveDefinite);
+        }
+        d[j] = power_of_two_near(T::one() / super::dense::sqrt(r[j][j]));
+    }
+    let mut rs = [[T::zero(); MMAX]; MMAX];
+    for i in 0..m {
+        for j in 0..m {
+            rs[i][j] = d[i] * r[i][j] * d[j];
+        }
+    }
+    let l = cholesky_dw(&rs, m).ok_or(CareError::RNotPositiveDefinite)?;
+    Ok((d, l))
+}
+
 /// `G = B R^-1 B'` through the Cholesky factor of the equilibrated
 /// `D R D = L L'` (`D` diagonal, powers of two near `r_jj^(-1/2)`, exact):
 /// with `W = B D L^-T`, `G = W W'` is symmetric by construction, and
 /// `K = D L^-T (W' P)` reuses `W`. `L` and `W` are computed in
 /// double-word arithmetic ([`cholesky_dw`]), so that `G` stays accurate
-/// to working precision for an `R` of condition number up to about
-/// `1 / (16 m eps)`.
+/// to working precision for an equilibrated `D R D` of condition number up
+/// to [`max_r_condition`](super::dense::max_r_condition) `= 1 / (16 m eps)`
+/// (`1.4e14` for two inputs in `f64`, `2.6e5` in `f32`); a worse
+/// conditioned `R` is refused ([`factor_r`]).
 pub(super) struct Gain<T, const N: usize> {
     /// Number of inputs of the block.
     pub(super) m: usize,
@@ -44,20 +79,7 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
         m: usize,
     ) -> Result<(), CareError> {
         let m = m.min(MMAX);
-        let mut d = [T::one(); MMAX];
-        for j in 0..m {
-            if !(r[j][j] > T::zero()) {
-                return Err(CareError::RNotPositiveDefinite);
-            }
-            d[j] = power_of_two_near(T::one() / super::dense::sqrt(r[j][j]));
-        }
-        let mut rs = [[T::zero(); MMAX]; MMAX];
-        for i in 0..m {
-            for j in 0..m {
-                rs[i][j] = d[i] * r[i][j] * d[j];
-            }
-        }
-        let l = cholesky_dw(&rs, m).ok_or(CareError::RNotPositiveDefinite)?;
+        let (d, l) = factor_r(r, m)?;
         let split = dw_splitter::<T>();
         // Row i of W solves L w_i' = D b_i' (forward substitution), each
         // row scaled by a power of two so that the splitting of Dekker's

@@ -41,10 +41,17 @@
 //!   `X` of 2.5 to `1e-12`;
 //! - badly scaled Hamiltonians (CAREX 2.6 up to `eps = 1e6`): exact `X` to
 //!   `1e-14`;
-//! - nearly singular `R` (CAREX 2.2): condition numbers up to about
-//!   `4e9`, residual at most `1e-12` measured with an exactly formed `G`
-//!   (`R` is factored in double-word arithmetic); a worse conditioned `R`
-//!   is refused ([`CareError::RNotPositiveDefinite`]);
+//! - nearly singular `R` (CAREX 2.2, two inputs acting almost alike):
+//!   `R` is equilibrated by powers of two and factored in double-word
+//!   arithmetic, and accepted while a bound on the condition number of
+//!   the equilibrated `R` is at most `1 / (16 m eps)` (`m` inputs):
+//!   `1.4e14` for two inputs in `f64`, `2.6e5` in `f32` (the derivation
+//!   is at `dense::max_r_condition`: below it `G = B R^-1 B'` is formed to
+//!   working precision, so the residual reported is that of the caller's
+//!   equation). In `f64` CAREX 2.2 is solved up to condition numbers of
+//!   `4e12` with residuals of at most `2.2e-18` measured with an exactly
+//!   formed `G` (at `4e13` it answers [`CareError::Inaccurate`]); an `R`
+//!   beyond the bound is refused ([`CareError::RNotPositiveDefinite`]);
 //! - stiff systems (CAREX 2.7, time scales `1 / eps` apart): solved for
 //!   `eps >= 1e-4`; at `1e-6` the solver answers
 //!   [`CareError::Inaccurate`] (not yet supported).
@@ -295,12 +302,6 @@
 // `!(x <= tol)` rather than `x > tol`; and index loops that mirror the
 // matrix formulas read better than iterator chains over several arrays.
 #![allow(clippy::needless_range_loop)]
-// A build with `care-blocks-only` may name no order at all (a firmware
-// that links the crate without solving a CARE): then the kernels are dead.
-#![cfg_attr(
-    all(feature = "care-blocks-only", not(feature = "care-blocks-all")),
-    allow(dead_code, unused_imports, unused_variables)
-)]
 
 mod block;
 mod dense;
@@ -315,7 +316,7 @@ mod tests;
 
 pub use error::{CareError, Operand, Stage};
 
-use block::{solve_block, BlockStats, Indices, Sink, Source};
+use block::{BlockStats, Indices, Sink, Source};
 use dense::{c, sqrt, MMAX, NMAX, NTOTAL};
 use nalgebra::{RealField, SMatrix};
 
@@ -570,8 +571,16 @@ macro_rules! block_kernels {
             }
         }
 
-        /// [`solve_block`] for a block of `ns >= 1` states, monomorphized
-        /// for the orders this build contains.
+        /// [`block::solve_block`] for a block of `ns >= 1` states,
+        /// monomorphized for the orders this build contains.
+        // With no order compiled, every arm that uses the block is gone.
+        #[cfg_attr(
+            all(
+                feature = "care-blocks-only",
+                not(any(feature = "care-blocks-all", $(feature = $feat),*))
+            ),
+            allow(unused_variables)
+        )]
         fn solve_block_of<T: RealField + Copy>(
             ns: usize,
             src: &Source<'_, T>,
@@ -586,7 +595,7 @@ macro_rules! block_kernels {
                         feature = "care-blocks-all",
                         feature = $feat
                     ))]
-                    $n => solve_block::<T, $n, $h>(src, idx, sink, opts),
+                    $n => block::solve_block::<T, $n, $h>(src, idx, sink, opts),
                 )*
                 // Guarded, so that it is no unreachable pattern when every
                 // order is compiled.
@@ -763,7 +772,7 @@ where
                         rb[x][y] = r[(i, j)];
                     }
                 }
-                dense::cholesky_dw(&rb, idx.m).ok_or(CareError::RNotPositiveDefinite)?;
+                gain::factor_r(&rb, idx.m)?;
                 continue;
             }
             ns => solve_block_of(ns, &src, &idx, &mut sink, opts),

@@ -259,15 +259,16 @@ pub fn check_care<const N: usize, const M: usize>(
     // (CareSolution::residual): the usual backward-error measure. A
     // normalization without `||G|| ||P||^2` would flag ill-conditioned
     // problems whose large P is almost orthogonal to B; that is
-    // cancellation, not a wrong solution. G = W W' with W = B L^-T,
-    // R = L L': with R = 2^er R~ (er even) and L~ the factor of R~,
-    // W = 2^(eb - er/2) B~ L~^-T.
-    let lt_inv =
-        sr.m.cholesky()
-            .and_then(|ch| ch.l().transpose().try_inverse());
-    if let Some(lt_inv) = lt_inv.filter(|_| normal_results) {
-        let w = sb.m * lt_inv;
-        let g = w * w.transpose();
+    // cancellation, not a wrong solution. G = B X with X = R^-1 B' by
+    // iterative refinement (`solve_refined`): the solver accepts an R of
+    // condition number up to 1 / (16 m eps), where a working-precision
+    // R^-1 would be off by a relative 1e-2 and the check could not confirm
+    // an accurate answer (regress-care-ill-conditioned-r-unconfirmed).
+    // With R = 2^er R~, G = 2^(2 eb - er) B~ R~^-1 B~'.
+    let x_r = solve_refined(&sr.m, &sb.m.transpose());
+    if let Some(x_r) = x_r.filter(|_| normal_results) {
+        let g = sb.m * x_r;
+        let g = (g + g.transpose()) * 0.5;
         let eg = 2 * sb.e - sr.e;
         // Term exponents: A'P + PA, P G P, Q.
         let (el, eq2, eq) = (sa.e + sp.e, 2 * sp.e + eg, sq.e);
@@ -278,7 +279,7 @@ pub fn check_care<const N: usize, const M: usize>(
         let scale =
             fro(&sq.m) * cq + 2.0 * fro(&sa.m) * fro(&x) * cl + fro(&g) * fro(&x) * fro(&x) * cg;
         let rel = fro(&res) / scale;
-        if all_finite(&w) && rel.is_finite() && scale.is_finite() && scale > 0.0 {
+        if all_finite(&g) && rel.is_finite() && scale.is_finite() && scale > 0.0 {
             assert!(
                 rel <= CARE_RECHECK_TOL,
                 "Riccati residual {rel:e} (solver reports {:e})",
@@ -300,6 +301,40 @@ pub fn check_care<const N: usize, const M: usize>(
         );
     }
     Some(p)
+}
+
+/// `R^-1 Y` for a symmetric positive definite `R`: Cholesky, then
+/// iterative refinement with the residual `Y - R X` accumulated in
+/// double-word arithmetic (each product split exactly by a fused
+/// multiply-add, each sum by TwoSum: Ogita, Rump and Oishi, "Accurate sum
+/// and dot product", SIAM J. Sci. Comput. 26(6), 2005). With the residual
+/// that accurate, each step gains `-log10(kappa(R) eps)` digits until `X`
+/// is correct to working precision (Higham, "Accuracy and Stability of
+/// Numerical Algorithms", 2002, ch. 12), for `kappa(R)` well below
+/// `1 / eps`: 8 steps reach it from `kappa(R) eps = 1/4`. `None` when the
+/// factorization fails.
+fn solve_refined<const M: usize, const C: usize>(
+    r: &SMatrix<f64, M, M>,
+    y: &SMatrix<f64, M, C>,
+) -> Option<SMatrix<f64, M, C>> {
+    let ch = r.cholesky()?;
+    let mut x = ch.solve(y);
+    for _ in 0..8 {
+        let res = SMatrix::<f64, M, C>::from_fn(|i, j| {
+            let (mut s, mut comp) = (y[(i, j)], 0.0);
+            for k in 0..M {
+                let p = -r[(i, k)] * x[(k, j)];
+                let e = (-r[(i, k)]).mul_add(x[(k, j)], -p);
+                let t = s + p;
+                let z = t - s;
+                comp += (s - (t - z)) + (p - z) + e;
+                s = t;
+            }
+            s + comp
+        });
+        x += ch.solve(&res);
+    }
+    Some(x)
 }
 
 /// Whether a nonzero entry of `m` is subnormal.

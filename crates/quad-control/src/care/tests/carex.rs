@@ -148,7 +148,7 @@ pub(super) fn carex_2_7(
 /// determinant by Kahan's fused-multiply-add algorithm: accurate to a few
 /// ulps whatever the condition number of `R`, unlike `B R^-1 B'` formed
 /// through a working-precision inverse (relative error `cond(R) eps`).
-fn residual_exact_r2<const N: usize>(
+pub(super) fn residual_exact_r2<const N: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, 2>,
     q: &SMatrix<f64, N, N>,
@@ -215,27 +215,96 @@ fn carex_indefinite_q_h_infinity_exact_solution() {
     );
 }
 
-/// CAREX 2.2: `R` of condition number `4 / eps`, solved to a residual of
-/// `1e-12` measured with an accurately formed `G` (before, `eps <= 1e-8`
-/// was refused) down to `eps = 4e-9` (condition number 1e9). Issue 21
-/// asks for 1e10: `eps = 1e-10` (4e10) is still refused, see
-/// `dense::cholesky_dw` for why the bound stayed there.
+/// CAREX 2.2 (Abels & Benner, CAREX, SLICOT Working Note 1999-14,
+/// Example 2.2; Arnold & Laub 1984, Ex. 3): `R = [1 + e, 1; 1, 1]` of
+/// condition number about `4 / e`, two inputs acting almost alike. The
+/// collection gives no closed-form `X`; the residual is measured with an
+/// accurately formed `G` (`residual_exact_r2`), where a working-precision
+/// `R^-1` would be off by `cond(R) eps`. Issue 21 asks for condition
+/// numbers of `1e10` at a residual of `1e-12`: met up to `e = 1e-12`
+/// (condition number `4e12`), with residuals of at most `2.2e-18`
+/// measured with the exact `G` (`1.1e-18` at `e = 2.5e-11`, condition
+/// number `1.6e11`), no refinement step needed. At `e = 1e-13` (`4e13`)
+/// the solver answers `Inaccurate` (measured; not pinned, it is near the
+/// bound). The bound on the condition number of `R` in `f64` is
+/// `1 / (16 m eps) = 1.4e14` (`dense::max_r_condition`; its estimate is
+/// `(2 + e)^2 / e` here), so `e = 1e-14` (`4e14`) and `1e-15` are
+/// refused as singular to working precision.
 #[test]
 fn carex_nearly_singular_r() {
-    for eps in [1e-6, 1e-8, 4e-9] {
-        let (a, b, q, r) = carex_2_2(eps);
-        let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
-        assert!(sol.residual <= 1e-15, "eps {eps}: {:e}", sol.residual);
+    for e in [1e-6, 1e-8, 4e-9, 1e-10, 2.5e-11, 1e-12] {
+        let (a, b, q, r) = carex_2_2(e);
+        let sol = solve(&a, &b, &q, &r, &opts()).unwrap_or_else(|err| panic!("e {e}: {err}"));
         let exact = residual_exact_r2(&a, &b, &q, &r, &sol.p);
-        assert!(exact <= 1e-12, "eps {eps}: residual with exact G {exact:e}");
+        std::println!(
+            "e {e:e}: reported {:e}, with exact G {exact:e}, refinement steps {}",
+            sol.residual,
+            sol.refinement_steps
+        );
+        assert!(sol.residual <= 1e-15, "e {e}: {:e}", sol.residual);
+        assert!(exact <= 1e-12, "e {e}: residual with exact G {exact:e}");
         assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
     }
-    for eps in [1e-10, 1e-15] {
-        let (a, b, q, r) = carex_2_2(eps);
+    for e in [1e-14, 1e-15] {
+        let (a, b, q, r) = carex_2_2(e);
         assert_eq!(
             solve(&a, &b, &q, &r, &opts()).unwrap_err(),
-            CareError::RNotPositiveDefinite
+            CareError::RNotPositiveDefinite,
+            "e {e}"
         );
+    }
+}
+
+/// CAREX 2.2 in `f32` (review of issue 21): the bound on the condition
+/// number of `R` is precision-scaled, `1 / (16 m eps) = 2.6e5` for two
+/// inputs in `f32` (`dense::max_r_condition`), so that the `G` the solver
+/// certifies its residual for is the caller's `B R^-1 B'` to working
+/// precision. `e = 2^-13` (condition number `3.3e4`) is solved, and the
+/// residual reported is that of the caller's equation: recomputed in
+/// `f64` with an exact `G` for the `f32` data it was given, it is at
+/// most the reported one plus the rounding of `P` to `f32`. `e = 2^-20`
+/// (`4.2e6`) and `2^-23` (`3.4e7`; both exact in `f32`) are refused in
+/// `f32` and solved in `f64`, where the bound is `1.4e14`. Measured at
+/// `e = 2^-13`: residual `7.0e-10` reported and `7.0e-10` recomputed; `P`
+/// and `K` differ from the `f64` solution of the same data by `4.5e-4`
+/// and `1.6e-3` relative (the sensitivity of this CARE, not the solver's
+/// bookkeeping: the residual is at rounding level).
+#[test]
+fn carex_nearly_singular_r_f32() {
+    let to32 = |m: &Matrix2<f64>| m.map(|v| v as f32);
+    let to64 = |m: &Matrix2<f32>| m.map(f64::from);
+    let eps32 = f64::from(f32::EPSILON);
+    let e = 2f64.powi(-13);
+    let (a, b, q, r) = carex_2_2(e);
+    let (a32, b32, q32, r32) = (to32(&a), to32(&b), to32(&q), to32(&r));
+    let sol = solve(&a32, &b32, &q32, &r32, &CareOptions::<f32>::default())
+        .unwrap_or_else(|err| panic!("f32, e {e}: {err}"));
+    let (a1, b1, q1, r1) = (to64(&a32), to64(&b32), to64(&q32), to64(&r32));
+    let p = to64(&sol.p);
+    let exact = residual_exact_r2(&a1, &b1, &q1, &r1, &p);
+    let reference = solve(&a1, &b1, &q1, &r1, &opts()).unwrap();
+    let p_err = (p - reference.p).norm() / reference.p.norm();
+    let k_err = (sol.k.map(f64::from) - reference.k).norm() / reference.k.norm();
+    std::println!(
+        "f32 e {e:e}: reported {:e}, with exact G {exact:e}, P off by {p_err:e}, K off by {k_err:e}",
+        sol.residual
+    );
+    assert!(
+        exact <= f64::from(sol.residual) + 4.0 * eps32,
+        "f32: residual with exact G {exact:e}, reported {:e}",
+        sol.residual
+    );
+    assert!(spectral_abscissa(&(a1 - b1 * sol.k.map(f64::from))) < 0.0);
+    for e in [2f64.powi(-20), 2f64.powi(-23)] {
+        let (a, b, q, r) = carex_2_2(e);
+        assert_eq!(
+            solve(&to32(&a), &to32(&b), &to32(&q), &to32(&r), &CareOptions::<f32>::default())
+                .unwrap_err(),
+            CareError::RNotPositiveDefinite,
+            "f32, e {e}"
+        );
+        let sol = solve(&a, &b, &q, &r, &opts()).unwrap_or_else(|err| panic!("e {e}: {err}"));
+        assert!(residual_exact_r2(&a, &b, &q, &r, &sol.p) <= 1e-12, "e {e}");
     }
 }
 

@@ -26,6 +26,33 @@ fn error_r_not_symmetric_positive_definite() {
     assert_eq!(e.to_string(), "weight matrix R is not symmetric");
 }
 
+/// An indefinite `Q` is refused by the LQR design and taken by the
+/// equation solver, whose answer follows from the mathematics of the
+/// double integrator `A = [0, 1; 0, 0]`, `B = e2`, `R = 1`.
+///
+/// Its Hamiltonian's eigenvalues solve `1 + G(-s)' Q G(s) = 0` with
+/// `G(s) = (sI - A)^-1 B = (1/s^2, 1/s)`: `s^4 - q22 s^2 + q11 = 0`
+/// (`q12` drops out), so `det H = q11`. The CARE's entries
+/// `p12^2 = q11`, `p11 = p12 p22 - q12`, `p22^2 = q22 + 2 p12` and the
+/// closed loop `s^2 + p22 s + p12` give the stabilizing solution
+/// `p12 = sqrt(q11)`, `p22 = sqrt(q22 + 2 sqrt(q11))` whenever `q11 > 0`
+/// and `q22 + 2 sqrt(q11) > 0`; otherwise an eigenvalue is on the axis.
+///
+/// - `Q = [1, 2; 2, 1]` (eigenvalues 3 and -1): `P = [sqrt(3) - 2, 1; 1,
+///   sqrt(3)]`, `K = (1, sqrt(3))`, Hamiltonian eigenvalues
+///   `+-e^(+-i pi/6)`, none near the axis.
+/// - `Q = [0, 1; 1, 0]`: `det H = q11 = 0`, and `J H` has two equal rows:
+///   the first iterate is exactly singular.
+/// - `Q = diag(-1, 0)`: eigenvalues `+-1` and `+-i`; `H` is a signed
+///   permutation, `|det H| = 1`, so Byers' scale is exactly 1 and the
+///   first Newton step maps `+-i` to `(i + 1/i) / 2 = 0` exactly: the next
+///   iterate is singular.
+///
+/// `Q = diag(-1e-6, 1)` (eigenvalues `+-1e-3 i` on the axis) is refused
+/// by the LQR design only: the scaled Newton map keeps its eigenvalues on
+/// the axis without sending them to zero, so whether an iterate turns
+/// singular or the cap is reached depends on rounding; no expectation is
+/// pinned for it.
 #[test]
 fn error_q_not_symmetric_positive_semidefinite() {
     let a = Matrix2::new(0.0, 1.0, 0.0, 0.0);
@@ -34,38 +61,30 @@ fn error_q_not_symmetric_positive_semidefinite() {
     for q in [
         Matrix2::new(1.0, 2.0, 2.0, 1.0),
         Matrix2::new(0.0, 1.0, 1.0, 0.0),
+        Matrix2::new(-1.0, 0.0, 0.0, 0.0),
         Matrix2::new(-1e-6, 0.0, 0.0, 1.0),
     ] {
-        // The LQR design refuses the cost ...
         let e = solve_lqr(&a, &b, &q, &r, &opts()).unwrap_err();
-        assert_eq!(e, CareError::QNotPositiveSemidefinite);
+        assert_eq!(e, CareError::QNotPositiveSemidefinite, "Q = {q}");
         assert!(e
             .to_string()
             .contains("Q is not symmetric positive semidefinite"));
-        // ... the equation solver takes any symmetric Q (issue 21) and
-        // answers whether a stabilizing solution exists. (With
-        // Q = diag(-1e-6, 1) the Hamiltonian has the eigenvalues
-        // +-1e-3 i on the axis itself; Newton keeps such eigenvalues on
-        // the axis, where they wander without converging, so the sign
-        // iteration runs into its cap: no P either way.)
-        match solve(&a, &b, &q, &r, &opts()) {
-            Ok(sol) => {
-                assert!(residual_f64(&a, &b, &q, &r, &sol.p) < 1e-13);
-                assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
-            }
-            Err(e) => assert!(
-                matches!(
-                    e,
-                    CareError::NotStabilizable
-                        | CareError::ImaginaryAxisEigenvalue
-                        | CareError::NoConvergence {
-                            stage: Stage::HamiltonianSign,
-                            ..
-                        }
-                ),
-                "{e:?} for Q = {q}"
-            ),
-        }
+    }
+    let s3 = 3f64.sqrt();
+    let sol = solve(&a, &b, &Matrix2::new(1.0, 2.0, 2.0, 1.0), &r, &opts()).unwrap();
+    let p = Matrix2::new(s3 - 2.0, 1.0, 1.0, s3);
+    assert!((sol.p - p).norm() <= 1e-14 * p.norm(), "P = {}", sol.p);
+    assert!((sol.k - nalgebra::RowVector2::new(1.0, s3)).norm() <= 1e-14);
+    assert!(sol.residual <= 1e-15, "{:e}", sol.residual);
+    for q in [
+        Matrix2::new(0.0, 1.0, 1.0, 0.0),
+        Matrix2::new(-1.0, 0.0, 0.0, 0.0),
+    ] {
+        assert_eq!(
+            solve(&a, &b, &q, &r, &opts()),
+            Err(CareError::ImaginaryAxisEigenvalue),
+            "Q = {q}"
+        );
     }
     let q = Matrix2::new(1.0, 0.0, 1e-3, 1.0);
     for f in [solve::<f64, 2, 1>, solve_lqr::<f64, 2, 1>] {
@@ -245,9 +264,11 @@ fn regression_unstabilizable_pair_with_badly_scaled_q_is_refused() {
 /// agree to 1.2e-15 relative (an input of the `care` fuzz target): R is
 /// singular to working precision and refused. (Through a working-precision
 /// Cholesky factor, G carried a relative error of 0.1, and a residual
-/// computed with that G read 5e-17 against a true 5e-4.) With rows 5.5e-12
-/// apart (condition number 4e11) it is refused as well, beyond the
-/// condition number the solver accepts (1e9).
+/// computed with that G read 5e-17 against a true 5e-4.) The solver's
+/// condition estimate is `(2 - d)^2 / d = 1.7e15` for rows `d` apart,
+/// above its bound `1 / (16 m eps) = 1.4e14` (`dense::max_r_condition`).
+/// With rows 5.5e-12 apart (condition number 7.3e11, below the bound) it
+/// is solved, with the residual measured with an exactly formed `G`.
 #[test]
 fn regression_numerically_singular_r_is_refused() {
     let a = SMatrix::<f64, 3, 3>::new(0.0, 7512.1, 1.09, 7512.1, 7512.1, 1.0, 7512.1, 7512.1, 0.92);
@@ -260,10 +281,10 @@ fn regression_numerically_singular_r_is_refused() {
         Err(CareError::RNotPositiveDefinite)
     );
     let r = Matrix2::new(d, d * (1.0 - 5.5e-12), d * (1.0 - 5.5e-12), d);
-    assert_eq!(
-        solve(&a, &b, &q, &r, &opts()).map(|s| s.k),
-        Err(CareError::RNotPositiveDefinite)
-    );
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    let exact = super::carex::residual_exact_r2(&a, &b, &q, &r, &sol.p);
+    assert!(exact <= 1e-12, "residual with exact G {exact:e}");
+    assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
     // Widely different but independent input weights stay fine.
     let r = Matrix2::new(1e-12, 0.0, 0.0, 1.0);
     let b = SMatrix::<f64, 3, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0);
