@@ -628,9 +628,9 @@ impl<T: RealField + Copy> Dw<T> {
 /// ```
 ///
 /// and `kappa(R) <= 1 / (16 m eps)` keeps the first term at most `eps / 16`,
-/// below the residual target `16 eps` ([`CareOptions::residual_target`]
-/// (super::CareOptions::residual_target)) that the reported residual is
-/// measured against: the `G` the solver certifies its `P` for is `B R^-1 B'`
+/// below the residual target `16 eps`
+/// ([`residual_target`](super::CareOptions::residual_target)) that the
+/// reported residual is measured against: the `G` the solver certifies its `P` for is `B R^-1 B'`
 /// to working precision, so the reported residual is the residual of the
 /// caller's equation. It is also the point where `R` is singular to working
 /// precision: a relative change of `16 m eps` in its entries can make an

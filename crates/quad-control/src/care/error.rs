@@ -42,7 +42,11 @@ pub enum CareError {
     /// [`CareOptions::symmetry_tol`](super::CareOptions::symmetry_tol) (relative to its largest entry).
     NotSymmetric(Operand),
     /// `R` is not (numerically) positive definite, so `R^-1` does not exist
-    /// or is meaningless in the working precision.
+    /// or is meaningless in the working precision: after equilibration by
+    /// powers of two its condition number may exceed `1 / (16 m eps)`
+    /// (`m` inputs; `1.4e14` for two inputs in `f64`, `2.6e5` in `f32`),
+    /// where `R` is singular to working precision (module documentation,
+    /// "Supported problems and accuracy").
     RNotPositiveDefinite,
     /// `Q` has a negative eigenvalue beyond rounding level: refused by
     /// [`solve_lqr`](super::solve_lqr) and the LQR designs, whose cost
