@@ -330,8 +330,9 @@ struct Refined<T, const N: usize> {
 }
 
 /// Newton-Kleinman refinement (Kleinman 1968) of the candidate in `r`, in
-/// defect-correction form, while the residual is above
-/// [`CareOptions::residual_target`].
+/// defect-correction form, while the relative residual is above
+/// [`CareOptions::residual_target`] or the residual against the terms
+/// summed (`rel_terms`) above `sqrt(eps)`.
 ///
 /// With `F = A - G P_k`, `F' D + D F = -Res(P_k)` and `P_{k+1} = P_k + D` is
 /// the same step as `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)`, but solves
@@ -343,7 +344,8 @@ struct Refined<T, const N: usize> {
 /// can step out of the stabilizing set (a step may lower the residual and
 /// put a closed-loop eigenvalue far in the right half-plane), so when a
 /// closed loop fails its certificate, the refinement goes back to the last
-/// certified candidate. A step is kept only if it lowers the residual; one
+/// certified candidate. A step is kept only if it lowers `rel`, or lowers
+/// `rel_terms` with `rel` at most the target (or where it was); one
 /// cannot lower a residual that is already at rounding level.
 fn refine<T: RealField + Copy, const N: usize>(
     data: &Data<T, N>,
@@ -351,8 +353,15 @@ fn refine<T: RealField + Copy, const N: usize>(
     opts: &CareOptions<T>,
     lcfg: &SignCfg<T>,
 ) -> Result<(), CareError> {
+    // The norm-product residual `rel` alone can be at rounding level for a
+    // `P` with few correct digits: in a stiff problem `||G|| ||P||^2`
+    // dwarfs the terms actually summed (CAREX 2.7 at eps = 1e-6: `rel`
+    // 1.2e-17 for a `P` off by 1e-3, whose `rel_terms` is 1e-3), so the
+    // refinement also goes on while the residual against those terms is
+    // above `sqrt(eps)`, the level at which `certify` trusts a solution.
+    let terms_target = sqrt(T::default_epsilon());
     for _ in 0..opts.max_refinement_steps {
-        if r.ev.rel <= opts.residual_target {
+        if r.ev.rel <= opts.residual_target && r.ev.rel_terms <= terms_target {
             break;
         }
         let mut f = r.ev.ac;
@@ -394,7 +403,11 @@ fn refine<T: RealField + Copy, const N: usize>(
             *x += dlt;
         }
         let evn = data.evaluate(pn);
-        if !(evn.rel < r.ev.rel) {
+        // Better: a lower `rel`, or a lower `rel_terms` with `rel` still
+        // at most the target (or the current one, if that is larger).
+        let better = evn.rel < r.ev.rel
+            || (evn.rel <= opts.residual_target.max(r.ev.rel) && evn.rel_terms < r.ev.rel_terms);
+        if !better {
             break;
         }
         r.ev = evn;

@@ -49,12 +49,14 @@
 //!   is at `dense::max_r_condition`: below it `G = B R^-1 B'` is formed to
 //!   working precision, so the residual reported is that of the caller's
 //!   equation). In `f64` CAREX 2.2 is solved up to condition numbers of
-//!   `4e12` with residuals of at most `2.2e-18` measured with an exactly
-//!   formed `G` (at `4e13` it answers [`CareError::Inaccurate`]); an `R`
-//!   beyond the bound is refused ([`CareError::RNotPositiveDefinite`]);
+//!   `8e13` with residuals of at most `2.2e-18` measured with an exactly
+//!   formed `G`; an `R` beyond the bound is refused
+//!   ([`CareError::RNotPositiveDefinite`]);
 //! - stiff systems (CAREX 2.7, time scales `1 / eps` apart): solved for
-//!   `eps >= 1e-4`; at `1e-6` the solver answers
-//!   [`CareError::Inaccurate`] (not yet supported).
+//!   `eps >= 1e-6` (at `1e-6`: residual `1.6e-27`, `P` within `4.2e-14`
+//!   of a reference refined in extended precision, after two refinement
+//!   steps); at `eps = 1e-8` the solver answers
+//!   [`CareError::ImaginaryAxisEigenvalue`] (not yet supported).
 //!
 //! # Algorithm
 //!
@@ -126,7 +128,12 @@
 //!    rank-deficient coefficient matrix or a gross misfit means the stable
 //!    subspace is no graph: `(A, B)` is not stabilizable.
 //! 6. **Newton-Kleinman refinement** (Kleinman 1968), while the relative
-//!    residual is above [`CareOptions::residual_target`]. With the closed
+//!    residual is above [`CareOptions::residual_target`] or the residual
+//!    against the terms actually summed,
+//!    `||Res|| / (||Q|| + ||A'P + PA|| + ||PGP||)`, is above `sqrt(eps)`:
+//!    in a stiff problem `||G|| ||P||^2` can dwarf those terms, and the
+//!    first measure reads rounding level for a `P` with three correct
+//!    digits (CAREX 2.7 at `eps = 1e-6`). With the closed
 //!    loop `F = A - G P_k`, solve `F' D + D F = -(A'P_k + P_k A - P_k G P_k + Q)`
 //!    and set `P_{k+1} = P_k + D`: Kleinman's step
 //!    `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)` written for the
@@ -135,7 +142,9 @@
 //!    is solved by the sign iteration of Roberts (1980):
 //!    `F_{k+1} = (F_k / c_k + c_k F_k^-1) / 2`,
 //!    `C_{k+1} = (C_k / c_k + c_k F_k^-T C_k F_k^-1) / 2`, `F_k -> -I`,
-//!    `C_k -> 2 D`. A step is kept only if it lowers the residual; with the
+//!    `C_k -> 2 D`. A step is kept only if it lowers the relative residual,
+//!    or lowers the residual against the terms while the relative one
+//!    stays at most the target (or where it was); with the
 //!    sign function's accuracy the first one usually reaches rounding level,
 //!    and on well-conditioned problems none is needed.
 //! 7. **Certificate.** The closed loop is verified Hurwitz before anything

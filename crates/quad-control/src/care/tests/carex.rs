@@ -221,18 +221,18 @@ fn carex_indefinite_q_h_infinity_exact_solution() {
 /// collection gives no closed-form `X`; the residual is measured with an
 /// accurately formed `G` (`residual_exact_r2`), where a working-precision
 /// `R^-1` would be off by `cond(R) eps`. Issue 21 asks for condition
-/// numbers of `1e10` at a residual of `1e-12`: met up to `e = 1e-12`
-/// (condition number `4e12`), with residuals of at most `2.2e-18`
-/// measured with the exact `G` (`1.1e-18` at `e = 2.5e-11`, condition
-/// number `1.6e11`), no refinement step needed. At `e = 1e-13` (`4e13`)
-/// the solver answers `Inaccurate` (measured; not pinned, it is near the
-/// bound). The bound on the condition number of `R` in `f64` is
-/// `1 / (16 m eps) = 1.4e14` (`dense::max_r_condition`; its estimate is
-/// `(2 + e)^2 / e` here), so `e = 1e-14` (`4e14`) and `1e-15` are
+/// numbers of `1e10` at a residual of `1e-12`: met up to `e = 5e-14`
+/// (condition number `8e13`), with residuals of at most `2.2e-18`
+/// measured with the exact `G` (`1.5e-18` at `e = 5e-14`); from
+/// `e = 1e-10` on one or two refinement steps are taken (the residual
+/// against the terms summed is above `sqrt(eps)` before them). The bound
+/// on the condition number of `R` in `f64` is `1 / (16 m eps) = 1.4e14`
+/// (`dense::max_r_condition`; its estimate is `(2 + e)^2 / e` here), so
+/// `e = 1e-14` (`4e14`) and `1e-15` are
 /// refused as singular to working precision.
 #[test]
 fn carex_nearly_singular_r() {
-    for e in [1e-6, 1e-8, 4e-9, 1e-10, 2.5e-11, 1e-12] {
+    for e in [1e-6, 1e-8, 4e-9, 1e-10, 2.5e-11, 1e-12, 1e-13, 5e-14] {
         let (a, b, q, r) = carex_2_2(e);
         let sol = solve(&a, &b, &q, &r, &opts()).unwrap_or_else(|err| panic!("e {e}: {err}"));
         let exact = residual_exact_r2(&a, &b, &q, &r, &sol.p);
@@ -298,8 +298,14 @@ fn carex_nearly_singular_r_f32() {
     for e in [2f64.powi(-20), 2f64.powi(-23)] {
         let (a, b, q, r) = carex_2_2(e);
         assert_eq!(
-            solve(&to32(&a), &to32(&b), &to32(&q), &to32(&r), &CareOptions::<f32>::default())
-                .unwrap_err(),
+            solve(
+                &to32(&a),
+                &to32(&b),
+                &to32(&q),
+                &to32(&r),
+                &CareOptions::<f32>::default()
+            )
+            .unwrap_err(),
             CareError::RNotPositiveDefinite,
             "f32, e {e}"
         );
@@ -332,16 +338,48 @@ fn carex_stiff_magnetic_tape() {
     }
 }
 
-/// CAREX 2.7 at its default `eps = 1e-6` (issue 21's stiff class): not
-/// reached. The solver answers `Inaccurate` at `1e-6` and
-/// `ImaginaryAxisEigenvalue` at `1e-8`, where a Schur method succeeds.
+/// CAREX 2.7 at its default `eps = 1e-6` (Abels & Benner, CAREX, SLICOT
+/// Working Note 1999-14, Example 2.7; issue 21's stiff class). The
+/// collection gives no closed-form solution; the reference `P` is
+/// scipy 1.17.1's `solve_continuous_are` refined by three Newton steps
+/// with the residual in `x87` extended precision (the two differ by
+/// `2.1e-11` relative; scipy's own residual against the terms summed is
+/// `1.7e-11`). The sign-function `P` has a norm-product residual of
+/// `1.2e-17` but is off by `1e-3` (`||G|| ||P||^2` is `1e12` times the
+/// terms actually summed), which the refinement now sees through the
+/// residual against the terms: two Newton-Kleinman steps give a residual
+/// of `1.6e-27` and `P` within `1e-13` of the reference (measured
+/// `4.2e-14`).
 #[test]
-#[ignore = "issue 21 stiff class not met: CAREX 2.7 at eps = 1e-6 gives Inaccurate"]
 fn carex_stiff_magnetic_tape_default_eps() {
-    for eps in [1e-6, 1e-8] {
-        let (a, b, q, r) = carex_2_7(eps);
-        let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
-        assert!(sol.residual <= 1e-12, "eps {eps}: {:e}", sol.residual);
-        assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
+    let (a, b, q, r) = carex_2_7(1e-6);
+    #[rustfmt::skip]
+    let reference = Matrix4::new(
+        7.384024666562047, 5.904762055279349, 3.993082344195148e-6, 1e-6,
+        5.904762055279349, 7.151606301271756, 3.799698859041791e-6, 8.612347182665607e-7,
+        3.993082344195148e-6, 3.799698859041791e-6, 1.0402935802354252e-6, 1.8035961902063097e-7,
+        1e-6, 8.612347182665607e-7, 1.8035961902063097e-7, 4.6187574179129045e-8,
+    );
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    assert!(sol.residual <= 1e-12, "{:e}", sol.residual);
+    let err = (sol.p - reference).norm() / reference.norm();
+    assert!(err <= 1e-13, "P off by {err:e}");
+    // Entry by entry, so that the small entries of the fast states count.
+    for (got, want) in sol.p.iter().zip(reference.iter()) {
+        assert_relative(*got, *want, 1e-10, "P entry");
     }
+    assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
+}
+
+/// CAREX 2.7 at `eps = 1e-8` (time scales `1e8` apart): not reached; the
+/// solver answers `ImaginaryAxisEigenvalue` (an iterate of the sign
+/// iteration numerically singular), where scipy solves it to a residual
+/// of `7e-27`.
+#[test]
+#[ignore = "CAREX 2.7 at eps = 1e-8 gives ImaginaryAxisEigenvalue (scipy: residual 7e-27)"]
+fn carex_stiff_magnetic_tape_1e_8() {
+    let (a, b, q, r) = carex_2_7(1e-8);
+    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
+    assert!(sol.residual <= 1e-12, "{:e}", sol.residual);
+    assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
 }
