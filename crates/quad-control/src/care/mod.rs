@@ -41,13 +41,22 @@
 //!   `X` of 2.5 to `1e-12`;
 //! - badly scaled Hamiltonians (CAREX 2.6 up to `eps = 1e6`): exact `X` to
 //!   `1e-14`;
-//! - nearly singular `R` (CAREX 2.2): condition numbers up to about
-//!   `4e9`, residual at most `1e-12` measured with an exactly formed `G`
-//!   (`R` is factored in double-word arithmetic); a worse conditioned `R`
-//!   is refused ([`CareError::RNotPositiveDefinite`]);
+//! - nearly singular `R` (CAREX 2.2, two inputs acting almost alike):
+//!   `R` is equilibrated by powers of two and factored in double-word
+//!   arithmetic, and accepted while a bound on the condition number of
+//!   the equilibrated `R` is at most `1 / (16 m eps)` (`m` inputs):
+//!   `1.4e14` for two inputs in `f64`, `2.6e5` in `f32` (the derivation
+//!   is at `dense::max_r_condition`: below it `G = B R^-1 B'` is formed to
+//!   working precision, so the residual reported is that of the caller's
+//!   equation). In `f64` CAREX 2.2 is solved up to condition numbers of
+//!   `8e13` with residuals of at most `2.2e-18` measured with an exactly
+//!   formed `G`; an `R` beyond the bound is refused
+//!   ([`CareError::RNotPositiveDefinite`]);
 //! - stiff systems (CAREX 2.7, time scales `1 / eps` apart): solved for
-//!   `eps >= 1e-4`; at `1e-6` the solver answers
-//!   [`CareError::Inaccurate`] (not yet supported).
+//!   `eps >= 1e-6` (at `1e-6`: residual `1.6e-27`, `P` within `4.2e-14`
+//!   of a reference refined in extended precision, after two refinement
+//!   steps); at `eps = 1e-8` the solver answers
+//!   [`CareError::ImaginaryAxisEigenvalue`] (not yet supported).
 //!
 //! # Algorithm
 //!
@@ -119,7 +128,12 @@
 //!    rank-deficient coefficient matrix or a gross misfit means the stable
 //!    subspace is no graph: `(A, B)` is not stabilizable.
 //! 6. **Newton-Kleinman refinement** (Kleinman 1968), while the relative
-//!    residual is above [`CareOptions::residual_target`]. With the closed
+//!    residual is above [`CareOptions::residual_target`] or the residual
+//!    against the terms actually summed,
+//!    `||Res|| / (||Q|| + ||A'P + PA|| + ||PGP||)`, is above `sqrt(eps)`:
+//!    in a stiff problem `||G|| ||P||^2` can dwarf those terms, and the
+//!    first measure reads rounding level for a `P` with three correct
+//!    digits (CAREX 2.7 at `eps = 1e-6`). With the closed
 //!    loop `F = A - G P_k`, solve `F' D + D F = -(A'P_k + P_k A - P_k G P_k + Q)`
 //!    and set `P_{k+1} = P_k + D`: Kleinman's step
 //!    `F' P_{k+1} + P_{k+1} F = -(Q + P_k G P_k)` written for the
@@ -128,7 +142,9 @@
 //!    is solved by the sign iteration of Roberts (1980):
 //!    `F_{k+1} = (F_k / c_k + c_k F_k^-1) / 2`,
 //!    `C_{k+1} = (C_k / c_k + c_k F_k^-T C_k F_k^-1) / 2`, `F_k -> -I`,
-//!    `C_k -> 2 D`. A step is kept only if it lowers the residual; with the
+//!    `C_k -> 2 D`. A step is kept only if it lowers the relative residual,
+//!    or lowers the residual against the terms while the relative one
+//!    stays at most the target (or where it was); with the
 //!    sign function's accuracy the first one usually reaches rounding level,
 //!    and on well-conditioned problems none is needed.
 //! 7. **Certificate.** The closed loop is verified Hurwitz before anything
@@ -295,12 +311,6 @@
 // `!(x <= tol)` rather than `x > tol`; and index loops that mirror the
 // matrix formulas read better than iterator chains over several arrays.
 #![allow(clippy::needless_range_loop)]
-// A build with `care-blocks-only` may name no order at all (a firmware
-// that links the crate without solving a CARE): then the kernels are dead.
-#![cfg_attr(
-    all(feature = "care-blocks-only", not(feature = "care-blocks-all")),
-    allow(dead_code, unused_imports, unused_variables)
-)]
 
 mod block;
 mod dense;
@@ -315,7 +325,7 @@ mod tests;
 
 pub use error::{CareError, Operand, Stage};
 
-use block::{solve_block, BlockStats, Indices, Sink, Source};
+use block::{BlockStats, Indices, Sink, Source};
 use dense::{c, sqrt, MMAX, NMAX, NTOTAL};
 use nalgebra::{RealField, SMatrix};
 
@@ -570,8 +580,16 @@ macro_rules! block_kernels {
             }
         }
 
-        /// [`solve_block`] for a block of `ns >= 1` states, monomorphized
-        /// for the orders this build contains.
+        /// [`block::solve_block`] for a block of `ns >= 1` states,
+        /// monomorphized for the orders this build contains.
+        // With no order compiled, every arm that uses the block is gone.
+        #[cfg_attr(
+            all(
+                feature = "care-blocks-only",
+                not(any(feature = "care-blocks-all", $(feature = $feat),*))
+            ),
+            allow(unused_variables)
+        )]
         fn solve_block_of<T: RealField + Copy>(
             ns: usize,
             src: &Source<'_, T>,
@@ -586,7 +604,7 @@ macro_rules! block_kernels {
                         feature = "care-blocks-all",
                         feature = $feat
                     ))]
-                    $n => solve_block::<T, $n, $h>(src, idx, sink, opts),
+                    $n => block::solve_block::<T, $n, $h>(src, idx, sink, opts),
                 )*
                 // Guarded, so that it is no unreachable pattern when every
                 // order is compiled.
@@ -763,7 +781,7 @@ where
                         rb[x][y] = r[(i, j)];
                     }
                 }
-                dense::cholesky_dw(&rb, idx.m).ok_or(CareError::RNotPositiveDefinite)?;
+                gain::factor_r(&rb, idx.m)?;
                 continue;
             }
             ns => solve_block_of(ns, &src, &idx, &mut sink, opts),
