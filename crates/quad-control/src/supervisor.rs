@@ -56,6 +56,7 @@ use crate::controller::{Command, Controller, Diagnostics};
 use crate::error::ControlError;
 use crate::observed::DisturbanceFeedForward;
 use crate::reference::Reference;
+use crate::setpoint::Ctbr;
 use nalgebra::Vector4;
 use quad_model::scalar::{all_finite, c, Real};
 use quad_model::{Disturbance, Params, State};
@@ -395,6 +396,21 @@ impl<T: Real, P: Controller<T>, F: Controller<T>> Controller<T> for Supervisor<T
         "supervised"
     }
 
+    /// The set point of the controller in charge after the last update,
+    /// so that a supervised geometric law still gives its own rates at
+    /// [`crate::setpoint::Level::Ctbr`] (and a fallback without one hands
+    /// the conversion back to the autopilot).
+    fn ctbr(
+        &self,
+        state: &State<T>,
+        reference: &Reference<T>,
+    ) -> Option<Result<Ctbr<T>, ControlError>> {
+        match self.status.active {
+            Active::Primary => self.primary.ctbr(state, reference),
+            Active::Fallback => self.fallback.ctbr(state, reference),
+        }
+    }
+
     fn reset(&mut self) {
         self.primary.reset();
         self.fallback.reset();
@@ -536,6 +552,29 @@ mod tests {
         let p = Params::<f64>::belkheiri2012();
         let inner = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
         Supervisor::new(&p, Faulty { mode, inner }, inner, &SwitchPolicy::default()).unwrap()
+    }
+
+    #[test]
+    fn the_ctbr_set_point_is_the_active_controllers() {
+        use crate::geometric::{Geometric, GeometricGains};
+        let p = Params::<f64>::belkheiri2012();
+        let lee = Geometric::new(&p, &GeometricGains::belkheiri()).unwrap();
+        let lqr = Lqr::new(&p, &LqrWeights::thesis()).unwrap();
+        let mut sv = Supervisor::new(&p, lee, lqr, &SwitchPolicy::default()).unwrap();
+        let r = Reference::default();
+        let mut s = State::default();
+        s.position.z = -0.2;
+        sv.update(0.0, &s, &r).unwrap();
+        assert_eq!(sv.status().active, Active::Primary);
+        let own = lee.ctbr(&s, &r).unwrap();
+        assert_eq!(sv.ctbr(&s, &r).unwrap().unwrap(), own);
+        // Tilted past the envelope: the LQR flies, and it has no rate set
+        // point of its own (the autopilot converts its wrench).
+        let mut tilted = s;
+        tilted.euler[1] = 1.1;
+        sv.update(0.01, &tilted, &r).unwrap();
+        assert_eq!(sv.status().active, Active::Fallback);
+        assert!(sv.ctbr(&tilted, &r).is_none());
     }
 
     #[test]
