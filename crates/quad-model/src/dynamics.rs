@@ -21,7 +21,7 @@
 
 use crate::error::ModelError;
 use crate::params::Params;
-use crate::rotation::{body_to_euler_rates, rotation};
+use crate::rotation::{body_to_euler_rates_of, rotation_of, EulerTrig};
 use crate::scalar::{all_finite, c, to_f64, Real};
 use crate::state::{Disturbance, State, Wrench};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
@@ -98,8 +98,8 @@ pub fn dynamics_wrench<T: Real>(
     rotor_momentum: T,
     dist: &Disturbance<T>,
 ) -> Result<SVector<T, 12>, ModelError> {
-    check_inputs(state, wrench, rotor_momentum, dist)?;
-    let d = eval(params, state, wrench, rotor_momentum, dist);
+    let trig = check_inputs(state, wrench, rotor_momentum, dist)?;
+    let d = eval(params, state, &trig, wrench, rotor_momentum, dist);
     if !all_finite(&d) {
         return Err(ModelError::NonFiniteInput {
             what: "state derivative (inputs too large)",
@@ -113,17 +113,26 @@ pub(crate) fn check_inputs<T: Real>(
     wrench: &Wrench<T>,
     rotor_momentum: T,
     dist: &Disturbance<T>,
-) -> Result<(), ModelError> {
+) -> Result<EulerTrig<T>, ModelError> {
     if !state.is_finite() {
         return Err(ModelError::NonFiniteInput { what: "state" });
     }
     check_forcing(wrench, rotor_momentum, dist)?;
-    if state.pitch().cos().abs() < c(EULER_COS_MIN) {
+    check_attitude(state)
+}
+
+/// The sines and cosines of the state's Euler angles, or
+/// [`ModelError::EulerSingularity`] where the Euler kinematics divide by
+/// `cos(theta)` too close to zero. The state is finite (callers checked).
+#[inline]
+pub(crate) fn check_attitude<T: Real>(state: &State<T>) -> Result<EulerTrig<T>, ModelError> {
+    let trig = EulerTrig::new(&state.euler);
+    if trig.theta.1.abs() < c(EULER_COS_MIN) {
         return Err(ModelError::EulerSingularity {
             pitch: to_f64(state.pitch()),
         });
     }
-    Ok(())
+    Ok(trig)
 }
 
 /// The checks of the inputs other than the state, shared by both charts.
@@ -132,9 +141,25 @@ pub(crate) fn check_forcing<T: Real>(
     rotor_momentum: T,
     dist: &Disturbance<T>,
 ) -> Result<(), ModelError> {
+    check_wrench(wrench, rotor_momentum)?;
+    check_disturbance(dist)
+}
+
+/// The wrench and rotor momentum are finite.
+#[inline]
+pub(crate) fn check_wrench<T: Real>(
+    wrench: &Wrench<T>,
+    rotor_momentum: T,
+) -> Result<(), ModelError> {
     if !wrench.is_finite() || !rotor_momentum.is_finite() {
         return Err(ModelError::NonFiniteInput { what: "input" });
     }
+    Ok(())
+}
+
+/// The disturbance is finite.
+#[inline]
+pub(crate) fn check_disturbance<T: Real>(dist: &Disturbance<T>) -> Result<(), ModelError> {
     if !dist.is_finite() {
         return Err(ModelError::NonFiniteInput {
             what: "disturbance",
@@ -143,19 +168,20 @@ pub(crate) fn check_forcing<T: Real>(
     Ok(())
 }
 
-/// The right-hand side without checks (callers have validated).
+/// The right-hand side without checks (callers have validated the inputs
+/// and taken the angles' sines and cosines, `trig`).
 #[inline]
 pub(crate) fn eval<T: Real>(
     params: &Params<T>,
     state: &State<T>,
+    trig: &EulerTrig<T>,
     wrench: &Wrench<T>,
     h: T,
     dist: &Disturbance<T>,
 ) -> SVector<T, 12> {
-    let (phi, theta, psi) = (state.euler[0], state.euler[1], state.euler[2]);
-    let r = rotation(phi, theta, psi);
+    let r = rotation_of(trig);
     let (acc, om_dot) = accelerations(params, &r, &state.velocity, &state.rates, wrench, h, dist);
-    let eta_dot = body_to_euler_rates(phi, theta) * state.rates;
+    let eta_dot = body_to_euler_rates_of(trig.phi, trig.theta) * state.rates;
 
     let mut d = SVector::<T, 12>::zeros();
     d.fixed_rows_mut::<3>(0).copy_from(&state.velocity);
@@ -207,7 +233,13 @@ pub fn drag_force<T: Real>(
     let aero = params.aero();
     let a = aero.rotor_drag_matrix();
     let speed = va.norm();
-    let mut f = -(r * (a * (r.transpose() * va))) * t;
+    // `a` acts in the rotor plane (its third row and column are zero), so
+    // `R a R' v_a` needs only the body x-y components of `R' v_a` and the
+    // first two columns of `R`: a third of the products of the full form.
+    let u = (r.column(0).dot(va), r.column(1).dot(va));
+    let g0 = a[(0, 0)] * u.0 + a[(0, 1)] * u.1;
+    let g1 = a[(1, 0)] * u.0 + a[(1, 1)] * u.1;
+    let mut f = -(r.column(0) * g0 + r.column(1) * g1) * t;
     f -= va * (aero.parasitic_gain() * speed);
     f -= Vector3::from_fn(|k, _| aero.quadratic[k] * va[k] * va[k].abs());
     f

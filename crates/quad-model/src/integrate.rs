@@ -1,7 +1,7 @@
 //! Fixed-step integration: a generic classical Runge-Kutta step and the
 //! plant step with rotor speeds held or following a first-order motor lag.
 
-use crate::dynamics::{check_inputs, eval};
+use crate::dynamics::{check_attitude, check_disturbance, check_wrench, eval};
 use crate::error::ModelError;
 use crate::params::Params;
 use crate::scalar::{all_finite, c, to_f64, Real};
@@ -19,10 +19,39 @@ pub fn rk4<T: Real, const N: usize, E>(
     h: T,
 ) -> Result<SVector<T, N>, E> {
     let half = h * c::<T>(0.5);
-    let k1 = f(t, x)?;
-    let k2 = f(t + half, &(x + k1 * half))?;
-    let k3 = f(t + half, &(x + k2 * half))?;
-    let k4 = f(t + h, &(x + k3 * h))?;
+    rk4_stages(
+        |stage, x: &SVector<T, N>| match stage {
+            Stage::Start => f(t, x),
+            Stage::Middle => f(t + half, x),
+            Stage::End => f(t + h, x),
+        },
+        x,
+        h,
+    )
+}
+
+/// Where in the step an RK4 stage evaluates the right-hand side: at the
+/// start, (twice) at the middle or at the end. The plant steps evaluate
+/// their time-dependent forcing once per point, not once per stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Stage {
+    Start,
+    Middle,
+    End,
+}
+
+/// [`rk4`] with the stages named by [`Stage`] instead of their times.
+#[inline]
+pub(crate) fn rk4_stages<T: Real, const N: usize, E>(
+    mut f: impl FnMut(Stage, &SVector<T, N>) -> Result<SVector<T, N>, E>,
+    x: &SVector<T, N>,
+    h: T,
+) -> Result<SVector<T, N>, E> {
+    let half = h * c::<T>(0.5);
+    let k1 = f(Stage::Start, x)?;
+    let k2 = f(Stage::Middle, &(x + k1 * half))?;
+    let k3 = f(Stage::Middle, &(x + k2 * half))?;
+    let k4 = f(Stage::End, &(x + k3 * h))?;
     Ok(x + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0)))
 }
 
@@ -48,39 +77,74 @@ fn check_speeds<T: Real>(w: &Vector4<T>, what: &'static str) -> Result<(), Model
 /// same forces and torques ([`crate::dynamics`]), and every step below
 /// treats them alike.
 pub(crate) trait Chart<T: Real, const N: usize>: Sized {
-    /// Refuses a starting state the stages would not see as such (the
-    /// Euler chart checks every stage, so it has nothing to add).
-    fn validate(&self) -> Result<(), ModelError> {
-        Ok(())
-    }
+    /// Refuses a starting state that is not finite or otherwise unusable.
+    fn validate(&self) -> Result<(), ModelError>;
     /// The coordinates.
     fn to_coordinates(&self) -> SVector<T, N>;
-    /// The checked right-hand side at an RK4 stage.
+    /// The right-hand side at an RK4 stage, refusing a stage state the
+    /// chart cannot evaluate. The caller has checked the forcing: the
+    /// wrench and momentum ([`Forcing::new`]) and the disturbance.
     fn rate(
         params: &Params<T>,
         x: &SVector<T, N>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, N>, ModelError>;
     /// The state after a step, or why its coordinates are unusable.
     fn finish(x: SVector<T, N>) -> Result<Self, ModelError>;
 }
 
+/// A wrench about the centre of mass and the rotors' net momentum, both
+/// checked finite: what drives the body at one point of a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Forcing<T: Real> {
+    pub wrench: Wrench<T>,
+    pub momentum: T,
+}
+
+impl<T: Real> Forcing<T> {
+    /// `wrench` and `momentum`, or [`ModelError::NonFiniteInput`].
+    #[inline]
+    pub(crate) fn new(wrench: Wrench<T>, momentum: T) -> Result<Self, ModelError> {
+        check_wrench(&wrench, momentum)?;
+        Ok(Self { wrench, momentum })
+    }
+
+    /// The forcing of rotor speeds `w` on `params`.
+    #[inline]
+    pub(crate) fn of_speeds(params: &Params<T>, w: &Vector4<T>) -> Result<Self, ModelError> {
+        Self::new(params.mixer().wrench(w), params.rotor_momentum(w))
+    }
+}
+
 impl<T: Real> Chart<T, 12> for State<T> {
+    fn validate(&self) -> Result<(), ModelError> {
+        if self.is_finite() {
+            Ok(())
+        } else {
+            Err(ModelError::NonFiniteInput { what: "state" })
+        }
+    }
     fn to_coordinates(&self) -> SVector<T, 12> {
         self.to_vector()
     }
     fn rate(
         params: &Params<T>,
         x: &SVector<T, 12>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, 12>, ModelError> {
         let s = State::from_vector(x);
-        check_inputs(&s, wrench, h, dist)?;
-        Ok(eval(params, &s, wrench, h, dist))
+        s.validate()?;
+        let trig = check_attitude(&s)?;
+        Ok(eval(
+            params,
+            &s,
+            &trig,
+            &forcing.wrench,
+            forcing.momentum,
+            dist,
+        ))
     }
     fn finish(x: SVector<T, 12>) -> Result<Self, ModelError> {
         if all_finite(&x) {
@@ -116,11 +180,10 @@ pub(crate) fn held_step<T: Real, const N: usize, S: Chart<T, N>>(
     check_dt(dt)?;
     check_speeds(w, "rotor speeds")?;
     state.validate()?;
-    let wrench = params.mixer().wrench(w);
-    let h = params.rotor_momentum(w);
-    let x = rk4(
-        |_, x: &SVector<T, N>| S::rate(params, x, &wrench, h, dist),
-        T::zero(),
+    let forcing = Forcing::of_speeds(params, w)?;
+    check_disturbance(dist)?;
+    let x = rk4_stages(
+        |_, x: &SVector<T, N>| S::rate(params, x, &forcing, dist),
         &state.to_coordinates(),
         dt,
     )?;
@@ -146,6 +209,11 @@ pub fn plant_step<T: Real>(
 }
 
 /// [`plant_step`] in any chart.
+///
+/// The RK4 stages sit at `s = 0, dt/2, dt/2, dt`, so the lag is evaluated
+/// at three points, from one exponential per rotor, `e = exp(-dt / (2 tau))`
+/// at the middle and `e^2 = exp(-dt / tau)` at the end; the wrench and the
+/// rotor momentum are computed, and checked, once per point.
 pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     params: &Params<T>,
     state: &S,
@@ -159,23 +227,41 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     check_speeds(command, "rotor command")?;
     state.validate()?;
     let rotors = params.rotors();
-    let cmd = Vector4::from_fn(|i, _| command[i].clamp(rotors[i].speed_min, rotors[i].speed_max));
-    let speed_at = |s: T| -> Vector4<T> {
-        Vector4::from_fn(|i, _| match rotors[i].time_constant {
-            Some(tau) => cmd[i] + (speeds[i] - cmd[i]) * (-s / tau).exp(),
-            None => cmd[i],
-        })
-    };
-    let x = rk4(
-        |s, x: &SVector<T, N>| {
-            let w = speed_at(s);
-            let wrench = params.mixer().wrench(&w);
-            let h = params.rotor_momentum(&w);
-            S::rate(params, x, &wrench, h, dist)
+    let half = dt * c::<T>(0.5);
+    let mut start = *speeds;
+    let mut middle = Vector4::zeros();
+    let mut end = Vector4::zeros();
+    for i in 0..4 {
+        let cmd = command[i].clamp(rotors[i].speed_min, rotors[i].speed_max);
+        match rotors[i].time_constant {
+            Some(tau) => {
+                let e = (-half / tau).exp();
+                let gap = speeds[i] - cmd;
+                middle[i] = cmd + gap * e;
+                end[i] = cmd + gap * (e * e);
+            }
+            None => {
+                start[i] = cmd;
+                middle[i] = cmd;
+                end[i] = cmd;
+            }
+        }
+    }
+    let at_start = Forcing::of_speeds(params, &start)?;
+    let at_middle = Forcing::of_speeds(params, &middle)?;
+    let at_end = Forcing::of_speeds(params, &end)?;
+    check_disturbance(dist)?;
+    let x = rk4_stages(
+        |stage, x: &SVector<T, N>| {
+            let forcing = match stage {
+                Stage::Start => &at_start,
+                Stage::Middle => &at_middle,
+                Stage::End => &at_end,
+            };
+            S::rate(params, x, forcing, dist)
         },
-        T::zero(),
         &state.to_coordinates(),
         dt,
     )?;
-    Ok((S::finish(x)?, speed_at(dt)))
+    Ok((S::finish(x)?, end))
 }

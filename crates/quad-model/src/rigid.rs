@@ -57,9 +57,9 @@
 //! `sqrt(eps)` ([`UnitQuaternion::new_unchecked`] can build one that is
 //! not) and refuse any other with [`ModelError::NotUnitQuaternion`].
 
-use crate::dynamics::{accelerations, check_forcing};
+use crate::dynamics::{accelerations, check_disturbance};
 use crate::error::ModelError;
-use crate::integrate::{held_step, lagged_step, Chart};
+use crate::integrate::{held_step, lagged_step, Chart, Forcing};
 use crate::params::Params;
 use crate::rotation::{euler_from_rotation, euler_from_rotation_near};
 use crate::scalar::{all_finite, c, to_f64, Real};
@@ -265,15 +265,13 @@ impl<T: Real> Chart<T, 13> for RigidState<T> {
     fn rate(
         params: &Params<T>,
         x: &SVector<T, 13>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, 13>, ModelError> {
         if !all_finite(x) {
             return Err(ModelError::NonFiniteInput { what: "state" });
         }
-        check_forcing(wrench, h, dist)?;
-        Ok(eval(params, x, wrench, h, dist))
+        Ok(eval(params, x, &forcing.wrench, forcing.momentum, dist))
     }
     fn finish(x: SVector<T, 13>) -> Result<Self, ModelError> {
         RigidState::from_vector(&x).map_err(|_| ModelError::NonFiniteInput {
@@ -296,9 +294,7 @@ fn eval<T: Real>(
     let v: Vector3<T> = x.fixed_rows::<3>(3).into_owned();
     let om: Vector3<T> = x.fixed_rows::<3>(10).into_owned();
     let q = Quaternion::new(x[6], x[7], x[8], x[9]);
-    let r = UnitQuaternion::new_normalize(q)
-        .to_rotation_matrix()
-        .into_inner();
+    let r = rotation_of_quaternion(&q);
     let (acc, om_dot) = accelerations(params, &r, &v, &om, wrench, h, dist);
     let half = c::<T>(0.5);
     let u = q.imag();
@@ -312,6 +308,32 @@ fn eval<T: Real>(
     d.fixed_rows_mut::<3>(7).copy_from(&u_dot);
     d.fixed_rows_mut::<3>(10).copy_from(&om_dot);
     d
+}
+
+/// The rotation matrix of `q / |q|` for a nonzero `q`, from `q` itself:
+/// `R = I + (2 / |q|^2) (w [u]x + [u]x^2)` for `q = (w, u)` (Shoemake's
+/// form of the unit quaternion's matrix, scaled), which spares a stage the
+/// square root and the divisions of normalizing `q` first.
+#[inline]
+fn rotation_of_quaternion<T: Real>(q: &Quaternion<T>) -> Matrix3<T> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let s = c::<T>(2.0) / (w * w + x * x + y * y + z * z);
+    let (xs, ys, zs) = (x * s, y * s, z * s);
+    let (wx, wy, wz) = (w * xs, w * ys, w * zs);
+    let (xx, xy, xz) = (x * xs, x * ys, x * zs);
+    let (yy, yz, zz) = (y * ys, y * zs, z * zs);
+    let o = T::one();
+    Matrix3::new(
+        o - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        o - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        o - (xx + yy),
+    )
 }
 
 /// The derivative of `state` for rotor speeds `w` (rad/s), in the order of
@@ -340,14 +362,9 @@ pub fn rigid_dynamics<T: Real>(
         });
     }
     state.validate()?;
-    let wrench = params.mixer().wrench(w);
-    let d = <RigidState<T> as Chart<T, 13>>::rate(
-        params,
-        &state.to_vector(),
-        &wrench,
-        params.rotor_momentum(w),
-        dist,
-    )?;
+    let forcing = Forcing::of_speeds(params, w)?;
+    check_disturbance(dist)?;
+    let d = <RigidState<T> as Chart<T, 13>>::rate(params, &state.to_vector(), &forcing, dist)?;
     if !all_finite(&d) {
         return Err(ModelError::NonFiniteInput {
             what: "state derivative (inputs too large)",

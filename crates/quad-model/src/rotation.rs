@@ -7,9 +7,35 @@ use nalgebra::{Matrix3, Vector3};
 /// `Rot(eta)`; Belkheiri's `R`).
 #[inline]
 pub fn rotation<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
-    let (sf, cf) = sin_cos(phi);
-    let (st, ct) = sin_cos(theta);
-    let (sp, cp) = sin_cos(psi);
+    rotation_of(&EulerTrig::new(&Vector3::new(phi, theta, psi)))
+}
+
+/// The sines and cosines of Euler angles `[phi, theta, psi]`, taken once
+/// for the rotation matrix, the Euler-rate kinematics and the singularity
+/// check of one evaluation of the dynamics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct EulerTrig<T> {
+    /// `(sin, cos)` of roll, pitch and yaw.
+    pub phi: (T, T),
+    pub theta: (T, T),
+    pub psi: (T, T),
+}
+
+impl<T: Real> EulerTrig<T> {
+    #[inline]
+    pub(crate) fn new(euler: &Vector3<T>) -> Self {
+        Self {
+            phi: sin_cos(euler[0]),
+            theta: sin_cos(euler[1]),
+            psi: sin_cos(euler[2]),
+        }
+    }
+}
+
+/// [`rotation`] from the angles' sines and cosines.
+#[inline]
+pub(crate) fn rotation_of<T: Real>(trig: &EulerTrig<T>) -> Matrix3<T> {
+    let ((sf, cf), (st, ct), (sp, cp)) = (trig.phi, trig.theta, trig.psi);
     Matrix3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -81,8 +107,12 @@ pub fn euler_rates_to_body<T: Real>(phi: T, theta: T) -> Matrix3<T> {
 /// keep `cos(theta)` away from zero; [`crate::dynamics`] checks it.
 #[inline]
 pub fn body_to_euler_rates<T: Real>(phi: T, theta: T) -> Matrix3<T> {
-    let (sf, cf) = sin_cos(phi);
-    let (st, ct) = sin_cos(theta);
+    body_to_euler_rates_of(sin_cos(phi), sin_cos(theta))
+}
+
+/// [`body_to_euler_rates`] from `(sin, cos)` of roll and pitch.
+#[inline]
+pub(crate) fn body_to_euler_rates_of<T: Real>((sf, cf): (T, T), (st, ct): (T, T)) -> Matrix3<T> {
     let tt = st / ct;
     let z = T::zero();
     Matrix3::new(T::one(), tt * sf, tt * cf, z, cf, -sf, z, sf / ct, cf / ct)
