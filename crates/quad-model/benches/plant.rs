@@ -1,8 +1,9 @@
 //! Latency of one step of the physical plant (`plant_step` and
-//! `rigid_plant_step`: clamped command, exact first-order motor lag, RK4)
-//! on the thesis airframe with drag and a 20 ms motor time constant, the
-//! step the simulator and the Gymnasium environment take at 1 kHz. The
-//! rotors start 2 % off the command, so the lag is active in every stage.
+//! `rigid_plant_step`: clamped command, exact first-order motor lag, RK4),
+//! the step the simulator and the Gymnasium environment take at 1 kHz:
+//! `lagged` on the thesis airframe with drag, wind and a 20 ms motor time
+//! constant (the rotors 2 % off the command, so the lag acts in every
+//! stage), `default` on the airframe of the default scenarios.
 //!
 //! It lives in quad-model, not in the workspace's `benches/model.rs`, so
 //! that measuring the plant builds only this crate and its test kit.
@@ -16,13 +17,21 @@ fn c<T: Real>(x: f64) -> T {
     nalgebra::convert(x)
 }
 
-/// The airframe, the starting state, the rotor speeds and the command.
-fn setup<T: Real>() -> (Params<T>, State<T>, Vector4<T>, Vector4<T>) {
-    let mut frame = *Params::<T>::belkheiri2012_with_drag().airframe();
-    for r in frame.rotors.iter_mut() {
-        r.time_constant = Some(c(0.02));
-    }
-    let p = Params::new(frame).expect("valid airframe");
+/// The airframe, the starting state, the rotor speeds and the command:
+/// with `lag_and_drag`, the thesis's drag terms and a 20 ms motor time
+/// constant (rotors 2 % off the command); without, the simulator's and the
+/// Gymnasium environment's default plant (Belkheiri's airframe, no drag,
+/// rotors following the command at once).
+fn setup<T: Real>(lag_and_drag: bool) -> (Params<T>, State<T>, Vector4<T>, Vector4<T>) {
+    let p = if lag_and_drag {
+        let mut frame = *Params::<T>::belkheiri2012_with_drag().airframe();
+        for r in frame.rotors.iter_mut() {
+            r.time_constant = Some(c(0.02));
+        }
+        Params::new(frame).expect("valid airframe")
+    } else {
+        Params::<T>::belkheiri2012()
+    };
     let cmd = p.hover().expect("hover");
     let w = cmd * c::<T>(1.02);
     let s = State {
@@ -34,12 +43,18 @@ fn setup<T: Real>() -> (Params<T>, State<T>, Vector4<T>, Vector4<T>) {
     (p, s, w, cmd)
 }
 
-fn bench_euler<T: Real>(cr: &mut Criterion, name: &str) {
-    let (p, s, w, cmd) = setup::<T>();
-    let d = Disturbance {
-        wind: Vector3::new(c(2.0), c(0.0), c(0.0)),
+/// A 2 m/s wind along x where the airframe has drag.
+fn disturbance<T: Real>(lag_and_drag: bool) -> Disturbance<T> {
+    let wind = if lag_and_drag { c(2.0) } else { T::zero() };
+    Disturbance {
+        wind: Vector3::new(wind, T::zero(), T::zero()),
         ..Disturbance::none()
-    };
+    }
+}
+
+fn bench_euler<T: Real>(cr: &mut Criterion, name: &str, lag_and_drag: bool) {
+    let (p, s, w, cmd) = setup::<T>(lag_and_drag);
+    let d = disturbance(lag_and_drag);
     let dt: T = c(1e-3);
     cr.bench_function(name, |b| {
         b.iter(|| {
@@ -55,13 +70,10 @@ fn bench_euler<T: Real>(cr: &mut Criterion, name: &str) {
     });
 }
 
-fn bench_rigid<T: Real>(cr: &mut Criterion, name: &str) {
-    let (p, s, w, cmd) = setup::<T>();
+fn bench_rigid<T: Real>(cr: &mut Criterion, name: &str, lag_and_drag: bool) {
+    let (p, s, w, cmd) = setup::<T>(lag_and_drag);
     let x = RigidState::from_euler(&s).expect("finite");
-    let d = Disturbance {
-        wind: Vector3::new(c(2.0), c(0.0), c(0.0)),
-        ..Disturbance::none()
-    };
+    let d = disturbance(lag_and_drag);
     let dt: T = c(1e-3);
     cr.bench_function(name, |b| {
         b.iter(|| {
@@ -78,9 +90,11 @@ fn bench_rigid<T: Real>(cr: &mut Criterion, name: &str) {
 }
 
 fn benches(cr: &mut Criterion) {
-    bench_euler::<f64>(cr, "plant_step/lagged/f64");
-    bench_rigid::<f64>(cr, "rigid_plant_step/lagged/f64");
-    bench_rigid::<f32>(cr, "rigid_plant_step/lagged/f32");
+    bench_euler::<f64>(cr, "plant_step/lagged/f64", true);
+    bench_rigid::<f64>(cr, "rigid_plant_step/lagged/f64", true);
+    bench_rigid::<f32>(cr, "rigid_plant_step/lagged/f32", true);
+    bench_euler::<f64>(cr, "plant_step/default/f64", false);
+    bench_rigid::<f64>(cr, "rigid_plant_step/default/f64", false);
 }
 
 criterion_group!(plant, benches);

@@ -208,11 +208,13 @@ pub(crate) fn accelerations<T: Real>(
     h: T,
     dist: &Disturbance<T>,
 ) -> (Vector3<T>, Vector3<T>) {
-    let m = params.mass();
+    // `1/m` depends on nothing of the stage: the processor has it by the
+    // time the force is summed, where `force / m` would wait for a division.
+    let inv_m = T::one() / params.mass();
     let t = wrench.thrust;
     let mut force = r.column(2) * t + drag_force(params, r, t, &(v - dist.wind));
     force += dist.force;
-    let mut acc = force / m;
+    let mut acc = force * inv_m;
     acc[2] -= params.gravity();
 
     let i = params.inertia();
@@ -222,7 +224,9 @@ pub(crate) fn accelerations<T: Real>(
 }
 
 /// The aerodynamic force on the vehicle, world frame, for attitude `r`,
-/// thrust `t` and air-relative velocity `va` (see [`crate::Aero`]).
+/// thrust `t` and air-relative velocity `va` (see [`crate::Aero`]). Terms
+/// whose coefficients are all zero are not evaluated (a drag-free airframe
+/// gives zero force for any `va`).
 #[inline]
 pub fn drag_force<T: Real>(
     params: &Params<T>,
@@ -232,15 +236,27 @@ pub fn drag_force<T: Real>(
 ) -> Vector3<T> {
     let aero = params.aero();
     let a = aero.rotor_drag_matrix();
-    let speed = va.norm();
-    // `a` acts in the rotor plane (its third row and column are zero), so
-    // `R a R' v_a` needs only the body x-y components of `R' v_a` and the
-    // first two columns of `R`: a third of the products of the full form.
-    let u = (r.column(0).dot(va), r.column(1).dot(va));
-    let g0 = a[(0, 0)] * u.0 + a[(0, 1)] * u.1;
-    let g1 = a[(1, 0)] * u.0 + a[(1, 1)] * u.1;
-    let mut f = -(r.column(0) * g0 + r.column(1) * g1) * t;
-    f -= va * (aero.parasitic_gain() * speed);
-    f -= Vector3::from_fn(|k, _| aero.quadratic[k] * va[k] * va[k].abs());
+    // A term whose coefficients are zero would subtract (signed) zeros
+    // from the finite force: skipping it changes no value, and spares the
+    // drag-free airframes (most presets) its products and the square root
+    // of `|v_a|`.
+    let mut f = Vector3::zeros();
+    if a != Matrix3::zeros() {
+        // `a` acts in the rotor plane (its third row and column are zero),
+        // so `R a R' v_a` needs only the body x-y components of `R' v_a`
+        // and the first two columns of `R`: a third of the products of the
+        // full form.
+        let u = (r.column(0).dot(va), r.column(1).dot(va));
+        let g0 = a[(0, 0)] * u.0 + a[(0, 1)] * u.1;
+        let g1 = a[(1, 0)] * u.0 + a[(1, 1)] * u.1;
+        f -= (r.column(0) * g0 + r.column(1) * g1) * t;
+    }
+    let gain = aero.parasitic_gain();
+    if gain != T::zero() {
+        f -= va * (gain * va.norm());
+    }
+    if aero.quadratic != Vector3::zeros() {
+        f -= Vector3::from_fn(|k, _| aero.quadratic[k] * va[k] * va[k].abs());
+    }
     f
 }

@@ -207,9 +207,15 @@ impl<T: Real> RigidState<T> {
         if !self.is_finite() {
             return Err(ModelError::NonFiniteInput { what: "state" });
         }
-        let norm = self.attitude.coords.norm();
-        if !((norm - T::one()).abs() <= T::default_epsilon().sqrt()) {
-            return Err(ModelError::NotUnitQuaternion { norm: to_f64(norm) });
+        // `||q| - 1| <= d` as `(1 - d)^2 <= |q|^2 <= (1 + d)^2`: the plant
+        // checks every step's state, and this spares it a square root.
+        let d = T::default_epsilon().sqrt();
+        let n2 = self.attitude.coords.norm_squared();
+        let (lo, hi) = (T::one() - d, T::one() + d);
+        if !(n2 >= lo * lo && n2 <= hi * hi) {
+            return Err(ModelError::NotUnitQuaternion {
+                norm: to_f64(self.attitude.coords.norm()),
+            });
         }
         Ok(())
     }
