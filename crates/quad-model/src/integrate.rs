@@ -213,7 +213,8 @@ pub fn plant_step<T: Real>(
 /// The RK4 stages sit at `s = 0, dt/2, dt/2, dt`, so the lag is evaluated
 /// at three points, from one exponential per rotor, `e = exp(-dt / (2 tau))`
 /// at the middle and `e^2 = exp(-dt / tau)` at the end; the wrench and the
-/// rotor momentum are computed, and checked, once per point.
+/// rotor momentum are computed, and checked, once per point (once per step
+/// where the speeds do not change).
 pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     params: &Params<T>,
     state: &S,
@@ -247,9 +248,19 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
             }
         }
     }
+    // Without lag (or at its steady state) the points share their speeds,
+    // and so their forcing.
     let at_start = Forcing::of_speeds(params, &start)?;
-    let at_middle = Forcing::of_speeds(params, &middle)?;
-    let at_end = Forcing::of_speeds(params, &end)?;
+    let at_middle = if middle == start {
+        at_start
+    } else {
+        Forcing::of_speeds(params, &middle)?
+    };
+    let at_end = if end == middle {
+        at_middle
+    } else {
+        Forcing::of_speeds(params, &end)?
+    };
     check_disturbance(dist)?;
     let x = rk4_stages(
         |stage, x: &SVector<T, N>| {

@@ -93,8 +93,9 @@ impl<T: Real> Default for RigidState<T> {
 /// A unit quaternion from the components `(w, x, y, z)`, renormalized.
 ///
 /// Any finite quaternion whose largest component is at least the scalar's
-/// epsilon is scaled to unit norm (scaling by that component first, so
-/// neither huge nor tiny components overflow or underflow). Errors:
+/// epsilon is scaled to unit norm (scaling by that component first when it
+/// is outside `[1e-4, 1e4]`, so neither huge nor tiny components overflow
+/// or underflow). Errors:
 /// [`ModelError::NonFiniteInput`] for NaN or infinity,
 /// [`ModelError::DegenerateQuaternion`] for zero, subnormal and smaller
 /// quaternions, which carry no attitude.
@@ -118,7 +119,14 @@ pub fn attitude<T: Real>(q: Quaternion<T>) -> Result<UnitQuaternion<T>, ModelErr
             norm: to_f64(q.norm()),
         });
     }
-    let s = q / m;
+    // Within this range the squares neither overflow nor underflow in
+    // `f32`, so the plant's near-unit quaternions skip the pre-scaling
+    // (four divisions per step).
+    let s = if m >= c(1e-4) && m <= c(1e4) {
+        q
+    } else {
+        q / m
+    };
     Ok(UnitQuaternion::new_unchecked(s / s.norm()))
 }
 
