@@ -240,8 +240,9 @@ pub fn drag_force<T: Real>(
     // from the finite force: skipping it changes no value, and spares the
     // drag-free airframes (most presets) its products and the square root
     // of `|v_a|`.
+    let z = T::zero();
     let mut f = Vector3::zeros();
-    if a != Matrix3::zeros() {
+    if aero.c_a != z || aero.c_b != z || aero.c_dx != z || aero.c_dy != z {
         // `a` acts in the rotor plane (its third row and column are zero),
         // so `R a R' v_a` needs only the body x-y components of `R' v_a`
         // and the first two columns of `R`: a third of the products of the
@@ -252,10 +253,10 @@ pub fn drag_force<T: Real>(
         f -= (r.column(0) * g0 + r.column(1) * g1) * t;
     }
     let gain = aero.parasitic_gain();
-    if gain != T::zero() {
+    if gain != z {
         f -= va * (gain * va.norm());
     }
-    if aero.quadratic != Vector3::zeros() {
+    if aero.quadratic.iter().any(|&k| k != z) {
         f -= Vector3::from_fn(|k, _| aero.quadratic[k] * va[k] * va[k].abs());
     }
     f

@@ -19,39 +19,10 @@ pub fn rk4<T: Real, const N: usize, E>(
     h: T,
 ) -> Result<SVector<T, N>, E> {
     let half = h * c::<T>(0.5);
-    rk4_stages(
-        |stage, x: &SVector<T, N>| match stage {
-            Stage::Start => f(t, x),
-            Stage::Middle => f(t + half, x),
-            Stage::End => f(t + h, x),
-        },
-        x,
-        h,
-    )
-}
-
-/// Where in the step an RK4 stage evaluates the right-hand side: at the
-/// start, (twice) at the middle or at the end. The plant steps evaluate
-/// their time-dependent forcing once per point, not once per stage.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Stage {
-    Start,
-    Middle,
-    End,
-}
-
-/// [`rk4`] with the stages named by [`Stage`] instead of their times.
-#[inline]
-pub(crate) fn rk4_stages<T: Real, const N: usize, E>(
-    mut f: impl FnMut(Stage, &SVector<T, N>) -> Result<SVector<T, N>, E>,
-    x: &SVector<T, N>,
-    h: T,
-) -> Result<SVector<T, N>, E> {
-    let half = h * c::<T>(0.5);
-    let k1 = f(Stage::Start, x)?;
-    let k2 = f(Stage::Middle, &(x + k1 * half))?;
-    let k3 = f(Stage::Middle, &(x + k2 * half))?;
-    let k4 = f(Stage::End, &(x + k3 * h))?;
+    let k1 = f(t, x)?;
+    let k2 = f(t + half, &(x + k1 * half))?;
+    let k3 = f(t + half, &(x + k2 * half))?;
+    let k4 = f(t + h, &(x + k3 * h))?;
     Ok(x + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (h / c(6.0)))
 }
 
@@ -182,8 +153,9 @@ pub(crate) fn held_step<T: Real, const N: usize, S: Chart<T, N>>(
     state.validate()?;
     let forcing = Forcing::of_speeds(params, w)?;
     check_disturbance(dist)?;
-    let x = rk4_stages(
+    let x = rk4(
         |_, x: &SVector<T, N>| S::rate(params, x, &forcing, dist),
+        T::zero(),
         &state.to_coordinates(),
         dt,
     )?;
@@ -232,6 +204,9 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     let mut start = *speeds;
     let mut middle = Vector4::zeros();
     let mut end = Vector4::zeros();
+    // Whether any rotor's speed changes over the step; if none does, the
+    // three points share their speeds (`cmd + 0 e = cmd`), so their forcing.
+    let mut changing = false;
     for i in 0..4 {
         let cmd = command[i].clamp(rotors[i].speed_min, rotors[i].speed_max);
         match rotors[i].time_constant {
@@ -240,6 +215,7 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
                 let gap = speeds[i] - cmd;
                 middle[i] = cmd + gap * e;
                 end[i] = cmd + gap * (e * e);
+                changing |= gap != T::zero();
             }
             None => {
                 start[i] = cmd;
@@ -248,29 +224,30 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
             }
         }
     }
-    // Without lag (or at its steady state) the points share their speeds,
-    // and so their forcing.
     let at_start = Forcing::of_speeds(params, &start)?;
-    let at_middle = if middle == start {
-        at_start
+    let (at_middle, at_end) = if changing {
+        (
+            Forcing::of_speeds(params, &middle)?,
+            Forcing::of_speeds(params, &end)?,
+        )
     } else {
-        Forcing::of_speeds(params, &middle)?
-    };
-    let at_end = if end == middle {
-        at_middle
-    } else {
-        Forcing::of_speeds(params, &end)?
+        (at_start, at_start)
     };
     check_disturbance(dist)?;
-    let x = rk4_stages(
-        |stage, x: &SVector<T, N>| {
-            let forcing = match stage {
-                Stage::Start => &at_start,
-                Stage::Middle => &at_middle,
-                Stage::End => &at_end,
+    // From `t = 0`, `rk4` evaluates at `s = 0`, `0 + dt/2 = dt/2` (twice)
+    // and `0 + dt = dt` exactly.
+    let x = rk4(
+        |s, x: &SVector<T, N>| {
+            let forcing = if s == T::zero() {
+                &at_start
+            } else if s < dt {
+                &at_middle
+            } else {
+                &at_end
             };
             S::rate(params, x, forcing, dist)
         },
+        T::zero(),
         &state.to_coordinates(),
         dt,
     )?;
