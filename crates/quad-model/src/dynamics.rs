@@ -208,13 +208,11 @@ pub(crate) fn accelerations<T: Real>(
     h: T,
     dist: &Disturbance<T>,
 ) -> (Vector3<T>, Vector3<T>) {
-    // `1/m` depends on nothing of the stage: the processor has it by the
-    // time the force is summed, where `force / m` would wait for a division.
-    let inv_m = T::one() / params.mass();
+    let m = params.mass();
     let t = wrench.thrust;
     let mut force = r.column(2) * t + drag_force(params, r, t, &(v - dist.wind));
     force += dist.force;
-    let mut acc = force * inv_m;
+    let mut acc = force / m;
     acc[2] -= params.gravity();
 
     let i = params.inertia();
@@ -239,18 +237,12 @@ pub fn drag_force<T: Real>(
     // A term whose coefficients are zero would subtract (signed) zeros
     // from the finite force: skipping it changes no value, and spares the
     // drag-free airframes (most presets) its products and the square root
-    // of `|v_a|`.
+    // of `|v_a|`. The terms evaluated keep main's operations in their
+    // order (the closed-loop tests are sensitive to the plant's bits).
     let z = T::zero();
     let mut f = Vector3::zeros();
     if aero.c_a != z || aero.c_b != z || aero.c_dx != z || aero.c_dy != z {
-        // `a` acts in the rotor plane (its third row and column are zero),
-        // so `R a R' v_a` needs only the body x-y components of `R' v_a`
-        // and the first two columns of `R`: a third of the products of the
-        // full form.
-        let u = (r.column(0).dot(va), r.column(1).dot(va));
-        let g0 = a[(0, 0)] * u.0 + a[(0, 1)] * u.1;
-        let g1 = a[(1, 0)] * u.0 + a[(1, 1)] * u.1;
-        f -= (r.column(0) * g0 + r.column(1) * g1) * t;
+        f -= (r * (a * (r.transpose() * va))) * t;
     }
     let gain = aero.parasitic_gain();
     if gain != z {

@@ -183,10 +183,10 @@ pub fn plant_step<T: Real>(
 /// [`plant_step`] in any chart.
 ///
 /// The RK4 stages sit at `s = 0, dt/2, dt/2, dt`, so the lag is evaluated
-/// at three points, from one exponential per rotor, `e = exp(-dt / (2 tau))`
-/// at the middle and `e^2 = exp(-dt / tau)` at the end; the wrench and the
-/// rotor momentum are computed, and checked, once per point (once per step
-/// where the speeds do not change).
+/// at three points (two exponentials per rotor, by the same operations as
+/// at every stage, so the same bits); the wrench and the rotor momentum are
+/// computed, and checked, once per point (once per step where the speeds
+/// do not change).
 pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     params: &Params<T>,
     state: &S,
@@ -211,10 +211,10 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
         let cmd = command[i].clamp(rotors[i].speed_min, rotors[i].speed_max);
         match rotors[i].time_constant {
             Some(tau) => {
-                let e = (-half / tau).exp();
                 let gap = speeds[i] - cmd;
-                middle[i] = cmd + gap * e;
-                end[i] = cmd + gap * (e * e);
+                start[i] = cmd + gap;
+                middle[i] = cmd + gap * (-half / tau).exp();
+                end[i] = cmd + gap * (-dt / tau).exp();
                 changing |= gap != T::zero();
             }
             None => {

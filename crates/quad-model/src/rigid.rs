@@ -93,9 +93,8 @@ impl<T: Real> Default for RigidState<T> {
 /// A unit quaternion from the components `(w, x, y, z)`, renormalized.
 ///
 /// Any finite quaternion whose largest component is at least the scalar's
-/// epsilon is scaled to unit norm (scaling by that component first when it
-/// is outside `[1e-4, 1e4]`, so neither huge nor tiny components overflow
-/// or underflow). Errors:
+/// epsilon is scaled to unit norm (scaling by that component first, so
+/// neither huge nor tiny components overflow or underflow). Errors:
 /// [`ModelError::NonFiniteInput`] for NaN or infinity,
 /// [`ModelError::DegenerateQuaternion`] for zero, subnormal and smaller
 /// quaternions, which carry no attitude.
@@ -119,14 +118,7 @@ pub fn attitude<T: Real>(q: Quaternion<T>) -> Result<UnitQuaternion<T>, ModelErr
             norm: to_f64(q.norm()),
         });
     }
-    // Within this range the squares neither overflow nor underflow in
-    // `f32`, so the plant's near-unit quaternions skip the pre-scaling
-    // (four divisions per step).
-    let s = if m >= c(1e-4) && m <= c(1e4) {
-        q
-    } else {
-        q / m
-    };
+    let s = q / m;
     Ok(UnitQuaternion::new_unchecked(s / s.norm()))
 }
 
@@ -308,7 +300,9 @@ fn eval<T: Real>(
     let v: Vector3<T> = x.fixed_rows::<3>(3).into_owned();
     let om: Vector3<T> = x.fixed_rows::<3>(10).into_owned();
     let q = Quaternion::new(x[6], x[7], x[8], x[9]);
-    let r = rotation_of_quaternion(&q);
+    let r = UnitQuaternion::new_normalize(q)
+        .to_rotation_matrix()
+        .into_inner();
     let (acc, om_dot) = accelerations(params, &r, &v, &om, wrench, h, dist);
     let half = c::<T>(0.5);
     let u = q.imag();
@@ -322,32 +316,6 @@ fn eval<T: Real>(
     d.fixed_rows_mut::<3>(7).copy_from(&u_dot);
     d.fixed_rows_mut::<3>(10).copy_from(&om_dot);
     d
-}
-
-/// The rotation matrix of `q / |q|` for a nonzero `q`, from `q` itself:
-/// `R = I + (2 / |q|^2) (w [u]x + [u]x^2)` for `q = (w, u)` (Shoemake's
-/// form of the unit quaternion's matrix, scaled), which spares a stage the
-/// square root and the divisions of normalizing `q` first.
-#[inline]
-fn rotation_of_quaternion<T: Real>(q: &Quaternion<T>) -> Matrix3<T> {
-    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    let s = c::<T>(2.0) / (w * w + x * x + y * y + z * z);
-    let (xs, ys, zs) = (x * s, y * s, z * s);
-    let (wx, wy, wz) = (w * xs, w * ys, w * zs);
-    let (xx, xy, xz) = (x * xs, x * ys, x * zs);
-    let (yy, yz, zz) = (y * ys, y * zs, z * zs);
-    let o = T::one();
-    Matrix3::new(
-        o - (yy + zz),
-        xy - wz,
-        xz + wy,
-        xy + wz,
-        o - (xx + zz),
-        yz - wx,
-        xz - wy,
-        yz + wx,
-        o - (xx + yy),
-    )
 }
 
 /// The derivative of `state` for rotor speeds `w` (rad/s), in the order of
