@@ -1,7 +1,7 @@
 //! Fixed-step integration: a generic classical Runge-Kutta step and the
 //! plant step with rotor speeds held or following a first-order motor lag.
 
-use crate::dynamics::{check_inputs, eval};
+use crate::dynamics::{check_attitude, check_disturbance, check_wrench, eval};
 use crate::error::ModelError;
 use crate::params::Params;
 use crate::scalar::{all_finite, c, to_f64, Real};
@@ -48,39 +48,74 @@ fn check_speeds<T: Real>(w: &Vector4<T>, what: &'static str) -> Result<(), Model
 /// same forces and torques ([`crate::dynamics`]), and every step below
 /// treats them alike.
 pub(crate) trait Chart<T: Real, const N: usize>: Sized {
-    /// Refuses a starting state the stages would not see as such (the
-    /// Euler chart checks every stage, so it has nothing to add).
-    fn validate(&self) -> Result<(), ModelError> {
-        Ok(())
-    }
+    /// Refuses a starting state that is not finite or otherwise unusable.
+    fn validate(&self) -> Result<(), ModelError>;
     /// The coordinates.
     fn to_coordinates(&self) -> SVector<T, N>;
-    /// The checked right-hand side at an RK4 stage.
+    /// The right-hand side at an RK4 stage, refusing a stage state the
+    /// chart cannot evaluate. The caller has checked the forcing: the
+    /// wrench and momentum ([`Forcing::new`]) and the disturbance.
     fn rate(
         params: &Params<T>,
         x: &SVector<T, N>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, N>, ModelError>;
     /// The state after a step, or why its coordinates are unusable.
     fn finish(x: SVector<T, N>) -> Result<Self, ModelError>;
 }
 
+/// A wrench about the centre of mass and the rotors' net momentum, both
+/// checked finite: what drives the body at one point of a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Forcing<T: Real> {
+    pub wrench: Wrench<T>,
+    pub momentum: T,
+}
+
+impl<T: Real> Forcing<T> {
+    /// `wrench` and `momentum`, or [`ModelError::NonFiniteInput`].
+    #[inline]
+    pub(crate) fn new(wrench: Wrench<T>, momentum: T) -> Result<Self, ModelError> {
+        check_wrench(&wrench, momentum)?;
+        Ok(Self { wrench, momentum })
+    }
+
+    /// The forcing of rotor speeds `w` on `params`.
+    #[inline]
+    pub(crate) fn of_speeds(params: &Params<T>, w: &Vector4<T>) -> Result<Self, ModelError> {
+        Self::new(params.mixer().wrench(w), params.rotor_momentum(w))
+    }
+}
+
 impl<T: Real> Chart<T, 12> for State<T> {
+    fn validate(&self) -> Result<(), ModelError> {
+        if self.is_finite() {
+            Ok(())
+        } else {
+            Err(ModelError::NonFiniteInput { what: "state" })
+        }
+    }
     fn to_coordinates(&self) -> SVector<T, 12> {
         self.to_vector()
     }
     fn rate(
         params: &Params<T>,
         x: &SVector<T, 12>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, 12>, ModelError> {
         let s = State::from_vector(x);
-        check_inputs(&s, wrench, h, dist)?;
-        Ok(eval(params, &s, wrench, h, dist))
+        s.validate()?;
+        let trig = check_attitude(&s)?;
+        Ok(eval(
+            params,
+            &s,
+            &trig,
+            &forcing.wrench,
+            forcing.momentum,
+            dist,
+        ))
     }
     fn finish(x: SVector<T, 12>) -> Result<Self, ModelError> {
         if all_finite(&x) {
@@ -116,10 +151,10 @@ pub(crate) fn held_step<T: Real, const N: usize, S: Chart<T, N>>(
     check_dt(dt)?;
     check_speeds(w, "rotor speeds")?;
     state.validate()?;
-    let wrench = params.mixer().wrench(w);
-    let h = params.rotor_momentum(w);
+    let forcing = Forcing::of_speeds(params, w)?;
+    check_disturbance(dist)?;
     let x = rk4(
-        |_, x: &SVector<T, N>| S::rate(params, x, &wrench, h, dist),
+        |_, x: &SVector<T, N>| S::rate(params, x, &forcing, dist),
         T::zero(),
         &state.to_coordinates(),
         dt,
@@ -146,6 +181,12 @@ pub fn plant_step<T: Real>(
 }
 
 /// [`plant_step`] in any chart.
+///
+/// The RK4 stages sit at `s = 0, dt/2, dt/2, dt`, so the lag is evaluated
+/// at three points (two exponentials per rotor, by the same operations as
+/// at every stage, so the same bits); the wrench and the rotor momentum are
+/// computed, and checked, once per point (once per step where the speeds
+/// do not change).
 pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     params: &Params<T>,
     state: &S,
@@ -159,23 +200,56 @@ pub(crate) fn lagged_step<T: Real, const N: usize, S: Chart<T, N>>(
     check_speeds(command, "rotor command")?;
     state.validate()?;
     let rotors = params.rotors();
-    let cmd = Vector4::from_fn(|i, _| command[i].clamp(rotors[i].speed_min, rotors[i].speed_max));
-    let speed_at = |s: T| -> Vector4<T> {
-        Vector4::from_fn(|i, _| match rotors[i].time_constant {
-            Some(tau) => cmd[i] + (speeds[i] - cmd[i]) * (-s / tau).exp(),
-            None => cmd[i],
-        })
+    let half = dt * c::<T>(0.5);
+    let mut start = *speeds;
+    let mut middle = Vector4::zeros();
+    let mut end = Vector4::zeros();
+    // Whether any rotor's speed changes over the step; if none does, the
+    // three points share their speeds (`cmd + 0 e = cmd`), so their forcing.
+    let mut changing = false;
+    for i in 0..4 {
+        let cmd = command[i].clamp(rotors[i].speed_min, rotors[i].speed_max);
+        match rotors[i].time_constant {
+            Some(tau) => {
+                let gap = speeds[i] - cmd;
+                start[i] = cmd + gap;
+                middle[i] = cmd + gap * (-half / tau).exp();
+                end[i] = cmd + gap * (-dt / tau).exp();
+                changing |= gap != T::zero();
+            }
+            None => {
+                start[i] = cmd;
+                middle[i] = cmd;
+                end[i] = cmd;
+            }
+        }
+    }
+    let at_start = Forcing::of_speeds(params, &start)?;
+    let (at_middle, at_end) = if changing {
+        (
+            Forcing::of_speeds(params, &middle)?,
+            Forcing::of_speeds(params, &end)?,
+        )
+    } else {
+        (at_start, at_start)
     };
+    check_disturbance(dist)?;
+    // From `t = 0`, `rk4` evaluates at `s = 0`, `0 + dt/2 = dt/2` (twice)
+    // and `0 + dt = dt` exactly.
     let x = rk4(
         |s, x: &SVector<T, N>| {
-            let w = speed_at(s);
-            let wrench = params.mixer().wrench(&w);
-            let h = params.rotor_momentum(&w);
-            S::rate(params, x, &wrench, h, dist)
+            let forcing = if s == T::zero() {
+                &at_start
+            } else if s < dt {
+                &at_middle
+            } else {
+                &at_end
+            };
+            S::rate(params, x, forcing, dist)
         },
         T::zero(),
         &state.to_coordinates(),
         dt,
     )?;
-    Ok((S::finish(x)?, speed_at(dt)))
+    Ok((S::finish(x)?, end))
 }

@@ -57,9 +57,9 @@
 //! `sqrt(eps)` ([`UnitQuaternion::new_unchecked`] can build one that is
 //! not) and refuse any other with [`ModelError::NotUnitQuaternion`].
 
-use crate::dynamics::{accelerations, check_forcing};
+use crate::dynamics::{accelerations, check_disturbance};
 use crate::error::ModelError;
-use crate::integrate::{held_step, lagged_step, Chart};
+use crate::integrate::{held_step, lagged_step, Chart, Forcing};
 use crate::params::Params;
 use crate::rotation::{euler_from_rotation, euler_from_rotation_near};
 use crate::scalar::{all_finite, c, to_f64, Real};
@@ -207,9 +207,15 @@ impl<T: Real> RigidState<T> {
         if !self.is_finite() {
             return Err(ModelError::NonFiniteInput { what: "state" });
         }
-        let norm = self.attitude.coords.norm();
-        if !((norm - T::one()).abs() <= T::default_epsilon().sqrt()) {
-            return Err(ModelError::NotUnitQuaternion { norm: to_f64(norm) });
+        // `||q| - 1| <= d` as `(1 - d)^2 <= |q|^2 <= (1 + d)^2`: the plant
+        // checks every step's state, and this spares it a square root.
+        let d = T::default_epsilon().sqrt();
+        let n2 = self.attitude.coords.norm_squared();
+        let (lo, hi) = (T::one() - d, T::one() + d);
+        if !(n2 >= lo * lo && n2 <= hi * hi) {
+            return Err(ModelError::NotUnitQuaternion {
+                norm: to_f64(self.attitude.coords.norm()),
+            });
         }
         Ok(())
     }
@@ -265,15 +271,13 @@ impl<T: Real> Chart<T, 13> for RigidState<T> {
     fn rate(
         params: &Params<T>,
         x: &SVector<T, 13>,
-        wrench: &Wrench<T>,
-        h: T,
+        forcing: &Forcing<T>,
         dist: &Disturbance<T>,
     ) -> Result<SVector<T, 13>, ModelError> {
         if !all_finite(x) {
             return Err(ModelError::NonFiniteInput { what: "state" });
         }
-        check_forcing(wrench, h, dist)?;
-        Ok(eval(params, x, wrench, h, dist))
+        Ok(eval(params, x, &forcing.wrench, forcing.momentum, dist))
     }
     fn finish(x: SVector<T, 13>) -> Result<Self, ModelError> {
         RigidState::from_vector(&x).map_err(|_| ModelError::NonFiniteInput {
@@ -340,14 +344,9 @@ pub fn rigid_dynamics<T: Real>(
         });
     }
     state.validate()?;
-    let wrench = params.mixer().wrench(w);
-    let d = <RigidState<T> as Chart<T, 13>>::rate(
-        params,
-        &state.to_vector(),
-        &wrench,
-        params.rotor_momentum(w),
-        dist,
-    )?;
+    let forcing = Forcing::of_speeds(params, w)?;
+    check_disturbance(dist)?;
+    let d = <RigidState<T> as Chart<T, 13>>::rate(params, &state.to_vector(), &forcing, dist)?;
     if !all_finite(&d) {
         return Err(ModelError::NonFiniteInput {
             what: "state derivative (inputs too large)",
