@@ -70,24 +70,26 @@ def test_same_seed_same_trajectory_bit_for_bit_any_thread_count():
     assert a[0].tobytes() != c[0].tobytes()
 
 
-@pytest.mark.parametrize("action", ACTIONS)
-def test_vector_env_with_one_vehicle_is_the_single_env(action):
-    kw = dict(task="min-jerk", action=action, episode_duration=0.3,
-              dispersion={"mass": 0.1, "drag": 0.3, "motor": 0.2})
+def fly_in_lockstep(kw, seed, action_seed, steps, check=None):
+    """Flies ``QuadEnv(**kw)`` and ``QuadVectorEnv(1, **kw)`` on the same
+    random actions, asserting the same observations, rewards, ends and
+    reasons bit for bit at every step (``check(reward, terminated)`` on
+    each of the single env's steps); returns the number of episodes
+    ended."""
     single, vec = QuadEnv(**kw), QuadVectorEnv(1, **kw)
-    o1, _ = single.reset(seed=7)
-    o2, _ = vec.reset(seed=7)
+    o1, _ = single.reset(seed=seed)
+    o2, _ = vec.reset(seed=seed)
     assert o1.tobytes() == o2[0].tobytes()
-    rng = np.random.default_rng(1)
+    rng = np.random.default_rng(action_seed)
     ends = 0
-    for _ in range(200):
+    for _ in range(steps):
         a = rng.uniform(-1, 1, 4).astype(np.float32)
         o1, r1, te1, tr1, i1 = single.step(a)
         o2, r2, te2, tr2, i2 = vec.step(a[None])
         assert o1.tobytes() == o2[0].tobytes()
         assert r1 == r2[0] and te1 == te2[0] and tr1 == tr2[0] and i1["reason"] == i2["reason"][0]
-        # Positive and at most 1 while flying: ending early never pays.
-        assert (0.0 < r1 <= 1.0) if not te1 else r1 == qgym.TERMINATION_PENALTY
+        if check is not None:
+            check(r1, te1)
         if te1 or tr1:
             ends += 1
             # The single env is reset by hand; the vector env by its next
@@ -95,7 +97,19 @@ def test_vector_env_with_one_vehicle_is_the_single_env(action):
             o1, _ = single.reset()
             o2, r2, te2, tr2, _ = vec.step(a[None])
             assert o1.tobytes() == o2[0].tobytes() and r2[0] == 0.0 and not te2[0]
-    assert ends >= 5
+    return ends
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_vector_env_with_one_vehicle_is_the_single_env(action):
+    kw = dict(task="min-jerk", action=action, episode_duration=0.3,
+              dispersion={"mass": 0.1, "drag": 0.3, "motor": 0.2})
+
+    def reward_in_range(r, terminated):
+        # Positive and at most 1 while flying: ending early never pays.
+        assert (0.0 < r <= 1.0) if not terminated else r == qgym.TERMINATION_PENALTY
+
+    assert fly_in_lockstep(kw, 7, 1, 200, reward_in_range) >= 5
 
 
 def test_termination_on_the_envelope_with_the_reason():

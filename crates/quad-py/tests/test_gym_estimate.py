@@ -17,7 +17,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from quadctl.gym import QuadEnv, QuadVectorEnv  # noqa: E402
 
-from test_gym import ACTIONS, rollout, same  # noqa: E402
+from test_gym import ACTIONS, fly_in_lockstep, rollout, same  # noqa: E402
 
 # Mocap's deviations are 1 mm and 0.2 deg (quad-estimate's
 # MeasurementNoise::default); the filter fused at 100 Hz stays within a few
@@ -52,24 +52,7 @@ def test_estimate_same_seed_same_trajectory_bit_for_bit_any_thread_count():
 def test_estimate_vector_env_with_one_vehicle_is_the_single_env(sensors):
     kw = dict(task="min-jerk", action="ctbr", observation="estimate", sensors=sensors,
               episode_duration=0.3, dispersion={"mass": 0.1, "motor": 0.2})
-    single, vec = QuadEnv(**kw), QuadVectorEnv(1, **kw)
-    o1, _ = single.reset(seed=11)
-    o2, _ = vec.reset(seed=11)
-    assert o1.tobytes() == o2[0].tobytes()
-    rng = np.random.default_rng(2)
-    ends = 0
-    for _ in range(120):
-        a = rng.uniform(-1, 1, 4).astype(np.float32)
-        o1, r1, te1, tr1, i1 = single.step(a)
-        o2, r2, te2, tr2, i2 = vec.step(a[None])
-        assert o1.tobytes() == o2[0].tobytes()
-        assert r1 == r2[0] and te1 == te2[0] and tr1 == tr2[0] and i1["reason"] == i2["reason"][0]
-        if te1 or tr1:
-            ends += 1
-            o1, _ = single.reset()
-            o2, _, _, _, _ = vec.step(a[None])
-            assert o1.tobytes() == o2[0].tobytes()
-    assert ends >= 3
+    assert fly_in_lockstep(kw, 11, 2, 120) >= 3
 
 
 def hover_action(env):
