@@ -23,15 +23,6 @@ use quad_control::nmpc::NmpcConfig;
 use quad_control::nmpc::RtiOptions;
 #[cfg(feature = "pid-cascade")]
 use quad_control::pid_cascade::{CascadeRates, PidCascadeGains};
-#[cfg(any(
-    feature = "lqr",
-    feature = "fl-lqr",
-    feature = "nmpc",
-    feature = "nmpc-rti",
-    feature = "geometric",
-    feature = "pid-cascade"
-))]
-use quad_control::Controller;
 use quad_model::scalar::{c, Real};
 use quad_model::Params;
 
@@ -137,7 +128,7 @@ impl Subject {
         }
     }
 
-    /// The controller's [`Controller::name`].
+    /// The controller's [`quad_control::Controller::name`].
     pub fn name(self) -> &'static str {
         match self {
             Subject::Lqr => "lqr",
@@ -352,7 +343,7 @@ fn run_law<T: Real>(
 fn fly<T: Real>(
     params: &Params<T>,
     scenario: &HoverRecovery<T>,
-    ctrl: &mut dyn Controller<T>,
+    ctrl: &mut dyn quad_control::Controller<T>,
     meter: &mut dyn Meter,
 ) -> Result<RecoveryReport<T>, ControlError> {
     scenario.run_metered(params, ctrl, meter)
@@ -442,6 +433,7 @@ fn nmpc_update_cost<T: Real>(
     cfg: &NmpcConfig<T>,
     meter: &mut dyn Meter,
 ) -> Result<(u64, u32), ControlError> {
+    use quad_control::Controller;
     let s = HoverRecovery::<T>::standard();
     let mut built = build_nmpc(params, cfg);
     let ctrl = match &mut built {
