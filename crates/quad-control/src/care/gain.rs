@@ -1,7 +1,8 @@
 //! `G = B R^-1 B'` and the gain `K = R^-1 B' P` of one block, through the
 //! Cholesky factor of `R`.
 
-use super::dense::{cholesky_dw, dw_splitter, Dw, MMAX};
+use super::dense::MMAX;
+use super::dw::{cholesky_dw, splitter, Dw};
 use super::graph::power_of_two_near;
 use super::CareError;
 use nalgebra::RealField;
@@ -14,7 +15,7 @@ type Factor<T> = ([T; MMAX], [[Dw<T>; MMAX]; MMAX]);
 /// of `D R D` ([`cholesky_dw`]), or [`CareError::RNotPositiveDefinite`]
 /// for an `R` that is not positive definite or whose `D R D` may have a
 /// condition number above
-/// [`max_r_condition`](super::dense::max_r_condition). Scaling the inputs
+/// [`max_r_condition`](super::dw::max_r_condition). Scaling the inputs
 /// by `D` (`B -> B D`, `R -> D R D`) changes neither `G` nor `P`, so the
 /// bound is on the condition number that the inputs' units do not make.
 pub(super) fn factor_r<T: RealField + Copy>(
@@ -45,7 +46,7 @@ pub(super) fn factor_r<T: RealField + Copy>(
 /// `K = D L^-T (W' P)` reuses `W`. `L` and `W` are computed in
 /// double-word arithmetic ([`cholesky_dw`]), so that `G` stays accurate
 /// to working precision for an equilibrated `D R D` of condition number up
-/// to [`max_r_condition`](super::dense::max_r_condition) `= 1 / (16 m eps)`
+/// to [`max_r_condition`](super::dw::max_r_condition) `= 1 / (16 m eps)`
 /// (`1.4e14` for two inputs in `f64`, `2.6e5` in `f32`); a worse
 /// conditioned `R` is refused ([`factor_r`]).
 pub(super) struct Gain<T, const N: usize> {
@@ -80,7 +81,7 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
     ) -> Result<(), CareError> {
         let m = m.min(MMAX);
         let (d, l) = factor_r(r, m)?;
-        let split = dw_splitter::<T>();
+        let split = splitter::<T>();
         // Row i of W solves L w_i' = D b_i' (forward substitution), each
         // row scaled by a power of two so that the splitting of Dekker's
         // product cannot overflow.

@@ -46,7 +46,7 @@
 //!   arithmetic, and accepted while a bound on the condition number of
 //!   the equilibrated `R` is at most `1 / (16 m eps)` (`m` inputs):
 //!   `1.4e14` for two inputs in `f64`, `2.6e5` in `f32` (the derivation
-//!   is at `dense::max_r_condition`: below it `G = B R^-1 B'` is formed to
+//!   is at `dw::max_r_condition`: below it `G = B R^-1 B'` is formed to
 //!   working precision, so the residual reported is that of the caller's
 //!   equation). In `f64` CAREX 2.2 is solved up to condition numbers of
 //!   `8e13` with residuals of at most `2.2e-18` measured with an exactly
@@ -314,6 +314,7 @@
 
 mod block;
 mod dense;
+mod dw;
 mod error;
 mod gain;
 mod graph;

@@ -227,7 +227,7 @@ fn carex_indefinite_q_h_infinity_exact_solution() {
 /// `e = 1e-10` on one or two refinement steps are taken (the residual
 /// against the terms summed is above `sqrt(eps)` before them). The bound
 /// on the condition number of `R` in `f64` is `1 / (16 m eps) = 1.4e14`
-/// (`dense::max_r_condition`; its estimate is `(2 + e)^2 / e` here), so
+/// (`dw::max_r_condition`; its estimate is `(2 + e)^2 / e` here), so
 /// `e = 1e-14` (`4e14`) and `1e-15` are
 /// refused as singular to working precision.
 #[test]
@@ -257,7 +257,7 @@ fn carex_nearly_singular_r() {
 
 /// CAREX 2.2 in `f32` (review of issue 21): the bound on the condition
 /// number of `R` is precision-scaled, `1 / (16 m eps) = 2.6e5` for two
-/// inputs in `f32` (`dense::max_r_condition`), so that the `G` the solver
+/// inputs in `f32` (`dw::max_r_condition`), so that the `G` the solver
 /// certifies its residual for is the caller's `B R^-1 B'` to working
 /// precision. `e = 2^-13` (condition number `3.3e4`) is solved, and the
 /// residual reported is that of the caller's equation: recomputed in

@@ -266,7 +266,7 @@ fn regression_unstabilizable_pair_with_badly_scaled_q_is_refused() {
 /// Cholesky factor, G carried a relative error of 0.1, and a residual
 /// computed with that G read 5e-17 against a true 5e-4.) The solver's
 /// condition estimate is `(2 - d)^2 / d = 1.7e15` for rows `d` apart,
-/// above its bound `1 / (16 m eps) = 1.4e14` (`dense::max_r_condition`).
+/// above its bound `1 / (16 m eps) = 1.4e14` (`dw::max_r_condition`).
 /// With rows 5.5e-12 apart (condition number 7.3e11, below the bound) it
 /// is solved, with the residual measured with an exactly formed `G`.
 #[test]
