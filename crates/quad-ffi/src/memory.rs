@@ -83,20 +83,15 @@ pub(crate) unsafe fn init<V: Object>(
     size: usize,
     make: impl FnOnce() -> AbiResult<V>,
 ) -> AbiResult {
-    #[allow(clippy::let_unit_value)]
-    let () = V::FITS;
-    check_ptr(p)?;
-    if size < size_of::<Slot<V>>() {
-        return Err(QuadStatus::BufferTooSmall);
+    // SAFETY: by the contract; the value is written whole into the slot
+    // `init_in_place` checked.
+    unsafe {
+        init_in_place(p, size, |v: *mut V| {
+            let value = make()?;
+            v.write(value);
+            Ok(())
+        })
     }
-    let slot = p.cast::<Slot<V>>();
-    // SAFETY: non-null, aligned for the slot (FITS), and `size` bytes,
-    // enough for it, are writable by the contract.
-    unsafe { core::ptr::addr_of_mut!((*slot).tag).write(NO_TAG) };
-    let value = make()?;
-    // SAFETY: as above.
-    unsafe { slot.write(Slot { tag: V::TAG, value }) };
-    Ok(())
 }
 
 /// Builds a `V` in place in the caller's opaque object at `p` of `size`
@@ -121,7 +116,8 @@ pub(crate) unsafe fn init_in_place<V: Object>(
         return Err(QuadStatus::BufferTooSmall);
     }
     let slot = p.cast::<Slot<V>>();
-    // SAFETY: as in `init`.
+    // SAFETY: non-null, aligned for the slot (FITS), and `size` bytes,
+    // enough for it, are writable by the contract.
     unsafe { core::ptr::addr_of_mut!((*slot).tag).write(NO_TAG) };
     build(unsafe { core::ptr::addr_of_mut!((*slot).value) })?;
     // SAFETY: as above.
