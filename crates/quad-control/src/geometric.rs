@@ -555,17 +555,7 @@ mod tests {
         use crate::rate_loop::RateLoop;
         let p = Params::<f64>::belkheiri2012();
         let c = lee();
-        let r = Reference::new(
-            Vector3::new(0.0, 0.0, 1.0),
-            Vector3::new(1.0, 0.5, 0.0),
-            Vector3::new(3.0, -2.0, 1.0),
-            0.3,
-        )
-        .with_jerk(Vector3::new(1.0, 2.0, -1.0))
-        .with_yaw_rate(0.5);
-        let mut x = State::at_rest(Vector3::new(0.1, -0.1, 1.2), 0.1);
-        x.euler = Vector3::new(0.3, -0.2, 0.1);
-        x.rates = Vector3::new(0.5, -0.4, 0.2);
+        let (x, r) = off_a_curve();
         let law = c.terms(&x, &r).unwrap().wrench;
         let s = c.ctbr(&x, &r).unwrap();
         assert_eq!(s.thrust, law.thrust);
