@@ -39,6 +39,22 @@
 //!   1.2 s is seen up to 10 ms late: +0.26 mm of x error by 1.5 s, none
 //!   directly). Not kept; predicting `e_R` over the hold (`W_sp' = W_d'
 //!   + (k_R / k_W)^2 e_R`) gave 1.27 here and 1.39 on `inverted-recovery`.
+//!   A first-order hold of the thrust with the slope of the last two
+//!   outer set points (`f(t) = f_k + (f_k - f_{k-1}) (t - t_k) / T`, no
+//!   model, every law's CTBR set point) gave 3.52e-4 here (1.104, still
+//!   out), `beniak-circle-smooth` / `geometric` 1.147, `beniak-eight-smooth`
+//!   / `geometric` 1.183, `inverted-recovery` / `nmpc-rti` 1.212 (held:
+//!   1.095) and `beniak-circle-smooth` / `nmpc-rti` 1.026. On the circle
+//!   the ramp makes the height error what it is directly (RMS 0.991 mm,
+//!   0.992 directly, 0.679 held) and the along-track error worse (x RMS
+//!   1.22 mm, 1.12 held, 0.93 directly): the horizontal loss is the 100 Hz
+//!   outer rate's (0.901 with the thrust held at 200 Hz, 0.999 at 1 kHz),
+//!   not the thrust's. The eight's 0.91 is not a measure of the
+//!   interface: its RMS is a saturated episode (2.0 to 3.0 s the law asks
+//!   0.6 to 0.7 N and the allocator gives 2 to 5 N to reach the torque;
+//!   the height error reaches 0.80 m at 3.0 s) whose outcome shifts with
+//!   small changes before it: through CTBR with the thrust held and the
+//!   outer loop at 1000, 500 and 200 Hz it is 1.120, 1.089 and 1.009.
 //! - `sensor-dropout` / `lqi`, `dlqi` (direct 0.291, 100 Hz direct 0.290;
 //!   via CTBR the run crashes at 1.18 s). Logged: up to the freeze (0.6
 //!   s, 100 ms into the step with the rotors at their torque limit) the
@@ -56,7 +72,23 @@
 //!   of the sample the estimate freezes on, not of the interface: through
 //!   CTBR with the outer loop at 125, 200, 250, 500 and 1000 Hz the LQI
 //!   flies within 1% (1.007, 1.009, 1.001, 0.999, 1.000); at 50 Hz it
-//!   crashes too.
+//!   crashes too. Neither remedy of a stale estimate tried helps.
+//!   Freezing the LQI's integrals over a sample that repeats the last one
+//!   in every bit (a stalled estimator's signature) crashes the law flown
+//!   directly too (t = 1.196 s; through CTBR 1.254 s): over the freeze
+//!   its integral's ramp (+0.07 N m of pitch torque per 10 ms) is what
+//!   turns the vehicle back. Carrying a repeated estimate forward in the
+//!   autopilot (attitude on the gyro, `R <- R Exp(W dt)`, velocity and
+//!   position on the commanded thrust and the believed mass) gives 0.874
+//!   here and 0.535 on `tvlqr-obs`, but flies the scenario as if nothing
+//!   froze (through CTBR `fl-lqr` 0.3608, `id` 0.3202, `lqi` 0.2541; on
+//!   `step-1m` 0.3609, 0.3205, 0.2540), and `fl-lqr`, `fl-lqr-sup` and
+//!   `fl-lqr-obs` flown directly do better through the dropout than
+//!   without it (`fl-lqr` 0.318 against 0.362 on `step-1m`): they went to
+//!   1.135, 1.135 and 1.234. With the attitude alone carried (position and
+//!   velocity frozen) the LQI reaches the Euler singularity at 0.853 s
+//!   (the frozen velocity error keeps it tilting) and `fl-lqr-obs` gives
+//!   1.154. Not kept.
 //! - `sensor-dropout` / `tvlqr-obs` (0.203 -> 0.335, 1.65; 100 Hz direct
 //!   0.233, itself 1.15): the same knife edge. Flown directly the law
 //!   stops at the Euler singularity at 250 Hz and crashes at 500 and 1000
@@ -64,7 +96,8 @@
 //!   200 and 250 Hz and crashes at 500 and 1000 Hz. Starting the wrench's
 //!   rate ramp at the frozen estimate's rates gave 0.55 but broke other
 //!   cells (it holds the vehicle at the rates it had when the estimate
-//!   froze).
+//!   froze); carrying the repeated estimate forward gave 0.535 and broke
+//!   the `fl-lqr` cells (see above).
 //!
 //! Once excluded, now asserted (figures of this branch): `sensor-dropout`
 //! / `nmpc-obs` (0.133 -> 0.131, 0.98; was 1.22): the rate loop's
