@@ -37,24 +37,27 @@
 //!   CTBR with the ramp, -0.78 with the thrust held), while the 100 Hz
 //!   outer rate costs them horizontally (the circle's blended start at
 //!   1.2 s is seen up to 10 ms late: +0.26 mm of x error by 1.5 s, none
-//!   directly). Not kept; predicting `e_R` over the hold (`W_sp' = W_d'
-//!   + (k_R / k_W)^2 e_R`) gave 1.27 here and 1.39 on `inverted-recovery`.
+//!   directly). Not kept; predicting `e_R` over the hold
+//!   (`W_sp' = W_d' + (k_R / k_W)^2 e_R`) gave 1.27 here and 1.39 on
+//!   `inverted-recovery`.
 //!   A first-order hold of the thrust with the slope of the last two
 //!   outer set points (`f(t) = f_k + (f_k - f_{k-1}) (t - t_k) / T`, no
 //!   model, every law's CTBR set point) gave 3.52e-4 here (1.104, still
-//!   out), `beniak-circle-smooth` / `geometric` 1.147, `beniak-eight-smooth`
-//!   / `geometric` 1.183, `inverted-recovery` / `nmpc-rti` 1.212 (held:
-//!   1.095) and `beniak-circle-smooth` / `nmpc-rti` 1.026. On the circle
-//!   the ramp makes the height error what it is directly (RMS 0.991 mm,
-//!   0.992 directly, 0.679 held) and the along-track error worse (x RMS
-//!   1.22 mm, 1.12 held, 0.93 directly): the horizontal loss is the 100 Hz
-//!   outer rate's (0.901 with the thrust held at 200 Hz, 0.999 at 1 kHz),
-//!   not the thrust's. The eight's 0.91 is not a measure of the
-//!   interface: its RMS is a saturated episode (2.0 to 3.0 s the law asks
-//!   0.6 to 0.7 N and the allocator gives 2 to 5 N to reach the torque;
-//!   the height error reaches 0.80 m at 3.0 s) whose outcome shifts with
-//!   small changes before it: through CTBR with the thrust held and the
-//!   outer loop at 1000, 500 and 200 Hz it is 1.120, 1.089 and 1.009.
+//!   out), `beniak-circle-smooth` / `geometric` 1.147,
+//!   `beniak-eight-smooth` / `geometric` 1.183, `inverted-recovery` /
+//!   `nmpc-rti` 1.212 (1.095 held) and `beniak-circle-smooth` /
+//!   `nmpc-rti` 1.026. On the circle the ramp makes the height error
+//!   what it is directly (RMS 0.991 mm, 0.992 directly, 0.679 held) and
+//!   the along-track error worse (x RMS 1.22 mm, 1.12 held, 0.93
+//!   directly): the horizontal loss is the 100 Hz outer rate's, not the
+//!   thrust's (the cell gives 0.901 with the thrust held and the outer
+//!   loop at 200 Hz, 0.999 at 1 kHz). The eight's 0.91 is not a measure
+//!   of the interface: its RMS is a saturated episode (from 2.0 to 3.0
+//!   s the law asks 0.6 to 0.7 N and the allocator gives 2 to 5 N to
+//!   reach the torque; the height error reaches 0.80 m at 3.0 s) whose
+//!   outcome shifts with small changes before it: through CTBR with the
+//!   thrust held and the outer loop at 1000, 500 and 200 Hz the cell
+//!   gives 1.120, 1.089 and 1.009.
 //! - `sensor-dropout` / `lqi`, `dlqi` (direct 0.291, 100 Hz direct 0.290;
 //!   via CTBR the run crashes at 1.18 s). Logged: up to the freeze (0.6
 //!   s, 100 ms into the step with the rotors at their torque limit) the
