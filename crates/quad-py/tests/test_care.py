@@ -327,6 +327,7 @@ ISSUE21 = {
     "ill-conditioned-r-carex-2.2-e-1e-12": lambda: carex_2_2(1e-12),
     "stiff-carex-2.7-eps-1e-4": lambda: carex_2_7(1e-4),
     "stiff-carex-2.7-eps-1e-6": lambda: carex_2_7(1e-6),
+    "stiff-carex-2.7-eps-1e-8": lambda: carex_2_7(1e-8),
     "dense-12x4-seed-0": lambda: dense_12x4(0),
     "dense-12x4-seed-1": lambda: dense_12x4(1),
 }

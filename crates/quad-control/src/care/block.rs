@@ -441,7 +441,7 @@ fn certify<T: RealField + Copy, const N: usize, const H: usize>(
     lcfg: &SignCfg<T>,
 ) -> Result<(), CareError> {
     let solves = r.ev.rel_terms <= sqrt(T::default_epsilon());
-    let cheap = solves && sign_certifies(&graph.z, &r.ev.p, graph.s);
+    let cheap = solves && sign_certifies(graph, &r.ev.p);
     if !(r.certified || cheap) {
         let mut f = r.ev.ac;
         match lyapunov(&mut f, None, lcfg) {

@@ -3,7 +3,7 @@
 //! and the certificate that the sign gives for the closed loop.
 
 use super::block::Data;
-use super::dense::{c, lstsq, norm2, sqrt, symmetrize};
+use super::dense::{self, c, lstsq, norm2, sqrt, symmetrize, Norm};
 use super::sign::{hamiltonian_sign, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
@@ -14,6 +14,10 @@ pub(super) struct Graph<T, const N: usize, const H: usize> {
     pub(super) z: [[T; H]; H],
     /// The balancing factor `s`.
     pub(super) s: T,
+    /// The symplectic state scaling `d` (powers of two; all ones unless
+    /// [`state_scaling`] was needed): `z` is that of the Hamiltonian of
+    /// `D^-1 A D`, `D^-1 G D^-1`, `D Q D` with `D = diag(d)`.
+    pub(super) d: [T; N],
     /// `P = s X`, symmetrized.
     pub(super) p: [[T; N]; N],
     /// Newton steps of the sign iteration.
@@ -26,6 +30,7 @@ impl<T: RealField + Copy, const N: usize, const H: usize> Graph<T, N, H> {
         Graph {
             z: [[T::zero(); H]; H],
             s: T::one(),
+            d: [T::one(); N],
             p: [[T::zero(); N]; N],
             sign_iterations: 0,
         }
@@ -35,7 +40,7 @@ impl<T: RealField + Copy, const N: usize, const H: usize> Graph<T, N, H> {
 /// The sign of the Hamiltonian balanced by `s` and the graph of its stable
 /// invariant subspace, into `out`.
 fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>(
-    data: &Data<T, N>,
+    data: &Blocks<'_, T, N>,
     s: T,
     cfg: &SignCfg<T>,
     out: &mut Graph<T, N, H>,
@@ -89,10 +94,14 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
         return Err(CareError::NotStabilizable);
     }
     symmetrize(&mut x);
-    for v in x.iter_mut().flatten() {
-        *v *= s;
+    // P = s D^-1 X D^-1, exact for powers of two.
+    for (i, row) in x.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = *v * s / data.d[i] / data.d[j];
+        }
     }
     out.s = s;
+    out.d = data.d;
     out.p = x;
     out.sign_iterations = sign_iterations;
     Ok(())
@@ -121,7 +130,7 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
 /// negligible where the balanced scaling works. Powers of two (from the
 /// exponent bits; they need not be the nearest ones) keep the scaling exact.
 fn balancing_factors<T: RealField + Copy, const N: usize>(
-    data: &Data<T, N>,
+    data: &Blocks<'_, T, N>,
     opts: &CareOptions<T>,
 ) -> (T, T) {
     if !(opts.balance && data.ng > T::zero()) {
@@ -145,8 +154,75 @@ fn balancing_factors<T: RealField + Copy, const N: usize>(
 /// If the second attempt fails too, the first answer
 /// ([`CareError::NotStabilizable`]) stands. Either way the closed-loop
 /// certificate decides.
+///
+/// When the sign iteration finds an iterate singular to working precision
+/// ([`CareError::ImaginaryAxisEigenvalue`]) and balancing is on, the
+/// attempt is repeated once on the problem scaled by the symplectic state
+/// scaling of [`state_scaling`], if that is not the identity. The scaling
+/// is a similarity of the Hamiltonian by `diag(D, D^-1)`: it moves no
+/// eigenvalue, so a Hamiltonian with an eigenvalue on the imaginary axis is
+/// refused again, while one that only looked singular because its fast and
+/// slow states differ by decades (CAREX 2.7 at `eps = 1e-8`: `J H` of
+/// condition number `1e17` before, `2e9` after) is solved. Only the failing
+/// path pays for it, so well-scaled problems are solved exactly as before.
 pub(super) fn stable_graph<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Data<T, N>,
+    opts: &CareOptions<T>,
+    out: &mut Graph<T, N, H>,
+) -> Result<(), CareError> {
+    let plain = Blocks {
+        a: &data.a,
+        q: &data.q,
+        g: &data.g,
+        na: data.na,
+        nq: data.nq,
+        ng: data.ng,
+        d: [T::one(); N],
+    };
+    match graph_of_blocks(&plain, opts, out) {
+        Err(CareError::ImaginaryAxisEigenvalue) if opts.balance => {
+            let d = state_scaling(data);
+            if d.iter().all(|&v| v == T::one()) {
+                return Err(CareError::ImaginaryAxisEigenvalue);
+            }
+            let (mut a, mut q, mut g) = (data.a, data.q, data.g);
+            for i in 0..N {
+                for j in 0..N {
+                    a[i][j] = a[i][j] * d[j] / d[i];
+                    q[i][j] = q[i][j] * d[i] * d[j];
+                    g[i][j] = g[i][j] / d[i] / d[j];
+                }
+            }
+            let scaled = Blocks {
+                a: &a,
+                q: &q,
+                g: &g,
+                na: Norm::of(&a),
+                nq: Norm::of(&q),
+                ng: Norm::of(&g),
+                d,
+            };
+            graph_of_blocks(&scaled, opts, out)
+        }
+        r => r,
+    }
+}
+
+/// The blocks of the Hamiltonian a graph is computed from: the block's
+/// data, or the data scaled by `D = diag(d)` ([`stable_graph`]).
+struct Blocks<'a, T, const N: usize> {
+    a: &'a [[T; N]; N],
+    q: &'a [[T; N]; N],
+    g: &'a [[T; N]; N],
+    na: T,
+    nq: T,
+    ng: T,
+    d: [T; N],
+}
+
+/// [`stable_graph`] for one set of blocks: balanced, then minimum-energy.
+fn graph_of_blocks<T: RealField + Copy, const N: usize, const H: usize>(
+    data: &Blocks<'_, T, N>,
     opts: &CareOptions<T>,
     out: &mut Graph<T, N, H>,
 ) -> Result<(), CareError> {
@@ -166,10 +242,73 @@ pub(super) fn stable_graph<T: RealField + Copy, const N: usize, const H: usize>(
     }
 }
 
+/// Largest exponent `e` of a state scale `2^e` of [`state_scaling`]
+/// (steps that would leave `2^+-30` are not taken): products `d_i d_j`
+/// stay within `2^+-60`, far inside the range of `f32`.
+const STATE_SCALE_MAX_EXP: i64 = 30;
+
+/// Sweeps of [`state_scaling`].
+const STATE_SCALE_SWEEPS: usize = 8;
+
+/// A symplectic diagonal scaling of the states, `x = D x~` with
+/// `D = diag(d)`, `d_i` powers of two, that equilibrates the Hamiltonian.
+///
+/// The scaled problem has `A~ = D^-1 A D`, `G~ = D^-1 G D^-1`,
+/// `Q~ = D Q D` and solution `P~ = D P D`; its Hamiltonian is
+/// `diag(D^-1, D) H diag(D, D^-1)`, a symplectic similarity (Benner 2000,
+/// "Symplectic balancing of Hamiltonian matrices", SIAM J. Sci. Comput.
+/// 22(5)), exact in floating point for powers of two. State `i` is scaled
+/// as in the balancing of Parlett & Reinsch (1969): multiplying `d_i` by
+/// `f` divides the off-diagonal row `i` of `A` and row `i` of `G` (the sum
+/// `r` of their magnitudes) by `f` and multiplies the off-diagonal column
+/// `i` of `A` and column `i` of `Q` (the sum `c`) by `f`, so
+/// `f ~ sqrt(r / c)` equalizes them; a step is taken when it lowers
+/// `r + c` by at least 5 %. Bounded by [`STATE_SCALE_SWEEPS`] sweeps and
+/// [`STATE_SCALE_MAX_EXP`].
+fn state_scaling<T: RealField + Copy, const N: usize>(data: &Data<T, N>) -> [T; N] {
+    let top = dense::exp2_int(STATE_SCALE_MAX_EXP).map_or(T::one(), c::<T>);
+    let mut d = [T::one(); N];
+    for _ in 0..STATE_SCALE_SWEEPS {
+        let mut changed = false;
+        for i in 0..N {
+            let (mut r, mut cs) = (T::zero(), T::zero());
+            for j in 0..N {
+                // Entries of the currently scaled problem.
+                let (di, dj) = (d[i], d[j]);
+                if j != i {
+                    r += dense::abs(data.a[i][j]) * dj / di;
+                    cs += dense::abs(data.a[j][i]) * di / dj;
+                }
+                r += dense::abs(data.g[i][j]) / di / dj;
+                cs += dense::abs(data.q[j][i]) * di * dj;
+            }
+            if !(r > T::zero() && cs > T::zero() && (r / cs).is_finite()) {
+                continue;
+            }
+            let f = power_of_two_near(sqrt(r / cs));
+            let nd = d[i] * f;
+            if f == T::one()
+                || !(r / f + cs * f < c::<T>(0.95) * (r + cs))
+                || !(nd <= top && nd * top >= T::one())
+            {
+                continue;
+            }
+            d[i] = nd;
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
+}
+
 /// Whether `sign(H)` certifies that `F = A - G P` is Hurwitz.
 ///
-/// When `P` solves the CARE, `H [I; X] = [I; X] F` for the balanced
-/// `X = P / s`, hence `sign(H) [I; X] = [I; X] sign(F)` and
+/// When `P` solves the CARE, `H [I; X] = [I; X] F` for the balanced and
+/// state-scaled `X = D P D / s` and `F = D^-1 (A - G P) D` (`D` the state
+/// scaling of the graph, a similarity that leaves the test's verdict on
+/// `A - G P` unchanged), hence `sign(H) [I; X] = [I; X] sign(F)` and
 /// `sign(F) + I = S11 + I + S12 X`, which with `S = -J Z` is
 /// `I - Z21 - Z22 X`. `sign(F) + I` is zero for a Hurwitz `F` and has an
 /// eigenvalue 2 otherwise; so a norm below 1/2 certifies `F`, with a wide
@@ -177,18 +316,19 @@ pub(super) fn stable_graph<T: RealField + Copy, const N: usize, const H: usize>(
 /// the exact solution of a nearby CARE). This costs one `N x N` product,
 /// instead of a sign iteration of `F`.
 pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize>(
-    z: &[[T; H]; H],
+    graph: &Graph<T, N, H>,
     p: &[[T; N]; N],
-    s: T,
 ) -> bool {
+    let (z, s, d) = (&graph.z, graph.s, &graph.d);
     let mut t2 = T::zero();
     for i in 0..N {
         let zrow = &z[N + i];
         let mut row = [T::zero(); N];
+        // X~ = D P D / s in the coordinates of z.
         for (l, prow) in p.iter().enumerate() {
-            let f = zrow[N + l] / s;
-            for (x, &pv) in row.iter_mut().zip(prow) {
-                *x += f * pv;
+            let f = zrow[N + l] * d[l] / s;
+            for ((x, &pv), &dj) in row.iter_mut().zip(prow).zip(d) {
+                *x += f * pv * dj;
             }
         }
         for j in 0..N {

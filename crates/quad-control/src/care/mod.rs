@@ -58,10 +58,11 @@
 //!   formed `G`; an `R` beyond the bound is refused
 //!   ([`CareError::RNotPositiveDefinite`]);
 //! - stiff systems (CAREX 2.7, time scales `1 / eps` apart): solved for
-//!   `eps >= 1e-6` (at `1e-6`: residual `1.6e-27`, `P` within `4.2e-14`
-//!   of a reference refined in extended precision, after two refinement
-//!   steps); at `eps = 1e-8` the solver answers
-//!   [`CareError::ImaginaryAxisEigenvalue`] (not yet supported).
+//!   `eps` from `1e-2` to `1e-8` (at `1e-6`: residual `1.6e-27`, `P`
+//!   within `4.2e-14` of a reference refined in extended precision, after
+//!   two refinement steps; at `1e-8`, through the state scaling of
+//!   step 3: residual `1.5e-33`, `P` within `1e-16` of a reference
+//!   refined in exact arithmetic, without refinement).
 //!
 //! # Algorithm
 //!
@@ -96,7 +97,15 @@
 //!    minimum-energy solution of size `||A|| / ||G||` and `X` would be
 //!    huge; if step 5 then finds no graph, steps 4-5 are repeated with `s`
 //!    near `(||A|| + sqrt(||A||^2 + ||Q|| ||G||)) / ||G||`, the size of `P`
-//!    in the scalar CARE.
+//!    in the scalar CARE. Should the sign iteration find an iterate
+//!    singular to working precision, the attempt is repeated once after a
+//!    symplectic diagonal scaling of the states by powers of two,
+//!    `A -> D^-1 A D`, `G -> D^-1 G D^-1`, `Q -> D Q D`, `P = D^-1 P~ D^-1`
+//!    (a similarity of `H` by `diag(D, D^-1)`, Benner 2000; `D` chosen as
+//!    in Parlett & Reinsch's balancing), which brings fast and slow states
+//!    of a stiff system to one size without moving an eigenvalue: a
+//!    Hamiltonian with an eigenvalue on the imaginary axis is refused
+//!    again.
 //! 4. **Sign of the Hamiltonian** by the scaled Newton iteration
 //!    `X_{k+1} = (X_k / c_k + c_k X_k^-1) / 2`, `X_0 = H`, which converges
 //!    quadratically to `S = sign(H)` (Roberts 1980; Byers 1987). It runs in

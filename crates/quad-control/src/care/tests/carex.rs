@@ -387,26 +387,35 @@ fn carex_stiff_magnetic_tape_default_eps() {
     assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
 }
 
-/// CAREX 2.7 at `eps = 1e-8` (time scales `1e8` apart): not reached; the
-/// solver answers `ImaginaryAxisEigenvalue` (an iterate of the sign
-/// iteration numerically singular), where scipy solves it to a residual
-/// of `7e-27`. Where it fails (measured): the very first sweep, of
-/// `Z_0 = J H` itself, after unit scaling (`||A||_F = 1.86`,
-/// `||Q||_F = 2.1e-8`, `||G||_F = 1.5e8`) and balancing (`s = 1.5e-8`):
-/// a pivot falls below the tolerance `8 eps ||Z||_F = 6.6e-15`
-/// (`||Z||_F = 3.7`), so the
-/// refusal comes from `Z_0` being singular to working precision relative
-/// to its norm (the slow modes are `1e-8` of the fast ones), not from an
-/// iterate collapsing near the axis. Not tried yet: a symplectic diagonal
-/// scaling of the states by powers of two (`D^-1 A D`, `D^-1 B`,
-/// `D Q D`, `P = D^-1 P~ D^-1`, exact) that brings the fast and slow
-/// states to one size before the sign iteration, with the residual still
-/// reported for the caller's coordinates.
+/// CAREX 2.7 at `eps = 1e-8` (time scales `1e8` apart; Abels & Benner,
+/// SLICOT Working Note 1999-14, Example 2.7). Without a state scaling the
+/// very first sweep, of `Z_0 = J H` itself, found a pivot below its
+/// tolerance (`J H` of condition number `1e17` after unit scaling and
+/// balancing) and the solver answered `ImaginaryAxisEigenvalue`; the
+/// symplectic state scaling by powers of two (`graph::state_scaling`,
+/// `d = (1/2, 1/2, 2^13, 2^14)` there) brings it to `2e9`. The collection
+/// gives no closed-form solution: the reference `P` is scipy 1.17.1's
+/// `solve_continuous_are` (off by `5.3e-9` relative) refined by five
+/// Newton steps with the residual in exact rational arithmetic (the last
+/// correction `6e-51` relative), rounded to `f64`. Measured: 4 sign
+/// steps, no refinement, residual `1.5e-33`, `P` within `1e-16` of the
+/// reference.
 #[test]
-#[ignore = "CAREX 2.7 at eps = 1e-8 gives ImaginaryAxisEigenvalue (scipy: residual 7e-27)"]
 fn carex_stiff_magnetic_tape_1e_8() {
     let (a, b, q, r) = carex_2_7(1e-8);
+    #[rustfmt::skip]
+    let reference = Matrix4::new(
+        7.3840231195112915, 5.904759465895453, 3.9930817530458407e-8, 1e-8,
+        5.904759465895453, 7.151603325037988, 3.799697390373717e-8, 8.612344092084964e-9,
+        3.9930817530458407e-8, 3.799697390373717e-8, 1.0402910291743687e-8, 1.8035900056761555e-9,
+        1e-8, 8.612344092084964e-9, 1.8035900056761555e-9, 4.618741929801017e-10,
+    );
     let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
     assert!(sol.residual <= 1e-12, "{:e}", sol.residual);
+    let err = (sol.p - reference).norm() / reference.norm();
+    assert!(err <= 1e-13, "P off by {err:e}");
+    for (got, want) in sol.p.iter().zip(reference.iter()) {
+        assert_relative(*got, *want, 1e-10, "P entry");
+    }
     assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
 }
