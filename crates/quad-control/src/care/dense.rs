@@ -590,7 +590,11 @@ fn tri_rows1<T: RealField + Copy, const D: usize, const C0: usize>(
     f: T,
     k: usize,
 ) {
-    let end = if C0 + TRI_GROUP < D { C0 + TRI_GROUP } else { D };
+    let end = if C0 + TRI_GROUP < D {
+        C0 + TRI_GROUP
+    } else {
+        D
+    };
     for i in C0..end {
         let w = v[i] * f;
         if i == k {
@@ -617,7 +621,11 @@ fn tri_rows2<T: RealField + Copy, const D: usize, const C0: usize>(
     fm: [T; 3],
     kl: [usize; 2],
 ) {
-    let end = if C0 + TRI_GROUP < D { C0 + TRI_GROUP } else { D };
+    let end = if C0 + TRI_GROUP < D {
+        C0 + TRI_GROUP
+    } else {
+        D
+    };
     let [k, l] = kl;
     for i in C0..end {
         if i == k || i == l {
