@@ -361,10 +361,12 @@ macro_rules! tri_groups {
 /// multiply-adds of full rows; the left parts are mirrored in at the end.
 /// The pivot's row is gathered once, before the Bunch-Kaufman search, and
 /// searched in place of the matrix. On the dense 12-state, 4-input problem
-/// of `benches/care.rs` this cut the sweep's share of the solve's samples
-/// against the unchanged `lstsq` from 5.6-6.1 to 5.0 times (`perf record`
-/// of the criterion bench on a machine under a load of 5, where the
-/// medians themselves scattered by 40 %). Earlier, issue 21 tried two upper
+/// of `benches/care.rs` this took about 4 % off the whole solve: a loop of
+/// 3000 solves, 40 runs interleaved with the full-row build on a machine
+/// under a load of 2.5, min 37.6 us against 38.9 us, median 41.3 us
+/// against 43.0 us (the sweep's share of `perf record` samples against
+/// the unchanged `lstsq` went from 5.5-6.1 to 5.0-5.3 times); the hover
+/// orders run the full-row code as before. Earlier, issue 21 tried two upper
 /// storages for orders from 16 on, on the dense 12-state, 4-input problem
 /// of `benches/care.rs` (6 sweeps of order 24 per solve, about 54 % of the
 /// solve's samples): the exact upper triangle in chunks of 4 columns (row

@@ -9,6 +9,17 @@
 //! Newton's method for polar decomposition and the matrix sign function").
 //! Scaling is switched off once the iteration is in its quadratic phase,
 //! where it has nothing left to gain (Higham 2008, ch. 5).
+//!
+//! Issue 21 looked for a scale that saves a step on dense problems
+//! (numpy model of this iteration on the balanced Hamiltonians of
+//! `random_care_problem(12, 4)`, seeds 0-5, `sign_tol = sqrt(eps)`):
+//! determinantal 6, 7, 7, 7, 6, 7 steps; Frobenius 7, 8, 7, 7, 7, 7;
+//! spectral-norm 8, 8, 7, 7, 8, 7; determinantal first, then Frobenius
+//! 7, 7, 7, 7, 6, 7; the exact `sqrt(|lambda|_max |lambda|_min)` 6, 7, 7,
+//! 7, 6, 7; keeping the determinantal scale on to a change of `1e-1`,
+//! `1e-3`, `1e-5` or to the end changed no count. The quadratic phase
+//! needs its last step (a change of `4e-5` leaves an error of about
+//! `2e-9`), so the determinantal scale stays.
 
 use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, symmetrize, AbsDet};
 use super::SignScaling;
