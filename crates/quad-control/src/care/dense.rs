@@ -316,30 +316,6 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
     Ok(det)
 }
 
-/// Smallest order for which [`sweep_inverse`] updates only the row groups'
-/// upper parts.
-const TRI_MIN: usize = 16;
-/// Rows per group of that storage: row `i` is kept from column
-/// `i - i % TRI_GROUP` on, so each group's rows have one compile-time
-/// length.
-const TRI_GROUP: usize = 4;
-
-/// Calls `$f` with each group start `c0 < D` as a constant (the orders
-/// [`sweep_inverse`] stores by groups are at most 24).
-macro_rules! tri_groups {
-    ($d:expr, $($c0:literal)*, |$c:ident| $f:expr) => {{
-        const { assert!($d <= 24) };
-        $(
-            {
-                const $c: usize = $c0;
-                if $c < $d {
-                    $f;
-                }
-            }
-        )*
-    }};
-}
-
 /// Overwrites the symmetric `a` with `-a^-1` and returns `|det a|`.
 ///
 /// The symmetric Gauss-Jordan sweep (Goodnight 1979, "A tutorial on the
@@ -351,22 +327,12 @@ macro_rules! tri_groups {
 /// solving symmetric linear systems"), with a 2 x 2 pivot block where the
 /// diagonal is small against the off-diagonal, as in the indefinite `J H`.
 ///
-/// Below order [`TRI_MIN`] both triangles are stored and updated in full
-/// rows of compile-time length, which vectorize completely. From it on
-/// (the dense 12- and 8-state blocks) the rows are kept in groups of
-/// [`TRI_GROUP`]: row `i` from column `i - i % 4` on, entry `(i, j)` with
-/// `j` left of that read from `(j, i)`, so each group's rows still have
-/// one compile-time length (each group is a constant-generic instance of
-/// [`tri_rows1`] / [`tri_rows2`]) and a 24 x 24 sweep does 58 % of the
-/// multiply-adds of full rows; the left parts are mirrored in at the end.
-/// The pivot's row is gathered once, before the Bunch-Kaufman search, and
-/// searched in place of the matrix. On the dense 12-state, 4-input problem
-/// of `benches/care.rs` this took about 4 % off the whole solve: a loop of
-/// 3000 solves, 40 runs interleaved with the full-row build on a machine
-/// under a load of 2.5, min 37.6 us against 38.9 us, median 41.3 us
-/// against 43.0 us (the sweep's share of `perf record` samples against
-/// the unchanged `lstsq` went from 5.5-6.1 to 5.0-5.3 times); the hover
-/// orders run the full-row code as before. Earlier, issue 21 tried two upper
+/// Both triangles are stored and updated: updating only one would halve the
+/// multiply-adds, but rows of varying length cost more in loop overhead than
+/// the saved arithmetic for these orders, while full rows of compile-time
+/// length vectorize completely: on the 24 x 24 kernel full rows measured
+/// faster than the upper triangle alone (`BENCHMARKS.md`, section "CARE
+/// solve times", has what the solver takes). Issue 21 tried two upper
 /// storages for orders from 16 on, on the dense 12-state, 4-input problem
 /// of `benches/care.rs` (6 sweeps of order 24 per solve, about 54 % of the
 /// solve's samples): the exact upper triangle in chunks of 4 columns (row
@@ -387,34 +353,24 @@ macro_rules! tri_groups {
 /// pivot per pass against 47.7 us two (the row copies it needs cost more
 /// than the loads and stores it saves in SSE2), so it was not kept. The
 /// whole solve as it stands, built for `x86-64-v3` (AVX2), took 27.3 us
-/// against 36.1 us for the default `x86-64` target (SSE2).
+/// against 36.1 us for the default `x86-64` target (SSE2). Issue 21's
+/// third session kept rows of order >= 16 in groups of 4 (row `i` from
+/// column `i - i % 4` on, entries left of it read from their mirror, one
+/// compile-time length per group through a const-generic row kernel per
+/// group, 58 % of the multiply-adds at order 24, the left parts mirrored
+/// in at the end) and searched a gathered copy of the pivot row: dense
+/// 12 x 4 about 4 % faster (3000-solve loop, 40 interleaved runs: median
+/// 41.3 us against 43.0 us), but the undecoupled 12-state hover problem
+/// (`care/hover12_f64_no_decoupling`, a sparse Hamiltonian of order 24
+/// whose zero multipliers skip most row updates, so the gathers and the
+/// mirroring dominate) 30 % slower (criterion medians of three
+/// interleaved runs, 25.3 us against 32.8 us), so it was not kept.
 /// Symmetry is kept to rounding level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
     let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
-    let tri = D >= TRI_MIN;
-    // Row i is kept from column `start(i)` on; the entry (i, j) lives at
-    // a[i][j] if j >= start(i), else at a[j][i] (then i >= start(j)).
-    let start = |i: usize| if tri { i - i % TRI_GROUP } else { 0 };
-    let get = |a: &[[T; D]; D], i: usize, j: usize| {
-        if j >= start(i) {
-            a[i][j]
-        } else {
-            a[j][i]
-        }
-    };
-    // Row i, whole.
-    let row_of = |a: &[[T; D]; D], i: usize| {
-        let mut v = a[i];
-        if tri {
-            for (j, x) in v.iter_mut().enumerate().take(start(i)) {
-                *x = a[j][i];
-            }
-        }
-        v
-    };
     // The unswept indices; sweeping one swap-removes it.
     let mut rem = [0usize; D];
     for (i, r) in rem.iter_mut().enumerate() {
@@ -437,9 +393,8 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
         let mut s = D;
         let mut si = 0;
         let mut lambda = T::zero();
-        let vr = row_of(a, r);
         for (t, &i) in rem[..nrem].iter().enumerate().skip(1) {
-            let v = abs(vr[i]);
+            let v = abs(a[r][i]);
             if s == D || v > lambda {
                 s = i;
                 si = t;
@@ -451,10 +406,9 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
         let mut kpos = 0;
         if s != D && arr < alpha * lambda {
             let mut sigma = T::zero();
-            let vs = row_of(a, s);
             for &i in &rem[..nrem] {
                 if i != s {
-                    sigma = sigma.max(abs(vs[i]));
+                    sigma = sigma.max(abs(a[s][i]));
                 }
             }
             if arr * sigma >= alpha * lambda * lambda {
@@ -475,27 +429,21 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 }
                 det.mul(abs(d));
                 let f = if k == r { fr } else { T::one() / d };
-                let mut v = if k == r { vr } else { row_of(a, k) };
+                let mut v = a[k];
                 v[k] = T::zero();
-                if tri {
-                    tri_groups!(D, 0 4 8 12 16 20, |C0| tri_rows1::<T, D, C0>(a, &v, f, k));
-                } else {
-                    for (i, row) in a.iter_mut().enumerate() {
-                        let w = v[i] * f;
-                        // Hamiltonians of hover-like systems are sparse in
-                        // the first steps; skipping zero multipliers is
-                        // exact.
-                        if i == k || w == T::zero() {
-                            continue;
-                        }
-                        for (x, &vv) in row.iter_mut().zip(&v) {
-                            *x -= w * vv;
-                        }
-                        row[k] = w;
+                for (i, row) in a.iter_mut().enumerate() {
+                    let w = v[i] * f;
+                    // Hamiltonians of hover-like systems are sparse in the
+                    // first steps; skipping zero multipliers is exact.
+                    if i == k || w == T::zero() {
+                        continue;
                     }
+                    for (x, &vv) in row.iter_mut().zip(&v) {
+                        *x -= w * vv;
+                    }
+                    row[k] = w;
                 }
-                let sk = start(k);
-                for (x, &vv) in a[k][sk..].iter_mut().zip(&v[sk..]) {
+                for (x, &vv) in a[k].iter_mut().zip(&v) {
                     *x = vv * f;
                 }
                 a[k][k] = -f;
@@ -506,47 +454,36 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 if !(lambda > piv_tol) {
                     return Err(());
                 }
-                let (e11, e12, e22) = (a[k][k], get(a, k, l), a[l][l]);
+                let (e11, e12, e22) = (a[k][k], a[k][l], a[l][l]);
                 // Bunch-Kaufman bounds |det E| below by (1 - alpha^2) lambda^2.
                 let de = e11 * e22 - e12 * e12;
                 if !(abs(de) > T::zero()) {
                     return Err(());
                 }
                 det.mul(abs(de));
-                let fm = [e22 / de, -e12 / de, e11 / de];
-                let (mut v1, mut v2) = (vr, row_of(a, l));
+                let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
+                let (mut v1, mut v2) = (a[k], a[l]);
                 for v in [&mut v1, &mut v2] {
                     v[k] = T::zero();
                     v[l] = T::zero();
                 }
-                if tri {
-                    tri_groups!(D, 0 4 8 12 16 20, |C0| tri_rows2::<T, D, C0>(
-                        a,
-                        [&v1, &v2],
-                        fm,
-                        [k, l]
-                    ));
-                } else {
-                    for (i, row) in a.iter_mut().enumerate() {
-                        if i == k || i == l {
-                            continue;
-                        }
-                        let (w1, w2) = pivot2_multipliers(v1[i], v2[i], fm);
-                        for ((x, &p), &q) in row.iter_mut().zip(&v1).zip(&v2) {
-                            *x -= w1 * p + w2 * q;
-                        }
-                        row[k] = w1;
-                        row[l] = w2;
+                for (i, row) in a.iter_mut().enumerate() {
+                    if i == k || i == l {
+                        continue;
                     }
+                    let w1 = v1[i] * f11 + v2[i] * f12;
+                    let w2 = v1[i] * f12 + v2[i] * f22;
+                    for ((x, &p), &q) in row.iter_mut().zip(&v1).zip(&v2) {
+                        *x -= w1 * p + w2 * q;
+                    }
+                    row[k] = w1;
+                    row[l] = w2;
                 }
-                let [f11, f12, f22] = fm;
-                for j in start(k)..D {
-                    a[k][j] = v1[j] * f11 + v2[j] * f12;
+                for j in 0..D {
+                    let (p, q) = (v1[j], v2[j]);
+                    a[k][j] = p * f11 + q * f12;
+                    a[l][j] = p * f12 + q * f22;
                 }
-                for j in start(l)..D {
-                    a[l][j] = v1[j] * f12 + v2[j] * f22;
-                }
-                // Positions outside the kept part are filled at the end.
                 a[k][k] = -f11;
                 a[k][l] = -f12;
                 a[l][k] = -f12;
@@ -560,90 +497,10 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
             }
         }
     }
-    if tri {
-        for i in 0..D {
-            for j in 0..start(i) {
-                a[i][j] = a[j][i];
-            }
-        }
-    }
     if nrem == 0 {
         Ok(det)
     } else {
         Err(())
-    }
-}
-
-/// The multipliers `(w1, w2) = (v1_i, v2_i) E^-1` of a row for a 2 x 2
-/// pivot block with inverse `[f11, f12; f12, f22]`.
-#[inline(always)]
-fn pivot2_multipliers<T: RealField + Copy>(p: T, q: T, fm: [T; 3]) -> (T, T) {
-    let [f11, f12, f22] = fm;
-    (p * f11 + q * f12, p * f12 + q * f22)
-}
-
-/// The 1 x 1 pivot `k` (multiplier `f = 1 / a_kk`, row `v` of `a` with
-/// `v_k = 0`) applied to the rows `C0..C0 + TRI_GROUP` of the group storage
-/// of [`sweep_inverse`], each from column `C0` on.
-#[inline(always)]
-fn tri_rows1<T: RealField + Copy, const D: usize, const C0: usize>(
-    a: &mut [[T; D]; D],
-    v: &[T; D],
-    f: T,
-    k: usize,
-) {
-    let end = if C0 + TRI_GROUP < D {
-        C0 + TRI_GROUP
-    } else {
-        D
-    };
-    for i in C0..end {
-        let w = v[i] * f;
-        if i == k {
-            continue;
-        }
-        let row = &mut a[i];
-        // Skipping zero multipliers is exact.
-        if w != T::zero() {
-            for (x, &vv) in row[C0..].iter_mut().zip(&v[C0..]) {
-                *x -= w * vv;
-            }
-        }
-        if k >= C0 {
-            row[k] = w;
-        }
-    }
-}
-
-/// [`tri_rows1`] for the 2 x 2 pivot block `(k, l)`.
-#[inline(always)]
-fn tri_rows2<T: RealField + Copy, const D: usize, const C0: usize>(
-    a: &mut [[T; D]; D],
-    v: [&[T; D]; 2],
-    fm: [T; 3],
-    kl: [usize; 2],
-) {
-    let end = if C0 + TRI_GROUP < D {
-        C0 + TRI_GROUP
-    } else {
-        D
-    };
-    let [k, l] = kl;
-    for i in C0..end {
-        if i == k || i == l {
-            continue;
-        }
-        let (w1, w2) = pivot2_multipliers(v[0][i], v[1][i], fm);
-        let row = &mut a[i];
-        for ((x, &p), &q) in row[C0..].iter_mut().zip(&v[0][C0..]).zip(&v[1][C0..]) {
-            *x -= w1 * p + w2 * q;
-        }
-        if k >= C0 {
-            row[k] = w1;
-        }
-        if l >= C0 {
-            row[l] = w2;
-        }
     }
 }
 
