@@ -181,31 +181,44 @@ pub(super) fn stable_graph<T: RealField + Copy, const N: usize, const H: usize>(
     };
     match graph_of_blocks(&plain, opts, out) {
         Err(CareError::ImaginaryAxisEigenvalue) if opts.balance => {
-            let d = state_scaling(data);
-            if d.iter().all(|&v| v == T::one()) {
-                return Err(CareError::ImaginaryAxisEigenvalue);
-            }
-            let (mut a, mut q, mut g) = (data.a, data.q, data.g);
-            for i in 0..N {
-                for j in 0..N {
-                    a[i][j] = a[i][j] * d[j] / d[i];
-                    q[i][j] = q[i][j] * d[i] * d[j];
-                    g[i][j] = g[i][j] / d[i] / d[j];
-                }
-            }
-            let scaled = Blocks {
-                a: &a,
-                q: &q,
-                g: &g,
-                na: Norm::of(&a),
-                nq: Norm::of(&q),
-                ng: Norm::of(&g),
-                d,
-            };
-            graph_of_blocks(&scaled, opts, out)
+            state_scaled_graph(data, opts, out)
         }
         r => r,
     }
+}
+
+/// The retry of [`stable_graph`] under the state scaling of
+/// [`state_scaling`]; kept out of line so that the common path's code is
+/// not touched by it.
+#[cold]
+#[inline(never)]
+fn state_scaled_graph<T: RealField + Copy, const N: usize, const H: usize>(
+    data: &Data<T, N>,
+    opts: &CareOptions<T>,
+    out: &mut Graph<T, N, H>,
+) -> Result<(), CareError> {
+    let d = state_scaling(data);
+    if d.iter().all(|&v| v == T::one()) {
+        return Err(CareError::ImaginaryAxisEigenvalue);
+    }
+    let (mut a, mut q, mut g) = (data.a, data.q, data.g);
+    for i in 0..N {
+        for j in 0..N {
+            a[i][j] = a[i][j] * d[j] / d[i];
+            q[i][j] = q[i][j] * d[i] * d[j];
+            g[i][j] = g[i][j] / d[i] / d[j];
+        }
+    }
+    let scaled = Blocks {
+        a: &a,
+        q: &q,
+        g: &g,
+        na: Norm::of(&a),
+        nq: Norm::of(&q),
+        ng: Norm::of(&g),
+        d,
+    };
+    graph_of_blocks(&scaled, opts, out)
 }
 
 /// The blocks of the Hamiltonian a graph is computed from: the block's
@@ -320,15 +333,21 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
     p: &[[T; N]; N],
 ) -> bool {
     let (z, s, d) = (&graph.z, graph.s, &graph.d);
+    // D P D, the solution in the coordinates of z (exact: powers of two).
+    let mut pd = *p;
+    for (prow, &di) in pd.iter_mut().zip(d) {
+        for (v, &dj) in prow.iter_mut().zip(d) {
+            *v = *v * di * dj;
+        }
+    }
     let mut t2 = T::zero();
     for i in 0..N {
         let zrow = &z[N + i];
         let mut row = [T::zero(); N];
-        // X~ = D P D / s in the coordinates of z.
-        for (l, prow) in p.iter().enumerate() {
-            let f = zrow[N + l] * d[l] / s;
-            for ((x, &pv), &dj) in row.iter_mut().zip(prow).zip(d) {
-                *x += f * pv * dj;
+        for (l, prow) in pd.iter().enumerate() {
+            let f = zrow[N + l] / s;
+            for (x, &pv) in row.iter_mut().zip(prow) {
+                *x += f * pv;
             }
         }
         for j in 0..N {
