@@ -353,7 +353,18 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
 /// pivot per pass against 47.7 us two (the row copies it needs cost more
 /// than the loads and stores it saves in SSE2), so it was not kept. The
 /// whole solve as it stands, built for `x86-64-v3` (AVX2), took 27.3 us
-/// against 36.1 us for the default `x86-64` target (SSE2).
+/// against 36.1 us for the default `x86-64` target (SSE2). Issue 21's
+/// third session kept rows of order >= 16 in groups of 4 (row `i` from
+/// column `i - i % 4` on, entries left of it read from their mirror, one
+/// compile-time length per group through a const-generic row kernel per
+/// group, 58 % of the multiply-adds at order 24, the left parts mirrored
+/// in at the end) and searched a gathered copy of the pivot row: dense
+/// 12 x 4 about 4 % faster (3000-solve loop, 40 interleaved runs: median
+/// 41.3 us against 43.0 us), but the undecoupled 12-state hover problem
+/// (`care/hover12_f64_no_decoupling`, a sparse Hamiltonian of order 24
+/// whose zero multipliers skip most row updates, so the gathers and the
+/// mirroring dominate) 30 % slower (criterion medians of three
+/// interleaved runs, 25.3 us against 32.8 us), so it was not kept.
 /// Symmetry is kept to rounding level.
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     a: &mut [[T; D]; D],
