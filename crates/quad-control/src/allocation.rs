@@ -138,12 +138,12 @@ pub struct Allocation<T> {
 /// from [`Params`] (no state between calls).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Allocator<T> {
-    e: nalgebra::Matrix4<T>,
-    e_inv: nalgebra::Matrix4<T>,
-    lo: Vector4<T>,
-    hi: Vector4<T>,
-    w_min: Vector4<T>,
-    w_max: Vector4<T>,
+    pub(crate) e: nalgebra::Matrix4<T>,
+    pub(crate) e_inv: nalgebra::Matrix4<T>,
+    pub(crate) lo: Vector4<T>,
+    pub(crate) hi: Vector4<T>,
+    pub(crate) w_min: Vector4<T>,
+    pub(crate) w_max: Vector4<T>,
 }
 
 impl<T: Real> Allocator<T> {

@@ -38,6 +38,7 @@ pub mod flatness;
 pub mod geometric;
 pub mod hover_thrust;
 pub mod inverse_dynamics;
+pub mod lanes;
 pub mod lqi;
 pub mod lqr;
 pub mod margins;

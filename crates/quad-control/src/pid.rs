@@ -102,9 +102,9 @@ pub type Shortfall<T> = Vector3<T>;
 /// The memory of a three-axis PID: integral and filtered derivative.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pid3<T> {
-    integral: Vector3<T>,
-    derivative: Vector3<T>,
-    previous: Option<Vector3<T>>,
+    pub(crate) integral: Vector3<T>,
+    pub(crate) derivative: Vector3<T>,
+    pub(crate) previous: Option<Vector3<T>>,
 }
 
 impl<T: Real> Default for Pid3<T> {

@@ -68,9 +68,9 @@ const INERTIA_NAMES: [&str; 9] = [
 /// The body-rate PID and the inertia that turns its output into a torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RateLoop<T> {
-    gains: PidGains<T>,
-    inertia: Matrix3<T>,
-    pid: Pid3<T>,
+    pub(crate) gains: PidGains<T>,
+    pub(crate) inertia: Matrix3<T>,
+    pub(crate) pid: Pid3<T>,
 }
 
 impl<T: Real> RateLoop<T> {

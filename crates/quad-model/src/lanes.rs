@@ -168,7 +168,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         lanes: [Option<LaneState<'_, T>>; L],
         dt: T,
     ) -> [Option<LaneStep<T>>; L] {
-        let mut out: [Option<LaneStep<T>>; L] = core::array::from_fn(|_| None);
+        let mut out: [Option<LaneStep<T>>; L] = [None; L];
         let mut live = [false; L];
         let mut ends = [Vector4::zeros(); L];
         for (l, lane) in lanes.iter().enumerate() {
@@ -222,10 +222,13 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
 /// finite (`ok`) or the quaternion is degenerate: those lanes are stepped
 /// again by the scalar step.
 #[inline(always)]
-fn finish<T: Real, const L: usize>(x: &[W<T, L>; 13], ok: [bool; L]) -> [Option<RigidState<T>>; L] {
-    let zero = W::splat(T::zero());
+fn finish<T: Real, const L: usize>(
+    x: &[Wide<T, L>; 13],
+    ok: [bool; L],
+) -> [Option<RigidState<T>>; L] {
+    let zero = Wide::splat(T::zero());
     let (w, i, j, k) = (x[6], x[7], x[8], x[9]);
-    let abs = |v: W<T, L>| v.map(|v| v.abs());
+    let abs = |v: Wide<T, L>| v.map(|v| v.abs());
     // nalgebra's `amax`, over the coordinates `[i, j, k, w]`: for finite
     // numbers the largest magnitude whatever the order.
     let m = abs(i)
@@ -236,41 +239,51 @@ fn finish<T: Real, const L: usize>(x: &[W<T, L>; 13], ok: [bool; L]) -> [Option<
     let n = (zero + ((i * i + k * k) + (j * j + w * w))).map(|v| v.sqrt());
     let (i, j, k, w) = (i / n, j / n, k / n, w / n);
     let eps = T::default_epsilon();
-    core::array::from_fn(|l| {
+    // Loops, not `core::array::from_fn`: the hot path's helpers must
+    // inline into a caller compiled for wider vectors (see `Pack::rk4`).
+    let mut out = [None; L];
+    for (l, o) in out.iter_mut().enumerate() {
         if !(ok[l] && m.0[l] >= eps) {
-            return None;
+            continue;
         }
         let v = |r: usize| Vector3::new(x[r].0[l], x[r + 1].0[l], x[r + 2].0[l]);
-        Some(RigidState {
+        *o = Some(RigidState {
             position: v(0),
             velocity: v(3),
             attitude: UnitQuaternion::new_unchecked(Quaternion::new(
                 w.0[l], i.0[l], j.0[l], k.0[l],
             )),
             rates: v(10),
-        })
-    })
+        });
+    }
+    out
 }
 
-/// `L` values, one per lane; arithmetic is lane by lane.
-#[derive(Clone, Copy, Debug)]
-struct W<T, const L: usize>([T; L]);
+/// `L` values, one per lane; arithmetic is lane by lane (each lane
+/// rounded as the scalar operation rounds it, so code written on `Wide`
+/// in the scalar code's order gives each lane the scalar code's bits).
+/// quad-control's batched rate loop and allocator use it too.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wide<T, const L: usize>(pub [T; L]);
 
-impl<T: Real, const L: usize> W<T, L> {
+impl<T: Real, const L: usize> Wide<T, L> {
+    /// `x` in every lane.
     #[inline(always)]
-    fn splat(x: T) -> Self {
+    pub fn splat(x: T) -> Self {
         Self([x; L])
     }
+    /// `f` of each lane.
     #[inline(always)]
-    fn map(self, f: impl Fn(T) -> T) -> Self {
+    pub fn map(self, f: impl Fn(T) -> T) -> Self {
         let mut o = self.0;
         for v in o.iter_mut() {
             *v = f(*v);
         }
         Self(o)
     }
+    /// `f` of each lane of `self` and `b`.
     #[inline(always)]
-    fn zip(self, b: Self, f: impl Fn(T, T) -> T) -> Self {
+    pub fn zip(self, b: Self, f: impl Fn(T, T) -> T) -> Self {
         let mut o = self.0;
         for (v, b) in o.iter_mut().zip(b.0) {
             *v = f(*v, b);
@@ -279,7 +292,7 @@ impl<T: Real, const L: usize> W<T, L> {
     }
     /// `self` where `on`, else `other`.
     #[inline(always)]
-    fn select(self, on: &[bool; L], other: Self) -> Self {
+    pub fn select(self, on: &[bool; L], other: Self) -> Self {
         let mut o = other.0;
         for ((v, &s), &b) in o.iter_mut().zip(&self.0).zip(on) {
             if b {
@@ -292,7 +305,7 @@ impl<T: Real, const L: usize> W<T, L> {
 
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl<T: Real, const L: usize> $tr for W<T, L> {
+        impl<T: Real, const L: usize> $tr for Wide<T, L> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, b: Self) -> Self {
@@ -306,7 +319,7 @@ lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
-impl<T: Real, const L: usize> Neg for W<T, L> {
+impl<T: Real, const L: usize> Neg for Wide<T, L> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -314,13 +327,14 @@ impl<T: Real, const L: usize> Neg for W<T, L> {
     }
 }
 
-type V3<T, const L: usize> = [W<T, L>; 3];
+/// A 3-vector of lanes.
+pub type V3<T, const L: usize> = [Wide<T, L>; 3];
 /// Column-major, as nalgebra stores it: `m[col][row]`.
-type M3<T, const L: usize> = [V3<T, L>; 3];
+pub type M3<T, const L: usize> = [V3<T, L>; 3];
 
 /// `m x` with nalgebra's `gemv` order ([`crate::scalar::mat_vec`]).
 #[inline(always)]
-fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
+pub fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
     let mut y = [m[0][0] * x[0], m[0][1] * x[0], m[0][2] * x[0]];
     for j in 1..3 {
         for (i, yi) in y.iter_mut().enumerate() {
@@ -333,13 +347,17 @@ fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
 /// `m' x` as nalgebra's `m.transpose() * x`.
 #[inline(always)]
 fn tr_mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
-    let t = core::array::from_fn(|col| core::array::from_fn(|row| m[row][col]));
+    let t = [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ];
     mat_vec(&t, x)
 }
 
 /// nalgebra's `a.cross(&b)`.
 #[inline(always)]
-fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
+pub fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -350,14 +368,14 @@ fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
 /// The lanes' constants and forcing, in structure-of-arrays form.
 #[derive(Clone, Debug)]
 struct Pack<T, const L: usize> {
-    mass: W<T, L>,
-    gravity: W<T, L>,
+    mass: Wide<T, L>,
+    gravity: Wide<T, L>,
     inertia: M3<T, L>,
     inertia_inv: M3<T, L>,
     /// `A_flap + A_ind` and where it is not zero.
     rotor_drag: M3<T, L>,
     rotor_on: [bool; L],
-    parasitic: W<T, L>,
+    parasitic: Wide<T, L>,
     parasitic_on: [bool; L],
     quadratic: V3<T, L>,
     quadratic_on: [bool; L],
@@ -365,16 +383,16 @@ struct Pack<T, const L: usize> {
     force: V3<T, L>,
     torque_ext: V3<T, L>,
     /// At the stage points `s = 0, dt/2, dt`: thrust, torque, momentum.
-    thrust: [W<T, L>; 3],
+    thrust: [Wide<T, L>; 3],
     torque: [V3<T, L>; 3],
-    momentum: [W<T, L>; 3],
-    x: [W<T, L>; 13],
+    momentum: [Wide<T, L>; 3],
+    x: [Wide<T, L>; 13],
 }
 
 impl<T: Real, const L: usize> Pack<T, L> {
     fn idle() -> Self {
-        let z = W::splat(T::zero());
-        let one = W::splat(T::one());
+        let z = Wide::splat(T::zero());
+        let one = Wide::splat(T::one());
         let eye = [[one, z, z], [z, one, z], [z, z, one]];
         let mut x = [z; 13];
         x[6] = one;
@@ -476,7 +494,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// [`crate::rk4`] from `t = 0` over the lanes, as `lagged_step` calls
     /// it, and whether every stage and the result are finite in each lane.
     #[inline(always)]
-    fn rk4(&self, h: T) -> ([W<T, L>; 13], [bool; L]) {
+    fn rk4(&self, h: T) -> ([Wide<T, L>; 13], [bool; L]) {
         // `lagged_step`'s choice of forcing by stage time.
         let point = |s: T| {
             if s == T::zero() {
@@ -492,30 +510,42 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let x = &self.x;
         // `inf * 0` and `NaN * 0` are NaN: one sum per lane says whether
         // any stage coordinate was not finite.
-        let mut probe = W::splat(T::zero());
-        let axpy = |x: &[W<T, L>; 13], k: &[W<T, L>; 13], a: T| {
-            core::array::from_fn(|i| x[i] + k[i] * W::splat(a))
+        let mut probe = Wide::splat(T::zero());
+        // Loops, not `core::array::from_fn`: its closures stayed calls
+        // compiled for the baseline inside a caller's AVX2 build (9% of the
+        // gym's time in the profile).
+        let axpy = |x: &[Wide<T, L>; 13], k: &[Wide<T, L>; 13], a: T| {
+            let mut y = *x;
+            for (yi, ki) in y.iter_mut().zip(k) {
+                *yi = *yi + *ki * Wide::splat(a);
+            }
+            y
         };
         let k1 = self.stage(x, point(t), &mut probe);
         let k2 = self.stage(&axpy(x, &k1, half), point(t + half), &mut probe);
         let k3 = self.stage(&axpy(x, &k2, half), point(t + half), &mut probe);
         let k4 = self.stage(&axpy(x, &k3, h), point(t + h), &mut probe);
-        let two = W::splat(c::<T>(2.0));
-        let h6 = W::splat(h / c(6.0));
-        let out: [W<T, L>; 13] =
-            core::array::from_fn(|i| x[i] + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * h6);
-        for v in &out {
-            probe = probe + *v * W::splat(T::zero());
+        let two = Wide::splat(c::<T>(2.0));
+        let h6 = Wide::splat(h / c(6.0));
+        let mut out = *x;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = *o + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * h6;
         }
-        let finite = core::array::from_fn(|l| probe.0[l] == T::zero());
+        for v in &out {
+            probe = probe + *v * Wide::splat(T::zero());
+        }
+        let mut finite = [false; L];
+        for (f, p) in finite.iter_mut().zip(probe.0) {
+            *f = p == T::zero();
+        }
         (out, finite)
     }
 
     /// [`Pack::rate`] at `x`, adding `x * 0` to `probe`.
     #[inline(always)]
-    fn stage(&self, x: &[W<T, L>; 13], p: usize, probe: &mut W<T, L>) -> [W<T, L>; 13] {
+    fn stage(&self, x: &[Wide<T, L>; 13], p: usize, probe: &mut Wide<T, L>) -> [Wide<T, L>; 13] {
         for v in x {
-            *probe = *probe + *v * W::splat(T::zero());
+            *probe = *probe + *v * Wide::splat(T::zero());
         }
         self.rate(x, p)
     }
@@ -525,8 +555,8 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// needs its twin here, or the bit-for-bit test fails) at stage point
     /// `p`.
     #[inline(always)]
-    fn rate(&self, x: &[W<T, L>; 13], p: usize) -> [W<T, L>; 13] {
-        let zero = W::splat(T::zero());
+    fn rate(&self, x: &[Wide<T, L>; 13], p: usize) -> [Wide<T, L>; 13] {
+        let zero = Wide::splat(T::zero());
         let v = [x[3], x[4], x[5]];
         let om = [x[10], x[11], x[12]];
         let (qw, u) = (x[6], [x[7], x[8], x[9]]);
@@ -536,7 +566,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let n = n2.map(|v| v.sqrt());
         let (i, j, k, w) = (u[0] / n, u[1] / n, u[2] / n, qw / n);
         // `to_rotation_matrix`.
-        let two = W::splat(c::<T>(2.0));
+        let two = Wide::splat(c::<T>(2.0));
         let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
         let (ij, wk, wj) = (i * j * two, w * k * two, w * j * two);
         let (ik, jk, wi) = (i * k * two, j * k * two, w * i * two);
@@ -589,7 +619,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         ];
         let om_dot = mat_vec(&self.inertia_inv, &net);
         // The quaternion's rate from the raw (unnormalized) coordinates.
-        let half = W::splat(c::<T>(0.5));
+        let half = Wide::splat(c::<T>(0.5));
         let w_dot = -((u[0] * om[0] + u[1] * om[1]) + u[2] * om[2]) * half;
         let uc = cross(&u, &om);
         [

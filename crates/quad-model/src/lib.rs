@@ -49,7 +49,7 @@ mod dynamics;
 mod error;
 pub mod f32math;
 mod integrate;
-mod lanes;
+pub mod lanes;
 mod linearize;
 mod mixer;
 mod params;

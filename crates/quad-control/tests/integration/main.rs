@@ -7,6 +7,7 @@
 mod autopilot;
 mod closed_loop_lqr;
 mod geometric;
+mod lanes;
 mod lqi_anti_windup;
 mod lqi_closed_loop;
 mod nmpc_closed_loop;

@@ -49,11 +49,13 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::allocation::Allocator;
+use quad_control::lanes::{AllocationLanes, AllocatorLanes, RateLoopLanes};
 use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
 use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
+use quad_model::lanes::{Wide, V3};
 use quad_model::{
     Disturbance, LaneState, LaneStep, ModelError, Params, PlantLanes, RigidState, State, Wrench,
 };
@@ -573,17 +575,28 @@ impl Config {
             );
         }
         let mut drive = [Vector4::zeros(); LANES];
+        // The CTBR action closes the lanes' rates together (quad-control's
+        // lanes: each lane the scalar `command`'s bits); each vehicle's
+        // rate loop memory goes back to it when it stops or at the end.
+        let mut ctbr =
+            (self.action == Action::Ctbr).then(|| CtbrLanes::load(self, vs, acts, &stepping));
+        let mut stored = [false; LANES];
         for _ in 0..self.substeps {
-            for (l, v) in vs.iter_mut().enumerate() {
-                if !stepping[l] || stop[l].is_some() {
-                    continue;
-                }
-                match self.command(v, &acts[l]) {
-                    Ok(cmd) => {
-                        v.delay.push(cmd);
-                        drive[l] = v.delay.output();
+            match ctbr.as_mut() {
+                Some(c) => c.command(self, vs, &stepping, &mut stop, &mut stored, &mut drive),
+                None => {
+                    for (l, v) in vs.iter_mut().enumerate() {
+                        if !stepping[l] || stop[l].is_some() {
+                            continue;
+                        }
+                        match self.command(v, &acts[l]) {
+                            Ok(cmd) => {
+                                v.delay.push(cmd);
+                                drive[l] = v.delay.output();
+                            }
+                            Err(c) => stop[l] = Some(c),
+                        }
                     }
-                    Err(c) => stop[l] = Some(c),
                 }
             }
             let lanes: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
@@ -614,6 +627,12 @@ impl Config {
                     Some(Err(e)) => stop[l] = Some(model_code(&e)),
                 }
             }
+            if let Some(c) = &ctbr {
+                c.store(vs, &stepping, &stop, &mut stored, false);
+            }
+        }
+        if let Some(c) = &ctbr {
+            c.store(vs, &stepping, &stop, &mut stored, true);
         }
         for (l, v) in vs.iter_mut().enumerate() {
             if stepping[l] {
@@ -669,6 +688,121 @@ impl Config {
         Out {
             obs,
             ..Out::default()
+        }
+    }
+}
+
+/// The CTBR action of a lane group: [`Config::command`]'s
+/// [`Action::Ctbr`] arm on quad-control's lanes, the vehicles' rate loops
+/// and allocators packed for an environment step.
+struct CtbrLanes {
+    rate: RateLoopLanes<f64, LANES>,
+    alloc: AllocatorLanes<f64, LANES>,
+    out: AllocationLanes<f64, LANES>,
+    thrust: Wide<f64, LANES>,
+    sp: V3<f64, LANES>,
+}
+
+impl CtbrLanes {
+    /// The lanes of the vehicles `vs` that are `stepping`, with actions
+    /// `acts` (the thrust and rate set points `command` forms of them).
+    fn load(cfg: &Config, vs: &[Vehicle], acts: &[[f64; 4]], stepping: &[bool; LANES]) -> Self {
+        let half = |x: f64| 0.5 * (x + 1.0);
+        let mut c = Self {
+            rate: RateLoopLanes::new(),
+            alloc: AllocatorLanes::new(),
+            out: AllocationLanes::new(),
+            thrust: Wide::splat(0.0),
+            sp: [Wide::splat(0.0); 3],
+        };
+        for (l, (v, a)) in vs.iter().zip(acts).enumerate() {
+            if !stepping[l] {
+                continue;
+            }
+            c.rate.load(l, &v.rate);
+            c.alloc.load(l, &v.allocator);
+            c.thrust.0[l] = half(a[0]) * v.adapter.max_thrust();
+            for k in 0..3 {
+                c.sp[k].0[l] = a[k + 1] * cfg.max_rates[k];
+            }
+        }
+        c
+    }
+
+    /// One plant step's commands of the live lanes into `drive` (through
+    /// each vehicle's delay line), or the reason a lane stops.
+    #[inline(always)]
+    fn command(
+        &mut self,
+        cfg: &Config,
+        vs: &mut [Vehicle],
+        stepping: &[bool; LANES],
+        stop: &mut [Option<u8>; LANES],
+        stored: &mut [bool; LANES],
+        drive: &mut [Vector4<f64>; LANES],
+    ) {
+        let mut live = [false; LANES];
+        let mut rates = [Wide::splat(0.0); 3];
+        for (l, v) in vs.iter().enumerate() {
+            live[l] = stepping[l] && stop[l].is_none();
+            if live[l] {
+                let w = Config::seen(v).rates;
+                for k in 0..3 {
+                    rates[k].0[l] = w[k];
+                }
+            }
+        }
+        let zero = [Wide::splat(0.0); 3];
+        let torque = self
+            .rate
+            .torque_along(&self.sp, &zero, &rates, &zero, cfg.h);
+        let mut ok = live;
+        for l in 0..LANES {
+            let finite = self.thrust.0[l].is_finite() && torque.iter().all(|t| t.0[l].is_finite());
+            if ok[l] && !finite {
+                ok[l] = false;
+                stop[l] = Some(3);
+            }
+        }
+        let errors = self
+            .alloc
+            .allocate(&self.thrust, &torque, &ok, &mut self.out);
+        for (l, e) in errors.iter().enumerate() {
+            if ok[l] && e.is_err() {
+                ok[l] = false;
+                stop[l] = Some(5);
+            }
+        }
+        // A lane stopped here keeps the memory its torque left (no
+        // integration), as `command` leaves it.
+        self.store(vs, stepping, stop, stored, false);
+        self.rate
+            .integrate(&self.sp, &rates, &torque, &self.out, &ok, cfg.h);
+        for (l, v) in vs.iter_mut().enumerate() {
+            if ok[l] {
+                let w = &self.out.rotor_speeds;
+                v.delay
+                    .push(Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]));
+                drive[l] = v.delay.output();
+            }
+        }
+    }
+
+    /// Gives each stepping vehicle that stopped (or, at the `end`, every
+    /// one) its rate loop's memory, once.
+    fn store(
+        &self,
+        vs: &mut [Vehicle],
+        stepping: &[bool; LANES],
+        stop: &[Option<u8>; LANES],
+        stored: &mut [bool; LANES],
+        end: bool,
+    ) {
+        for (l, v) in vs.iter_mut().enumerate() {
+            if stepping[l] && !stored[l] && (end || stop[l].is_some()) {
+                self.rate.store(l, &mut v.rate);
+                stored[l] = true;
+            }
         }
     }
 }
