@@ -57,7 +57,7 @@ use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
 use quad_model::lanes::{Wide, V3};
 use quad_model::{
-    Disturbance, LaneState, LaneStep, ModelError, Params, PlantLanes, RigidState, State, Wrench,
+    Disturbance, LaneState, ModelError, Params, PlantLanes, RigidState, State, Wrench,
 };
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
@@ -289,6 +289,10 @@ struct Vehicle {
     episode: u64,
     /// The episode ended at the last step: the next step resets it.
     ended: bool,
+    /// Its lane of its [`Group`] holds it (packed at its first step): the
+    /// airframe, and for the CTBR action the rate loop and allocator, whose
+    /// memory then lives there (`rate` keeps the episode's start).
+    packed: bool,
 }
 
 /// What a step gives for one vehicle.
@@ -437,6 +441,7 @@ impl Config {
             k: 0,
             episode,
             ended: false,
+            packed: false,
         })
     }
 
@@ -523,14 +528,17 @@ impl Config {
 
     /// One environment step of the vehicles `vs` (indices `first..`, at
     /// most [`LANES`] of them) with actions `acts`, or the reset of those
-    /// whose episode ended at the last step. Each vehicle's history is the
-    /// one it would have alone (`plant`, reloaded here, only holds the
-    /// lanes' packed airframes between calls): its plant steps are
+    /// whose episode ended at the last step, on their lane `group`. Each
+    /// vehicle's history is the one it would have alone (the group holds
+    /// only its packed airframe and, for the CTBR action, its rate loop
+    /// and allocator): its plant steps are
     /// [`quad_model::rigid_plant_step`]'s bits ([`PlantLanes`] shares
-    /// only the work), taken in the same order as its commands and filter.
-    fn step_lanes(
+    /// only the work) and its CTBR commands [`Config::command`]'s
+    /// (quad-control's lanes), taken in the same order as its filter.
+    #[inline(always)]
+    fn step_lanes_in(
         &self,
-        plant: &mut PlantLanes<f64, LANES>,
+        group: &mut Group,
         seed: u64,
         first: usize,
         vs: &mut [Vehicle],
@@ -562,29 +570,32 @@ impl Config {
                 stepping[l] = true;
             }
         }
-        let dist: [Disturbance<f64>; LANES] = core::array::from_fn(|l| Disturbance {
-            wind: vs.get(l).map_or(Vector3::zeros(), |v| v.wind),
-            ..Disturbance::none()
-        });
-        for l in 0..LANES {
-            plant.load(
-                l,
-                vs.get(l)
-                    .filter(|_| stepping[l])
-                    .map(|v| (&v.plant, &dist[l])),
-            );
+        let ctbr = self.action == Action::Ctbr;
+        let Group { plant, lanes } = group;
+        for (l, v) in vs.iter_mut().enumerate() {
+            if stepping[l] && !v.packed {
+                let dist = Disturbance {
+                    wind: v.wind,
+                    ..Disturbance::none()
+                };
+                plant.load(l, Some((&v.plant, &dist)));
+                if ctbr {
+                    lanes.load(l, v);
+                }
+                v.packed = true;
+            }
+        }
+        if ctbr {
+            lanes.act(self, acts, &stepping);
         }
         let mut drive = [Vector4::zeros(); LANES];
-        // The CTBR action closes the lanes' rates together (quad-control's
-        // lanes: each lane the scalar `command`'s bits); each vehicle's
-        // rate loop memory goes back to it when it stops or at the end.
-        let mut ctbr =
-            (self.action == Action::Ctbr).then(|| CtbrLanes::load(self, vs, acts, &stepping));
-        let mut stored = [false; LANES];
         for _ in 0..self.substeps {
-            match ctbr.as_mut() {
-                Some(c) => c.command(self, vs, &stepping, &mut stop, &mut stored, &mut drive),
-                None => {
+            match ctbr {
+                // The CTBR action closes the lanes' rates together
+                // (quad-control's lanes: each lane the scalar `command`'s
+                // bits).
+                true => lanes.command(self, vs, &stepping, &mut stop, &mut drive),
+                false => {
                     for (l, v) in vs.iter_mut().enumerate() {
                         if !stepping[l] || stop[l].is_some() {
                             continue;
@@ -599,7 +610,7 @@ impl Config {
                     }
                 }
             }
-            let lanes: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
+            let states: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
                 let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
                 Some(LaneState {
                     state: &v.x,
@@ -607,10 +618,10 @@ impl Config {
                     command: &drive[l],
                 })
             });
-            if lanes.iter().all(Option::is_none) {
+            if states.iter().all(Option::is_none) {
                 break;
             }
-            let stepped = plant_lanes(plant, lanes, self.h);
+            let stepped = plant.step(states, self.h);
             for ((l, v), r) in vs.iter_mut().enumerate().zip(stepped) {
                 match r {
                     None => {}
@@ -627,12 +638,6 @@ impl Config {
                     Some(Err(e)) => stop[l] = Some(model_code(&e)),
                 }
             }
-            if let Some(c) = &ctbr {
-                c.store(vs, &stepping, &stop, &mut stored, false);
-            }
-        }
-        if let Some(c) = &ctbr {
-            c.store(vs, &stepping, &stop, &mut stored, true);
         }
         for (l, v) in vs.iter_mut().enumerate() {
             if stepping[l] {
@@ -692,41 +697,67 @@ impl Config {
     }
 }
 
+/// A lane group's packed vehicles, kept between environment steps
+/// (repacking the airframes and allocators at every step cost a tenth of
+/// the step): lane `l` of group `g` holds vehicle `LANES g + l` while that
+/// vehicle is [`Vehicle::packed`].
+pub(crate) struct Group {
+    plant: PlantLanes<f64, LANES>,
+    lanes: CtbrLanes,
+}
+
+impl Group {
+    pub(crate) fn new() -> Self {
+        Self {
+            plant: PlantLanes::new([None; LANES]),
+            lanes: CtbrLanes::new(),
+        }
+    }
+}
+
 /// The CTBR action of a lane group: [`Config::command`]'s
-/// [`Action::Ctbr`] arm on quad-control's lanes, the vehicles' rate loops
-/// and allocators packed for an environment step.
+/// [`Action::Ctbr`] arm on quad-control's lanes, over the group's
+/// vehicles' rate loops and allocators.
 struct CtbrLanes {
     rate: RateLoopLanes<f64, LANES>,
     alloc: AllocatorLanes<f64, LANES>,
     out: AllocationLanes<f64, LANES>,
+    max_thrust: [f64; LANES],
     thrust: Wide<f64, LANES>,
     sp: V3<f64, LANES>,
 }
 
 impl CtbrLanes {
-    /// The lanes of the vehicles `vs` that are `stepping`, with actions
-    /// `acts` (the thrust and rate set points `command` forms of them).
-    fn load(cfg: &Config, vs: &[Vehicle], acts: &[[f64; 4]], stepping: &[bool; LANES]) -> Self {
-        let half = |x: f64| 0.5 * (x + 1.0);
-        let mut c = Self {
+    fn new() -> Self {
+        Self {
             rate: RateLoopLanes::new(),
             alloc: AllocatorLanes::new(),
             out: AllocationLanes::new(),
+            max_thrust: [0.0; LANES],
             thrust: Wide::splat(0.0),
             sp: [Wide::splat(0.0); 3],
-        };
-        for (l, (v, a)) in vs.iter().zip(acts).enumerate() {
-            if !stepping[l] {
-                continue;
-            }
-            c.rate.load(l, &v.rate);
-            c.alloc.load(l, &v.allocator);
-            c.thrust.0[l] = half(a[0]) * v.adapter.max_thrust();
-            for k in 0..3 {
-                c.sp[k].0[l] = a[k + 1] * cfg.max_rates[k];
+        }
+    }
+
+    /// Lane `l` holds `v`'s rate loop and allocator.
+    fn load(&mut self, l: usize, v: &Vehicle) {
+        self.rate.load(l, &v.rate);
+        self.alloc.load(l, &v.allocator);
+        self.max_thrust[l] = v.adapter.max_thrust();
+    }
+
+    /// The thrust and rate set points of the actions `acts` of the lanes
+    /// `stepping`, as `command` forms them.
+    fn act(&mut self, cfg: &Config, acts: &[[f64; 4]], stepping: &[bool; LANES]) {
+        let half = |x: f64| 0.5 * (x + 1.0);
+        for (l, a) in acts.iter().enumerate() {
+            if stepping[l] {
+                self.thrust.0[l] = half(a[0]) * self.max_thrust[l];
+                for k in 0..3 {
+                    self.sp[k].0[l] = a[k + 1] * cfg.max_rates[k];
+                }
             }
         }
-        c
     }
 
     /// One plant step's commands of the live lanes into `drive` (through
@@ -738,7 +769,6 @@ impl CtbrLanes {
         vs: &mut [Vehicle],
         stepping: &[bool; LANES],
         stop: &mut [Option<u8>; LANES],
-        stored: &mut [bool; LANES],
         drive: &mut [Vector4<f64>; LANES],
     ) {
         let mut live = [false; LANES];
@@ -773,9 +803,8 @@ impl CtbrLanes {
                 stop[l] = Some(5);
             }
         }
-        // A lane stopped here keeps the memory its torque left (no
-        // integration), as `command` leaves it.
-        self.store(vs, stepping, stop, stored, false);
+        // A lane stopped here is not integrated, as `command` leaves it;
+        // its vehicle is reset at its next step.
         self.rate
             .integrate(&self.sp, &rates, &torque, &self.out, &ok, cfg.h);
         for (l, v) in vs.iter_mut().enumerate() {
@@ -787,24 +816,6 @@ impl CtbrLanes {
             }
         }
     }
-
-    /// Gives each stepping vehicle that stopped (or, at the `end`, every
-    /// one) its rate loop's memory, once.
-    fn store(
-        &self,
-        vs: &mut [Vehicle],
-        stepping: &[bool; LANES],
-        stop: &[Option<u8>; LANES],
-        stored: &mut [bool; LANES],
-        end: bool,
-    ) {
-        for (l, v) in vs.iter_mut().enumerate() {
-            if stepping[l] && !stored[l] && (end || stop[l].is_some()) {
-                self.rate.store(l, &mut v.rate);
-                stored[l] = true;
-            }
-        }
-    }
 }
 
 /// Vehicles stepped together by [`PlantLanes`]:
@@ -812,28 +823,40 @@ impl CtbrLanes {
 /// 128-bit ones).
 const LANES: usize = 4;
 
-/// [`PlantLanes::step`], compiled for AVX2 where the CPU has it (the
-/// wheel targets the x86-64 baseline, SSE2). Not for FMA: every lane must
-/// keep the scalar step's roundings.
-fn plant_lanes(
-    plant: &mut PlantLanes<f64, LANES>,
-    lanes: [Option<LaneState<'_, f64>>; LANES],
-    h: f64,
-) -> [Option<LaneStep<f64>>; LANES] {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        #[target_feature(enable = "avx2")]
-        fn avx2(
-            plant: &mut PlantLanes<f64, LANES>,
-            lanes: [Option<LaneState<'_, f64>>; LANES],
-            h: f64,
-        ) -> [Option<LaneStep<f64>>; LANES] {
-            plant.step(lanes, h)
+impl Config {
+    /// [`Config::step_lanes_in`], compiled for AVX2 where the CPU has it
+    /// (the wheel targets the x86-64 baseline, SSE2): the lanes of the
+    /// plant step, the rate loop and the allocator then fill 256-bit
+    /// vectors. Not for FMA: every lane must keep the scalar code's
+    /// roundings.
+    fn step_lanes(
+        &self,
+        group: &mut Group,
+        seed: u64,
+        first: usize,
+        vs: &mut [Vehicle],
+        acts: &[[f64; 4]],
+        outs: &mut [Out],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            #[target_feature(enable = "avx2")]
+            fn avx2(
+                cfg: &Config,
+                group: &mut Group,
+                seed: u64,
+                first: usize,
+                vs: &mut [Vehicle],
+                acts: &[[f64; 4]],
+                outs: &mut [Out],
+            ) {
+                cfg.step_lanes_in(group, seed, first, vs, acts, outs)
+            }
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { avx2(self, group, seed, first, vs, acts, outs) };
         }
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { avx2(plant, lanes, h) };
+        self.step_lanes_in(group, seed, first, vs, acts, outs)
     }
-    plant.step(lanes, h)
 }
 
 /// The reward of the step that ends an episode by termination.

@@ -22,6 +22,8 @@ use super::*;
 pub struct VecPlant {
     cfg: Config,
     vehicles: Vec<Vehicle>,
+    /// The vehicles' lane groups, `LANES` vehicles each.
+    groups: Vec<Group>,
     seed: u64,
     threads: usize,
 }
@@ -279,6 +281,9 @@ impl VecPlant {
             let mut p = Self {
                 cfg,
                 vehicles: Vec::new(),
+                groups: (0..(num_envs as usize).div_ceil(LANES))
+                    .map(|_| Group::new())
+                    .collect(),
                 seed,
                 threads,
             };
@@ -306,12 +311,15 @@ impl VecPlant {
         }
     }
 
-    /// Bytes a vehicle holds, on average over the fleet: its struct and,
-    /// observing the estimate, its estimator (the filter with its history,
-    /// the sensor queues), the allocator's own overhead not counted.
+    /// Bytes a vehicle holds, on average over the fleet: its struct, its
+    /// share of its lane group (the packed airframes, rate loops and
+    /// allocators) and, observing the estimate, its estimator (the filter
+    /// with its history, the sensor queues), the allocator's own overhead
+    /// not counted.
     #[getter]
     fn bytes_per_vehicle(&self) -> usize {
         let n = self.vehicles.len().max(1);
+        let groups = self.groups.len() * std::mem::size_of::<Group>();
         let total: usize = self
             .vehicles
             .iter()
@@ -319,7 +327,7 @@ impl VecPlant {
                 std::mem::size_of::<Vehicle>() + v.filter.as_ref().map_or(0, Filter::footprint)
             })
             .sum();
-        total / n
+        (total + groups) / n
     }
 
     /// Plant steps per environment step.
@@ -415,18 +423,19 @@ impl VecPlant {
         let threads = threads.clamp(1, n.div_ceil(256).max(1));
         let cfg = &self.cfg;
         let vehicles = &mut self.vehicles;
+        let groups = &mut self.groups;
         let outs = guarded(|| {
             Ok(py.detach(|| {
                 let mut outs = vec![Out::default(); n];
-                let run = |first: usize, vs: &mut [Vehicle], os: &mut [Out]| {
-                    let mut plant = PlantLanes::new([None; LANES]);
-                    for (j, (v, o)) in vs.chunks_mut(LANES).zip(os.chunks_mut(LANES)).enumerate() {
+                let run = |first: usize, gs: &mut [Group], vs: &mut [Vehicle], os: &mut [Out]| {
+                    let chunks = vs.chunks_mut(LANES).zip(os.chunks_mut(LANES));
+                    for (j, (g, (v, o))) in gs.iter_mut().zip(chunks).enumerate() {
                         let i = first + j * LANES;
-                        cfg.step_lanes(&mut plant, seed, i, v, &acts[i..i + v.len()], o);
+                        cfg.step_lanes(g, seed, i, v, &acts[i..i + v.len()], o);
                     }
                 };
                 if threads <= 1 {
-                    run(0, vehicles, &mut outs);
+                    run(0, groups, vehicles, &mut outs);
                 } else {
                     // Blocks of lane groups handed out as threads free up
                     // (the calling thread works too): a thread slowed by
@@ -434,11 +443,11 @@ impl VecPlant {
                     // instead of holding back the step. Which thread steps
                     // a vehicle changes none of its numbers.
                     const BLOCK: usize = 16 * LANES;
-                    let blocks = vehicles
-                        .chunks_mut(BLOCK)
-                        .zip(outs.chunks_mut(BLOCK))
+                    let blocks = groups
+                        .chunks_mut(BLOCK / LANES)
+                        .zip(vehicles.chunks_mut(BLOCK).zip(outs.chunks_mut(BLOCK)))
                         .enumerate()
-                        .map(|(b, (vs, os))| (b * BLOCK, vs, os));
+                        .map(|(b, (gs, (vs, os)))| (b * BLOCK, gs, vs, os));
                     let queue = std::sync::Mutex::new(blocks);
                     let work = || loop {
                         let next = match queue.lock() {
@@ -446,7 +455,7 @@ impl VecPlant {
                             Err(_) => None,
                         };
                         match next {
-                            Some((first, vs, os)) => run(first, vs, os),
+                            Some((first, gs, vs, os)) => run(first, gs, vs, os),
                             None => break,
                         }
                     };
