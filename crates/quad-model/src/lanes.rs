@@ -171,10 +171,27 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         let mut out: [Option<LaneStep<T>>; L] = [None; L];
         let mut live = [false; L];
         let mut ends = [Vector4::zeros(); L];
+        let mut present = [false; L];
+        for (l, lane) in lanes.iter().enumerate() {
+            if let (Some(lane), Some(_)) = (lane, &self.params[l]) {
+                self.pack.set_state(l, lane.state);
+                present[l] = true;
+            }
+        }
+        // The lanes whose checks pass (by a margin) take the lag and the
+        // forcing in lanes; the others `lag_points` itself, which returns
+        // their error (or, should a margin have been too strict, their
+        // points) as the scalar step does.
+        let (fast, end) = self.pack.lag(&lanes, &present, dt);
         for (l, lane) in lanes.iter().enumerate() {
             let (Some(lane), Some(params)) = (lane, &self.params[l]) else {
                 continue;
             };
+            if fast[l] {
+                ends[l] = Vector4::new(end[0].0[l], end[1].0[l], end[2].0[l], end[3].0[l]);
+                live[l] = true;
+                continue;
+            }
             match lag_points(
                 params,
                 lane.state,
@@ -184,7 +201,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
                 dt,
             ) {
                 Ok((points, end)) => {
-                    self.pack.set_step(l, lane.state, &points);
+                    self.pack.set_forcing(l, &points);
                     ends[l] = end;
                     live[l] = true;
                 }
@@ -382,6 +399,22 @@ struct Pack<T, const L: usize> {
     wind: V3<T, L>,
     force: V3<T, L>,
     torque_ext: V3<T, L>,
+    /// The rotors (per rotor, lanes): the mixer's columns `e[col][row]`,
+    /// speed limits, motor time constants and whether there is one, the
+    /// spin sign times the rotor inertia.
+    mixer: [[Wide<T, L>; 4]; 4],
+    speed_min: [Wide<T, L>; 4],
+    speed_max: [Wide<T, L>; 4],
+    tau: [Wide<T, L>; 4],
+    lagged: [[bool; L]; 4],
+    spin_inertia: [Wide<T, L>; 4],
+    /// The step the lag factors below are for.
+    lag_dt: Option<T>,
+    /// `exp(-(dt/2) / tau)` and `exp(-dt / tau)` per rotor.
+    lag_middle: [Wide<T, L>; 4],
+    lag_end: [Wide<T, L>; 4],
+    /// The disturbance is finite.
+    dist_ok: [bool; L],
     /// At the stage points `s = 0, dt/2, dt`: thrust, torque, momentum.
     thrust: [Wide<T, L>; 3],
     torque: [V3<T, L>; 3],
@@ -410,6 +443,16 @@ impl<T: Real, const L: usize> Pack<T, L> {
             wind: [z; 3],
             force: [z; 3],
             torque_ext: [z; 3],
+            mixer: [[z; 4]; 4],
+            speed_min: [z; 4],
+            speed_max: [z; 4],
+            tau: [one; 4],
+            lagged: [[false; L]; 4],
+            spin_inertia: [z; 4],
+            lag_dt: None,
+            lag_middle: [z; 4],
+            lag_end: [z; 4],
+            dist_ok: [false; L],
             thrust: [z; 3],
             torque: [[z; 3]; 3],
             momentum: [z; 3],
@@ -451,6 +494,21 @@ impl<T: Real, const L: usize> Pack<T, L> {
             self.force[k].0[l] = dist.force[k];
             self.torque_ext[k].0[l] = dist.torque[k];
         }
+        let e = p.mixer().effectiveness().as_slice();
+        for (i, r) in p.rotors().iter().enumerate() {
+            for row in 0..4 {
+                self.mixer[i][row].0[l] = e[4 * i + row];
+            }
+            self.speed_min[i].0[l] = r.speed_min;
+            self.speed_max[i].0[l] = r.speed_max;
+            self.lagged[i][l] = r.time_constant.is_some();
+            self.tau[i].0[l] = r.time_constant.unwrap_or(T::one());
+            // `Rotor::momentum`'s first product.
+            self.spin_inertia[i].0[l] = r.spin.sign::<T>() * r.inertia;
+        }
+        self.dist_ok[l] = dist.is_finite();
+        // The lag factors again at the next step.
+        self.lag_dt = None;
     }
 
     /// Lane `l` without drag terms (its other numbers are not read).
@@ -460,9 +518,9 @@ impl<T: Real, const L: usize> Pack<T, L> {
         self.quadratic_on[l] = false;
     }
 
-    /// Lane `l`'s state and forcing at the stage points.
+    /// Lane `l`'s forcing at the stage points.
     #[inline(always)]
-    fn set_step(&mut self, l: usize, state: &RigidState<T>, points: &[Forcing<T>; 3]) {
+    fn set_forcing(&mut self, l: usize, points: &[Forcing<T>; 3]) {
         for (s, f) in points.iter().enumerate() {
             self.thrust[s].0[l] = f.wrench.thrust;
             self.momentum[s].0[l] = f.momentum;
@@ -470,6 +528,135 @@ impl<T: Real, const L: usize> Pack<T, L> {
                 self.torque[s][k].0[l] = f.wrench.torque[k];
             }
         }
+    }
+
+    /// `lag_points` of the `present` lanes (their states set by
+    /// [`Pack::set_state`]), in lanes: the checks (where a lane passes
+    /// them by a margin), the clamp, the exact motor lag at the stage
+    /// points and the forcing there ([`Forcing::of_speeds`]: the mixer's
+    /// wrench of the signed squared speeds, nalgebra's `gemv` order, and
+    /// the rotors' momentum), operation for operation. Sets the forcing
+    /// of the lanes it returns `true` for, with their end speeds; the
+    /// others are for `lag_points`.
+    #[inline(always)]
+    fn lag(
+        &mut self,
+        lanes: &[Option<LaneState<'_, T>>; L],
+        present: &[bool; L],
+        dt: T,
+    ) -> ([bool; L], [Wide<T, L>; 4]) {
+        let z = T::zero();
+        let zero = Wide::splat(z);
+        let mut end = [zero; 4];
+        // `check_dt`.
+        if !(dt.is_finite() && dt > z) {
+            return ([false; L], end);
+        }
+        let half = dt * c::<T>(0.5);
+        if self.lag_dt != Some(dt) {
+            for i in 0..4 {
+                for l in 0..L {
+                    let tau = self.tau[i].0[l];
+                    self.lag_middle[i].0[l] = (-half / tau).exp();
+                    self.lag_end[i].0[l] = (-dt / tau).exp();
+                }
+            }
+            self.lag_dt = Some(dt);
+        }
+        let mut speeds = [zero; 4];
+        let mut command = [zero; 4];
+        for (l, lane) in lanes.iter().enumerate() {
+            if let (Some(lane), true) = (lane, present[l]) {
+                for i in 0..4 {
+                    speeds[i].0[l] = lane.speeds[i];
+                    command[i].0[l] = lane.command[i];
+                }
+            }
+        }
+        // `check_speeds` twice and `RigidState::validate`: `x * 0` is
+        // zero for finite `x` only; the quaternion's squared norm, summed
+        // in any order, within its bounds by 16 roundings (a lane nearer
+        // them takes the scalar check).
+        let mut probe = zero;
+        for v in speeds.iter().chain(&command).chain(&self.x) {
+            probe = probe + *v * zero;
+        }
+        let (w, i, j, k) = (self.x[6], self.x[7], self.x[8], self.x[9]);
+        let n2 = (i * i + k * k) + (j * j + w * w);
+        let d = T::default_epsilon().sqrt();
+        let margin = c::<T>(16.0) * T::default_epsilon();
+        let (lo, hi) = (T::one() - d, T::one() + d);
+        let (lo2, hi2) = (lo * lo * (T::one() + margin), hi * hi * (T::one() - margin));
+        let mut ok = [false; L];
+        for l in 0..L {
+            let n = n2.0[l];
+            ok[l] = present[l] && self.dist_ok[l] && probe.0[l] == z && n >= lo2 && n <= hi2;
+        }
+        let mut start = [zero; 4];
+        let mut middle = [zero; 4];
+        let mut changing = [false; L];
+        for r in 0..4 {
+            let mut cmd = command[r];
+            for l in 0..L {
+                if present[l] {
+                    cmd.0[l] = cmd.0[l].clamp(self.speed_min[r].0[l], self.speed_max[r].0[l]);
+                }
+            }
+            let gap = speeds[r] - cmd;
+            let lagged = &self.lagged[r];
+            start[r] = (cmd + gap).select(lagged, cmd);
+            middle[r] = (cmd + gap * self.lag_middle[r]).select(lagged, cmd);
+            end[r] = (cmd + gap * self.lag_end[r]).select(lagged, cmd);
+            for l in 0..L {
+                changing[l] |= lagged[l] && gap.0[l] != z;
+            }
+        }
+        let any_changing = (0..L).any(|l| ok[l] && changing[l]);
+        // `Forcing::of_speeds` at the three points (one when no lane's
+        // speeds change: the points then share their speeds).
+        let mut forcing_ok = [true; L];
+        for (s, w) in [start, middle, end].iter().enumerate() {
+            if s > 0 && !any_changing {
+                self.thrust[s] = self.thrust[0];
+                self.torque[s] = self.torque[0];
+                self.momentum[s] = self.momentum[0];
+                continue;
+            }
+            let sq = w.map(|w| w.map(crate::scalar::signed_square));
+            let e = &self.mixer;
+            let mut y = [e[0][0] * sq[0], e[0][1] * sq[0], e[0][2] * sq[0], e[0][3] * sq[0]];
+            for (col, x) in e.iter().zip(&sq).skip(1) {
+                for (yi, a) in y.iter_mut().zip(col) {
+                    *yi = *a * *x + *yi;
+                }
+            }
+            let m = &self.spin_inertia;
+            let momentum = m[0] * w[0] + m[1] * w[1] + m[2] * w[2] + m[3] * w[3];
+            // `check_wrench`.
+            let mut probe = momentum * zero;
+            for v in &y {
+                probe = probe + *v * zero;
+            }
+            for (f, p) in forcing_ok.iter_mut().zip(probe.0) {
+                *f &= p == z;
+            }
+            self.thrust[s] = y[0].select(&ok, self.thrust[s]);
+            self.torque[s] = [
+                y[1].select(&ok, self.torque[s][0]),
+                y[2].select(&ok, self.torque[s][1]),
+                y[3].select(&ok, self.torque[s][2]),
+            ];
+            self.momentum[s] = momentum.select(&ok, self.momentum[s]);
+        }
+        for (o, f) in ok.iter_mut().zip(forcing_ok) {
+            *o &= f;
+        }
+        (ok, end)
+    }
+
+    /// Lane `l`'s state.
+    #[inline(always)]
+    fn set_state(&mut self, l: usize, state: &RigidState<T>) {
         let q = state.attitude.quaternion();
         let coords = [
             state.position.x,
