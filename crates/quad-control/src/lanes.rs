@@ -201,6 +201,8 @@ impl<T: Real, const L: usize> RateLoopLanes<T, L> {
     /// rate error over `dt` except on the axes whose `demanded` torque the
     /// allocation `alloc` fell short of in the direction the error pushes
     /// ([`crate::rate_loop::torque_shortfall`]).
+    // Lane by lane over several arrays at once: indices read best.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     pub fn integrate(
         &mut self,
@@ -379,6 +381,8 @@ impl<T: Real, const L: usize> AllocatorLanes<T, L> {
     /// Per lane, [`Allocator::allocate`]'s: [`ControlError::NonFinite`]
     /// for a wrench with NaN or infinity (that lane's numbers in `out` are
     /// then left as they are).
+    // Lane by lane over several arrays at once: indices read best.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     pub fn allocate(
         &self,

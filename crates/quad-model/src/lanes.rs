@@ -538,6 +538,8 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// the rotors' momentum), operation for operation. Sets the forcing
     /// of the lanes it returns `true` for, with their end speeds; the
     /// others are for `lag_points`.
+    // Lane by lane over several arrays at once: indices read best.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn lag(
         &mut self,
@@ -624,7 +626,12 @@ impl<T: Real, const L: usize> Pack<T, L> {
             }
             let sq = w.map(|w| w.map(crate::scalar::signed_square));
             let e = &self.mixer;
-            let mut y = [e[0][0] * sq[0], e[0][1] * sq[0], e[0][2] * sq[0], e[0][3] * sq[0]];
+            let mut y = [
+                e[0][0] * sq[0],
+                e[0][1] * sq[0],
+                e[0][2] * sq[0],
+                e[0][3] * sq[0],
+            ];
             for (col, x) in e.iter().zip(&sq).skip(1) {
                 for (yi, a) in y.iter_mut().zip(col) {
                     *yi = *a * *x + *yi;
