@@ -407,15 +407,15 @@ impl<T: Real, const L: usize> AllocatorLanes<T, L> {
         let mut w = [Wide::splat(z); 4];
         for i in 0..4 {
             let (lo, hi) = (self.w_min[i], self.w_max[i]);
+            let v = u[i].map(|u| sqrt(if u > z { u } else { z }));
+            // `if v < lo { lo } else if v > hi { hi } else { v }` as two
+            // selects, which vectorize.
+            let below_hi = v.zip(hi, |v, hi| if v > hi { hi } else { v });
             for l in 0..L {
-                let ul = u[i].0[l];
-                let v = sqrt(if ul > z { ul } else { z });
-                w[i].0[l] = if v < lo.0[l] {
+                w[i].0[l] = if v.0[l] < lo.0[l] {
                     lo.0[l]
-                } else if v > hi.0[l] {
-                    hi.0[l]
                 } else {
-                    v
+                    below_hi.0[l]
                 };
             }
         }

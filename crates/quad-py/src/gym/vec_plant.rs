@@ -24,6 +24,9 @@ pub struct VecPlant {
     vehicles: Vec<Vehicle>,
     /// The vehicles' lane groups, `LANES` vehicles each.
     groups: Vec<Group>,
+    /// What the last step gave per vehicle (kept: a fresh buffer per step
+    /// cost its page faults).
+    outs: Vec<Out>,
     seed: u64,
     threads: usize,
 }
@@ -284,6 +287,7 @@ impl VecPlant {
                 groups: (0..(num_envs as usize).div_ceil(LANES))
                     .map(|_| Group::new())
                     .collect(),
+                outs: Vec::new(),
                 seed,
                 threads,
             };
@@ -424,9 +428,12 @@ impl VecPlant {
         let cfg = &self.cfg;
         let vehicles = &mut self.vehicles;
         let groups = &mut self.groups;
-        let outs = guarded(|| {
+        // Every vehicle's entry is written by the step (its reset or its
+        // step's end).
+        self.outs.resize(n, Out::default());
+        let outs = &mut self.outs;
+        guarded(|| {
             Ok(py.detach(|| {
-                let mut outs = vec![Out::default(); n];
                 let run = |first: usize, gs: &mut [Group], vs: &mut [Vehicle], os: &mut [Out]| {
                     let chunks = vs.chunks_mut(LANES).zip(os.chunks_mut(LANES));
                     for (j, (g, (v, o))) in gs.iter_mut().zip(chunks).enumerate() {
@@ -435,7 +442,7 @@ impl VecPlant {
                     }
                 };
                 if threads <= 1 {
-                    run(0, groups, vehicles, &mut outs);
+                    run(0, groups, vehicles, outs);
                 } else {
                     // Blocks of lane groups handed out as threads free up
                     // (the calling thread works too): a thread slowed by
@@ -466,11 +473,11 @@ impl VecPlant {
                         work();
                     });
                 }
-                outs
             }))
         })?;
+        let outs = self.outs.as_slice();
         let mut obs = Vec::with_capacity(n * OBS);
-        for o in &outs {
+        for o in outs {
             obs.extend_from_slice(&o.obs);
         }
         let reward: Vec<f64> = outs.iter().map(|o| o.reward).collect();
