@@ -14,13 +14,19 @@
 //! (A caller that enables `fma` for the code would lose that guarantee:
 //! the compiler still does not contract, but do not rely on it.)
 //!
-//! What is not arithmetic on the body stays per vehicle and shared with
-//! the scalar step: the checks, the clamp and the exact motor lag at the
-//! stage points (`integrate::lag_points`). The quaternion's
-//! renormalization after the step runs in lanes too, by
-//! [`crate::attitude`]'s operations. A lane whose stage or result is not
-//! finite, or whose quaternion degenerates, is stepped again by the scalar
-//! step, which then returns its error exactly as it would have on its own.
+//! What comes before the integration (`integrate::lag_points`: the
+//! checks, the clamp, the exact motor lag at the stage points and the
+//! forcing there) runs in lanes too, operation for operation; a lane that
+//! does not pass the checks by a margin takes `lag_points` itself, so its
+//! error is the scalar step's. The quaternion's renormalization after the
+//! step runs in lanes too, by [`crate::attitude`]'s operations. A lane
+//! whose stage or result is not finite, or whose quaternion degenerates,
+//! is stepped again by the scalar step, which then returns its error
+//! exactly as it would have on its own.
+//!
+//! [`Wide`] (with [`mat_vec`] and [`cross`]) is the lane arithmetic; the
+//! batched rate loop and allocator of quad-control (`quad_control::lanes`)
+//! are written on it too.
 
 use crate::error::ModelError;
 use crate::integrate::{lag_points, lagged_step, Forcing};
@@ -111,9 +117,11 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
 /// Gymnasium environment does). IEEE 754 rounds each lane as it rounds
 /// the scalar operation, and Rust does not contract `a * b + c` into a
 /// fused multiply-add, so each lane gets [`crate::rigid_plant_step`]'s
-/// bits. The checks, the clamp and the exact motor lag stay per vehicle
-/// (the scalar step's own code); the quaternion's renormalization runs in
-/// lanes by [`crate::attitude`]'s operations. A lane whose stage or result
+/// bits. The checks, the clamp, the exact motor lag and the forcing run
+/// in lanes as `lag_points` does them (a lane that fails a check, or
+/// passes it by less than a margin, takes `lag_points` itself); the
+/// quaternion's renormalization runs in lanes by [`crate::attitude`]'s
+/// operations. A lane whose stage or result
 /// is not finite, or whose quaternion degenerates, is stepped again by the
 /// scalar step, which returns its error as it would have on its own.
 #[derive(Clone, Debug)]
