@@ -108,6 +108,7 @@ fn bench_lanes<T: Real>(cr: &mut Criterion, name: &str, lag_and_drag: bool) {
     cr.bench_function(name, |b| {
         b.iter(|| {
             let lane = LaneState {
+                params: &p,
                 state: black_box(&x),
                 speeds: black_box(&w),
                 command: black_box(&cmd),

@@ -57,6 +57,10 @@ pub struct PlantLane<'a, T: Real> {
 /// and the command of [`crate::rigid_plant_step`].
 #[derive(Clone, Copy, Debug)]
 pub struct LaneState<'a, T: Real> {
+    /// The airframe loaded in the lane ([`PlantLanes::load`]): the lanes
+    /// step their packed copy of it, and a lane the scalar step takes over
+    /// (see [`PlantLanes`]) steps this one, so it must be the same.
+    pub params: &'a Params<T>,
     /// The state at the start of the step.
     pub state: &'a RigidState<T>,
     /// The rotor speeds at the start of the step, rad/s.
@@ -97,6 +101,7 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
     p.step(
         lanes.map(|l| {
             l.map(|l| LaneState {
+                params: l.params,
                 state: l.state,
                 speeds: l.speeds,
                 command: l.command,
@@ -126,7 +131,9 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
 /// scalar step, which returns its error as it would have on its own.
 #[derive(Clone, Debug)]
 pub struct PlantLanes<T: Real, const L: usize> {
-    params: [Option<Params<T>>; L],
+    /// Which lanes hold a vehicle (the airframes themselves are the
+    /// caller's, [`LaneState::params`]: a copy per lane cost a kilobyte).
+    held: [bool; L],
     dist: [Disturbance<T>; L],
     pack: Pack<T, L>,
 }
@@ -136,7 +143,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
     /// hold no vehicle.
     pub fn new(bodies: [Option<(&Params<T>, &Disturbance<T>)>; L]) -> Self {
         let mut lanes = Self {
-            params: [None; L],
+            held: [false; L],
             dist: [Disturbance::none(); L],
             pack: Pack::idle(),
         };
@@ -157,12 +164,12 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         match body {
             Some((p, d)) => {
                 self.pack.set_body(l, p, d);
-                self.params[l] = Some(*p);
+                self.held[l] = true;
                 self.dist[l] = *d;
             }
             None => {
                 self.pack.clear_body(l);
-                self.params[l] = None;
+                self.held[l] = false;
             }
         }
     }
@@ -181,7 +188,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         let mut ends = [Vector4::zeros(); L];
         let mut present = [false; L];
         for (l, lane) in lanes.iter().enumerate() {
-            if let (Some(lane), Some(_)) = (lane, &self.params[l]) {
+            if let (Some(lane), true) = (lane, self.held[l]) {
                 self.pack.set_state(l, lane.state);
                 present[l] = true;
             }
@@ -192,7 +199,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         // points) as the scalar step does.
         let (fast, end) = self.pack.lag(&lanes, &present, dt);
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), Some(params)) = (lane, &self.params[l]) else {
+            let (Some(lane), true) = (lane, self.held[l]) else {
                 continue;
             };
             if fast[l] {
@@ -201,7 +208,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
                 continue;
             }
             match lag_points(
-                params,
+                lane.params,
                 lane.state,
                 lane.speeds,
                 lane.command,
@@ -222,13 +229,13 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         let (x, ok) = self.pack.rk4(dt);
         let states = finish(&x, ok);
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), Some(params), true) = (lane, &self.params[l], live[l]) else {
+            let (Some(lane), true, true) = (lane, self.held[l], live[l]) else {
                 continue;
             };
             out[l] = Some(match &states[l] {
                 Some(s) => Ok((*s, ends[l])),
                 None => lagged_step(
-                    params,
+                    lane.params,
                     lane.state,
                     lane.speeds,
                     lane.command,

@@ -143,6 +143,7 @@ fn lanes_follow_the_scalar_trajectories() {
         let got = lanes.step(
             core::array::from_fn(|l| {
                 Some(LaneState {
+                    params: &cases[l].p,
                     state: &cases[l].x,
                     speeds: &cases[l].w,
                     command: &cases[l].cmd,
@@ -198,8 +199,9 @@ fn reloaded_lanes_step_their_new_vehicles() {
     lanes.load(0, Some((&cases[2].p, &cases[2].d)));
     lanes.load(1, Some((&cases[3].p, &cases[3].d)));
     lanes.load(2, Some((&cases[1].p, &cases[1].d)));
-    fn state(c: &Case) -> Option<LaneState<'_, f64>> {
+    fn state<'a>(c: &'a Case, p: &'a Params<f64>) -> Option<LaneState<'a, f64>> {
         Some(LaneState {
+            params: p,
             state: &c.x,
             speeds: &c.w,
             command: &c.cmd,
@@ -208,7 +210,10 @@ fn reloaded_lanes_step_their_new_vehicles() {
     // Lane 0 is given case 0's state but steps case 2's airframe.
     let mut c0 = case(&mut rng);
     (c0.x, c0.w, c0.cmd) = (cases[0].x, cases[0].w, cases[0].cmd);
-    let got = lanes.step([state(&c0), state(&cases[3])], 1e-3);
+    let got = lanes.step(
+        [state(&c0, &cases[2].p), state(&cases[3], &cases[3].p)],
+        1e-3,
+    );
     let c = &cases[2];
     let want = rigid_plant_step(&c.p, &c0.x, &c0.w, &c0.cmd, &c.d, 1e-3);
     assert_eq!(bits(got[0].as_ref().unwrap()), bits(&want));
@@ -216,6 +221,9 @@ fn reloaded_lanes_step_their_new_vehicles() {
     let want = rigid_plant_step(&c.p, &c.x, &c.w, &c.cmd, &c.d, 1e-3);
     assert_eq!(bits(got[1].as_ref().unwrap()), bits(&want));
     lanes.load(1, None);
-    let got = lanes.step([state(&cases[2]), state(&cases[3])], 1e-3);
+    let got = lanes.step(
+        [state(&cases[2], &cases[2].p), state(&cases[3], &cases[3].p)],
+        1e-3,
+    );
     assert!(got[0].is_some() && got[1].is_none());
 }

@@ -613,6 +613,7 @@ impl Config {
             let states: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
                 let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
                 Some(LaneState {
+                    params: &v.plant,
                     state: &v.x,
                     speeds: &v.w,
                     command: &drive[l],
