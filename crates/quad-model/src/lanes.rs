@@ -112,7 +112,10 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
 }
 
 /// `L` vehicles' airframes and disturbances, packed in lanes once for the
-/// many plant steps they take ([`PlantLanes::step`]).
+/// many plant steps they take ([`PlantLanes::step`]), and their states:
+/// a caller can keep these in the lanes over many steps
+/// ([`PlantLanes::set_state`], [`PlantLanes::advance`],
+/// [`PlantLanes::state`]) rather than convert them in and out at each.
 ///
 /// The RK4 stages of the SO(3) right-hand side run on structure-of-arrays
 /// lanes (`[T; L]`, one vehicle per lane): every operation of the scalar
@@ -176,48 +179,116 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
 
     /// [`crate::rigid_plant_step`] of each lane that holds a vehicle and
     /// a state in `lanes`, with its airframe and disturbance and step
-    /// length `dt`; the other lanes' results are `None`.
+    /// length `dt`; the other lanes' results are `None`. The lanes'
+    /// states are [`PlantLanes::set_state`]'s and the step
+    /// [`PlantLanes::advance`]'s.
     #[inline(always)]
     pub fn step(
         &mut self,
         lanes: [Option<LaneState<'_, T>>; L],
         dt: T,
     ) -> [Option<LaneStep<T>>; L] {
-        let mut out: [Option<LaneStep<T>>; L] = [None; L];
-        let mut live = [false; L];
-        let mut ends = [Vector4::zeros(); L];
-        let mut present = [false; L];
         for (l, lane) in lanes.iter().enumerate() {
-            if let (Some(lane), true) = (lane, self.held[l]) {
-                self.pack.set_state(l, lane.state);
+            if let Some(lane) = lane {
+                self.set_state(l, lane.state, lane.speeds);
+            }
+        }
+        let stepped = self.advance(lanes.map(|l| l.map(|l| (l.params, l.command))), dt);
+        let mut out: [Option<LaneStep<T>>; L] = [None; L];
+        for (l, (o, r)) in out.iter_mut().zip(stepped).enumerate() {
+            *o = r.map(|r| r.map(|()| self.state(l)));
+        }
+        out
+    }
+
+    /// Lane `l` holds `state` and rotor speeds `speeds` (rad/s) for the
+    /// next [`PlantLanes::advance`]; a lane `l >= L` is left alone.
+    #[inline(always)]
+    pub fn set_state(&mut self, l: usize, state: &RigidState<T>, speeds: &Vector4<T>) {
+        if l < L {
+            self.pack.set_state(l, state);
+            for i in 0..4 {
+                self.pack.speeds[i].0[l] = speeds[i];
+            }
+        }
+    }
+
+    /// Lane `l`'s state and rotor speeds: [`PlantLanes::set_state`]'s,
+    /// moved on by each step [`PlantLanes::advance`] took without error.
+    /// A lane `l >= L` reads as lane `L - 1`.
+    #[inline(always)]
+    pub fn state(&self, l: usize) -> (RigidState<T>, Vector4<T>) {
+        let l = l.min(L - 1);
+        let x = &self.pack.x;
+        let v = |r: usize| Vector3::new(x[r].0[l], x[r + 1].0[l], x[r + 2].0[l]);
+        let w = &self.pack.speeds;
+        (
+            RigidState {
+                position: v(0),
+                velocity: v(3),
+                attitude: UnitQuaternion::new_unchecked(Quaternion::new(
+                    x[6].0[l], x[7].0[l], x[8].0[l], x[9].0[l],
+                )),
+                rates: v(10),
+            },
+            Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]),
+        )
+    }
+
+    /// The lanes' body rates, rad/s (the last three coordinates of
+    /// [`PlantLanes::state`]), as lanes.
+    #[inline(always)]
+    pub fn rates(&self) -> V3<T, L> {
+        let x = &self.pack.x;
+        [x[10], x[11], x[12]]
+    }
+
+    /// [`crate::rigid_plant_step`] of each lane that holds a vehicle and
+    /// an airframe and rotor command in `lanes` (`(params, command)`, as
+    /// in [`LaneState`]), from the state it holds
+    /// ([`PlantLanes::set_state`]), which the step's result replaces; the
+    /// error of a lane whose step fails (its state left as it was) is the
+    /// scalar step's. The other lanes' results are `None`. A caller that
+    /// takes many steps reads its states back ([`PlantLanes::state`]) only
+    /// when it needs them.
+    #[inline(always)]
+    pub fn advance(
+        &mut self,
+        lanes: [Option<(&Params<T>, &Vector4<T>)>; L],
+        dt: T,
+    ) -> [Option<Result<(), ModelError>>; L] {
+        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
+        let mut live = [false; L];
+        let mut present = [false; L];
+        let mut command = [Wide::splat(T::zero()); 4];
+        for (l, lane) in lanes.iter().enumerate() {
+            if let (Some((_, cmd)), true) = (lane, self.held[l]) {
                 present[l] = true;
+                for i in 0..4 {
+                    command[i].0[l] = cmd[i];
+                }
             }
         }
         // The lanes whose checks pass (by a margin) take the lag and the
         // forcing in lanes; the others `lag_points` itself, which returns
         // their error (or, should a margin have been too strict, their
         // points) as the scalar step does.
-        let (fast, end) = self.pack.lag(&lanes, &present, dt);
+        let (fast, mut end) = self.pack.lag(&command, &present, dt);
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), true) = (lane, self.held[l]) else {
+            let (Some((params, cmd)), true) = (lane, present[l]) else {
                 continue;
             };
             if fast[l] {
-                ends[l] = Vector4::new(end[0].0[l], end[1].0[l], end[2].0[l], end[3].0[l]);
                 live[l] = true;
                 continue;
             }
-            match lag_points(
-                lane.params,
-                lane.state,
-                lane.speeds,
-                lane.command,
-                &self.dist[l],
-                dt,
-            ) {
-                Ok((points, end)) => {
+            let (state, speeds) = self.state(l);
+            match lag_points(params, &state, &speeds, cmd, &self.dist[l], dt) {
+                Ok((points, e)) => {
                     self.pack.set_forcing(l, &points);
-                    ends[l] = end;
+                    for i in 0..4 {
+                        end[i].0[l] = e[i];
+                    }
                     live[l] = true;
                 }
                 Err(e) => out[l] = Some(Err(e)),
@@ -227,37 +298,49 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
             return out;
         }
         let (x, ok) = self.pack.rk4(dt);
-        let states = finish(&x, ok);
+        let (x, good) = finish(&x, ok);
+        let mut done = [false; L];
+        for ((d, lv), g) in done.iter_mut().zip(live).zip(good) {
+            *d = lv && g;
+        }
+        // The lanes whose result is not finite or whose quaternion
+        // degenerates: the scalar step from their state (still held).
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), true, true) = (lane, self.held[l], live[l]) else {
+            let (Some((params, cmd)), true, false) = (lane, live[l], done[l]) else {
                 continue;
             };
-            out[l] = Some(match &states[l] {
-                Some(s) => Ok((*s, ends[l])),
-                None => lagged_step(
-                    lane.params,
-                    lane.state,
-                    lane.speeds,
-                    lane.command,
-                    &self.dist[l],
-                    dt,
-                ),
-            });
+            let (state, speeds) = self.state(l);
+            out[l] = Some(
+                lagged_step(params, &state, &speeds, cmd, &self.dist[l], dt).map(|(s, w)| {
+                    self.set_state(l, &s, &w);
+                }),
+            );
+        }
+        for (xk, nk) in self.pack.x.iter_mut().zip(&x) {
+            *xk = nk.select(&done, *xk);
+        }
+        for (wk, ek) in self.pack.speeds.iter_mut().zip(&end) {
+            *wk = ek.select(&done, *wk);
+        }
+        for (o, d) in out.iter_mut().zip(done) {
+            if d {
+                *o = Some(Ok(()));
+            }
         }
         out
     }
 }
 
-/// [`RigidState::from_vector`] of each lane's coordinates (the quaternion
+/// [`RigidState::from_vector`]'s coordinates of each lane (the quaternion
 /// renormalized as by [`crate::attitude`]: divided by its largest
-/// magnitude, then by its norm), `None` where a stage or the result was not
-/// finite (`ok`) or the quaternion is degenerate: those lanes are stepped
-/// again by the scalar step.
+/// magnitude, then by its norm), and whether they are good: not where a
+/// stage or the result was not finite (`ok`) or the quaternion is
+/// degenerate (those lanes are stepped again by the scalar step).
 #[inline(always)]
 fn finish<T: Real, const L: usize>(
     x: &[Wide<T, L>; 13],
     ok: [bool; L],
-) -> [Option<RigidState<T>>; L] {
+) -> ([Wide<T, L>; 13], [bool; L]) {
     let zero = Wide::splat(T::zero());
     let (w, i, j, k) = (x[6], x[7], x[8], x[9]);
     let abs = |v: Wide<T, L>| v.map(|v| v.abs());
@@ -269,26 +352,16 @@ fn finish<T: Real, const L: usize>(
         .zip(abs(w), T::max);
     let (i, j, k, w) = (i / m, j / m, k / m, w / m);
     let n = (zero + ((i * i + k * k) + (j * j + w * w))).map(|v| v.sqrt());
-    let (i, j, k, w) = (i / n, j / n, k / n, w / n);
     let eps = T::default_epsilon();
+    let mut out = *x;
+    (out[6], out[7], out[8], out[9]) = (w / n, i / n, j / n, k / n);
     // Loops, not `core::array::from_fn`: the hot path's helpers must
     // inline into a caller compiled for wider vectors (see `Pack::rk4`).
-    let mut out = [None; L];
-    for (l, o) in out.iter_mut().enumerate() {
-        if !(ok[l] && m.0[l] >= eps) {
-            continue;
-        }
-        let v = |r: usize| Vector3::new(x[r].0[l], x[r + 1].0[l], x[r + 2].0[l]);
-        *o = Some(RigidState {
-            position: v(0),
-            velocity: v(3),
-            attitude: UnitQuaternion::new_unchecked(Quaternion::new(
-                w.0[l], i.0[l], j.0[l], k.0[l],
-            )),
-            rates: v(10),
-        });
+    let mut good = [false; L];
+    for (l, g) in good.iter_mut().enumerate() {
+        *g = ok[l] && m.0[l] >= eps;
     }
-    out
+    (out, good)
 }
 
 /// `L` values, one per lane; arithmetic is lane by lane (each lane
@@ -434,7 +507,10 @@ struct Pack<T, const L: usize> {
     thrust: [Wide<T, L>; 3],
     torque: [V3<T, L>; 3],
     momentum: [Wide<T, L>; 3],
+    /// The lanes' states (`RigidState::to_vector`'s coordinates) and
+    /// rotor speeds.
     x: [Wide<T, L>; 13],
+    speeds: [Wide<T, L>; 4],
 }
 
 impl<T: Real, const L: usize> Pack<T, L> {
@@ -472,6 +548,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
             torque: [[z; 3]; 3],
             momentum: [z; 3],
             x,
+            speeds: [z; 4],
         }
     }
 
@@ -558,7 +635,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
     #[inline(always)]
     fn lag(
         &mut self,
-        lanes: &[Option<LaneState<'_, T>>; L],
+        command: &[Wide<T, L>; 4],
         present: &[bool; L],
         dt: T,
     ) -> ([bool; L], [Wide<T, L>; 4]) {
@@ -580,22 +657,13 @@ impl<T: Real, const L: usize> Pack<T, L> {
             }
             self.lag_dt = Some(dt);
         }
-        let mut speeds = [zero; 4];
-        let mut command = [zero; 4];
-        for (l, lane) in lanes.iter().enumerate() {
-            if let (Some(lane), true) = (lane, present[l]) {
-                for i in 0..4 {
-                    speeds[i].0[l] = lane.speeds[i];
-                    command[i].0[l] = lane.command[i];
-                }
-            }
-        }
+        let speeds = self.speeds;
         // `check_speeds` twice and `RigidState::validate`: `x * 0` is
         // zero for finite `x` only; the quaternion's squared norm, summed
         // in any order, within its bounds by 16 roundings (a lane nearer
         // them takes the scalar check).
         let mut probe = zero;
-        for v in speeds.iter().chain(&command).chain(&self.x) {
+        for v in speeds.iter().chain(command).chain(&self.x) {
             probe = probe + *v * zero;
         }
         let (w, i, j, k) = (self.x[6], self.x[7], self.x[8], self.x[9]);

@@ -227,3 +227,42 @@ fn reloaded_lanes_step_their_new_vehicles() {
     );
     assert!(got[0].is_some() && got[1].is_none());
 }
+
+/// States held in the lanes over many steps (`set_state` once, then
+/// `advance`, read back by `state`) follow the scalar trajectories bit
+/// for bit; a lane whose command turns non-finite midway gets the scalar
+/// error and keeps its last state, and the other lanes go on.
+#[test]
+fn held_states_follow_the_scalar_trajectories() {
+    let mut rng = Rng::new(0x5eed);
+    let mut cases: Vec<Case> = (0..4).map(|_| case(&mut rng)).collect();
+    for c in cases.iter_mut() {
+        c.cmd = c.p.hover().unwrap_or(c.w) * rng.range(0.95, 1.05);
+    }
+    let mut lanes =
+        PlantLanes::<f64, 4>::new(core::array::from_fn(|l| Some((&cases[l].p, &cases[l].d))));
+    for (l, c) in cases.iter().enumerate() {
+        lanes.set_state(l, &c.x, &c.w);
+    }
+    for k in 0..1000 {
+        if k == 500 {
+            cases[1].cmd[0] = f64::NAN;
+        }
+        let got = lanes.advance(
+            core::array::from_fn(|l| Some((&cases[l].p, &cases[l].cmd))),
+            1e-3,
+        );
+        for (l, c) in cases.iter_mut().enumerate() {
+            let want = rigid_plant_step(&c.p, &c.x, &c.w, &c.cmd, &c.d, 1e-3);
+            let g = got[l].expect("a vehicle's lane has a result");
+            assert_eq!(g.is_err(), want.is_err(), "lane {l} step {k}");
+            if let Err(e) = g {
+                assert_eq!(Err(e), want.map(|_| ()), "lane {l} step {k}");
+            }
+            if let Ok((x, w)) = want {
+                (c.x, c.w) = (x, w);
+            }
+            assert_eq!(bits(&Ok(lanes.state(l))), bits(&Ok((c.x, c.w))));
+        }
+    }
+}

@@ -57,7 +57,7 @@ use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
 use quad_model::lanes::{Wide, V3};
 use quad_model::{
-    Disturbance, LaneState, ModelError, Params, PlantLanes, RigidState, State, Wrench,
+    Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench,
 };
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
@@ -573,16 +573,22 @@ impl Config {
         let ctbr = self.action == Action::Ctbr;
         let Group { plant, lanes } = group;
         for (l, v) in vs.iter_mut().enumerate() {
-            if stepping[l] && !v.packed {
-                let dist = Disturbance {
-                    wind: v.wind,
-                    ..Disturbance::none()
-                };
-                plant.load(l, Some((&v.plant, &dist)));
-                if ctbr {
-                    lanes.load(l, v);
+            if stepping[l] {
+                if !v.packed {
+                    let dist = Disturbance {
+                        wind: v.wind,
+                        ..Disturbance::none()
+                    };
+                    plant.load(l, Some((&v.plant, &dist)));
+                    if ctbr {
+                        lanes.load(l, v);
+                    }
+                    v.packed = true;
                 }
-                v.packed = true;
+                // The lanes hold the state over the plant steps; it is
+                // written back once, after them, unless the estimator or
+                // the scalar `command` reads it in between.
+                plant.set_state(l, &v.x, &v.w);
             }
         }
         if ctbr {
@@ -593,8 +599,8 @@ impl Config {
             match ctbr {
                 // The CTBR action closes the lanes' rates together
                 // (quad-control's lanes: each lane the scalar `command`'s
-                // bits).
-                true => lanes.command(self, vs, &stepping, &mut stop, &mut drive),
+                // bits), the true rates read from the plant's lanes.
+                true => lanes.command(self, vs, plant.rates(), &stepping, &mut stop, &mut drive),
                 false => {
                     for (l, v) in vs.iter_mut().enumerate() {
                         if !stepping[l] || stop[l].is_some() {
@@ -610,26 +616,23 @@ impl Config {
                     }
                 }
             }
-            let states: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
-                let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
-                Some(LaneState {
-                    params: &v.plant,
-                    state: &v.x,
-                    speeds: &v.w,
-                    command: &drive[l],
-                })
-            });
-            if states.iter().all(Option::is_none) {
+            let steps: [Option<(&Params<f64>, &Vector4<f64>)>; LANES] =
+                core::array::from_fn(|l| {
+                    let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
+                    Some((&v.plant, &drive[l]))
+                });
+            if steps.iter().all(Option::is_none) {
                 break;
             }
-            let stepped = plant.step(states, self.h);
+            let stepped = plant.advance(steps, self.h);
             for ((l, v), r) in vs.iter_mut().enumerate().zip(stepped) {
                 match r {
                     None => {}
-                    Some(Ok((x, w))) => {
-                        v.x = x;
-                        v.w = w;
+                    Some(Ok(())) => {
                         v.k += 1;
+                        if !ctbr || v.filter.is_some() {
+                            (v.x, v.w) = plant.state(l);
+                        }
                         if let Some(f) = v.filter.as_mut() {
                             if f.step(v.k, &v.x).is_err() || !f.estimate().is_finite() {
                                 stop[l] = Some(ESTIMATOR);
@@ -638,6 +641,11 @@ impl Config {
                     }
                     Some(Err(e)) => stop[l] = Some(model_code(&e)),
                 }
+            }
+        }
+        for (l, v) in vs.iter_mut().enumerate() {
+            if stepping[l] {
+                (v.x, v.w) = plant.state(l);
             }
         }
         for (l, v) in vs.iter_mut().enumerate() {
@@ -762,22 +770,31 @@ impl CtbrLanes {
     }
 
     /// One plant step's commands of the live lanes into `drive` (through
-    /// each vehicle's delay line), or the reason a lane stops.
+    /// each vehicle's delay line), or the reason a lane stops; `truth` the
+    /// lanes' true body rates (the plant's lanes hold the states).
     #[inline(always)]
     fn command(
         &mut self,
         cfg: &Config,
         vs: &mut [Vehicle],
+        truth: V3<f64, LANES>,
         stepping: &[bool; LANES],
         stop: &mut [Option<u8>; LANES],
         drive: &mut [Vector4<f64>; LANES],
     ) {
         let mut live = [false; LANES];
         let mut rates = [Wide::splat(0.0); 3];
+        for ((lv, st), sp) in live.iter_mut().zip(stepping).zip(stop.iter()) {
+            *lv = *st && sp.is_none();
+        }
+        for (r, t) in rates.iter_mut().zip(truth) {
+            *r = t.select(&live, *r);
+        }
+        // What each vehicle sees (`Config::seen`): its estimate where it
+        // has an estimator.
         for (l, v) in vs.iter().enumerate() {
-            live[l] = stepping[l] && stop[l].is_none();
-            if live[l] {
-                let w = Config::seen(v).rates;
+            if let (true, Some(f)) = (live[l], &v.filter) {
+                let w = f.estimate().rates;
                 for k in 0..3 {
                     rates[k].0[l] = w[k];
                 }
