@@ -5,7 +5,7 @@
 //! side: a few hundred dependent multiplications and additions on one
 //! vehicle, which a CPU cannot spread over its vector units. Here the
 //! stages run on structure-of-arrays lanes (`[T; L]`, one vehicle per
-//! lane): every operation of [`crate::rigid`]'s right-hand side and of
+//! lane): every operation of `rigid`'s right-hand side and of
 //! [`crate::rk4`], in the same order and with the same operands, applied
 //! lane by lane in loops the compiler vectorizes (SSE2 on the x86-64
 //! baseline; AVX2 where a caller enables it). IEEE 754 rounds each lane as

@@ -56,9 +56,7 @@ use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
 use quad_model::lanes::{Wide, V3};
-use quad_model::{
-    Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench,
-};
+use quad_model::{Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench};
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
 use quad_sim::rng::Rng;
@@ -616,11 +614,10 @@ impl Config {
                     }
                 }
             }
-            let steps: [Option<(&Params<f64>, &Vector4<f64>)>; LANES] =
-                core::array::from_fn(|l| {
-                    let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
-                    Some((&v.plant, &drive[l]))
-                });
+            let steps: [Option<(&Params<f64>, &Vector4<f64>)>; LANES] = core::array::from_fn(|l| {
+                let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
+                Some((&v.plant, &drive[l]))
+            });
             if steps.iter().all(Option::is_none) {
                 break;
             }

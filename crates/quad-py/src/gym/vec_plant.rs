@@ -433,7 +433,7 @@ impl VecPlant {
         self.outs.resize(n, Out::default());
         let outs = &mut self.outs;
         guarded(|| {
-            Ok(py.detach(|| {
+            py.detach(|| {
                 let run = |first: usize, gs: &mut [Group], vs: &mut [Vehicle], os: &mut [Out]| {
                     let chunks = vs.chunks_mut(LANES).zip(os.chunks_mut(LANES));
                     for (j, (g, (v, o))) in gs.iter_mut().zip(chunks).enumerate() {
@@ -473,7 +473,8 @@ impl VecPlant {
                         work();
                     });
                 }
-            }))
+            });
+            Ok(())
         })?;
         let outs = self.outs.as_slice();
         let mut obs = Vec::with_capacity(n * OBS);
