@@ -5,7 +5,7 @@
 //! side: a few hundred dependent multiplications and additions on one
 //! vehicle, which a CPU cannot spread over its vector units. Here the
 //! stages run on structure-of-arrays lanes (`[T; L]`, one vehicle per
-//! lane): every operation of [`crate::rigid`]'s right-hand side and of
+//! lane): every operation of `rigid`'s right-hand side and of
 //! [`crate::rk4`], in the same order and with the same operands, applied
 //! lane by lane in loops the compiler vectorizes (SSE2 on the x86-64
 //! baseline; AVX2 where a caller enables it). IEEE 754 rounds each lane as
@@ -14,13 +14,19 @@
 //! (A caller that enables `fma` for the code would lose that guarantee:
 //! the compiler still does not contract, but do not rely on it.)
 //!
-//! What is not arithmetic on the body stays per vehicle and shared with
-//! the scalar step: the checks, the clamp and the exact motor lag at the
-//! stage points (`integrate::lag_points`). The quaternion's
-//! renormalization after the step runs in lanes too, by
-//! [`crate::attitude`]'s operations. A lane whose stage or result is not
-//! finite, or whose quaternion degenerates, is stepped again by the scalar
-//! step, which then returns its error exactly as it would have on its own.
+//! What comes before the integration (`integrate::lag_points`: the
+//! checks, the clamp, the exact motor lag at the stage points and the
+//! forcing there) runs in lanes too, operation for operation; a lane that
+//! does not pass the checks by a margin takes `lag_points` itself, so its
+//! error is the scalar step's. The quaternion's renormalization after the
+//! step runs in lanes too, by [`crate::attitude`]'s operations. A lane
+//! whose stage or result is not finite, or whose quaternion degenerates,
+//! is stepped again by the scalar step, which then returns its error
+//! exactly as it would have on its own.
+//!
+//! [`Wide`] (with [`mat_vec`] and [`cross`]) is the lane arithmetic; the
+//! batched rate loop and allocator of quad-control (`quad_control::lanes`)
+//! are written on it too.
 
 use crate::error::ModelError;
 use crate::integrate::{lag_points, lagged_step, Forcing};
@@ -51,6 +57,10 @@ pub struct PlantLane<'a, T: Real> {
 /// and the command of [`crate::rigid_plant_step`].
 #[derive(Clone, Copy, Debug)]
 pub struct LaneState<'a, T: Real> {
+    /// The airframe loaded in the lane ([`PlantLanes::load`]): the lanes
+    /// step their packed copy of it, and a lane the scalar step takes over
+    /// (see [`PlantLanes`]) steps this one, so it must be the same.
+    pub params: &'a Params<T>,
     /// The state at the start of the step.
     pub state: &'a RigidState<T>,
     /// The rotor speeds at the start of the step, rad/s.
@@ -91,6 +101,7 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
     p.step(
         lanes.map(|l| {
             l.map(|l| LaneState {
+                params: l.params,
                 state: l.state,
                 speeds: l.speeds,
                 command: l.command,
@@ -101,7 +112,10 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
 }
 
 /// `L` vehicles' airframes and disturbances, packed in lanes once for the
-/// many plant steps they take ([`PlantLanes::step`]).
+/// many plant steps they take ([`PlantLanes::step`]), and their states:
+/// a caller can keep these in the lanes over many steps
+/// ([`PlantLanes::set_state`], [`PlantLanes::advance`],
+/// [`PlantLanes::state`]) rather than convert them in and out at each.
 ///
 /// The RK4 stages of the SO(3) right-hand side run on structure-of-arrays
 /// lanes (`[T; L]`, one vehicle per lane): every operation of the scalar
@@ -111,14 +125,18 @@ pub fn rigid_plant_step_lanes<T: Real, const L: usize>(
 /// Gymnasium environment does). IEEE 754 rounds each lane as it rounds
 /// the scalar operation, and Rust does not contract `a * b + c` into a
 /// fused multiply-add, so each lane gets [`crate::rigid_plant_step`]'s
-/// bits. The checks, the clamp and the exact motor lag stay per vehicle
-/// (the scalar step's own code); the quaternion's renormalization runs in
-/// lanes by [`crate::attitude`]'s operations. A lane whose stage or result
+/// bits. The checks, the clamp, the exact motor lag and the forcing run
+/// in lanes as `lag_points` does them (a lane that fails a check, or
+/// passes it by less than a margin, takes `lag_points` itself); the
+/// quaternion's renormalization runs in lanes by [`crate::attitude`]'s
+/// operations. A lane whose stage or result
 /// is not finite, or whose quaternion degenerates, is stepped again by the
 /// scalar step, which returns its error as it would have on its own.
 #[derive(Clone, Debug)]
 pub struct PlantLanes<T: Real, const L: usize> {
-    params: [Option<Params<T>>; L],
+    /// Which lanes hold a vehicle (the airframes themselves are the
+    /// caller's, [`LaneState::params`]: a copy per lane cost a kilobyte).
+    held: [bool; L],
     dist: [Disturbance<T>; L],
     pack: Pack<T, L>,
 }
@@ -128,7 +146,7 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
     /// hold no vehicle.
     pub fn new(bodies: [Option<(&Params<T>, &Disturbance<T>)>; L]) -> Self {
         let mut lanes = Self {
-            params: [None; L],
+            held: [false; L],
             dist: [Disturbance::none(); L],
             pack: Pack::idle(),
         };
@@ -149,43 +167,128 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         match body {
             Some((p, d)) => {
                 self.pack.set_body(l, p, d);
-                self.params[l] = Some(*p);
+                self.held[l] = true;
                 self.dist[l] = *d;
             }
             None => {
                 self.pack.clear_body(l);
-                self.params[l] = None;
+                self.held[l] = false;
             }
         }
     }
 
     /// [`crate::rigid_plant_step`] of each lane that holds a vehicle and
     /// a state in `lanes`, with its airframe and disturbance and step
-    /// length `dt`; the other lanes' results are `None`.
+    /// length `dt`; the other lanes' results are `None`. The lanes'
+    /// states are [`PlantLanes::set_state`]'s and the step
+    /// [`PlantLanes::advance`]'s.
     #[inline(always)]
     pub fn step(
         &mut self,
         lanes: [Option<LaneState<'_, T>>; L],
         dt: T,
     ) -> [Option<LaneStep<T>>; L] {
-        let mut out: [Option<LaneStep<T>>; L] = core::array::from_fn(|_| None);
-        let mut live = [false; L];
-        let mut ends = [Vector4::zeros(); L];
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), Some(params)) = (lane, &self.params[l]) else {
+            if let Some(lane) = lane {
+                self.set_state(l, lane.state, lane.speeds);
+            }
+        }
+        let stepped = self.advance(lanes.map(|l| l.map(|l| (l.params, l.command))), dt);
+        let mut out: [Option<LaneStep<T>>; L] = [None; L];
+        for (l, (o, r)) in out.iter_mut().zip(stepped).enumerate() {
+            *o = r.map(|r| r.map(|()| self.state(l)));
+        }
+        out
+    }
+
+    /// Lane `l` holds `state` and rotor speeds `speeds` (rad/s) for the
+    /// next [`PlantLanes::advance`]; a lane `l >= L` is left alone.
+    #[inline(always)]
+    pub fn set_state(&mut self, l: usize, state: &RigidState<T>, speeds: &Vector4<T>) {
+        if l < L {
+            self.pack.set_state(l, state);
+            for i in 0..4 {
+                self.pack.speeds[i].0[l] = speeds[i];
+            }
+        }
+    }
+
+    /// Lane `l`'s state and rotor speeds: [`PlantLanes::set_state`]'s,
+    /// moved on by each step [`PlantLanes::advance`] took without error.
+    /// A lane `l >= L` reads as lane `L - 1`.
+    #[inline(always)]
+    pub fn state(&self, l: usize) -> (RigidState<T>, Vector4<T>) {
+        let l = l.min(L - 1);
+        let x = &self.pack.x;
+        let v = |r: usize| Vector3::new(x[r].0[l], x[r + 1].0[l], x[r + 2].0[l]);
+        let w = &self.pack.speeds;
+        (
+            RigidState {
+                position: v(0),
+                velocity: v(3),
+                attitude: UnitQuaternion::new_unchecked(Quaternion::new(
+                    x[6].0[l], x[7].0[l], x[8].0[l], x[9].0[l],
+                )),
+                rates: v(10),
+            },
+            Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]),
+        )
+    }
+
+    /// The lanes' body rates, rad/s (the last three coordinates of
+    /// [`PlantLanes::state`]), as lanes.
+    #[inline(always)]
+    pub fn rates(&self) -> V3<T, L> {
+        let x = &self.pack.x;
+        [x[10], x[11], x[12]]
+    }
+
+    /// [`crate::rigid_plant_step`] of each lane that holds a vehicle and
+    /// an airframe and rotor command in `lanes` (`(params, command)`, as
+    /// in [`LaneState`]), from the state it holds
+    /// ([`PlantLanes::set_state`]), which the step's result replaces; the
+    /// error of a lane whose step fails (its state left as it was) is the
+    /// scalar step's. The other lanes' results are `None`. A caller that
+    /// takes many steps reads its states back ([`PlantLanes::state`]) only
+    /// when it needs them.
+    #[inline(always)]
+    pub fn advance(
+        &mut self,
+        lanes: [Option<(&Params<T>, &Vector4<T>)>; L],
+        dt: T,
+    ) -> [Option<Result<(), ModelError>>; L] {
+        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
+        let mut live = [false; L];
+        let mut present = [false; L];
+        let mut command = [Wide::splat(T::zero()); 4];
+        for (l, lane) in lanes.iter().enumerate() {
+            if let (Some((_, cmd)), true) = (lane, self.held[l]) {
+                present[l] = true;
+                for i in 0..4 {
+                    command[i].0[l] = cmd[i];
+                }
+            }
+        }
+        // The lanes whose checks pass (by a margin) take the lag and the
+        // forcing in lanes; the others `lag_points` itself, which returns
+        // their error (or, should a margin have been too strict, their
+        // points) as the scalar step does.
+        let (fast, mut end) = self.pack.lag(&command, &present, dt);
+        for (l, lane) in lanes.iter().enumerate() {
+            let (Some((params, cmd)), true) = (lane, present[l]) else {
                 continue;
             };
-            match lag_points(
-                params,
-                lane.state,
-                lane.speeds,
-                lane.command,
-                &self.dist[l],
-                dt,
-            ) {
-                Ok((points, end)) => {
-                    self.pack.set_step(l, lane.state, &points);
-                    ends[l] = end;
+            if fast[l] {
+                live[l] = true;
+                continue;
+            }
+            let (state, speeds) = self.state(l);
+            match lag_points(params, &state, &speeds, cmd, &self.dist[l], dt) {
+                Ok((points, e)) => {
+                    self.pack.set_forcing(l, &points);
+                    for i in 0..4 {
+                        end[i].0[l] = e[i];
+                    }
                     live[l] = true;
                 }
                 Err(e) => out[l] = Some(Err(e)),
@@ -195,37 +298,52 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
             return out;
         }
         let (x, ok) = self.pack.rk4(dt);
-        let states = finish(&x, ok);
+        let (x, good) = finish(&x, ok);
+        let mut done = [false; L];
+        for ((d, lv), g) in done.iter_mut().zip(live).zip(good) {
+            *d = lv && g;
+        }
+        // The lanes whose result is not finite or whose quaternion
+        // degenerates: the scalar step from their state (still held).
         for (l, lane) in lanes.iter().enumerate() {
-            let (Some(lane), Some(params), true) = (lane, &self.params[l], live[l]) else {
+            let (Some((params, cmd)), true, false) = (lane, live[l], done[l]) else {
                 continue;
             };
-            out[l] = Some(match &states[l] {
-                Some(s) => Ok((*s, ends[l])),
-                None => lagged_step(
-                    params,
-                    lane.state,
-                    lane.speeds,
-                    lane.command,
-                    &self.dist[l],
-                    dt,
-                ),
-            });
+            let (state, speeds) = self.state(l);
+            out[l] = Some(
+                lagged_step(params, &state, &speeds, cmd, &self.dist[l], dt).map(|(s, w)| {
+                    self.set_state(l, &s, &w);
+                }),
+            );
+        }
+        for (xk, nk) in self.pack.x.iter_mut().zip(&x) {
+            *xk = nk.select(&done, *xk);
+        }
+        for (wk, ek) in self.pack.speeds.iter_mut().zip(&end) {
+            *wk = ek.select(&done, *wk);
+        }
+        for (o, d) in out.iter_mut().zip(done) {
+            if d {
+                *o = Some(Ok(()));
+            }
         }
         out
     }
 }
 
-/// [`RigidState::from_vector`] of each lane's coordinates (the quaternion
+/// [`RigidState::from_vector`]'s coordinates of each lane (the quaternion
 /// renormalized as by [`crate::attitude`]: divided by its largest
-/// magnitude, then by its norm), `None` where a stage or the result was not
-/// finite (`ok`) or the quaternion is degenerate: those lanes are stepped
-/// again by the scalar step.
+/// magnitude, then by its norm), and whether they are good: not where a
+/// stage or the result was not finite (`ok`) or the quaternion is
+/// degenerate (those lanes are stepped again by the scalar step).
 #[inline(always)]
-fn finish<T: Real, const L: usize>(x: &[W<T, L>; 13], ok: [bool; L]) -> [Option<RigidState<T>>; L] {
-    let zero = W::splat(T::zero());
+fn finish<T: Real, const L: usize>(
+    x: &[Wide<T, L>; 13],
+    ok: [bool; L],
+) -> ([Wide<T, L>; 13], [bool; L]) {
+    let zero = Wide::splat(T::zero());
     let (w, i, j, k) = (x[6], x[7], x[8], x[9]);
-    let abs = |v: W<T, L>| v.map(|v| v.abs());
+    let abs = |v: Wide<T, L>| v.map(|v| v.abs());
     // nalgebra's `amax`, over the coordinates `[i, j, k, w]`: for finite
     // numbers the largest magnitude whatever the order.
     let m = abs(i)
@@ -234,43 +352,43 @@ fn finish<T: Real, const L: usize>(x: &[W<T, L>; 13], ok: [bool; L]) -> [Option<
         .zip(abs(w), T::max);
     let (i, j, k, w) = (i / m, j / m, k / m, w / m);
     let n = (zero + ((i * i + k * k) + (j * j + w * w))).map(|v| v.sqrt());
-    let (i, j, k, w) = (i / n, j / n, k / n, w / n);
     let eps = T::default_epsilon();
-    core::array::from_fn(|l| {
-        if !(ok[l] && m.0[l] >= eps) {
-            return None;
-        }
-        let v = |r: usize| Vector3::new(x[r].0[l], x[r + 1].0[l], x[r + 2].0[l]);
-        Some(RigidState {
-            position: v(0),
-            velocity: v(3),
-            attitude: UnitQuaternion::new_unchecked(Quaternion::new(
-                w.0[l], i.0[l], j.0[l], k.0[l],
-            )),
-            rates: v(10),
-        })
-    })
+    let mut out = *x;
+    (out[6], out[7], out[8], out[9]) = (w / n, i / n, j / n, k / n);
+    // Loops, not `core::array::from_fn`: the hot path's helpers must
+    // inline into a caller compiled for wider vectors (see `Pack::rk4`).
+    let mut good = [false; L];
+    for (l, g) in good.iter_mut().enumerate() {
+        *g = ok[l] && m.0[l] >= eps;
+    }
+    (out, good)
 }
 
-/// `L` values, one per lane; arithmetic is lane by lane.
-#[derive(Clone, Copy, Debug)]
-struct W<T, const L: usize>([T; L]);
+/// `L` values, one per lane; arithmetic is lane by lane (each lane
+/// rounded as the scalar operation rounds it, so code written on `Wide`
+/// in the scalar code's order gives each lane the scalar code's bits).
+/// quad-control's batched rate loop and allocator use it too.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wide<T, const L: usize>(pub [T; L]);
 
-impl<T: Real, const L: usize> W<T, L> {
+impl<T: Real, const L: usize> Wide<T, L> {
+    /// `x` in every lane.
     #[inline(always)]
-    fn splat(x: T) -> Self {
+    pub fn splat(x: T) -> Self {
         Self([x; L])
     }
+    /// `f` of each lane.
     #[inline(always)]
-    fn map(self, f: impl Fn(T) -> T) -> Self {
+    pub fn map(self, f: impl Fn(T) -> T) -> Self {
         let mut o = self.0;
         for v in o.iter_mut() {
             *v = f(*v);
         }
         Self(o)
     }
+    /// `f` of each lane of `self` and `b`.
     #[inline(always)]
-    fn zip(self, b: Self, f: impl Fn(T, T) -> T) -> Self {
+    pub fn zip(self, b: Self, f: impl Fn(T, T) -> T) -> Self {
         let mut o = self.0;
         for (v, b) in o.iter_mut().zip(b.0) {
             *v = f(*v, b);
@@ -279,7 +397,7 @@ impl<T: Real, const L: usize> W<T, L> {
     }
     /// `self` where `on`, else `other`.
     #[inline(always)]
-    fn select(self, on: &[bool; L], other: Self) -> Self {
+    pub fn select(self, on: &[bool; L], other: Self) -> Self {
         let mut o = other.0;
         for ((v, &s), &b) in o.iter_mut().zip(&self.0).zip(on) {
             if b {
@@ -292,7 +410,7 @@ impl<T: Real, const L: usize> W<T, L> {
 
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl<T: Real, const L: usize> $tr for W<T, L> {
+        impl<T: Real, const L: usize> $tr for Wide<T, L> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, b: Self) -> Self {
@@ -306,7 +424,7 @@ lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
-impl<T: Real, const L: usize> Neg for W<T, L> {
+impl<T: Real, const L: usize> Neg for Wide<T, L> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -314,13 +432,14 @@ impl<T: Real, const L: usize> Neg for W<T, L> {
     }
 }
 
-type V3<T, const L: usize> = [W<T, L>; 3];
+/// A 3-vector of lanes.
+pub type V3<T, const L: usize> = [Wide<T, L>; 3];
 /// Column-major, as nalgebra stores it: `m[col][row]`.
-type M3<T, const L: usize> = [V3<T, L>; 3];
+pub type M3<T, const L: usize> = [V3<T, L>; 3];
 
 /// `m x` with nalgebra's `gemv` order ([`crate::scalar::mat_vec`]).
 #[inline(always)]
-fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
+pub fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
     let mut y = [m[0][0] * x[0], m[0][1] * x[0], m[0][2] * x[0]];
     for j in 1..3 {
         for (i, yi) in y.iter_mut().enumerate() {
@@ -333,13 +452,17 @@ fn mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
 /// `m' x` as nalgebra's `m.transpose() * x`.
 #[inline(always)]
 fn tr_mat_vec<T: Real, const L: usize>(m: &M3<T, L>, x: &V3<T, L>) -> V3<T, L> {
-    let t = core::array::from_fn(|col| core::array::from_fn(|row| m[row][col]));
+    let t = [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ];
     mat_vec(&t, x)
 }
 
 /// nalgebra's `a.cross(&b)`.
 #[inline(always)]
-fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
+pub fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -350,31 +473,50 @@ fn cross<T: Real, const L: usize>(a: &V3<T, L>, b: &V3<T, L>) -> V3<T, L> {
 /// The lanes' constants and forcing, in structure-of-arrays form.
 #[derive(Clone, Debug)]
 struct Pack<T, const L: usize> {
-    mass: W<T, L>,
-    gravity: W<T, L>,
+    mass: Wide<T, L>,
+    gravity: Wide<T, L>,
     inertia: M3<T, L>,
     inertia_inv: M3<T, L>,
     /// `A_flap + A_ind` and where it is not zero.
     rotor_drag: M3<T, L>,
     rotor_on: [bool; L],
-    parasitic: W<T, L>,
+    parasitic: Wide<T, L>,
     parasitic_on: [bool; L],
     quadratic: V3<T, L>,
     quadratic_on: [bool; L],
     wind: V3<T, L>,
     force: V3<T, L>,
     torque_ext: V3<T, L>,
+    /// The rotors (per rotor, lanes): the mixer's columns `e[col][row]`,
+    /// speed limits, motor time constants and whether there is one, the
+    /// spin sign times the rotor inertia.
+    mixer: [[Wide<T, L>; 4]; 4],
+    speed_min: [Wide<T, L>; 4],
+    speed_max: [Wide<T, L>; 4],
+    tau: [Wide<T, L>; 4],
+    lagged: [[bool; L]; 4],
+    spin_inertia: [Wide<T, L>; 4],
+    /// The step the lag factors below are for.
+    lag_dt: Option<T>,
+    /// `exp(-(dt/2) / tau)` and `exp(-dt / tau)` per rotor.
+    lag_middle: [Wide<T, L>; 4],
+    lag_end: [Wide<T, L>; 4],
+    /// The disturbance is finite.
+    dist_ok: [bool; L],
     /// At the stage points `s = 0, dt/2, dt`: thrust, torque, momentum.
-    thrust: [W<T, L>; 3],
+    thrust: [Wide<T, L>; 3],
     torque: [V3<T, L>; 3],
-    momentum: [W<T, L>; 3],
-    x: [W<T, L>; 13],
+    momentum: [Wide<T, L>; 3],
+    /// The lanes' states (`RigidState::to_vector`'s coordinates) and
+    /// rotor speeds.
+    x: [Wide<T, L>; 13],
+    speeds: [Wide<T, L>; 4],
 }
 
 impl<T: Real, const L: usize> Pack<T, L> {
     fn idle() -> Self {
-        let z = W::splat(T::zero());
-        let one = W::splat(T::one());
+        let z = Wide::splat(T::zero());
+        let one = Wide::splat(T::one());
         let eye = [[one, z, z], [z, one, z], [z, z, one]];
         let mut x = [z; 13];
         x[6] = one;
@@ -392,10 +534,21 @@ impl<T: Real, const L: usize> Pack<T, L> {
             wind: [z; 3],
             force: [z; 3],
             torque_ext: [z; 3],
+            mixer: [[z; 4]; 4],
+            speed_min: [z; 4],
+            speed_max: [z; 4],
+            tau: [one; 4],
+            lagged: [[false; L]; 4],
+            spin_inertia: [z; 4],
+            lag_dt: None,
+            lag_middle: [z; 4],
+            lag_end: [z; 4],
+            dist_ok: [false; L],
             thrust: [z; 3],
             torque: [[z; 3]; 3],
             momentum: [z; 3],
             x,
+            speeds: [z; 4],
         }
     }
 
@@ -433,6 +586,21 @@ impl<T: Real, const L: usize> Pack<T, L> {
             self.force[k].0[l] = dist.force[k];
             self.torque_ext[k].0[l] = dist.torque[k];
         }
+        let e = p.mixer().effectiveness().as_slice();
+        for (i, r) in p.rotors().iter().enumerate() {
+            for row in 0..4 {
+                self.mixer[i][row].0[l] = e[4 * i + row];
+            }
+            self.speed_min[i].0[l] = r.speed_min;
+            self.speed_max[i].0[l] = r.speed_max;
+            self.lagged[i][l] = r.time_constant.is_some();
+            self.tau[i].0[l] = r.time_constant.unwrap_or(T::one());
+            // `Rotor::momentum`'s first product.
+            self.spin_inertia[i].0[l] = r.spin.sign::<T>() * r.inertia;
+        }
+        self.dist_ok[l] = dist.is_finite();
+        // The lag factors again at the next step.
+        self.lag_dt = None;
     }
 
     /// Lane `l` without drag terms (its other numbers are not read).
@@ -442,9 +610,9 @@ impl<T: Real, const L: usize> Pack<T, L> {
         self.quadratic_on[l] = false;
     }
 
-    /// Lane `l`'s state and forcing at the stage points.
+    /// Lane `l`'s forcing at the stage points.
     #[inline(always)]
-    fn set_step(&mut self, l: usize, state: &RigidState<T>, points: &[Forcing<T>; 3]) {
+    fn set_forcing(&mut self, l: usize, points: &[Forcing<T>; 3]) {
         for (s, f) in points.iter().enumerate() {
             self.thrust[s].0[l] = f.wrench.thrust;
             self.momentum[s].0[l] = f.momentum;
@@ -452,6 +620,133 @@ impl<T: Real, const L: usize> Pack<T, L> {
                 self.torque[s][k].0[l] = f.wrench.torque[k];
             }
         }
+    }
+
+    /// `lag_points` of the `present` lanes (their states set by
+    /// [`Pack::set_state`]), in lanes: the checks (where a lane passes
+    /// them by a margin), the clamp, the exact motor lag at the stage
+    /// points and the forcing there ([`Forcing::of_speeds`]: the mixer's
+    /// wrench of the signed squared speeds, nalgebra's `gemv` order, and
+    /// the rotors' momentum), operation for operation. Sets the forcing
+    /// of the lanes it returns `true` for, with their end speeds; the
+    /// others are for `lag_points`.
+    // Lane by lane over several arrays at once: indices read best.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn lag(
+        &mut self,
+        command: &[Wide<T, L>; 4],
+        present: &[bool; L],
+        dt: T,
+    ) -> ([bool; L], [Wide<T, L>; 4]) {
+        let z = T::zero();
+        let zero = Wide::splat(z);
+        let mut end = [zero; 4];
+        // `check_dt`.
+        if !(dt.is_finite() && dt > z) {
+            return ([false; L], end);
+        }
+        let half = dt * c::<T>(0.5);
+        if self.lag_dt != Some(dt) {
+            for i in 0..4 {
+                for l in 0..L {
+                    let tau = self.tau[i].0[l];
+                    self.lag_middle[i].0[l] = (-half / tau).exp();
+                    self.lag_end[i].0[l] = (-dt / tau).exp();
+                }
+            }
+            self.lag_dt = Some(dt);
+        }
+        let speeds = self.speeds;
+        // `check_speeds` twice and `RigidState::validate`: `x * 0` is
+        // zero for finite `x` only; the quaternion's squared norm, summed
+        // in any order, within its bounds by 16 roundings (a lane nearer
+        // them takes the scalar check).
+        let mut probe = zero;
+        for v in speeds.iter().chain(command).chain(&self.x) {
+            probe = probe + *v * zero;
+        }
+        let (w, i, j, k) = (self.x[6], self.x[7], self.x[8], self.x[9]);
+        let n2 = (i * i + k * k) + (j * j + w * w);
+        let d = T::default_epsilon().sqrt();
+        let margin = c::<T>(16.0) * T::default_epsilon();
+        let (lo, hi) = (T::one() - d, T::one() + d);
+        let (lo2, hi2) = (lo * lo * (T::one() + margin), hi * hi * (T::one() - margin));
+        let mut ok = [false; L];
+        for l in 0..L {
+            let n = n2.0[l];
+            ok[l] = present[l] && self.dist_ok[l] && probe.0[l] == z && n >= lo2 && n <= hi2;
+        }
+        let mut start = [zero; 4];
+        let mut middle = [zero; 4];
+        let mut changing = [false; L];
+        for r in 0..4 {
+            let mut cmd = command[r];
+            for l in 0..L {
+                if present[l] {
+                    cmd.0[l] = cmd.0[l].clamp(self.speed_min[r].0[l], self.speed_max[r].0[l]);
+                }
+            }
+            let gap = speeds[r] - cmd;
+            let lagged = &self.lagged[r];
+            start[r] = (cmd + gap).select(lagged, cmd);
+            middle[r] = (cmd + gap * self.lag_middle[r]).select(lagged, cmd);
+            end[r] = (cmd + gap * self.lag_end[r]).select(lagged, cmd);
+            for l in 0..L {
+                changing[l] |= lagged[l] && gap.0[l] != z;
+            }
+        }
+        let any_changing = (0..L).any(|l| ok[l] && changing[l]);
+        // `Forcing::of_speeds` at the three points (one when no lane's
+        // speeds change: the points then share their speeds).
+        let mut forcing_ok = [true; L];
+        for (s, w) in [start, middle, end].iter().enumerate() {
+            if s > 0 && !any_changing {
+                self.thrust[s] = self.thrust[0];
+                self.torque[s] = self.torque[0];
+                self.momentum[s] = self.momentum[0];
+                continue;
+            }
+            let sq = w.map(|w| w.map(crate::scalar::signed_square));
+            let e = &self.mixer;
+            let mut y = [
+                e[0][0] * sq[0],
+                e[0][1] * sq[0],
+                e[0][2] * sq[0],
+                e[0][3] * sq[0],
+            ];
+            for (col, x) in e.iter().zip(&sq).skip(1) {
+                for (yi, a) in y.iter_mut().zip(col) {
+                    *yi = *a * *x + *yi;
+                }
+            }
+            let m = &self.spin_inertia;
+            let momentum = m[0] * w[0] + m[1] * w[1] + m[2] * w[2] + m[3] * w[3];
+            // `check_wrench`.
+            let mut probe = momentum * zero;
+            for v in &y {
+                probe = probe + *v * zero;
+            }
+            for (f, p) in forcing_ok.iter_mut().zip(probe.0) {
+                *f &= p == z;
+            }
+            self.thrust[s] = y[0].select(&ok, self.thrust[s]);
+            self.torque[s] = [
+                y[1].select(&ok, self.torque[s][0]),
+                y[2].select(&ok, self.torque[s][1]),
+                y[3].select(&ok, self.torque[s][2]),
+            ];
+            self.momentum[s] = momentum.select(&ok, self.momentum[s]);
+        }
+        for (o, f) in ok.iter_mut().zip(forcing_ok) {
+            *o &= f;
+        }
+        (ok, end)
+    }
+
+    /// Lane `l`'s state.
+    #[inline(always)]
+    fn set_state(&mut self, l: usize, state: &RigidState<T>) {
         let q = state.attitude.quaternion();
         let coords = [
             state.position.x,
@@ -476,7 +771,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// [`crate::rk4`] from `t = 0` over the lanes, as `lagged_step` calls
     /// it, and whether every stage and the result are finite in each lane.
     #[inline(always)]
-    fn rk4(&self, h: T) -> ([W<T, L>; 13], [bool; L]) {
+    fn rk4(&self, h: T) -> ([Wide<T, L>; 13], [bool; L]) {
         // `lagged_step`'s choice of forcing by stage time.
         let point = |s: T| {
             if s == T::zero() {
@@ -492,30 +787,42 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let x = &self.x;
         // `inf * 0` and `NaN * 0` are NaN: one sum per lane says whether
         // any stage coordinate was not finite.
-        let mut probe = W::splat(T::zero());
-        let axpy = |x: &[W<T, L>; 13], k: &[W<T, L>; 13], a: T| {
-            core::array::from_fn(|i| x[i] + k[i] * W::splat(a))
+        let mut probe = Wide::splat(T::zero());
+        // Loops, not `core::array::from_fn`: its closures stayed calls
+        // compiled for the baseline inside a caller's AVX2 build (9% of the
+        // gym's time in the profile).
+        let axpy = |x: &[Wide<T, L>; 13], k: &[Wide<T, L>; 13], a: T| {
+            let mut y = *x;
+            for (yi, ki) in y.iter_mut().zip(k) {
+                *yi = *yi + *ki * Wide::splat(a);
+            }
+            y
         };
         let k1 = self.stage(x, point(t), &mut probe);
         let k2 = self.stage(&axpy(x, &k1, half), point(t + half), &mut probe);
         let k3 = self.stage(&axpy(x, &k2, half), point(t + half), &mut probe);
         let k4 = self.stage(&axpy(x, &k3, h), point(t + h), &mut probe);
-        let two = W::splat(c::<T>(2.0));
-        let h6 = W::splat(h / c(6.0));
-        let out: [W<T, L>; 13] =
-            core::array::from_fn(|i| x[i] + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * h6);
-        for v in &out {
-            probe = probe + *v * W::splat(T::zero());
+        let two = Wide::splat(c::<T>(2.0));
+        let h6 = Wide::splat(h / c(6.0));
+        let mut out = *x;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = *o + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * h6;
         }
-        let finite = core::array::from_fn(|l| probe.0[l] == T::zero());
+        for v in &out {
+            probe = probe + *v * Wide::splat(T::zero());
+        }
+        let mut finite = [false; L];
+        for (f, p) in finite.iter_mut().zip(probe.0) {
+            *f = p == T::zero();
+        }
         (out, finite)
     }
 
     /// [`Pack::rate`] at `x`, adding `x * 0` to `probe`.
     #[inline(always)]
-    fn stage(&self, x: &[W<T, L>; 13], p: usize, probe: &mut W<T, L>) -> [W<T, L>; 13] {
+    fn stage(&self, x: &[Wide<T, L>; 13], p: usize, probe: &mut Wide<T, L>) -> [Wide<T, L>; 13] {
         for v in x {
-            *probe = *probe + *v * W::splat(T::zero());
+            *probe = *probe + *v * Wide::splat(T::zero());
         }
         self.rate(x, p)
     }
@@ -525,8 +832,8 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// needs its twin here, or the bit-for-bit test fails) at stage point
     /// `p`.
     #[inline(always)]
-    fn rate(&self, x: &[W<T, L>; 13], p: usize) -> [W<T, L>; 13] {
-        let zero = W::splat(T::zero());
+    fn rate(&self, x: &[Wide<T, L>; 13], p: usize) -> [Wide<T, L>; 13] {
+        let zero = Wide::splat(T::zero());
         let v = [x[3], x[4], x[5]];
         let om = [x[10], x[11], x[12]];
         let (qw, u) = (x[6], [x[7], x[8], x[9]]);
@@ -536,7 +843,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let n = n2.map(|v| v.sqrt());
         let (i, j, k, w) = (u[0] / n, u[1] / n, u[2] / n, qw / n);
         // `to_rotation_matrix`.
-        let two = W::splat(c::<T>(2.0));
+        let two = Wide::splat(c::<T>(2.0));
         let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
         let (ij, wk, wj) = (i * j * two, w * k * two, w * j * two);
         let (ik, jk, wi) = (i * k * two, j * k * two, w * i * two);
@@ -589,7 +896,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         ];
         let om_dot = mat_vec(&self.inertia_inv, &net);
         // The quaternion's rate from the raw (unnormalized) coordinates.
-        let half = W::splat(c::<T>(0.5));
+        let half = Wide::splat(c::<T>(0.5));
         let w_dot = -((u[0] * om[0] + u[1] * om[1]) + u[2] * om[2]) * half;
         let uc = cross(&u, &om);
         [

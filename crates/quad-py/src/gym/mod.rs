@@ -49,14 +49,14 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::allocation::Allocator;
+use quad_control::lanes::{AllocationLanes, AllocatorLanes, RateLoopLanes};
 use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
 use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
-use quad_model::{
-    Disturbance, LaneState, LaneStep, ModelError, Params, PlantLanes, RigidState, State, Wrench,
-};
+use quad_model::lanes::{Wide, V3};
+use quad_model::{Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench};
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
 use quad_sim::rng::Rng;
@@ -287,6 +287,10 @@ struct Vehicle {
     episode: u64,
     /// The episode ended at the last step: the next step resets it.
     ended: bool,
+    /// Its lane of its [`Group`] holds it (packed at its first step): the
+    /// airframe, and for the CTBR action the rate loop and allocator, whose
+    /// memory then lives there (`rate` keeps the episode's start).
+    packed: bool,
 }
 
 /// What a step gives for one vehicle.
@@ -435,6 +439,7 @@ impl Config {
             k: 0,
             episode,
             ended: false,
+            packed: false,
         })
     }
 
@@ -521,14 +526,17 @@ impl Config {
 
     /// One environment step of the vehicles `vs` (indices `first..`, at
     /// most [`LANES`] of them) with actions `acts`, or the reset of those
-    /// whose episode ended at the last step. Each vehicle's history is the
-    /// one it would have alone (`plant`, reloaded here, only holds the
-    /// lanes' packed airframes between calls): its plant steps are
+    /// whose episode ended at the last step, on their lane `group`. Each
+    /// vehicle's history is the one it would have alone (the group holds
+    /// only its packed airframe and, for the CTBR action, its rate loop
+    /// and allocator): its plant steps are
     /// [`quad_model::rigid_plant_step`]'s bits ([`PlantLanes`] shares
-    /// only the work), taken in the same order as its commands and filter.
-    fn step_lanes(
+    /// only the work) and its CTBR commands [`Config::command`]'s
+    /// (quad-control's lanes), taken in the same order as its filter.
+    #[inline(always)]
+    fn step_lanes_in(
         &self,
-        plant: &mut PlantLanes<f64, LANES>,
+        group: &mut Group,
         seed: u64,
         first: usize,
         vs: &mut [Vehicle],
@@ -560,51 +568,68 @@ impl Config {
                 stepping[l] = true;
             }
         }
-        let dist: [Disturbance<f64>; LANES] = core::array::from_fn(|l| Disturbance {
-            wind: vs.get(l).map_or(Vector3::zeros(), |v| v.wind),
-            ..Disturbance::none()
-        });
-        for l in 0..LANES {
-            plant.load(
-                l,
-                vs.get(l)
-                    .filter(|_| stepping[l])
-                    .map(|v| (&v.plant, &dist[l])),
-            );
+        let ctbr = self.action == Action::Ctbr;
+        let Group { plant, lanes } = group;
+        for (l, v) in vs.iter_mut().enumerate() {
+            if stepping[l] {
+                if !v.packed {
+                    let dist = Disturbance {
+                        wind: v.wind,
+                        ..Disturbance::none()
+                    };
+                    plant.load(l, Some((&v.plant, &dist)));
+                    if ctbr {
+                        lanes.load(l, v);
+                    }
+                    v.packed = true;
+                }
+                // The lanes hold the state over the plant steps; it is
+                // written back once, after them, unless the estimator or
+                // the scalar `command` reads it in between.
+                plant.set_state(l, &v.x, &v.w);
+            }
+        }
+        if ctbr {
+            lanes.act(self, acts, &stepping);
         }
         let mut drive = [Vector4::zeros(); LANES];
         for _ in 0..self.substeps {
-            for (l, v) in vs.iter_mut().enumerate() {
-                if !stepping[l] || stop[l].is_some() {
-                    continue;
-                }
-                match self.command(v, &acts[l]) {
-                    Ok(cmd) => {
-                        v.delay.push(cmd);
-                        drive[l] = v.delay.output();
+            match ctbr {
+                // The CTBR action closes the lanes' rates together
+                // (quad-control's lanes: each lane the scalar `command`'s
+                // bits), the true rates read from the plant's lanes.
+                true => lanes.command(self, vs, plant.rates(), &stepping, &mut stop, &mut drive),
+                false => {
+                    for (l, v) in vs.iter_mut().enumerate() {
+                        if !stepping[l] || stop[l].is_some() {
+                            continue;
+                        }
+                        match self.command(v, &acts[l]) {
+                            Ok(cmd) => {
+                                v.delay.push(cmd);
+                                drive[l] = v.delay.output();
+                            }
+                            Err(c) => stop[l] = Some(c),
+                        }
                     }
-                    Err(c) => stop[l] = Some(c),
                 }
             }
-            let lanes: [Option<LaneState<'_, f64>>; LANES] = core::array::from_fn(|l| {
+            let steps: [Option<(&Params<f64>, &Vector4<f64>)>; LANES] = core::array::from_fn(|l| {
                 let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
-                Some(LaneState {
-                    state: &v.x,
-                    speeds: &v.w,
-                    command: &drive[l],
-                })
+                Some((&v.plant, &drive[l]))
             });
-            if lanes.iter().all(Option::is_none) {
+            if steps.iter().all(Option::is_none) {
                 break;
             }
-            let stepped = plant_lanes(plant, lanes, self.h);
+            let stepped = plant.advance(steps, self.h);
             for ((l, v), r) in vs.iter_mut().enumerate().zip(stepped) {
                 match r {
                     None => {}
-                    Some(Ok((x, w))) => {
-                        v.x = x;
-                        v.w = w;
+                    Some(Ok(())) => {
                         v.k += 1;
+                        if !ctbr || v.filter.is_some() {
+                            (v.x, v.w) = plant.state(l);
+                        }
                         if let Some(f) = v.filter.as_mut() {
                             if f.step(v.k, &v.x).is_err() || !f.estimate().is_finite() {
                                 stop[l] = Some(ESTIMATOR);
@@ -613,6 +638,11 @@ impl Config {
                     }
                     Some(Err(e)) => stop[l] = Some(model_code(&e)),
                 }
+            }
+        }
+        for (l, v) in vs.iter_mut().enumerate() {
+            if stepping[l] {
+                (v.x, v.w) = plant.state(l);
             }
         }
         for (l, v) in vs.iter_mut().enumerate() {
@@ -673,33 +703,175 @@ impl Config {
     }
 }
 
+/// A lane group's packed vehicles, kept between environment steps
+/// (repacking the airframes and allocators at every step cost a tenth of
+/// the step): lane `l` of group `g` holds vehicle `LANES g + l` while that
+/// vehicle is [`Vehicle::packed`].
+pub(crate) struct Group {
+    plant: PlantLanes<f64, LANES>,
+    lanes: CtbrLanes,
+}
+
+impl Group {
+    pub(crate) fn new() -> Self {
+        Self {
+            plant: PlantLanes::new([None; LANES]),
+            lanes: CtbrLanes::new(),
+        }
+    }
+}
+
+/// The CTBR action of a lane group: [`Config::command`]'s
+/// [`Action::Ctbr`] arm on quad-control's lanes, over the group's
+/// vehicles' rate loops and allocators.
+struct CtbrLanes {
+    rate: RateLoopLanes<f64, LANES>,
+    alloc: AllocatorLanes<f64, LANES>,
+    out: AllocationLanes<f64, LANES>,
+    max_thrust: [f64; LANES],
+    thrust: Wide<f64, LANES>,
+    sp: V3<f64, LANES>,
+}
+
+impl CtbrLanes {
+    fn new() -> Self {
+        Self {
+            rate: RateLoopLanes::new(),
+            alloc: AllocatorLanes::new(),
+            out: AllocationLanes::new(),
+            max_thrust: [0.0; LANES],
+            thrust: Wide::splat(0.0),
+            sp: [Wide::splat(0.0); 3],
+        }
+    }
+
+    /// Lane `l` holds `v`'s rate loop and allocator.
+    fn load(&mut self, l: usize, v: &Vehicle) {
+        self.rate.load(l, &v.rate);
+        self.alloc.load(l, &v.allocator);
+        self.max_thrust[l] = v.adapter.max_thrust();
+    }
+
+    /// The thrust and rate set points of the actions `acts` of the lanes
+    /// `stepping`, as `command` forms them.
+    fn act(&mut self, cfg: &Config, acts: &[[f64; 4]], stepping: &[bool; LANES]) {
+        let half = |x: f64| 0.5 * (x + 1.0);
+        for (l, a) in acts.iter().enumerate() {
+            if stepping[l] {
+                self.thrust.0[l] = half(a[0]) * self.max_thrust[l];
+                for k in 0..3 {
+                    self.sp[k].0[l] = a[k + 1] * cfg.max_rates[k];
+                }
+            }
+        }
+    }
+
+    /// One plant step's commands of the live lanes into `drive` (through
+    /// each vehicle's delay line), or the reason a lane stops; `truth` the
+    /// lanes' true body rates (the plant's lanes hold the states).
+    #[inline(always)]
+    fn command(
+        &mut self,
+        cfg: &Config,
+        vs: &mut [Vehicle],
+        truth: V3<f64, LANES>,
+        stepping: &[bool; LANES],
+        stop: &mut [Option<u8>; LANES],
+        drive: &mut [Vector4<f64>; LANES],
+    ) {
+        let mut live = [false; LANES];
+        let mut rates = [Wide::splat(0.0); 3];
+        for ((lv, st), sp) in live.iter_mut().zip(stepping).zip(stop.iter()) {
+            *lv = *st && sp.is_none();
+        }
+        for (r, t) in rates.iter_mut().zip(truth) {
+            *r = t.select(&live, *r);
+        }
+        // What each vehicle sees (`Config::seen`): its estimate where it
+        // has an estimator.
+        for (l, v) in vs.iter().enumerate() {
+            if let (true, Some(f)) = (live[l], &v.filter) {
+                let w = f.estimate().rates;
+                for k in 0..3 {
+                    rates[k].0[l] = w[k];
+                }
+            }
+        }
+        let zero = [Wide::splat(0.0); 3];
+        let torque = self
+            .rate
+            .torque_along(&self.sp, &zero, &rates, &zero, cfg.h);
+        let mut ok = live;
+        for l in 0..LANES {
+            let finite = self.thrust.0[l].is_finite() && torque.iter().all(|t| t.0[l].is_finite());
+            if ok[l] && !finite {
+                ok[l] = false;
+                stop[l] = Some(3);
+            }
+        }
+        let errors = self
+            .alloc
+            .allocate(&self.thrust, &torque, &ok, &mut self.out);
+        for (l, e) in errors.iter().enumerate() {
+            if ok[l] && e.is_err() {
+                ok[l] = false;
+                stop[l] = Some(5);
+            }
+        }
+        // A lane stopped here is not integrated, as `command` leaves it;
+        // its vehicle is reset at its next step.
+        self.rate
+            .integrate(&self.sp, &rates, &torque, &self.out, &ok, cfg.h);
+        for (l, v) in vs.iter_mut().enumerate() {
+            if ok[l] {
+                let w = &self.out.rotor_speeds;
+                v.delay
+                    .push(Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]));
+                drive[l] = v.delay.output();
+            }
+        }
+    }
+}
+
 /// Vehicles stepped together by [`PlantLanes`]:
 /// four f64 lanes fill a 256-bit vector unit (two of the baseline's
 /// 128-bit ones).
 const LANES: usize = 4;
 
-/// [`PlantLanes::step`], compiled for AVX2 where the CPU has it (the
-/// wheel targets the x86-64 baseline, SSE2). Not for FMA: every lane must
-/// keep the scalar step's roundings.
-fn plant_lanes(
-    plant: &mut PlantLanes<f64, LANES>,
-    lanes: [Option<LaneState<'_, f64>>; LANES],
-    h: f64,
-) -> [Option<LaneStep<f64>>; LANES] {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        #[target_feature(enable = "avx2")]
-        fn avx2(
-            plant: &mut PlantLanes<f64, LANES>,
-            lanes: [Option<LaneState<'_, f64>>; LANES],
-            h: f64,
-        ) -> [Option<LaneStep<f64>>; LANES] {
-            plant.step(lanes, h)
+impl Config {
+    /// [`Config::step_lanes_in`], compiled for AVX2 where the CPU has it
+    /// (the wheel targets the x86-64 baseline, SSE2): the lanes of the
+    /// plant step, the rate loop and the allocator then fill 256-bit
+    /// vectors. Not for FMA: every lane must keep the scalar code's
+    /// roundings.
+    fn step_lanes(
+        &self,
+        group: &mut Group,
+        seed: u64,
+        first: usize,
+        vs: &mut [Vehicle],
+        acts: &[[f64; 4]],
+        outs: &mut [Out],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            #[target_feature(enable = "avx2")]
+            fn avx2(
+                cfg: &Config,
+                group: &mut Group,
+                seed: u64,
+                first: usize,
+                vs: &mut [Vehicle],
+                acts: &[[f64; 4]],
+                outs: &mut [Out],
+            ) {
+                cfg.step_lanes_in(group, seed, first, vs, acts, outs)
+            }
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { avx2(self, group, seed, first, vs, acts, outs) };
         }
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { avx2(plant, lanes, h) };
+        self.step_lanes_in(group, seed, first, vs, acts, outs)
     }
-    plant.step(lanes, h)
 }
 
 /// The reward of the step that ends an episode by termination.
