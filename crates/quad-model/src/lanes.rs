@@ -303,6 +303,11 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         for ((d, lv), g) in done.iter_mut().zip(live).zip(good) {
             *d = lv && g;
         }
+        // The stepped lanes' states straight from the result (the others
+        // keep theirs, which the scalar step below reads).
+        for (xk, nk) in self.pack.x.iter_mut().zip(&x) {
+            *xk = nk.select(&done, *xk);
+        }
         // The lanes whose result is not finite or whose quaternion
         // degenerates: the scalar step from their state (still held).
         for (l, lane) in lanes.iter().enumerate() {
@@ -315,9 +320,6 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
                     self.set_state(l, &s, &w);
                 }),
             );
-        }
-        for (xk, nk) in self.pack.x.iter_mut().zip(&x) {
-            *xk = nk.select(&done, *xk);
         }
         for (wk, ek) in self.pack.speeds.iter_mut().zip(&end) {
             *wk = ek.select(&done, *wk);
@@ -398,6 +400,11 @@ impl<T: Real, const L: usize> Wide<T, L> {
     /// `self` where `on`, else `other`.
     #[inline(always)]
     pub fn select(self, on: &[bool; L], other: Self) -> Self {
+        // Every lane on (the usual case: all drag terms or all lags
+        // present): `self` without the masked moves.
+        if on.iter().all(|&b| b) {
+            return self;
+        }
         let mut o = other.0;
         for ((v, &s), &b) in o.iter_mut().zip(&self.0).zip(on) {
             if b {
@@ -798,15 +805,25 @@ impl<T: Real, const L: usize> Pack<T, L> {
             }
             y
         };
+        // `(k1 + (k2 + k3) * 2 + k4) * h/6` summed in that order as the
+        // stages finish, so that only the partial sum and the next stage's
+        // point stay live (fewer 13-coordinate arrays spilled to the stack).
         let k1 = self.stage(x, point(t), &mut probe);
-        let k2 = self.stage(&axpy(x, &k1, half), point(t + half), &mut probe);
-        let k3 = self.stage(&axpy(x, &k2, half), point(t + half), &mut probe);
-        let k4 = self.stage(&axpy(x, &k3, h), point(t + h), &mut probe);
+        let y = axpy(x, &k1, half);
+        let k2 = self.stage(&y, point(t + half), &mut probe);
+        let y = axpy(x, &k2, half);
+        let k3 = self.stage(&y, point(t + half), &mut probe);
+        let y = axpy(x, &k3, h);
         let two = Wide::splat(c::<T>(2.0));
+        let mut sum = k1;
+        for ((si, k2i), k3i) in sum.iter_mut().zip(&k2).zip(&k3) {
+            *si = *si + (*k2i + *k3i) * two;
+        }
+        let k4 = self.stage(&y, point(t + h), &mut probe);
         let h6 = Wide::splat(h / c(6.0));
         let mut out = *x;
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = *o + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * h6;
+        for ((o, si), k4i) in out.iter_mut().zip(&sum).zip(&k4) {
+            *o = *o + (*si + *k4i) * h6;
         }
         for v in &out {
             probe = probe + *v * Wide::splat(T::zero());
