@@ -687,11 +687,21 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let mut start = [zero; 4];
         let mut middle = [zero; 4];
         let mut changing = [false; L];
+        // Every lane present (the usual case): the clamp without a
+        // branch per lane.
+        let all_present = present.iter().all(|&b| b);
         for r in 0..4 {
             let mut cmd = command[r];
-            for l in 0..L {
-                if present[l] {
-                    cmd.0[l] = cmd.0[l].clamp(self.speed_min[r].0[l], self.speed_max[r].0[l]);
+            let (lo, hi) = (&self.speed_min[r].0, &self.speed_max[r].0);
+            if all_present {
+                for l in 0..L {
+                    cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
+                }
+            } else {
+                for l in 0..L {
+                    if present[l] {
+                        cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
+                    }
                 }
             }
             let gap = speeds[r] - cmd;

@@ -77,7 +77,7 @@ fn the_lanes_are_the_scalar_rate_loop_and_allocator_bit_for_bit() {
         let mut out = AllocationLanes::new();
         let dt = rng.range(1e-4, 1e-2);
         for _ in 0..20 {
-            let live: [bool; L] = core::array::from_fn(|_| rng.next_u64() % 8 != 0);
+            let live: [bool; L] = core::array::from_fn(|_| !rng.next_u64().is_multiple_of(8));
             let sp: [Vector3<f64>; L] = core::array::from_fn(|_| vector(&mut rng));
             let rates: [Vector3<f64>; L] = core::array::from_fn(|_| vector(&mut rng));
             let thrust: [f64; L] = core::array::from_fn(|l| {
@@ -146,12 +146,12 @@ fn the_lanes_are_the_scalar_rate_loop_and_allocator_bit_for_bit() {
                 }
             }
             rl.integrate(&lanes(&sp), &lanes(&rates), &m, &out, &integrate, dt);
-            for l in 0..L {
-                let mut back = scalar[l];
+            for (l, s) in scalar.iter().enumerate() {
+                let mut back = *s;
                 back.reset();
                 rl.store(l, &mut back);
-                assert_eq!(back, scalar[l], "memory of lane {l}");
-                assert_eq!(bits(back.integral()), bits(scalar[l].integral()));
+                assert_eq!(back, *s, "memory of lane {l}");
+                assert_eq!(bits(back.integral()), bits(s.integral()));
             }
         }
     }
