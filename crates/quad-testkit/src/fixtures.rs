@@ -18,6 +18,23 @@ pub fn airframes() -> [Params<f64>; 2] {
     [Params::belkheiri2012(), Params::beniak2016_hoverable()]
 }
 
+/// A random airframe near the presets, for tests that compare batched and
+/// scalar code over many airframes: one of the four presets
+/// (`belkheiri2012`, with drag, `beniak2016_hoverable`, `beniak2016`)
+/// with its mass and inertia scaled by factors drawn from `[0.8, 1.2]`.
+pub fn random_preset_airframe(rng: &mut Rng) -> Params<f64> {
+    let presets = [
+        Params::belkheiri2012(),
+        Params::belkheiri2012_with_drag(),
+        Params::beniak2016_hoverable(),
+        Params::beniak2016(),
+    ];
+    let mut frame = *presets[(rng.next_u64() % 4) as usize].airframe();
+    frame.mass *= rng.range(0.8, 1.2);
+    frame.inertia *= rng.range(0.8, 1.2);
+    Params::new(frame).expect("a preset scaled by at most 20% is valid")
+}
+
 /// The hover linearization of the Belkheiri airframe, written out by hand
 /// from its Table I (`m = 1 kg`, `Ix = Iy = 8.1e-3`, `Iz = 14.2e-3 kg m^2`,
 /// `g = 9.81 m/s^2`), wrench input `[T, tau_x, tau_y, tau_z]`, state

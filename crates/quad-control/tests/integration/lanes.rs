@@ -13,22 +13,10 @@ use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
 use quad_model::lanes::{Wide, V3};
 use quad_model::{Params, Wrench};
+use quad_testkit::fixtures::random_preset_airframe as airframe;
 use quad_testkit::rng::Rng;
 
 const L: usize = 4;
-
-fn airframe(rng: &mut Rng) -> Params<f64> {
-    let presets = [
-        Params::belkheiri2012(),
-        Params::belkheiri2012_with_drag(),
-        Params::beniak2016_hoverable(),
-        Params::beniak2016(),
-    ];
-    let mut frame = *presets[(rng.next_u64() % 4) as usize].airframe();
-    frame.mass *= rng.range(0.8, 1.2);
-    frame.inertia *= rng.range(0.8, 1.2);
-    Params::new(frame).expect("a scaled preset is valid")
-}
 
 fn rate_loop(rng: &mut Rng, p: &Params<f64>) -> RateLoop<f64> {
     let mut g = PidCascadeGains::<f64>::px4().rate;

@@ -8,6 +8,7 @@
 
 use nalgebra::{Quaternion, Vector3, Vector4};
 use quad_model::*;
+use quad_testkit::fixtures::random_preset_airframe;
 use quad_testkit::rng::Rng;
 
 /// The bits of a step's result, or its error.
@@ -23,17 +24,9 @@ fn bits(r: &LaneStep<f64>) -> Result<Vec<u64>, ModelError> {
         .map_err(|e| *e)
 }
 
-/// A random airframe from the presets, its motors lagged or not.
+/// A random airframe near the presets, its motors lagged or not.
 fn airframe(rng: &mut Rng) -> Params<f64> {
-    let presets = [
-        Params::belkheiri2012(),
-        Params::belkheiri2012_with_drag(),
-        Params::beniak2016_hoverable(),
-        Params::beniak2016(),
-    ];
-    let mut frame = *presets[(rng.next_u64() % 4) as usize].airframe();
-    frame.mass *= rng.range(0.8, 1.2);
-    frame.inertia *= rng.range(0.8, 1.2);
+    let mut frame = *random_preset_airframe(rng).airframe();
     let tau = match rng.next_u64() % 3 {
         0 => None,
         _ => Some(rng.range(0.005, 0.05)),
