@@ -58,6 +58,56 @@
 //!   outcome shifts with small changes before it: through CTBR with the
 //!   thrust held and the outer loop at 1000, 500 and 200 Hz the cell
 //!   gives 1.120, 1.089 and 1.009.
+//!   The feed-forward evaluated at the middle of the hold, `t_k + T/2`
+//!   (the trajectory sampled 5 ms ahead, so the circle's blended start is
+//!   not seen late), with the feedback kept at `t_k`: the thrust
+//!   `f_m = m (a_d(t_k + T/2) - k_x e_x - k_v e_v + g e3) . b3` (lift
+//!   floor included) ramped through it at `f' = m j_d . b3`, `f(t) = f_m +
+//!   f' (t - t_k - T/2)`, and the rate set point `R' R_r W_r` and its
+//!   acceleration from the reference at `t_k + T/2`, centred the same way
+//!   (`W_sp(t_k) = W_d(t_k + T/2) - W_d' T/2 - (k_R / k_W) e_R(t_k)`):
+//!   `flip` 2.65e-4 (0.833), `beniak-circle-smooth` 0.977,
+//!   `belkheiri-smooth` 0.413, every other geometric cell within 0.01,
+//!   but `beniak-eight-smooth` 0.4156 (1.364). With the thrust held at
+//!   `f_m` (no ramp): `flip` 1.20e-4 (0.378), circle 1.020, eight 1.387.
+//!   Not kept. The eight's loss is systematic, not a lottery: over the
+//!   rate loop's `kp` from 70 to 200 1/s it is 0.94 to 0.76 with the
+//!   thrust held and 1.40 to 1.04 with the mid-hold feed-forward (the
+//!   flip 0.86 to 0.77, the circle 0.98); `kp` 200 passes the three but
+//!   breaks `hover-recovery` / `nmpc` (1.268) and `inverted-recovery` /
+//!   `nmpc-rti` (1.142). Each half costs the eight on its own: the rates'
+//!   look-ahead with the thrust held gives it 1.123 (circle 0.887, flip
+//!   7.57), the thrust's alone (rates at `t_k`) 1.177 (circle 1.148, flip
+//!   0.990). In its saturated episode the law sits at the lift floor and
+//!   the achieved thrust is the allocator's (2 to 8.7 N for 0.7 N asked):
+//!   through CTBR the rate loop asks up to 1.34 N m of pitch torque there
+//!   against 0.56 directly, and the vehicle fails to descend (height
+//!   error 1.15 m at 3.1 s, 0.80 directly). Holding the plain set point
+//!   while the allocator reports limits (the law's or the rate loop's)
+//!   gives 1.223, and while the law sits at the lift floor 1.282 (the
+//!   flip then 2.48); scaling the rate set point's ramp by the torque the
+//!   allocator achieved changes nothing (it achieves the torque by
+//!   raising the thrust). The loss is made in the 100 ms before the
+//!   episode, while the thrust falls from 5.8 N to the floor and the
+//!   pitch torque reverses: with the look-ahead only before 1.9 s the
+//!   eight gives 1.007, only from 2.0 s 1.023, but only before 2.0 s
+//!   1.245 and only from 1.9 s 1.291. Through CTBR (held or mid-hold)
+//!   the rate loop's pitch torque then saws within each hold (at 2.04
+//!   to 2.05 s it falls to 0.10 to 0.36 N m at each outer update and
+//!   climbs back to 0.9, against a smooth 0.8 to 1.0 directly). Even
+//!   with the outer loop at 1 kHz, where the hold is
+//!   gone, the eight gives 1.000 only with the rate loop equal to the
+//!   law's own (`kp = k_W = 10.8`, no I or D; 1.184 at `kp` 20 without
+//!   them) and 1.320, 1.120 and 0.802 at `kp` 40, 80 and 160 with PX4's
+//!   I and D. Also tried: the whole feed-forward
+//!   at `t_k + T/2` with `R_d` of that `A` (the attitude error then
+//!   carries `-W_d T/2`: on the flip 31 mrad, 0.35 rad/s of rate set
+//!   point): `flip` 8.00, circle 2.51, `belkheiri-smooth` 1.59; the rate
+//!   feed-forward from the law's own `A, A'` (its `R_d`'s rates, with
+//!   the feedback's rate) instead of the reference's: circle 1.163,
+//!   eight 2.908 (with the thrust ramp 1.330, 2.523, `flip` 0.776).
+//!   (The experiments' code, behind environment variables: commit
+//!   `26705c8` on branch `ctbr16d`.)
 //! - `sensor-dropout` / `lqi`, `dlqi` (direct 0.291, 100 Hz direct 0.290;
 //!   via CTBR the run crashes at 1.18 s). Logged: up to the freeze (0.6
 //!   s, 100 ms into the step with the rotors at their torque limit) the
