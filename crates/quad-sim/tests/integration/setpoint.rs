@@ -108,6 +108,66 @@
 //!   eight 2.908 (with the thrust ramp 1.330, 2.523, `flip` 0.776).
 //!   (The experiments' code, behind environment variables: commit
 //!   `26705c8` on branch `ctbr16d`.)
+//!   The rate loop matched to the law: the law's torque (Lee, Leok and
+//!   McClamroch 2010, eq. 16, gains normalised by the inertia) is
+//!   `M = J (k_W (W_sp - W) + alpha_ff) + W x J W` with `W_sp = W_d -
+//!   (k_R / k_W) e_R` and `alpha_ff = R' R_r W_r' - W x W_d`, so an
+//!   autopilot tuned for this attitude law closes `W_sp` with `k_p =
+//!   k_W` (10.8 roll and pitch, 7.2 yaw on Beniak's gains; 36 and 14.4
+//!   on Belkheiri's), no integral, no derivative. Through CTBR the law
+//!   then differs from the law flown directly only in what the 10 ms
+//!   hold samples (`e_R` and the feed-forward). Checked: with the outer
+//!   loop at 1 kHz it gives 1.000 on `beniak-circle-smooth` and
+//!   `beniak-eight-smooth` (the interface is exact). At 100 Hz it gives
+//!   what the law flown directly at 100 Hz gives, not what it gives at
+//!   its own rate: `beniak-circle-smooth` 3.57e-3 (2.600; 100 Hz direct
+//!   3.40e-3), `beniak-eight-smooth` 0.354 (1.161; 0.357),
+//!   `belkheiri-smooth` 1.55e-5 (1.277; 1.37e-5), `flip` 2.20e-3 (6.92;
+//!   2.23e-3), every other geometric cell within 0.02 of 1 (`motor-fault`
+//!   1.001, was 0.478; `sensor-dropout` 0.799, `inverted-recovery`
+//!   0.962). The stiff loop's 0.95 and 0.76 on the circle and
+//!   `belkheiri-smooth` then presumably come from its larger attitude
+//!   gain between samples (`k_p k_R / k_W` on the held `e_R`, against
+//!   the law's `k_R`), which the matched loop gives up. With the mid-hold feed-forward above and the
+//!   matched loop: `flip` 3.28e-4 (1.030; thrust held at `f_m`, no
+//!   ramp: 2.32e-4, 0.727), `beniak-eight-smooth` 0.298 (0.977; held
+//!   0.975), `belkheiri-smooth` 0.984 (held 0.983), every other
+//!   geometric cell as with the matched loop alone, but
+//!   `beniak-circle-smooth` 1.77e-3 (1.286; held 1.293). The circle's
+//!   direct 1.37e-3 owes part to timing: with the matched loop at a 1
+//!   kHz outer rate the feed-forward taken 0.5 ms ahead alone gives it
+//!   1.149 (the eight 1.004), and at 200 Hz the circle gives 1.183
+//!   without the look-ahead and 1.298 with it. Between the matched and
+//!   the stiff loop no `k_p` passes both Beniak cells with the mid-hold
+//!   feed-forward (no I or D, circle / eight: 15, 1.105 / 1.113; 20,
+//!   1.027 / 1.204; 30, 0.983 / 1.321; 40, 0.974 / 1.383; with PX4's I
+//!   and D at 10.8, 1.113 / 1.279, with its D alone 1.301 / 0.965; the
+//!   yaw loop at the stiff 24 1/s changes neither). With the set point
+//!   held (no look-ahead) and `k_p` 60 without I or D the two Beniak
+//!   cells pass
+//!   (0.989, 0.970) but the flip does not (its loss is the held thrust,
+//!   at any `k_p`). Nor does the circle yield to the two ways of
+//!   carrying the law over the hold that the matched loop suggests. The
+//!   attitude error's growth from the gyro,
+//!   `e_R(t) ~ e_R(t_k) + int (W - W_d)`, is to first order a rate
+//!   integral of gain `k_R` reset at
+//!   each outer update (`k_i = k_R`: 36 and 16 on Beniak's gains, 400
+//!   and 64 on Belkheiri's): with the set point held, circle 2.563,
+//!   eight 1.165, `flip` 6.94, `belkheiri-smooth` 1.229 (1.000 and 1.000
+//!   at a 1 kHz outer rate); with the mid-hold feed-forward circle 1.275,
+//!   eight 0.984, `flip` 1.006, `belkheiri-smooth` 0.933 (thrust held:
+//!   1.282, 0.983, 0.694, 0.932). The whole law evaluated at `t_k + T/2`
+//!   on the state predicted there (position and velocity along the last
+//!   thrust, attitude `R Exp(W T/2)`, rates centred as above, thrust held
+//!   at that of the prediction): circle 1.317, eight 1.010, `flip` 0.842,
+//!   `belkheiri-smooth` 0.970; with the stiff loop circle 1.060, eight
+//!   1.372, `flip` 0.562, `belkheiri-smooth` 0.400. Over every variant
+//!   the two Beniak cells trade against each other along the rate loop's
+//!   stiffness: the circle passes with a stiff loop, the eight with the
+//!   matched one. Not kept (the code: commit `de58c5b` on branch
+//!   `ctbr16e`, `Geometric::rate_gains` used by `simulate_autopilot`;
+//!   the other runs with `26705c8`'s knobs, `k_p` per airframe, and the
+//!   knobs of `09e61ab` on that branch).
 //! - `sensor-dropout` / `lqi`, `dlqi` (direct 0.291, 100 Hz direct 0.290;
 //!   via CTBR the run crashes at 1.18 s). Logged: up to the freeze (0.6
 //!   s, 100 ms into the step with the rotors at their torque limit) the
