@@ -218,8 +218,8 @@ impl<T: Real, const L: usize> RateLoopLanes<T, L> {
         let mut roll_pitch = [false; L];
         let mut yaw = [false; L];
         for (l, lim) in alloc.limits.iter().enumerate() {
-            roll_pitch[l] = lim.roll_pitch_scaled || lim.clipped;
-            yaw[l] = lim.yaw_scaled || lim.clipped;
+            roll_pitch[l] = lim.roll_pitch_scaled | lim.clipped;
+            yaw[l] = lim.yaw_scaled | lim.clipped;
         }
         let dtw = Wide::splat(dt);
         for k in 0..3 {
@@ -240,11 +240,24 @@ impl<T: Real, const L: usize> RateLoopLanes<T, L> {
             let winding = cut * e;
             let next = self.integral[k] + self.ki[k] * e * dtw;
             let lim = self.integral_limit[k];
+            // `clamp(-lim, lim)` on every lane, kept where live and not
+            // winding up: a blend, not a branch and a store per lane.
+            // Written out (`clamp`'s result for a limit `>= 0`, as the
+            // gains are validated), so that a lane not in use cannot panic.
+            let mut on = [false; L];
             for l in 0..L {
-                if live[l] && !(winding.0[l] > zero) {
-                    self.integral[k].0[l] = next.0[l].clamp(-lim.0[l], lim.0[l]);
-                }
+                on[l] = live[l] & !(winding.0[l] > zero);
             }
+            let clamped = next.zip(lim, |n, lim| {
+                if n < -lim {
+                    -lim
+                } else if n > lim {
+                    lim
+                } else {
+                    n
+                }
+            });
+            self.integral[k] = clamped.select(&on, self.integral[k]);
         }
     }
 }
@@ -425,32 +438,44 @@ impl<T: Real, const L: usize> AllocatorLanes<T, L> {
         for (i, a) in a.iter_mut().enumerate() {
             *a = e[3][i] * w2[3] + (e[2][i] * w2[2] + (e[1][i] * w2[1] + e[0][i] * w2[0]));
         }
+        // The live lanes with a finite wrench inside the box keep the
+        // numbers above (worked out for all lanes at once, without a
+        // branch per lane); the others take the scalar allocator.
+        let mut fast = *live;
+        for v in [th, tx, ty, tz] {
+            for (f, x) in fast.iter_mut().zip(v.0) {
+                *f &= x.is_finite();
+            }
+        }
+        let mut low = [[false; 4]; L];
+        let mut high = [[false; 4]; L];
+        for i in 0..4 {
+            let (lo, hi) = (self.w_min[i], self.w_max[i]);
+            let low_at = lo + Wide::splat(tol) * hi;
+            let high_at = hi * Wide::splat(T::one() - tol);
+            for l in 0..L {
+                let ul = u[i].0[l];
+                fast[l] &= (ul >= self.lo[i].0[l]) & (ul <= self.hi[i].0[l]);
+                low[l][i] = w[i].0[l] <= low_at.0[l];
+                high[l][i] = w[i].0[l] >= high_at.0[l];
+            }
+        }
+        for i in 0..4 {
+            out.rotor_speeds[i] = w[i].select(&fast, out.rotor_speeds[i]);
+            out.achieved[i] = a[i].select(&fast, out.achieved[i]);
+        }
+        let one = Wide::splat(T::one());
+        out.roll_pitch_scale = one.select(&fast, out.roll_pitch_scale);
+        out.yaw_scale = one.select(&fast, out.yaw_scale);
         let mut result = [Ok(()); L];
         for l in 0..L {
-            if !live[l] {
-                continue;
-            }
-            let finite = th.0[l].is_finite()
-                && tx.0[l].is_finite()
-                && ty.0[l].is_finite()
-                && tz.0[l].is_finite();
-            let inside = (0..4).all(|i| {
-                let ul = u[i].0[l];
-                ul >= self.lo[i].0[l] && ul <= self.hi[i].0[l]
-            });
-            if finite && inside {
-                let mut limits = Limits::default();
-                for i in 0..4 {
-                    let (wl, lo, hi) = (w[i].0[l], self.w_min[i].0[l], self.w_max[i].0[l]);
-                    limits.low[i] = wl <= lo + tol * hi;
-                    limits.high[i] = wl >= hi * (T::one() - tol);
-                    out.rotor_speeds[i].0[l] = wl;
-                    out.achieved[i].0[l] = a[i].0[l];
-                }
-                out.roll_pitch_scale.0[l] = T::one();
-                out.yaw_scale.0[l] = T::one();
-                out.limits[l] = limits;
-            } else {
+            if fast[l] {
+                out.limits[l] = Limits {
+                    low: low[l],
+                    high: high[l],
+                    ..Limits::default()
+                };
+            } else if live[l] {
                 let wrench = Wrench::new(th.0[l], tx.0[l], ty.0[l], tz.0[l]);
                 match self.scalar(l).allocate(&wrench) {
                     Ok(al) => out.set_lane(l, &al),

@@ -38,7 +38,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector4};
 
 mod wide;
 use wide::tr_mat_vec;
-pub use wide::{cross, mat_vec, Wide, M3, V3};
+pub use wide::{all_on, any_on, cross, mat_vec, Wide, M3, V3};
 
 /// One vehicle's plant step: the arguments of [`crate::rigid_plant_step`]
 /// but the step length, which the lanes share.
@@ -297,14 +297,14 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
                 Err(e) => out[l] = Some(Err(e)),
             }
         }
-        if !live.iter().any(|&b| b) {
+        if !any_on(&live) {
             return out;
         }
         let (x, ok) = self.pack.rk4(dt);
         let (x, good) = finish(&x, ok);
         let mut done = [false; L];
-        for ((d, lv), g) in done.iter_mut().zip(live).zip(good) {
-            *d = lv && g;
+        for ((d, lv), g) in done.iter_mut().zip(&live).zip(&good) {
+            *d = *lv & *g;
         }
         // The stepped lanes' states straight from the result (the others
         // keep theirs, which the scalar step below reads).
@@ -364,9 +364,23 @@ fn finish<T: Real, const L: usize>(
     // inline into a caller compiled for wider vectors (see `Pack::rk4`).
     let mut good = [false; L];
     for (l, g) in good.iter_mut().enumerate() {
-        *g = ok[l] && m.0[l] >= eps;
+        *g = ok[l] & (m.0[l] >= eps);
     }
     (out, good)
+}
+
+/// The sum of `v * 0` over the coordinates `x`, per lane: zero where
+/// every one is finite, NaN where one is not (`inf * 0` and `NaN * 0` are
+/// NaN, and a sum with a NaN is NaN, whatever the order). Summed in four
+/// chains rather than one: only whether it is zero is read.
+#[inline(always)]
+fn zero_probe<T: Real, const L: usize>(x: &[Wide<T, L>; 13]) -> Wide<T, L> {
+    let zero = Wide::splat(T::zero());
+    let mut acc = [zero; 4];
+    for (i, v) in x.iter().enumerate() {
+        acc[i % 4] = acc[i % 4] + *v * zero;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// The lanes' constants and forcing, in structure-of-arrays form.
@@ -561,10 +575,11 @@ impl<T: Real, const L: usize> Pack<T, L> {
         // zero for finite `x` only; the quaternion's squared norm, summed
         // in any order, within its bounds by 16 roundings (a lane nearer
         // them takes the scalar check).
-        let mut probe = zero;
-        for v in speeds.iter().chain(command).chain(&self.x) {
-            probe = probe + *v * zero;
+        let mut rotors = [zero; 4];
+        for ((r, s), c) in rotors.iter_mut().zip(&speeds).zip(command) {
+            *r = *s * zero + *c * zero;
         }
+        let probe = zero_probe(&self.x) + ((rotors[0] + rotors[1]) + (rotors[2] + rotors[3]));
         let (w, i, j, k) = (self.x[6], self.x[7], self.x[8], self.x[9]);
         let n2 = (i * i + k * k) + (j * j + w * w);
         let d = T::default_epsilon().sqrt();
@@ -574,14 +589,14 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let mut ok = [false; L];
         for l in 0..L {
             let n = n2.0[l];
-            ok[l] = present[l] && self.dist_ok[l] && probe.0[l] == z && n >= lo2 && n <= hi2;
+            ok[l] = present[l] & self.dist_ok[l] & (probe.0[l] == z) & (n >= lo2) & (n <= hi2);
         }
         let mut start = [zero; 4];
         let mut middle = [zero; 4];
         let mut changing = [false; L];
         // Every lane present (the usual case): the clamp without a
         // branch per lane.
-        let all_present = present.iter().all(|&b| b);
+        let all_present = all_on(present);
         for r in 0..4 {
             let mut cmd = command[r];
             let (lo, hi) = (&self.speed_min[r].0, &self.speed_max[r].0);
@@ -602,10 +617,10 @@ impl<T: Real, const L: usize> Pack<T, L> {
             middle[r] = (cmd + gap * self.lag_middle[r]).select(lagged, cmd);
             end[r] = (cmd + gap * self.lag_end[r]).select(lagged, cmd);
             for l in 0..L {
-                changing[l] |= lagged[l] && gap.0[l] != z;
+                changing[l] |= lagged[l] & (gap.0[l] != z);
             }
         }
-        let any_changing = (0..L).any(|l| ok[l] && changing[l]);
+        let any_changing = (0..L).fold(false, |a, l| a | (ok[l] & changing[l]));
         // `Forcing::of_speeds` at the three points (one when no lane's
         // speeds change: the points then share their speeds).
         let mut forcing_ok = [true; L];
@@ -727,9 +742,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         for ((o, si), k4i) in out.iter_mut().zip(&sum).zip(&k4) {
             *o = *o + (*si + *k4i) * h6;
         }
-        for v in &out {
-            probe = probe + *v * Wide::splat(T::zero());
-        }
+        probe = probe + zero_probe(&out);
         let mut finite = [false; L];
         for (f, p) in finite.iter_mut().zip(probe.0) {
             *f = p == T::zero();
@@ -740,9 +753,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// [`Pack::rate`] at `x`, adding `x * 0` to `probe`.
     #[inline(always)]
     fn stage(&self, x: &[Wide<T, L>; 13], p: usize, probe: &mut Wide<T, L>) -> [Wide<T, L>; 13] {
-        for v in x {
-            *probe = *probe + *v * Wide::splat(T::zero());
-        }
+        *probe = *probe + zero_probe(x);
         self.rate(x, p)
     }
 
@@ -779,20 +790,20 @@ impl<T: Real, const L: usize> Pack<T, L> {
             v[2] - self.wind[2],
         ];
         let mut f = [zero; 3];
-        if self.rotor_on.iter().any(|&b| b) {
+        if any_on(&self.rotor_on) {
             let y = mat_vec(&r, &mat_vec(&self.rotor_drag, &tr_mat_vec(&r, &va)));
             for kk in 0..3 {
                 f[kk] = (f[kk] - y[kk] * t).select(&self.rotor_on, f[kk]);
             }
         }
-        if self.parasitic_on.iter().any(|&b| b) {
+        if any_on(&self.parasitic_on) {
             let nv = (zero + ((va[0] * va[0] + va[1] * va[1]) + va[2] * va[2])).map(|v| v.sqrt());
             let g = self.parasitic * nv;
             for kk in 0..3 {
                 f[kk] = (f[kk] - va[kk] * g).select(&self.parasitic_on, f[kk]);
             }
         }
-        if self.quadratic_on.iter().any(|&b| b) {
+        if any_on(&self.quadratic_on) {
             for kk in 0..3 {
                 let q = self.quadratic[kk] * va[kk] * va[kk].map(|v| v.abs());
                 f[kk] = (f[kk] - q).select(&self.quadratic_on, f[kk]);

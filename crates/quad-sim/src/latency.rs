@@ -101,7 +101,12 @@ impl<T: Copy> DelayLine<T> {
         if let Some(slot) = self.slots.get_mut(self.next) {
             *slot = value;
         }
-        self.next = (self.next + 1) % self.slots.len();
+        // `(next + 1) % len` without the division (`next < len`): the
+        // gym pushes every vehicle's command at every plant step.
+        self.next += 1;
+        if self.next >= self.slots.len() {
+            self.next = 0;
+        }
     }
 
     /// The value pushed `d` pushes before the latest.

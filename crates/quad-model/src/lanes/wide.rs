@@ -40,18 +40,31 @@ impl<T: Real, const L: usize> Wide<T, L> {
     #[inline(always)]
     pub fn select(self, on: &[bool; L], other: Self) -> Self {
         // Every lane on (the usual case: all drag terms or all lags
-        // present): `self` without the masked moves.
-        if on.iter().all(|&b| b) {
+        // present): `self` without the blend.
+        if all_on(on) {
             return self;
         }
-        let mut o = other.0;
-        for ((v, &s), &b) in o.iter_mut().zip(&self.0).zip(on) {
-            if b {
-                *v = s;
-            }
+        // A blend of the two, not a store of the lanes that are on (a
+        // masked store, read back lane by lane, stalled the loads after it).
+        let mut o = self.0;
+        for ((v, &x), &b) in o.iter_mut().zip(&other.0).zip(on) {
+            *v = if b { *v } else { x };
         }
         Self(o)
     }
+}
+
+/// Whether every lane of `on` is on, without a branch per lane (a
+/// short-circuit `all` compiled to a loop of byte tests).
+#[inline(always)]
+pub fn all_on<const L: usize>(on: &[bool; L]) -> bool {
+    on.iter().fold(true, |a, &b| a & b)
+}
+
+/// Whether any lane of `on` is on, without a branch per lane.
+#[inline(always)]
+pub fn any_on<const L: usize>(on: &[bool; L]) -> bool {
+    on.iter().fold(false, |a, &b| a | b)
 }
 
 macro_rules! lane_op {

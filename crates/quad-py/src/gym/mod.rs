@@ -55,7 +55,7 @@ use quad_control::rate_loop::RateLoop;
 use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
-use quad_model::lanes::{Wide, V3};
+use quad_model::lanes::{all_on, Wide, V3};
 use quad_model::{Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench};
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
@@ -802,11 +802,18 @@ impl CtbrLanes {
             .rate
             .torque_along(&self.sp, &zero, &rates, &zero, cfg.h);
         let mut ok = live;
-        for l in 0..LANES {
-            let finite = self.thrust.0[l].is_finite() && torque.iter().all(|t| t.0[l].is_finite());
-            if ok[l] && !finite {
-                ok[l] = false;
-                stop[l] = Some(3);
+        let mut finite = [true; LANES];
+        for v in [self.thrust, torque[0], torque[1], torque[2]] {
+            for (f, x) in finite.iter_mut().zip(v.0) {
+                *f &= x.is_finite();
+            }
+        }
+        if !all_on(&finite) {
+            for l in 0..LANES {
+                if ok[l] && !finite[l] {
+                    ok[l] = false;
+                    stop[l] = Some(3);
+                }
             }
         }
         let errors = self
