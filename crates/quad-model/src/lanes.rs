@@ -260,44 +260,76 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         lanes: [Option<(&Params<T>, &Vector4<T>)>; L],
         dt: T,
     ) -> [Option<Result<(), ModelError>>; L] {
-        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
-        let mut live = [false; L];
-        let mut present = [false; L];
         let mut command = [Wide::splat(T::zero()); 4];
         for (l, lane) in lanes.iter().enumerate() {
-            if let (Some((_, cmd)), true) = (lane, self.held[l]) {
-                present[l] = true;
+            if let Some((_, cmd)) = lane {
                 for i in 0..4 {
                     command[i].0[l] = cmd[i];
                 }
             }
         }
+        self.advance_lanes(lanes.map(|l| l.map(|(p, _)| p)), &command, dt)
+    }
+
+    /// [`PlantLanes::advance`] with the rotor commands in lanes
+    /// (`command[i]` rotor `i`'s, rad/s; read in the lanes that hold a
+    /// vehicle and an airframe in `params` only): a caller whose commands
+    /// are in lanes already saves their round trip through memory.
+    #[inline(always)]
+    pub fn advance_lanes(
+        &mut self,
+        params: [Option<&Params<T>>; L],
+        command: &[Wide<T, L>; 4],
+        dt: T,
+    ) -> [Option<Result<(), ModelError>>; L] {
+        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
+        let mut live = [false; L];
+        let mut present = [false; L];
+        // Counted as they are set: a mask read back whole right after its
+        // lanes were written one by one waits for the writes.
+        let mut all_present = true;
+        let mut any_live = false;
+        for (l, p) in params.iter().enumerate() {
+            all_present &= p.is_some() & self.held[l];
+            present[l] = p.is_some() & self.held[l];
+        }
+        let lane_command = |l: usize| {
+            Vector4::new(
+                command[0].0[l],
+                command[1].0[l],
+                command[2].0[l],
+                command[3].0[l],
+            )
+        };
         // The lanes whose checks pass (by a margin) take the lag and the
         // forcing in lanes; the others `lag_points` itself, which returns
         // their error (or, should a margin have been too strict, their
         // points) as the scalar step does.
-        let (fast, mut end) = self.pack.lag(&command, &present, dt);
-        for (l, lane) in lanes.iter().enumerate() {
-            let (Some((params, cmd)), true) = (lane, present[l]) else {
+        let (fast, mut end) = self.pack.lag(command, &present, all_present, dt);
+        for (l, lane) in params.iter().enumerate() {
+            let (Some(params), true) = (lane, present[l]) else {
                 continue;
             };
             if fast[l] {
                 live[l] = true;
+                any_live = true;
                 continue;
             }
             let (state, speeds) = self.state(l);
-            match lag_points(params, &state, &speeds, cmd, &self.dist[l], dt) {
+            let cmd = lane_command(l);
+            match lag_points(params, &state, &speeds, &cmd, &self.dist[l], dt) {
                 Ok((points, e)) => {
                     self.pack.set_forcing(l, &points);
                     for i in 0..4 {
                         end[i].0[l] = e[i];
                     }
                     live[l] = true;
+                    any_live = true;
                 }
                 Err(e) => out[l] = Some(Err(e)),
             }
         }
-        if !any_on(&live) {
+        if !any_live {
             return out;
         }
         let (x, ok) = self.pack.rk4(dt);
@@ -306,6 +338,16 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         for ((d, lv), g) in done.iter_mut().zip(&live).zip(&good) {
             *d = *lv & *g;
         }
+        // Every lane stepped (the usual case): no blends, no lane for the
+        // scalar step (and, every lane live, none with an error).
+        if all_on(&done) {
+            self.pack.x = x;
+            self.pack.speeds = end;
+            for o in out.iter_mut() {
+                *o = Some(Ok(()));
+            }
+            return out;
+        }
         // The stepped lanes' states straight from the result (the others
         // keep theirs, which the scalar step below reads).
         for (xk, nk) in self.pack.x.iter_mut().zip(&x) {
@@ -313,13 +355,14 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         }
         // The lanes whose result is not finite or whose quaternion
         // degenerates: the scalar step from their state (still held).
-        for (l, lane) in lanes.iter().enumerate() {
-            let (Some((params, cmd)), true, false) = (lane, live[l], done[l]) else {
+        for (l, lane) in params.iter().enumerate() {
+            let (Some(params), true, false) = (lane, live[l], done[l]) else {
                 continue;
             };
             let (state, speeds) = self.state(l);
+            let cmd = lane_command(l);
             out[l] = Some(
-                lagged_step(params, &state, &speeds, cmd, &self.dist[l], dt).map(|(s, w)| {
+                lagged_step(params, &state, &speeds, &cmd, &self.dist[l], dt).map(|(s, w)| {
                     self.set_state(l, &s, &w);
                 }),
             );
@@ -381,6 +424,27 @@ fn zero_probe<T: Real, const L: usize>(x: &[Wide<T, L>; 13]) -> Wide<T, L> {
         acc[i % 4] = acc[i % 4] + *v * zero;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// Which lanes have a drag term.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Drag {
+    None,
+    All,
+    Some,
+}
+
+impl Drag {
+    #[inline(always)]
+    fn of<const L: usize>(on: &[bool; L]) -> Self {
+        if all_on(on) {
+            Drag::All
+        } else if any_on(on) {
+            Drag::Some
+        } else {
+            Drag::None
+        }
+    }
 }
 
 /// The lanes' constants and forcing, in structure-of-arrays form.
@@ -535,7 +599,8 @@ impl<T: Real, const L: usize> Pack<T, L> {
         }
     }
 
-    /// `lag_points` of the `present` lanes (their states set by
+    /// `lag_points` of the `present` lanes (`all_present` when every lane
+    /// is; their states set by
     /// [`Pack::set_state`]), in lanes: the checks (where a lane passes
     /// them by a margin), the clamp, the exact motor lag at the stage
     /// points and the forcing there ([`Forcing::of_speeds`]: the mixer's
@@ -550,6 +615,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
         &mut self,
         command: &[Wide<T, L>; 4],
         present: &[bool; L],
+        all_present: bool,
         dt: T,
     ) -> ([bool; L], [Wide<T, L>; 4]) {
         let z = T::zero();
@@ -591,31 +657,49 @@ impl<T: Real, const L: usize> Pack<T, L> {
             let n = n2.0[l];
             ok[l] = present[l] & self.dist_ok[l] & (probe.0[l] == z) & (n >= lo2) & (n <= hi2);
         }
+        // Asked once for the forcing's blends below.
+        let all_ok = all_on(&ok);
         let mut start = [zero; 4];
         let mut middle = [zero; 4];
         let mut changing = [false; L];
-        // Every lane present (the usual case): the clamp without a
-        // branch per lane.
-        let all_present = all_on(present);
+        // Every lane present (`all_present`, the usual case): the clamp
+        // without a branch per lane.
         for r in 0..4 {
             let mut cmd = command[r];
             let (lo, hi) = (&self.speed_min[r].0, &self.speed_max[r].0);
+            // `clamp(lo, hi)` written out (its result for `lo <= hi`, as
+            // `Params` checks the speed limits), which vectorizes.
+            let clamp = |x: T, lo: T, hi: T| {
+                if x < lo {
+                    lo
+                } else if x > hi {
+                    hi
+                } else {
+                    x
+                }
+            };
             if all_present {
                 for l in 0..L {
-                    cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
+                    cmd.0[l] = clamp(cmd.0[l], lo[l], hi[l]);
                 }
             } else {
                 for l in 0..L {
                     if present[l] {
-                        cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
+                        cmd.0[l] = clamp(cmd.0[l], lo[l], hi[l]);
                     }
                 }
             }
             let gap = speeds[r] - cmd;
             let lagged = &self.lagged[r];
-            start[r] = (cmd + gap).select(lagged, cmd);
-            middle[r] = (cmd + gap * self.lag_middle[r]).select(lagged, cmd);
-            end[r] = (cmd + gap * self.lag_end[r]).select(lagged, cmd);
+            // Every lane's rotor lagged (the usual case): no blends.
+            let all_lagged = all_on(lagged);
+            let lag = |v: Wide<T, L>| match all_lagged {
+                true => v,
+                false => v.select(lagged, cmd),
+            };
+            start[r] = lag(cmd + gap);
+            middle[r] = lag(cmd + gap * self.lag_middle[r]);
+            end[r] = lag(cmd + gap * self.lag_end[r]);
             for l in 0..L {
                 changing[l] |= lagged[l] & (gap.0[l] != z);
             }
@@ -654,13 +738,19 @@ impl<T: Real, const L: usize> Pack<T, L> {
             for (f, p) in forcing_ok.iter_mut().zip(probe.0) {
                 *f &= p == z;
             }
-            self.thrust[s] = y[0].select(&ok, self.thrust[s]);
-            self.torque[s] = [
-                y[1].select(&ok, self.torque[s][0]),
-                y[2].select(&ok, self.torque[s][1]),
-                y[3].select(&ok, self.torque[s][2]),
-            ];
-            self.momentum[s] = momentum.select(&ok, self.momentum[s]);
+            if all_ok {
+                self.thrust[s] = y[0];
+                self.torque[s] = [y[1], y[2], y[3]];
+                self.momentum[s] = momentum;
+            } else {
+                self.thrust[s] = y[0].select(&ok, self.thrust[s]);
+                self.torque[s] = [
+                    y[1].select(&ok, self.torque[s][0]),
+                    y[2].select(&ok, self.torque[s][1]),
+                    y[3].select(&ok, self.torque[s][2]),
+                ];
+                self.momentum[s] = momentum.select(&ok, self.momentum[s]);
+            }
         }
         for (o, f) in ok.iter_mut().zip(forcing_ok) {
             *o &= f;
@@ -709,6 +799,12 @@ impl<T: Real, const L: usize> Pack<T, L> {
         let t = T::zero();
         let half = h * c::<T>(0.5);
         let x = &self.x;
+        // Which lanes have each drag term, asked once for the four stages.
+        let drag = [
+            Drag::of(&self.rotor_on),
+            Drag::of(&self.parasitic_on),
+            Drag::of(&self.quadratic_on),
+        ];
         // `inf * 0` and `NaN * 0` are NaN: one sum per lane says whether
         // any stage coordinate was not finite.
         let mut probe = Wide::splat(T::zero());
@@ -725,18 +821,18 @@ impl<T: Real, const L: usize> Pack<T, L> {
         // `(k1 + (k2 + k3) * 2 + k4) * h/6` summed in that order as the
         // stages finish, so that only the partial sum and the next stage's
         // point stay live (fewer 13-coordinate arrays spilled to the stack).
-        let k1 = self.stage(x, point(t), &mut probe);
+        let k1 = self.stage(x, point(t), &drag, &mut probe);
         let y = axpy(x, &k1, half);
-        let k2 = self.stage(&y, point(t + half), &mut probe);
+        let k2 = self.stage(&y, point(t + half), &drag, &mut probe);
         let y = axpy(x, &k2, half);
-        let k3 = self.stage(&y, point(t + half), &mut probe);
+        let k3 = self.stage(&y, point(t + half), &drag, &mut probe);
         let y = axpy(x, &k3, h);
         let two = Wide::splat(c::<T>(2.0));
         let mut sum = k1;
         for ((si, k2i), k3i) in sum.iter_mut().zip(&k2).zip(&k3) {
             *si = *si + (*k2i + *k3i) * two;
         }
-        let k4 = self.stage(&y, point(t + h), &mut probe);
+        let k4 = self.stage(&y, point(t + h), &drag, &mut probe);
         let h6 = Wide::splat(h / c(6.0));
         let mut out = *x;
         for ((o, si), k4i) in out.iter_mut().zip(&sum).zip(&k4) {
@@ -752,9 +848,15 @@ impl<T: Real, const L: usize> Pack<T, L> {
 
     /// [`Pack::rate`] at `x`, adding `x * 0` to `probe`.
     #[inline(always)]
-    fn stage(&self, x: &[Wide<T, L>; 13], p: usize, probe: &mut Wide<T, L>) -> [Wide<T, L>; 13] {
+    fn stage(
+        &self,
+        x: &[Wide<T, L>; 13],
+        p: usize,
+        drag: &[Drag; 3],
+        probe: &mut Wide<T, L>,
+    ) -> [Wide<T, L>; 13] {
         *probe = *probe + zero_probe(x);
-        self.rate(x, p)
+        self.rate(x, p, drag)
     }
 
     /// The SO(3) right-hand side (`rigid::eval`, `dynamics::accelerations`
@@ -762,7 +864,7 @@ impl<T: Real, const L: usize> Pack<T, L> {
     /// needs its twin here, or the bit-for-bit test fails) at stage point
     /// `p`.
     #[inline(always)]
-    fn rate(&self, x: &[Wide<T, L>; 13], p: usize) -> [Wide<T, L>; 13] {
+    fn rate(&self, x: &[Wide<T, L>; 13], p: usize, drag: &[Drag; 3]) -> [Wide<T, L>; 13] {
         let zero = Wide::splat(T::zero());
         let v = [x[3], x[4], x[5]];
         let om = [x[10], x[11], x[12]];
@@ -790,23 +892,29 @@ impl<T: Real, const L: usize> Pack<T, L> {
             v[2] - self.wind[2],
         ];
         let mut f = [zero; 3];
-        if any_on(&self.rotor_on) {
+        // A term's new force where its lanes are on (all of them: no
+        // blend).
+        let keep = |new: Wide<T, L>, old: Wide<T, L>, on: &[bool; L], d: Drag| match d {
+            Drag::All => new,
+            _ => new.select(on, old),
+        };
+        if drag[0] != Drag::None {
             let y = mat_vec(&r, &mat_vec(&self.rotor_drag, &tr_mat_vec(&r, &va)));
             for kk in 0..3 {
-                f[kk] = (f[kk] - y[kk] * t).select(&self.rotor_on, f[kk]);
+                f[kk] = keep(f[kk] - y[kk] * t, f[kk], &self.rotor_on, drag[0]);
             }
         }
-        if any_on(&self.parasitic_on) {
+        if drag[1] != Drag::None {
             let nv = (zero + ((va[0] * va[0] + va[1] * va[1]) + va[2] * va[2])).map(|v| v.sqrt());
             let g = self.parasitic * nv;
             for kk in 0..3 {
-                f[kk] = (f[kk] - va[kk] * g).select(&self.parasitic_on, f[kk]);
+                f[kk] = keep(f[kk] - va[kk] * g, f[kk], &self.parasitic_on, drag[1]);
             }
         }
-        if any_on(&self.quadratic_on) {
+        if drag[2] != Drag::None {
             for kk in 0..3 {
                 let q = self.quadratic[kk] * va[kk] * va[kk].map(|v| v.abs());
-                f[kk] = (f[kk] - q).select(&self.quadratic_on, f[kk]);
+                f[kk] = keep(f[kk] - q, f[kk], &self.quadratic_on, drag[2]);
             }
         }
         let mut acc = [zero; 3];

@@ -44,6 +44,11 @@ impl<T: Real, const L: usize> Wide<T, L> {
         if all_on(on) {
             return self;
         }
+        // None (the usual case of the rarer terms, e.g. the rate loop's
+        // saturated axes): `other`.
+        if !any_on(on) {
+            return other;
+        }
         // A blend of the two, not a store of the lanes that are on (a
         // masked store, read back lane by lane, stalled the loads after it).
         let mut o = self.0;

@@ -592,7 +592,8 @@ impl Config {
         if ctbr {
             lanes.act(self, acts, &stepping);
         }
-        let mut drive = [Vector4::zeros(); LANES];
+        // The rotor commands the plant steps take, in lanes.
+        let mut drive = [Wide::splat(0.0); 4];
         for _ in 0..self.substeps {
             match ctbr {
                 // The CTBR action closes the lanes' rates together
@@ -607,21 +608,24 @@ impl Config {
                         match self.command(v, &acts[l]) {
                             Ok(cmd) => {
                                 v.delay.push(cmd);
-                                drive[l] = v.delay.output();
+                                let out = v.delay.output();
+                                for (d, o) in drive.iter_mut().zip(out.iter()) {
+                                    d.0[l] = *o;
+                                }
                             }
                             Err(c) => stop[l] = Some(c),
                         }
                     }
                 }
             }
-            let steps: [Option<(&Params<f64>, &Vector4<f64>)>; LANES] = core::array::from_fn(|l| {
+            let steps: [Option<&Params<f64>>; LANES] = core::array::from_fn(|l| {
                 let v = vs.get(l).filter(|_| stepping[l] && stop[l].is_none())?;
-                Some((&v.plant, &drive[l]))
+                Some(&v.plant)
             });
             if steps.iter().all(Option::is_none) {
                 break;
             }
-            let stepped = plant.advance(steps, self.h);
+            let stepped = plant.advance_lanes(steps, &drive, self.h);
             for ((l, v), r) in vs.iter_mut().enumerate().zip(stepped) {
                 match r {
                     None => {}
@@ -777,7 +781,7 @@ impl CtbrLanes {
         truth: V3<f64, LANES>,
         stepping: &[bool; LANES],
         stop: &mut [Option<u8>; LANES],
-        drive: &mut [Vector4<f64>; LANES],
+        drive: &mut [Wide<f64, LANES>; 4],
     ) {
         let mut live = [false; LANES];
         let mut rates = [Wide::splat(0.0); 3];
@@ -829,12 +833,20 @@ impl CtbrLanes {
         // its vehicle is reset at its next step.
         self.rate
             .integrate(&self.sp, &rates, &torque, &self.out, &ok, cfg.h);
+        // Without a delay a lane's command is what was just pushed: the
+        // allocation's lanes as they are (a lane not `ok` is not stepped).
+        let w = &self.out.rotor_speeds;
+        *drive = *w;
         for (l, v) in vs.iter_mut().enumerate() {
             if ok[l] {
-                let w = &self.out.rotor_speeds;
                 v.delay
                     .push(Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]));
-                drive[l] = v.delay.output();
+                if v.delay.delay() > 0 {
+                    let out = v.delay.output();
+                    for (d, o) in drive.iter_mut().zip(out.iter()) {
+                        d.0[l] = *o;
+                    }
+                }
             }
         }
     }
