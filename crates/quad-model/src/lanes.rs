@@ -29,16 +29,17 @@
 //! are written on it too.
 
 use crate::error::ModelError;
-use crate::integrate::{lag_points, lagged_step, Forcing};
+use crate::integrate::{lag_points, lagged_step};
 use crate::params::Params;
 use crate::rigid::RigidState;
-use crate::scalar::{c, Real};
+use crate::scalar::Real;
 use crate::state::Disturbance;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector4};
 
+mod pack;
 mod wide;
-use wide::tr_mat_vec;
-pub use wide::{cross, mat_vec, Wide, M3, V3};
+use pack::Pack;
+pub use wide::{all_on, any_on, cross, mat_vec, Wide, M3, V3};
 
 /// One vehicle's plant step: the arguments of [`crate::rigid_plant_step`]
 /// but the step length, which the lanes share.
@@ -260,51 +261,93 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         lanes: [Option<(&Params<T>, &Vector4<T>)>; L],
         dt: T,
     ) -> [Option<Result<(), ModelError>>; L] {
-        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
-        let mut live = [false; L];
-        let mut present = [false; L];
         let mut command = [Wide::splat(T::zero()); 4];
         for (l, lane) in lanes.iter().enumerate() {
-            if let (Some((_, cmd)), true) = (lane, self.held[l]) {
-                present[l] = true;
+            if let Some((_, cmd)) = lane {
                 for i in 0..4 {
                     command[i].0[l] = cmd[i];
                 }
             }
         }
+        self.advance_lanes(lanes.map(|l| l.map(|(p, _)| p)), &command, dt)
+    }
+
+    /// [`PlantLanes::advance`] with the rotor commands in lanes
+    /// (`command[i]` rotor `i`'s, rad/s; read in the lanes that hold a
+    /// vehicle and an airframe in `params` only): a caller whose commands
+    /// are in lanes already saves their round trip through memory.
+    #[inline(always)]
+    pub fn advance_lanes(
+        &mut self,
+        params: [Option<&Params<T>>; L],
+        command: &[Wide<T, L>; 4],
+        dt: T,
+    ) -> [Option<Result<(), ModelError>>; L] {
+        let mut out: [Option<Result<(), ModelError>>; L] = [None; L];
+        let mut live = [false; L];
+        let mut present = [false; L];
+        // Counted as they are set: a mask read back whole right after its
+        // lanes were written one by one waits for the writes.
+        let mut all_present = true;
+        let mut any_live = false;
+        for (l, p) in params.iter().enumerate() {
+            all_present &= p.is_some() & self.held[l];
+            present[l] = p.is_some() & self.held[l];
+        }
+        let lane_command = |l: usize| {
+            Vector4::new(
+                command[0].0[l],
+                command[1].0[l],
+                command[2].0[l],
+                command[3].0[l],
+            )
+        };
         // The lanes whose checks pass (by a margin) take the lag and the
         // forcing in lanes; the others `lag_points` itself, which returns
         // their error (or, should a margin have been too strict, their
         // points) as the scalar step does.
-        let (fast, mut end) = self.pack.lag(&command, &present, dt);
-        for (l, lane) in lanes.iter().enumerate() {
-            let (Some((params, cmd)), true) = (lane, present[l]) else {
+        let (fast, mut end) = self.pack.lag(command, &present, all_present, dt);
+        for (l, lane) in params.iter().enumerate() {
+            let (Some(params), true) = (lane, present[l]) else {
                 continue;
             };
             if fast[l] {
                 live[l] = true;
+                any_live = true;
                 continue;
             }
             let (state, speeds) = self.state(l);
-            match lag_points(params, &state, &speeds, cmd, &self.dist[l], dt) {
+            let cmd = lane_command(l);
+            match lag_points(params, &state, &speeds, &cmd, &self.dist[l], dt) {
                 Ok((points, e)) => {
                     self.pack.set_forcing(l, &points);
                     for i in 0..4 {
                         end[i].0[l] = e[i];
                     }
                     live[l] = true;
+                    any_live = true;
                 }
                 Err(e) => out[l] = Some(Err(e)),
             }
         }
-        if !live.iter().any(|&b| b) {
+        if !any_live {
             return out;
         }
         let (x, ok) = self.pack.rk4(dt);
         let (x, good) = finish(&x, ok);
         let mut done = [false; L];
-        for ((d, lv), g) in done.iter_mut().zip(live).zip(good) {
-            *d = lv && g;
+        for ((d, lv), g) in done.iter_mut().zip(&live).zip(&good) {
+            *d = *lv & *g;
+        }
+        // Every lane stepped (the usual case): no blends, no lane for the
+        // scalar step (and, every lane live, none with an error).
+        if all_on(&done) {
+            self.pack.x = x;
+            self.pack.speeds = end;
+            for o in out.iter_mut() {
+                *o = Some(Ok(()));
+            }
+            return out;
         }
         // The stepped lanes' states straight from the result (the others
         // keep theirs, which the scalar step below reads).
@@ -313,13 +356,14 @@ impl<T: Real, const L: usize> PlantLanes<T, L> {
         }
         // The lanes whose result is not finite or whose quaternion
         // degenerates: the scalar step from their state (still held).
-        for (l, lane) in lanes.iter().enumerate() {
-            let (Some((params, cmd)), true, false) = (lane, live[l], done[l]) else {
+        for (l, lane) in params.iter().enumerate() {
+            let (Some(params), true, false) = (lane, live[l], done[l]) else {
                 continue;
             };
             let (state, speeds) = self.state(l);
+            let cmd = lane_command(l);
             out[l] = Some(
-                lagged_step(params, &state, &speeds, cmd, &self.dist[l], dt).map(|(s, w)| {
+                lagged_step(params, &state, &speeds, &cmd, &self.dist[l], dt).map(|(s, w)| {
                     self.set_state(l, &s, &w);
                 }),
             );
@@ -364,474 +408,7 @@ fn finish<T: Real, const L: usize>(
     // inline into a caller compiled for wider vectors (see `Pack::rk4`).
     let mut good = [false; L];
     for (l, g) in good.iter_mut().enumerate() {
-        *g = ok[l] && m.0[l] >= eps;
+        *g = ok[l] & (m.0[l] >= eps);
     }
     (out, good)
-}
-
-/// The lanes' constants and forcing, in structure-of-arrays form.
-#[derive(Clone, Debug)]
-struct Pack<T, const L: usize> {
-    mass: Wide<T, L>,
-    gravity: Wide<T, L>,
-    inertia: M3<T, L>,
-    inertia_inv: M3<T, L>,
-    /// `A_flap + A_ind` and where it is not zero.
-    rotor_drag: M3<T, L>,
-    rotor_on: [bool; L],
-    parasitic: Wide<T, L>,
-    parasitic_on: [bool; L],
-    quadratic: V3<T, L>,
-    quadratic_on: [bool; L],
-    wind: V3<T, L>,
-    force: V3<T, L>,
-    torque_ext: V3<T, L>,
-    /// The rotors (per rotor, lanes): the mixer's columns `e[col][row]`,
-    /// speed limits, motor time constants and whether there is one, the
-    /// spin sign times the rotor inertia.
-    mixer: [[Wide<T, L>; 4]; 4],
-    speed_min: [Wide<T, L>; 4],
-    speed_max: [Wide<T, L>; 4],
-    tau: [Wide<T, L>; 4],
-    lagged: [[bool; L]; 4],
-    spin_inertia: [Wide<T, L>; 4],
-    /// The step the lag factors below are for.
-    lag_dt: Option<T>,
-    /// `exp(-(dt/2) / tau)` and `exp(-dt / tau)` per rotor.
-    lag_middle: [Wide<T, L>; 4],
-    lag_end: [Wide<T, L>; 4],
-    /// The disturbance is finite.
-    dist_ok: [bool; L],
-    /// At the stage points `s = 0, dt/2, dt`: thrust, torque, momentum.
-    thrust: [Wide<T, L>; 3],
-    torque: [V3<T, L>; 3],
-    momentum: [Wide<T, L>; 3],
-    /// The lanes' states (`RigidState::to_vector`'s coordinates) and
-    /// rotor speeds.
-    x: [Wide<T, L>; 13],
-    speeds: [Wide<T, L>; 4],
-}
-
-impl<T: Real, const L: usize> Pack<T, L> {
-    fn idle() -> Self {
-        let z = Wide::splat(T::zero());
-        let one = Wide::splat(T::one());
-        let eye = [[one, z, z], [z, one, z], [z, z, one]];
-        let mut x = [z; 13];
-        x[6] = one;
-        Self {
-            mass: one,
-            gravity: z,
-            inertia: eye,
-            inertia_inv: eye,
-            rotor_drag: [[z; 3]; 3],
-            rotor_on: [false; L],
-            parasitic: z,
-            parasitic_on: [false; L],
-            quadratic: [z; 3],
-            quadratic_on: [false; L],
-            wind: [z; 3],
-            force: [z; 3],
-            torque_ext: [z; 3],
-            mixer: [[z; 4]; 4],
-            speed_min: [z; 4],
-            speed_max: [z; 4],
-            tau: [one; 4],
-            lagged: [[false; L]; 4],
-            spin_inertia: [z; 4],
-            lag_dt: None,
-            lag_middle: [z; 4],
-            lag_end: [z; 4],
-            dist_ok: [false; L],
-            thrust: [z; 3],
-            torque: [[z; 3]; 3],
-            momentum: [z; 3],
-            x,
-            speeds: [z; 4],
-        }
-    }
-
-    /// Lane `l`'s airframe and disturbance.
-    fn set_body(&mut self, l: usize, p: &Params<T>, dist: &Disturbance<T>) {
-        let z = T::zero();
-        self.mass.0[l] = p.mass();
-        self.gravity.0[l] = p.gravity();
-        let aero = p.aero();
-        let a = aero.rotor_drag_matrix();
-        let (i, i_inv) = (p.inertia().as_slice(), p.inertia_inv().as_slice());
-        for (col, ((mi, mv), ma)) in self
-            .inertia
-            .iter_mut()
-            .zip(self.inertia_inv.iter_mut())
-            .zip(self.rotor_drag.iter_mut())
-            .enumerate()
-        {
-            for row in 0..3 {
-                mi[row].0[l] = i[3 * col + row];
-                mv[row].0[l] = i_inv[3 * col + row];
-                ma[row].0[l] = a[(row, col)];
-            }
-        }
-        // The conditions of `drag_force`, which skips a term whose
-        // coefficients are zero.
-        self.rotor_on[l] = aero.c_a != z || aero.c_b != z || aero.c_dx != z || aero.c_dy != z;
-        let gain = aero.parasitic_gain();
-        self.parasitic.0[l] = gain;
-        self.parasitic_on[l] = gain != z;
-        self.quadratic_on[l] = aero.quadratic.iter().any(|&k| k != z);
-        for k in 0..3 {
-            self.quadratic[k].0[l] = aero.quadratic[k];
-            self.wind[k].0[l] = dist.wind[k];
-            self.force[k].0[l] = dist.force[k];
-            self.torque_ext[k].0[l] = dist.torque[k];
-        }
-        let e = p.mixer().effectiveness().as_slice();
-        for (i, r) in p.rotors().iter().enumerate() {
-            for row in 0..4 {
-                self.mixer[i][row].0[l] = e[4 * i + row];
-            }
-            self.speed_min[i].0[l] = r.speed_min;
-            self.speed_max[i].0[l] = r.speed_max;
-            self.lagged[i][l] = r.time_constant.is_some();
-            self.tau[i].0[l] = r.time_constant.unwrap_or(T::one());
-            // `Rotor::momentum`'s first product.
-            self.spin_inertia[i].0[l] = r.spin.sign::<T>() * r.inertia;
-        }
-        self.dist_ok[l] = dist.is_finite();
-        // The lag factors again at the next step.
-        self.lag_dt = None;
-    }
-
-    /// Lane `l` without drag terms (its other numbers are not read).
-    fn clear_body(&mut self, l: usize) {
-        self.rotor_on[l] = false;
-        self.parasitic_on[l] = false;
-        self.quadratic_on[l] = false;
-    }
-
-    /// Lane `l`'s forcing at the stage points.
-    #[inline(always)]
-    fn set_forcing(&mut self, l: usize, points: &[Forcing<T>; 3]) {
-        for (s, f) in points.iter().enumerate() {
-            self.thrust[s].0[l] = f.wrench.thrust;
-            self.momentum[s].0[l] = f.momentum;
-            for k in 0..3 {
-                self.torque[s][k].0[l] = f.wrench.torque[k];
-            }
-        }
-    }
-
-    /// `lag_points` of the `present` lanes (their states set by
-    /// [`Pack::set_state`]), in lanes: the checks (where a lane passes
-    /// them by a margin), the clamp, the exact motor lag at the stage
-    /// points and the forcing there ([`Forcing::of_speeds`]: the mixer's
-    /// wrench of the signed squared speeds, nalgebra's `gemv` order, and
-    /// the rotors' momentum), operation for operation. Sets the forcing
-    /// of the lanes it returns `true` for, with their end speeds; the
-    /// others are for `lag_points`.
-    // Lane by lane over several arrays at once: indices read best.
-    #[allow(clippy::needless_range_loop)]
-    #[inline(always)]
-    fn lag(
-        &mut self,
-        command: &[Wide<T, L>; 4],
-        present: &[bool; L],
-        dt: T,
-    ) -> ([bool; L], [Wide<T, L>; 4]) {
-        let z = T::zero();
-        let zero = Wide::splat(z);
-        let mut end = [zero; 4];
-        // `check_dt`.
-        if !(dt.is_finite() && dt > z) {
-            return ([false; L], end);
-        }
-        let half = dt * c::<T>(0.5);
-        if self.lag_dt != Some(dt) {
-            for i in 0..4 {
-                for l in 0..L {
-                    let tau = self.tau[i].0[l];
-                    self.lag_middle[i].0[l] = (-half / tau).exp();
-                    self.lag_end[i].0[l] = (-dt / tau).exp();
-                }
-            }
-            self.lag_dt = Some(dt);
-        }
-        let speeds = self.speeds;
-        // `check_speeds` twice and `RigidState::validate`: `x * 0` is
-        // zero for finite `x` only; the quaternion's squared norm, summed
-        // in any order, within its bounds by 16 roundings (a lane nearer
-        // them takes the scalar check).
-        let mut probe = zero;
-        for v in speeds.iter().chain(command).chain(&self.x) {
-            probe = probe + *v * zero;
-        }
-        let (w, i, j, k) = (self.x[6], self.x[7], self.x[8], self.x[9]);
-        let n2 = (i * i + k * k) + (j * j + w * w);
-        let d = T::default_epsilon().sqrt();
-        let margin = c::<T>(16.0) * T::default_epsilon();
-        let (lo, hi) = (T::one() - d, T::one() + d);
-        let (lo2, hi2) = (lo * lo * (T::one() + margin), hi * hi * (T::one() - margin));
-        let mut ok = [false; L];
-        for l in 0..L {
-            let n = n2.0[l];
-            ok[l] = present[l] && self.dist_ok[l] && probe.0[l] == z && n >= lo2 && n <= hi2;
-        }
-        let mut start = [zero; 4];
-        let mut middle = [zero; 4];
-        let mut changing = [false; L];
-        // Every lane present (the usual case): the clamp without a
-        // branch per lane.
-        let all_present = present.iter().all(|&b| b);
-        for r in 0..4 {
-            let mut cmd = command[r];
-            let (lo, hi) = (&self.speed_min[r].0, &self.speed_max[r].0);
-            if all_present {
-                for l in 0..L {
-                    cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
-                }
-            } else {
-                for l in 0..L {
-                    if present[l] {
-                        cmd.0[l] = cmd.0[l].clamp(lo[l], hi[l]);
-                    }
-                }
-            }
-            let gap = speeds[r] - cmd;
-            let lagged = &self.lagged[r];
-            start[r] = (cmd + gap).select(lagged, cmd);
-            middle[r] = (cmd + gap * self.lag_middle[r]).select(lagged, cmd);
-            end[r] = (cmd + gap * self.lag_end[r]).select(lagged, cmd);
-            for l in 0..L {
-                changing[l] |= lagged[l] && gap.0[l] != z;
-            }
-        }
-        let any_changing = (0..L).any(|l| ok[l] && changing[l]);
-        // `Forcing::of_speeds` at the three points (one when no lane's
-        // speeds change: the points then share their speeds).
-        let mut forcing_ok = [true; L];
-        for (s, w) in [start, middle, end].iter().enumerate() {
-            if s > 0 && !any_changing {
-                self.thrust[s] = self.thrust[0];
-                self.torque[s] = self.torque[0];
-                self.momentum[s] = self.momentum[0];
-                continue;
-            }
-            let sq = w.map(|w| w.map(crate::scalar::signed_square));
-            let e = &self.mixer;
-            let mut y = [
-                e[0][0] * sq[0],
-                e[0][1] * sq[0],
-                e[0][2] * sq[0],
-                e[0][3] * sq[0],
-            ];
-            for (col, x) in e.iter().zip(&sq).skip(1) {
-                for (yi, a) in y.iter_mut().zip(col) {
-                    *yi = *a * *x + *yi;
-                }
-            }
-            let m = &self.spin_inertia;
-            let momentum = m[0] * w[0] + m[1] * w[1] + m[2] * w[2] + m[3] * w[3];
-            // `check_wrench`.
-            let mut probe = momentum * zero;
-            for v in &y {
-                probe = probe + *v * zero;
-            }
-            for (f, p) in forcing_ok.iter_mut().zip(probe.0) {
-                *f &= p == z;
-            }
-            self.thrust[s] = y[0].select(&ok, self.thrust[s]);
-            self.torque[s] = [
-                y[1].select(&ok, self.torque[s][0]),
-                y[2].select(&ok, self.torque[s][1]),
-                y[3].select(&ok, self.torque[s][2]),
-            ];
-            self.momentum[s] = momentum.select(&ok, self.momentum[s]);
-        }
-        for (o, f) in ok.iter_mut().zip(forcing_ok) {
-            *o &= f;
-        }
-        (ok, end)
-    }
-
-    /// Lane `l`'s state.
-    #[inline(always)]
-    fn set_state(&mut self, l: usize, state: &RigidState<T>) {
-        let q = state.attitude.quaternion();
-        let coords = [
-            state.position.x,
-            state.position.y,
-            state.position.z,
-            state.velocity.x,
-            state.velocity.y,
-            state.velocity.z,
-            q.w,
-            q.i,
-            q.j,
-            q.k,
-            state.rates.x,
-            state.rates.y,
-            state.rates.z,
-        ];
-        for (xk, v) in self.x.iter_mut().zip(coords) {
-            xk.0[l] = v;
-        }
-    }
-
-    /// [`crate::rk4`] from `t = 0` over the lanes, as `lagged_step` calls
-    /// it, and whether every stage and the result are finite in each lane.
-    #[inline(always)]
-    fn rk4(&self, h: T) -> ([Wide<T, L>; 13], [bool; L]) {
-        // `lagged_step`'s choice of forcing by stage time.
-        let point = |s: T| {
-            if s == T::zero() {
-                0
-            } else if s < h {
-                1
-            } else {
-                2
-            }
-        };
-        let t = T::zero();
-        let half = h * c::<T>(0.5);
-        let x = &self.x;
-        // `inf * 0` and `NaN * 0` are NaN: one sum per lane says whether
-        // any stage coordinate was not finite.
-        let mut probe = Wide::splat(T::zero());
-        // Loops, not `core::array::from_fn`: its closures stayed calls
-        // compiled for the baseline inside a caller's AVX2 build (9% of the
-        // gym's time in the profile).
-        let axpy = |x: &[Wide<T, L>; 13], k: &[Wide<T, L>; 13], a: T| {
-            let mut y = *x;
-            for (yi, ki) in y.iter_mut().zip(k) {
-                *yi = *yi + *ki * Wide::splat(a);
-            }
-            y
-        };
-        // `(k1 + (k2 + k3) * 2 + k4) * h/6` summed in that order as the
-        // stages finish, so that only the partial sum and the next stage's
-        // point stay live (fewer 13-coordinate arrays spilled to the stack).
-        let k1 = self.stage(x, point(t), &mut probe);
-        let y = axpy(x, &k1, half);
-        let k2 = self.stage(&y, point(t + half), &mut probe);
-        let y = axpy(x, &k2, half);
-        let k3 = self.stage(&y, point(t + half), &mut probe);
-        let y = axpy(x, &k3, h);
-        let two = Wide::splat(c::<T>(2.0));
-        let mut sum = k1;
-        for ((si, k2i), k3i) in sum.iter_mut().zip(&k2).zip(&k3) {
-            *si = *si + (*k2i + *k3i) * two;
-        }
-        let k4 = self.stage(&y, point(t + h), &mut probe);
-        let h6 = Wide::splat(h / c(6.0));
-        let mut out = *x;
-        for ((o, si), k4i) in out.iter_mut().zip(&sum).zip(&k4) {
-            *o = *o + (*si + *k4i) * h6;
-        }
-        for v in &out {
-            probe = probe + *v * Wide::splat(T::zero());
-        }
-        let mut finite = [false; L];
-        for (f, p) in finite.iter_mut().zip(probe.0) {
-            *f = p == T::zero();
-        }
-        (out, finite)
-    }
-
-    /// [`Pack::rate`] at `x`, adding `x * 0` to `probe`.
-    #[inline(always)]
-    fn stage(&self, x: &[Wide<T, L>; 13], p: usize, probe: &mut Wide<T, L>) -> [Wide<T, L>; 13] {
-        for v in x {
-            *probe = *probe + *v * Wide::splat(T::zero());
-        }
-        self.rate(x, p)
-    }
-
-    /// The SO(3) right-hand side (`rigid::eval`, `dynamics::accelerations`
-    /// and [`crate::drag_force`], operation for operation: a change there
-    /// needs its twin here, or the bit-for-bit test fails) at stage point
-    /// `p`.
-    #[inline(always)]
-    fn rate(&self, x: &[Wide<T, L>; 13], p: usize) -> [Wide<T, L>; 13] {
-        let zero = Wide::splat(T::zero());
-        let v = [x[3], x[4], x[5]];
-        let om = [x[10], x[11], x[12]];
-        let (qw, u) = (x[6], [x[7], x[8], x[9]]);
-        // `UnitQuaternion::new_normalize`: the norm of the coordinates
-        // `[i, j, k, w]` as nalgebra's 4-vector dot product sums them.
-        let n2 = zero + ((u[0] * u[0] + u[2] * u[2]) + (u[1] * u[1] + qw * qw));
-        let n = n2.map(|v| v.sqrt());
-        let (i, j, k, w) = (u[0] / n, u[1] / n, u[2] / n, qw / n);
-        // `to_rotation_matrix`.
-        let two = Wide::splat(c::<T>(2.0));
-        let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
-        let (ij, wk, wj) = (i * j * two, w * k * two, w * j * two);
-        let (ik, jk, wi) = (i * k * two, j * k * two, w * i * two);
-        let r: M3<T, L> = [
-            [ww + ii - jj - kk, wk + ij, ik - wj],
-            [ij - wk, ww - ii + jj - kk, wi + jk],
-            [wj + ik, jk - wi, ww - ii - jj + kk],
-        ];
-        // `accelerations`.
-        let t = self.thrust[p];
-        let va = [
-            v[0] - self.wind[0],
-            v[1] - self.wind[1],
-            v[2] - self.wind[2],
-        ];
-        let mut f = [zero; 3];
-        if self.rotor_on.iter().any(|&b| b) {
-            let y = mat_vec(&r, &mat_vec(&self.rotor_drag, &tr_mat_vec(&r, &va)));
-            for kk in 0..3 {
-                f[kk] = (f[kk] - y[kk] * t).select(&self.rotor_on, f[kk]);
-            }
-        }
-        if self.parasitic_on.iter().any(|&b| b) {
-            let nv = (zero + ((va[0] * va[0] + va[1] * va[1]) + va[2] * va[2])).map(|v| v.sqrt());
-            let g = self.parasitic * nv;
-            for kk in 0..3 {
-                f[kk] = (f[kk] - va[kk] * g).select(&self.parasitic_on, f[kk]);
-            }
-        }
-        if self.quadratic_on.iter().any(|&b| b) {
-            for kk in 0..3 {
-                let q = self.quadratic[kk] * va[kk] * va[kk].map(|v| v.abs());
-                f[kk] = (f[kk] - q).select(&self.quadratic_on, f[kk]);
-            }
-        }
-        let mut acc = [zero; 3];
-        for kk in 0..3 {
-            let force = r[2][kk] * t + f[kk] + self.force[kk];
-            acc[kk] = force / self.mass;
-        }
-        acc[2] = acc[2] - self.gravity;
-        let io = mat_vec(&self.inertia, &om);
-        let l = [io[0] + zero, io[1] + zero, io[2] + self.momentum[p]];
-        let gyro = cross(&om, &l);
-        let tq = &self.torque[p];
-        let net = [
-            tq[0] + self.torque_ext[0] - gyro[0],
-            tq[1] + self.torque_ext[1] - gyro[1],
-            tq[2] + self.torque_ext[2] - gyro[2],
-        ];
-        let om_dot = mat_vec(&self.inertia_inv, &net);
-        // The quaternion's rate from the raw (unnormalized) coordinates.
-        let half = Wide::splat(c::<T>(0.5));
-        let w_dot = -((u[0] * om[0] + u[1] * om[1]) + u[2] * om[2]) * half;
-        let uc = cross(&u, &om);
-        [
-            v[0],
-            v[1],
-            v[2],
-            acc[0],
-            acc[1],
-            acc[2],
-            w_dot,
-            (om[0] * qw + uc[0]) * half,
-            (om[1] * qw + uc[1]) * half,
-            (om[2] * qw + uc[2]) * half,
-            om_dot[0],
-            om_dot[1],
-            om_dot[2],
-        ]
-    }
 }
