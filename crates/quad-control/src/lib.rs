@@ -1,5 +1,8 @@
 #![no_std]
-#![forbid(unsafe_code)]
+// No `unsafe` anywhere, except for the one call of the CARE's AVX instance
+// on x86-64 hosts with `std` (`care/isa.rs`, which allows it for itself).
+#![cfg_attr(not(all(feature = "std", target_arch = "x86_64")), forbid(unsafe_code))]
+#![cfg_attr(all(feature = "std", target_arch = "x86_64"), deny(unsafe_code))]
 //! quad-control: the `no_std`, allocation-free controller core of the quad
 //! workspace.
 //!

@@ -366,7 +366,11 @@ pub(super) fn invert<T: RealField + Copy, const D: usize>(
 /// mirroring dominate) 30 % slower (criterion medians of three
 /// interleaved runs, 25.3 us against 32.8 us), so it was not kept.
 /// Symmetry is kept to rounding level.
-pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
+///
+/// Inlined where the sign iteration has an AVX instance (`isa.rs`), so
+/// that the sweep is compiled for AVX there too.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: bool>(
     a: &mut [[T; D]; D],
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
@@ -431,24 +435,56 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
                 let f = if k == r { fr } else { T::one() / d };
                 let mut v = a[k];
                 v[k] = T::zero();
-                for (i, row) in a.iter_mut().enumerate() {
-                    let w = v[i] * f;
-                    // Hamiltonians of hover-like systems are sparse in the
-                    // first steps; skipping zero multipliers is exact.
-                    if i == k || w == T::zero() {
-                        continue;
-                    }
-                    for (x, &vv) in row.iter_mut().zip(&v) {
-                        *x -= w * vv;
-                    }
-                    row[k] = w;
-                }
-                for (x, &vv) in a[k].iter_mut().zip(&v) {
-                    *x = vv * f;
-                }
-                a[k][k] = -f;
                 nrem -= 1;
                 rem[kpos] = rem[nrem];
+                // The next pass's pivot, if it can be swept in this pass.
+                let mut second = None;
+                if FUSE && nrem > 0 {
+                    let l = rem[0];
+                    sweep_row(&mut a[l], &v, k, v[l] * f);
+                    second = fusable(a, l, &rem[..nrem], alpha);
+                }
+                match second {
+                    Some(l) => {
+                        let d2 = a[l][l];
+                        if !(abs(d2) > piv_tol) {
+                            return Err(());
+                        }
+                        det.mul(abs(d2));
+                        let g = T::one() / d2;
+                        let mut u = a[l];
+                        u[l] = T::zero();
+                        for (i, row) in a.iter_mut().enumerate() {
+                            if i != k && i != l {
+                                sweep_row2(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
+                            }
+                        }
+                        for (x, &vv) in a[k].iter_mut().zip(&v) {
+                            *x = vv * f;
+                        }
+                        a[k][k] = -f;
+                        sweep_row(&mut a[k], &u, l, u[k] * g);
+                        for (x, &uu) in a[l].iter_mut().zip(&u) {
+                            *x = uu * g;
+                        }
+                        a[l][l] = -g;
+                        nrem -= 1;
+                        rem[0] = rem[nrem];
+                    }
+                    None => {
+                        // Row rem[0] is already done if it was tried.
+                        let done = if FUSE && nrem > 0 { rem[0] } else { k };
+                        for (i, row) in a.iter_mut().enumerate() {
+                            if i != k && i != done {
+                                sweep_row(row, &v, k, v[i] * f);
+                            }
+                        }
+                        for (x, &vv) in a[k].iter_mut().zip(&v) {
+                            *x = vv * f;
+                        }
+                        a[k][k] = -f;
+                    }
+                }
             }
             Some((k, l)) => {
                 if !(lambda > piv_tol) {
@@ -502,6 +538,72 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize>(
     } else {
         Err(())
     }
+}
+
+/// Row `row` of a sweep of the 1 x 1 pivot `k`: `row -= w v`, `row[k] = w`
+/// with `w = row[k] / a_kk` the row's multiplier and `v` the pivot row with
+/// `v[k] = 0` (the `a_ij -> a_ij - a_ik a_kj / a_kk` of [`sweep_inverse`]).
+/// A zero multiplier leaves the row as it is: exact, and Hamiltonians of
+/// hover-like systems are sparse in the first steps.
+#[inline(always)]
+fn sweep_row<T: RealField + Copy, const D: usize>(row: &mut [T; D], v: &[T; D], k: usize, w: T) {
+    if w == T::zero() {
+        return;
+    }
+    for (x, &vv) in row.iter_mut().zip(v) {
+        *x -= w * vv;
+    }
+    row[k] = w;
+}
+
+/// [`sweep_row`] for the pivot `(v, k, w)` and then for `(u, l, y)`, in one
+/// pass over the row: each entry sees the same two operations in the same
+/// order, so the bits are those of two calls, with half the loads and
+/// stores. `u` is pivot `l`'s row after the sweep of `k`, and `y` the
+/// multiplier of the row after it.
+#[inline(always)]
+fn sweep_row2<T: RealField + Copy, const D: usize>(
+    row: &mut [T; D],
+    (v, k, w): (&[T; D], usize, T),
+    (u, l, y): (&[T; D], usize, T),
+) {
+    if w == T::zero() || y == T::zero() {
+        sweep_row(row, v, k, w);
+        sweep_row(row, u, l, y);
+        return;
+    }
+    for ((x, &vv), &uu) in row.iter_mut().zip(v).zip(u) {
+        *x = (*x - w * vv) - y * uu;
+    }
+    // Entry k was set to w by the first sweep before the second one
+    // subtracted from it; entry l is set by the second.
+    row[k] = w - y * u[k];
+    row[l] = y;
+}
+
+/// `Some(l)` when the Bunch-Kaufman rule of [`sweep_inverse`] takes `l`
+/// (the next unswept index, first of `rem`) as a 1 x 1 pivot from its own,
+/// already updated, row alone: its diagonal is not small against the
+/// largest off-diagonal entry of the unswept block. Otherwise the rule
+/// needs another row, which is not updated yet, and the pass sweeps one
+/// pivot. The same comparisons as the rule itself, NaN included.
+#[inline(always)]
+fn fusable<T: RealField + Copy, const D: usize>(
+    a: &[[T; D]; D],
+    l: usize,
+    rem: &[usize],
+    alpha: T,
+) -> Option<usize> {
+    let mut found = false;
+    let mut lambda = T::zero();
+    for &i in rem.iter().skip(1) {
+        let v = abs(a[l][i]);
+        if !found || v > lambda {
+            found = true;
+            lambda = v;
+        }
+    }
+    (!(found && abs(a[l][l]) < alpha * lambda)).then_some(l)
 }
 
 /// Copies the upper triangle of `a` into its lower triangle.
@@ -609,6 +711,7 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
 
 /// `x . y` with four partial sums, so that the additions do not form one
 /// latency-bound chain.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn dot<T: RealField + Copy>(x: &[T], y: &[T]) -> T {
     if x.len() < 8 {
         return x.iter().zip(y).fold(T::zero(), |s, (&p, &q)| s + p * q);
@@ -635,7 +738,25 @@ fn dot<T: RealField + Copy>(x: &[T], y: &[T]) -> T {
 /// `x` receives the `N x N` solution. A diagonal entry of `R` not above
 /// `rank_tol` means numerical rank deficiency (`None`); otherwise returns
 /// the Frobenius norm of the residual `M X - Y`.
+///
+/// On x86-64 hosts with `std`, an instance compiled for AVX runs where the
+/// processor has it (`isa.rs`; the same bits).
 pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
+    m: &mut [[T; H]; N],
+    y: &mut [[T; H]; N],
+    x: &mut [[T; N]; N],
+    rank_tol: T,
+) -> Option<T> {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if let Some(r) = super::isa::lstsq(m, y, x, rank_tol) {
+        return r;
+    }
+    lstsq_body(m, y, x, rank_tol)
+}
+
+/// [`lstsq`] itself, inlined into the AVX instance where there is one.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize>(
     m: &mut [[T; H]; N],
     y: &mut [[T; H]; N],
     x: &mut [[T; N]; N],
@@ -706,7 +827,12 @@ mod tests {
                 }
             }
             let mut w = a;
-            let det = sweep_inverse(&mut w, 1e-14).unwrap();
+            let det = sweep_inverse::<_, D, false>(&mut w, 1e-14).unwrap();
+            let mut w2 = a;
+            let det2 = sweep_inverse::<_, D, true>(&mut w2, 1e-14).unwrap();
+            // Two pivots per pass where possible: the same bits.
+            assert_eq!(w, w2, "D {D} case {case}");
+            assert_eq!(det.root(D), det2.root(D));
             let mut prod = [[0.0; D]; D];
             matmul(&mut prod, &a, &w);
             for (i, row) in prod.iter().enumerate() {
@@ -737,11 +863,11 @@ mod tests {
     #[test]
     fn singular_matrices_are_refused() {
         let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
-        assert!(sweep_inverse(&mut a, 1e-14).is_err());
+        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
         let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
         assert!(invert(&mut a, 1e-14).is_err());
         let mut a = [[0.0f64, 0.0], [0.0, 0.0]];
-        assert!(sweep_inverse(&mut a, 1e-14).is_err());
+        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
         let mut a = [[f64::NAN, 0.0], [0.0, 1.0]];
         assert!(invert(&mut a, 1e-14).is_err());
     }

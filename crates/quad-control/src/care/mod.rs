@@ -332,6 +332,8 @@ mod dw;
 mod error;
 mod gain;
 mod graph;
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+mod isa;
 mod partition;
 mod sign;
 

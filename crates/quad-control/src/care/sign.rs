@@ -179,7 +179,31 @@ fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
 ///
 /// On entry `z` holds `J H`; on success it holds `J sign(H)` (symmetrized)
 /// and the result is the number of Newton steps.
+///
+/// On x86-64 hosts with the `std` feature an instance compiled for AVX is
+/// run where the processor has it (`isa.rs`: the same bits, fewer
+/// instructions).
 pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usize>(
+    z: &mut [[T; D]; D],
+    cfg: &SignCfg<T>,
+) -> Result<u32, SignFail> {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if let Some(r) = super::isa::hamiltonian_sign::<T, N, D>(z, cfg) {
+        return r;
+    }
+    hamiltonian_sign_body::<T, N, D, false>(z, cfg)
+}
+
+/// [`hamiltonian_sign`] itself. Inlined (with the sweep) into the
+/// instance compiled for AVX where there is one: a function compiled for a
+/// target feature passes it on only to what it inlines.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn hamiltonian_sign_body<
+    T: RealField + Copy,
+    const N: usize,
+    const D: usize,
+    const FUSE: bool,
+>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
 ) -> Result<u32, SignFail> {
@@ -190,7 +214,8 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
     for k in 0..cfg.max_iter {
         // w = -Z^-1.
         let mut w = *z;
-        let det = sweep_inverse(&mut w, piv_tol(nz2, D)).map_err(|()| SignFail::Singular)?;
+        let det = sweep_inverse::<T, D, FUSE>(&mut w, piv_tol(nz2, D))
+            .map_err(|()| SignFail::Singular)?;
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
             norm2(&w)
         } else {
