@@ -776,15 +776,28 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize>(
         let tau = -T::one() / (alpha * v[0]);
         rdiag[k] = alpha;
         let v: &[T] = v;
-        let apply = |col: &mut [T; H]| {
+        // A function inlined where there is an AVX instance (`isa.rs`),
+        // which must contain this, its hot part; a closure passed to
+        // `for_each` was not inlined.
+        #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+        fn reflect<T: RealField + Copy, const H: usize>(
+            col: &mut [T; H],
+            k: usize,
+            v: &[T],
+            tau: T,
+        ) {
             let col = &mut col[k..];
             let s = dot(col, v) * tau;
             for (cv, &vv) in col.iter_mut().zip(v) {
                 *cv -= s * vv;
             }
-        };
-        rest.iter_mut().for_each(apply);
-        y.iter_mut().for_each(apply);
+        }
+        for col in rest.iter_mut() {
+            reflect(col, k, v, tau);
+        }
+        for col in y.iter_mut() {
+            reflect(col, k, v, tau);
+        }
     }
     let mut rinv = [T::zero(); N];
     for (ri, &d) in rinv.iter_mut().zip(&rdiag) {

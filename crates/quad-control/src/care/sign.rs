@@ -20,6 +20,21 @@
 //! `1e-3`, `1e-5` or to the end changed no count. The quadratic phase
 //! needs its last step (a change of `4e-5` leaves an error of about
 //! `2e-9`), so the determinantal scale stays.
+//!
+//! Where the dense 12 x 4 solve's time goes (`examples/care_loop.rs`
+//! under `perf record`, SSE2 baseline, 36 us a solve): the six sweeps of
+//! order 24 55 %, the rest of the six Newton steps 9 %, the extraction's
+//! least squares 9 %, the factor of `R` and `G` 5 %, evaluating the
+//! residual 3 %, everything else (validation, unit scale, coupling
+//! graph, certificate, gain, copies) under 2 % each; no refinement step,
+//! no Lyapunov solve, no second balancing attempt and no fallback
+//! certificate are taken. The sweep is bound by the instructions SSE2
+//! needs per entry, which is why an instance compiled for AVX
+//! (`isa.rs`) runs where the processor has it: 36 -> 28 us, the same
+//! bits. Finding the Bunch-Kaufman `lambda` by a branch-free maximum over
+//! the row before searching its position made the solve 10 % slower:
+//! the diagonal pivot is rejected in 38 % of the passes of this problem,
+//! and those then search twice.
 
 use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, symmetrize, AbsDet};
 use super::SignScaling;
@@ -402,6 +417,47 @@ mod tests {
         assert_eq!(s.done(1.0, f64::NAN), Err(SignFail::NonFinite));
         // A vanished iterate is singular, not an overflow.
         assert_eq!(s.done(1.0, 0.0), Err(SignFail::Singular));
+    }
+
+    /// The instance for the build's baseline target (one pivot per sweep
+    /// pass) and the one with two pivots per pass (the AVX instance's, and
+    /// the dispatch itself) give the same bits: host tests run with `std`,
+    /// so the dispatch alone would leave the baseline untested on AVX
+    /// machines.
+    fn sign_instances_agree<const N: usize, const D: usize>(seed: u64) {
+        let mut rng = quad_testkit::rng::Rng::new(seed);
+        let cfg = SignCfg {
+            max_iter: 40,
+            tol: f64::EPSILON.sqrt(),
+            scaling: SignScaling::Determinant,
+        };
+        let mut solved = 0;
+        for case in 0..10 {
+            let mut z = [[0.0f64; D]; D];
+            for i in 0..D {
+                for j in i..D {
+                    let v = rng.signed();
+                    z[i][j] = v;
+                    z[j][i] = v;
+                }
+            }
+            let (mut one, mut two, mut disp) = (z, z, z);
+            let r1 = hamiltonian_sign_body::<f64, N, D, false>(&mut one, &cfg);
+            let r2 = hamiltonian_sign_body::<f64, N, D, true>(&mut two, &cfg);
+            let r3 = hamiltonian_sign::<f64, N, D>(&mut disp, &cfg);
+            solved += usize::from(r1.is_ok());
+            assert_eq!((r1, one), (r2, two), "D {D} case {case}");
+            assert_eq!((r1, one), (r3, disp), "D {D} case {case}");
+        }
+        // Not a comparison of failures only.
+        assert!(solved >= 5, "D {D}: {solved} of 10 solved");
+    }
+
+    #[test]
+    fn sign_iteration_instances_give_the_same_bits() {
+        sign_instances_agree::<12, 24>(0x5157_0001_0000_0024);
+        sign_instances_agree::<4, 8>(0x5157_0001_0000_0008);
+        sign_instances_agree::<9, 18>(0x5157_0001_0000_0018);
     }
 
     #[test]
