@@ -748,8 +748,10 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
     rank_tol: T,
 ) -> Option<T> {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if let Some(r) = super::isa::lstsq(m, y, x, rank_tol) {
-        return r;
+    if H >= super::isa::MIN_ORDER {
+        if let Some(r) = super::isa::lstsq(m, y, x, rank_tol) {
+            return r;
+        }
     }
     lstsq_body(m, y, x, rank_tol)
 }

@@ -22,6 +22,13 @@ use super::dense::lstsq_body;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignFail};
 use nalgebra::RealField;
 
+/// Smallest Hamiltonian order given to the AVX instances. A 2 x 2 block
+/// of rows (order 4, a 2-state block) fills one AVX register and gains
+/// nothing, and the feature test and the extra call cost it time:
+/// criterion `care/n2_double_integrator_f64`, three interleaved runs,
+/// 0.93 us without the AVX instance, 0.98 us with it.
+pub(super) const MIN_ORDER: usize = 8;
+
 /// Whether the processor has AVX (and the OS saves its registers).
 #[inline]
 fn avx() -> bool {

@@ -203,8 +203,10 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
     cfg: &SignCfg<T>,
 ) -> Result<u32, SignFail> {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if let Some(r) = super::isa::hamiltonian_sign::<T, N, D>(z, cfg) {
-        return r;
+    if D >= super::isa::MIN_ORDER {
+        if let Some(r) = super::isa::hamiltonian_sign::<T, N, D>(z, cfg) {
+            return r;
+        }
     }
     hamiltonian_sign_body::<T, N, D, false>(z, cfg)
 }
