@@ -368,7 +368,6 @@ fn carex_stiff_magnetic_tape() {
 /// `4.2e-14`).
 #[test]
 fn carex_stiff_magnetic_tape_default_eps() {
-    let (a, b, q, r) = carex_2_7(1e-6);
     #[rustfmt::skip]
     let reference = Matrix4::new(
         7.384024666562047, 5.904762055279349, 3.993082344195148e-6, 1e-6,
@@ -376,15 +375,7 @@ fn carex_stiff_magnetic_tape_default_eps() {
         3.993082344195148e-6, 3.799698859041791e-6, 1.0402935802354252e-6, 1.8035961902063097e-7,
         1e-6, 8.612347182665607e-7, 1.8035961902063097e-7, 4.6187574179129045e-8,
     );
-    let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
-    assert!(sol.residual <= 1e-12, "{:e}", sol.residual);
-    let err = (sol.p - reference).norm() / reference.norm();
-    assert!(err <= 1e-13, "P off by {err:e}");
-    // Entry by entry, so that the small entries of the fast states count.
-    for (got, want) in sol.p.iter().zip(reference.iter()) {
-        assert_relative(*got, *want, 1e-10, "P entry");
-    }
-    assert!(spectral_abscissa(&(a - b * sol.k)) < 0.0);
+    assert_stiff_tape_solution(1e-6, &reference);
 }
 
 /// CAREX 2.7 at `eps = 1e-8` (time scales `1e8` apart; Abels & Benner,
@@ -402,7 +393,6 @@ fn carex_stiff_magnetic_tape_default_eps() {
 /// reference.
 #[test]
 fn carex_stiff_magnetic_tape_1e_8() {
-    let (a, b, q, r) = carex_2_7(1e-8);
     #[rustfmt::skip]
     let reference = Matrix4::new(
         7.3840231195112915, 5.904759465895453, 3.9930817530458407e-8, 1e-8,
@@ -410,6 +400,15 @@ fn carex_stiff_magnetic_tape_1e_8() {
         3.9930817530458407e-8, 3.799697390373717e-8, 1.0402910291743687e-8, 1.8035900056761555e-9,
         1e-8, 8.612344092084964e-9, 1.8035900056761555e-9, 4.618741929801017e-10,
     );
+    assert_stiff_tape_solution(1e-8, &reference);
+}
+
+/// CAREX 2.7 at `eps` solved to a relative residual of `1e-12` with a
+/// Hurwitz closed loop, and `P` within `1e-13` of `reference` as a whole
+/// and `1e-10` entry by entry, so that the small entries of the fast
+/// states count.
+fn assert_stiff_tape_solution(eps: f64, reference: &Matrix4<f64>) {
+    let (a, b, q, r) = carex_2_7(eps);
     let sol = solve(&a, &b, &q, &r, &opts()).unwrap();
     assert!(sol.residual <= 1e-12, "{:e}", sol.residual);
     let err = (sol.p - reference).norm() / reference.norm();
