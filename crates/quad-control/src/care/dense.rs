@@ -394,17 +394,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
         // Usually r is the pivot: start the division now so that its
         // latency overlaps the search below.
         let fr = T::one() / a[r][r];
-        let mut s = D;
-        let mut si = 0;
-        let mut lambda = T::zero();
-        for (t, &i) in rem[..nrem].iter().enumerate().skip(1) {
-            let v = abs(a[r][i]);
-            if s == D || v > lambda {
-                s = i;
-                si = t;
-                lambda = v;
-            }
-        }
+        let (s, si, lambda) = largest_off_diagonal(a, r, &rem[..nrem]).unwrap_or((D, 0, T::zero()));
         let mut pivot2 = None;
         let mut k = r;
         let mut kpos = 0;
@@ -594,16 +584,33 @@ fn fusable<T: RealField + Copy, const D: usize>(
     rem: &[usize],
     alpha: T,
 ) -> Option<usize> {
-    let mut found = false;
-    let mut lambda = T::zero();
-    for &i in rem.iter().skip(1) {
-        let v = abs(a[l][i]);
-        if !found || v > lambda {
-            found = true;
-            lambda = v;
+    let small = match largest_off_diagonal(a, l, rem) {
+        Some((_, _, lambda)) => abs(a[l][l]) < alpha * lambda,
+        None => false,
+    };
+    (!small).then_some(l)
+}
+
+/// Bunch-Kaufman's `lambda` for the next unswept index `r = rem[0]`: the
+/// largest `|a[r][i]|` over the other unswept indices `i = rem[t]`,
+/// `t >= 1`, as `(i, t, lambda)`, the first on ties (and a NaN first
+/// entry kept, so that the pivot test fails on it); `None` when `r` is the
+/// last one.
+#[inline(always)]
+fn largest_off_diagonal<T: RealField + Copy, const D: usize>(
+    a: &[[T; D]; D],
+    r: usize,
+    rem: &[usize],
+) -> Option<(usize, usize, T)> {
+    let mut best: Option<(usize, usize, T)> = None;
+    for (t, &i) in rem.iter().enumerate().skip(1) {
+        let v = abs(a[r][i]);
+        match best {
+            Some((_, _, lambda)) if !(v > lambda) => {}
+            _ => best = Some((i, t, v)),
         }
     }
-    (!(found && abs(a[l][l]) < alpha * lambda)).then_some(l)
+    best
 }
 
 /// Copies the upper triangle of `a` into its lower triangle.
