@@ -49,7 +49,7 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
 /// The sign iteration and the sweep it inlines, compiled for AVX. With 16
 /// vector registers of four entries, the rows of two pivots of order 24
 /// stay in registers, so the sweep takes two 1 x 1 pivots per pass where
-/// the Bunch-Kaufman rule allows (`dense::sweep_row2`: half the loads and
+/// the Bunch-Kaufman rule allows (`sweep::sweep_row2`: half the loads and
 /// stores, the same bits); with SSE2's 16 registers of two entries they do
 /// not, and a pass per pivot measured faster there (`sweep_inverse`).
 #[target_feature(enable = "avx")]

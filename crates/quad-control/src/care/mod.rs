@@ -341,6 +341,7 @@ mod graph;
 mod isa;
 mod partition;
 mod sign;
+mod sweep;
 
 #[cfg(test)]
 mod tests;

@@ -36,7 +36,8 @@
 //! the diagonal pivot is rejected in 38 % of the passes of this problem,
 //! and those then search twice.
 
-use super::dense::{c, invert, matmul, norm2, sqrt, sweep_inverse, symmetrize, AbsDet};
+use super::dense::{c, invert, matmul, norm2, sqrt, symmetrize, AbsDet};
+use super::sweep::sweep_inverse;
 use super::SignScaling;
 use nalgebra::RealField;
 

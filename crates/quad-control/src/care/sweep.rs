@@ -1,0 +1,367 @@
+//! The symmetric sweep that inverts each iterate of the sign iteration.
+
+use super::dense::{abs, c, AbsDet};
+use nalgebra::{ComplexField, RealField};
+
+/// Overwrites the symmetric `a` with `-a^-1` and returns `|det a|`.
+///
+/// The symmetric Gauss-Jordan sweep (Goodnight 1979, "A tutorial on the
+/// SWEEP operator"): sweeping pivot `k` maps `a_kk -> -1/a_kk`,
+/// `a_ik, a_ki -> a_ik / a_kk` and `a_ij -> a_ij - a_ik a_kj / a_kk`, which
+/// keeps the matrix symmetric. Sweeps commute, so pivots can be taken in any
+/// order and no rows are swapped; they are chosen by the Bunch-Kaufman rule
+/// (Bunch & Kaufman 1977, "Some stable methods for calculating inertia and
+/// solving symmetric linear systems"), with a 2 x 2 pivot block where the
+/// diagonal is small against the off-diagonal, as in the indefinite `J H`.
+///
+/// Both triangles are stored and updated: updating only one would halve the
+/// multiply-adds, but rows of varying length cost more in loop overhead than
+/// the saved arithmetic for these orders, while full rows of compile-time
+/// length vectorize completely: on the 24 x 24 kernel full rows measured
+/// faster than the upper triangle alone (`BENCHMARKS.md`, section "CARE
+/// solve times", has what the solver takes). Issue 21 tried two upper
+/// storages for orders from 16 on, on the dense 12-state, 4-input problem
+/// of `benches/care.rs` (6 sweeps of order 24 per solve, about 54 % of the
+/// solve's samples): the exact upper triangle in chunks of 4 columns (row
+/// `i` from column `i - i % 4` on, runtime lengths) and three row groups
+/// of `D / 3`, each row updated from its group's first column on
+/// (compile-time lengths, 2/3 of the multiply-adds). Task clock of 3000
+/// f64 solves, median of 30 interleaved runs: full rows 130.4 ms, chunks
+/// 155.5 ms, groups 125.6 ms (-3.7 %); criterion medians on a loaded
+/// machine, three runs each, groups over full rows: f64 0.97, f32 1.10,
+/// with a spread of 7 % on kernels the change did not touch. The
+/// multiply-adds are not all of a sweep's time (the pivot search, the row
+/// copy and the multipliers stay), and a gain that small did not justify
+/// a second storage, so the full rows stay. Issue 21 also tried sweeping
+/// two 1 x 1 pivots in one pass over the rows (the second pivot's row
+/// updated first, taken when the Bunch-Kaufman rule accepts it from that
+/// row alone; same operations per entry, the same bits): task clock of
+/// 3000 dense 12 x 4 solves, median of 21 interleaved runs, 43.4 us one
+/// pivot per pass against 47.7 us two (the row copies it needs cost more
+/// than the loads and stores it saves in SSE2), so it was not kept. The
+/// whole solve as it stands, built for `x86-64-v3` (AVX2), took 27.3 us
+/// against 36.1 us for the default `x86-64` target (SSE2). Issue 21's
+/// third session kept rows of order >= 16 in groups of 4 (row `i` from
+/// column `i - i % 4` on, entries left of it read from their mirror, one
+/// compile-time length per group through a const-generic row kernel per
+/// group, 58 % of the multiply-adds at order 24, the left parts mirrored
+/// in at the end) and searched a gathered copy of the pivot row: dense
+/// 12 x 4 about 4 % faster (3000-solve loop, 40 interleaved runs: median
+/// 41.3 us against 43.0 us), but the undecoupled 12-state hover problem
+/// (`care/hover12_f64_no_decoupling`, a sparse Hamiltonian of order 24
+/// whose zero multipliers skip most row updates, so the gathers and the
+/// mirroring dominate) 30 % slower (criterion medians of three
+/// interleaved runs, 25.3 us against 32.8 us), so it was not kept.
+/// Symmetry is kept to rounding level.
+///
+/// Inlined where the sign iteration has an AVX instance (`isa.rs`), so
+/// that the sweep is compiled for AVX there too.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: bool>(
+    a: &mut [[T; D]; D],
+    piv_tol: T,
+) -> Result<AbsDet<T>, ()> {
+    let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
+    // The unswept indices; sweeping one swap-removes it.
+    let mut rem = [0usize; D];
+    for (i, r) in rem.iter_mut().enumerate() {
+        *r = i;
+    }
+    let mut nrem = D;
+    let mut det = AbsDet::one();
+    // Each pass sweeps one or two indices.
+    for _ in 0..D {
+        if nrem == 0 {
+            break;
+        }
+        // Bunch-Kaufman: r is the next unswept index; lambda the largest
+        // off-diagonal entry in its row of the unswept block, at s.
+        let r = rem[0];
+        let arr = abs(a[r][r]);
+        // Usually r is the pivot: start the division now so that its
+        // latency overlaps the search below.
+        let fr = T::one() / a[r][r];
+        let (s, si, lambda) = largest_off_diagonal(a, r, &rem[..nrem]).unwrap_or((D, 0, T::zero()));
+        let mut pivot2 = None;
+        let mut k = r;
+        let mut kpos = 0;
+        if s != D && arr < alpha * lambda {
+            let mut sigma = T::zero();
+            for &i in &rem[..nrem] {
+                if i != s {
+                    sigma = sigma.max(abs(a[s][i]));
+                }
+            }
+            if arr * sigma >= alpha * lambda * lambda {
+                k = r;
+            } else if abs(a[s][s]) >= alpha * sigma {
+                k = s;
+                kpos = si;
+            } else {
+                pivot2 = Some((r, s));
+            }
+        }
+        match pivot2 {
+            None => {
+                let d = a[k][k];
+                // Written so that NaN fails too.
+                if !(abs(d) > piv_tol) {
+                    return Err(());
+                }
+                det.mul(abs(d));
+                let f = if k == r { fr } else { T::one() / d };
+                let mut v = a[k];
+                v[k] = T::zero();
+                nrem -= 1;
+                rem[kpos] = rem[nrem];
+                // The next pass's pivot, if it can be swept in this pass.
+                let mut second = None;
+                if FUSE && nrem > 0 {
+                    let l = rem[0];
+                    sweep_row(&mut a[l], &v, k, v[l] * f);
+                    second = fusable(a, l, &rem[..nrem], alpha);
+                }
+                match second {
+                    Some(l) => {
+                        let d2 = a[l][l];
+                        if !(abs(d2) > piv_tol) {
+                            return Err(());
+                        }
+                        det.mul(abs(d2));
+                        let g = T::one() / d2;
+                        let mut u = a[l];
+                        u[l] = T::zero();
+                        for (i, row) in a.iter_mut().enumerate() {
+                            if i != k && i != l {
+                                sweep_row2(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
+                            }
+                        }
+                        for (x, &vv) in a[k].iter_mut().zip(&v) {
+                            *x = vv * f;
+                        }
+                        a[k][k] = -f;
+                        sweep_row(&mut a[k], &u, l, u[k] * g);
+                        for (x, &uu) in a[l].iter_mut().zip(&u) {
+                            *x = uu * g;
+                        }
+                        a[l][l] = -g;
+                        nrem -= 1;
+                        rem[0] = rem[nrem];
+                    }
+                    None => {
+                        // Row rem[0] is already done if it was tried.
+                        let done = if FUSE && nrem > 0 { rem[0] } else { k };
+                        for (i, row) in a.iter_mut().enumerate() {
+                            if i != k && i != done {
+                                sweep_row(row, &v, k, v[i] * f);
+                            }
+                        }
+                        for (x, &vv) in a[k].iter_mut().zip(&v) {
+                            *x = vv * f;
+                        }
+                        a[k][k] = -f;
+                    }
+                }
+            }
+            Some((k, l)) => {
+                if !(lambda > piv_tol) {
+                    return Err(());
+                }
+                let (e11, e12, e22) = (a[k][k], a[k][l], a[l][l]);
+                // Bunch-Kaufman bounds |det E| below by (1 - alpha^2) lambda^2.
+                let de = e11 * e22 - e12 * e12;
+                if !(abs(de) > T::zero()) {
+                    return Err(());
+                }
+                det.mul(abs(de));
+                let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
+                let (mut v1, mut v2) = (a[k], a[l]);
+                for v in [&mut v1, &mut v2] {
+                    v[k] = T::zero();
+                    v[l] = T::zero();
+                }
+                for (i, row) in a.iter_mut().enumerate() {
+                    if i == k || i == l {
+                        continue;
+                    }
+                    let w1 = v1[i] * f11 + v2[i] * f12;
+                    let w2 = v1[i] * f12 + v2[i] * f22;
+                    for ((x, &p), &q) in row.iter_mut().zip(&v1).zip(&v2) {
+                        *x -= w1 * p + w2 * q;
+                    }
+                    row[k] = w1;
+                    row[l] = w2;
+                }
+                for j in 0..D {
+                    let (p, q) = (v1[j], v2[j]);
+                    a[k][j] = p * f11 + q * f12;
+                    a[l][j] = p * f12 + q * f22;
+                }
+                a[k][k] = -f11;
+                a[k][l] = -f12;
+                a[l][k] = -f12;
+                a[l][l] = -f22;
+                // r = rem[0], s = rem[si] with si >= 1: remove the later one
+                // first so that the earlier position stays valid.
+                nrem -= 1;
+                rem[si] = rem[nrem];
+                nrem -= 1;
+                rem[0] = rem[nrem];
+            }
+        }
+    }
+    if nrem == 0 {
+        Ok(det)
+    } else {
+        Err(())
+    }
+}
+
+/// Row `row` of a sweep of the 1 x 1 pivot `k`: `row -= w v`, `row[k] = w`
+/// with `w = row[k] / a_kk` the row's multiplier and `v` the pivot row with
+/// `v[k] = 0` (the `a_ij -> a_ij - a_ik a_kj / a_kk` of [`sweep_inverse`]).
+/// A zero multiplier leaves the row as it is: exact, and Hamiltonians of
+/// hover-like systems are sparse in the first steps.
+#[inline(always)]
+fn sweep_row<T: RealField + Copy, const D: usize>(row: &mut [T; D], v: &[T; D], k: usize, w: T) {
+    if w == T::zero() {
+        return;
+    }
+    for (x, &vv) in row.iter_mut().zip(v) {
+        *x -= w * vv;
+    }
+    row[k] = w;
+}
+
+/// [`sweep_row`] for the pivot `(v, k, w)` and then for `(u, l, y)`, in one
+/// pass over the row: each entry sees the same two operations in the same
+/// order, so the bits are those of two calls, with half the loads and
+/// stores. `u` is pivot `l`'s row after the sweep of `k`, and `y` the
+/// multiplier of the row after it.
+#[inline(always)]
+fn sweep_row2<T: RealField + Copy, const D: usize>(
+    row: &mut [T; D],
+    (v, k, w): (&[T; D], usize, T),
+    (u, l, y): (&[T; D], usize, T),
+) {
+    if w == T::zero() || y == T::zero() {
+        sweep_row(row, v, k, w);
+        sweep_row(row, u, l, y);
+        return;
+    }
+    for ((x, &vv), &uu) in row.iter_mut().zip(v).zip(u) {
+        *x = (*x - w * vv) - y * uu;
+    }
+    // Entry k was set to w by the first sweep before the second one
+    // subtracted from it; entry l is set by the second.
+    row[k] = w - y * u[k];
+    row[l] = y;
+}
+
+/// `Some(l)` when the Bunch-Kaufman rule of [`sweep_inverse`] takes `l`
+/// (the next unswept index, first of `rem`) as a 1 x 1 pivot from its own,
+/// already updated, row alone: its diagonal is not small against the
+/// largest off-diagonal entry of the unswept block. Otherwise the rule
+/// needs another row, which is not updated yet, and the pass sweeps one
+/// pivot. The same comparisons as the rule itself, NaN included.
+#[inline(always)]
+fn fusable<T: RealField + Copy, const D: usize>(
+    a: &[[T; D]; D],
+    l: usize,
+    rem: &[usize],
+    alpha: T,
+) -> Option<usize> {
+    let small = match largest_off_diagonal(a, l, rem) {
+        Some((_, _, lambda)) => abs(a[l][l]) < alpha * lambda,
+        None => false,
+    };
+    (!small).then_some(l)
+}
+
+/// Bunch-Kaufman's `lambda` for the next unswept index `r = rem[0]`: the
+/// largest `|a[r][i]|` over the other unswept indices `i = rem[t]`,
+/// `t >= 1`, as `(i, t, lambda)`, the first on ties (and a NaN first
+/// entry kept, so that the pivot test fails on it); `None` when `r` is the
+/// last one.
+#[inline(always)]
+fn largest_off_diagonal<T: RealField + Copy, const D: usize>(
+    a: &[[T; D]; D],
+    r: usize,
+    rem: &[usize],
+) -> Option<(usize, usize, T)> {
+    let mut best: Option<(usize, usize, T)> = None;
+    for (t, &i) in rem.iter().enumerate().skip(1) {
+        let v = abs(a[r][i]);
+        match best {
+            Some((_, _, lambda)) if !(v > lambda) => {}
+            _ => best = Some((i, t, v)),
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dense::{invert, matmul};
+    use super::*;
+    use quad_testkit::rng::Rng;
+
+    fn check_sweep<const D: usize>(seed: u64) {
+        // Zero diagonal forces 2 x 2 pivots; the rest is a generic
+        // indefinite matrix.
+        let mut rng = Rng::new(seed);
+        let mut u = || rng.signed();
+        for case in 0..20 {
+            let mut a = [[0.0f64; D]; D];
+            for i in 0..D {
+                for j in i..D {
+                    let v = u();
+                    a[i][j] = v;
+                    a[j][i] = v;
+                }
+                if case % 2 == 0 {
+                    a[i][i] = 0.0;
+                }
+            }
+            let mut w = a;
+            let det = sweep_inverse::<_, D, false>(&mut w, 1e-14).unwrap();
+            let mut w2 = a;
+            let det2 = sweep_inverse::<_, D, true>(&mut w2, 1e-14).unwrap();
+            // Two pivots per pass where possible: the same bits.
+            assert_eq!(w, w2, "D {D} case {case}");
+            assert_eq!(det.root(D), det2.root(D));
+            let mut prod = [[0.0; D]; D];
+            matmul(&mut prod, &a, &w);
+            for (i, row) in prod.iter().enumerate() {
+                for (j, &v) in row.iter().enumerate() {
+                    let want = if i == j { -1.0 } else { 0.0 };
+                    assert!(
+                        (v - want).abs() < 1e-10,
+                        "D {D} case {case}: {v} at {i},{j}"
+                    );
+                }
+            }
+            let mut g = a;
+            let det_gj = invert(&mut g, 1e-14).unwrap();
+            let (r1, r2) = (det.root(D).unwrap(), det_gj.root(D).unwrap());
+            assert!((r1 - r2).abs() < 1e-12 * r2);
+        }
+    }
+
+    #[test]
+    fn sweep_inverts_symmetric_indefinite_matrices() {
+        check_sweep::<8>(0x1234_5678_9abc_def1);
+        // The order of a dense 12-state block, and one that is not a
+        // multiple of 4.
+        check_sweep::<24>(0x0bad_cafe_1234_5678);
+        check_sweep::<18>(0x5eed_0f18_0000_0001);
+    }
+
+    #[test]
+    fn singular_matrices_are_refused() {
+        let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
+        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
+        let mut a = [[0.0f64, 0.0], [0.0, 0.0]];
+        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
+    }
+}
