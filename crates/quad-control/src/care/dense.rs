@@ -15,6 +15,52 @@ pub(super) const NTOTAL: usize = 16;
 /// Largest number of inputs.
 pub(super) const MMAX: usize = 4;
 
+/// How an instance of the hot kernels (the sign iteration with its sweep,
+/// the least squares) is compiled: [`Baseline`] everywhere, and on x86-64
+/// hosts with `std` a vector instance chosen at run time (`isa.rs`).
+pub(super) trait Isa {
+    /// Sweep two 1 x 1 pivots per pass where the pivoting rule allows
+    /// (`sweep::sweep_row2`): the same bits, half the loads and stores,
+    /// which pays only with registers wide enough to hold two pivot rows.
+    const FUSE: bool;
+    /// Fuse `a b + c` into one rounding ([`madd`]): fewer instructions and
+    /// a different last bit, so only for instances compiled for FMA.
+    const FMA: bool;
+}
+
+/// The instance for the build's own target.
+pub(super) struct Baseline;
+
+impl Isa for Baseline {
+    const FUSE: bool = false;
+    const FMA: bool = false;
+}
+
+/// Test instances: [`Baseline`] with two pivots per sweep pass, which must
+/// give its bits, and with FMA too, which the [`Isa`] instance compiled
+/// for AVX2 and FMA must give bit for bit (a fused multiply-add rounds the
+/// same in software and in hardware), on any host.
+#[cfg(test)]
+pub(super) struct Fused<const FMA: bool>;
+
+#[cfg(test)]
+impl<const FMA_: bool> Isa for Fused<FMA_> {
+    const FUSE: bool = true;
+    const FMA: bool = FMA_;
+}
+
+/// `a b + c`, with one rounding in an instance compiled for FMA
+/// ([`Isa::FMA`]) and two otherwise. `madd(-w, v, x)` without FMA has the
+/// bits of `x - w v`: negation is exact and addition commutes.
+#[inline(always)]
+pub(super) fn madd<T: RealField + Copy, I: Isa>(a: T, b: T, c: T) -> T {
+    if I::FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
 #[inline(always)]
 pub(super) fn abs<T: RealField + Copy>(x: T) -> T {
     <T as ComplexField>::abs(x)
@@ -422,20 +468,23 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
 /// `x . y` with four partial sums, so that the additions do not form one
 /// latency-bound chain.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-fn dot<T: RealField + Copy>(x: &[T], y: &[T]) -> T {
+fn dot<T: RealField + Copy, I: Isa>(x: &[T], y: &[T]) -> T {
     if x.len() < 8 {
-        return x.iter().zip(y).fold(T::zero(), |s, (&p, &q)| s + p * q);
+        return x
+            .iter()
+            .zip(y)
+            .fold(T::zero(), |s, (&p, &q)| madd::<T, I>(p, q, s));
     }
     let mut acc = [T::zero(); 4];
     let split = x.len() - x.len() % 4;
     for (xs, ys) in x[..split].chunks_exact(4).zip(y.chunks_exact(4)) {
         for ((a, &p), &q) in acc.iter_mut().zip(xs).zip(ys) {
-            *a += p * q;
+            *a = madd::<T, I>(p, q, *a);
         }
     }
     let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
     for (&p, &q) in x[split..].iter().zip(y.get(split..).unwrap_or(&[])) {
-        s += p * q;
+        s = madd::<T, I>(p, q, s);
     }
     s
 }
@@ -463,12 +512,12 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
             return r;
         }
     }
-    lstsq_body(m, y, x, rank_tol)
+    lstsq_body::<T, H, N, Baseline>(m, y, x, rank_tol)
 }
 
 /// [`lstsq`] itself, inlined into the AVX instance where there is one.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize>(
+pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I: Isa>(
     m: &mut [[T; H]; N],
     y: &mut [[T; H]; N],
     x: &mut [[T; N]; N],
@@ -478,7 +527,7 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize>(
     for k in 0..N {
         let (done, rest) = m.split_at_mut(k + 1);
         let v = &mut done[k][k..];
-        let nrm = sqrt(dot(v, v));
+        let nrm = sqrt(dot::<T, I>(v, v));
         if !(nrm > rank_tol) {
             return None;
         }
@@ -492,23 +541,23 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize>(
         // which must contain this, its hot part; a closure passed to
         // `for_each` was not inlined.
         #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-        fn reflect<T: RealField + Copy, const H: usize>(
+        fn reflect<T: RealField + Copy, const H: usize, I: Isa>(
             col: &mut [T; H],
             k: usize,
             v: &[T],
             tau: T,
         ) {
             let col = &mut col[k..];
-            let s = dot(col, v) * tau;
+            let s = dot::<T, I>(col, v) * tau;
             for (cv, &vv) in col.iter_mut().zip(v) {
-                *cv -= s * vv;
+                *cv = madd::<T, I>(-s, vv, *cv);
             }
         }
         for col in rest.iter_mut() {
-            reflect(col, k, v, tau);
+            reflect::<T, H, I>(col, k, v, tau);
         }
         for col in y.iter_mut() {
-            reflect(col, k, v, tau);
+            reflect::<T, H, I>(col, k, v, tau);
         }
     }
     let mut rinv = [T::zero(); N];

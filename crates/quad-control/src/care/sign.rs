@@ -36,7 +36,7 @@
 //! the diagonal pivot is rejected in 38 % of the passes of this problem,
 //! and those then search twice.
 
-use super::dense::{c, invert, matmul, norm2, sqrt, symmetrize, AbsDet};
+use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::sweep::sweep_inverse;
 use super::SignScaling;
 use nalgebra::RealField;
@@ -209,19 +209,14 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
             return r;
         }
     }
-    hamiltonian_sign_body::<T, N, D, false>(z, cfg)
+    hamiltonian_sign_body::<T, N, D, Baseline>(z, cfg)
 }
 
 /// [`hamiltonian_sign`] itself. Inlined (with the sweep) into the
 /// instance compiled for AVX where there is one: a function compiled for a
 /// target feature passes it on only to what it inlines.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-pub(super) fn hamiltonian_sign_body<
-    T: RealField + Copy,
-    const N: usize,
-    const D: usize,
-    const FUSE: bool,
->(
+pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
 ) -> Result<u32, SignFail> {
@@ -232,8 +227,8 @@ pub(super) fn hamiltonian_sign_body<
     for k in 0..cfg.max_iter {
         // w = -Z^-1.
         let mut w = *z;
-        let det = sweep_inverse::<T, D, FUSE>(&mut w, piv_tol(nz2, D))
-            .map_err(|()| SignFail::Singular)?;
+        let det =
+            sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D)).map_err(|()| SignFail::Singular)?;
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
             norm2(&w)
         } else {
@@ -249,10 +244,10 @@ pub(super) fn hamiltonian_sign_body<
         let mut nacc = [T::zero(); N];
         let mut upd = |zrow: &mut [T], wrow: &[T], g: T| {
             for (((x, &t), da), na) in zrow.iter_mut().zip(wrow).zip(&mut dacc).zip(&mut nacc) {
-                let new = fz * *x + g * t;
+                let new = madd::<T, I>(fz, *x, g * t);
                 let dv = new - *x;
-                *da += dv * dv;
-                *na += new * new;
+                *da = madd::<T, I>(dv, dv, *da);
+                *na = madd::<T, I>(new, new, *na);
                 *x = new;
             }
         };
@@ -375,6 +370,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::dense::Fused;
     use super::*;
 
     fn stop(tol: f64) -> Stop<f64> {
@@ -423,10 +419,12 @@ mod tests {
     }
 
     /// The instance for the build's baseline target (one pivot per sweep
-    /// pass) and the one with two pivots per pass (the AVX instance's, and
-    /// the dispatch itself) give the same bits: host tests run with `std`,
-    /// so the dispatch alone would leave the baseline untested on AVX
-    /// machines.
+    /// pass) and the one with two pivots per pass give the same bits; with
+    /// FMA as well they agree to rounding level, and the dispatch gives the
+    /// FMA instance's bits where the processor has AVX2 and FMA (a fused
+    /// multiply-add rounds alike in software and hardware) and the
+    /// baseline's elsewhere. Host tests run with `std`, so the dispatch
+    /// alone would leave the baseline untested on such machines.
     fn sign_instances_agree<const N: usize, const D: usize>(seed: u64) {
         let mut rng = quad_testkit::rng::Rng::new(seed);
         let cfg = SignCfg {
@@ -434,6 +432,10 @@ mod tests {
             tol: f64::EPSILON.sqrt(),
             scaling: SignScaling::Determinant,
         };
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        let vector = D >= super::super::isa::MIN_ORDER && super::super::isa::avx2_fma();
+        #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+        let vector = false;
         let mut solved = 0;
         for case in 0..10 {
             let mut z = [[0.0f64; D]; D];
@@ -444,20 +446,38 @@ mod tests {
                     z[j][i] = v;
                 }
             }
-            let (mut one, mut two, mut disp) = (z, z, z);
-            let r1 = hamiltonian_sign_body::<f64, N, D, false>(&mut one, &cfg);
-            let r2 = hamiltonian_sign_body::<f64, N, D, true>(&mut two, &cfg);
+            let (mut one, mut two, mut fma, mut disp) = (z, z, z, z);
+            let r1 = hamiltonian_sign_body::<f64, N, D, Baseline>(&mut one, &cfg);
+            let r2 = hamiltonian_sign_body::<f64, N, D, Fused<false>>(&mut two, &cfg);
+            let r4 = hamiltonian_sign_body::<f64, N, D, Fused<true>>(&mut fma, &cfg);
             let r3 = hamiltonian_sign::<f64, N, D>(&mut disp, &cfg);
             solved += usize::from(r1.is_ok());
             assert_eq!((r1, one), (r2, two), "D {D} case {case}");
-            assert_eq!((r1, one), (r3, disp), "D {D} case {case}");
+            let want = if vector { (r4, fma) } else { (r1, one) };
+            assert_eq!(want, (r3, disp), "D {D} case {case}");
+            // Rounding differences, amplified by the sign function's
+            // conditioning: at most 9.1e-14 over these cases (D 24 case
+            // 8, 11 steps; the others 4e-16 to 1.2e-14).
+            assert_eq!(r1, r4, "D {D} case {case}");
+            if r1.is_ok() {
+                let (mut d2, mut n2) = (0.0, 0.0);
+                for (p, q) in one.iter().flatten().zip(fma.iter().flatten()) {
+                    d2 += (p - q) * (p - q);
+                    n2 += p * p;
+                }
+                assert!(
+                    d2 <= 1e-24 * n2,
+                    "D {D} case {case}: {:e}",
+                    (d2 / n2).sqrt()
+                );
+            }
         }
         // Not a comparison of failures only.
         assert!(solved >= 5, "D {D}: {solved} of 10 solved");
     }
 
     #[test]
-    fn sign_iteration_instances_give_the_same_bits() {
+    fn sign_iteration_instances_agree() {
         sign_instances_agree::<12, 24>(0x5157_0001_0000_0024);
         sign_instances_agree::<4, 8>(0x5157_0001_0000_0008);
         sign_instances_agree::<9, 18>(0x5157_0001_0000_0018);

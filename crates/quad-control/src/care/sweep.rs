@@ -1,6 +1,6 @@
 //! The symmetric sweep that inverts each iterate of the sign iteration.
 
-use super::dense::{abs, c, AbsDet};
+use super::dense::{abs, c, madd, AbsDet, Isa};
 use nalgebra::{ComplexField, RealField};
 
 /// Overwrites the symmetric `a` with `-a^-1` and returns `|det a|`.
@@ -57,11 +57,11 @@ use nalgebra::{ComplexField, RealField};
 /// Inlined where the sign iteration has an AVX instance (`isa.rs`), so
 /// that the sweep is compiled for AVX there too.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: bool>(
+pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
     a: &mut [[T; D]; D],
     piv_tol: T,
 ) -> Result<AbsDet<T>, ()> {
-    let alpha: T = c((1.0 + 17f64.sqrt()) / 8.0);
+    let alpha: T = c((1.0 + ComplexField::sqrt(17f64)) / 8.0);
     // The unswept indices; sweeping one swap-removes it.
     let mut rem = [0usize; D];
     for (i, r) in rem.iter_mut().enumerate() {
@@ -116,9 +116,9 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
                 rem[kpos] = rem[nrem];
                 // The next pass's pivot, if it can be swept in this pass.
                 let mut second = None;
-                if FUSE && nrem > 0 {
+                if I::FUSE && nrem > 0 {
                     let l = rem[0];
-                    sweep_row(&mut a[l], &v, k, v[l] * f);
+                    sweep_row::<T, D, I>(&mut a[l], &v, k, v[l] * f);
                     second = fusable(a, l, &rem[..nrem], alpha);
                 }
                 match second {
@@ -133,14 +133,14 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
                         u[l] = T::zero();
                         for (i, row) in a.iter_mut().enumerate() {
                             if i != k && i != l {
-                                sweep_row2(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
+                                sweep_row2::<T, D, I>(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
                             }
                         }
                         for (x, &vv) in a[k].iter_mut().zip(&v) {
                             *x = vv * f;
                         }
                         a[k][k] = -f;
-                        sweep_row(&mut a[k], &u, l, u[k] * g);
+                        sweep_row::<T, D, I>(&mut a[k], &u, l, u[k] * g);
                         for (x, &uu) in a[l].iter_mut().zip(&u) {
                             *x = uu * g;
                         }
@@ -150,10 +150,10 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
                     }
                     None => {
                         // Row rem[0] is already done if it was tried.
-                        let done = if FUSE && nrem > 0 { rem[0] } else { k };
+                        let done = if I::FUSE && nrem > 0 { rem[0] } else { k };
                         for (i, row) in a.iter_mut().enumerate() {
                             if i != k && i != done {
-                                sweep_row(row, &v, k, v[i] * f);
+                                sweep_row::<T, D, I>(row, &v, k, v[i] * f);
                             }
                         }
                         for (x, &vv) in a[k].iter_mut().zip(&v) {
@@ -187,7 +187,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
                     let w1 = v1[i] * f11 + v2[i] * f12;
                     let w2 = v1[i] * f12 + v2[i] * f22;
                     for ((x, &p), &q) in row.iter_mut().zip(&v1).zip(&v2) {
-                        *x -= w1 * p + w2 * q;
+                        *x -= madd::<T, I>(w1, p, w2 * q);
                     }
                     row[k] = w1;
                     row[l] = w2;
@@ -223,12 +223,17 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, const FUSE: boo
 /// A zero multiplier leaves the row as it is: exact, and Hamiltonians of
 /// hover-like systems are sparse in the first steps.
 #[inline(always)]
-fn sweep_row<T: RealField + Copy, const D: usize>(row: &mut [T; D], v: &[T; D], k: usize, w: T) {
+fn sweep_row<T: RealField + Copy, const D: usize, I: Isa>(
+    row: &mut [T; D],
+    v: &[T; D],
+    k: usize,
+    w: T,
+) {
     if w == T::zero() {
         return;
     }
     for (x, &vv) in row.iter_mut().zip(v) {
-        *x -= w * vv;
+        *x = madd::<T, I>(-w, vv, *x);
     }
     row[k] = w;
 }
@@ -239,22 +244,22 @@ fn sweep_row<T: RealField + Copy, const D: usize>(row: &mut [T; D], v: &[T; D], 
 /// stores. `u` is pivot `l`'s row after the sweep of `k`, and `y` the
 /// multiplier of the row after it.
 #[inline(always)]
-fn sweep_row2<T: RealField + Copy, const D: usize>(
+fn sweep_row2<T: RealField + Copy, const D: usize, I: Isa>(
     row: &mut [T; D],
     (v, k, w): (&[T; D], usize, T),
     (u, l, y): (&[T; D], usize, T),
 ) {
     if w == T::zero() || y == T::zero() {
-        sweep_row(row, v, k, w);
-        sweep_row(row, u, l, y);
+        sweep_row::<T, D, I>(row, v, k, w);
+        sweep_row::<T, D, I>(row, u, l, y);
         return;
     }
     for ((x, &vv), &uu) in row.iter_mut().zip(v).zip(u) {
-        *x = (*x - w * vv) - y * uu;
+        *x = madd::<T, I>(-y, uu, madd::<T, I>(-w, vv, *x));
     }
     // Entry k was set to w by the first sweep before the second one
     // subtracted from it; entry l is set by the second.
-    row[k] = w - y * u[k];
+    row[k] = madd::<T, I>(-y, u[k], w);
     row[l] = y;
 }
 
@@ -302,7 +307,7 @@ fn largest_off_diagonal<T: RealField + Copy, const D: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::dense::{invert, matmul};
+    use super::super::dense::{invert, matmul, Baseline, Fused};
     use super::*;
     use quad_testkit::rng::Rng;
 
@@ -324,21 +329,29 @@ mod tests {
                 }
             }
             let mut w = a;
-            let det = sweep_inverse::<_, D, false>(&mut w, 1e-14).unwrap();
+            let det = sweep_inverse::<_, D, Baseline>(&mut w, 1e-14).unwrap();
             let mut w2 = a;
-            let det2 = sweep_inverse::<_, D, true>(&mut w2, 1e-14).unwrap();
+            let det2 = sweep_inverse::<_, D, Fused<false>>(&mut w2, 1e-14).unwrap();
             // Two pivots per pass where possible: the same bits.
             assert_eq!(w, w2, "D {D} case {case}");
             assert_eq!(det.root(D), det2.root(D));
-            let mut prod = [[0.0; D]; D];
-            matmul(&mut prod, &a, &w);
-            for (i, row) in prod.iter().enumerate() {
-                for (j, &v) in row.iter().enumerate() {
-                    let want = if i == j { -1.0 } else { 0.0 };
-                    assert!(
-                        (v - want).abs() < 1e-10,
-                        "D {D} case {case}: {v} at {i},{j}"
-                    );
+            // With FMA as well: other bits, as accurate an inverse.
+            let mut w3 = a;
+            let det3 = sweep_inverse::<_, D, Fused<true>>(&mut w3, 1e-14).unwrap();
+            assert!(
+                (det3.root(D).unwrap() - det.root(D).unwrap()).abs() < 1e-12 * det.root(D).unwrap()
+            );
+            for (name, w) in [("baseline", &w), ("fma", &w3)] {
+                let mut prod = [[0.0; D]; D];
+                matmul(&mut prod, &a, w);
+                for (i, row) in prod.iter().enumerate() {
+                    for (j, &v) in row.iter().enumerate() {
+                        let want = if i == j { -1.0 } else { 0.0 };
+                        assert!(
+                            (v - want).abs() < 1e-10,
+                            "{name} D {D} case {case}: {v} at {i},{j}"
+                        );
+                    }
                 }
             }
             let mut g = a;
@@ -360,8 +373,8 @@ mod tests {
     #[test]
     fn singular_matrices_are_refused() {
         let mut a = [[1.0f64, 2.0], [2.0, 4.0]];
-        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
+        assert!(sweep_inverse::<_, 2, Baseline>(&mut a, 1e-14).is_err());
         let mut a = [[0.0f64, 0.0], [0.0, 0.0]];
-        assert!(sweep_inverse::<_, 2, false>(&mut a, 1e-14).is_err());
+        assert!(sweep_inverse::<_, 2, Baseline>(&mut a, 1e-14).is_err());
     }
 }
