@@ -69,6 +69,10 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
     }
     let mut nrem = D;
     let mut det = AbsDet::one();
+    // The search of the next pass's row, where a pass that tried to sweep
+    // it as its second pivot already made it (on that row as the next pass
+    // sees it: nothing changes it in between).
+    let mut searched = None;
     // Each pass sweeps one or two indices.
     for _ in 0..D {
         if nrem == 0 {
@@ -81,7 +85,11 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
         // Usually r is the pivot: start the division now so that its
         // latency overlaps the search below.
         let fr = T::one() / a[r][r];
-        let (s, si, lambda) = largest_off_diagonal(a, r, &rem[..nrem]).unwrap_or((D, 0, T::zero()));
+        let found = match searched.take() {
+            Some(found) => found,
+            None => largest_off_diagonal(a, r, &rem[..nrem]),
+        };
+        let (s, si, lambda) = found.unwrap_or((D, 0, T::zero()));
         let mut pivot2 = None;
         let mut k = r;
         let mut kpos = 0;
@@ -119,7 +127,12 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                 if I::FUSE && nrem > 0 {
                     let l = rem[0];
                     sweep_row::<T, D, I>(&mut a[l], &v, k, v[l] * f);
-                    second = fusable(a, l, &rem[..nrem], alpha);
+                    let found = largest_off_diagonal(a, l, &rem[..nrem]);
+                    if takes_diagonal(a[l][l], found, alpha) {
+                        second = Some(l);
+                    } else {
+                        searched = Some(found);
+                    }
                 }
                 match second {
                     Some(l) => {
@@ -263,24 +276,19 @@ fn sweep_row2<T: RealField + Copy, const D: usize, I: Isa>(
     row[l] = y;
 }
 
-/// `Some(l)` when the Bunch-Kaufman rule of [`sweep_inverse`] takes `l`
-/// (the next unswept index, first of `rem`) as a 1 x 1 pivot from its own,
-/// already updated, row alone: its diagonal is not small against the
-/// largest off-diagonal entry of the unswept block. Otherwise the rule
-/// needs another row, which is not updated yet, and the pass sweeps one
-/// pivot. The same comparisons as the rule itself, NaN included.
+/// Whether the Bunch-Kaufman rule of [`sweep_inverse`] takes the next
+/// unswept index `l` (first of `rem`) as a 1 x 1 pivot from its own,
+/// already updated, row alone, given its diagonal `all` and the search of
+/// that row: the diagonal is not small against the largest off-diagonal
+/// entry of the unswept block. Otherwise the rule needs another row, which
+/// is not updated yet, and the pass sweeps one pivot. The same comparisons
+/// as the rule itself, NaN included.
 #[inline(always)]
-fn fusable<T: RealField + Copy, const D: usize>(
-    a: &[[T; D]; D],
-    l: usize,
-    rem: &[usize],
-    alpha: T,
-) -> Option<usize> {
-    let small = match largest_off_diagonal(a, l, rem) {
-        Some((_, _, lambda)) => abs(a[l][l]) < alpha * lambda,
-        None => false,
-    };
-    (!small).then_some(l)
+fn takes_diagonal<T: RealField + Copy>(all: T, found: Option<(usize, usize, T)>, alpha: T) -> bool {
+    match found {
+        Some((_, _, lambda)) => !(abs(all) < alpha * lambda),
+        None => true,
+    }
 }
 
 /// Bunch-Kaufman's `lambda` for the next unswept index `r = rem[0]`: the
