@@ -31,10 +31,17 @@
 //! certificate are taken. The sweep is bound by the instructions SSE2
 //! needs per entry, which is why an instance compiled for AVX
 //! (`isa.rs`) runs where the processor has it: 36 -> 28 us, the same
-//! bits. Finding the Bunch-Kaufman `lambda` by a branch-free maximum over
-//! the row before searching its position made the solve 10 % slower:
-//! the diagonal pivot is rejected in 38 % of the passes of this problem,
-//! and those then search twice.
+//! bits; with FMA as well (issue 21's fifth session, AMD EPYC, quiet
+//! host) 16.2 -> 14.8 us (minimum of 9 interleaved 10000-solve runs of
+//! `care_loop dense`; 10.5 % fewer instructions under callgrind). The
+//! profile of that instance: the sweeps' row updates 19 %, their pivot
+//! searches 10 % and their row loops and bookkeeping 10 %, the Newton
+//! update 4 %, the least squares 7 %. Finding the Bunch-Kaufman `lambda`
+//! by a branch-free maximum over the row before searching its position
+//! made the solve 10 % slower: the diagonal pivot is rejected in 38 % of
+//! the passes of this problem, and those then search twice. AVX-512
+//! (`avx512f`, `avx512vl`) on top of FMA: a further 4 % (14.5 against
+//! 15.1 us), not worth a third instance.
 
 use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::sweep::sweep_inverse;

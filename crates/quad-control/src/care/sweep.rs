@@ -52,6 +52,26 @@ use nalgebra::{ComplexField, RealField};
 /// whose zero multipliers skip most row updates, so the gathers and the
 /// mirroring dominate) 30 % slower (criterion medians of three
 /// interleaved runs, 25.3 us against 32.8 us), so it was not kept.
+/// Issue 21's fifth session tried the sign iteration's iterates without
+/// the search: for `G, Q >= 0`, `Z_k = J X_k` is symmetric quasidefinite
+/// from the second iterate on (`-Z_11` and `Z_22` definite; the Newton
+/// step keeps them so), and every symmetric permutation of such a matrix
+/// has an `L D L'` factorization with `D` diagonal (Vanderbei 1995,
+/// "Symmetric quasidefinite matrices", SIAM J. Optim. 5(1)), so the
+/// pivots can be taken in order, two per pass, with only their signs
+/// checked. On the dense 12 x 4 problem, every step so: 13.4 us against
+/// 15.1 (minima of 7 interleaved runs), but the residual 1.5e-16 against
+/// 6.7e-18 (the first iterate, `J H` itself, had a backward error of
+/// 4.2e-16 against 9.9e-17 with the search), and CAREX 2.6 with `eps =
+/// 100` failed: through badly scaled blocks the pivots in order grow,
+/// with backward errors of 1e-11 to 1e-5 against 4e-17 (stable only when
+/// the blocks are well conditioned against `A`: Gill, Saunders and
+/// Shinnerl 1996, SIAM J. Matrix Anal. Appl. 17(1)). With the first
+/// iterate searched and each search-free inverse checked by two
+/// matrix-vector products (`||Z W x + x||` against `||Z|| ||W|| ||x||`,
+/// one unit roundoff) every test passed and the dense residual was
+/// 6.3e-18, but the solve took 15.4 us: the checks cost what the search
+/// saved. Not kept.
 /// Symmetry is kept to rounding level.
 ///
 /// Inlined where the sign iteration has an AVX instance (`isa.rs`), so
