@@ -1,5 +1,5 @@
 #![no_std]
-// No `unsafe` anywhere, except for the one call of the CARE's AVX instance
+// No `unsafe` anywhere, except for the calls of the CARE's AVX2/FMA instance
 // on x86-64 hosts with `std` (`care/isa.rs`, which allows it for itself).
 #![cfg_attr(not(all(feature = "std", target_arch = "x86_64")), forbid(unsafe_code))]
 #![cfg_attr(all(feature = "std", target_arch = "x86_64"), deny(unsafe_code))]

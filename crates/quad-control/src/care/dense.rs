@@ -498,8 +498,8 @@ fn dot<T: RealField + Copy, I: Isa>(x: &[T], y: &[T]) -> T {
 /// `rank_tol` means numerical rank deficiency (`None`); otherwise returns
 /// the Frobenius norm of the residual `M X - Y`.
 ///
-/// On x86-64 hosts with `std`, an instance compiled for AVX runs where the
-/// processor has it (`isa.rs`; the same bits).
+/// On x86-64 hosts with `std`, an instance compiled for AVX2 and FMA runs
+/// where the processor has both (`isa.rs`).
 pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
     m: &mut [[T; H]; N],
     y: &mut [[T; H]; N],
@@ -515,7 +515,7 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
     lstsq_body::<T, H, N, Baseline>(m, y, x, rank_tol)
 }
 
-/// [`lstsq`] itself, inlined into the AVX instance where there is one.
+/// [`lstsq`] itself, inlined into the vector instance where there is one.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I: Isa>(
     m: &mut [[T; H]; N],
@@ -537,7 +537,7 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I:
         let tau = -T::one() / (alpha * v[0]);
         rdiag[k] = alpha;
         let v: &[T] = v;
-        // A function inlined where there is an AVX instance (`isa.rs`),
+        // A function inlined where there is a vector instance (`isa.rs`),
         // which must contain this, its hot part; a closure passed to
         // `for_each` was not inlined.
         #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]

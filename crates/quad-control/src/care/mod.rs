@@ -129,10 +129,12 @@
 //!    integrator chains). An iterate that is singular to working precision
 //!    means an eigenvalue on the imaginary axis. On x86-64 hosts with the
 //!    `std` feature, the iteration and the extraction's least squares run
-//!    in an instance compiled for AVX where the processor has it, with two
-//!    pivots per sweep pass where the pivoting rule allows: the same bits
-//!    as the baseline instance, a fifth less time on a dense
-//!    12-state block (`isa.rs`).
+//!    in an instance compiled for AVX2 and FMA where the processor has
+//!    both, with two pivots per sweep pass where the pivoting rule allows
+//!    and fused multiply-adds (`isa.rs`): about a quarter less time than the
+//!    baseline instance on a dense 12-state block, answers that differ
+//!    from the baseline's in the last bits only (a fused multiply-add
+//!    rounds once), held to the same residual and certificate.
 //! 5. **Extraction.** The stable invariant subspace of `H` is
 //!    `ker(S + I)`; when it is the graph of `X`, `(S + I) [I; X] = 0`, i.e.
 //!

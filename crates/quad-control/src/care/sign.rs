@@ -203,9 +203,8 @@ fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
 /// On entry `z` holds `J H`; on success it holds `J sign(H)` (symmetrized)
 /// and the result is the number of Newton steps.
 ///
-/// On x86-64 hosts with the `std` feature an instance compiled for AVX is
-/// run where the processor has it (`isa.rs`: the same bits, fewer
-/// instructions).
+/// On x86-64 hosts with the `std` feature an instance compiled for AVX2
+/// and FMA is run where the processor has both (`isa.rs`).
 pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usize>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
@@ -220,7 +219,7 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
 }
 
 /// [`hamiltonian_sign`] itself. Inlined (with the sweep) into the
-/// instance compiled for AVX where there is one: a function compiled for a
+/// vector instance where there is one (`isa.rs`): a function compiled for a
 /// target feature passes it on only to what it inlines.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(

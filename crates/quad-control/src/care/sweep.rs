@@ -74,8 +74,8 @@ use nalgebra::{ComplexField, RealField};
 /// saved. Not kept.
 /// Symmetry is kept to rounding level.
 ///
-/// Inlined where the sign iteration has an AVX instance (`isa.rs`), so
-/// that the sweep is compiled for AVX there too.
+/// Inlined where the sign iteration has a vector instance (`isa.rs`), so
+/// that the sweep is compiled for its target features there too.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
     a: &mut [[T; D]; D],
