@@ -1,5 +1,6 @@
 //! Profiling loop for the CARE solver: solves the dense 12-state, 4-input
-//! problem of `benches/care.rs` (or the 12-state hover LQR with `hover`)
+//! problem of `benches/care.rs` (or the 12-state hover LQR with `hover`,
+//! with Belkheiri et al.'s weights with `belkheiri`)
 //! `reps` times and prints the mean time per solve, so that `perf record`
 //! sees nothing but the solver.
 //!
@@ -65,6 +66,15 @@ fn main() {
             };
             run(&(a, b, q, r), &opts, reps);
             run(&(a, b, q, r), &coupled, reps);
+        }
+        "belkheiri" => {
+            // Belkheiri et al. 2012's own weights (benches/peers.py).
+            let (a, b) = belkheiri_hover::<f64>();
+            let q = SMatrix::<f64, 12, 12>::identity() * 0.1;
+            let r = SMatrix::<f64, 4, 4>::from_diagonal(&nalgebra::Vector4::new(
+                0.1, 10.0, 100.0, 10.0,
+            ));
+            run(&(a, b, q, r), &opts, reps);
         }
         _ => {
             let d = random_care_problem::<12, 4>(&mut Rng::new(0x9e37_79b9_7f4a_7c15));

@@ -176,17 +176,33 @@ fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
             y[N + i][j] = -z[i][j];
         }
     }
-    let mut y2 = [[T::zero(); D]; D];
-    matmul(&mut y2, &y, &y);
+    let tol = T::default_epsilon() * c(4.0 * D as f64);
+    let bound = tol * tol * nz2 * nz2;
+    // Row by row, stopping at the first row that already exceeds the
+    // bound: the squared error only grows, and an iterate that is not yet
+    // the sign is far from it in its first row as much as anywhere, so a
+    // failed test costs one row of the product, not the whole of it.
     let mut e2 = T::zero();
-    for (i, row) in y2.iter().enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            let t = if i == j { v - T::one() } else { v };
+    for (i, yi) in y.iter().enumerate() {
+        let mut row = [T::zero(); D];
+        for (&yil, yl) in yi.iter().zip(&y) {
+            if yil == T::zero() {
+                continue;
+            }
+            for (r, &v) in row.iter_mut().zip(yl) {
+                *r += yil * v;
+            }
+        }
+        row[i] -= T::one();
+        for &t in &row {
             e2 += t * t;
         }
+        // Written so that NaN fails too.
+        if !(e2 <= bound) {
+            return false;
+        }
     }
-    let tol = T::default_epsilon() * c(4.0 * D as f64);
-    e2 <= tol * tol * nz2 * nz2
+    true
 }
 
 /// Sign of a Hamiltonian `H` (order `D = 2 N`), iterated in Byers'
