@@ -150,7 +150,7 @@ fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
 const INVOLUTION_MAX: usize = 8;
 
 /// Whether `X = J^-1 Z` already satisfies `X^2 = I` to rounding level, tried
-/// once the change is below 1/4.
+/// once the change is below 1/2.
 ///
 /// An `X_k` with `X_k^2 = I` is `sign(H)`: it is a function of `H` that maps
 /// each eigenvalue to `+-1` with the sign of its real part (the Newton map
@@ -159,13 +159,17 @@ const INVOLUTION_MAX: usize = 8;
 /// where convergence is faster than quadratic: when all eigenvalues of `H`
 /// have one modulus, as for LQR of integrator chains with a position weight
 /// (Butterworth closed-loop poles), the scaled iteration lands on the sign
-/// exactly after a few steps.
+/// exactly after a few steps. The test stops at the first row that fails,
+/// so trying it early costs little: on the thesis weights' 2-state hover
+/// blocks the iterate lands on the sign at a change of 0.29, which a
+/// bound of 1/4 missed (a third step; care_loop hover 5.25 -> 4.99 us
+/// with the bound at 1/2).
 fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
     z: &[[T; D]; D],
     nz2: T,
     diff2: T,
 ) -> bool {
-    if !(diff2 < nz2 * c(1.0 / 16.0)) {
+    if !(diff2 < nz2 * c(1.0 / 4.0)) {
         return false;
     }
     // Y = J Z = [Z21, Z22; -Z11, -Z12] and Y^2 = X^2.
