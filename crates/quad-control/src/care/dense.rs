@@ -76,6 +76,28 @@ pub(super) fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert::<f64, T>(x)
 }
 
+/// The largest `|x_i|`, NaN entries passed over (as by `max`), with eight
+/// running maxima so that the comparisons do not form one chain of
+/// dependent instructions.
+pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
+    let mut acc = [T::zero(); 8];
+    let mut chunks = x.chunks_exact(8);
+    let take = |acc: &mut [T; 8], ch: &[T]| {
+        for (m, &v) in acc.iter_mut().zip(ch) {
+            let v = abs(v);
+            if v > *m {
+                *m = v;
+            }
+        }
+    };
+    for ch in &mut chunks {
+        take(&mut acc, ch);
+    }
+    take(&mut acc, chunks.remainder());
+    acc.iter()
+        .fold(T::zero(), |m, &v| if v > m { v } else { m })
+}
+
 /// Squared Frobenius norm.
 #[inline]
 pub(super) fn norm2<T: RealField + Copy, const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {

@@ -515,9 +515,12 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
     q: &SMatrix<T, N, N>,
     r: &SMatrix<T, M, M>,
 ) -> T {
-    let log2_amax = |x: &[T]| -> f64 {
-        let m = x.iter().fold(T::zero(), |m, &v| m.max(dense::abs(v)));
-        match nalgebra::try_convert::<T, f64>(m) {
+    // The largest entries, once each (their order of comparison does not
+    // matter: a maximum is exact).
+    let largest_of = [a.as_slice(), b.as_slice(), q.as_slice(), r.as_slice()]
+        .map(|x| nalgebra::try_convert::<T, f64>(dense::largest_abs(x)));
+    let log2_amax = |m: Option<f64>| -> f64 {
+        match m {
             Some(v) if v > 0.0 && v.is_finite() => dense::log2_approx(v),
             _ => f64::NEG_INFINITY,
         }
@@ -530,9 +533,10 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
         }
         e
     };
-    let la = log2_amax(a.as_slice());
-    let lg = 2.0 * log2_amax(b.as_slice()) - log2_amax(r.as_slice());
-    let lq = log2_amax(q.as_slice());
+    let [ma, mb, mq, mr] = largest_of;
+    let la = log2_amax(ma);
+    let lg = 2.0 * log2_amax(mb) - log2_amax(mr);
+    let lq = log2_amax(mq);
     let size = la.max(0.5 * (lq + lg));
     if !size.is_finite() {
         return T::one();
@@ -553,13 +557,10 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
         .map(|m| floor(dense::log2_approx(m) + 0.5))
         .unwrap_or(1024);
     let (mut smallest, mut largest) = (f64::INFINITY, 0.0_f64);
-    for x in [a.as_slice(), b.as_slice(), q.as_slice(), r.as_slice()] {
-        let m = x.iter().fold(T::zero(), |m, &v| m.max(dense::abs(v)));
-        if let Some(v) = nalgebra::try_convert::<T, f64>(m) {
-            if v > 0.0 {
-                smallest = smallest.min(v);
-                largest = largest.max(v);
-            }
+    for v in largest_of.into_iter().flatten() {
+        if v > 0.0 {
+            smallest = smallest.min(v);
+            largest = largest.max(v);
         }
     }
     if smallest.is_finite() && largest.is_finite() {
