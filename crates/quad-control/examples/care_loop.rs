@@ -1,6 +1,7 @@
 //! Profiling loop for the CARE solver: solves the dense 12-state, 4-input
 //! problem of `benches/care.rs` (or the 12-state hover LQR with `hover`,
-//! with Belkheiri et al.'s weights with `belkheiri`)
+//! with Belkheiri et al.'s weights with `belkheiri`, the 2-state double
+//! integrator with `n2`)
 //! `reps` times and prints the mean time per solve, so that `perf record`
 //! sees nothing but the solver.
 //!
@@ -66,6 +67,15 @@ fn main() {
             };
             run(&(a, b, q, r), &opts, reps);
             run(&(a, b, q, r), &coupled, reps);
+        }
+        "n2" => {
+            // The per-axis double integrator of Belkheiri Table II
+            // (`benches/care.rs`).
+            let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0);
+            let b = SMatrix::<f64, 2, 1>::new(0.0, 1.0);
+            let q = SMatrix::<f64, 2, 2>::identity() * 100.0;
+            let r = SMatrix::<f64, 1, 1>::identity();
+            run(&(a, b, q, r), &opts, reps);
         }
         "belkheiri" => {
             // Belkheiri et al. 2012's own weights (benches/peers.py).

@@ -78,8 +78,13 @@ pub(super) fn c<T: RealField + Copy>(x: f64) -> T {
 
 /// The largest `|x_i|`, NaN entries passed over (as by `max`), with eight
 /// running maxima so that the comparisons do not form one chain of
-/// dependent instructions.
+/// dependent instructions (a short slice in one chain: the eight cost it
+/// more than they save).
+#[inline]
 pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
+    if x.len() < 16 {
+        return x.iter().fold(T::zero(), |m, &v| m.max(abs(v)));
+    }
     let mut acc = [T::zero(); 8];
     let mut chunks = x.chunks_exact(8);
     let take = |acc: &mut [T; 8], ch: &[T]| {

@@ -517,8 +517,13 @@ fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
 ) -> T {
     // The largest entries, once each (their order of comparison does not
     // matter: a maximum is exact).
-    let largest_of = [a.as_slice(), b.as_slice(), q.as_slice(), r.as_slice()]
-        .map(|x| nalgebra::try_convert::<T, f64>(dense::largest_abs(x)));
+    let largest = |x: &[T]| nalgebra::try_convert::<T, f64>(dense::largest_abs(x));
+    let largest_of = [
+        largest(a.as_slice()),
+        largest(b.as_slice()),
+        largest(q.as_slice()),
+        largest(r.as_slice()),
+    ];
     let log2_amax = |m: Option<f64>| -> f64 {
         match m {
             Some(v) if v > 0.0 && v.is_finite() => dense::log2_approx(v),
