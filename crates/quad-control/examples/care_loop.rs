@@ -78,12 +78,8 @@ fn main() {
             run(&(a, b, q, r), &opts, reps);
         }
         "belkheiri" => {
-            // Belkheiri et al. 2012's own weights (benches/peers.py).
             let (a, b) = belkheiri_hover::<f64>();
-            let q = SMatrix::<f64, 12, 12>::identity() * 0.1;
-            let r = SMatrix::<f64, 4, 4>::from_diagonal(&nalgebra::Vector4::new(
-                0.1, 10.0, 100.0, 10.0,
-            ));
+            let LqrWeights { q, r } = LqrWeights::<f64>::belkheiri();
             run(&(a, b, q, r), &opts, reps);
         }
         _ => {
