@@ -26,6 +26,10 @@ pub(super) trait Isa {
     /// Fuse `a b + c` into one rounding ([`madd`]): fewer instructions and
     /// a different last bit, so only for instances compiled for FMA.
     const FMA: bool;
+    /// Invert the sign iteration's quasidefinite iterates by blocks
+    /// (`quasidef.rs`) instead of by the pivoted sweep: products of half
+    /// the order, which pay where they vectorize.
+    const BLOCKS: bool;
 }
 
 /// The instance for the build's own target.
@@ -34,19 +38,22 @@ pub(super) struct Baseline;
 impl Isa for Baseline {
     const FUSE: bool = false;
     const FMA: bool = false;
+    const BLOCKS: bool = false;
 }
 
 /// Test instances: [`Baseline`] with two pivots per sweep pass, which must
-/// give its bits, and with FMA too, which the [`Isa`] instance compiled
-/// for AVX2 and FMA must give bit for bit (a fused multiply-add rounds the
-/// same in software and in hardware), on any host.
+/// give its bits, and with FMA and the block inverse of the quasidefinite
+/// iterates too, which the [`Isa`] instance compiled for AVX2 and FMA
+/// must give bit for bit (a fused multiply-add rounds the same in software
+/// and in hardware), on any host.
 #[cfg(test)]
-pub(super) struct Fused<const FMA: bool>;
+pub(super) struct Fused<const FMA: bool, const BLOCKS: bool>;
 
 #[cfg(test)]
-impl<const FMA_: bool> Isa for Fused<FMA_> {
+impl<const FMA_: bool, const BLOCKS_: bool> Isa for Fused<FMA_, BLOCKS_> {
     const FUSE: bool = true;
     const FMA: bool = FMA_;
+    const BLOCKS: bool = BLOCKS_;
 }
 
 /// `a b + c`, with one rounding in an instance compiled for FMA

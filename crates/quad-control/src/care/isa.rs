@@ -45,6 +45,7 @@ pub(super) struct Avx2Fma;
 impl Isa for Avx2Fma {
     const FUSE: bool = true;
     const FMA: bool = true;
+    const BLOCKS: bool = true;
 }
 
 /// Whether the processor has AVX2 and FMA (and the OS saves the vector

@@ -342,6 +342,7 @@ mod graph;
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod isa;
 mod partition;
+mod quasidef;
 mod sign;
 mod sweep;
 

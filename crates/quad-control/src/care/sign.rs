@@ -44,6 +44,7 @@
 //! 15.1 us), not worth a third instance.
 
 use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
+use super::quasidef::quasidefinite_inverse;
 use super::sweep::sweep_inverse;
 use super::SignScaling;
 use nalgebra::RealField;
@@ -250,11 +251,30 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
     let half: T = c(0.5);
     let mut stop = Stop::new(cfg);
     let mut nz2 = norm2(z);
+    let mut blocks = true;
     for k in 0..cfg.max_iter {
         // w = -Z^-1.
         let mut w = *z;
-        let det =
-            sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D)).map_err(|()| SignFail::Singular)?;
+        let mut det = None;
+        // The first iterate, `J H` itself, is swept: its `-Q` and `G` are
+        // often singular, and the search keeps its inverse accurate where
+        // they are badly scaled.
+        if I::BLOCKS && blocks && k > 0 {
+            match quasidefinite_inverse::<T, N, D, I>(z, &mut w, nz2, piv_tol(nz2, D)) {
+                Ok(d) => det = Some(d),
+                Err(()) => {
+                    // Not quasidefinite (an indefinite `Q`), or not
+                    // accurately so: the sweep for the rest of the solve.
+                    blocks = false;
+                    w = *z;
+                }
+            }
+        }
+        let det = match det {
+            Some(d) => d,
+            None => sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
+                .map_err(|()| SignFail::Singular)?,
+        };
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
             norm2(&w)
         } else {
@@ -446,11 +466,17 @@ mod tests {
 
     /// The instance for the build's baseline target (one pivot per sweep
     /// pass) and the one with two pivots per pass give the same bits; with
-    /// FMA as well they agree to rounding level, and the dispatch gives the
-    /// FMA instance's bits where the processor has AVX2 and FMA (a fused
-    /// multiply-add rounds alike in software and hardware) and the
+    /// FMA as well, and with the block inverse of the quasidefinite
+    /// iterates, they agree to rounding level; and the dispatch gives the
+    /// bits of the instance with both where the processor has AVX2 and FMA
+    /// (a fused multiply-add rounds alike in software and hardware) and the
     /// baseline's elsewhere. Host tests run with `std`, so the dispatch
     /// alone would leave the baseline untested on such machines.
+    ///
+    /// Half the cases are random symmetric matrices, which are not
+    /// quasidefinite (the sweep throughout); the other half `J H` of a
+    /// Hamiltonian with `Q, G` positive definite, whose iterates from the
+    /// second on are, so that the block inverse runs.
     fn sign_instances_agree<const N: usize, const D: usize>(seed: u64) {
         let mut rng = quad_testkit::rng::Rng::new(seed);
         let cfg = SignCfg {
@@ -462,8 +488,8 @@ mod tests {
         let vector = D >= super::super::isa::MIN_ORDER && super::super::isa::avx2_fma();
         #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
         let vector = false;
-        let mut solved = 0;
-        for case in 0..10 {
+        let (mut solved, mut blocked) = (0, 0);
+        for case in 0..20 {
             let mut z = [[0.0f64; D]; D];
             for i in 0..D {
                 for j in i..D {
@@ -472,34 +498,62 @@ mod tests {
                     z[j][i] = v;
                 }
             }
-            let (mut one, mut two, mut fma, mut disp) = (z, z, z, z);
+            if case % 2 == 1 {
+                // [-Q, -A'; -A, G] with Q = C C' + I / 10, G likewise.
+                for (lo, sign) in [(0, -1.0), (N, 1.0)] {
+                    let mut b = [[0.0; N]; N];
+                    for i in 0..N {
+                        for j in 0..N {
+                            b[i][j] = (0..N).map(|k| z[lo + i][k] * z[lo + j][k]).sum::<f64>();
+                        }
+                        b[i][i] += 0.1;
+                    }
+                    for i in 0..N {
+                        for j in 0..N {
+                            z[lo + i][lo + j] = sign * b[i][j];
+                        }
+                    }
+                }
+            }
+            let (mut one, mut two, mut fma, mut blk, mut disp) = (z, z, z, z, z);
             let r1 = hamiltonian_sign_body::<f64, N, D, Baseline>(&mut one, &cfg);
-            let r2 = hamiltonian_sign_body::<f64, N, D, Fused<false>>(&mut two, &cfg);
-            let r4 = hamiltonian_sign_body::<f64, N, D, Fused<true>>(&mut fma, &cfg);
+            let r2 = hamiltonian_sign_body::<f64, N, D, Fused<false, false>>(&mut two, &cfg);
+            let r4 = hamiltonian_sign_body::<f64, N, D, Fused<true, false>>(&mut fma, &cfg);
+            let r5 = hamiltonian_sign_body::<f64, N, D, Fused<true, true>>(&mut blk, &cfg);
             let r3 = hamiltonian_sign::<f64, N, D>(&mut disp, &cfg);
             solved += usize::from(r1.is_ok());
+            blocked += usize::from(r5.is_ok() && blk != fma);
             assert_eq!((r1, one), (r2, two), "D {D} case {case}");
-            let want = if vector { (r4, fma) } else { (r1, one) };
+            let want = if vector { (r5, blk) } else { (r1, one) };
             assert_eq!(want, (r3, disp), "D {D} case {case}");
             // Rounding differences, amplified by the sign function's
-            // conditioning: at most 9.1e-14 over these cases (D 24 case
-            // 8, 11 steps; the others 4e-16 to 1.2e-14).
+            // conditioning: FMA at most 9.1e-14 over these cases (D 24
+            // case 8, 11 steps; the others 3e-16 to 4.3e-15); with the
+            // block inverse as well, on the quasidefinite cases, at most
+            // 1.7e-15 (D 18 case 9).
             assert_eq!(r1, r4, "D {D} case {case}");
+            assert_eq!(r1, r5, "D {D} case {case}");
             if r1.is_ok() {
-                let (mut d2, mut n2) = (0.0, 0.0);
-                for (p, q) in one.iter().flatten().zip(fma.iter().flatten()) {
-                    d2 += (p - q) * (p - q);
-                    n2 += p * p;
+                for (name, other) in [("fma", &fma), ("blocks", &blk)] {
+                    let (mut d2, mut n2) = (0.0, 0.0);
+                    for (p, q) in one.iter().flatten().zip(other.iter().flatten()) {
+                        d2 += (p - q) * (p - q);
+                        n2 += p * p;
+                    }
+                    assert!(
+                        d2 <= 1e-24 * n2,
+                        "{name} D {D} case {case}: {:e}",
+                        (d2 / n2).sqrt()
+                    );
                 }
-                assert!(
-                    d2 <= 1e-24 * n2,
-                    "D {D} case {case}: {:e}",
-                    (d2 / n2).sqrt()
-                );
             }
         }
-        // Not a comparison of failures only.
-        assert!(solved >= 5, "D {D}: {solved} of 10 solved");
+        // Not a comparison of failures only, nor of the sweep only.
+        assert!(solved >= 10, "D {D}: {solved} of 20 solved");
+        assert!(
+            blocked >= 5,
+            "D {D}: the block inverse ran in {blocked} of 20"
+        );
     }
 
     #[test]

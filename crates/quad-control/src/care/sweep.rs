@@ -138,8 +138,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                 }
                 det.mul(abs(d));
                 let f = if k == r { fr } else { T::one() / d };
-                let mut v = a[k];
-                v[k] = T::zero();
+                let v = a[k];
                 nrem -= 1;
                 rem[kpos] = rem[nrem];
                 // The next pass's pivot, if it can be swept in this pass.
@@ -162,8 +161,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                         }
                         det.mul(abs(d2));
                         let g = T::one() / d2;
-                        let mut u = a[l];
-                        u[l] = T::zero();
+                        let u = a[l];
                         for (i, row) in a.iter_mut().enumerate() {
                             if i != k && i != l {
                                 sweep_row2::<T, D, I>(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
@@ -208,11 +206,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                 }
                 det.mul(abs(de));
                 let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
-                let (mut v1, mut v2) = (a[k], a[l]);
-                for v in [&mut v1, &mut v2] {
-                    v[k] = T::zero();
-                    v[l] = T::zero();
-                }
+                let (v1, v2) = (a[k], a[l]);
                 for (i, row) in a.iter_mut().enumerate() {
                     if i == k || i == l {
                         continue;
@@ -256,7 +250,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
 /// A zero multiplier leaves the row as it is: exact, and Hamiltonians of
 /// hover-like systems are sparse in the first steps.
 #[inline(always)]
-fn sweep_row<T: RealField + Copy, const D: usize, I: Isa>(
+pub(super) fn sweep_row<T: RealField + Copy, const D: usize, I: Isa>(
     row: &mut [T; D],
     v: &[T; D],
     k: usize,
@@ -277,7 +271,7 @@ fn sweep_row<T: RealField + Copy, const D: usize, I: Isa>(
 /// stores. `u` is pivot `l`'s row after the sweep of `k`, and `y` the
 /// multiplier of the row after it.
 #[inline(always)]
-fn sweep_row2<T: RealField + Copy, const D: usize, I: Isa>(
+pub(super) fn sweep_row2<T: RealField + Copy, const D: usize, I: Isa>(
     row: &mut [T; D],
     (v, k, w): (&[T; D], usize, T),
     (u, l, y): (&[T; D], usize, T),
@@ -359,13 +353,13 @@ mod tests {
             let mut w = a;
             let det = sweep_inverse::<_, D, Baseline>(&mut w, 1e-14).unwrap();
             let mut w2 = a;
-            let det2 = sweep_inverse::<_, D, Fused<false>>(&mut w2, 1e-14).unwrap();
+            let det2 = sweep_inverse::<_, D, Fused<false, false>>(&mut w2, 1e-14).unwrap();
             // Two pivots per pass where possible: the same bits.
             assert_eq!(w, w2, "D {D} case {case}");
             assert_eq!(det.root(D), det2.root(D));
             // With FMA as well: other bits, as accurate an inverse.
             let mut w3 = a;
-            let det3 = sweep_inverse::<_, D, Fused<true>>(&mut w3, 1e-14).unwrap();
+            let det3 = sweep_inverse::<_, D, Fused<true, false>>(&mut w3, 1e-14).unwrap();
             assert!(
                 (det3.root(D).unwrap() - det.root(D).unwrap()).abs() < 1e-12 * det.root(D).unwrap()
             );
