@@ -133,8 +133,12 @@
 //!    both, with two pivots per sweep pass where the pivoting rule allows
 //!    and fused multiply-adds (`isa.rs`): about a quarter less time than the
 //!    baseline instance on a dense 12-state block, answers that differ
-//!    from the baseline's in the last bits only (a fused multiply-add
-//!    rounds once), held to the same residual and certificate.
+//!    from the baseline's in the last bits only, held to the same residual
+//!    and certificate. From its second step on, that instance inverts the
+//!    iterates by blocks where they are quasidefinite (`-Z_11` and `Z_22`
+//!    positive definite, as they are for `Q >= 0`), each block inverse
+//!    probed against the sweep's accuracy (`quasidef.rs`): a further 8 %
+//!    on the dense block.
 //! 5. **Extraction.** The stable invariant subspace of `H` is
 //!    `ker(S + I)`; when it is the graph of `X`, `(S + I) [I; X] = 0`, i.e.
 //!

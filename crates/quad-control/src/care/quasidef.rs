@@ -1,4 +1,16 @@
 //! The inverse of a quasidefinite iterate of the sign iteration, by blocks.
+//!
+//! For `G, Q >= 0`, every iterate of the sign iteration in Byers'
+//! symmetric form after the first, `Z_k = J X_k = [-E, F'; F, G]`, has `E`
+//! and `G` positive definite where the equation has its stabilizing
+//! solution (the Newton step keeps them so; the first iterate `J H =
+//! [-Q, -A'; -A, G]` has them only semidefinite). Such a matrix needs no
+//! pivot search to be inverted, which the vector instance of the sign
+//! iteration (`isa.rs`) uses from its second step on: on the dense 12 x 4
+//! problem the solve takes 8 % less (`sign.rs` has the figures), on the
+//! undecoupled hover problem 4 %. The baseline instance, which the
+//! firmware builds, keeps the pivoted sweep: its products would not
+//! vectorize.
 
 use super::dense::{c, madd, AbsDet, Isa};
 use super::sweep::{sweep_row, sweep_row2};

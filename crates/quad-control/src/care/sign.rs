@@ -41,7 +41,14 @@
 //! made the solve 10 % slower: the diagonal pivot is rejected in 38 % of
 //! the passes of this problem, and those then search twice. AVX-512
 //! (`avx512f`, `avx512vl`) on top of FMA: a further 4 % (14.5 against
-//! 15.1 us), not worth a third instance.
+//! 15.1 us), not worth a third instance. From the second step on, that
+//! instance inverts the iterates by blocks where they are quasidefinite
+//! (`quasidef.rs`): two positive definite sweeps and four products of
+//! order 12 instead of the pivoted sweep of order 24, each result probed
+//! against the accuracy of the sweep. Dense 12 x 4, interleaved minima:
+//! 14.9 -> 13.7 us (criterion medians 15.7 -> 14.6 us); afterwards the
+//! sweeps and the Newton update take about half of the solve, the
+//! extraction, the certificate and the rest the other half.
 
 use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
@@ -252,9 +259,9 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
     let mut stop = Stop::new(cfg);
     let mut nz2 = norm2(z);
     let mut blocks = true;
+    // w = -Z^-1 of each step, written whole by either inverse.
+    let mut w = [[T::zero(); D]; D];
     for k in 0..cfg.max_iter {
-        // w = -Z^-1.
-        let mut w = *z;
         let mut det = None;
         // The first iterate, `J H` itself, is swept: its `-Q` and `G` are
         // often singular, and the search keeps its inverse accurate where
@@ -262,18 +269,18 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         if I::BLOCKS && blocks && k > 0 {
             match quasidefinite_inverse::<T, N, D, I>(z, &mut w, nz2, piv_tol(nz2, D)) {
                 Ok(d) => det = Some(d),
-                Err(()) => {
-                    // Not quasidefinite (an indefinite `Q`), or not
-                    // accurately so: the sweep for the rest of the solve.
-                    blocks = false;
-                    w = *z;
-                }
+                // Not quasidefinite (an indefinite `Q`), or not accurately
+                // so: the sweep for the rest of the solve.
+                Err(()) => blocks = false,
             }
         }
         let det = match det {
             Some(d) => d,
-            None => sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
-                .map_err(|()| SignFail::Singular)?,
+            None => {
+                w = *z;
+                sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
+                    .map_err(|()| SignFail::Singular)?
+            }
         };
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
             norm2(&w)

@@ -71,8 +71,9 @@ use nalgebra::{ComplexField, RealField};
 /// matrix-vector products (`||Z W x + x||` against `||Z|| ||W|| ||x||`,
 /// one unit roundoff) every test passed and the dense residual was
 /// 6.3e-18, but the solve took 15.4 us: the checks cost what the search
-/// saved. Not kept.
-/// Symmetry is kept to rounding level.
+/// saved. Not kept; the same structure is used by blocks instead, which
+/// saves more than its check costs (`quasidef.rs`, the vector instance
+/// only). Symmetry is kept to rounding level.
 ///
 /// Inlined where the sign iteration has a vector instance (`isa.rs`), so
 /// that the sweep is compiled for its target features there too.
