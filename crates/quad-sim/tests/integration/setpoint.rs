@@ -106,8 +106,8 @@
 //!   feed-forward from the law's own `A, A'` (its `R_d`'s rates, with
 //!   the feedback's rate) instead of the reference's: circle 1.163,
 //!   eight 2.908 (with the thrust ramp 1.330, 2.523, `flip` 0.776).
-//!   (The experiments' code, behind environment variables: commit
-//!   `26705c8` on branch `ctbr16d`.)
+//!   (The experiments ran behind environment variables on a branch that
+//!   was not merged; its code is not in the repository.)
 //!   The rate loop matched to the law: the law's torque (Lee, Leok and
 //!   McClamroch 2010, eq. 16, gains normalised by the inertia) is
 //!   `M = J (k_W (W_sp - W) + alpha_ff) + W x J W` with `W_sp = W_d -
@@ -164,10 +164,9 @@
 //!   1.372, `flip` 0.562, `belkheiri-smooth` 0.400. Over every variant
 //!   the two Beniak cells trade against each other along the rate loop's
 //!   stiffness: the circle passes with a stiff loop, the eight with the
-//!   matched one. Not kept (the code: commit `de58c5b` on branch
-//!   `ctbr16e`, `Geometric::rate_gains` used by `simulate_autopilot`;
-//!   the other runs with `26705c8`'s knobs, `k_p` per airframe, and the
-//!   knobs of `09e61ab` on that branch).
+//!   matched one. Not kept (the matched loop was a
+//!   `Geometric::rate_gains` read by `simulate_autopilot`, the other
+//!   variants knobs on the same unmerged branch as above).
 //! - `sensor-dropout` / `lqi`, `dlqi` (direct 0.291, 100 Hz direct 0.290;
 //!   via CTBR the run crashes at 1.18 s). Logged: up to the freeze (0.6
 //!   s, 100 ms into the step with the rotors at their torque limit) the
