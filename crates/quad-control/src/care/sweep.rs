@@ -139,7 +139,8 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                 }
                 det.mul(abs(d));
                 let f = if k == r { fr } else { T::one() / d };
-                let v = a[k];
+                let mut v = a[k];
+                v[k] = T::zero();
                 nrem -= 1;
                 rem[kpos] = rem[nrem];
                 // The next pass's pivot, if it can be swept in this pass.
@@ -162,7 +163,8 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                         }
                         det.mul(abs(d2));
                         let g = T::one() / d2;
-                        let u = a[l];
+                        let mut u = a[l];
+                        u[l] = T::zero();
                         for (i, row) in a.iter_mut().enumerate() {
                             if i != k && i != l {
                                 sweep_row2::<T, D, I>(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
@@ -207,7 +209,11 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                 }
                 det.mul(abs(de));
                 let (f11, f12, f22) = (e22 / de, -e12 / de, e11 / de);
-                let (v1, v2) = (a[k], a[l]);
+                let (mut v1, mut v2) = (a[k], a[l]);
+                for v in [&mut v1, &mut v2] {
+                    v[k] = T::zero();
+                    v[l] = T::zero();
+                }
                 for (i, row) in a.iter_mut().enumerate() {
                     if i == k || i == l {
                         continue;
@@ -246,8 +252,9 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
 }
 
 /// Row `row` of a sweep of the 1 x 1 pivot `k`: `row -= w v`, `row[k] = w`
-/// with `w = row[k] / a_kk` the row's multiplier and `v` the pivot row with
-/// `v[k] = 0` (the `a_ij -> a_ij - a_ik a_kj / a_kk` of [`sweep_inverse`]).
+/// with `w = row[k] / a_kk` the row's multiplier and `v` the pivot row
+/// (the `a_ij -> a_ij - a_ik a_kj / a_kk` of [`sweep_inverse`]); `v[k]`
+/// does not matter, entry `k` being set afterwards.
 /// A zero multiplier leaves the row as it is: exact, and Hamiltonians of
 /// hover-like systems are sparse in the first steps.
 #[inline(always)]
