@@ -3,7 +3,7 @@
 //! solver whose rounding errors the condition number of `R` amplifies,
 //! and the precision-scaled bound on that condition number.
 
-use super::dense::{abs, c, exp2_int, log2_approx, sqrt, MMAX};
+use super::dense::{abs, c, exp2_int, log2_approx, madd, sqrt, Isa, MMAX};
 use nalgebra::RealField;
 
 /// A double-word number `hi + lo` with `|lo| <= ulp(hi)`: about twice the
@@ -18,7 +18,8 @@ pub(super) struct Dw<T> {
 }
 
 /// `s + e = a + b` exactly (Knuth's TwoSum, no branch).
-#[inline]
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+#[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
 fn two_sum<T: RealField + Copy>(a: T, b: T) -> (T, T) {
     let s = a + b;
     let bb = s - a;
@@ -33,11 +34,17 @@ pub(super) fn splitter<T: RealField + Copy>() -> T {
     c::<T>(exp2_int((p + 1) / 2).unwrap_or(134_217_728.0) + 1.0)
 }
 
-/// `p + e = a b` exactly for `|a|, |b|` well inside the range (Dekker's
-/// TwoProduct with Veltkamp's splitting).
-#[inline]
-fn two_prod<T: RealField + Copy>(a: T, b: T, split: T) -> (T, T) {
+/// `p + e = a b` exactly for `|a|, |b|` well inside the range: with one
+/// fused multiply-add, `e = fl(a b - p)`, where the instance has FMA
+/// ([`Isa::FMA`]); otherwise Dekker's TwoProduct with Veltkamp's splitting.
+/// Both give the exact error of the product, so the same bits.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+#[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
+fn two_prod<T: RealField + Copy, I: Isa>(a: T, b: T, split: T) -> (T, T) {
     let p = a * b;
+    if I::FMA {
+        return (p, madd::<T, I>(a, b, -p));
+    }
     let sp = |x: T| {
         let t = split * x;
         let hi = t - (t - x);
@@ -55,6 +62,7 @@ impl<T: RealField + Copy> Dw<T> {
         }
     }
 
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     fn norm(hi: T, lo: T) -> Self {
         let s = hi + lo;
         Dw {
@@ -63,11 +71,13 @@ impl<T: RealField + Copy> Dw<T> {
         }
     }
 
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn add(self, o: Self) -> Self {
         let (s, e) = two_sum(self.hi, o.hi);
         Self::norm(s, e + (self.lo + o.lo))
     }
 
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn neg(self) -> Self {
         Dw {
             hi: -self.hi,
@@ -75,23 +85,26 @@ impl<T: RealField + Copy> Dw<T> {
         }
     }
 
-    pub(super) fn mul(self, o: Self, split: T) -> Self {
-        let (p, e) = two_prod(self.hi, o.hi, split);
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+    pub(super) fn mul<I: Isa>(self, o: Self, split: T) -> Self {
+        let (p, e) = two_prod::<T, I>(self.hi, o.hi, split);
         Self::norm(p, e + (self.hi * o.lo + self.lo * o.hi))
     }
 
-    pub(super) fn div(self, o: Self, split: T) -> Self {
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+    pub(super) fn div<I: Isa>(self, o: Self, split: T) -> Self {
         let q1 = self.hi / o.hi;
-        let r = self.add(o.mul(Dw::of(q1), split).neg());
+        let r = self.add(o.mul::<I>(Dw::of(q1), split).neg());
         Self::norm(q1, r.hi / o.hi)
     }
 
-    pub(super) fn sqrt(self, split: T) -> Self {
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+    pub(super) fn sqrt<I: Isa>(self, split: T) -> Self {
         let r = sqrt(self.hi);
         if !(r > T::zero()) {
             return Dw::of(r);
         }
-        let (p, e) = two_prod(r, r, split);
+        let (p, e) = two_prod::<T, I>(r, r, split);
         Self::norm(r, (((self.hi - p) - e) + self.lo) / (r + r))
     }
 }
@@ -145,7 +158,8 @@ pub(super) fn max_r_condition<T: RealField + Copy>(m: usize) -> T {
 /// the other eigenvalues: for CAREX 2.2's `R = [1 + e, 1; 1, 1]` it is
 /// `(2 + e)^2 / e`, `kappa (1 + O(e))`; for a diagonal `R` it is at most
 /// `(max r_jj / min r_jj)^m`.
-pub(super) fn cholesky_dw<T: RealField + Copy>(
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn cholesky_dw<T: RealField + Copy, I: Isa>(
     r: &[[T; MMAX]; MMAX],
     m: usize,
 ) -> Option<[[Dw<T>; MMAX]; MMAX]> {
@@ -161,21 +175,21 @@ pub(super) fn cholesky_dw<T: RealField + Copy>(
     for j in 0..m {
         let mut s = Dw::of(r[j][j]);
         for k in 0..j {
-            s = s.add(l[j][k].mul(l[j][k], split).neg());
+            s = s.add(l[j][k].mul::<I>(l[j][k], split).neg());
         }
         // Written so that NaN fails too; an infinite factor fails the bound.
         kappa *= rho / s.hi;
         if !(s.hi > T::zero() && s.hi.is_finite() && kappa <= kmax) {
             return None;
         }
-        let ljj = s.sqrt(split);
+        let ljj = s.sqrt::<I>(split);
         l[j][j] = ljj;
         for i in j + 1..m {
             let mut s = Dw::of(r[i][j]);
             for k in 0..j {
-                s = s.add(l[i][k].mul(l[j][k], split).neg());
+                s = s.add(l[i][k].mul::<I>(l[j][k], split).neg());
             }
-            l[i][j] = s.div(ljj, split);
+            l[i][j] = s.div::<I>(ljj, split);
         }
     }
     Some(l)

@@ -1,7 +1,7 @@
 //! `G = B R^-1 B'` and the gain `K = R^-1 B' P` of one block, through the
 //! Cholesky factor of `R`.
 
-use super::dense::MMAX;
+use super::dense::{Baseline, Isa, MMAX};
 use super::dw::{cholesky_dw, splitter, Dw};
 use super::graph::power_of_two_near;
 use super::CareError;
@@ -18,7 +18,8 @@ type Factor<T> = ([T; MMAX], [[Dw<T>; MMAX]; MMAX]);
 /// [`max_r_condition`](super::dw::max_r_condition). Scaling the inputs
 /// by `D` (`B -> B D`, `R -> D R D`) changes neither `G` nor `P`, so the
 /// bound is on the condition number that the inputs' units do not make.
-pub(super) fn factor_r<T: RealField + Copy>(
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn factor_r<T: RealField + Copy, I: Isa>(
     r: &[[T; MMAX]; MMAX],
     m: usize,
 ) -> Result<Factor<T>, CareError> {
@@ -36,7 +37,7 @@ pub(super) fn factor_r<T: RealField + Copy>(
             rs[i][j] = d[i] * r[i][j] * d[j];
         }
     }
-    let l = cholesky_dw(&rs, m).ok_or(CareError::RNotPositiveDefinite)?;
+    let l = cholesky_dw::<T, I>(&rs, m).ok_or(CareError::RNotPositiveDefinite)?;
     Ok((d, l))
 }
 
@@ -73,14 +74,36 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
 
     /// `L` (Cholesky of `D R D`, or [`CareError::RNotPositiveDefinite`])
     /// and `W = B D L^-T` for the `m` inputs of `b` and `r`, in place.
+    ///
+    /// On x86-64 hosts with the `std` feature an instance compiled for AVX2
+    /// and FMA runs where the processor has both (`isa.rs`): its
+    /// double-word products take one fused multiply-add each instead of
+    /// Dekker's splitting, with the same bits.
     pub(super) fn factor(
         &mut self,
         b: &[[T; MMAX]; N],
         r: &[[T; MMAX]; MMAX],
         m: usize,
     ) -> Result<(), CareError> {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if N >= super::isa::MIN_ORDER / 2 {
+            if let Some(res) = super::isa::gain_factor(self, b, r, m) {
+                return res;
+            }
+        }
+        self.factor_body::<Baseline>(b, r, m)
+    }
+
+    /// [`Self::factor`] itself, for the instance `I`.
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+    pub(super) fn factor_body<I: Isa>(
+        &mut self,
+        b: &[[T; MMAX]; N],
+        r: &[[T; MMAX]; MMAX],
+        m: usize,
+    ) -> Result<(), CareError> {
         let m = m.min(MMAX);
-        let (d, l) = factor_r(r, m)?;
+        let (d, l) = factor_r::<T, I>(r, m)?;
         let split = splitter::<T>();
         // Row i of W solves L w_i' = D b_i' (forward substitution), each
         // row scaled by a power of two so that the splitting of Dekker's
@@ -106,9 +129,9 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
             for xrow in x.iter_mut() {
                 let mut s = xrow[j];
                 for k in 0..j {
-                    s = s.add(l[j][k].mul(xrow[k], split).neg());
+                    s = s.add(l[j][k].mul::<I>(xrow[k], split).neg());
                 }
-                xrow[j] = s.div(ljj, split);
+                xrow[j] = s.div::<I>(ljj, split);
             }
         }
         for ((wrow, xrow), &s) in self.w.iter_mut().zip(&x).zip(&sigma) {
@@ -177,5 +200,72 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
             }
         }
         k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dense::Fused;
+    use super::*;
+    use quad_testkit::rng::Rng;
+
+    /// A random `B` and an `R = C C' + e I` of condition number up to about
+    /// `1 / e`, in `T`.
+    fn problem<T: RealField + Copy, const N: usize>(
+        rng: &mut Rng,
+        m: usize,
+        e: f64,
+    ) -> ([[T; MMAX]; N], [[T; MMAX]; MMAX]) {
+        let mut b = [[T::zero(); MMAX]; N];
+        for row in b.iter_mut() {
+            for v in row[..m].iter_mut() {
+                *v = nalgebra::convert(rng.signed() * 10f64.powf(rng.range(-3.0, 3.0)));
+            }
+        }
+        let mut cm = [[0.0; MMAX]; MMAX];
+        for v in cm.iter_mut().flatten() {
+            *v = rng.signed();
+        }
+        let mut r = [[T::zero(); MMAX]; MMAX];
+        for i in 0..m {
+            for j in 0..m {
+                let s: f64 = (0..m).map(|k| cm[i][k] * cm[j][k]).sum();
+                r[i][j] = nalgebra::convert(s + if i == j { e } else { 0.0 });
+            }
+        }
+        (b, r)
+    }
+
+    fn same_bits<T: RealField + Copy, const N: usize>(seed: u64) {
+        let mut rng = Rng::new(seed);
+        let mut factored = 0;
+        for case in 0..40 {
+            let m = 1 + case % MMAX;
+            let e = [1.0, 1e-4, 1e-8][case % 3];
+            let (b, r) = problem::<T, N>(&mut rng, m, e);
+            let mut base = Gain::<T, N>::zeroed();
+            let mut fma = Gain::<T, N>::zeroed();
+            let rb = base.factor_body::<Baseline>(&b, &r, m);
+            let rf = fma.factor_body::<Fused<true, false>>(&b, &r, m);
+            assert_eq!(rb, rf, "case {case}");
+            if rb.is_ok() {
+                factored += 1;
+                assert!(
+                    base.w == fma.w && base.l == fma.l && base.d == fma.d,
+                    "case {case}"
+                );
+            }
+        }
+        assert!(factored >= 20, "{factored} of 40 factored");
+    }
+
+    /// The double-word factor of `R` and `W = B D L^-T` give the same bits
+    /// with Dekker's products and with fused multiply-adds: both products
+    /// are exact.
+    #[test]
+    fn fused_double_word_products_give_the_same_bits() {
+        same_bits::<f64, 12>(0x6a17_0000_0000_f64c);
+        same_bits::<f64, 4>(0x6a17_0000_0000_f644);
+        same_bits::<f32, 12>(0x6a17_0000_0000_f32c);
     }
 }

@@ -1,5 +1,6 @@
-//! The Hamiltonian sign iteration and the least-squares extraction compiled
-//! a second time for AVX2 with FMA, chosen at run time (x86-64 hosts with
+//! The Hamiltonian sign iteration, the least-squares extraction and the
+//! double-word factor of `R` compiled a second time for AVX2 with FMA,
+//! chosen at run time (x86-64 hosts with
 //! the `std` feature: the Python module, the benches; never the firmware).
 //!
 //! The baseline x86-64 target has only SSE2: two-operand, 128-bit
@@ -24,8 +25,10 @@
 // compiled for a target feature the baseline does not promise.
 #![allow(unsafe_code)]
 
-use super::dense::{lstsq_body, Isa};
+use super::dense::{lstsq_body, Isa, MMAX};
+use super::gain::Gain;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignFail};
+use super::CareError;
 use nalgebra::RealField;
 
 /// Smallest Hamiltonian order given to the vector instances. A 2 x 2 block
@@ -100,4 +103,30 @@ fn lstsq_avx2_fma<T: RealField + Copy, const H: usize, const N: usize>(
     rank_tol: T,
 ) -> Option<T> {
     lstsq_body::<T, H, N, Avx2Fma>(m, y, x, rank_tol)
+}
+
+/// [`Gain::factor`] in its [`Avx2Fma`] instance when the processor has
+/// both, else `None`.
+#[inline]
+pub(super) fn gain_factor<T: RealField + Copy, const N: usize>(
+    g: &mut Gain<T, N>,
+    b: &[[T; MMAX]; N],
+    r: &[[T; MMAX]; MMAX],
+    m: usize,
+) -> Option<Result<(), CareError>> {
+    // SAFETY: `gain_factor_avx2_fma` only needs AVX2 and FMA, which
+    // `avx2_fma()` found.
+    avx2_fma().then(|| unsafe { gain_factor_avx2_fma(g, b, r, m) })
+}
+
+/// The factor of `R` and `W = B D L^-T` in double-word arithmetic,
+/// compiled for AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+fn gain_factor_avx2_fma<T: RealField + Copy, const N: usize>(
+    g: &mut Gain<T, N>,
+    b: &[[T; MMAX]; N],
+    r: &[[T; MMAX]; MMAX],
+    m: usize,
+) -> Result<(), CareError> {
+    g.factor_body::<Avx2Fma>(b, r, m)
 }

@@ -817,7 +817,7 @@ where
                         rb[x][y] = r[(i, j)];
                     }
                 }
-                gain::factor_r(&rb, idx.m)?;
+                gain::factor_r::<T, dense::Baseline>(&rb, idx.m)?;
                 continue;
             }
             ns => solve_block_of(ns, &src, &idx, &mut sink, opts),
