@@ -1,7 +1,7 @@
 //! The Hamiltonian sign iteration, the least-squares extraction and the
 //! double-word factor of `R` compiled a second time for AVX2 with FMA,
-//! chosen at run time (x86-64 hosts with
-//! the `std` feature: the Python module, the benches; never the firmware).
+//! chosen at run time (x86-64 hosts with the `std` feature: the Python
+//! module, the benches; never the firmware).
 //!
 //! The baseline x86-64 target has only SSE2: two-operand, 128-bit
 //! instructions. The symmetric sweep of order 24 that dominates a dense
