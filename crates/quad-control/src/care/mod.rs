@@ -135,7 +135,8 @@
 //!    baseline instance on a dense 12-state block, answers that differ
 //!    from the baseline's in the last bits only, held to the same residual
 //!    and certificate. From its second step on, that instance inverts the
-//!    iterates by blocks where they are quasidefinite (`-Z_11` and `Z_22`
+//!    iterates of blocks of 6 states or more by blocks where they are
+//!    quasidefinite (`-Z_11` and `Z_22`
 //!    positive definite, as they are for `Q >= 0`), each block inverse
 //!    probed against the sweep's accuracy (`quasidef.rs`): a further 8 %
 //!    on the dense block.

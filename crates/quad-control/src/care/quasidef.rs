@@ -6,9 +6,10 @@
 //! solution (the Newton step keeps them so; the first iterate `J H =
 //! [-Q, -A'; -A, G]` has them only semidefinite). Such a matrix needs no
 //! pivot search to be inverted, which the vector instance of the sign
-//! iteration (`isa.rs`) uses from its second step on: on the dense 12 x 4
-//! problem the solve takes 8 % less (`sign.rs` has the figures), on the
-//! undecoupled hover problem 4 %. The baseline instance, which the
+//! iteration (`isa.rs`) uses from its second step on, for blocks of 6
+//! states or more (`sign.rs` has the figures and why not below): on the
+//! dense 12 x 4 problem the solve takes 8 % less, on the undecoupled
+//! hover problem 4 %. The baseline instance, which the
 //! firmware builds, keeps the pivoted sweep: its products would not
 //! vectorize.
 
@@ -216,8 +217,9 @@ pub(super) fn quasidefinite_inverse<T: RealField + Copy, const N: usize, const D
 /// `F` of entries up to 3; the tests' `block_inverse_matches_the_sweep`)
 /// its inverses probe at 0.04 to 0.21 of `eps ||z|| ||w|| ||x||`, the
 /// block inverses at 0.08 to 9.4, with `z w + I` up to 250 times the
-/// sweep's. The sign iterates of the dense 12 x 4, the hover and the
-/// Belkheiri problems all pass it.
+/// sweep's. The sign iterates of the dense 12 x 4 and the undecoupled
+/// hover problems all pass it (and those of the hover's 4-state blocks,
+/// which keep the sweep: `sign.rs`).
 #[inline(always)]
 fn probe<T: RealField + Copy, const D: usize, I: Isa>(
     z: &[[T; D]; D],

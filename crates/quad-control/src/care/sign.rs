@@ -45,7 +45,8 @@
 //! instance inverts the iterates by blocks where they are quasidefinite
 //! (`quasidef.rs`): two positive definite sweeps and four products of
 //! order 12 instead of the pivoted sweep of order 24, each result probed
-//! against the accuracy of the sweep. Dense 12 x 4, interleaved minima:
+//! against the accuracy of the sweep (blocks of 6 states or more).
+//! Dense 12 x 4, interleaved minima:
 //! 14.9 -> 13.7 us (criterion medians 15.7 -> 14.6 us); afterwards the
 //! sweeps and the Newton update take about half of the solve, the
 //! extraction, the certificate and the rest the other half.
@@ -153,6 +154,15 @@ impl<T: RealField + Copy> Stop<T> {
 fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
     sqrt(nx2) * T::default_epsilon() * c(d as f64)
 }
+
+/// Smallest number of states for which the vector instance inverts the
+/// iterates by blocks (`quasidef.rs`). On the hover's 4-state blocks the
+/// block inverse made the thesis weights' solve 10 % slower (criterion
+/// `care/hover12_f64`, 4.19 -> 4.60 us, four interleaved runs) while
+/// Belkheiri et al.'s weights gained 6 % (`care_loop belkheiri`); the
+/// quadrotor problems must not slow down, so blocks of 4 states keep the
+/// sweep.
+const BLOCKS_MIN: usize = 6;
 
 /// Largest order for which [`is_involution`] is tried.
 const INVOLUTION_MAX: usize = 8;
@@ -266,7 +276,7 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         // The first iterate, `J H` itself, is swept: its `-Q` and `G` are
         // often singular, and the search keeps its inverse accurate where
         // they are badly scaled.
-        if I::BLOCKS && blocks && k > 0 {
+        if I::BLOCKS && N >= BLOCKS_MIN && blocks && k > 0 {
             match quasidefinite_inverse::<T, N, D, I>(z, &mut w, nz2, piv_tol(nz2, D)) {
                 Ok(d) => det = Some(d),
                 // Not quasidefinite (an indefinite `Q`), or not accurately
@@ -557,10 +567,14 @@ mod tests {
         }
         // Not a comparison of failures only, nor of the sweep only.
         assert!(solved >= 10, "D {D}: {solved} of 20 solved");
-        assert!(
-            blocked >= 5,
-            "D {D}: the block inverse ran in {blocked} of 20"
-        );
+        if N >= BLOCKS_MIN {
+            assert!(
+                blocked >= 5,
+                "D {D}: the block inverse ran in {blocked} of 20"
+            );
+        } else {
+            assert_eq!(blocked, 0, "D {D}: blocks below BLOCKS_MIN");
+        }
     }
 
     #[test]
