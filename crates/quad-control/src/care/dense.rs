@@ -405,6 +405,21 @@ pub(super) fn mirror_upper<T: Copy, const D: usize>(a: &mut [[T; D]; D]) {
     }
 }
 
+/// A random symmetric matrix of [`quad_testkit::rng::Rng::signed`]
+/// entries, drawn row by row over the upper triangle.
+#[cfg(test)]
+pub(super) fn random_symmetric<const D: usize>(rng: &mut quad_testkit::rng::Rng) -> [[f64; D]; D] {
+    let mut a = [[0.0; D]; D];
+    for i in 0..D {
+        for j in i..D {
+            let v = rng.signed();
+            a[i][j] = v;
+            a[j][i] = v;
+        }
+    }
+    a
+}
+
 /// Replaces the square `a` by `(a + a') / 2`.
 pub(super) fn symmetrize<T: RealField + Copy, const D: usize>(a: &mut [[T; D]; D]) {
     let half: T = c(0.5);

@@ -14,7 +14,7 @@
 //! vectorize.
 
 use super::dense::{c, madd, AbsDet, Isa};
-use super::sweep::{sweep_row, sweep_row2};
+use super::sweep::{pivot_row, sweep_row, sweep_row2};
 use nalgebra::RealField;
 
 /// Sweeps every pivot of the symmetric positive definite `a` in order,
@@ -32,48 +32,38 @@ fn spd_sweep<T: RealField + Copy, const N: usize, I: Isa>(
     tol: T,
     det: &mut AbsDet<T>,
 ) -> Result<(), ()> {
-    let mut k = 0;
-    while k < N {
-        let d = a[k][k];
+    // 1 / d for an accepted pivot d.
+    let mut accept = |d: T| {
+        // Written so that NaN fails too.
         if !(d > tol) {
             return Err(());
         }
         det.mul(d);
-        let f = T::one() / d;
+        Ok(T::one() / d)
+    };
+    let mut k = 0;
+    while k < N {
+        let f = accept(a[k][k])?;
         let v = a[k];
         let l = k + 1;
         if l == N {
             for (i, row) in a.iter_mut().enumerate().take(k) {
                 sweep_row::<T, N, I>(row, &v, k, v[i] * f);
             }
-            for (x, &vv) in a[k].iter_mut().zip(&v) {
-                *x = vv * f;
-            }
-            a[k][k] = -f;
+            pivot_row(&mut a[k], &v, k, f);
             break;
         }
         sweep_row::<T, N, I>(&mut a[l], &v, k, v[l] * f);
-        let d2 = a[l][l];
-        if !(d2 > tol) {
-            return Err(());
-        }
-        det.mul(d2);
-        let g = T::one() / d2;
+        let g = accept(a[l][l])?;
         let u = a[l];
         for (i, row) in a.iter_mut().enumerate() {
             if i != k && i != l {
                 sweep_row2::<T, N, I>(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
             }
         }
-        for (x, &vv) in a[k].iter_mut().zip(&v) {
-            *x = vv * f;
-        }
-        a[k][k] = -f;
+        pivot_row(&mut a[k], &v, k, f);
         sweep_row::<T, N, I>(&mut a[k], &u, l, u[k] * g);
-        for (x, &uu) in a[l].iter_mut().zip(&u) {
-            *x = uu * g;
-        }
-        a[l][l] = -g;
+        pivot_row(&mut a[l], &u, l, g);
         k += 2;
     }
     Ok(())
@@ -260,7 +250,7 @@ fn probe<T: RealField + Copy, const D: usize, I: Isa>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::dense::{matmul, Baseline, Fused};
+    use super::super::dense::{matmul, random_symmetric, Baseline, Fused};
     use super::super::sweep::sweep_inverse;
     use super::*;
     use quad_testkit::rng::Rng;
@@ -440,14 +430,7 @@ mod tests {
     fn probe_sees_an_inverse_off_in_one_entry() {
         const D: usize = 10;
         let mut rng = Rng::new(0x9d1f_0000_0004_000a);
-        let mut z = [[0.0f64; D]; D];
-        for i in 0..D {
-            for j in i..D {
-                let v = rng.signed();
-                z[i][j] = v;
-                z[j][i] = v;
-            }
-        }
+        let z = random_symmetric::<D>(&mut rng);
         let mut w = z;
         sweep_inverse::<f64, D, Baseline>(&mut w, 1e-14).unwrap();
         let (nz2, nw2) = (norm2(&z), norm2(&w));

@@ -433,7 +433,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::dense::Fused;
+    use super::super::dense::{random_symmetric, Fused};
     use super::*;
 
     fn stop(tol: f64) -> Stop<f64> {
@@ -507,14 +507,7 @@ mod tests {
         let vector = false;
         let (mut solved, mut blocked) = (0, 0);
         for case in 0..20 {
-            let mut z = [[0.0f64; D]; D];
-            for i in 0..D {
-                for j in i..D {
-                    let v = rng.signed();
-                    z[i][j] = v;
-                    z[j][i] = v;
-                }
-            }
+            let mut z = random_symmetric::<D>(&mut rng);
             if case % 2 == 1 {
                 // [-Q, -A'; -A, G] with Q = C C' + I / 10, G likewise.
                 for (lo, sign) in [(0, -1.0), (N, 1.0)] {

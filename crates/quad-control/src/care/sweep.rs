@@ -170,15 +170,9 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                                 sweep_row2::<T, D, I>(row, (&v, k, v[i] * f), (&u, l, u[i] * g));
                             }
                         }
-                        for (x, &vv) in a[k].iter_mut().zip(&v) {
-                            *x = vv * f;
-                        }
-                        a[k][k] = -f;
+                        pivot_row(&mut a[k], &v, k, f);
                         sweep_row::<T, D, I>(&mut a[k], &u, l, u[k] * g);
-                        for (x, &uu) in a[l].iter_mut().zip(&u) {
-                            *x = uu * g;
-                        }
-                        a[l][l] = -g;
+                        pivot_row(&mut a[l], &u, l, g);
                         nrem -= 1;
                         rem[0] = rem[nrem];
                     }
@@ -190,10 +184,7 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
                                 sweep_row::<T, D, I>(row, &v, k, v[i] * f);
                             }
                         }
-                        for (x, &vv) in a[k].iter_mut().zip(&v) {
-                            *x = vv * f;
-                        }
-                        a[k][k] = -f;
+                        pivot_row(&mut a[k], &v, k, f);
                     }
                 }
             }
@@ -249,6 +240,21 @@ pub(super) fn sweep_inverse<T: RealField + Copy, const D: usize, I: Isa>(
     } else {
         Err(())
     }
+}
+
+/// The pivot's own row after the sweep of the 1 x 1 pivot `k` with `f =
+/// 1 / a_kk`: `row = f v` and `row[k] = -f`, for `v` the row before it.
+#[inline(always)]
+pub(super) fn pivot_row<T: RealField + Copy, const D: usize>(
+    row: &mut [T; D],
+    v: &[T; D],
+    k: usize,
+    f: T,
+) {
+    for (x, &vv) in row.iter_mut().zip(v) {
+        *x = vv * f;
+    }
+    row[k] = -f;
 }
 
 /// Row `row` of a sweep of the 1 x 1 pivot `k`: `row -= w v`, `row[k] = w`
@@ -337,7 +343,7 @@ fn largest_off_diagonal<T: RealField + Copy, const D: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::dense::{invert, matmul, Baseline, Fused};
+    use super::super::dense::{invert, matmul, random_symmetric, Baseline, Fused};
     use super::*;
     use quad_testkit::rng::Rng;
 
@@ -345,17 +351,11 @@ mod tests {
         // Zero diagonal forces 2 x 2 pivots; the rest is a generic
         // indefinite matrix.
         let mut rng = Rng::new(seed);
-        let mut u = || rng.signed();
         for case in 0..20 {
-            let mut a = [[0.0f64; D]; D];
-            for i in 0..D {
-                for j in i..D {
-                    let v = u();
-                    a[i][j] = v;
-                    a[j][i] = v;
-                }
-                if case % 2 == 0 {
-                    a[i][i] = 0.0;
+            let mut a = random_symmetric::<D>(&mut rng);
+            if case % 2 == 0 {
+                for (i, row) in a.iter_mut().enumerate() {
+                    row[i] = 0.0;
                 }
             }
             let mut w = a;
