@@ -539,90 +539,99 @@ fn dot<T: RealField + Copy, I: Isa>(x: &[T], y: &[T]) -> T {
 }
 
 /// Least-squares solution of the `H x N` system `M X = Y` (`N` right-hand
-/// sides) by Householder QR (Golub & Van Loan, "Matrix Computations",
-/// ch. 5).
+/// sides, `H = 2 N`) by Householder QR (Golub & Van Loan, "Matrix
+/// Computations", ch. 5).
 ///
-/// `m` and `y` hold the columns (`m[j]` is column `j`) and are overwritten;
-/// `x` receives the `N x N` solution. A diagonal entry of `R` not above
-/// `rank_tol` means numerical rank deficiency (`None`); otherwise returns
-/// the Frobenius norm of the residual `M X - Y`.
+/// `c` holds `[M, Y]` by rows (`c[i][..N]` is row `i` of `M`, `c[i][N..]`
+/// that of `Y`) and is overwritten; `x` receives the `N x N` solution. A
+/// diagonal entry of `R` not above `rank_tol` means numerical rank
+/// deficiency (`None`); otherwise returns the Frobenius norm of the
+/// residual `M X - Y`.
 ///
 /// On x86-64 hosts with `std`, an instance compiled for AVX2 and FMA runs
 /// where the processor has both (`isa.rs`).
 pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
-    m: &mut [[T; H]; N],
-    y: &mut [[T; H]; N],
+    c: &mut [[T; H]; H],
     x: &mut [[T; N]; N],
     rank_tol: T,
 ) -> Option<T> {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if H >= super::isa::MIN_ORDER {
-        if let Some(r) = super::isa::lstsq(m, y, x, rank_tol) {
+        if let Some(r) = super::isa::lstsq(c, x, rank_tol) {
             return r;
         }
     }
-    lstsq_body::<T, H, N, Baseline>(m, y, x, rank_tol)
+    lstsq_body::<T, H, N, Baseline>(c, x, rank_tol)
 }
 
 /// [`lstsq`] itself, inlined into the vector instance where there is one.
+///
+/// The reflections work on rows: `s' = v' C` is accumulated row by row and
+/// `C -= (tau v) s'` applied row by row, so every inner loop runs along a
+/// row of fixed length `H` with independent lanes, with no sum across a
+/// vector (a column form takes one dot product, with its horizontal sum
+/// on the critical path, per column and reflection). The rows are updated
+/// over their whole length: the entries left of column `k + 1` in rows
+/// `k..` are never read again (the reflection's own column becomes
+/// `alpha e_k`, which `rdiag` keeps), and a fixed length vectorizes.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I: Isa>(
-    m: &mut [[T; H]; N],
-    y: &mut [[T; H]; N],
+    c: &mut [[T; H]; H],
     x: &mut [[T; N]; N],
     rank_tol: T,
 ) -> Option<T> {
+    const { assert!(H == 2 * N) };
     let mut rdiag = [T::zero(); N];
     for k in 0..N {
-        let (done, rest) = m.split_at_mut(k + 1);
-        let v = &mut done[k][k..];
-        let nrm = sqrt(dot::<T, I>(v, v));
+        let mut v = [T::zero(); H];
+        for (vi, row) in v[k..].iter_mut().zip(&c[k..]) {
+            *vi = row[k];
+        }
+        let nrm = sqrt(dot::<T, I>(&v[k..], &v[k..]));
         if !(nrm > rank_tol) {
             return None;
         }
-        let alpha = if v[0] > T::zero() { -nrm } else { nrm };
-        v[0] -= alpha;
-        // H = I - tau v v' with tau = 2 / v'v = -1 / (alpha v0).
-        let tau = -T::one() / (alpha * v[0]);
+        let alpha = if v[k] > T::zero() { -nrm } else { nrm };
+        v[k] -= alpha;
+        // H = I - tau v v' with tau = 2 / v'v = -1 / (alpha v_k).
+        let tau = -T::one() / (alpha * v[k]);
         rdiag[k] = alpha;
-        let v: &[T] = v;
-        // A function inlined where there is a vector instance (`isa.rs`),
-        // which must contain this, its hot part; a closure passed to
-        // `for_each` was not inlined.
-        #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-        fn reflect<T: RealField + Copy, const H: usize, I: Isa>(
-            col: &mut [T; H],
-            k: usize,
-            v: &[T],
-            tau: T,
-        ) {
-            let col = &mut col[k..];
-            let s = dot::<T, I>(col, v) * tau;
-            for (cv, &vv) in col.iter_mut().zip(v) {
-                *cv = madd::<T, I>(-s, vv, *cv);
+        let mut s = [T::zero(); H];
+        for (&vi, row) in v[k..].iter().zip(&c[k..]) {
+            for (sj, &cij) in s.iter_mut().zip(row) {
+                *sj = madd::<T, I>(vi, cij, *sj);
             }
         }
-        for col in rest.iter_mut() {
-            reflect::<T, H, I>(col, k, v, tau);
+        for sj in s.iter_mut() {
+            *sj *= tau;
         }
-        for col in y.iter_mut() {
-            reflect::<T, H, I>(col, k, v, tau);
+        for (&vi, row) in v[k..].iter().zip(&mut c[k..]) {
+            for (cij, &sj) in row.iter_mut().zip(&s) {
+                *cij = madd::<T, I>(-vi, sj, *cij);
+            }
         }
-    }
-    let mut rinv = [T::zero(); N];
-    for (ri, &d) in rinv.iter_mut().zip(&rdiag) {
-        *ri = T::one() / d;
     }
     let mut res2 = T::zero();
-    for (j, col) in y.iter().enumerate() {
-        res2 += col[N..].iter().fold(T::zero(), |s, &a| s + a * a);
-        for i in (0..N).rev() {
-            let mut s = col[i];
-            for l in i + 1..N {
-                s -= m[l][i] * x[l][j];
-            }
-            x[i][j] = s * rinv[i];
+    for row in &c[N..] {
+        for &v in &row[N..] {
+            res2 += v * v;
         }
+    }
+    // Back substitution by rows: x_i = (y_i - sum_{l > i} R_il x_l) / R_ii.
+    for i in (0..N).rev() {
+        let mut xi = [T::zero(); N];
+        xi.copy_from_slice(&c[i][N..]);
+        for l in i + 1..N {
+            let f = c[i][l];
+            for (a, &b) in xi.iter_mut().zip(&x[l]) {
+                *a = madd::<T, I>(-f, b, *a);
+            }
+        }
+        let r = T::one() / rdiag[i];
+        for a in xi.iter_mut() {
+            *a *= r;
+        }
+        x[i] = xi;
     }
     Some(sqrt(res2))
 }
@@ -637,5 +646,110 @@ mod tests {
         assert!(invert(&mut a, 1e-14).is_err());
         let mut a = [[f64::NAN, 0.0], [0.0, 1.0]];
         assert!(invert(&mut a, 1e-14).is_err());
+    }
+
+    /// `[M, Y]` by rows with random entries, `M` of `H x N`.
+    fn random_rows<const H: usize>(rng: &mut quad_testkit::rng::Rng) -> [[f64; H]; H] {
+        let mut c = [[0.0; H]; H];
+        for v in c.iter_mut().flatten() {
+            *v = rng.signed();
+        }
+        c
+    }
+
+    /// `M X - Y` of the system held by rows in `c`.
+    fn misfit<const H: usize, const N: usize>(
+        c: &[[f64; H]; H],
+        x: &[[f64; N]; N],
+    ) -> [[f64; N]; H] {
+        let mut r = [[0.0; N]; H];
+        for (rrow, crow) in r.iter_mut().zip(c) {
+            for (j, rv) in rrow.iter_mut().enumerate() {
+                *rv = (0..N).map(|l| crow[l] * x[l][j]).sum::<f64>() - crow[N + j];
+            }
+        }
+        r
+    }
+
+    /// The least squares in each instance meet the normal equations
+    /// `M' (M X - Y) = 0` to rounding level (relative to `||M|| (||M||
+    /// ||X|| + ||Y||)`), return the norm of the misfit, and recover an exact
+    /// solution of a consistent system. Observed: normal equations to
+    /// 5.9e-17 relative, consistent systems to 1.9e-15 (residual 6.5e-16
+    /// `||Y||`); reflections off by 2e-10 already fail the first check.
+    fn least_squares_of<const H: usize, const N: usize, I: Isa>(seed: u64) {
+        let mut rng = quad_testkit::rng::Rng::new(seed);
+        for case in 0..20 {
+            let c0 = random_rows::<H>(&mut rng);
+            let norm = |x: &mut dyn Iterator<Item = &f64>| x.map(|v| v * v).sum::<f64>().sqrt();
+            let (mut c, mut x) = (c0, [[0.0; N]; N]);
+            let res = lstsq_body::<f64, H, N, I>(&mut c, &mut x, 1e-12).expect("full rank");
+            let r = misfit(&c0, &x);
+            let (nm, ny, nx) = (
+                norm(&mut c0.iter().flat_map(|row| &row[..N])),
+                norm(&mut c0.iter().flat_map(|row| &row[N..])),
+                norm(&mut x.as_flattened().iter()),
+            );
+            let mut ne = 0.0_f64;
+            for i in 0..N {
+                for j in 0..N {
+                    let v: f64 = (0..H).map(|l| c0[l][i] * r[l][j]).sum();
+                    ne = ne.max(v.abs());
+                }
+            }
+            let scale = nm * (nm * nx + ny);
+            assert!(
+                ne <= 1e-14 * scale,
+                "case {case}: normal equations {:e}",
+                ne / scale
+            );
+            let nr = norm(&mut r.as_flattened().iter());
+            assert!(
+                (res - nr).abs() <= 1e-10 * nr,
+                "case {case}: residual {res} against {nr}"
+            );
+
+            // Consistent: Y = M X0.
+            let x0: [[f64; N]; N] =
+                core::array::from_fn(|_| core::array::from_fn(|_| rng.signed()));
+            let mut c = c0;
+            for row in c.iter_mut() {
+                for j in 0..N {
+                    row[N + j] = (0..N).map(|l| row[l] * x0[l][j]).sum();
+                }
+            }
+            let mut x = [[0.0; N]; N];
+            let res = lstsq_body::<f64, H, N, I>(&mut c, &mut x, 1e-12).expect("full rank");
+            let err = x
+                .as_flattened()
+                .iter()
+                .zip(x0.as_flattened())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                err <= 1e-12 && res <= 1e-12 * ny,
+                "case {case}: error {err:e}, residual {res:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn least_squares_meet_the_normal_equations() {
+        least_squares_of::<8, 4, Baseline>(0x15_0000_0004);
+        least_squares_of::<24, 12, Baseline>(0x15_0000_000c);
+        least_squares_of::<8, 4, Fused<true, false>>(0x15_0001_0004);
+        least_squares_of::<24, 12, Fused<true, false>>(0x15_0001_000c);
+    }
+
+    /// A rank-deficient `M` (a column repeated) is refused.
+    #[test]
+    fn rank_deficient_least_squares_are_refused() {
+        let mut rng = quad_testkit::rng::Rng::new(0x15_0002_0000);
+        let mut c = random_rows::<24>(&mut rng);
+        for row in c.iter_mut() {
+            row[7] = row[2];
+        }
+        let mut x = [[0.0; 12]; 12];
+        assert!(lstsq::<f64, 24, 12>(&mut c, &mut x, 1e-12).is_none());
     }
 }

@@ -70,21 +70,21 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
     // equations for N unknowns per column, solved in the least-squares sense
     // (Roberts 1980; Byers 1987; Gardiner & Laub 1986). With S = -J Z:
     // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
-    let mut mcol = [[T::zero(); H]; N];
-    let mut ycol = [[T::zero(); H]; N];
-    for j in 0..N {
-        for i in 0..N {
+    // By rows, [M, Y]: row i < N is [-Z22 row i, Z21 row i - e_i], row
+    // N + i is [Z12 row i + e_i, -Z11 row i].
+    let mut rows = [[T::zero(); H]; H];
+    for i in 0..N {
+        for j in 0..N {
             let id = if i == j { T::one() } else { T::zero() };
-            mcol[j][i] = -z[N + i][N + j];
-            mcol[j][N + i] = z[i][N + j] + id;
-            ycol[j][i] = z[N + i][j] - id;
-            ycol[j][N + i] = -z[i][j];
+            rows[i][j] = -z[N + i][N + j];
+            rows[i][N + j] = z[N + i][j] - id;
+            rows[N + i][j] = z[i][N + j] + id;
+            rows[N + i][N + j] = -z[i][j];
         }
     }
-    let y_norm = sqrt(norm2(&ycol));
-    let s_norm = sqrt(norm2(&mcol) + y_norm * y_norm);
+    let s_norm = sqrt(norm2(&rows));
     let mut x = [[T::zero(); N]; N];
-    let ls_res = lstsq(&mut mcol, &mut ycol, &mut x, s_norm * eps * c(H as f64))
+    let ls_res = lstsq::<T, H, N>(&mut rows, &mut x, s_norm * eps * c(H as f64))
         .ok_or(CareError::NotStabilizable)?;
     // A graph basis fits the null space as well as S is known (to rounding
     // level, or to the square of a loose sign_tol); a misfit of order one

@@ -83,26 +83,24 @@ fn hamiltonian_sign_avx2_fma<T: RealField + Copy, const N: usize, const D: usize
 /// else `None`.
 #[inline]
 pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
-    m: &mut [[T; H]; N],
-    y: &mut [[T; H]; N],
+    c: &mut [[T; H]; H],
     x: &mut [[T; N]; N],
     rank_tol: T,
 ) -> Option<Option<T>> {
     // SAFETY: `lstsq_avx2_fma` only needs AVX2 and FMA, which `avx2_fma()`
     // found.
-    avx2_fma().then(|| unsafe { lstsq_avx2_fma(m, y, x, rank_tol) })
+    avx2_fma().then(|| unsafe { lstsq_avx2_fma(c, x, rank_tol) })
 }
 
 /// The Householder least squares of the extraction, compiled for AVX2 and
 /// FMA.
 #[target_feature(enable = "avx2,fma")]
 fn lstsq_avx2_fma<T: RealField + Copy, const H: usize, const N: usize>(
-    m: &mut [[T; H]; N],
-    y: &mut [[T; H]; N],
+    c: &mut [[T; H]; H],
     x: &mut [[T; N]; N],
     rank_tol: T,
 ) -> Option<T> {
-    lstsq_body::<T, H, N, Avx2Fma>(m, y, x, rank_tol)
+    lstsq_body::<T, H, N, Avx2Fma>(c, x, rank_tol)
 }
 
 /// [`Gain::factor`] in its [`Avx2Fma`] instance when the processor has
