@@ -152,29 +152,26 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         let mut pa = [[T::zero(); N]; N];
         matmul(&mut pa, &p, &self.a);
         let mut res = [[T::zero(); N]; N];
-        // Norms accumulated without squaring: the entries of a block whose
-        // Q is far below its A (1e-162 after unit scaling, say) have squares
-        // that underflow, and a sum of squares of zero would report an exact
-        // solution.
-        let (mut lin_n, mut quad_n) = (Norm::new(), Norm::new());
+        // Norms as scaled sums (`Norm::sum_of`), not sums of squares: the
+        // entries of a block whose Q is far below its A (1e-162 after unit
+        // scaling, say) have squares that underflow, and a sum of squares of
+        // zero would report an exact solution.
+        let (mut lin, mut quad) = ([[T::zero(); N]; N], [[T::zero(); N]; N]);
         for i in 0..N {
             for j in i..N {
                 let mut pgp = T::zero();
                 for vrow in &v[..m] {
                     pgp += vrow[i] * vrow[j];
                 }
-                let lin = pa[i][j] + pa[j][i];
-                let x = lin + self.q[i][j] - pgp;
+                let l = pa[i][j] + pa[j][i];
+                let x = l + self.q[i][j] - pgp;
                 res[i][j] = x;
                 res[j][i] = x;
-                lin_n.add(lin);
-                quad_n.add(pgp);
-                if i != j {
-                    lin_n.add(lin);
-                    quad_n.add(pgp);
-                }
+                (lin[i][j], lin[j][i]) = (l, l);
+                (quad[i][j], quad[j][i]) = (pgp, pgp);
             }
         }
+        let (lin_n, quad_n) = (Norm::sum_of(&lin), Norm::sum_of(&quad));
         let rn = Norm::sum_of(&res);
         let pn = Norm::sum_of(&p);
         let rel = relative_residual(&rn, self.nq, self.na, self.ng, &pn);

@@ -96,10 +96,10 @@ pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
     let mut chunks = x.chunks_exact(8);
     let take = |acc: &mut [T; 8], ch: &[T]| {
         for (m, &v) in acc.iter_mut().zip(ch) {
+            // A select, not a conditional store: it compiles to `maxpd`
+            // (whose operand order passes a NaN `v` over).
             let v = abs(v);
-            if v > *m {
-                *m = v;
-            }
+            *m = if v > *m { v } else { *m };
         }
     };
     for ch in &mut chunks {
@@ -217,9 +217,40 @@ impl<T: RealField + Copy> Norm<T> {
     }
 
     /// The norm of the entries of `a`, as a sum.
+    ///
+    /// Where the largest magnitude `l` lies in `[2^-60, 2^60]` (data at unit
+    /// size, inside the range of `f32` and `f64` with room), the sum is
+    /// `sum (x_i / l)^2`, each quotient taken as a product with `1 / l`:
+    /// no term overflows (each is at most about 1), a term that underflows
+    /// is below `eps^2` of the largest, and one division replaces one per
+    /// entry. Elsewhere (tiny or huge data, an infinity) and for a NaN,
+    /// the entries are added one by one ([`Self::add`]).
     pub(super) fn sum_of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> Self {
+        let flat = a.as_flattened();
+        let l = largest_abs(flat);
+        let hi = c::<T>((1u64 << 60) as f64);
+        if l >= T::one() / hi && l <= hi {
+            let inv = T::one() / l;
+            // Four sums, so that the additions are not one chain.
+            let mut acc = [T::zero(); 4];
+            let mut chunks = flat.chunks_exact(4);
+            for ch in &mut chunks {
+                for (s, &v) in acc.iter_mut().zip(ch) {
+                    let r = v * inv;
+                    *s += r * r;
+                }
+            }
+            for (s, &v) in acc.iter_mut().zip(chunks.remainder()) {
+                let r = v * inv;
+                *s += r * r;
+            }
+            let ssq = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            if ssq.is_finite() {
+                return Norm { scale: l, ssq };
+            }
+        }
         let mut n = Self::new();
-        for v in a.iter().flatten() {
+        for v in flat {
             n.add(*v);
         }
         n

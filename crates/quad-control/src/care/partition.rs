@@ -48,19 +48,18 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     decouple: bool,
 ) -> Partition {
     // Adjacency as bit masks over the NODES nodes, built branch-free from
-    // the column-major storage, then a breadth-first search per component
-    // on whole masks.
+    // the column-major storage: `adj[j]` holds the nonzero rows of column
+    // `j`. Entry (i, j) joins i and j both ways; rather than scattering bit
+    // j into every row node (a loop over the set bits of every column), the
+    // search below follows each edge in both directions.
     let mut adj = [0u32; NODES];
     let z = T::zero();
-    // Column j's nonzero rows as a mask: entry (i, j) joins i and j both
-    // ways, so the column mask goes to node j and bit j to each row node.
     let mut link = |col: &[T], j: usize, row0: usize| {
         let mut mask = 0u32;
         for (i, &v) in col.iter().enumerate() {
             mask |= u32::from(v != z) << (row0 + i);
         }
         adj[j] |= mask;
-        for_each_bit(mask, |i| adj[i] |= 1 << j);
     };
     for m in [a, q] {
         for (j, col) in m.as_slice().chunks_exact(N).enumerate() {
@@ -91,8 +90,13 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
         let mut comp = 1u32 << v;
         let mut frontier = comp;
         for _ in 0..NODES {
+            // Out of the frontier along its columns, and into it from every
+            // node whose column reaches it.
             let mut next = 0u32;
             for_each_bit(frontier, |u| next |= adj[u]);
+            for (w, &col) in adj.iter().enumerate() {
+                next |= u32::from(col & frontier != 0) << w;
+            }
             next &= nodes & !comp;
             if next == 0 {
                 break;

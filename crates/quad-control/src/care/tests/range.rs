@@ -102,6 +102,36 @@ fn norms_neither_underflow_nor_overflow() {
     assert!((big.ratio(&both) - 1.0).abs() <= 4.0 * f64::EPSILON);
     let small = Norm::sum_of(&[[1.5e300]]).ratio(&big);
     assert!((small * 1e8 * root3 - 1.0).abs() <= 1e-15, "{small:e}");
+    // A NaN poisons the largest magnitude too, on either side of the
+    // largest entry.
+    assert!(Norm::sum_of(&[[1.0, f64::NAN, 3.0]]).largest().is_nan());
+}
+
+/// `Norm::sum_of`'s quotients by the largest entry (data within `2^+-60`)
+/// agree with the entry-by-entry scaled sum (`Norm::add`, LAPACK's
+/// `dlassq`) to rounding level, at unit size and at both ends of that
+/// range. Observed: 4.8e-16 relative at most (2.2 eps); the bound is 4
+/// eps.
+#[test]
+fn norms_of_unit_size_data_match_the_scaled_sum() {
+    use super::dense::Norm;
+    let mut rng = quad_testkit::rng::Rng::new(0x4e0f_0000_0001);
+    for s in [2f64.powi(-60), 1e-3, 1.0, 7.0, 2f64.powi(60)] {
+        for _ in 0..20 {
+            let a: [[f64; 12]; 12] =
+                core::array::from_fn(|_| core::array::from_fn(|_| s * rng.signed()));
+            let fast = Norm::sum_of(&a);
+            let mut slow = Norm::new();
+            let mut largest = 0.0_f64;
+            for &v in a.iter().flatten() {
+                slow.add(v);
+                largest = largest.max(v.abs());
+            }
+            assert_eq!(fast.largest(), largest, "{s:e}");
+            let rel = (fast.value() - slow.value()).abs() / slow.value();
+            assert!(rel <= 4.0 * f64::EPSILON, "{s:e}: {rel:e}");
+        }
+    }
 }
 
 #[test]
