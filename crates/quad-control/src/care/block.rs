@@ -3,7 +3,9 @@
 
 use super::dense::{c, matmul, relative_residual, sqrt, Norm, MMAX, NMAX};
 use super::gain::Gain;
-use super::graph::{power_of_two_near, sign_certifies, stable_graph, Graph};
+use super::graph::{
+    over, power_of_two_near, reciprocal_of_power_of_two, sign_certifies, stable_graph, Graph,
+};
 use super::sign::{lyapunov, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
@@ -54,7 +56,7 @@ pub(super) struct BlockStats<T> {
 
 /// A candidate `P` with its Riccati residual and closed loop.
 #[derive(Clone, Copy)]
-struct Eval<T, const N: usize> {
+pub(super) struct Eval<T, const N: usize> {
     p: [[T; N]; N],
     /// `A'P + PA - PGP + Q`.
     res: [[T; N]; N],
@@ -136,7 +138,26 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         Ok(())
     }
 
+    /// The candidate `p` with its residual, closed loop and norms.
+    ///
+    /// On x86-64 hosts with `std` an instance compiled for AVX2 runs where
+    /// the processor has it (`isa.rs`): twice the vector width for the
+    /// products, and the same bits (nothing here asks for a fused
+    /// multiply-add, and Rust contracts none on its own).
     fn evaluate(&self, p: [[T; N]; N]) -> Eval<T, N> {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if 2 * N >= super::isa::MIN_ORDER {
+            if let Some(e) = super::isa::evaluate(self, p) {
+                return e;
+            }
+        }
+        self.evaluate_body(p)
+    }
+
+    /// [`Self::evaluate`] itself, inlined into the vector instance where
+    /// there is one.
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+    pub(super) fn evaluate_body(&self, p: [[T; N]; N]) -> Eval<T, N> {
         let m = self.gain.m;
         let v = self.gain.wtp(&p);
         // G P = W (W' P) and P G P = V' V: 2 N^2 m multiply-adds each
@@ -371,8 +392,9 @@ fn refine<T: RealField + Copy, const N: usize>(
         // Res of 2e303, ||F^-1|| of 1.5e5, D of 2e303).
         let pi = power_of_two_near(r.ev.rn.largest());
         let mut corr = r.ev.res;
+        let pi_inv = reciprocal_of_power_of_two(pi);
         for v in corr.iter_mut().flatten() {
-            *v /= pi;
+            *v = over(*v, pi, pi_inv);
         }
         let lr = lyapunov(&mut f, Some(&mut corr), lcfg);
         for v in corr.iter_mut().flatten() {
@@ -474,8 +496,9 @@ fn gain_of<T: RealField + Copy, const N: usize>(
 ) -> Result<[[T; N]; MMAX], CareError> {
     let pi = power_of_two_near(ev.pn.largest());
     let mut x = ev.p;
+    let pi_inv = reciprocal_of_power_of_two(pi);
     for v in x.iter_mut().flatten() {
-        *v /= pi;
+        *v = over(*v, pi, pi_inv);
     }
     let mut k = data.gain.gain(&data.gain.wtp(&x));
     for v in k.iter_mut().flatten() {

@@ -87,7 +87,8 @@ pub(super) fn c<T: RealField + Copy>(x: f64) -> T {
 /// running maxima so that the comparisons do not form one chain of
 /// dependent instructions (a short slice in one chain: the eight cost it
 /// more than they save).
-#[inline]
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+#[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
 pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
     if x.len() < 16 {
         return x.iter().fold(T::zero(), |m, &v| m.max(abs(v)));
@@ -225,6 +226,7 @@ impl<T: RealField + Copy> Norm<T> {
     /// is below `eps^2` of the largest, and one division replaces one per
     /// entry. Elsewhere (tiny or huge data, an infinity) and for a NaN,
     /// the entries are added one by one ([`Self::add`]).
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn sum_of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> Self {
         let flat = a.as_flattened();
         let l = largest_abs(flat);
@@ -464,6 +466,7 @@ pub(super) fn symmetrize<T: RealField + Copy, const D: usize>(a: &mut [[T; D]; D
 }
 
 /// `out = a * b`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const C: usize>(
     out: &mut [[T; C]; R],
     a: &[[T; K]; R],
@@ -650,8 +653,7 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I:
     }
     // Back substitution by rows: x_i = (y_i - sum_{l > i} R_il x_l) / R_ii.
     for i in (0..N).rev() {
-        let mut xi = [T::zero(); N];
-        xi.copy_from_slice(&c[i][N..]);
+        let mut xi: [T; N] = core::array::from_fn(|j| c[i][N + j]);
         for l in i + 1..N {
             let f = c[i][l];
             for (a, &b) in xi.iter_mut().zip(&x[l]) {

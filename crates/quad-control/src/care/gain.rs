@@ -165,6 +165,7 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
     }
 
     /// `W' P` (`m x N`, rows beyond `m` zero).
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn wtp(&self, p: &[[T; N]; N]) -> [[T; N]; MMAX] {
         let mut v = [[T::zero(); N]; MMAX];
         for (wrow, prow) in self.w.iter().zip(p) {

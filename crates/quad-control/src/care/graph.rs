@@ -48,9 +48,10 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
     let eps = T::default_epsilon();
     // Z = J H = [-Q/s, -A'; -A, sG]; every entry is written.
     let z = &mut out.z;
+    let s_inv = reciprocal_of_power_of_two(s);
     for i in 0..N {
         for j in 0..N {
-            z[i][j] = -(data.q[i][j] / s);
+            z[i][j] = -over(data.q[i][j], s, s_inv);
             z[N + i][N + j] = s * data.g[i][j];
             z[i][N + j] = -data.a[j][i];
             z[N + i][j] = -data.a[i][j];
@@ -94,10 +95,12 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
         return Err(CareError::NotStabilizable);
     }
     symmetrize(&mut x);
-    // P = s D^-1 X D^-1, exact for powers of two.
-    for (i, row) in x.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = *v * s / data.d[i] / data.d[j];
+    // P = s D^-1 X D^-1, exact for powers of two (`d` within 2^+-30, so
+    // its reciprocals are exact too).
+    let d_inv = data.d.map(|v| T::one() / v);
+    for (row, &ri) in x.iter_mut().zip(&d_inv) {
+        for (v, &rj) in row.iter_mut().zip(&d_inv) {
+            *v = *v * s * ri * rj;
         }
     }
     out.s = s;
@@ -340,12 +343,13 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
             *v = *v * di * dj;
         }
     }
+    let s_inv = reciprocal_of_power_of_two(s);
     let mut t2 = T::zero();
     for i in 0..N {
         let zrow = &z[N + i];
         let mut row = [T::zero(); N];
         for (l, prow) in pd.iter().enumerate() {
-            let f = zrow[N + l] / s;
+            let f = over(zrow[N + l], s, s_inv);
             for (x, &pv) in row.iter_mut().zip(prow) {
                 *x += f * pv;
             }
@@ -357,6 +361,26 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
         }
     }
     t2 < c(0.25)
+}
+
+/// `1 / s` for a power of two `s` (a balancing factor, a scale of
+/// [`power_of_two_near`]), where it is
+/// finite: then it is exact, and `x * (1 / s)` has the bits of `x / s`
+/// (both are the exact scaling, rounded once if it underflows) without a
+/// division per entry.
+pub(super) fn reciprocal_of_power_of_two<T: RealField + Copy>(s: T) -> Option<T> {
+    let r = T::one() / s;
+    r.is_finite().then_some(r)
+}
+
+/// `x / s`, by the exact reciprocal of [`reciprocal_of_power_of_two`]
+/// where there is one.
+#[inline(always)]
+pub(super) fn over<T: RealField + Copy>(x: T, s: T, s_inv: Option<T>) -> T {
+    match s_inv {
+        Some(r) => x * r,
+        None => x / s,
+    }
 }
 
 /// The power of two near a positive finite `t` (from its exponent bits; it

@@ -25,6 +25,7 @@
 // compiled for a target feature the baseline does not promise.
 #![allow(unsafe_code)]
 
+use super::block::{Data, Eval};
 use super::dense::{lstsq_body, Isa, MMAX};
 use super::gain::Gain;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignFail};
@@ -127,4 +128,24 @@ fn gain_factor_avx2_fma<T: RealField + Copy, const N: usize>(
     m: usize,
 ) -> Result<(), CareError> {
     g.factor_body::<Avx2Fma>(b, r, m)
+}
+
+/// [`Data::evaluate_body`] compiled for AVX2 when the processor has it
+/// (and FMA, which this instance does not use), else `None`.
+#[inline]
+pub(super) fn evaluate<T: RealField + Copy, const N: usize>(
+    data: &Data<T, N>,
+    p: [[T; N]; N],
+) -> Option<Eval<T, N>> {
+    // SAFETY: `evaluate_avx2` only needs AVX2, which `avx2_fma()` found.
+    avx2_fma().then(|| unsafe { evaluate_avx2(data, p) })
+}
+
+/// The candidate's residual and norms, compiled for AVX2.
+#[target_feature(enable = "avx2")]
+fn evaluate_avx2<T: RealField + Copy, const N: usize>(
+    data: &Data<T, N>,
+    p: [[T; N]; N],
+) -> Eval<T, N> {
+    data.evaluate_body(p)
 }
