@@ -1,7 +1,10 @@
 //! The Hamiltonian sign iteration, the least-squares extraction and the
-//! double-word factor of `R` compiled a second time for AVX2 with FMA,
+//! double-word factor of `R` compiled a second time for AVX2 with FMA, and
+//! the evaluation of a candidate (residual, closed loop, norms) for AVX2,
 //! chosen at run time (x86-64 hosts with the `std` feature: the Python
-//! module, the benches; never the firmware).
+//! module, the benches; never the firmware). The evaluation asks for no
+//! fused operation, so its instance has the baseline's bits: it only
+//! gains the wider vectors.
 //!
 //! The baseline x86-64 target has only SSE2: two-operand, 128-bit
 //! instructions. The symmetric sweep of order 24 that dominates a dense

@@ -47,9 +47,15 @@
 //! order 12 instead of the pivoted sweep of order 24, each result probed
 //! against the accuracy of the sweep (blocks of 6 states or more).
 //! Dense 12 x 4, interleaved minima:
-//! 14.9 -> 13.7 us (criterion medians 15.7 -> 14.6 us); afterwards the
-//! sweeps and the Newton update take about half of the solve, the
-//! extraction, the certificate and the rest the other half.
+//! 14.9 -> 13.7 us (criterion medians 15.7 -> 14.6 us). With the
+//! extraction's least squares by rows (`dense::lstsq`), norms without a
+//! division per entry and the evaluation in the vector instance (issue
+//! 21's seventh session), the profile of the dense solve (`perf record`,
+//! samples): the five block inverses 37 %, the first iterate's pivoted
+//! sweep 9 %, the Newton updates 9 %, the least squares 8 %, the
+//! evaluation 5 %, the factor of `R` and `G` 6 %, everything else
+//! (validation, unit scale, coupling graph, certificate, gain) under 4 %
+//! each.
 
 use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
