@@ -572,6 +572,49 @@ fn dot<T: RealField + Copy, I: Isa>(x: &[T], y: &[T]) -> T {
     s
 }
 
+/// `tau v' C` for the rows `C` of a reflection (`v` the reflection's
+/// vector over the same rows), every column's sum in the order of
+/// [`dot`]: below 8 rows one sum in row order; from 8 on four sums over
+/// the rows `4 t + r` of the first multiple of four, combined as
+/// `(s0 + s1) + (s2 + s3)`, then the remaining rows in order. So the
+/// row form of the least squares has the bits of a column form that
+/// takes a [`dot`] per column, without its horizontal sums.
+#[inline(always)]
+fn row_dots<T: RealField + Copy, const H: usize, I: Isa>(c: &[[T; H]], v: &[T], tau: T) -> [T; H] {
+    let len = v.len();
+    let mut s = [T::zero(); H];
+    let mut rest = 0;
+    if len >= 8 {
+        let split = len - len % 4;
+        let mut part = [[T::zero(); H]; 4];
+        // One pass per partial sum keeps one row of sums in registers.
+        for (r, pr) in part.iter_mut().enumerate() {
+            for (&vi, row) in v[r..split]
+                .iter()
+                .step_by(4)
+                .zip(c[r..split].iter().step_by(4))
+            {
+                for (pj, &cij) in pr.iter_mut().zip(row) {
+                    *pj = madd::<T, I>(cij, vi, *pj);
+                }
+            }
+        }
+        for (j, sj) in s.iter_mut().enumerate() {
+            *sj = (part[0][j] + part[1][j]) + (part[2][j] + part[3][j]);
+        }
+        rest = split;
+    }
+    for (&vi, row) in v[rest..].iter().zip(&c[rest..]) {
+        for (sj, &cij) in s.iter_mut().zip(row) {
+            *sj = madd::<T, I>(cij, vi, *sj);
+        }
+    }
+    for sj in s.iter_mut() {
+        *sj *= tau;
+    }
+    s
+}
+
 /// Least-squares solution of the `H x N` system `M X = Y` (`N` right-hand
 /// sides, `H = 2 N`) by Householder QR (Golub & Van Loan, "Matrix
 /// Computations", ch. 5).
@@ -608,6 +651,12 @@ pub(super) fn lstsq<T: RealField + Copy, const H: usize, const N: usize>(
 /// over their whole length: the entries left of column `k + 1` in rows
 /// `k..` are never read again (the reflection's own column becomes
 /// `alpha e_k`, which `rdiag` keeps), and a fixed length vectorizes.
+/// The sums are taken in the order of a column form with one [`dot`] per
+/// column ([`row_dots`]), so the result has its bits: a first version
+/// summed each column's rows in one chain, and the last bits of `P` it
+/// changed moved one of the 200 dispersed `nmpc-obs` runs of
+/// `observer::every_dispersed_run_settles_within_2_cm` from 2e-5 to
+/// 0.024 m.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I: Isa>(
     c: &mut [[T; H]; H],
@@ -630,34 +679,30 @@ pub(super) fn lstsq_body<T: RealField + Copy, const H: usize, const N: usize, I:
         // H = I - tau v v' with tau = 2 / v'v = -1 / (alpha v_k).
         let tau = -T::one() / (alpha * v[k]);
         rdiag[k] = alpha;
-        let mut s = [T::zero(); H];
-        for (&vi, row) in v[k..].iter().zip(&c[k..]) {
-            for (sj, &cij) in s.iter_mut().zip(row) {
-                *sj = madd::<T, I>(vi, cij, *sj);
-            }
-        }
-        for sj in s.iter_mut() {
-            *sj *= tau;
-        }
+        let s = row_dots::<T, H, I>(&c[k..], &v[k..], tau);
         for (&vi, row) in v[k..].iter().zip(&mut c[k..]) {
             for (cij, &sj) in row.iter_mut().zip(&s) {
                 *cij = madd::<T, I>(-vi, sj, *cij);
             }
         }
     }
-    let mut res2 = T::zero();
+    // Per column of the misfit, then over the columns: the order of the
+    // column form's sums.
+    let mut cs = [T::zero(); N];
     for row in &c[N..] {
-        for &v in &row[N..] {
-            res2 += v * v;
+        for (s, &v) in cs.iter_mut().zip(&row[N..]) {
+            *s += v * v;
         }
     }
-    // Back substitution by rows: x_i = (y_i - sum_{l > i} R_il x_l) / R_ii.
+    let res2 = cs.iter().fold(T::zero(), |r, &s| r + s);
+    // Back substitution by rows: x_i = (y_i - sum_{l > i} R_il x_l) / R_ii,
+    // with the column form's operations (no fused multiply-add).
     for i in (0..N).rev() {
         let mut xi: [T; N] = core::array::from_fn(|j| c[i][N + j]);
         for l in i + 1..N {
             let f = c[i][l];
             for (a, &b) in xi.iter_mut().zip(&x[l]) {
-                *a = madd::<T, I>(-f, b, *a);
+                *a -= f * b;
             }
         }
         let r = T::one() / rdiag[i];
