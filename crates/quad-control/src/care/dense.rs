@@ -589,13 +589,9 @@ fn row_dots<T: RealField + Copy, const H: usize, I: Isa>(c: &[[T; H]], v: &[T], 
         let mut part = [[T::zero(); H]; 4];
         // One pass per partial sum keeps one row of sums in registers.
         for (r, pr) in part.iter_mut().enumerate() {
-            for (&vi, row) in v[r..split]
-                .iter()
-                .step_by(4)
-                .zip(c[r..split].iter().step_by(4))
-            {
-                for (pj, &cij) in pr.iter_mut().zip(row) {
-                    *pj = madd::<T, I>(cij, vi, *pj);
+            for (vs, rows) in v[..split].chunks_exact(4).zip(c[..split].chunks_exact(4)) {
+                for (pj, &cij) in pr.iter_mut().zip(&rows[r]) {
+                    *pj = madd::<T, I>(cij, vs[r], *pj);
                 }
             }
         }
