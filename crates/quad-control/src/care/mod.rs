@@ -490,9 +490,11 @@ fn symmetrized<T: RealField + Copy, const D: usize>(
     op: Operand,
 ) -> Result<SMatrix<T, D, D>, CareError> {
     let xt = x.transpose();
-    // Finite entries (checked before): plain maxima, vectorized.
-    let amax = dense::largest_abs(x.as_slice());
-    let dmax = dense::largest_abs((x - xt).as_slice());
+    let (mut amax, mut dmax) = (T::zero(), T::zero());
+    for (&u, &v) in x.as_slice().iter().zip(xt.as_slice()) {
+        amax = amax.max(dense::abs(u));
+        dmax = dmax.max(dense::abs(u - v));
+    }
     if dmax <= tol * amax {
         Ok((x + xt) * c::<T>(0.5))
     } else {
