@@ -364,10 +364,9 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
 }
 
 /// `1 / s` for a power of two `s` (a balancing factor, a scale of
-/// [`power_of_two_near`]), where it is
-/// finite: then it is exact, and `x * (1 / s)` has the bits of `x / s`
-/// (both are the exact scaling, rounded once if it underflows) without a
-/// division per entry.
+/// [`power_of_two_near`]) where it is finite: then it is exact, and
+/// `x * (1 / s)` has the bits of `x / s` (both are the exact scaling,
+/// rounded once if it underflows) without a division per entry.
 pub(super) fn reciprocal_of_power_of_two<T: RealField + Copy>(s: T) -> Option<T> {
     let r = T::one() / s;
     r.is_finite().then_some(r)
