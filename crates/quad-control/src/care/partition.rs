@@ -118,3 +118,97 @@ pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     out.count = count;
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quad_testkit::rng::Rng;
+
+    /// The components by a union-find over every nonzero entry (both
+    /// directions at once), as a label per node in order of first
+    /// appearance, like `partition`'s.
+    fn reference<const N: usize, const M: usize>(
+        a: &SMatrix<f64, N, N>,
+        b: &SMatrix<f64, N, M>,
+        q: &SMatrix<f64, N, N>,
+        r: &SMatrix<f64, M, M>,
+    ) -> ([u8; N], [u8; M]) {
+        let mut root: [usize; NODES] = core::array::from_fn(|i| i);
+        fn find(root: &mut [usize; NODES], mut x: usize) -> usize {
+            while root[x] != x {
+                x = root[x];
+            }
+            x
+        }
+        let mut join = |x: usize, y: usize| {
+            let (rx, ry) = (find(&mut root, x), find(&mut root, y));
+            root[rx.max(ry)] = rx.min(ry);
+        };
+        for i in 0..N {
+            for j in 0..N {
+                if a[(i, j)] != 0.0 || q[(i, j)] != 0.0 {
+                    join(i, j);
+                }
+            }
+            for k in 0..M {
+                if b[(i, k)] != 0.0 {
+                    join(i, NTOTAL + k);
+                }
+            }
+        }
+        for k in 0..M {
+            for l in 0..M {
+                if r[(k, l)] != 0.0 {
+                    join(NTOTAL + k, NTOTAL + l);
+                }
+            }
+        }
+        // Labels in order of the lowest state, then input, of a component.
+        let mut label = [u8::MAX; NODES];
+        let mut count = 0u8;
+        let order = (0..N).chain(NTOTAL..NTOTAL + M);
+        let mut roots = [usize::MAX; NODES];
+        for v in order {
+            let rv = find(&mut root, v);
+            if roots[rv] == usize::MAX {
+                roots[rv] = count as usize;
+                count += 1;
+            }
+            label[v] = roots[rv] as u8;
+        }
+        (
+            core::array::from_fn(|i| label[i]),
+            core::array::from_fn(|k| label[NTOTAL + k]),
+        )
+    }
+
+    /// Random sparse patterns, most entries of `A` one-directional (as in
+    /// the chains of a hover linearization, where only the search's reverse
+    /// step joins a state to the one driving it): the components equal a
+    /// union-find's over the same entries.
+    #[test]
+    fn components_match_a_union_find() {
+        let mut rng = Rng::new(0x9a27_0000_0001);
+        for case in 0..300 {
+            let density = [0.03, 0.08, 0.15][case % 3];
+            let draw = |rng: &mut Rng| if rng.unit() < density { 1.0 } else { 0.0 };
+            let a = SMatrix::<f64, 12, 12>::from_fn(|_, _| draw(&mut rng));
+            let q = SMatrix::<f64, 12, 12>::from_diagonal(&nalgebra::SVector::from_fn(|_, _| {
+                draw(&mut rng)
+            }));
+            let b = SMatrix::<f64, 12, 4>::from_fn(|_, _| draw(&mut rng));
+            let r = SMatrix::<f64, 4, 4>::identity();
+            let p = partition(&a, &b, &q, &r, true);
+            let (states, inputs) = reference(&a, &b, &q, &r);
+            assert_eq!(&p.state[..12], &states[..], "case {case}");
+            assert_eq!(&p.input[..4], &inputs[..], "case {case}");
+            let count = states
+                .iter()
+                .chain(&inputs)
+                .map(|&l| l + 1)
+                .max()
+                .unwrap_or(0);
+            assert_eq!(p.count, usize::from(count), "case {case}");
+        }
+    }
+}
