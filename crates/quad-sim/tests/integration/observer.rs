@@ -115,7 +115,17 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// believed model drag-free), 200 runs: every run of the NMPC with the
 /// observer ends within 2 cm of the reference.
 ///
-/// Met: all 200 end within 2 cm (worst about 2e-5 m). Before, 75 of 200
+/// Met at the end sample, narrowly: on 9546896 all 200 end within 2 cm,
+/// the worst, run 88, at 1.69 cm (median 4.5e-6 m; runs 61, 101 and 142
+/// end at 2.7e-4, 7.3e-4 and 5.4e-4 m). Measured as the LQI's sweep is
+/// (`offset_free::sweep_every_run_settles_within_2_cm`: the largest error
+/// over the last second, 5 to 6 s) it is not met: 199 of 200, run 88
+/// swinging by 6.9 cm (5.4 cm at 5.5 s) and run 101 at 1.2 cm. The end
+/// sample is also sensitive to rounding: a least-squares variant that
+/// changed only the last bits of the CARE's P (issue 21's seventh
+/// session, not kept) left 199 of 200 within 2 cm at the end, run 152
+/// at 2.4 cm. An earlier main had all 200 within about 2e-5 m; what
+/// moved these runs since was not traced. Before, 75 of 200
 /// (worst 0.588 m): the failing runs were those with the inertia off by
 /// more than about 10 %, whose roll/pitch torque estimate follows the
 /// commanded torque and swung the NMPC through the stale warm start (see
