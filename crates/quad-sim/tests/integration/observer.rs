@@ -124,8 +124,11 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// sample is also sensitive to rounding: a least-squares variant that
 /// changed only the last bits of the CARE's P (issue 21's seventh
 /// session, not kept) left 199 of 200 within 2 cm at the end, run 152
-/// at 2.4 cm. When this test was written, its doc gave a worst of about
-/// 2e-5 m; what moved these runs since was not traced. Before, 75 of 200
+/// at 2.4 cm. When this test was written its worst was about 2e-5 m, and
+/// it stayed there (1.7e-5 to 2.3e-5 m) until c4ac0e7, a change of the
+/// CARE's rounding only (which inversion its 4-state blocks take), moved
+/// run 88 to 1.69 cm (`git bisect`, issue 21's seventh session): run 88
+/// is on a knife edge, the case to study for issue 16. Before, 75 of 200
 /// (worst 0.588 m): the failing runs were those with the inertia off by
 /// more than about 10 %, whose roll/pitch torque estimate follows the
 /// commanded torque and swung the NMPC through the stale warm start (see
