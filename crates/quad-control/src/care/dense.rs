@@ -749,8 +749,9 @@ mod tests {
     /// `M' (M X - Y) = 0` to rounding level (relative to `||M|| (||M||
     /// ||X|| + ||Y||)`), return the norm of the misfit, and recover an exact
     /// solution of a consistent system. Observed: normal equations to
-    /// 5.9e-17 relative, consistent systems to 1.9e-15 (residual 6.5e-16
-    /// `||Y||`); reflections off by 2e-10 already fail the first check.
+    /// 5.9e-17 relative (bound 1e-15, about 4 eps), consistent systems to
+    /// 1.9e-15 (residual 6.5e-16 `||Y||`; bounds 1e-13); reflections off
+    /// by 2e-10 already fail the first check.
     fn least_squares_of<const H: usize, const N: usize, I: Isa>(seed: u64) {
         let mut rng = quad_testkit::rng::Rng::new(seed);
         for case in 0..20 {
@@ -773,7 +774,7 @@ mod tests {
             }
             let scale = nm * (nm * nx + ny);
             assert!(
-                ne <= 1e-14 * scale,
+                ne <= 1e-15 * scale,
                 "case {case}: normal equations {:e}",
                 ne / scale
             );
@@ -801,7 +802,7 @@ mod tests {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             assert!(
-                err <= 1e-12 && res <= 1e-12 * ny,
+                err <= 1e-13 && res <= 1e-13 * ny,
                 "case {case}: error {err:e}, residual {res:e}"
             );
         }
