@@ -159,11 +159,14 @@ where
 
 /// Torque bandwidth of the observer of `nmpc-obs`, rad/s (the force keeps
 /// the standard 10 rad/s). A wrong inertia shows as a roll/pitch torque
-/// estimate proportional to the commanded torque; at 10 rad/s that
-/// estimate still swings with the NMPC's attitude corrections in 2 of the
-/// 200 dispersed runs of `tests/integration/observer.rs` (worst 6.0 cm off at the end,
-/// inertia +20 %, mass -24 %), at 5 rad/s all 200 settle within 0.03 mm
-/// and the steady-wind hold is unchanged (below 0.001 mm).
+/// estimate proportional to the commanded torque, which the NMPC then
+/// holds constant over its horizon; 5 rad/s keeps that estimate about a
+/// decade below the attitude loop's 2 Hz. With the body-rate weight of
+/// [`NMPC_OBS_RATE_WEIGHT`] the 200 dispersed runs of
+/// `tests/integration/observer.rs` settle alike at 2.5, 5 and 10 rad/s
+/// (worst error over 5 to 6 s 0.36, 0.37 and 0.37 mm); with the standard
+/// weight no bandwidth was safe (1 rad/s with a 100-iteration cap left
+/// one run swinging by 7.9 cm), see there.
 pub const NMPC_OBS_TORQUE_BANDWIDTH: f64 = 5.0;
 
 fn build_fl_lqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
@@ -174,10 +177,41 @@ fn build_id_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Contr
     observed(s, id(s)?)
 }
 
+/// Weight of `nmpc-obs` on each body rate `p`, `q`, `r` in the NMPC's
+/// stage cost, per (rad/s)^2: four times [`NmpcConfig::standard`]'s 0.1.
+///
+/// With the standard 0.1 the gradient NMPC, whose solves are capped,
+/// has a second attractor besides the hover: a roll/pitch coning of about
+/// 0.2 rad and 2.5 rad/s at 2 Hz (with a yaw swing), in which the
+/// problems are so badly conditioned for its LTI two-metric model that
+/// every solve ends at the cap with damped steps (step length 0.01 to 1,
+/// costs of 5 to 15 left at 2 cm errors; the same solve run 4000
+/// iterations still moves the first torque by 0.2 N m), and the lagging
+/// plans keep the coning going. The 1 m step's transient (tilt 0.5 rad,
+/// every solve capped for the first second) falls into it or not by a
+/// hair: on the 200 dispersed plants of `tests/integration/observer.rs`
+/// (the caught draws mostly with the inertia 16 to 27 % above the
+/// believed) which runs are caught changes with the last bits of the CARE's `P`, the torque
+/// bandwidth (5 rad/s: 1 caught, 10: 5, 2: 1, 1 with a 100-iteration
+/// cap: 1) and the cap (100 iterations: 9; 300 to 1000 free run 116 of
+/// it), and the plain `nmpc` shows it too (4 runs still spinning at 5 to
+/// 6 s). Damping the body rates four times more removes it: no run swings
+/// (largest rate over 5 to 6 s below 0.1 rad/s) at caps of 20, 30, 40
+/// and 100 and torque bandwidths of 2.5, 5 and 10 rad/s, the transient
+/// peaks at 0.34 rad instead of 0.5 and its solves stop capping after
+/// about 1.5 s (run 88; at 0.1 they capped for good). Twice the weight was not enough margin (a 30-iteration cap
+/// caught 2 runs). The plain `nmpc` keeps the standard weights, which
+/// the benchmarks and the IPOPT comparison are measured on.
+pub const NMPC_OBS_RATE_WEIGHT: f64 = 0.4;
+
 fn build_nmpc_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
-    let mut cfg = ObserverConfig::standard(s.believed);
-    cfg.torque_bandwidth = NMPC_OBS_TORQUE_BANDWIDTH;
-    observed_with(s, &cfg, nmpc(s)?)
+    let mut obs = ObserverConfig::standard(s.believed);
+    obs.torque_bandwidth = NMPC_OBS_TORQUE_BANDWIDTH;
+    let mut cfg = NmpcConfig::standard(s.believed);
+    for i in 9..12 {
+        cfg.q[(i, i)] = NMPC_OBS_RATE_WEIGHT;
+    }
+    observed_with(s, &obs, nmpc_with(s, &cfg)?)
 }
 
 fn build_tvlqr_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
@@ -230,9 +264,16 @@ pub const NMPC_HORIZON: usize = 20;
 type RegisteredNmpc = Nmpc<f64, NMPC_HORIZON, Tracking<OwnedTrajectory>>;
 
 fn nmpc(s: &ControllerSetup<'_>) -> Result<RegisteredNmpc, ControlError> {
-    let cfg = NmpcConfig::standard(s.believed);
+    nmpc_with(s, &NmpcConfig::standard(s.believed))
+}
+
+/// The registered NMPC with the configuration `cfg`.
+fn nmpc_with(
+    s: &ControllerSetup<'_>,
+    cfg: &NmpcConfig<f64>,
+) -> Result<RegisteredNmpc, ControlError> {
     let tr = OwnedTrajectory(s.scenario.trajectory.clone());
-    Nmpc::tracking(s.believed, &cfg, tr)
+    Nmpc::tracking(s.believed, cfg, tr)
 }
 
 fn build_nmpc(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
@@ -338,7 +379,8 @@ impl Registry {
     ///   [`Observed`], the momentum-based disturbance observer of the
     ///   believed airframe ([`ObserverConfig::standard`], 10 rad/s; the
     ///   NMPC's torque estimate at [`NMPC_OBS_TORQUE_BANDWIDTH`]) feeding
-    ///   its force and torque estimate forward at each update.
+    ///   its force and torque estimate forward at each update; the NMPC
+    ///   of `nmpc-obs` weights the body rates by [`NMPC_OBS_RATE_WEIGHT`].
     pub fn builtin() -> Self {
         let mut r = Self::empty();
         r.register(ControllerEntry {

@@ -88,7 +88,8 @@ fn heavy_step_is_offset_free_with_the_observer() {
 /// the point within 5 mm.
 ///
 /// Met. Measured from 5 s to the end (10 s), worst / end error in m:
-/// nmpc 0.345 / 0.345, nmpc-obs 6e-7 / 0, fl-lqr 0.736 / 0.736,
+/// nmpc 0.345 / 0.345, nmpc-obs 2e-5 / 0 (6e-7 with the standard body-rate
+/// weight, before `registry::NMPC_OBS_RATE_WEIGHT`), fl-lqr 0.736 / 0.736,
 /// fl-lqr-obs 0.0016 / 1e-5, id 0.146 / 0.146, id-obs 0.0003 / 0,
 /// tvlqr 1.077 / 1.052, tvlqr-obs 1.077 / 1.052 (its feed-forward cancels
 /// only the thrust-axis force, by design). Before the NMPC's warm start
@@ -113,28 +114,34 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// The sweep's dispersions (mass +-25 %, inertia +-30 %, drag +-50 %, no
 /// added wind) on `step-1m` flown on the drag-carrying airframe (the
 /// believed model drag-free), 200 runs: every run of the NMPC with the
-/// observer ends within 2 cm of the reference.
+/// observer completes and stays within 2 cm of the reference over the
+/// last second (5 to 6 s), the measure of the LQI's sweep
+/// (`offset_free::sweep_every_run_settles_within_2_cm`).
 ///
-/// Met at the end sample, narrowly: on 9546896 all 200 end within 2 cm,
-/// the worst, run 88, at 1.69 cm (median 4.5e-6 m; runs 61, 101 and 142
-/// end at 2.7e-4, 7.3e-4 and 5.4e-4 m). Measured as the LQI's sweep is
-/// (`offset_free::sweep_every_run_settles_within_2_cm`: the largest error
-/// over the last second, 5 to 6 s) it is not met: 199 of 200, run 88
-/// swinging by 6.9 cm (5.4 cm at 5.5 s) and run 101 at 1.2 cm. The end
-/// sample is also sensitive to rounding: a least-squares variant that
-/// changed only the last bits of the CARE's P (issue 21's seventh
-/// session, not kept) left 199 of 200 within 2 cm at the end, run 152
-/// at 2.4 cm. When this test was written its worst was about 2e-5 m, and
-/// it stayed there (1.7e-5 to 2.3e-5 m) until c4ac0e7, a change of the
-/// CARE's rounding only (which inversion its 4-state blocks take), moved
-/// run 88 to 1.69 cm (`git bisect`, issue 21's seventh session): run 88
-/// is on a knife edge, the case to study for issue 16. Before, 75 of 200
-/// (worst 0.588 m): the failing runs were those with the inertia off by
-/// more than about 10 %, whose roll/pitch torque estimate follows the
-/// commanded torque and swung the NMPC through the stale warm start (see
-/// the steady-wind test); with the warm start moved, 198 of 200 (worst
-/// 0.060 m), and the NMPC's torque estimate at 5 rad/s
-/// (`registry::NMPC_OBS_TORQUE_BANDWIDTH`) settles the last two.
+/// Met with margin: the worst run, 122, at 0.37 mm, median 0.059 mm. The
+/// same figures to 1e-11 m with the NMPC's terminal weight `P` scaled by
+/// 1 +- 1e-12 and 1 +- 1e-9 (a throwaway experiment), and no run still
+/// swinging at NMPC caps of 20 to 100 iterations or torque bandwidths of
+/// 2.5 to 10 rad/s (`registry::NMPC_OBS_RATE_WEIGHT`).
+///
+/// Before that weight (body rates weighted 0.1 instead of 0.4) the test
+/// took only the end sample, and passed narrowly: worst run 88 at 1.69 cm
+/// at the end, but swinging by 6.9 cm over 5 to 6 s (199 of 200 within
+/// 2 cm by this measure, run 101 at 1.2 cm). Run 88 (mass -24 %, inertia
+/// +20 %, drag -10 %) was caught in a second attractor of the capped
+/// gradient NMPC, a 2 Hz roll/pitch coning of 0.2 rad and 2.5 rad/s in
+/// which every solve ends at the iteration cap with damped steps; the
+/// 1 m step's transient falls into it or not by a hair. Scaling `P` by
+/// 1 + 1e-12 left 198 of 200 (run 152 at 6.4 cm), by 1 - 1e-12 199 (run
+/// 16 at 3.1 cm); c4ac0e7, a rounding-only change of the CARE, had moved
+/// run 88 from 2e-5 m to 1.69 cm at the end (`git bisect`, issue 21's
+/// seventh session). Earlier still, 75 of 200 (worst 0.588 m) before the
+/// NMPC's warm start moved with the disturbance equilibrium (see the
+/// steady-wind test).
+/// The dispersion sweep's settling window: the last second of the 6 s
+/// run, as the LQI's sweep measures it.
+const SETTLED_FROM: f64 = 5.0;
+
 #[test]
 fn every_dispersed_run_settles_within_2_cm() {
     let mut s = catalog::scenario("step-1m").unwrap();
@@ -152,11 +159,21 @@ fn every_dispersed_run_settles_within_2_cm() {
             .and_then(|s| simulate(&s, "nmpc-obs", &registry))
             .unwrap_or_else(|e| panic!("run {i}: {e}"));
         let ok = run.result().is_ok();
-        (ok, errors(&run, 6.0).1)
+        (ok, run.series.worst_position_error_since(SETTLED_FROM))
     };
     let runs = quad_sim::parallel::map_indices(200, 0, one, &|| {});
     let settled = runs.iter().filter(|(ok, e)| *ok && *e < 0.02).count();
-    let worst = runs.iter().map(|r| r.1).fold(0.0, f64::max);
-    eprintln!("sweep: {settled}/200 settled within 2 cm, worst end error {worst} m");
-    assert_eq!(settled, 200, "worst end error {worst} m");
+    let (worst_run, worst) = runs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i, r.1))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    let mut sorted: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    sorted.sort_by(f64::total_cmp);
+    eprintln!(
+        "sweep: {settled}/200 settled within 2 cm over {SETTLED_FROM} s to the end, \
+         worst run {worst_run} at {worst} m, median {} m",
+        sorted[100]
+    );
+    assert_eq!(settled, 200, "worst run {worst_run}: {worst} m");
 }

@@ -212,8 +212,9 @@
 //!   the `fl-lqr` cells (see above).
 //!
 //! Once excluded, now asserted (figures of this branch): `sensor-dropout`
-//! / `nmpc-obs` (0.133 -> 0.131, 0.98; was 1.22): the rate loop's
-//! derivative on the error's rate. Earlier: `belkheiri-smooth`
+//! / `nmpc-obs` (0.181 -> 0.175, 0.97 with the body-rate weight of
+//! `registry::NMPC_OBS_RATE_WEIGHT`; 0.133 -> 0.131, 0.98 before it; was
+//! 1.22): the rate loop's derivative on the error's rate. Earlier: `belkheiri-smooth`
 //! / `geometric` (1.21e-5 -> 9.23e-6, 0.76; was 1.14), `beniak-circle-smooth`
 //! / `geometric` (1.37e-3 -> 1.31e-3, 0.95; was 2.50), `beniak-eight-smooth`
 //! / `geometric` (0.305 -> 0.277, 0.91; was 1.24): the law's own rate set
