@@ -111,6 +111,10 @@ fn steady_wind_is_offset_free_with_the_observer() {
     assert!(*worst < 5e-3, "nmpc-obs: {worst} m in 5 m/s wind");
 }
 
+/// The dispersion sweep's settling window: the last second of the 6 s
+/// run, as the LQI's sweep measures it.
+const SETTLED_FROM: f64 = 5.0;
+
 /// The sweep's dispersions (mass +-25 %, inertia +-30 %, drag +-50 %, no
 /// added wind) on `step-1m` flown on the drag-carrying airframe (the
 /// believed model drag-free), 200 runs: every run of the NMPC with the
@@ -138,10 +142,6 @@ fn steady_wind_is_offset_free_with_the_observer() {
 /// seventh session). Earlier still, 75 of 200 (worst 0.588 m) before the
 /// NMPC's warm start moved with the disturbance equilibrium (see the
 /// steady-wind test).
-/// The dispersion sweep's settling window: the last second of the 6 s
-/// run, as the LQI's sweep measures it.
-const SETTLED_FROM: f64 = 5.0;
-
 #[test]
 fn every_dispersed_run_settles_within_2_cm() {
     let mut s = catalog::scenario("step-1m").unwrap();
