@@ -9,10 +9,10 @@
 //! name the argument.
 
 use nalgebra::{SMatrix, SVector};
-use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::{Array2, ArrayView2};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
-    PyUntypedArray, PyUntypedArrayMethods,
+    PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods, ToPyArray,
 };
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -128,31 +128,25 @@ pub fn as_f64_array<'py>(
 }
 
 /// A real array of any shape, copied into a row-major `Vec` with its shape.
+///
+/// The copy is read under the GIL straight from the array (`to_vec`, or
+/// `to_owned_array` for a strided view), not through a `PyReadonlyArray`:
+/// quadctl never keeps a Rust borrow of a Python array, so the numpy
+/// crate's borrow registry has nothing to guard here, and entering and
+/// leaving it cost more than the copy itself (CHANGELOG has the counts).
 pub fn array_any(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let a = as_f64_array(obj, name)?;
-    let ro = a
-        .try_readonly()
-        .map_err(|_| value_error(format!("{name} is being written to elsewhere")))?;
-    let shape = ro.shape().to_vec();
-    let data = match ro.as_slice() {
-        Ok(s) if a.is_c_contiguous() => s.to_vec(),
-        _ => ro.as_array().iter().copied().collect(),
+    let shape = a.shape().to_vec();
+    // `to_vec` copies memory order, which is row-major only for C order.
+    let data = match a.is_c_contiguous().then(|| a.to_vec()) {
+        Some(Ok(v)) => v,
+        _ => a.to_owned_array().iter().copied().collect(),
     };
     Ok((shape, data))
 }
 
-/// Reads a vector of exactly `N` numbers. A `(N,)` float64 array is read in
-/// place.
+/// Reads a vector of exactly `N` numbers.
 pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<SVector<f64, N>> {
-    if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if let Ok(s) = ro.as_slice() {
-                if s.len() == N {
-                    return Ok(SVector::from_column_slice(s));
-                }
-            }
-        }
-    }
     let (shape, data) = array_any(obj, name)?;
     if shape.len() != 1 || shape[0] != N {
         return Err(value_error(format!(
@@ -184,15 +178,6 @@ pub fn vector_or_batch<const N: usize>(
     obj: &Bound<'_, PyAny>,
     name: &str,
 ) -> PyResult<(Vec<SVector<f64, N>>, Option<usize>)> {
-    if let Ok(v) = obj.cast::<PyArray1<f64>>() {
-        if let Ok(ro) = v.try_readonly() {
-            if let Ok(s) = ro.as_slice() {
-                if s.len() == N {
-                    return Ok((vec![SVector::from_column_slice(s)], None));
-                }
-            }
-        }
-    }
     let (shape, data) = array_any(obj, name)?;
     match shape.as_slice() {
         [n] if *n == N => Ok((vec![SVector::from_column_slice(&data)], None)),
@@ -254,6 +239,10 @@ pub fn mat_out<'py, const R: usize, const C: usize>(
 }
 
 /// A `(rows, cols)` float64 array from row-major data of that size.
+///
+/// Copied into an array numpy allocates, rather than moved into one that
+/// keeps the `Vec` alive through a base object: for the small results
+/// quadctl returns, the copy is cheaper than the second Python object.
 pub fn rows_out(
     py: Python<'_>,
     rows: usize,
@@ -261,17 +250,17 @@ pub fn rows_out(
     data: Vec<f64>,
 ) -> Bound<'_, PyArray2<f64>> {
     debug_assert_eq!(data.len(), rows * cols);
-    match Array2::from_shape_vec((rows, cols), data) {
-        Ok(a) => a.into_pyarray(py),
+    match ArrayView2::from_shape((rows, cols), &data) {
+        Ok(a) => a.to_pyarray(py),
         // Sizes are computed by the callers; an empty array stands in for
         // the impossible mismatch rather than a panic.
-        Err(_) => Array2::<f64>::zeros((0, cols)).into_pyarray(py),
+        Err(_) => Array2::<f64>::zeros((0, cols)).to_pyarray(py),
     }
 }
 
-/// A `(len,)` float64 array from a `Vec` (moved, not copied).
+/// A `(len,)` float64 array from a `Vec` (copied, as [`rows_out`] does).
 pub fn vec1_out(py: Python<'_>, data: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
-    Array1::from_vec(data).into_pyarray(py)
+    PyArray1::from_slice(py, &data)
 }
 
 /// The Python type object of a pyclass or exception, for `isinstance`-style

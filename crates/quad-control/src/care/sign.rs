@@ -275,9 +275,10 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
     let mut stop = Stop::new(cfg);
     let mut nz2 = norm2(z);
     let mut blocks = true;
+    // w = -Z^-1, in place by the sweep (which needs a copy of Z first) or
+    // written whole by the block inverse (which does not).
+    let mut w = *z;
     for k in 0..cfg.max_iter {
-        // w = -Z^-1.
-        let mut w = *z;
         let mut det = None;
         // The first iterate, `J H` itself, is swept: its `-Q` and `G` are
         // often singular, and the search keeps its inverse accurate where
@@ -287,16 +288,18 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
                 Ok(d) => det = Some(d),
                 // Not quasidefinite (an indefinite `Q`), or not accurately
                 // so: the sweep for the rest of the solve.
-                Err(()) => {
-                    blocks = false;
-                    w = *z;
-                }
+                Err(()) => blocks = false,
             }
         }
         let det = match det {
             Some(d) => d,
-            None => sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
-                .map_err(|()| SignFail::Singular)?,
+            None => {
+                if k > 0 {
+                    w = *z;
+                }
+                sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
+                    .map_err(|()| SignFail::Singular)?
+            }
         };
         let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
             norm2(&w)

@@ -402,12 +402,12 @@ impl VecPlant {
                 "actions must have shape ({n}, 4), got {shape:?}"
             )));
         }
-        let ro = a
-            .try_readonly()
-            .map_err(|_| value_error("actions is being written to elsewhere"))?;
         let mut acts: Vec<[f64; 4]> = Vec::with_capacity(n);
-        let view = ro.as_array();
-        let flat: Vec<f64> = view.iter().copied().collect();
+        // Copied as `array_any` does, without the borrow registry.
+        let flat: Vec<f64> = match a.is_c_contiguous().then(|| a.to_vec()) {
+            Some(Ok(v)) => v,
+            _ => a.to_owned_array().iter().copied().collect(),
+        };
         for (i, c) in flat.chunks_exact(4).enumerate() {
             if !c.iter().all(|x| x.is_finite()) {
                 return Err(value_error(format!(
