@@ -10,7 +10,7 @@
 //! as the engine's: floor and distance to the reference; a plant error or a
 //! non-finite state ends the episode too). An environment step holds the
 //! action for `plant_rate / control_rate` plant steps. The plant steps of
-//! four vehicles at a time go through [`PlantLanes`] (compiled for AVX2
+//! four vehicles at a time go through [`PlantLanes`](quad_model::PlantLanes) (compiled for AVX2
 //! where the CPU has it): the scalar step's bits, at a fraction of its
 //! cost per vehicle.
 //!
@@ -49,14 +49,13 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::allocation::Allocator;
-use quad_control::lanes::{AllocationLanes, AllocatorLanes, RateLoopLanes};
 use quad_control::pid_cascade::PidCascadeGains;
 use quad_control::rate_loop::RateLoop;
 use quad_control::setpoint::{Adapter, NormalizedWrench};
 use quad_control::trajectory::{MinJerkWaypoints, Trajectory, Waypoint};
 use quad_control::{ControlError, Reference};
-use quad_model::lanes::{all_on, Wide, V3};
-use quad_model::{Disturbance, ModelError, Params, PlantLanes, RigidState, State, Wrench};
+use quad_model::lanes::Wide;
+use quad_model::{Disturbance, ModelError, Params, RigidState, State, Wrench};
 use quad_sim::estimation::{Estimation, Estimator, HISTORY};
 use quad_sim::latency::DelayLine;
 use quad_sim::rng::Rng;
@@ -530,7 +529,7 @@ impl Config {
     /// vehicle's history is the one it would have alone (the group holds
     /// only its packed airframe and, for the CTBR action, its rate loop
     /// and allocator): its plant steps are
-    /// [`quad_model::rigid_plant_step`]'s bits ([`PlantLanes`] shares
+    /// [`quad_model::rigid_plant_step`]'s bits ([`PlantLanes`](quad_model::PlantLanes) shares
     /// only the work) and its CTBR commands [`Config::command`]'s
     /// (quad-control's lanes), taken in the same order as its filter.
     #[inline(always)]
@@ -707,156 +706,6 @@ impl Config {
     }
 }
 
-/// A lane group's packed vehicles, kept between environment steps
-/// (repacking the airframes and allocators at every step cost a tenth of
-/// the step): lane `l` of group `g` holds vehicle `LANES g + l` while that
-/// vehicle is [`Vehicle::packed`].
-pub(crate) struct Group {
-    plant: PlantLanes<f64, LANES>,
-    lanes: CtbrLanes,
-}
-
-impl Group {
-    pub(crate) fn new() -> Self {
-        Self {
-            plant: PlantLanes::new([None; LANES]),
-            lanes: CtbrLanes::new(),
-        }
-    }
-}
-
-/// The CTBR action of a lane group: [`Config::command`]'s
-/// [`Action::Ctbr`] arm on quad-control's lanes, over the group's
-/// vehicles' rate loops and allocators.
-struct CtbrLanes {
-    rate: RateLoopLanes<f64, LANES>,
-    alloc: AllocatorLanes<f64, LANES>,
-    out: AllocationLanes<f64, LANES>,
-    max_thrust: [f64; LANES],
-    thrust: Wide<f64, LANES>,
-    sp: V3<f64, LANES>,
-}
-
-impl CtbrLanes {
-    fn new() -> Self {
-        Self {
-            rate: RateLoopLanes::new(),
-            alloc: AllocatorLanes::new(),
-            out: AllocationLanes::new(),
-            max_thrust: [0.0; LANES],
-            thrust: Wide::splat(0.0),
-            sp: [Wide::splat(0.0); 3],
-        }
-    }
-
-    /// Lane `l` holds `v`'s rate loop and allocator.
-    fn load(&mut self, l: usize, v: &Vehicle) {
-        self.rate.load(l, &v.rate);
-        self.alloc.load(l, &v.allocator);
-        self.max_thrust[l] = v.adapter.max_thrust();
-    }
-
-    /// The thrust and rate set points of the actions `acts` of the lanes
-    /// `stepping`, as `command` forms them.
-    fn act(&mut self, cfg: &Config, acts: &[[f64; 4]], stepping: &[bool; LANES]) {
-        let half = |x: f64| 0.5 * (x + 1.0);
-        for (l, a) in acts.iter().enumerate() {
-            if stepping[l] {
-                self.thrust.0[l] = half(a[0]) * self.max_thrust[l];
-                for k in 0..3 {
-                    self.sp[k].0[l] = a[k + 1] * cfg.max_rates[k];
-                }
-            }
-        }
-    }
-
-    /// One plant step's commands of the live lanes into `drive` (through
-    /// each vehicle's delay line), or the reason a lane stops; `truth` the
-    /// lanes' true body rates (the plant's lanes hold the states).
-    #[inline(always)]
-    fn command(
-        &mut self,
-        cfg: &Config,
-        vs: &mut [Vehicle],
-        truth: V3<f64, LANES>,
-        stepping: &[bool; LANES],
-        stop: &mut [Option<u8>; LANES],
-        drive: &mut [Wide<f64, LANES>; 4],
-    ) {
-        let mut live = [false; LANES];
-        let mut rates = [Wide::splat(0.0); 3];
-        for ((lv, st), sp) in live.iter_mut().zip(stepping).zip(stop.iter()) {
-            *lv = *st && sp.is_none();
-        }
-        for (r, t) in rates.iter_mut().zip(truth) {
-            *r = t.select(&live, *r);
-        }
-        // What each vehicle sees (`Config::seen`): its estimate where it
-        // has an estimator.
-        for (l, v) in vs.iter().enumerate() {
-            if let (true, Some(f)) = (live[l], &v.filter) {
-                let w = f.estimate().rates;
-                for k in 0..3 {
-                    rates[k].0[l] = w[k];
-                }
-            }
-        }
-        let zero = [Wide::splat(0.0); 3];
-        let torque = self
-            .rate
-            .torque_along(&self.sp, &zero, &rates, &zero, cfg.h);
-        let mut ok = live;
-        let mut finite = [true; LANES];
-        for v in [self.thrust, torque[0], torque[1], torque[2]] {
-            for (f, x) in finite.iter_mut().zip(v.0) {
-                *f &= x.is_finite();
-            }
-        }
-        if !all_on(&finite) {
-            for l in 0..LANES {
-                if ok[l] && !finite[l] {
-                    ok[l] = false;
-                    stop[l] = Some(3);
-                }
-            }
-        }
-        let errors = self
-            .alloc
-            .allocate(&self.thrust, &torque, &ok, &mut self.out);
-        for (l, e) in errors.iter().enumerate() {
-            if ok[l] && e.is_err() {
-                ok[l] = false;
-                stop[l] = Some(5);
-            }
-        }
-        // A lane stopped here is not integrated, as `command` leaves it;
-        // its vehicle is reset at its next step.
-        self.rate
-            .integrate(&self.sp, &rates, &torque, &self.out, &ok, cfg.h);
-        // Without a delay a lane's command is what was just pushed: the
-        // allocation's lanes as they are (a lane not `ok` is not stepped).
-        let w = &self.out.rotor_speeds;
-        *drive = *w;
-        for (l, v) in vs.iter_mut().enumerate() {
-            if ok[l] {
-                v.delay
-                    .push(Vector4::new(w[0].0[l], w[1].0[l], w[2].0[l], w[3].0[l]));
-                if v.delay.delay() > 0 {
-                    let out = v.delay.output();
-                    for (d, o) in drive.iter_mut().zip(out.iter()) {
-                        d.0[l] = *o;
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Vehicles stepped together by [`PlantLanes`]:
-/// four f64 lanes fill a 256-bit vector unit (two of the baseline's
-/// 128-bit ones).
-const LANES: usize = 4;
-
 impl Config {
     /// [`Config::step_lanes_in`], compiled for AVX2 where the CPU has it
     /// (the wheel targets the x86-64 baseline, SSE2): the lanes of the
@@ -896,5 +745,7 @@ impl Config {
 /// The reward of the step that ends an episode by termination.
 pub const TERMINATION_PENALTY: f64 = -10.0;
 
+mod lanes;
 mod vec_plant;
+use lanes::{Group, LANES};
 pub use vec_plant::VecPlant;
