@@ -178,6 +178,15 @@ impl<T: Real> NmpcConfig<T> {
     /// measures both: the closed loop against IPOPT's exact solutions under
     /// "NMPC closed loop, step to (1, 1, 1)", the sweep of the cap under
     /// "NMPC: memory, cap sweep, optimality".
+    ///
+    /// On a plant far from the believed model the capped solves can hold a
+    /// second closed-loop attractor: on quad-sim's 200 dispersed plants of
+    /// `step-1m` (mass +-25 %, inertia +-30 %), 4 runs of the plain NMPC
+    /// were still coning in roll and pitch at 2 Hz (about 0.2 rad) 5 s
+    /// after the step, with every solve ending at the cap. Weighting the
+    /// body rates 0.4 instead of 0.1 removes it (quad-sim's `nmpc-obs`,
+    /// `registry::NMPC_OBS_RATE_WEIGHT`, has the figures); the standard
+    /// problem keeps 0.1, the weights its peer comparisons are made with.
     pub fn standard(params: &Params<T>) -> Self {
         let q =
             SMatrix::<T, 12, 12>::from_diagonal(&nalgebra::SVector::<T, 12>::from_column_slice(&[
