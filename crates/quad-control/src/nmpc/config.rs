@@ -182,8 +182,9 @@ impl<T: Real> NmpcConfig<T> {
     /// On a plant far from the believed model the capped solves can hold a
     /// second closed-loop attractor: on quad-sim's 200 dispersed plants of
     /// `step-1m` (mass +-25 %, inertia +-30 %), 4 runs of the plain NMPC
-    /// were still coning in roll and pitch at 2 Hz (about 0.2 rad) 5 s
-    /// after the step, with every solve ending at the cap. Weighting the
+    /// still swung in roll and pitch 5 to 6 s after the step, the 2 Hz
+    /// coning (about 0.2 rad) that the same sweep showed in `nmpc-obs`,
+    /// where every solve of it ended at the cap. Weighting the
     /// body rates 0.4 instead of 0.1 removes it (quad-sim's `nmpc-obs`,
     /// `registry::NMPC_OBS_RATE_WEIGHT`, has the figures); the standard
     /// problem keeps 0.1, the weights its peer comparisons are made with.
