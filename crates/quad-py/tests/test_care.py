@@ -272,6 +272,43 @@ def test_conveniences_for_single_input():
     assert info.value.kind == "no_convergence"
 
 
+
+def layouts(x):
+    """`x`'s values in every memory layout an argument can arrive in: C and
+    Fortran order, a strided view, a view with negative strides, read-only,
+    and as nested lists."""
+    strided = np.zeros((x.shape[0], 2 * x.shape[1]))
+    strided[:, ::2] = x
+    reversed_rows = np.flipud(np.flipud(x).copy())
+    readonly = x.copy()
+    readonly.setflags(write=False)
+    return {
+        "C": np.ascontiguousarray(x),
+        "F": np.asfortranarray(x),
+        "strided": strided[:, ::2],
+        "negative strides": reversed_rows,
+        "read-only": readonly,
+        "lists": x.tolist(),
+    }
+
+
+def test_every_argument_layout_gives_the_same_answer():
+    """The arguments are read by value, whatever their layout: the same
+    bits of P as from C-ordered arrays. A non-symmetric A and B with
+    several columns make a layout read in memory order instead of row
+    order give another P."""
+    a, b, q, r = random_care_problem(6, 3, np.random.default_rng(7))
+    want = quadctl.care(a, b, q, r)
+    assert not np.array_equal(quadctl.care(a.T.copy(), b, q, r), want)
+    for name, x in layouts(a).items():
+        np.testing.assert_array_equal(quadctl.care(x, b, q, r), want, err_msg=f"A {name}")
+    for name, x in layouts(b).items():
+        np.testing.assert_array_equal(quadctl.care(a, x, q, r), want, err_msg=f"B {name}")
+    for name, x in layouts(q).items():
+        np.testing.assert_array_equal(quadctl.care(a, b, x, r), want, err_msg=f"Q {name}")
+    assert np.asfortranarray(a).flags.f_contiguous and not np.asfortranarray(a).flags.c_contiguous
+    assert layouts(a)["negative strides"].strides[0] < 0
+
 # --- the classes of issue 21 against scipy -----------------------------------------
 #
 # Indefinite Q, nearly singular R, stiff dynamics and dense systems without
