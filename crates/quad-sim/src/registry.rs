@@ -180,28 +180,30 @@ fn build_id_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, Contr
 /// Weight of `nmpc-obs` on each body rate `p`, `q`, `r` in the NMPC's
 /// stage cost, per (rad/s)^2: four times [`NmpcConfig::standard`]'s 0.1.
 ///
-/// With the standard 0.1 the gradient NMPC, whose solves are capped,
-/// has a second attractor besides the hover: a roll/pitch coning of about
-/// 0.2 rad and 2.5 rad/s at 2 Hz (with a yaw swing), in which the
-/// problems are so badly conditioned for its LTI two-metric model that
-/// every solve ends at the cap with damped steps (step length 0.01 to 1,
-/// costs of 5 to 15 left at 2 cm errors; the same solve run 4000
-/// iterations still moves the first torque by 0.2 N m), and the lagging
-/// plans keep the coning going. The 1 m step's transient (tilt 0.5 rad,
-/// every solve capped for the first second) falls into it or not by a
-/// hair: on the 200 dispersed plants of `tests/integration/observer.rs`
-/// (the caught draws mostly with the inertia 16 to 27 % above the
-/// believed) which runs are caught changes with the last bits of the CARE's `P`, the torque
-/// bandwidth (5 rad/s: 1 caught, 10: 5, 2: 1, 1 with a 100-iteration
-/// cap: 1) and the cap (100 iterations: 9; 300 to 1000 free run 116 of
-/// it), and the plain `nmpc` shows it too (4 runs still spinning at 5 to
-/// 6 s). Damping the body rates four times more removes it: no run swings
-/// (largest rate over 5 to 6 s below 0.1 rad/s) at caps of 20, 30, 40
-/// and 100 and torque bandwidths of 2.5, 5 and 10 rad/s, the transient
-/// peaks at 0.34 rad instead of 0.5 and its solves stop capping after
-/// about 1.5 s (run 88; at 0.1 they capped for good). Twice the weight was not enough margin (a 30-iteration cap
-/// caught 2 runs). The plain `nmpc` keeps the standard weights, which
-/// the benchmarks and the IPOPT comparison are measured on.
+/// With the standard 0.1 the gradient NMPC, whose solves are capped, has
+/// a second attractor besides the hover: a roll/pitch coning of about
+/// 0.2 rad and 2.5 rad/s at 2 Hz (with a yaw swing). Its problems there
+/// are so badly conditioned that every solve ends at the cap with damped
+/// projected steps (step lengths 0.01 to 1, costs of 5 to 15 left at 2 cm
+/// errors; the same solve run for 4000 iterations still moves the first
+/// torque by 0.2 N m), and the lagging plans keep the coning going. The
+/// 1 m step's transient (tilt 0.5 rad, every solve capped for the first
+/// second) falls into it or not by a hair. On the 200 dispersed plants of
+/// `tests/integration/observer.rs` (the caught draws mostly with the
+/// inertia 16 to 27 % above the believed) which runs are caught changes
+/// with the last bits of the CARE's `P`, with the torque bandwidth
+/// (5 rad/s: 1 caught, 10: 5, 2: 1, 1 with a 100-iteration cap: 1) and
+/// with the cap (100 iterations: 9; 300 to 1000 free run 116 of it); the
+/// plain `nmpc` shows it too (4 runs still swinging at 5 to 6 s).
+///
+/// Damping the body rates four times more removes it: no run swings
+/// (largest rate over 5 to 6 s below 0.1 rad/s) at caps of 20, 30, 40 and
+/// 100 and torque bandwidths of 2.5, 5 and 10 rad/s; the transient peaks
+/// at 0.34 rad instead of 0.5 and its solves stop capping after about
+/// 1.5 s (run 88; at 0.1 they capped for good). Twice the weight was not
+/// enough margin (a 30-iteration cap caught 2 runs). The plain `nmpc`
+/// keeps the standard weights, which the benchmarks and the IPOPT
+/// comparison are measured on.
 pub const NMPC_OBS_RATE_WEIGHT: f64 = 0.4;
 
 fn build_nmpc_obs(s: &ControllerSetup<'_>) -> Result<Box<dyn SimController>, ControlError> {
