@@ -55,7 +55,18 @@
 //! sweep 9 %, the Newton updates 9 %, the least squares 8 %, the
 //! evaluation 5 %, the factor of `R` and `G` 6 %, everything else
 //! (validation, unit scale, coupling graph, certificate, gain) under 4 %
-//! each.
+//! each. Tried in issue 21's eighth session and not kept: computing the
+//! block inverse's two symmetric products (the Schur complement and the
+//! top left block) from the diagonal's group of four on and mirroring
+//! the rest, a third of their multiply-adds, gave 0.5 % fewer
+//! instructions and no time (interleaved medians 13.79 against 14.12 us):
+//! the sweeps, not the products, bound the inverse. Inverting the first
+//! iterate by blocks where `Q` is definite: on the dense problem its
+//! probe refuses it, and the attempt costs 10 % more instructions. A
+//! Newton-Schulz step `X (3 I - X^2) / 2` for the last Newton steps (the
+//! error there is `2e-8`, inside its region of convergence) needs two
+//! products of order 24, about 13,800 multiply-adds with their symmetry
+//! used, against about 10,400 for the block inverse it would replace.
 
 use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
