@@ -42,10 +42,10 @@
 //! the same estimate to the bit), and no event log. [`VecPlant`]'s
 //! `bytes_per_vehicle` counts it.
 
-use crate::convert::{as_f64_array, guarded, rows_out, value_error, vec1_out};
+use crate::convert::{array_any, guarded, rows_out, value_error, vec1_out};
 use crate::errors;
 use nalgebra::{Vector3, Vector4};
-use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quad_control::allocation::Allocator;

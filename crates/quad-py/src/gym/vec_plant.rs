@@ -390,8 +390,7 @@ impl VecPlant {
         Bound<'py, PyArray1<u8>>,
     )> {
         let n = self.vehicles.len();
-        let a = as_f64_array(actions, "actions")?;
-        let shape = a.shape().to_vec();
+        let (shape, flat) = array_any(actions, "actions")?;
         let ok = match shape.as_slice() {
             [k, 4] => *k == n,
             [4] => n == 1,
@@ -403,11 +402,6 @@ impl VecPlant {
             )));
         }
         let mut acts: Vec<[f64; 4]> = Vec::with_capacity(n);
-        // Copied as `array_any` does, without the borrow registry.
-        let flat: Vec<f64> = match a.is_c_contiguous().then(|| a.to_vec()) {
-            Some(Ok(v)) => v,
-            _ => a.to_owned_array().iter().copied().collect(),
-        };
         for (i, c) in flat.chunks_exact(4).enumerate() {
             if !c.iter().all(|x| x.is_finite()) {
                 return Err(value_error(format!(
