@@ -288,7 +288,7 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
     let mut blocks = true;
     // w = -Z^-1, in place by the sweep (which needs a copy of Z first) or
     // written whole by the block inverse (which does not).
-    let mut w = [[T::zero(); D]; D];
+    let mut w = *z;
     for k in 0..cfg.max_iter {
         let mut det = None;
         // The first iterate, `J H` itself, is swept: its `-Q` and `G` are
@@ -305,7 +305,9 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         let det = match det {
             Some(d) => d,
             None => {
-                w = *z;
+                if k > 0 {
+                    w = *z;
+                }
                 sweep_inverse::<T, D, I>(&mut w, piv_tol(nz2, D))
                     .map_err(|()| SignFail::Singular)?
             }
