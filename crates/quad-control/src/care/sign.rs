@@ -305,6 +305,9 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         let det = match det {
             Some(d) => d,
             None => {
+                // At the first step `w` is still the copy of `Z` it was
+                // made as: zeroing it instead and copying here always cost
+                // the M4 1,436 more instructions per hover CARE.
                 if k > 0 {
                     w = *z;
                 }
