@@ -266,6 +266,7 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
         max_iter: opts.max_lyapunov_iterations,
         tol: opts.lyapunov_tol,
         scaling: opts.scaling,
+        square: false,
     };
     if let Some(stats) = zero_q_shortcut(&data, &lcfg) {
         return Ok(stats);

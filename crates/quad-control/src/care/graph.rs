@@ -10,7 +10,9 @@ use nalgebra::RealField;
 
 /// The stable invariant subspace of a Hamiltonian as the graph of `P`.
 pub(super) struct Graph<T, const N: usize, const H: usize> {
-    /// `J sign(H_s)` of the balanced Hamiltonian `H_s`.
+    /// `J sign(H_s)` of the balanced Hamiltonian `H_s`, or where the sign
+    /// iteration ended with `m` squarings, `J ((X + I)^(2^m) - I)` for its
+    /// last iterate `X` ([`super::sign::SignEnd`]).
     pub(super) z: [[T; H]; H],
     /// The balancing factor `s`.
     pub(super) s: T,
@@ -45,9 +47,60 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
     cfg: &SignCfg<T>,
     out: &mut Graph<T, N, H>,
 ) -> Result<(), CareError> {
+    // With squarings, the extraction must fit the graph to rounding level,
+    // else the sign iteration is run again without them.
+    let (x, sign_iterations) = match sign_and_graph::<T, N, H>(data, s, cfg, &mut out.z)? {
+        Some(found) => found,
+        None => {
+            let plain = SignCfg {
+                square: false,
+                ..*cfg
+            };
+            sign_and_graph::<T, N, H>(data, s, &plain, &mut out.z)?
+                .ok_or(CareError::NotStabilizable)?
+        }
+    };
+    // P = s D^-1 X D^-1, exact for powers of two (`d` within 2^+-30, so
+    // its reciprocals are exact too).
+    let mut x = x;
+    let d_inv = data.d.map(|v| T::one() / v);
+    for (row, &ri) in x.iter_mut().zip(&d_inv) {
+        for (v, &rj) in row.iter_mut().zip(&d_inv) {
+            *v = *v * s * ri * rj;
+        }
+    }
+    out.s = s;
+    out.d = data.d;
+    out.p = x;
+    out.sign_iterations = sign_iterations;
+    Ok(())
+}
+
+/// Largest misfit of the graph extracted after squarings, in units of
+/// `eps ||[M, Y]||_F (1 + ||X||_F)` (or `sign_tol^2` of them, if larger). A
+/// converged extraction fits to 0.3 to 0.8 of them (numpy model of the
+/// solver on random 12 x 4 problems, seeds 0-5, extraction after 2 to 8
+/// Newton steps; every squared extraction of the crate's CARE tests but
+/// two of a loose `sign_tol`, under 1), one squaring short of convergence
+/// to 100 or more.
+const SQUARED_MISFIT: f64 = 16.0;
+
+/// A graph `X` and the sign steps it took.
+type Found<T, const N: usize> = ([[T; N]; N], u32);
+
+/// The sign of the balanced Hamiltonian into `z` and the graph `X` of its
+/// stable invariant subspace (symmetrized, in the balanced and
+/// state-scaled coordinates), with the sign steps taken; `Ok(None)` when
+/// the sign iteration ended with squarings and the graph does not fit
+/// them to rounding level.
+fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
+    data: &Blocks<'_, T, N>,
+    s: T,
+    cfg: &SignCfg<T>,
+    z: &mut [[T; H]; H],
+) -> Result<Option<Found<T, N>>, CareError> {
     let eps = T::default_epsilon();
     // Z = J H = [-Q/s, -A'; -A, sG]; every entry is written.
-    let z = &mut out.z;
     let s_inv = reciprocal_of_power_of_two(s);
     for i in 0..N {
         for j in 0..N {
@@ -57,7 +110,7 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
             z[N + i][j] = -data.a[i][j];
         }
     }
-    let sign_iterations = hamiltonian_sign::<T, N, H>(z, cfg).map_err(|e| match e {
+    let end = hamiltonian_sign::<T, N, H>(z, cfg).map_err(|e| match e {
         SignFail::Singular => CareError::ImaginaryAxisEigenvalue,
         SignFail::NonFinite => CareError::NumericalOverflow,
         SignFail::NoConvergence => CareError::NoConvergence {
@@ -65,12 +118,14 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
             iterations: cfg.max_iter,
         },
     })?;
+    let squared = end.squarings > 0;
 
     // The stable invariant subspace is ker(S + I); if it is the graph of X,
     // (S + I) [I; X] = 0, i.e. [S12; S22 + I] X = -[S11 + I; S21]: 2N
     // equations for N unknowns per column, solved in the least-squares sense
     // (Roberts 1980; Byers 1987; Gardiner & Laub 1986). With S = -J Z:
-    // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12.
+    // S11 = -Z21, S12 = -Z22, S21 = Z11, S22 = Z12. After squarings, S + I
+    // is a power of the last iterate plus I, with the same kernel.
     // By rows, [M, Y]: row i < N is [-Z22 row i, Z21 row i - e_i], row
     // N + i is [Z12 row i + e_i, -Z11 row i].
     let mut rows = [[T::zero(); H]; H];
@@ -85,29 +140,29 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
     }
     let s_norm = sqrt(norm2(&rows));
     let mut x = [[T::zero(); N]; N];
-    let ls_res = lstsq::<T, H, N>(&mut rows, &mut x, s_norm * eps * c(H as f64))
-        .ok_or(CareError::NotStabilizable)?;
+    let Some(ls_res) = lstsq::<T, H, N>(&mut rows, &mut x, s_norm * eps * c(H as f64)) else {
+        return if squared {
+            Ok(None)
+        } else {
+            Err(CareError::NotStabilizable)
+        };
+    };
     // A graph basis fits the null space as well as S is known (to rounding
     // level, or to the square of a loose sign_tol); a misfit of order one
     // means there is no graph basis. The decisive test is the closed-loop
     // certificate of the caller.
-    if !(ls_res <= c::<T>(1e-2) * s_norm * (T::one() + sqrt(norm2(&x)))) {
+    let scale = s_norm * (T::one() + sqrt(norm2(&x)));
+    // What the Newton steps would have reached instead: rounding level, or
+    // the square of a loose sign_tol.
+    let fit = (c::<T>(SQUARED_MISFIT) * eps).max(cfg.tol * cfg.tol);
+    if squared && !(ls_res <= fit * scale) {
+        return Ok(None);
+    }
+    if !(ls_res <= c::<T>(1e-2) * scale) {
         return Err(CareError::NotStabilizable);
     }
     symmetrize(&mut x);
-    // P = s D^-1 X D^-1, exact for powers of two (`d` within 2^+-30, so
-    // its reciprocals are exact too).
-    let d_inv = data.d.map(|v| T::one() / v);
-    for (row, &ri) in x.iter_mut().zip(&d_inv) {
-        for (v, &rj) in row.iter_mut().zip(&d_inv) {
-            *v = *v * s * ri * rj;
-        }
-    }
-    out.s = s;
-    out.d = data.d;
-    out.p = x;
-    out.sign_iterations = sign_iterations;
-    Ok(())
+    Ok(Some((x, end.steps + end.squarings)))
 }
 
 /// The balancing factors of step 3 of the [`super`] documentation: the
@@ -247,6 +302,7 @@ fn graph_of_blocks<T: RealField + Copy, const N: usize, const H: usize>(
         max_iter: opts.max_sign_iterations,
         tol: opts.sign_tol,
         scaling: opts.scaling,
+        square: true,
     };
     let near = s_minimum <= s_balanced * c(1024.0) && s_balanced <= s_minimum * c(1024.0);
     match graph_of_stable_subspace::<T, N, H>(data, s_balanced, &cfg, out) {
@@ -329,7 +385,12 @@ fn state_scaling<T: RealField + Copy, const N: usize>(data: &Data<T, N>) -> [T; 
 /// `I - Z21 - Z22 X`. `sign(F) + I` is zero for a Hurwitz `F` and has an
 /// eigenvalue 2 otherwise; so a norm below 1/2 certifies `F`, with a wide
 /// margin for the rounding errors in `S` and `P` (a tiny residual makes `P`
-/// the exact solution of a nearby CARE). This costs one `N x N` product,
+/// the exact solution of a nearby CARE). After `m` squarings, `S + I` is
+/// `(X + I)^(2^m)` for the last iterate `X`, and the same expression is
+/// `(F_X + I)^(2^m)`, with `F_X` the iterate restricted to the graph, whose
+/// eigenvalues are those of `sign(F)` to the iterate's accuracy: zero for a
+/// Hurwitz `F`, an eigenvalue near `2^(2^m)` otherwise, so the test and its
+/// margin stand. This costs one `N x N` product,
 /// instead of a sign iteration of `F`.
 pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize>(
     graph: &Graph<T, N, H>,

@@ -31,7 +31,7 @@
 use super::block::{Data, Eval};
 use super::dense::{lstsq_body, Isa, MMAX};
 use super::gain::Gain;
-use super::sign::{hamiltonian_sign_body, SignCfg, SignFail};
+use super::sign::{hamiltonian_sign_body, SignCfg, SignEnd, SignFail};
 use super::CareError;
 use nalgebra::RealField;
 
@@ -68,7 +68,7 @@ pub(super) fn avx2_fma() -> bool {
 pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usize>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
-) -> Option<Result<u32, SignFail>> {
+) -> Option<Result<SignEnd, SignFail>> {
     // SAFETY: `hamiltonian_sign_avx2_fma` only needs AVX2 and FMA, which
     // `avx2_fma()` found.
     avx2_fma().then(|| unsafe { hamiltonian_sign_avx2_fma::<T, N, D>(z, cfg) })
@@ -79,7 +79,7 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
 fn hamiltonian_sign_avx2_fma<T: RealField + Copy, const N: usize, const D: usize>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
-) -> Result<u32, SignFail> {
+) -> Result<SignEnd, SignFail> {
     hamiltonian_sign_body::<T, N, D, Avx2Fma>(z, cfg)
 }
 

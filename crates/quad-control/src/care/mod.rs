@@ -126,7 +126,15 @@
 //!    would run into the cap. For orders up to 8 it also stops as soon as
 //!    `X_k^2 = I` to rounding level, which saves a step when Byers' scale
 //!    lands on the sign exactly (all eigenvalues of one modulus, as for
-//!    integrator chains). An iterate that is singular to working precision
+//!    integrator chains). Once scaling is off, the last one or two steps
+//!    are replaced by squarings where they would end the iteration (a
+//!    change of at most `sign_tol^(1/2)` or `sign_tol^(1/4)`): the step
+//!    gives `X_{k+1} + I = X_k^-1 (X_k + I)^2 / 2`, so `ker(X_{k+1} + I) =
+//!    ker((X_k + I)^2)`, and step 5 reads the subspace from
+//!    `(X_k + I)^(2^m)` as accurately as from `X_{k+m}`, for one product of
+//!    order `2n` per squaring instead of an inversion (the dense 12 x 4
+//!    block: four Newton steps and two squarings instead of six steps).
+//!    An iterate that is singular to working precision
 //!    means an eigenvalue on the imaginary axis. On x86-64 hosts with the
 //!    `std` feature, the iteration and the extraction's least squares run
 //!    in an instance compiled for AVX2 and FMA where the processor has
@@ -152,7 +160,9 @@
 //!    Gardiner & Laub 1986), solved in the least-squares sense by Householder
 //!    QR, symmetrized, and scaled back to `P = s X`. A numerically
 //!    rank-deficient coefficient matrix or a gross misfit means the stable
-//!    subspace is no graph: `(A, B)` is not stabilizable.
+//!    subspace is no graph: `(A, B)` is not stabilizable. After squarings,
+//!    `(X_k + I)^(2^m)` takes the place of `S + I`, and the fit must be at
+//!    rounding level; otherwise steps 4-5 are repeated without squarings.
 //! 6. **Newton-Kleinman refinement** (Kleinman 1968), while the relative
 //!    residual is above [`CareOptions::residual_target`] or the residual
 //!    against the terms actually summed,
@@ -457,8 +467,9 @@ pub struct CareSolution<T, const N: usize, const M: usize> {
     pub p: SMatrix<T, N, N>,
     /// The optimal gain `K = R^-1 B' P`; `u = -K x` makes `A - B K` Hurwitz.
     pub k: SMatrix<T, M, N>,
-    /// Newton steps of the Hamiltonian sign iteration (the largest over the
-    /// independent blocks; 0 for a problem whose `P` is exactly zero; for a
+    /// Newton steps of the Hamiltonian sign iteration, each squaring of
+    /// step 4 of the [`care`](self) documentation counted as the step it
+    /// stands for (the largest over the independent blocks; 0 for a problem whose `P` is exactly zero; for a
     /// block solved under the second balancing of step 3, the steps of that
     /// attempt).
     pub sign_iterations: u32,

@@ -92,6 +92,20 @@ pub(super) struct SignCfg<T> {
     pub max_iter: u32,
     pub tol: T,
     pub scaling: SignScaling,
+    /// Whether [`hamiltonian_sign`] may end with squarings
+    /// ([`Stop::squarings`]); the Lyapunov iteration ignores it.
+    pub square: bool,
+}
+
+/// How a sign iteration ended: `z` holds `J ((X + I)^(2^squarings) - I)`
+/// for the last Newton iterate `X` (`J sign(H)` itself when `squarings`
+/// is 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct SignEnd {
+    /// Newton steps taken.
+    pub steps: u32,
+    /// Squarings that stand for the last Newton steps ([`square_iterate`]).
+    pub squarings: u32,
 }
 
 /// Relative change below which scaling is switched off.
@@ -146,6 +160,30 @@ impl<T: RealField + Copy> Stop<T> {
         let stagnated = d2 < c(STAGNATION * STAGNATION) && d2 >= self.prev;
         self.prev = d2;
         Ok(d2 <= self.tol * self.tol || stagnated)
+    }
+
+    /// After a step that [`Stop::done`] did not end: the squarings that
+    /// stand for the remaining Newton steps, if one or two suffice.
+    ///
+    /// In the quadratic phase a step of relative change `delta` leaves an
+    /// iterate about `delta^2` from the sign, and each further step squares
+    /// that error; the test of [`Stop::done`] ends at `delta <= tol`, i.e.
+    /// at an error of about `tol^2`. `m` squarings from an iterate of error
+    /// `delta^2` reach `delta^(2^(m+1))` ([`square_iterate`]), so `m = 1`
+    /// serves from `delta <= tol^(1/2)` and `m = 2` from `delta <=
+    /// tol^(1/4)`. Only once scaling is off: the identity behind the
+    /// squarings is that of the unscaled step.
+    fn squarings(&self) -> Option<u32> {
+        let d2 = self.prev;
+        if self.scaling_on {
+            None
+        } else if d2 <= self.tol {
+            Some(1)
+        } else if d2 * d2 <= self.tol {
+            Some(2)
+        } else {
+            None
+        }
     }
 
     /// The scale `c_k`; `nx2`, `ny2` are the squared Frobenius norms of the
@@ -255,15 +293,18 @@ fn is_involution<T: RealField + Copy, const N: usize, const D: usize>(
 /// interchanges. `J Y J` only moves blocks: with `Y = Z^-1`,
 /// `J Y J = [-Y22, Y21; Y12, -Y11]`.
 ///
-/// On entry `z` holds `J H`; on success it holds `J sign(H)` (symmetrized)
-/// and the result is the number of Newton steps.
+/// On entry `z` holds `J H`; on success it holds `J sign(H)` (symmetrized),
+/// or where `cfg.square` lets the last steps be squarings
+/// ([`Stop::squarings`]), `J ((X + I)^(2^m) - I)` for the last iterate `X`
+/// (symmetrized before it is squared): the matrix whose kernel the
+/// extraction reads ([`square_iterate`]).
 ///
 /// On x86-64 hosts with the `std` feature an instance compiled for AVX2
 /// and FMA is run where the processor has both (`isa.rs`).
 pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usize>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
-) -> Result<u32, SignFail> {
+) -> Result<SignEnd, SignFail> {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if D >= super::isa::MIN_ORDER {
         if let Some(r) = super::isa::hamiltonian_sign::<T, N, D>(z, cfg) {
@@ -280,7 +321,7 @@ pub(super) fn hamiltonian_sign<T: RealField + Copy, const N: usize, const D: usi
 pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
     z: &mut [[T; D]; D],
     cfg: &SignCfg<T>,
-) -> Result<u32, SignFail> {
+) -> Result<SignEnd, SignFail> {
     const { assert!(D == 2 * N) };
     let half: T = c(0.5);
     let mut stop = Stop::new(cfg);
@@ -352,10 +393,64 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
             || (D <= INVOLUTION_MAX && is_involution::<T, N, D>(z, nz2, diff2))
         {
             symmetrize(z);
-            return Ok(k + 1);
+            return Ok(SignEnd {
+                steps: k + 1,
+                squarings: 0,
+            });
+        }
+        if let Some(m) = stop.squarings().filter(|_| cfg.square) {
+            symmetrize(z);
+            for _ in 0..m {
+                square_iterate::<T, N, D, I>(z);
+            }
+            return Ok(SignEnd {
+                steps: k + 1,
+                squarings: m,
+            });
         }
     }
     Err(SignFail::NoConvergence)
+}
+
+/// Replaces `z = J S` by `J ((S + I)^2 - I)`, in place.
+///
+/// The Newton step `X+ = (X + X^-1) / 2` gives `X+ + I = X^-1 (X + I)^2 /
+/// 2`, so `ker(X+ + I) = ker((X + I)^2)`: the stable invariant subspace,
+/// which is all the extraction reads, comes from `(X + I)^2` as
+/// accurately as from the next iterate, at the price of one product
+/// instead of an inversion, and `m` squarings give that of `m` steps
+/// (`(X + I)^(2^m)` has the eigenvalues `(lambda + 1)^(2^m)`: those near
+/// `-1` go to zero, those near `+1` to `2^(2^m)`). With `S = -J z`,
+/// `J ((S + I)^2 - I) = J S^2 + 2 z = z S + 2 z`, and the rows of `S` are
+/// those of `z` moved and negated: row `i < N` of `S` is `-z[N + i]`, row
+/// `N + i` is `z[i]`. Two rows at a time, so that each row of `S` read
+/// serves two rows of the product.
+#[inline(always)]
+fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
+    z: &mut [[T; D]; D],
+) {
+    let mut s = [[T::zero(); D]; D];
+    for i in 0..N {
+        for j in 0..D {
+            s[i][j] = -z[N + i][j];
+            s[N + i][j] = z[i][j];
+        }
+    }
+    let two: T = c(2.0);
+    for pair in z.chunks_exact_mut(2) {
+        let (r0, r1) = pair.split_at_mut(1);
+        let (r0, r1) = (&mut r0[0], &mut r1[0]);
+        let mut a0 = r0.map(|v| two * v);
+        let mut a1 = r1.map(|v| two * v);
+        for ((&f0, &f1), srow) in r0.iter().zip(r1.iter()).zip(&s) {
+            for ((x0, x1), &sv) in a0.iter_mut().zip(a1.iter_mut()).zip(srow) {
+                *x0 = madd::<T, I>(f0, sv, *x0);
+                *x1 = madd::<T, I>(f1, sv, *x1);
+            }
+        }
+        *r0 = a0;
+        *r1 = a1;
+    }
 }
 
 /// Solves `F' X + X F + C = 0` for a Hurwitz `F` by the sign iteration of
@@ -464,6 +559,7 @@ mod tests {
             max_iter: 50,
             tol,
             scaling: SignScaling::Determinant,
+            square: true,
         })
     }
 
@@ -492,6 +588,177 @@ mod tests {
         // Small but still decreasing changes do not fire either.
         let deltas = [1e-4, 5e-5, 2.5e-5, 1.2e-5];
         assert_eq!(fires_at(1e-12, &deltas), None);
+    }
+
+    /// One squaring once the change is within `tol^(1/2)`, two within
+    /// `tol^(1/4)`, none while scaling is on (a change above `1e-2`) or
+    /// when the test of [`Stop::done`] has fired.
+    #[test]
+    fn the_last_steps_become_squarings_once_scaling_is_off() {
+        let tol = 1.5e-8;
+        for (deltas, want) in [
+            (&[1.0, 0.3, 5e-3][..], Some(2)),
+            (&[1.0, 0.3, 1e-4][..], Some(1)),
+            (&[1.0, 0.3, 2e-2][..], None),
+            (&[1.0, 0.3, 1e-1][..], None),
+            (&[1.0, 0.3, 1e-3][..], Some(2)),
+            (&[1.0, 0.3, 1.2e-4][..], Some(1)),
+        ] {
+            let mut s = stop(tol);
+            for &d in deltas {
+                assert!(!s.done(d * d, 1.0).unwrap(), "{deltas:?}");
+            }
+            assert_eq!(s.squarings(), want, "{deltas:?}");
+        }
+        let mut s = stop(tol);
+        assert!(s.done(1e-9 * 1e-9, 1.0).unwrap());
+        let mut s = stop(tol);
+        s.scaling_on = false;
+        assert!(!s.done(1e-2 * 1e-2, 1.0).unwrap());
+        assert_eq!(s.squarings(), Some(2));
+        assert!(!s.done(0.2 * 0.2, 1.0).unwrap());
+        assert_eq!(s.squarings(), None);
+    }
+
+    /// `square_iterate` is `J ((X + I)^2 - I)` for `X = -J z`, formed
+    /// here by explicit products.
+    #[test]
+    fn a_squaring_is_the_square_of_the_iterate_plus_the_identity() {
+        const N: usize = 4;
+        const D: usize = 8;
+        let mut rng = quad_testkit::rng::Rng::new(0x5157_0002_0000_0008);
+        let mut j = [[0.0; D]; D];
+        for i in 0..N {
+            j[i][N + i] = 1.0;
+            j[N + i][i] = -1.0;
+        }
+        let mul = |a: &[[f64; D]; D], b: &[[f64; D]; D]| {
+            let mut p = [[0.0; D]; D];
+            for i in 0..D {
+                for k in 0..D {
+                    for l in 0..D {
+                        p[i][k] += a[i][l] * b[l][k];
+                    }
+                }
+            }
+            p
+        };
+        for _ in 0..5 {
+            let z = random_symmetric::<D>(&mut rng);
+            // X + I = I - J z.
+            let mut x1 = mul(&j, &z);
+            for (i, row) in x1.iter_mut().enumerate() {
+                for v in row.iter_mut() {
+                    *v = -*v;
+                }
+                row[i] += 1.0;
+            }
+            let mut k = mul(&x1, &x1);
+            for (i, row) in k.iter_mut().enumerate() {
+                row[i] -= 1.0;
+            }
+            let want = mul(&j, &k);
+            for squared in [
+                {
+                    let mut got = z;
+                    square_iterate::<f64, N, D, Baseline>(&mut got);
+                    got
+                },
+                {
+                    let mut got = z;
+                    square_iterate::<f64, N, D, Fused<true, true>>(&mut got);
+                    got
+                },
+            ] {
+                for (g, w) in squared.iter().flatten().zip(want.iter().flatten()) {
+                    assert!((g - w).abs() <= 1e-13 * (1.0 + w.abs()), "{g} {w}");
+                }
+            }
+        }
+    }
+
+    /// On Hamiltonians with `Q, G` positive definite of order 24 and 18,
+    /// the iteration ends with squarings, and their power of the last
+    /// iterate annihilates the stable invariant subspace, `range(I - S)`
+    /// for the `S` of the iteration run to its end without them:
+    /// `||K (I - S)||_F <= 1e-13 ||K||_F ||I - S||_F`, about what the
+    /// rounding of the products leaves.
+    fn squarings_keep_the_kernel<const N: usize, const D: usize>(seed: u64) {
+        let mut rng = quad_testkit::rng::Rng::new(seed);
+        let mut cfg = SignCfg {
+            max_iter: 40,
+            tol: f64::EPSILON.sqrt(),
+            scaling: SignScaling::Determinant,
+            square: true,
+        };
+        let mut squared = 0;
+        for case in 0..10 {
+            let mut z = random_symmetric::<D>(&mut rng);
+            for (lo, sign) in [(0, -1.0), (N, 1.0)] {
+                let mut b = [[0.0; N]; N];
+                for i in 0..N {
+                    for j in 0..N {
+                        b[i][j] = (0..N).map(|k| z[lo + i][k] * z[lo + j][k]).sum::<f64>();
+                    }
+                    b[i][i] += 0.1;
+                }
+                for i in 0..N {
+                    for j in 0..N {
+                        z[lo + i][lo + j] = sign * b[i][j];
+                    }
+                }
+            }
+            let (mut zk, mut zs) = (z, z);
+            cfg.square = true;
+            let end = hamiltonian_sign::<f64, N, D>(&mut zk, &cfg).unwrap();
+            cfg.square = false;
+            let plain = hamiltonian_sign::<f64, N, D>(&mut zs, &cfg).unwrap();
+            assert_eq!(plain.squarings, 0);
+            if end.squarings == 0 {
+                assert_eq!((end, zk), (plain, zs), "D {D} case {case}");
+                continue;
+            }
+            squared += 1;
+            assert!(
+                end.steps + end.squarings <= plain.steps + 1,
+                "D {D} case {case}"
+            );
+            // K = I - J zk, I - S = I + J zs (S = -J z for both).
+            let (mut k, mut u) = ([[0.0; D]; D], [[0.0; D]; D]);
+            for i in 0..N {
+                for c in 0..D {
+                    k[i][c] = -zk[N + i][c];
+                    k[N + i][c] = zk[i][c];
+                    u[i][c] = zs[N + i][c];
+                    u[N + i][c] = -zs[i][c];
+                }
+            }
+            for i in 0..D {
+                k[i][i] += 1.0;
+                u[i][i] += 1.0;
+            }
+            let (mut r2, mut k2, mut u2) = (0.0, 0.0, 0.0);
+            for i in 0..D {
+                for c in 0..D {
+                    let r: f64 = (0..D).map(|l| k[i][l] * u[l][c]).sum();
+                    r2 += r * r;
+                    k2 += k[i][c] * k[i][c];
+                    u2 += u[i][c] * u[i][c];
+                }
+            }
+            assert!(
+                r2 <= 1e-26 * k2 * u2,
+                "D {D} case {case}: {:e}",
+                (r2 / (k2 * u2)).sqrt()
+            );
+        }
+        assert!(squared >= 5, "D {D}: {squared} of 10 squared");
+    }
+
+    #[test]
+    fn squarings_keep_the_stable_subspace() {
+        squarings_keep_the_kernel::<12, 24>(0x5157_0003_0000_0024);
+        squarings_keep_the_kernel::<9, 18>(0x5157_0003_0000_0018);
     }
 
     #[test]
@@ -523,6 +790,7 @@ mod tests {
             max_iter: 40,
             tol: f64::EPSILON.sqrt(),
             scaling: SignScaling::Determinant,
+            square: true,
         };
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         let vector = D >= super::super::isa::MIN_ORDER && super::super::isa::avx2_fma();
@@ -608,6 +876,7 @@ mod tests {
             max_iter: 40,
             tol: 1e-8,
             scaling: SignScaling::Determinant,
+            square: false,
         };
         let mut f = f0;
         let mut cm = [[1.0, 0.0], [0.0, 1.0]];
