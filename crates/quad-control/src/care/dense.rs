@@ -27,8 +27,12 @@ pub(super) trait Isa {
     /// a different last bit, so only for instances compiled for FMA.
     const FMA: bool;
     /// Invert the sign iteration's quasidefinite iterates by blocks
-    /// (`quasidef.rs`) instead of by the pivoted sweep: products of half
-    /// the order, which pay where they vectorize.
+    /// (`quasidef.rs`) instead of by the pivoted sweep, and end the
+    /// iteration with squarings instead of its last Newton steps
+    /// (`sign.rs`): products, which pay where they vectorize. On the
+    /// firmware's scalar FPU a squaring of order 8 costs what the sweep it
+    /// replaces does, and the extraction from the denser power cost the
+    /// hover CARE 1,742 more instructions (252,337 against 250,595).
     const BLOCKS: bool;
 }
 

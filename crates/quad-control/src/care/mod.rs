@@ -133,9 +133,9 @@
 //!    ker((X_k + I)^2)`, and step 5 reads the subspace from
 //!    `(X_k + I)^(2^m)` as accurately as from `X_{k+m}`, for one product of
 //!    order `2n` per squaring instead of an inversion (the dense 12 x 4
-//!    block: four Newton steps and two squarings instead of six steps).
-//!    An iterate that is singular to working precision
-//!    means an eigenvalue on the imaginary axis. On x86-64 hosts with the
+//!    block: four Newton steps and two squarings instead of six steps;
+//!    the vector instance below only). An iterate that is singular to
+//!    working precision means an eigenvalue on the imaginary axis. On x86-64 hosts with the
 //!    `std` feature, the iteration and the extraction's least squares run
 //!    in an instance compiled for AVX2 and FMA where the processor has
 //!    both, with two pivots per sweep pass where the pivoting rule allows
@@ -468,10 +468,10 @@ pub struct CareSolution<T, const N: usize, const M: usize> {
     /// The optimal gain `K = R^-1 B' P`; `u = -K x` makes `A - B K` Hurwitz.
     pub k: SMatrix<T, M, N>,
     /// Newton steps of the Hamiltonian sign iteration, each squaring of
-    /// step 4 of the [`care`](self) documentation counted as the step it
-    /// stands for (the largest over the independent blocks; 0 for a problem whose `P` is exactly zero; for a
-    /// block solved under the second balancing of step 3, the steps of that
-    /// attempt).
+    /// step 4 of the module's algorithm counted as the step it
+    /// stands for (the largest over the independent blocks; 0 for a
+    /// problem whose `P` is exactly zero; for a block solved under the
+    /// second balancing of step 3, the steps of that attempt).
     pub sign_iterations: u32,
     /// Newton-Kleinman refinement steps that were kept (the largest over the
     /// blocks); 0 when the sign-function solution was already at

@@ -398,7 +398,7 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
                 squarings: 0,
             });
         }
-        if let Some(m) = stop.squarings().filter(|_| cfg.square) {
+        if let Some(m) = stop.squarings().filter(|_| cfg.square && I::BLOCKS) {
             symmetrize(z);
             for _ in 0..m {
                 square_iterate::<T, N, D, I>(z);
@@ -678,9 +678,10 @@ mod tests {
     }
 
     /// On Hamiltonians with `Q, G` positive definite of order 24 and 18,
-    /// the iteration ends with squarings, and their power of the last
-    /// iterate annihilates the stable invariant subspace, `range(I - S)`
-    /// for the `S` of the iteration run to its end without them:
+    /// the vector instances' iteration ends with squarings (the
+    /// baseline's does not), and their power of the last iterate
+    /// annihilates the stable invariant subspace, `range(I - S)` for the
+    /// `S` of the iteration run to its end without them:
     /// `||K (I - S)||_F <= 1e-13 ||K||_F ||I - S||_F`, about what the
     /// rounding of the products leaves.
     fn squarings_keep_the_kernel<const N: usize, const D: usize>(seed: u64) {
@@ -708,11 +709,15 @@ mod tests {
                     }
                 }
             }
-            let (mut zk, mut zs) = (z, z);
+            let (mut zk, mut zs, mut zb) = (z, z, z);
             cfg.square = true;
-            let end = hamiltonian_sign::<f64, N, D>(&mut zk, &cfg).unwrap();
+            let end = hamiltonian_sign_body::<f64, N, D, Fused<true, true>>(&mut zk, &cfg).unwrap();
+            // The baseline instance keeps its Newton steps.
+            let base = hamiltonian_sign_body::<f64, N, D, Baseline>(&mut zb, &cfg).unwrap();
+            assert_eq!(base.squarings, 0);
             cfg.square = false;
-            let plain = hamiltonian_sign::<f64, N, D>(&mut zs, &cfg).unwrap();
+            let plain =
+                hamiltonian_sign_body::<f64, N, D, Fused<true, true>>(&mut zs, &cfg).unwrap();
             assert_eq!(plain.squarings, 0);
             if end.squarings == 0 {
                 assert_eq!((end, zk), (plain, zs), "D {D} case {case}");
@@ -786,11 +791,13 @@ mod tests {
     /// second on are, so that the block inverse runs.
     fn sign_instances_agree<const N: usize, const D: usize>(seed: u64) {
         let mut rng = quad_testkit::rng::Rng::new(seed);
+        // The Newton steps only: squarings are the vector instances' own
+        // (`squarings_keep_the_stable_subspace`).
         let cfg = SignCfg {
             max_iter: 40,
             tol: f64::EPSILON.sqrt(),
             scaling: SignScaling::Determinant,
-            square: true,
+            square: false,
         };
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         let vector = D >= super::super::isa::MIN_ORDER && super::super::isa::avx2_fma();
