@@ -49,29 +49,27 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
 ) -> Result<(), CareError> {
     // With squarings, the extraction must fit the graph to rounding level,
     // else the sign iteration is run again without them.
-    let (x, sign_iterations) = match sign_and_graph::<T, N, H>(data, s, cfg, &mut out.z)? {
-        Some(found) => found,
+    let sign_iterations = match sign_and_graph::<T, N, H>(data, s, cfg, &mut out.z, &mut out.p)? {
+        Some(steps) => steps,
         None => {
             let plain = SignCfg {
                 square: false,
                 ..*cfg
             };
-            sign_and_graph::<T, N, H>(data, s, &plain, &mut out.z)?
+            sign_and_graph::<T, N, H>(data, s, &plain, &mut out.z, &mut out.p)?
                 .ok_or(CareError::NotStabilizable)?
         }
     };
     // P = s D^-1 X D^-1, exact for powers of two (`d` within 2^+-30, so
     // its reciprocals are exact too).
-    let mut x = x;
     let d_inv = data.d.map(|v| T::one() / v);
-    for (row, &ri) in x.iter_mut().zip(&d_inv) {
+    for (row, &ri) in out.p.iter_mut().zip(&d_inv) {
         for (v, &rj) in row.iter_mut().zip(&d_inv) {
             *v = *v * s * ri * rj;
         }
     }
     out.s = s;
     out.d = data.d;
-    out.p = x;
     out.sign_iterations = sign_iterations;
     Ok(())
 }
@@ -85,20 +83,18 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
 /// to 100 or more.
 const SQUARED_MISFIT: f64 = 16.0;
 
-/// A graph `X` and the sign steps it took.
-type Found<T, const N: usize> = ([[T; N]; N], u32);
-
 /// The sign of the balanced Hamiltonian into `z` and the graph `X` of its
-/// stable invariant subspace (symmetrized, in the balanced and
-/// state-scaled coordinates), with the sign steps taken; `Ok(None)` when
-/// the sign iteration ended with squarings and the graph does not fit
+/// stable invariant subspace into `x` (symmetrized, in the balanced and
+/// state-scaled coordinates), returning the sign steps taken; `Ok(None)`
+/// when the sign iteration ended with squarings and the graph does not fit
 /// them to rounding level.
 fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Blocks<'_, T, N>,
     s: T,
     cfg: &SignCfg<T>,
     z: &mut [[T; H]; H],
-) -> Result<Option<Found<T, N>>, CareError> {
+    x: &mut [[T; N]; N],
+) -> Result<Option<u32>, CareError> {
     let eps = T::default_epsilon();
     // Z = J H = [-Q/s, -A'; -A, sG]; every entry is written.
     let s_inv = reciprocal_of_power_of_two(s);
@@ -139,8 +135,7 @@ fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
         }
     }
     let s_norm = sqrt(norm2(&rows));
-    let mut x = [[T::zero(); N]; N];
-    let Some(ls_res) = lstsq::<T, H, N>(&mut rows, &mut x, s_norm * eps * c(H as f64)) else {
+    let Some(ls_res) = lstsq::<T, H, N>(&mut rows, x, s_norm * eps * c(H as f64)) else {
         return if squared {
             Ok(None)
         } else {
@@ -151,7 +146,7 @@ fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
     // level, or to the square of a loose sign_tol); a misfit of order one
     // means there is no graph basis. The decisive test is the closed-loop
     // certificate of the caller.
-    let scale = s_norm * (T::one() + sqrt(norm2(&x)));
+    let scale = s_norm * (T::one() + sqrt(norm2(x)));
     // What the Newton steps would have reached instead: rounding level, or
     // the square of a loose sign_tol.
     let fit = (c::<T>(SQUARED_MISFIT) * eps).max(cfg.tol * cfg.tol);
@@ -161,8 +156,8 @@ fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
     if !(ls_res <= c::<T>(1e-2) * scale) {
         return Err(CareError::NotStabilizable);
     }
-    symmetrize(&mut x);
-    Ok(Some((x, end.steps + end.squarings)))
+    symmetrize(x);
+    Ok(Some(end.steps + end.squarings))
 }
 
 /// The balancing factors of step 3 of the [`super`] documentation: the

@@ -398,7 +398,10 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
                 squarings: 0,
             });
         }
-        if let Some(m) = stop.squarings().filter(|_| cfg.square && I::BLOCKS) {
+        if let Some(m) = (I::BLOCKS && cfg.square)
+            .then(|| stop.squarings())
+            .flatten()
+        {
             symmetrize(z);
             for _ in 0..m {
                 square_iterate::<T, N, D, I>(z);
