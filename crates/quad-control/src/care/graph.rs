@@ -78,9 +78,10 @@ fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>
 /// `eps ||[M, Y]||_F (1 + ||X||_F)` (or `sign_tol^2` of them, if larger). A
 /// converged extraction fits to 0.3 to 0.8 of them (numpy model of the
 /// solver on random 12 x 4 problems, seeds 0-5, extraction after 2 to 8
-/// Newton steps; every squared extraction of the crate's CARE tests but
-/// two of a loose `sign_tol`, under 1), one squaring short of convergence
-/// to 100 or more.
+/// Newton steps), one squaring short of convergence to 100 or more. Of
+/// the 792 squared extractions in the crate's CARE tests, 766 fit within
+/// 1, 10 within 16, and 16 did not and were solved again without
+/// squarings.
 const SQUARED_MISFIT: f64 = 16.0;
 
 /// The sign of the balanced Hamiltonian into `z` and the graph `X` of its

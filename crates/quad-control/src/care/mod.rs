@@ -126,28 +126,27 @@
 //!    would run into the cap. For orders up to 8 it also stops as soon as
 //!    `X_k^2 = I` to rounding level, which saves a step when Byers' scale
 //!    lands on the sign exactly (all eigenvalues of one modulus, as for
-//!    integrator chains). Once scaling is off, the last one or two steps
-//!    are replaced by squarings where they would end the iteration (a
-//!    change of at most `sign_tol^(1/2)` or `sign_tol^(1/4)`): the step
+//!    integrator chains). Where one to three more steps would end the
+//!    iteration, they are replaced by squarings (from a change of at most
+//!    0.15; `Stop::squarings` in `sign.rs` has the rule): the unscaled step
 //!    gives `X_{k+1} + I = X_k^-1 (X_k + I)^2 / 2`, so `ker(X_{k+1} + I) =
-//!    ker((X_k + I)^2)`, and step 5 reads the subspace from
-//!    `(X_k + I)^(2^m)` as accurately as from `X_{k+m}`, for one product of
-//!    order `2n` per squaring instead of an inversion (the dense 12 x 4
-//!    block: four Newton steps and two squarings instead of six steps;
-//!    the vector instance below only). An iterate that is singular to
-//!    working precision means an eigenvalue on the imaginary axis. On x86-64 hosts with the
-//!    `std` feature, the iteration and the extraction's least squares run
-//!    in an instance compiled for AVX2 and FMA where the processor has
-//!    both, with two pivots per sweep pass where the pivoting rule allows
-//!    and fused multiply-adds (`isa.rs`): about a quarter less time than the
-//!    baseline instance on a dense 12-state block, answers that differ
-//!    from the baseline's in the last bits only, held to the same residual
-//!    and certificate. From its second step on, that instance inverts the
-//!    iterates of blocks of 6 states or more by blocks where they are
-//!    quasidefinite (`-Z_11` and `Z_22`
-//!    positive definite, as they are for `Q >= 0`), each block inverse
-//!    probed against the sweep's accuracy (`quasidef.rs`): a further 8 %
-//!    on the dense block.
+//!    ker((X_k + I)^2)`, and step 5 reads the subspace from `(X_k + I)^(2^m)`
+//!    as accurately as from `X_{k+m}`, for one product of order `2n` per
+//!    squaring instead of an inversion (the dense 12 x 4 block: three Newton
+//!    steps and three squarings instead of six steps; the vector instance
+//!    below only). An iterate that is singular to working precision means an
+//!    eigenvalue on the imaginary axis. On x86-64 hosts with the `std`
+//!    feature, the iteration and the extraction's least squares run in an
+//!    instance compiled for AVX2 and FMA where the processor has both, with
+//!    two pivots per sweep pass where the pivoting rule allows and fused
+//!    multiply-adds (`isa.rs`): about a quarter less time than the baseline
+//!    instance on a dense 12-state block, answers that differ from the
+//!    baseline's in the last bits only, held to the same residual and
+//!    certificate. From its second step on, that instance inverts the iterates
+//!    of blocks of 6 states or more by blocks where they are quasidefinite
+//!    (`-Z_11` and `Z_22` positive definite, as they are for `Q >= 0`), each
+//!    block inverse probed against the sweep's accuracy (`quasidef.rs`): a
+//!    further 8 % on the dense block.
 //! 5. **Extraction.** The stable invariant subspace of `H` is
 //!    `ker(S + I)`; when it is the graph of `X`, `(S + I) [I; X] = 0`, i.e.
 //!

@@ -110,6 +110,9 @@ pub(super) struct SignEnd {
 
 /// Relative change below which scaling is switched off.
 const SCALING_OFF: f64 = 1e-2;
+/// Largest relative change after which the sign iteration may end with
+/// squarings ([`Stop::squarings`]).
+const SQUARE_FROM: f64 = 0.15;
 /// Relative change below which a non-decreasing change is read as
 /// stagnation at rounding level rather than slow progress.
 const STAGNATION: f64 = 1e-3;
@@ -163,24 +166,29 @@ impl<T: RealField + Copy> Stop<T> {
     }
 
     /// After a step that [`Stop::done`] did not end: the squarings that
-    /// stand for the remaining Newton steps, if one or two suffice.
+    /// stand for the remaining Newton steps, if at most three suffice.
     ///
     /// In the quadratic phase a step of relative change `delta` leaves an
-    /// iterate about `delta^2` from the sign, and each further step squares
-    /// that error; the test of [`Stop::done`] ends at `delta <= tol`, i.e.
-    /// at an error of about `tol^2`. `m` squarings from an iterate of error
-    /// `delta^2` reach `delta^(2^(m+1))` ([`square_iterate`]), so `m = 1`
-    /// serves from `delta <= tol^(1/2)` and `m = 2` from `delta <=
-    /// tol^(1/4)`. Only once scaling is off: the identity behind the
-    /// squarings is that of the unscaled step.
+    /// iterate about `e = delta^2` from the sign. `m` squarings of `X + I`
+    /// ([`square_iterate`]) take the eigenvalues near `-1` to about
+    /// `e^(2^m)` and those near `+1` to `2^(2^m)`, a ratio of
+    /// `(e / 2)^(2^m)`; the test of [`Stop::done`] ends at `delta <= tol`,
+    /// a ratio of about `tol^2`, so the smallest `m` with `(e / 2)^(2^m)
+    /// <= tol^2` is taken, from a change of at most [`SQUARE_FROM`].
     fn squarings(&self) -> Option<u32> {
         let d2 = self.prev;
-        if self.scaling_on {
-            None
-        } else if d2 <= self.tol {
+        if !(d2 <= c(SQUARE_FROM * SQUARE_FROM)) {
+            return None;
+        }
+        let tol2 = self.tol * self.tol;
+        let r2 = (d2 * c(0.5)) * (d2 * c(0.5));
+        let r4 = r2 * r2;
+        if r2 <= tol2 {
             Some(1)
-        } else if d2 * d2 <= self.tol {
+        } else if r4 <= tol2 {
             Some(2)
+        } else if r4 * r4 <= tol2 {
+            Some(3)
         } else {
             None
         }
@@ -593,34 +601,32 @@ mod tests {
         assert_eq!(fires_at(1e-12, &deltas), None);
     }
 
-    /// One squaring once the change is within `tol^(1/2)`, two within
-    /// `tol^(1/4)`, none while scaling is on (a change above `1e-2`) or
-    /// when the test of [`Stop::done`] has fired.
+    /// The fewest squarings whose ratio `(delta^2 / 2)^(2^m)` is within
+    /// `tol^2`: for `tol = 1.5e-8`, one from a change of `1.7e-4`, two
+    /// from `1.6e-2`, three from [`SQUARE_FROM`]; none above it or when
+    /// the test of [`Stop::done`] has fired.
     #[test]
-    fn the_last_steps_become_squarings_once_scaling_is_off() {
+    fn the_last_steps_become_squarings_near_the_sign() {
         let tol = 1.5e-8;
-        for (deltas, want) in [
-            (&[1.0, 0.3, 5e-3][..], Some(2)),
-            (&[1.0, 0.3, 1e-4][..], Some(1)),
-            (&[1.0, 0.3, 2e-2][..], None),
-            (&[1.0, 0.3, 1e-1][..], None),
-            (&[1.0, 0.3, 1e-3][..], Some(2)),
-            (&[1.0, 0.3, 1.2e-4][..], Some(1)),
+        for (delta, want) in [
+            (0.3, None),
+            (0.16, None),
+            (0.12, Some(3)),
+            (2e-2, Some(3)),
+            (1e-2, Some(2)),
+            (1e-3, Some(2)),
+            (2e-4, Some(2)),
+            (1.5e-4, Some(1)),
+            (1e-6, Some(1)),
         ] {
             let mut s = stop(tol);
-            for &d in deltas {
-                assert!(!s.done(d * d, 1.0).unwrap(), "{deltas:?}");
+            for d in [1.0, 0.5, delta] {
+                assert!(!s.done(d * d, 1.0).unwrap(), "{delta}");
             }
-            assert_eq!(s.squarings(), want, "{deltas:?}");
+            assert_eq!(s.squarings(), want, "{delta}");
         }
         let mut s = stop(tol);
         assert!(s.done(1e-9 * 1e-9, 1.0).unwrap());
-        let mut s = stop(tol);
-        s.scaling_on = false;
-        assert!(!s.done(1e-2 * 1e-2, 1.0).unwrap());
-        assert_eq!(s.squarings(), Some(2));
-        assert!(!s.done(0.2 * 0.2, 1.0).unwrap());
-        assert_eq!(s.squarings(), None);
     }
 
     /// `square_iterate` is `J ((X + I)^2 - I)` for `X = -J z`, formed
