@@ -6,7 +6,8 @@ use super::gain::Gain;
 use super::graph::{
     over, power_of_two_near, reciprocal_of_power_of_two, sign_certifies, stable_graph, Graph,
 };
-use super::sign::{lyapunov, SignCfg, SignFail};
+use super::lyapunov::lyapunov;
+use super::sign::{SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;
 

@@ -355,6 +355,7 @@ mod gain;
 mod graph;
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod isa;
+mod lyapunov;
 mod partition;
 mod quasidef;
 mod sign;

@@ -67,8 +67,24 @@
 //! error there is `2e-8`, inside its region of convergence) needs two
 //! products of order 24, about 13,800 multiply-adds with their symmetry
 //! used, against about 10,400 for the block inverse it would replace.
+//!
+//! Issue 21's ninth session ends the vector instance's iteration with
+//! squarings instead ([`Stop::squarings`], [`square_iterate`]): from a
+//! change of at most 0.15, the one to three Newton steps that remain
+//! become squarings of `X + I`, one product of order 24 each and no
+//! inversion. The dense 12 x 4 block takes three Newton steps (the first
+//! by the pivoted sweep) and three squarings instead of six steps:
+//! `care_loop dense`, minima of 15 interleaved runs, 14.34 -> 11.95 us.
+//! Tried and not kept: squarings from a change of 0.4 (four, from the
+//! dense block's second iterate), 12.36 -> 11.52 us, but the residuals of
+//! the crate's CARE tests rose (median 4.3e-17 -> 4.8e-17, largest 2.0e-15
+//! -> 3.3e-15, seven solves tenfold or more): an iterate that far from
+//! the sign grows under four squarings. Forming a quarter less of the
+//! first squaring's product, which is skew-symmetric: 11.53 against 11.52
+//! us. Compiling for the host (`target-cpu=native`, AVX-512 on this AMD
+//! EPYC): 13.52 against 12.14 us, slower.
 
-use super::dense::{c, invert, madd, matmul, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
+use super::dense::{c, madd, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
 use super::sweep::sweep_inverse;
 use super::SignScaling;
@@ -128,14 +144,14 @@ const STAGNATION: f64 = 1e-3;
 /// never fire although the iterate is as good as it gets. In the linear
 /// phase (an eigenvalue far from `+-1` being halved) `delta_k` still
 /// decreases, so the second test does not fire there.
-struct Stop<T> {
+pub(super) struct Stop<T> {
     prev: T,
     tol: T,
-    scaling_on: bool,
+    pub(super) scaling_on: bool,
 }
 
 impl<T: RealField + Copy> Stop<T> {
-    fn new(cfg: &SignCfg<T>) -> Self {
+    pub(super) fn new(cfg: &SignCfg<T>) -> Self {
         Stop {
             prev: c(f64::INFINITY),
             tol: cfg.tol,
@@ -146,7 +162,7 @@ impl<T: RealField + Copy> Stop<T> {
     /// `Ok(true)` when converged, `Ok(false)` to go on, given the squared
     /// norms of the change and of the new iterate. Squared quantities are
     /// compared so that no square root sits on the critical path.
-    fn done(&mut self, diff2: T, new2: T) -> Result<bool, SignFail> {
+    pub(super) fn done(&mut self, diff2: T, new2: T) -> Result<bool, SignFail> {
         // The Newton map sends an eigenvalue `+-i w` scaled by `c = w` to
         // exactly zero: an iterate that vanished is singular, the mark of an
         // eigenvalue on the imaginary axis (not an overflow).
@@ -196,7 +212,7 @@ impl<T: RealField + Copy> Stop<T> {
 
     /// The scale `c_k`; `nx2`, `ny2` are the squared Frobenius norms of the
     /// iterate and its inverse.
-    fn scale(&self, how: SignScaling, det: AbsDet<T>, nx2: T, ny2: T, d: usize) -> T {
+    pub(super) fn scale(&self, how: SignScaling, det: AbsDet<T>, nx2: T, ny2: T, d: usize) -> T {
         if !self.scaling_on {
             return T::one();
         }
@@ -214,7 +230,7 @@ impl<T: RealField + Copy> Stop<T> {
 }
 
 /// Pivot threshold for a matrix of squared Frobenius norm `nx2`.
-fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
+pub(super) fn piv_tol<T: RealField + Copy>(nx2: T, d: usize) -> T {
     sqrt(nx2) * T::default_epsilon() * c(d as f64)
 }
 
@@ -462,102 +478,6 @@ fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
         *r0 = a0;
         *r1 = a1;
     }
-}
-
-/// Solves `F' X + X F + C = 0` for a Hurwitz `F` by the sign iteration of
-/// Roberts (1980): with `E_k = F_k^-1`,
-/// `F_{k+1} = (F_k / c_k + c_k E_k) / 2`,
-/// `C_{k+1} = (C_k / c_k + c_k E_k' C_k E_k) / 2`;
-/// `F_k -> sign(F)` and `C_k -> 2 X`.
-///
-/// Every iterate satisfies `F_k' X + X F_k + C_k = 0`, so once
-/// `F_k = -I + E` the estimate `C_k / 2` is off by `O(||E||) ||X||`: a loose
-/// `tol` still gives a correction accurate enough for a refinement step.
-/// `||F_k + I||_F < 1/2` puts every eigenvalue of `F_k` inside the disc of
-/// radius 1/2 about `-1`; the iteration maps each open half-plane to itself,
-/// so this certifies that `F` is Hurwitz.
-///
-/// With `cm = None` only that certificate is computed (a third of the work).
-/// On success `cm` holds `X` (symmetrized) and the result is the number of
-/// steps. `Ok(None)` means the iteration settled without reaching `-I`:
-/// `F` is not Hurwitz.
-pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
-    f: &mut [[T; N]; N],
-    mut cm: Option<&mut [[T; N]; N]>,
-    cfg: &SignCfg<T>,
-) -> Result<Option<u32>, SignFail> {
-    let half: T = c(0.5);
-    let mut stop = Stop::new(cfg);
-    let mut nf2 = norm2(f);
-    let mut w = [[T::zero(); N]; N];
-    for k in 0..cfg.max_iter {
-        let mut e = *f;
-        let det = invert(&mut e, piv_tol(nf2, N)).map_err(|()| SignFail::Singular)?;
-        let ne2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
-            norm2(&e)
-        } else {
-            T::one()
-        };
-        let ck = stop.scale(cfg.scaling, det, nf2, ne2, N);
-        let (fx, fy) = (half / ck, half * ck);
-        if let Some(cm) = cm.as_deref_mut() {
-            matmul(&mut w, cm, &e);
-            // Row i of E' W is sum_l E[l][i] W[l][:]. It depends on W and
-            // E only, so C is overwritten row by row; E' C E is symmetric,
-            // so only its upper triangle is formed.
-            for i in 0..N {
-                let mut row = [T::zero(); N];
-                for (erow, wrow) in e.iter().zip(w.iter()) {
-                    let s = erow[i];
-                    if s == T::zero() {
-                        continue;
-                    }
-                    for (r, &wv) in row[i..].iter_mut().zip(&wrow[i..]) {
-                        *r += s * wv;
-                    }
-                }
-                for (cv, &rv) in cm[i][i..].iter_mut().zip(&row[i..]) {
-                    *cv = fx * *cv + fy * rv;
-                }
-            }
-            super::dense::mirror_upper(cm);
-        }
-        let mut dacc = [T::zero(); N];
-        let mut nacc = [T::zero(); N];
-        for (frow, erow) in f.iter_mut().zip(e.iter()) {
-            for (((fv, &ev), da), na) in frow.iter_mut().zip(erow).zip(&mut dacc).zip(&mut nacc) {
-                let xn = fx * *fv + fy * ev;
-                let dv = xn - *fv;
-                *da += dv * dv;
-                *na += xn * xn;
-                *fv = xn;
-            }
-        }
-        let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
-        nf2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
-        if stop.done(diff2, nf2)? {
-            let mut dev2 = T::zero();
-            for (i, frow) in f.iter().enumerate() {
-                for (j, &v) in frow.iter().enumerate() {
-                    let t = if i == j { v + T::one() } else { v };
-                    dev2 += t * t;
-                }
-            }
-            if !(dev2 < c(0.25)) {
-                return Ok(None);
-            }
-            if let Some(cm) = cm {
-                for v in cm.iter_mut().flatten() {
-                    *v *= half;
-                }
-                if cm.iter().flatten().any(|v| !v.is_finite()) {
-                    return Err(SignFail::NonFinite);
-                }
-            }
-            return Ok(Some(k + 1));
-        }
-    }
-    Err(SignFail::NoConvergence)
 }
 
 #[cfg(test)]
@@ -882,32 +802,5 @@ mod tests {
         sign_instances_agree::<12, 24>(0x5157_0001_0000_0024);
         sign_instances_agree::<4, 8>(0x5157_0001_0000_0008);
         sign_instances_agree::<9, 18>(0x5157_0001_0000_0018);
-    }
-
-    #[test]
-    fn lyapunov_solves_and_detects_unstable_matrices() {
-        // F = [[-1, 2], [0, -3]], C = I: check F'X + XF + C = 0.
-        let f0 = [[-1.0, 2.0], [0.0, -3.0]];
-        let cfg = SignCfg {
-            max_iter: 40,
-            tol: 1e-8,
-            scaling: SignScaling::Determinant,
-            square: false,
-        };
-        let mut f = f0;
-        let mut cm = [[1.0, 0.0], [0.0, 1.0]];
-        assert!(lyapunov(&mut f, Some(&mut cm), &cfg).unwrap().is_some());
-        for i in 0..2 {
-            for j in 0..2 {
-                let mut r: f64 = if i == j { 1.0 } else { 0.0 };
-                for k in 0..2 {
-                    r += f0[k][i] * cm[k][j] + cm[i][k] * f0[k][j];
-                }
-                assert!(r.abs() < 1e-12, "residual {r} at {i},{j}");
-            }
-        }
-        // One eigenvalue in the right half-plane.
-        let mut f = [[1.0, 2.0], [0.0, -3.0]];
-        assert_eq!(lyapunov(&mut f, None, &cfg), Ok(None));
     }
 }
