@@ -83,6 +83,32 @@
 //! first squaring's product, which is skew-symmetric: 11.53 against 11.52
 //! us. Compiling for the host (`target-cpu=native`, AVX-512 on this AMD
 //! EPYC): 13.52 against 12.14 us, slower.
+//!
+//! The profile with the squarings (`perf record`, issue 21's tenth
+//! session): the two block inverses 18 % (their sweeps 6.5 %, their
+//! probes 2.8 %, their products 6 %), the three squarings 13 % (at the
+//! multiply-add throughput: a product of order 24 is 13,824 of them), the
+//! first iterate's pivoted sweep 12 %, the least squares 9 %, the
+//! evaluation 6 %, the factor of `R` and `W` 5 %, the Newton updates 4 %,
+//! the rest in pieces of 2 % or less. Tried then and not kept, none
+//! measurable against the noise of `care_loop dense` (medians of 101
+//! interleaved runs of 3,000 solves: 13.77 us before): the extraction by
+//! Gaussian elimination with row pivoting on the consistent 24 x 12
+//! system instead of Householder's reflections, half their
+//! multiply-adds (13.63 us; 181,000 against 182,500 instructions a solve
+//! under callgrind: the pivot search and the division sit on its
+//! critical path as the norm and the square root sit on the
+//! reflections'); the block inverse's products two rows at a time
+//! (13.68 us); no zeroing of arrays that are written whole and one
+//! double-word division per column of `W` (13.81 us). Two ways to invert
+//! the first iterate without the pivoted sweep fail its accuracy
+//! (numpy model, the probe of `quasidef.rs` as the test): by blocks, with
+//! `Q` definite, the probe reads 3.6 times its bound on the dense
+//! problem (2.3 to 9.3 on seeds 0-5); through `A^-1` (`J H` is `[-Q, -A';
+//! -A, 0]`, inverted in closed form, plus the rank-`m` term of `G` by
+//! Woodbury's formula) 2.4e6 times on the dense problem, whose `A` has a
+//! condition number of 4.2e4 (seeds 1-11: 0.4 to 36 where it is below
+//! 100, 324 at 202, 2.2e4 at 5.9e3).
 
 use super::dense::{c, madd, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
