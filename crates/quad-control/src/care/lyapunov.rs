@@ -4,7 +4,6 @@
 
 use super::dense::{c, invert, matmul, norm2};
 use super::sign::{piv_tol, SignCfg, SignFail, Stop};
-use super::SignScaling;
 use nalgebra::RealField;
 
 /// Solves `F' X + X F + C = 0` for a Hurwitz `F` by the sign iteration of
@@ -36,12 +35,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
     for k in 0..cfg.max_iter {
         let mut e = *f;
         let det = invert(&mut e, piv_tol(nf2, N)).map_err(|()| SignFail::Singular)?;
-        let ne2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
-            norm2(&e)
-        } else {
-            T::one()
-        };
-        let ck = stop.scale(cfg.scaling, det, nf2, ne2, N);
+        let ck = stop.scale(cfg.scaling, det, nf2, || norm2(&e), N);
         let (fx, fy) = (half / ck, half * ck);
         if let Some(cm) = cm.as_deref_mut() {
             matmul(&mut w, cm, &e);
@@ -105,6 +99,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::SignScaling;
     use super::*;
 
     #[test]

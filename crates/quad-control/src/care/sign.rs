@@ -173,7 +173,7 @@ const STAGNATION: f64 = 1e-3;
 pub(super) struct Stop<T> {
     prev: T,
     tol: T,
-    pub(super) scaling_on: bool,
+    scaling_on: bool,
 }
 
 impl<T: RealField + Copy> Stop<T> {
@@ -236,9 +236,17 @@ impl<T: RealField + Copy> Stop<T> {
         }
     }
 
-    /// The scale `c_k`; `nx2`, `ny2` are the squared Frobenius norms of the
-    /// iterate and its inverse.
-    pub(super) fn scale(&self, how: SignScaling, det: AbsDet<T>, nx2: T, ny2: T, d: usize) -> T {
+    /// The scale `c_k`; `nx2` is the squared Frobenius norm of the iterate,
+    /// `ny2` gives that of its inverse (called only for the Frobenius
+    /// scale while scaling is on).
+    pub(super) fn scale(
+        &self,
+        how: SignScaling,
+        det: AbsDet<T>,
+        nx2: T,
+        ny2: impl FnOnce() -> T,
+        d: usize,
+    ) -> T {
         if !self.scaling_on {
             return T::one();
         }
@@ -246,7 +254,7 @@ impl<T: RealField + Copy> Stop<T> {
             SignScaling::None => None,
             SignScaling::Determinant => det.root(d),
             SignScaling::Frobenius => {
-                let r = sqrt(sqrt(nx2 / ny2));
+                let r = sqrt(sqrt(nx2 / ny2()));
                 (r.is_finite() && r > T::zero()).then_some(r)
             }
         };
@@ -406,12 +414,7 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
                     .map_err(|()| SignFail::Singular)?
             }
         };
-        let nw2 = if stop.scaling_on && cfg.scaling == SignScaling::Frobenius {
-            norm2(&w)
-        } else {
-            T::one()
-        };
-        let ck = stop.scale(cfg.scaling, det, nz2, nw2, D);
+        let ck = stop.scale(cfg.scaling, det, nz2, || norm2(&w), D);
         let (fz, fw) = (half / ck, half * ck);
         // J Y J with Y = -W is [W22, -W21; -W12, W11]: row i < N of it is
         // [W[N+i][N..], -W[N+i][..N]], row N+i is [-W[i][N..], W[i][..N]].
@@ -510,6 +513,26 @@ fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
 mod tests {
     use super::super::dense::{random_symmetric, Fused};
     use super::*;
+
+    /// Replaces the diagonal blocks of the symmetric `z` by `-(C C' + I /
+    /// 10)` and `C C' + I / 10`, `C` the block's own rows: `[-Q, -A'; -A,
+    /// G]` with `Q` and `G` positive definite.
+    fn make_quasidefinite<const N: usize, const D: usize>(z: &mut [[f64; D]; D]) {
+        for (lo, sign) in [(0, -1.0), (N, 1.0)] {
+            let mut b = [[0.0; N]; N];
+            for i in 0..N {
+                for j in 0..N {
+                    b[i][j] = (0..N).map(|k| z[lo + i][k] * z[lo + j][k]).sum::<f64>();
+                }
+                b[i][i] += 0.1;
+            }
+            for i in 0..N {
+                for j in 0..N {
+                    z[lo + i][lo + j] = sign * b[i][j];
+                }
+            }
+        }
+    }
 
     fn stop(tol: f64) -> Stop<f64> {
         Stop::new(&SignCfg {
@@ -650,20 +673,7 @@ mod tests {
         let mut squared = 0;
         for case in 0..10 {
             let mut z = random_symmetric::<D>(&mut rng);
-            for (lo, sign) in [(0, -1.0), (N, 1.0)] {
-                let mut b = [[0.0; N]; N];
-                for i in 0..N {
-                    for j in 0..N {
-                        b[i][j] = (0..N).map(|k| z[lo + i][k] * z[lo + j][k]).sum::<f64>();
-                    }
-                    b[i][i] += 0.1;
-                }
-                for i in 0..N {
-                    for j in 0..N {
-                        z[lo + i][lo + j] = sign * b[i][j];
-                    }
-                }
-            }
+            make_quasidefinite::<N, D>(&mut z);
             let (mut zk, mut zs, mut zb) = (z, z, z);
             cfg.square = true;
             let end = hamiltonian_sign_body::<f64, N, D, Fused<true, true>>(&mut zk, &cfg).unwrap();
@@ -763,20 +773,7 @@ mod tests {
             let mut z = random_symmetric::<D>(&mut rng);
             if case % 2 == 1 {
                 // [-Q, -A'; -A, G] with Q = C C' + I / 10, G likewise.
-                for (lo, sign) in [(0, -1.0), (N, 1.0)] {
-                    let mut b = [[0.0; N]; N];
-                    for i in 0..N {
-                        for j in 0..N {
-                            b[i][j] = (0..N).map(|k| z[lo + i][k] * z[lo + j][k]).sum::<f64>();
-                        }
-                        b[i][i] += 0.1;
-                    }
-                    for i in 0..N {
-                        for j in 0..N {
-                            z[lo + i][lo + j] = sign * b[i][j];
-                        }
-                    }
-                }
+                make_quasidefinite::<N, D>(&mut z);
             }
             let (mut one, mut two, mut fma, mut blk, mut disp) = (z, z, z, z, z);
             let r1 = hamiltonian_sign_body::<f64, N, D, Baseline>(&mut one, &cfg);
