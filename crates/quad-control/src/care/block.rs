@@ -4,7 +4,7 @@
 use super::dense::{c, matmul, relative_residual, sqrt, Norm, MMAX, NMAX};
 use super::gain::Gain;
 use super::graph::{
-    over, power_of_two_near, reciprocal_of_power_of_two, sign_certifies, stable_graph, Graph,
+    divide_all, power_of_two_near, reciprocal_of_power_of_two, sign_certifies, stable_graph, Graph,
 };
 use super::lyapunov::lyapunov;
 use super::sign::{SignCfg, SignFail};
@@ -108,6 +108,7 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
     /// Gathers the block's rows and columns of `A`, `B`, `Q` and `R` from
     /// the whole problem, checks that `R` is positive definite (Cholesky),
     /// and forms `G`.
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     fn gather(&mut self, src: &Source<'_, T>, idx: &Indices) -> Result<(), CareError> {
         let m = idx.m.min(MMAX);
         let st = &idx.states[..N];
@@ -260,6 +261,23 @@ pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
     out: &mut Sink<'_, T>,
     opts: &CareOptions<T>,
 ) -> Result<BlockStats<T>, CareError> {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if H >= super::isa::MIN_ORDER {
+        if let Some(r) = super::isa::solve_block::<T, N, H>(src, idx, out, opts) {
+            return r;
+        }
+    }
+    solve_block_body::<T, N, H>(src, idx, out, opts)
+}
+
+/// [`solve_block`] itself.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn solve_block_body<T: RealField + Copy, const N: usize, const H: usize>(
+    src: &Source<'_, T>,
+    idx: &Indices,
+    out: &mut Sink<'_, T>,
+    opts: &CareOptions<T>,
+) -> Result<BlockStats<T>, CareError> {
     const { assert!(H == 2 * N && N <= NMAX) };
     let mut data = Data::<T, N>::zeroed();
     data.gather(src, idx)?;
@@ -395,9 +413,7 @@ fn refine<T: RealField + Copy, const N: usize>(
         let pi = power_of_two_near(r.ev.rn.largest());
         let mut corr = r.ev.res;
         let pi_inv = reciprocal_of_power_of_two(pi);
-        for v in corr.iter_mut().flatten() {
-            *v = over(*v, pi, pi_inv);
-        }
+        divide_all(corr.as_flattened_mut(), pi, pi_inv);
         let lr = lyapunov(&mut f, Some(&mut corr), lcfg);
         for v in corr.iter_mut().flatten() {
             *v *= pi;
@@ -455,6 +471,7 @@ fn refine<T: RealField + Copy, const N: usize>(
 /// 1e-6 (`q_and_g_norms_differing_by_1e10`: terms cancelling to eps of the
 /// largest), so the bound on it is 1e-4, unless the caller accepts
 /// residuals that large anyway.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn certify<T: RealField + Copy, const N: usize, const H: usize>(
     graph: &Graph<T, N, H>,
     r: &mut Refined<T, N>,
@@ -492,6 +509,7 @@ fn certify<T: RealField + Copy, const N: usize, const H: usize>(
 /// range (`B = R = 1.5e-290` and `P = 6.7e-293` give `W'P = 1e-438`, which
 /// flushes to zero, for `K = 6.7e-293`), while `L^-T W' X` is of the size
 /// of `R^-1 B'`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn gain_of<T: RealField + Copy, const N: usize>(
     data: &Data<T, N>,
     ev: &Eval<T, N>,
@@ -499,9 +517,7 @@ fn gain_of<T: RealField + Copy, const N: usize>(
     let pi = power_of_two_near(ev.pn.largest());
     let mut x = ev.p;
     let pi_inv = reciprocal_of_power_of_two(pi);
-    for v in x.iter_mut().flatten() {
-        *v = over(*v, pi, pi_inv);
-    }
+    divide_all(x.as_flattened_mut(), pi, pi_inv);
     let mut k = data.gain.gain(&data.gain.wtp(&x));
     for v in k.iter_mut().flatten() {
         *v *= pi;
@@ -516,6 +532,7 @@ fn gain_of<T: RealField + Copy, const N: usize>(
 }
 
 /// Writes the block's `P` and `K` into the whole problem's (column-major).
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn scatter<T: RealField + Copy, const N: usize>(
     src: &Source<'_, T>,
     idx: &Indices,

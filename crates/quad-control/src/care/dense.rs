@@ -116,7 +116,8 @@ pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
 }
 
 /// Squared Frobenius norm.
-#[inline]
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+#[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
 pub(super) fn norm2<T: RealField + Copy, const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
     // One accumulator per column keeps the sum from being latency-bound.
     let mut acc = [T::zero(); C];
@@ -263,6 +264,7 @@ impl<T: RealField + Copy> Norm<T> {
     }
 
     /// The Frobenius norm of `a`.
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn of<const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
         Self::sum_of(a).value()
     }
@@ -458,6 +460,7 @@ pub(super) fn random_symmetric<const D: usize>(rng: &mut quad_testkit::rng::Rng)
 }
 
 /// Replaces the square `a` by `(a + a') / 2`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn symmetrize<T: RealField + Copy, const D: usize>(a: &mut [[T; D]; D]) {
     let half: T = c(0.5);
     for i in 0..D {

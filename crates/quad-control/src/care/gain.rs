@@ -150,16 +150,19 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
     }
 
     /// `G = W W'` into `g`, symmetric by construction.
+    #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
     pub(super) fn g_into(&self, g: &mut [[T; N]; N]) {
+        // Entry (i, j) is the sum over k of w[i][k] w[j][k] in the order of
+        // k, accumulated for a whole row at a time so that the loop over j
+        // vectorizes; (j, i) sums the same products in the same order, so
+        // `g` is symmetric in every bit.
         let m = self.m;
-        for i in 0..N {
-            for j in i..N {
-                let s = self.w[i][..m]
-                    .iter()
-                    .zip(&self.w[j][..m])
-                    .fold(T::zero(), |s, (&x, &y)| s + x * y);
-                g[i][j] = s;
-                g[j][i] = s;
+        for (grow, wi) in g.iter_mut().zip(&self.w) {
+            *grow = [T::zero(); N];
+            for (k, &f) in wi[..m].iter().enumerate() {
+                for (x, wj) in grow.iter_mut().zip(&self.w) {
+                    *x += f * wj[k];
+                }
             }
         }
     }

@@ -41,6 +41,7 @@ impl<T: RealField + Copy, const N: usize, const H: usize> Graph<T, N, H> {
 
 /// The sign of the Hamiltonian balanced by `s` and the graph of its stable
 /// invariant subspace, into `out`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn graph_of_stable_subspace<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Blocks<'_, T, N>,
     s: T,
@@ -89,6 +90,7 @@ const SQUARED_MISFIT: f64 = 16.0;
 /// state-scaled coordinates), returning the sign steps taken; `Ok(None)`
 /// when the sign iteration ended with squarings and the graph does not fit
 /// them to rounding level.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Blocks<'_, T, N>,
     s: T,
@@ -100,8 +102,10 @@ fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
     // Z = J H = [-Q/s, -A'; -A, sG]; every entry is written.
     let s_inv = reciprocal_of_power_of_two(s);
     for i in 0..N {
+        let mut qi = data.q[i];
+        divide_all(&mut qi, s, s_inv);
         for j in 0..N {
-            z[i][j] = -over(data.q[i][j], s, s_inv);
+            z[i][j] = -qi[j];
             z[N + i][N + j] = s * data.g[i][j];
             z[i][N + j] = -data.a[j][i];
             z[N + i][j] = -data.a[i][j];
@@ -183,6 +187,7 @@ fn sign_and_graph<T: RealField + Copy, const N: usize, const H: usize>(
 /// nilpotent chains of a hover linearization): there it makes `Q/s`
 /// negligible where the balanced scaling works. Powers of two (from the
 /// exponent bits; they need not be the nearest ones) keep the scaling exact.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn balancing_factors<T: RealField + Copy, const N: usize>(
     data: &Blocks<'_, T, N>,
     opts: &CareOptions<T>,
@@ -219,6 +224,7 @@ fn balancing_factors<T: RealField + Copy, const N: usize>(
 /// slow states differ by decades (CAREX 2.7 at `eps = 1e-8`: `J H` of
 /// condition number `1e17` before, `2e9` after) is solved. Only the failing
 /// path pays for it, so well-scaled problems are solved exactly as before.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn stable_graph<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Data<T, N>,
     opts: &CareOptions<T>,
@@ -288,6 +294,7 @@ struct Blocks<'a, T, const N: usize> {
 }
 
 /// [`stable_graph`] for one set of blocks: balanced, then minimum-energy.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn graph_of_blocks<T: RealField + Copy, const N: usize, const H: usize>(
     data: &Blocks<'_, T, N>,
     opts: &CareOptions<T>,
@@ -388,6 +395,7 @@ fn state_scaling<T: RealField + Copy, const N: usize>(data: &Data<T, N>) -> [T; 
 /// Hurwitz `F`, an eigenvalue near `2^(2^m)` otherwise, so the test and its
 /// margin stand. This costs one `N x N` product,
 /// instead of a sign iteration of `F`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize>(
     graph: &Graph<T, N, H>,
     p: &[[T; N]; N],
@@ -402,20 +410,31 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
     }
     let s_inv = reciprocal_of_power_of_two(s);
     let mut t2 = T::zero();
-    for i in 0..N {
-        let zrow = &z[N + i];
-        let mut row = [T::zero(); N];
+    // Rows of the product two at a time: each accumulates over `l` in one
+    // dependent chain of additions, and two chains overlap.
+    let mut i = 0;
+    while i < N {
+        let pair = i + 1 < N;
+        let (z0, z1) = (&z[N + i], &z[N + if pair { i + 1 } else { i }]);
+        let (mut r0, mut r1) = ([T::zero(); N], [T::zero(); N]);
         for (l, prow) in pd.iter().enumerate() {
-            let f = over(zrow[N + l], s, s_inv);
-            for (x, &pv) in row.iter_mut().zip(prow) {
-                *x += f * pv;
+            let (f0, f1) = (over(z0[N + l], s, s_inv), over(z1[N + l], s, s_inv));
+            for ((x0, x1), &pv) in r0.iter_mut().zip(r1.iter_mut()).zip(prow) {
+                *x0 += f0 * pv;
+                *x1 += f1 * pv;
             }
         }
-        for j in 0..N {
-            let id = if i == j { T::one() } else { T::zero() };
-            let t = id - zrow[j] - row[j];
-            t2 += t * t;
+        for (k, (zrow, row)) in [(z0, r0), (z1, r1)].into_iter().enumerate() {
+            if k == 1 && !pair {
+                break;
+            }
+            for j in 0..N {
+                let id = if i + k == j { T::one() } else { T::zero() };
+                let t = id - zrow[j] - row[j];
+                t2 += t * t;
+            }
         }
+        i += 2;
     }
     t2 < c(0.25)
 }
@@ -436,6 +455,17 @@ pub(super) fn over<T: RealField + Copy>(x: T, s: T, s_inv: Option<T>) -> T {
     match s_inv {
         Some(r) => x * r,
         None => x / s,
+    }
+}
+
+/// Every entry of `a` divided by `s`, in place, as [`over`] divides one:
+/// the choice between the reciprocal and the division made once, so that
+/// the loop vectorizes.
+#[inline(always)]
+pub(super) fn divide_all<T: RealField + Copy>(a: &mut [T], s: T, s_inv: Option<T>) {
+    match s_inv {
+        Some(r) => a.iter_mut().for_each(|v| *v *= r),
+        None => a.iter_mut().for_each(|v| *v /= s),
     }
 }
 

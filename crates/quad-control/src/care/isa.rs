@@ -1,10 +1,14 @@
 //! The Hamiltonian sign iteration, the least-squares extraction and the
 //! double-word factor of `R` compiled a second time for AVX2 with FMA, and
-//! the evaluation of a candidate (residual, closed loop, norms) for AVX2,
-//! chosen at run time (x86-64 hosts with the `std` feature: the Python
-//! module, the benches; never the firmware). The evaluation asks for no
-//! fused operation, so its instance has the baseline's bits: it only
-//! gains the wider vectors.
+//! the evaluation of a candidate (residual, closed loop, norms) and the
+//! rest of a block's solve (gathering the data, forming `G`, the
+//! Hamiltonian and the extraction's system, the certificate, the gain)
+//! for AVX2, chosen at run time (x86-64 hosts with the `std` feature: the
+//! Python module, the benches; never the firmware). The evaluation and
+//! the block's solve ask for no fused operation, so their instances have
+//! the baseline's bits: they only gain the wider vectors (a block's solve
+//! calls the fused instances of the sign iteration, the least squares and
+//! the factor of `R` as the baseline's does).
 //!
 //! The baseline x86-64 target has only SSE2: two-operand, 128-bit
 //! instructions. The symmetric sweep of order 24 that dominates a dense
@@ -28,11 +32,12 @@
 // compiled for a target feature the baseline does not promise.
 #![allow(unsafe_code)]
 
-use super::block::{Data, Eval};
+use super::block::{solve_block_body, BlockStats, Data, Eval, Indices, Sink, Source};
 use super::dense::{lstsq_body, Isa, MMAX};
 use super::gain::Gain;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignEnd, SignFail};
 use super::CareError;
+use super::CareOptions;
 use nalgebra::RealField;
 
 /// Smallest Hamiltonian order given to the vector instances. A 2 x 2 block
@@ -151,4 +156,28 @@ fn evaluate_avx2<T: RealField + Copy, const N: usize>(
     p: [[T; N]; N],
 ) -> Eval<T, N> {
     data.evaluate_body(p)
+}
+
+/// [`solve_block_body`] compiled for AVX2 when the processor has it (and
+/// FMA), else `None`.
+#[inline]
+pub(super) fn solve_block<T: RealField + Copy, const N: usize, const H: usize>(
+    src: &Source<'_, T>,
+    idx: &Indices,
+    out: &mut Sink<'_, T>,
+    opts: &CareOptions<T>,
+) -> Option<Result<BlockStats<T>, CareError>> {
+    // SAFETY: `solve_block_avx2` only needs AVX2, which `avx2_fma()` found.
+    avx2_fma().then(|| unsafe { solve_block_avx2::<T, N, H>(src, idx, out, opts) })
+}
+
+/// One block's solve, compiled for AVX2.
+#[target_feature(enable = "avx2")]
+fn solve_block_avx2<T: RealField + Copy, const N: usize, const H: usize>(
+    src: &Source<'_, T>,
+    idx: &Indices,
+    out: &mut Sink<'_, T>,
+    opts: &CareOptions<T>,
+) -> Result<BlockStats<T>, CareError> {
+    solve_block_body::<T, N, H>(src, idx, out, opts)
 }

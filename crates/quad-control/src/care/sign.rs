@@ -456,8 +456,18 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
             .flatten()
         {
             symmetrize(z);
-            for _ in 0..m {
-                square_iterate::<T, N, D, I>(z);
+            // Each squaring reads the whole of its operand while it writes
+            // the result, so the two alternate between `z` and `w` (free
+            // now: it held the last inverse).
+            for k in 0..m {
+                if k % 2 == 0 {
+                    square_iterate::<T, N, D, I>(z, &mut w);
+                } else {
+                    square_iterate::<T, N, D, I>(&w, z);
+                }
+            }
+            if m % 2 == 1 {
+                *z = w;
             }
             return Ok(SignEnd {
                 steps: k + 1,
@@ -468,7 +478,7 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
     Err(SignFail::NoConvergence)
 }
 
-/// Replaces `z = J S` by `J ((S + I)^2 - I)`, in place.
+/// Writes `J ((S + I)^2 - I)` into `out` for `z = J S`.
 ///
 /// The Newton step `X+ = (X + X^-1) / 2` gives `X+ + I = X^-1 (X + I)^2 /
 /// 2`, so `ker(X+ + I) = ker((X + I)^2)`: the stable invariant subspace,
@@ -478,34 +488,33 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
 /// (`(X + I)^(2^m)` has the eigenvalues `(lambda + 1)^(2^m)`: those near
 /// `-1` go to zero, those near `+1` to `2^(2^m)`). With `S = -J z`,
 /// `J ((S + I)^2 - I) = J S^2 + 2 z = z S + 2 z`, and the rows of `S` are
-/// those of `z` moved and negated: row `i < N` of `S` is `-z[N + i]`, row
-/// `N + i` is `z[i]`. Two rows at a time, so that each row of `S` read
-/// serves two rows of the product.
+/// those of `z` moved and negated: row `l < N` of `S` is `-z[N + l]`,
+/// row `N + l` is `z[l]` (read in place, the sign carried by the factor,
+/// which rounds the same). Two rows at a time, so that each row of `S`
+/// read serves two rows of the product.
 #[inline(always)]
 fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
-    z: &mut [[T; D]; D],
+    z: &[[T; D]; D],
+    out: &mut [[T; D]; D],
 ) {
-    let mut s = [[T::zero(); D]; D];
-    for i in 0..N {
-        for j in 0..D {
-            s[i][j] = -z[N + i][j];
-            s[N + i][j] = z[i][j];
-        }
-    }
     let two: T = c(2.0);
-    for pair in z.chunks_exact_mut(2) {
-        let (r0, r1) = pair.split_at_mut(1);
-        let (r0, r1) = (&mut r0[0], &mut r1[0]);
+    for (pair, opair) in z.chunks_exact(2).zip(out.chunks_exact_mut(2)) {
+        let (r0, r1) = (&pair[0], &pair[1]);
         let mut a0 = r0.map(|v| two * v);
         let mut a1 = r1.map(|v| two * v);
-        for ((&f0, &f1), srow) in r0.iter().zip(r1.iter()).zip(&s) {
+        for l in 0..D {
+            let (srow, f0, f1) = if l < N {
+                (&z[N + l], -r0[l], -r1[l])
+            } else {
+                (&z[l - N], r0[l], r1[l])
+            };
             for ((x0, x1), &sv) in a0.iter_mut().zip(a1.iter_mut()).zip(srow) {
                 *x0 = madd::<T, I>(f0, sv, *x0);
                 *x1 = madd::<T, I>(f1, sv, *x1);
             }
         }
-        *r0 = a0;
-        *r1 = a1;
+        opair[0] = a0;
+        opair[1] = a1;
     }
 }
 
@@ -638,13 +647,13 @@ mod tests {
             let want = mul(&j, &k);
             for squared in [
                 {
-                    let mut got = z;
-                    square_iterate::<f64, N, D, Baseline>(&mut got);
+                    let mut got = [[0.0; D]; D];
+                    square_iterate::<f64, N, D, Baseline>(&z, &mut got);
                     got
                 },
                 {
-                    let mut got = z;
-                    square_iterate::<f64, N, D, Fused<true, true>>(&mut got);
+                    let mut got = [[0.0; D]; D];
+                    square_iterate::<f64, N, D, Fused<true, true>>(&z, &mut got);
                     got
                 },
             ] {
