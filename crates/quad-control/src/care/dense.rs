@@ -119,12 +119,19 @@ pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 #[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
 pub(super) fn norm2<T: RealField + Copy, const R: usize, const C: usize>(a: &[[T; C]; R]) -> T {
-    // One accumulator per column keeps the sum from being latency-bound.
-    let mut acc = [T::zero(); C];
-    for row in a {
-        for (s, &v) in acc.iter_mut().zip(row) {
+    // Sixteen sums over the flattened entries, so that the additions form
+    // short independent chains (one sum per column of a wide array was
+    // compiled into a shuffle of half-registers per row).
+    let flat = a.as_flattened();
+    let mut acc = [T::zero(); 16];
+    let mut chunks = flat.chunks_exact(16);
+    for ch in &mut chunks {
+        for (s, &v) in acc.iter_mut().zip(ch) {
             *s += v * v;
         }
+    }
+    for (s, &v) in acc.iter_mut().zip(chunks.remainder()) {
+        *s += v * v;
     }
     acc.iter().fold(T::zero(), |s, &v| s + v)
 }
@@ -479,7 +486,31 @@ pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const 
     a: &[[T; K]; R],
     b: &[[T; C]; K],
 ) {
-    for (orow, arow) in out.iter_mut().zip(a) {
+    // Two rows at a time: each row's sums are one dependent chain of
+    // additions per entry, and two chains overlap. A zero factor is
+    // skipped in its own row only, so each entry sums the same products
+    // in the same order as one row at a time would.
+    let mut pairs = out.chunks_exact_mut(2).zip(a.chunks_exact(2));
+    for (opair, apair) in &mut pairs {
+        let (mut o0, mut o1) = ([T::zero(); C], [T::zero(); C]);
+        for ((&f0, &f1), brow) in apair[0].iter().zip(&apair[1]).zip(b) {
+            match (f0 == T::zero(), f1 == T::zero()) {
+                (false, false) => {
+                    for ((x0, x1), &bv) in o0.iter_mut().zip(o1.iter_mut()).zip(brow) {
+                        *x0 += f0 * bv;
+                        *x1 += f1 * bv;
+                    }
+                }
+                (false, true) => o0.iter_mut().zip(brow).for_each(|(x, &bv)| *x += f0 * bv),
+                (true, false) => o1.iter_mut().zip(brow).for_each(|(x, &bv)| *x += f1 * bv),
+                (true, true) => {}
+            }
+        }
+        opair[0] = o0;
+        opair[1] = o1;
+    }
+    if R % 2 == 1 {
+        let (orow, arow) = (&mut out[R - 1], &a[R - 1]);
         *orow = [T::zero(); C];
         for (&f, brow) in arow.iter().zip(b) {
             if f == T::zero() {

@@ -410,31 +410,24 @@ pub(super) fn sign_certifies<T: RealField + Copy, const N: usize, const H: usize
     }
     let s_inv = reciprocal_of_power_of_two(s);
     let mut t2 = T::zero();
-    // Rows of the product two at a time: each accumulates over `l` in one
-    // dependent chain of additions, and two chains overlap.
-    let mut i = 0;
-    while i < N {
-        let pair = i + 1 < N;
-        let (z0, z1) = (&z[N + i], &z[N + if pair { i + 1 } else { i }]);
-        let (mut r0, mut r1) = ([T::zero(); N], [T::zero(); N]);
-        for (l, prow) in pd.iter().enumerate() {
-            let (f0, f1) = (over(z0[N + l], s, s_inv), over(z1[N + l], s, s_inv));
-            for ((x0, x1), &pv) in r0.iter_mut().zip(r1.iter_mut()).zip(prow) {
-                *x0 += f0 * pv;
-                *x1 += f1 * pv;
+    for i in 0..N {
+        let zrow = &z[N + i];
+        // Row i of Z22 / s, scaled before the product so that its loop
+        // holds nothing but multiply-adds.
+        let mut f = [T::zero(); N];
+        f.copy_from_slice(&zrow[N..]);
+        divide_all(&mut f, s, s_inv);
+        let mut row = [T::zero(); N];
+        for (&fl, prow) in f.iter().zip(&pd) {
+            for (x, &pv) in row.iter_mut().zip(prow) {
+                *x += fl * pv;
             }
         }
-        for (k, (zrow, row)) in [(z0, r0), (z1, r1)].into_iter().enumerate() {
-            if k == 1 && !pair {
-                break;
-            }
-            for j in 0..N {
-                let id = if i + k == j { T::one() } else { T::zero() };
-                let t = id - zrow[j] - row[j];
-                t2 += t * t;
-            }
+        for j in 0..N {
+            let id = if i == j { T::one() } else { T::zero() };
+            let t = id - zrow[j] - row[j];
+            t2 += t * t;
         }
-        i += 2;
     }
     t2 < c(0.25)
 }
@@ -448,19 +441,10 @@ pub(super) fn reciprocal_of_power_of_two<T: RealField + Copy>(s: T) -> Option<T>
     r.is_finite().then_some(r)
 }
 
-/// `x / s`, by the exact reciprocal of [`reciprocal_of_power_of_two`]
-/// where there is one.
-#[inline(always)]
-pub(super) fn over<T: RealField + Copy>(x: T, s: T, s_inv: Option<T>) -> T {
-    match s_inv {
-        Some(r) => x * r,
-        None => x / s,
-    }
-}
-
-/// Every entry of `a` divided by `s`, in place, as [`over`] divides one:
-/// the choice between the reciprocal and the division made once, so that
-/// the loop vectorizes.
+/// Every entry of `a` divided by `s`, in place: by the exact reciprocal of
+/// [`reciprocal_of_power_of_two`] where there is one (the bits of `x / s`,
+/// without a division per entry), else by `s` itself; the choice is made
+/// once, so that the loop vectorizes.
 #[inline(always)]
 pub(super) fn divide_all<T: RealField + Copy>(a: &mut [T], s: T, s_inv: Option<T>) {
     match s_inv {

@@ -37,8 +37,9 @@ use super::dense::{lstsq_body, Isa, MMAX};
 use super::gain::Gain;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignEnd, SignFail};
 use super::CareError;
-use super::CareOptions;
+use super::{CareOptions, CareSolution};
 use nalgebra::RealField;
+use nalgebra::SMatrix;
 
 /// Smallest Hamiltonian order given to the vector instances. A 2 x 2 block
 /// of rows (order 4, a 2-state block) fills one AVX register and gains
@@ -180,4 +181,31 @@ fn solve_block_avx2<T: RealField + Copy, const N: usize, const H: usize>(
     opts: &CareOptions<T>,
 ) -> Result<BlockStats<T>, CareError> {
     solve_block_body::<T, N, H>(src, idx, out, opts)
+}
+
+/// [`super::solve`] compiled for AVX2 when the processor has it (and FMA),
+/// else `None`.
+#[inline]
+pub(super) fn solve<T: RealField + Copy, const N: usize, const M: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, M>,
+    q: &SMatrix<T, N, N>,
+    r: &SMatrix<T, M, M>,
+    opts: &CareOptions<T>,
+) -> Option<Result<CareSolution<T, N, M>, CareError>> {
+    // SAFETY: `solve_avx2` only needs AVX2, which `avx2_fma()` found.
+    avx2_fma().then(|| unsafe { solve_avx2(a, b, q, r, opts) })
+}
+
+/// The validation, scaling and decoupling of a CARE and the assembly of
+/// its blocks' answers, compiled for AVX2.
+#[target_feature(enable = "avx2")]
+fn solve_avx2<T: RealField + Copy, const N: usize, const M: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, M>,
+    q: &SMatrix<T, N, N>,
+    r: &SMatrix<T, M, M>,
+    opts: &CareOptions<T>,
+) -> Result<CareSolution<T, N, M>, CareError> {
+    super::solve_body(a, b, q, r, opts)
 }

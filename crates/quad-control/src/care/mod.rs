@@ -483,6 +483,7 @@ pub struct CareSolution<T, const N: usize, const M: usize> {
     pub residual: T,
 }
 
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
     x: &SMatrix<T, R, C>,
     op: Operand,
@@ -495,6 +496,7 @@ fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
     }
 }
 
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn symmetrized<T: RealField + Copy, const D: usize>(
     x: &SMatrix<T, D, D>,
     tol: T,
@@ -526,6 +528,7 @@ fn symmetrized<T: RealField + Copy, const D: usize>(
 /// balanced Hamiltonian, `max(||A||, sqrt(||Q|| ||G||))`, with the largest
 /// entries standing in for the norms and `max|B|^2 / max|R|` for `||G||`;
 /// it only needs to be right to within many decades.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn unit_scale<T: RealField + Copy, const N: usize, const M: usize>(
     a: &SMatrix<T, N, N>,
     b: &SMatrix<T, N, M>,
@@ -757,6 +760,28 @@ where
 {
     const { assert!(N >= 1 && N <= MAX_STATES, "care::solve needs 1..=16 states") };
     const { assert!(M >= 1 && M <= MAX_INPUTS, "care::solve needs 1..=4 inputs") };
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if 2 * N >= isa::MIN_ORDER {
+        if let Some(res) = isa::solve(a, b, q, r, opts) {
+            return res;
+        }
+    }
+    solve_body(a, b, q, r, opts)
+}
+
+/// [`solve`] itself, inlined into the vector instance where there is one
+/// (`isa.rs`).
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+fn solve_body<T, const N: usize, const M: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, M>,
+    q: &SMatrix<T, N, N>,
+    r: &SMatrix<T, M, M>,
+    opts: &CareOptions<T>,
+) -> Result<CareSolution<T, N, M>, CareError>
+where
+    T: RealField + Copy,
+{
     for (what, v) in [
         ("sign_tol", opts.sign_tol),
         ("lyapunov_tol", opts.lyapunov_tol),

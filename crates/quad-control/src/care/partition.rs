@@ -40,6 +40,7 @@ fn for_each_bit(mut mask: u32, mut f: impl FnMut(usize)) {
 
 /// The coupling components of `(A, B, Q, R)`; a single block when
 /// `decouple` is false.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn partition<T: RealField + Copy, const N: usize, const M: usize>(
     a: &SMatrix<T, N, N>,
     b: &SMatrix<T, N, M>,
