@@ -142,26 +142,14 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
 
     /// The candidate `p` with its residual, closed loop and norms.
     ///
-    /// On x86-64 hosts with `std` an instance compiled for AVX2 runs where
-    /// the processor has it (`isa.rs`): twice the vector width for the
-    /// products, and the same bits (nothing here asks for a fused
-    /// multiply-add, and Rust contracts none on its own).
-    fn evaluate(&self, p: [[T; N]; N]) -> Eval<T, N> {
-        #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        if 2 * N >= super::isa::MIN_ORDER {
-            if let Some(e) = super::isa::evaluate(self, p) {
-                return e;
-            }
-        }
-        self.evaluate_body(p)
-    }
-
-    /// [`Self::evaluate`] itself, inlined into the vector instance where
-    /// there is one.
+    /// Inlined into the vector instance of the block's solve where there
+    /// is one (`isa.rs`): twice the vector width for the products, and the
+    /// same bits (nothing here asks for a fused multiply-add, and Rust
+    /// contracts none on its own).
     #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
-    pub(super) fn evaluate_body(&self, p: [[T; N]; N]) -> Eval<T, N> {
+    fn evaluate(&self, p: &[[T; N]; N]) -> Eval<T, N> {
         let m = self.gain.m;
-        let v = self.gain.wtp(&p);
+        let v = self.gain.wtp(p);
         // G P = W (W' P) and P G P = V' V: 2 N^2 m multiply-adds each
         // instead of N^3.
         let mut ac = self.a;
@@ -173,7 +161,7 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
             }
         }
         let mut pa = [[T::zero(); N]; N];
-        matmul(&mut pa, &p, &self.a);
+        matmul(&mut pa, p, &self.a);
         let mut res = [[T::zero(); N]; N];
         // Norms as scaled sums (`Norm::sum_of`), not sums of squares: the
         // entries of a block whose Q is far below its A (1e-162 after unit
@@ -196,7 +184,7 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
         }
         let (lin_n, quad_n) = (Norm::sum_of(&lin), Norm::sum_of(&quad));
         let rn = Norm::sum_of(&res);
-        let pn = Norm::sum_of(&p);
+        let pn = Norm::sum_of(p);
         let rel = relative_residual(&rn, self.nq, self.na, self.ng, &pn);
         // Each norm over the largest term's scale, so that the sum is
         // finite where the terms' norms overflow (A'P + PA of 2e308 with P
@@ -208,7 +196,7 @@ impl<T: RealField + Copy, const N: usize> Data<T, N> {
             rn.over(top) / (self.nq / top + lin_n.over(top) + quad_n.over(top))
         };
         Eval {
-            p,
+            p: *p,
             res,
             ac,
             rel,
@@ -293,7 +281,7 @@ pub(super) fn solve_block_body<T: RealField + Copy, const N: usize, const H: usi
     let mut graph = Graph::<T, N, H>::zeroed();
     stable_graph(&data, opts, &mut graph)?;
     let mut refined = Refined {
-        ev: data.evaluate(graph.p),
+        ev: data.evaluate(&graph.p),
         certified: false,
         last_certified: None,
         steps: 0,
@@ -385,6 +373,7 @@ struct Refined<T, const N: usize> {
 /// certified candidate. A step is kept only if it lowers `rel`, or lowers
 /// `rel_terms` with `rel` at most the target (or where it was); one
 /// cannot lower a residual that is already at rounding level.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn refine<T: RealField + Copy, const N: usize>(
     data: &Data<T, N>,
     r: &mut Refined<T, N>,
@@ -439,7 +428,7 @@ fn refine<T: RealField + Copy, const N: usize>(
         for (x, &dlt) in pn.iter_mut().flatten().zip(corr.iter().flatten()) {
             *x += dlt;
         }
-        let evn = data.evaluate(pn);
+        let evn = data.evaluate(&pn);
         // Better: a lower `rel`, or a lower `rel_terms` with `rel` still
         // at most the target (or the current one, if that is larger).
         let better = evn.rel < r.ev.rel

@@ -156,12 +156,20 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
         // k, accumulated for a whole row at a time so that the loop over j
         // vectorizes; (j, i) sums the same products in the same order, so
         // `g` is symmetric in every bit.
+        // The columns of W as rows, so that the loop over j reads them
+        // contiguously.
         let m = self.m;
+        let mut wt = [[T::zero(); N]; MMAX];
+        for (j, wj) in self.w.iter().enumerate() {
+            for (col, &v) in wt.iter_mut().zip(wj) {
+                col[j] = v;
+            }
+        }
         for (grow, wi) in g.iter_mut().zip(&self.w) {
             *grow = [T::zero(); N];
-            for (k, &f) in wi[..m].iter().enumerate() {
-                for (x, wj) in grow.iter_mut().zip(&self.w) {
-                    *x += f * wj[k];
+            for (&f, col) in wi[..m].iter().zip(&wt) {
+                for (x, &v) in grow.iter_mut().zip(col) {
+                    *x += f * v;
                 }
             }
         }

@@ -1,14 +1,14 @@
 //! The Hamiltonian sign iteration, the least-squares extraction and the
 //! double-word factor of `R` compiled a second time for AVX2 with FMA, and
-//! the evaluation of a candidate (residual, closed loop, norms) and the
-//! rest of a block's solve (gathering the data, forming `G`, the
-//! Hamiltonian and the extraction's system, the certificate, the gain)
+//! the rest of the solve (validation, scaling and decoupling; per block
+//! the gathering of its data, `G`, the Hamiltonian, the extraction's
+//! system, the evaluation of a candidate, the certificate and the gain)
 //! for AVX2, chosen at run time (x86-64 hosts with the `std` feature: the
-//! Python module, the benches; never the firmware). The evaluation and
-//! the block's solve ask for no fused operation, so their instances have
-//! the baseline's bits: they only gain the wider vectors (a block's solve
-//! calls the fused instances of the sign iteration, the least squares and
-//! the factor of `R` as the baseline's does).
+//! Python module, the benches; never the firmware). The AVX2 instances
+//! ask for no fused operation, so they have the baseline's bits: they only
+//! gain the wider vectors, and call the fused instances of the sign
+//! iteration, the least squares and the factor of `R` as the baseline
+//! calls its own.
 //!
 //! The baseline x86-64 target has only SSE2: two-operand, 128-bit
 //! instructions. The symmetric sweep of order 24 that dominates a dense
@@ -32,7 +32,7 @@
 // compiled for a target feature the baseline does not promise.
 #![allow(unsafe_code)]
 
-use super::block::{solve_block_body, BlockStats, Data, Eval, Indices, Sink, Source};
+use super::block::{solve_block_body, BlockStats, Indices, Sink, Source};
 use super::dense::{lstsq_body, Isa, MMAX};
 use super::gain::Gain;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignEnd, SignFail};
@@ -137,26 +137,6 @@ fn gain_factor_avx2_fma<T: RealField + Copy, const N: usize>(
     m: usize,
 ) -> Result<(), CareError> {
     g.factor_body::<Avx2Fma>(b, r, m)
-}
-
-/// [`Data::evaluate_body`] compiled for AVX2 when the processor has it
-/// (and FMA, which this instance does not use), else `None`.
-#[inline]
-pub(super) fn evaluate<T: RealField + Copy, const N: usize>(
-    data: &Data<T, N>,
-    p: [[T; N]; N],
-) -> Option<Eval<T, N>> {
-    // SAFETY: `evaluate_avx2` only needs AVX2, which `avx2_fma()` found.
-    avx2_fma().then(|| unsafe { evaluate_avx2(data, p) })
-}
-
-/// The candidate's residual and norms, compiled for AVX2.
-#[target_feature(enable = "avx2")]
-fn evaluate_avx2<T: RealField + Copy, const N: usize>(
-    data: &Data<T, N>,
-    p: [[T; N]; N],
-) -> Eval<T, N> {
-    data.evaluate_body(p)
 }
 
 /// [`solve_block_body`] compiled for AVX2 when the processor has it (and

@@ -146,7 +146,8 @@
 //!    of blocks of 6 states or more by blocks where they are quasidefinite
 //!    (`-Z_11` and `Z_22` positive definite, as they are for `Q >= 0`), each
 //!    block inverse probed against the sweep's accuracy (`quasidef.rs`): a
-//!    further 8 % on the dense block.
+//!    further 8 % on the dense block. The rest of the solve runs in an
+//!    instance compiled for AVX2 there, with the baseline's bits.
 //! 5. **Extraction.** The stable invariant subspace of `H` is
 //!    `ker(S + I)`; when it is the graph of `X`, `(S + I) [I; X] = 0`, i.e.
 //!

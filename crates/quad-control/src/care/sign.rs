@@ -109,6 +109,20 @@
 //! Woodbury's formula) 2.4e6 times on the dense problem, whose `A` has a
 //! condition number of 4.2e4 (seeds 1-11: 0.4 to 36 where it is below
 //! 100, 324 at 202, 2.2e4 at 5.9e3).
+//!
+//! Issue 21's eleventh session found a third of the dense solve outside
+//! these kernels, in code compiled for SSE2 (validation, scaling,
+//! decoupling, gathering a block, `G`, the Hamiltonian, the extraction's
+//! system, the evaluation, the certificate, the gain). The whole solve
+//! now runs in an AVX2 instance (`isa.rs`, the same bits), the squarings
+//! alternate between two arrays instead of copying their operand, and
+//! loops the compiler had made scalar or half-register code were
+//! rewritten (squared norms over the flattened entries, `G` and the
+//! certificate by whole rows, products two rows at a time, scalings by a
+//! power of two chosen once per loop): `care_loop dense` 181,400 ->
+//! 155,500 instructions a solve under callgrind, minima of 61
+//! interleaved runs 12.47 -> 10.95 us, `P` and `K` the same in every bit
+//! on the dense, hover, Belkheiri and double-integrator problems.
 
 use super::dense::{c, madd, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
