@@ -369,6 +369,7 @@ impl<T: RealField + Copy> AbsDet<T> {
 
 /// `log2 x` for a positive normal `x`, within 0.01: the exponent field plus
 /// a quadratic in the mantissa `1 + t` that is exact at `t = 0, 1`.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn log2_approx(x: f64) -> f64 {
     let bits = x.to_bits();
     let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
@@ -377,6 +378,7 @@ pub(super) fn log2_approx(x: f64) -> f64 {
 }
 
 /// Exact `2^e` for an integer exponent in the normal range.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn exp2_int(e: i64) -> Option<f64> {
     (-1022..=1023)
         .contains(&e)

@@ -109,34 +109,43 @@ impl<T: RealField + Copy, const N: usize> Gain<T, N> {
         // row scaled by a power of two so that the splitting of Dekker's
         // product cannot overflow. The rows are independent: they are
         // substituted in lockstep (column j of every row, then column
-        // j + 1), so that the long dependency chains of the double-word
-        // operations of one row overlap with those of the others instead of
-        // running one after the other; each row sees the same operations in
-        // the same order as alone.
+        // j + 1), held by columns (`hi[j][i]`, `lo[j][i]` for row i), so
+        // that the double-word operations of all rows are one vector loop
+        // over the rows; each row sees the same operations in the same
+        // order as alone.
         let mut sigma = [T::one(); N];
-        let mut x = [[Dw::of(T::zero()); MMAX]; N];
-        for ((s, xrow), brow) in sigma.iter_mut().zip(x.iter_mut()).zip(b) {
+        let mut hi = [[T::zero(); N]; MMAX];
+        let mut lo = [[T::zero(); N]; MMAX];
+        for (i, (s, brow)) in sigma.iter_mut().zip(b).enumerate() {
             let bmax = brow[..m]
                 .iter()
                 .fold(T::zero(), |s, &v| s.max(super::dense::abs(v)));
             *s = power_of_two_near(bmax);
             for j in 0..m {
-                xrow[j] = Dw::of(brow[j] / *s * d[j]);
+                hi[j][i] = brow[j] / *s * d[j];
             }
         }
         for j in 0..m {
             let ljj = l[j][j];
-            for xrow in x.iter_mut() {
-                let mut s = xrow[j];
-                for k in 0..j {
-                    s = s.add(l[j][k].mul::<I>(xrow[k], split).neg());
+            let (done, rest) = hi.split_at_mut(j);
+            let (done_lo, rest_lo) = lo.split_at_mut(j);
+            let (xh, xl) = (&mut rest[0], &mut rest_lo[0]);
+            for (k, (kh, kl)) in done.iter().zip(done_lo.iter()).enumerate() {
+                let ljk = l[j][k];
+                for (((h, lw), &ph), &pl) in xh.iter_mut().zip(xl.iter_mut()).zip(kh).zip(kl) {
+                    let s = Dw { hi: *h, lo: *lw };
+                    let t = s.add(ljk.mul::<I>(Dw { hi: ph, lo: pl }, split).neg());
+                    (*h, *lw) = (t.hi, t.lo);
                 }
-                xrow[j] = s.div::<I>(ljj, split);
+            }
+            for (h, lw) in xh.iter_mut().zip(xl.iter_mut()) {
+                let t = Dw { hi: *h, lo: *lw }.div::<I>(ljj, split);
+                (*h, *lw) = (t.hi, t.lo);
             }
         }
-        for ((wrow, xrow), &s) in self.w.iter_mut().zip(&x).zip(&sigma) {
+        for (i, (wrow, &s)) in self.w.iter_mut().zip(&sigma).enumerate() {
             for j in 0..m {
-                wrow[j] = xrow[j].hi * s;
+                wrow[j] = hi[j][i] * s;
             }
         }
         self.m = m;

@@ -455,6 +455,7 @@ pub(super) fn divide_all<T: RealField + Copy>(a: &mut [T], s: T, s_inv: Option<T
 
 /// The power of two near a positive finite `t` (from its exponent bits; it
 /// need not be the nearest one), or 1.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 pub(super) fn power_of_two_near<T: RealField + Copy>(t: T) -> T {
     nalgebra::try_convert::<T, f64>(t)
         .filter(|t| t.is_finite() && *t > 0.0)

@@ -516,16 +516,18 @@ fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
         let (r0, r1) = (&pair[0], &pair[1]);
         let mut a0 = r0.map(|v| two * v);
         let mut a1 = r1.map(|v| two * v);
-        for l in 0..D {
-            let (srow, f0, f1) = if l < N {
-                (&z[N + l], -r0[l], -r1[l])
-            } else {
-                (&z[l - N], r0[l], r1[l])
-            };
+        let mut acc = |f0: T, f1: T, srow: &[T; D]| {
             for ((x0, x1), &sv) in a0.iter_mut().zip(a1.iter_mut()).zip(srow) {
                 *x0 = madd::<T, I>(f0, sv, *x0);
                 *x1 = madd::<T, I>(f1, sv, *x1);
             }
+        };
+        // Rows l < N of S, then rows N + l: the order of l = 0..D.
+        for l in 0..N {
+            acc(-r0[l], -r1[l], &z[N + l]);
+        }
+        for l in 0..N {
+            acc(r0[N + l], r1[N + l], &z[l]);
         }
         opair[0] = a0;
         opair[1] = a1;
