@@ -511,8 +511,10 @@ fn gain_of<T: RealField + Copy, const N: usize>(
     for v in k.iter_mut().flatten() {
         *v *= pi;
     }
-    if ev.p.iter().flatten().any(|v| !v.is_finite())
-        || k[..data.gain.m].iter().flatten().any(|v| !v.is_finite())
+    // Non-short-circuiting over flat slices, so that the tests vectorize.
+    let finite = |x: &[T]| x.iter().fold(true, |ok, v| ok & v.is_finite());
+    if !finite(ev.p.as_flattened())
+        || !finite(k[..data.gain.m].as_flattened())
         || !ev.rel.is_finite()
     {
         return Err(CareError::NumericalOverflow);

@@ -436,23 +436,15 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         // update latency-bound on its additions.
         let mut dacc = [T::zero(); N];
         let mut nacc = [T::zero(); N];
-        let mut upd = |zrow: &mut [T], wrow: &[T], g: T| {
-            for (((x, &t), da), na) in zrow.iter_mut().zip(wrow).zip(&mut dacc).zip(&mut nacc) {
-                let new = madd::<T, I>(fz, *x, g * t);
-                let dv = new - *x;
-                *da = madd::<T, I>(dv, dv, *da);
-                *na = madd::<T, I>(new, new, *na);
-                *x = new;
-            }
-        };
+        let mut acc = (&mut dacc, &mut nacc);
         for i in 0..N {
             let (top, bottom) = w.split_at(N);
             let (zl, zr) = z[i].split_at_mut(N);
-            upd(zl, &bottom[i][N..], fw);
-            upd(zr, &bottom[i][..N], -fw);
+            newton_update::<T, N, I>(zl, &bottom[i][N..], fz, fw, &mut acc);
+            newton_update::<T, N, I>(zr, &bottom[i][..N], fz, -fw, &mut acc);
             let (zl, zr) = z[N + i].split_at_mut(N);
-            upd(zl, &top[i][N..], -fw);
-            upd(zr, &top[i][..N], fw);
+            newton_update::<T, N, I>(zl, &top[i][N..], fz, -fw, &mut acc);
+            newton_update::<T, N, I>(zr, &top[i][..N], fz, fw, &mut acc);
         }
         let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
         nz2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
@@ -514,23 +506,67 @@ fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
     let two: T = c(2.0);
     for (pair, opair) in z.chunks_exact(2).zip(out.chunks_exact_mut(2)) {
         let (r0, r1) = (&pair[0], &pair[1]);
-        let mut a0 = r0.map(|v| two * v);
-        let mut a1 = r1.map(|v| two * v);
-        let mut acc = |f0: T, f1: T, srow: &[T; D]| {
-            for ((x0, x1), &sv) in a0.iter_mut().zip(a1.iter_mut()).zip(srow) {
-                *x0 = madd::<T, I>(f0, sv, *x0);
-                *x1 = madd::<T, I>(f1, sv, *x1);
-            }
-        };
+        // Copied and scaled in place (`array::map` went through memory).
+        let (mut a0, mut a1) = (*r0, *r1);
+        for (x0, x1) in a0.iter_mut().zip(a1.iter_mut()) {
+            (*x0, *x1) = (two * *x0, two * *x1);
+        }
         // Rows l < N of S, then rows N + l: the order of l = 0..D.
         for l in 0..N {
-            acc(-r0[l], -r1[l], &z[N + l]);
+            add_row_products::<T, D, I>(&mut a0, &mut a1, -r0[l], -r1[l], &z[N + l]);
         }
         for l in 0..N {
-            acc(r0[N + l], r1[N + l], &z[l]);
+            add_row_products::<T, D, I>(&mut a0, &mut a1, r0[N + l], r1[N + l], &z[l]);
         }
         opair[0] = a0;
         opair[1] = a1;
+    }
+}
+
+/// One half row of the Newton step: `x := fz x + g t` entry by entry,
+/// with the squares of the change and of the new entries added to the
+/// per-column sums `acc` (a function, not a closure: see
+/// [`add_row_products`]).
+#[inline(always)]
+fn newton_update<T: RealField + Copy, const N: usize, I: Isa>(
+    zrow: &mut [T],
+    wrow: &[T],
+    fz: T,
+    g: T,
+    (dacc, nacc): &mut (&mut [T; N], &mut [T; N]),
+) {
+    for (((x, &t), da), na) in zrow
+        .iter_mut()
+        .zip(wrow)
+        .zip(dacc.iter_mut())
+        .zip(nacc.iter_mut())
+    {
+        let new = madd::<T, I>(fz, *x, g * t);
+        let dv = new - *x;
+        *da = madd::<T, I>(dv, dv, *da);
+        *na = madd::<T, I>(new, new, *na);
+        *x = new;
+    }
+}
+
+/// `a0 += f0 s`, `a1 += f1 s` entry by entry, fused as the instance asks.
+///
+/// A function rather than a closure: a closure is not bound by the
+/// caller's `inline(always)`, and one left out of line in the vector
+/// instance (the wheel's fat-LTO build did so) is compiled without its
+/// target features, where each fused multiply-add becomes a call into a
+/// software `fma` (the dense solve took 160 us instead of 12).
+#[inline(always)]
+fn add_row_products<T: RealField + Copy, const D: usize, I: Isa>(
+    a0: &mut [T; D],
+    a1: &mut [T; D],
+    f0: T,
+    f1: T,
+    s: &[T; D],
+) {
+    for ((x0, x1), &sv) in a0.iter_mut().zip(a1.iter_mut()).zip(s) {
+        *x0 = madd::<T, I>(f0, sv, *x0);
+        *x1 = madd::<T, I>(f1, sv, *x1);
     }
 }
 
