@@ -488,11 +488,15 @@ pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const 
     a: &[[T; K]; R],
     b: &[[T; C]; K],
 ) {
-    // Two rows at a time: each row's sums are one dependent chain of
-    // additions per entry, and two chains overlap. A zero factor is
-    // skipped in its own row only, so each entry sums the same products
-    // in the same order as one row at a time would.
-    let mut pairs = out.chunks_exact_mut(2).zip(a.chunks_exact(2));
+    // On x86-64 hosts two rows at a time: each row's sums are one
+    // dependent chain of additions per entry, and two chains overlap in
+    // the vector registers. A zero factor is skipped in its own row only,
+    // so each entry sums the same products in the same order as one row
+    // at a time would. (The firmware's Cortex-M4F has no vector unit: the
+    // pairs only cost it flash.)
+    let paired = cfg!(all(feature = "std", target_arch = "x86_64"));
+    let rows = if paired { R - R % 2 } else { 0 };
+    let mut pairs = out[..rows].chunks_exact_mut(2).zip(a[..rows].chunks_exact(2));
     for (opair, apair) in &mut pairs {
         let (mut o0, mut o1) = ([T::zero(); C], [T::zero(); C]);
         for ((&f0, &f1), brow) in apair[0].iter().zip(&apair[1]).zip(b) {
@@ -511,8 +515,7 @@ pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const 
         opair[0] = o0;
         opair[1] = o1;
     }
-    if R % 2 == 1 {
-        let (orow, arow) = (&mut out[R - 1], &a[R - 1]);
+    for (orow, arow) in out[rows..].iter_mut().zip(&a[rows..]) {
         *orow = [T::zero(); C];
         for (&f, brow) in arow.iter().zip(b) {
             if f == T::zero() {

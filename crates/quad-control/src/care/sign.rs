@@ -115,14 +115,22 @@
 //! decoupling, gathering a block, `G`, the Hamiltonian, the extraction's
 //! system, the evaluation, the certificate, the gain). The whole solve
 //! now runs in an AVX2 instance (`isa.rs`, the same bits), the squarings
-//! alternate between two arrays instead of copying their operand, and
-//! loops the compiler had made scalar or half-register code were
-//! rewritten (squared norms over the flattened entries, `G` and the
-//! certificate by whole rows, products two rows at a time, scalings by a
-//! power of two chosen once per loop): `care_loop dense` 181,400 ->
-//! 155,500 instructions a solve under callgrind, minima of 61
-//! interleaved runs 12.47 -> 10.95 us, `P` and `K` the same in every bit
-//! on the dense, hover, Belkheiri and double-integrator problems.
+//! alternate between two arrays instead of copying their operand and sum
+//! the rows of `S` in two plain loops, and loops the compiler had made
+//! scalar or half-register code were rewritten (squared norms over the
+//! flattened entries, `G`, the certificate and the factor of `W` by
+//! whole rows or columns, scalings by a power of two chosen once per
+//! loop): `care_loop dense` 181,400 -> 146,600 instructions a solve under
+//! callgrind; from Python, interleaved in one process, 11.29 -> 10.17 us.
+//! `P` and `K` are the same in every bit on the dense, hover, Belkheiri
+//! and double-integrator problems. No closure may carry a [`madd`] here:
+//! a closure is not bound by its caller's `inline(always)`, and one the
+//! wheel's fat-LTO build left out of line ran without the instance's
+//! target features, each fused multiply-add a call into a software `fma`
+//! (162 us a dense solve). Not kept: the least squares' updates from the
+//! multiple of four below column `k + 1` instead of whole rows (a runtime
+//! start: 12 % more instructions), and a branch-free path for products
+//! of factors without zeros (no gain).
 
 use super::dense::{c, madd, norm2, sqrt, symmetrize, AbsDet, Baseline, Isa};
 use super::quasidef::quasidefinite_inverse;
