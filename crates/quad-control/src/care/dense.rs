@@ -496,7 +496,9 @@ pub(super) fn matmul<T: RealField + Copy, const R: usize, const K: usize, const 
     // pairs only cost it flash.)
     let paired = cfg!(all(feature = "std", target_arch = "x86_64"));
     let rows = if paired { R - R % 2 } else { 0 };
-    let mut pairs = out[..rows].chunks_exact_mut(2).zip(a[..rows].chunks_exact(2));
+    let mut pairs = out[..rows]
+        .chunks_exact_mut(2)
+        .zip(a[..rows].chunks_exact(2));
     for (opair, apair) in &mut pairs {
         let (mut o0, mut o1) = ([T::zero(); C], [T::zero(); C]);
         for ((&f0, &f1), brow) in apair[0].iter().zip(&apair[1]).zip(b) {
