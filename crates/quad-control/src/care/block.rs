@@ -1,7 +1,7 @@
 //! The CARE of one decoupled block of `N` states (Hamiltonian order
 //! `H = 2 N`) and `m <= 4` inputs.
 
-use super::dense::{c, matmul, relative_residual, sqrt, Norm, MMAX, NMAX};
+use super::dense::{all_finite, c, matmul, relative_residual, sqrt, Norm, MMAX, NMAX};
 use super::gain::Gain;
 use super::graph::{
     divide_all, power_of_two_near, reciprocal_of_power_of_two, sign_certifies, stable_graph, Graph,
@@ -511,10 +511,8 @@ fn gain_of<T: RealField + Copy, const N: usize>(
     for v in k.iter_mut().flatten() {
         *v *= pi;
     }
-    // Non-short-circuiting over flat slices, so that the tests vectorize.
-    let finite = |x: &[T]| x.iter().fold(true, |ok, v| ok & v.is_finite());
-    if !finite(ev.p.as_flattened())
-        || !finite(k[..data.gain.m].as_flattened())
+    if !all_finite(ev.p.as_flattened())
+        || !all_finite(k[..data.gain.m].as_flattened())
         || !ev.rel.is_finite()
     {
         return Err(CareError::NumericalOverflow);

@@ -115,6 +115,13 @@ pub(super) fn largest_abs<T: RealField + Copy>(x: &[T]) -> T {
         .fold(T::zero(), |m, &v| if v > m { v } else { m })
 }
 
+/// Whether every entry of `x` is finite; not short-circuiting, so that the
+/// test vectorizes.
+#[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
+pub(super) fn all_finite<T: RealField + Copy>(x: &[T]) -> bool {
+    x.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
 /// Squared Frobenius norm.
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 #[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), inline)]
@@ -598,10 +605,14 @@ pub(super) fn is_psd<T: RealField + Copy, const N: usize>(q: &[[T; N]; N]) -> bo
 #[cfg_attr(all(feature = "std", target_arch = "x86_64"), inline(always))]
 fn dot<T: RealField + Copy, I: Isa>(x: &[T], y: &[T]) -> T {
     if x.len() < 8 {
-        return x
-            .iter()
-            .zip(y)
-            .fold(T::zero(), |s, (&p, &q)| madd::<T, I>(p, q, s));
+        // A loop, not a fold: a closure carrying a fused multiply-add may
+        // be left out of line without the instance's target features
+        // (`add_row_products` in `sign.rs`).
+        let mut s = T::zero();
+        for (&p, &q) in x.iter().zip(y) {
+            s = madd::<T, I>(p, q, s);
+        }
+        return s;
     }
     let mut acc = [T::zero(); 4];
     let split = x.len() - x.len() % 4;

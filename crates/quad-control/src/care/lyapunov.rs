@@ -2,7 +2,7 @@
 //! refinement's correction and the fallback certificate that the closed
 //! loop is Hurwitz (steps 6-7 of the [`super`] documentation).
 
-use super::dense::{c, invert, matmul, norm2};
+use super::dense::{all_finite, c, invert, matmul, norm2};
 use super::sign::{piv_tol, SignCfg, SignFail, Stop};
 use nalgebra::RealField;
 
@@ -87,7 +87,7 @@ pub(super) fn lyapunov<T: RealField + Copy, const N: usize>(
                 for v in cm.iter_mut().flatten() {
                     *v *= half;
                 }
-                if cm.iter().flatten().any(|v| !v.is_finite()) {
+                if !all_finite(cm.as_flattened()) {
                     return Err(SignFail::NonFinite);
                 }
             }

@@ -489,8 +489,7 @@ fn check_finite<T: RealField + Copy, const R: usize, const C: usize>(
     x: &SMatrix<T, R, C>,
     op: Operand,
 ) -> Result<(), CareError> {
-    // Non-short-circuiting, so the loop vectorizes.
-    if x.as_slice().iter().fold(true, |ok, v| ok & v.is_finite()) {
+    if dense::all_finite(x.as_slice()) {
         Ok(())
     } else {
         Err(CareError::NonFiniteInput(op))

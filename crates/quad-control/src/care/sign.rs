@@ -444,15 +444,14 @@ pub(super) fn hamiltonian_sign_body<T: RealField + Copy, const N: usize, const D
         // update latency-bound on its additions.
         let mut dacc = [T::zero(); N];
         let mut nacc = [T::zero(); N];
-        let mut acc = (&mut dacc, &mut nacc);
         for i in 0..N {
             let (top, bottom) = w.split_at(N);
             let (zl, zr) = z[i].split_at_mut(N);
-            newton_update::<T, N, I>(zl, &bottom[i][N..], fz, fw, &mut acc);
-            newton_update::<T, N, I>(zr, &bottom[i][..N], fz, -fw, &mut acc);
+            newton_update::<T, N, I>(zl, &bottom[i][N..], fz, fw, &mut dacc, &mut nacc);
+            newton_update::<T, N, I>(zr, &bottom[i][..N], fz, -fw, &mut dacc, &mut nacc);
             let (zl, zr) = z[N + i].split_at_mut(N);
-            newton_update::<T, N, I>(zl, &top[i][N..], fz, -fw, &mut acc);
-            newton_update::<T, N, I>(zr, &top[i][..N], fz, fw, &mut acc);
+            newton_update::<T, N, I>(zl, &top[i][N..], fz, -fw, &mut dacc, &mut nacc);
+            newton_update::<T, N, I>(zr, &top[i][..N], fz, fw, &mut dacc, &mut nacc);
         }
         let diff2 = dacc.iter().fold(T::zero(), |s, &v| s + v);
         nz2 = nacc.iter().fold(T::zero(), |s, &v| s + v);
@@ -533,7 +532,7 @@ fn square_iterate<T: RealField + Copy, const N: usize, const D: usize, I: Isa>(
 
 /// One half row of the Newton step: `x := fz x + g t` entry by entry,
 /// with the squares of the change and of the new entries added to the
-/// per-column sums `acc` (a function, not a closure: see
+/// per-column sums `dacc` and `nacc` (a function, not a closure: see
 /// [`add_row_products`]).
 #[inline(always)]
 fn newton_update<T: RealField + Copy, const N: usize, I: Isa>(
@@ -541,7 +540,8 @@ fn newton_update<T: RealField + Copy, const N: usize, I: Isa>(
     wrow: &[T],
     fz: T,
     g: T,
-    (dacc, nacc): &mut (&mut [T; N], &mut [T; N]),
+    dacc: &mut [T; N],
+    nacc: &mut [T; N],
 ) {
     for (((x, &t), da), na) in zrow
         .iter_mut()
