@@ -5,17 +5,24 @@
 //! the 48 monomorphized instances from a table written by a macro. Each
 //! instance is a thin typed shell over the solver's runtime-size kernel.
 
-use crate::convert::{array_any, guarded, rows_out, value_error};
+use crate::convert::{as_f64_array, copy_rows, guarded, rows_out, value_error};
 use crate::errors;
 use nalgebra::SMatrix;
-use numpy::PyArray2;
+use numpy::{PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use quad_control::care::{self as rcare, CareError as RustCareError, CareOptions, SignScaling};
 
-/// The solution in row-major form.
+/// The largest problem: 12 states, 4 inputs.
+const N_MAX: usize = 12;
+const M_MAX: usize = 4;
+
+/// The solution in row-major form, in fixed buffers (a solve called in a
+/// loop allocates nothing on the Rust side but its result's arrays).
 pub struct Solved {
-    pub p: Vec<f64>,
-    pub k: Vec<f64>,
+    /// `P` in its first `n * n` entries.
+    pub p: [f64; N_MAX * N_MAX],
+    /// `K` in its first `m * n` entries.
+    pub k: [f64; M_MAX * N_MAX],
     pub sign_iterations: u32,
     pub refinement_steps: u32,
     pub blocks: usize,
@@ -25,14 +32,13 @@ pub struct Solved {
 type SolveFn =
     fn(&[f64], &[f64], &[f64], &[f64], &CareOptions<f64>) -> Result<Solved, RustCareError>;
 
-fn row_major<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<f64> {
-    let mut v = Vec::with_capacity(R * C);
-    for i in 0..R {
-        for j in 0..C {
-            v.push(m[(i, j)]);
-        }
+/// Writes `m` row by row into the front of `out`.
+fn row_major<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>, out: &mut [f64]) {
+    // The rows of `m` are the columns of its transpose, which nalgebra
+    // stores contiguously.
+    for (o, v) in out.iter_mut().zip(m.transpose().as_slice()) {
+        *o = *v;
     }
-    v
 }
 
 fn solve_sized<const N: usize, const M: usize>(
@@ -47,9 +53,13 @@ fn solve_sized<const N: usize, const M: usize>(
     let q = SMatrix::<f64, N, N>::from_row_slice(q);
     let r = SMatrix::<f64, M, M>::from_row_slice(r);
     let s = rcare::solve(&a, &b, &q, &r, opts)?;
+    let mut p = [0.0; N_MAX * N_MAX];
+    let mut k = [0.0; M_MAX * N_MAX];
+    row_major(&s.p, &mut p);
+    row_major(&s.k, &mut k);
     Ok(Solved {
-        p: row_major(&s.p),
-        k: row_major(&s.k),
+        p,
+        k,
         sign_iterations: s.sign_iterations,
         refinement_steps: s.refinement_steps,
         blocks: s.blocks,
@@ -118,12 +128,12 @@ impl CareResult {
     /// The stabilizing solution P (n, n).
     #[getter(P)]
     fn p<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_out(py, self.n, self.n, self.s.p.clone())
+        rows_out(py, self.n, self.n, &self.s.p[..self.n * self.n])
     }
     /// The optimal gain K = R^-1 B' P (m, n); ``u = -K x``.
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_out(py, self.m, self.n, self.s.k.clone())
+        rows_out(py, self.m, self.n, &self.s.k[..self.m * self.n])
     }
     /// Newton steps of the Hamiltonian sign iteration (largest over blocks).
     #[getter]
@@ -273,59 +283,79 @@ pub fn care<'py>(
             }
         }
 
-        let (sa, a) = array_any(A, "A")?;
-        let n = match sa.as_slice() {
-            [r, c] if r == c && (1..=12).contains(r) => *r,
+        // The operands are copied into stack buffers sized for the largest
+        // problem, so that a call allocates nothing before the solve.
+        let a_arr = as_f64_array(A, "A")?;
+        let sa = a_arr.shape();
+        let n = match sa {
+            [r, c] if r == c && (1..=N_MAX).contains(r) => *r,
             [r, c] if r == c => {
                 return Err(value_error(format!(
                     "A must have 1 to 12 rows (the solver's capacity), got shape {}",
-                    shape_text(&sa)
+                    shape_text(sa)
                 )))
             }
             _ => {
                 return Err(value_error(format!(
                     "A must be a square matrix (n, n), got shape {}",
-                    shape_text(&sa)
+                    shape_text(sa)
                 )))
             }
         };
-        let (sb, b) = array_any(B, "B")?;
-        let m = match sb.as_slice() {
+        let b_arr = as_f64_array(B, "B")?;
+        let sb = b_arr.shape();
+        let m = match sb {
             [r] if *r == n => 1,
-            [r, c] if *r == n && (1..=4).contains(c) => *c,
+            [r, c] if *r == n && (1..=M_MAX).contains(c) => *c,
             [r, _] if *r == n => {
                 return Err(value_error(format!(
                     "B must have 1 to 4 columns (inputs), got shape {}",
-                    shape_text(&sb)
+                    shape_text(sb)
                 )))
             }
             _ => {
                 return Err(value_error(format!(
                     "B must have shape (n, m) with n = {n} rows like A, got shape {}",
-                    shape_text(&sb)
+                    shape_text(sb)
                 )))
             }
         };
-        let (sq, q) = array_any(Q, "Q")?;
+        let q_arr = as_f64_array(Q, "Q")?;
+        let sq = q_arr.shape();
         if sq != [n, n] {
             return Err(value_error(format!(
                 "Q must have shape ({n}, {n}) like A, got shape {}",
-                shape_text(&sq)
+                shape_text(sq)
             )));
         }
-        let (sr, r) = array_any(R, "R")?;
+        let r_arr = as_f64_array(R, "R")?;
+        let sr = r_arr.shape();
         let r_ok = sr == [m, m] || (m == 1 && (sr.is_empty() || sr == [1]));
         if !r_ok {
             return Err(value_error(format!(
                 "R must have shape ({m}, {m}) for the {m} columns of B, got shape {}",
-                shape_text(&sr)
+                shape_text(sr)
             )));
         }
-        let s = py.detach(|| solve_dyn(n, m, &a, &b, &q, &r, &opts))?;
+        let mut a = [0.0; N_MAX * N_MAX];
+        let mut b = [0.0; N_MAX * M_MAX];
+        let mut q = [0.0; N_MAX * N_MAX];
+        let mut r = [0.0; M_MAX * M_MAX];
+        let (a, b, q, r) = (
+            &mut a[..n * n],
+            &mut b[..n * m],
+            &mut q[..n * n],
+            &mut r[..m * m],
+        );
+        copy_rows(&a_arr, "A", a)?;
+        copy_rows(&b_arr, "B", b)?;
+        copy_rows(&q_arr, "Q", q)?;
+        copy_rows(&r_arr, "R", r)?;
+        let s = py.detach(|| solve_dyn(n, m, a, b, q, r, &opts))?;
         if full_output {
             Ok(Bound::new(py, CareResult { n, m, s })?.into_any())
         } else {
-            Ok(rows_out(py, n, n, s.p).into_any())
+            Ok(rows_out(py, n, n, &s.p[..n * n]).into_any())
         }
     })
 }

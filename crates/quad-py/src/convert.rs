@@ -145,6 +145,39 @@ pub fn array_any(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<usize>, Ve
     Ok((shape, data))
 }
 
+/// Copies the elements of `a` in row-major order into `out`, which must
+/// have as many. Nothing is allocated for a C-contiguous array, the usual
+/// operand of a small solve called in a loop (the CARE reads its four
+/// matrices through this into stack buffers); any other layout goes
+/// through one owned copy.
+pub fn copy_rows(a: &Bound<'_, PyArrayDyn<f64>>, name: &str, out: &mut [f64]) -> PyResult<()> {
+    if a.len() != out.len() {
+        return Err(value_error(format!(
+            "{name} has {} elements, {} expected",
+            a.len(),
+            out.len()
+        )));
+    }
+    // SAFETY: as in `to_vec`, which does the same: the slice is read under
+    // the GIL and copied before any Python code can run, and quadctl keeps
+    // no borrow of it. `as_slice` also accepts Fortran order, whose memory
+    // order is not row-major, hence the layout test first.
+    let contiguous = if a.is_c_contiguous() {
+        unsafe { a.as_slice() }.ok()
+    } else {
+        None
+    };
+    match contiguous {
+        Some(s) => out.copy_from_slice(s),
+        None => {
+            for (o, v) in out.iter_mut().zip(a.to_owned_array().iter()) {
+                *o = *v;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads a vector of exactly `N` numbers.
 pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<SVector<f64, N>> {
     let (shape, data) = array_any(obj, name)?;
@@ -228,14 +261,9 @@ pub fn mat_out<'py, const R: usize, const C: usize>(
     py: Python<'py>,
     m: &SMatrix<f64, R, C>,
 ) -> Bound<'py, PyArray2<f64>> {
-    // nalgebra stores columns; numpy wants rows.
-    let mut data = Vec::with_capacity(R * C);
-    for i in 0..R {
-        for j in 0..C {
-            data.push(m[(i, j)]);
-        }
-    }
-    rows_out(py, R, C, data)
+    // nalgebra stores columns; numpy wants rows, which are the columns of
+    // the transpose.
+    rows_out(py, R, C, m.transpose().as_slice())
 }
 
 /// A `(rows, cols)` float64 array from row-major data of that size.
@@ -243,14 +271,14 @@ pub fn mat_out<'py, const R: usize, const C: usize>(
 /// Copied into an array numpy allocates, rather than moved into one that
 /// keeps the `Vec` alive through a base object: for the small results
 /// quadctl returns, the copy is cheaper than the second Python object.
-pub fn rows_out(
-    py: Python<'_>,
+pub fn rows_out<'py>(
+    py: Python<'py>,
     rows: usize,
     cols: usize,
-    data: Vec<f64>,
-) -> Bound<'_, PyArray2<f64>> {
+    data: &[f64],
+) -> Bound<'py, PyArray2<f64>> {
     debug_assert_eq!(data.len(), rows * cols);
-    match ArrayView2::from_shape((rows, cols), &data) {
+    match ArrayView2::from_shape((rows, cols), data) {
         Ok(a) => a.to_pyarray(py),
         // Sizes are computed by the callers; an empty array stands in for
         // the impossible mismatch rather than a panic.

@@ -634,7 +634,7 @@ impl Nmpc {
             let m = nmpc_mut(&mut slf)?;
             let (j, g) = m.cost(&u, true).map_err(errors::control)?;
             let data: Vec<f64> = g.iter().flat_map(|v| v.iter().copied()).collect();
-            Ok((j, rows_out(py, n, 4, data)))
+            Ok((j, rows_out(py, n, 4, &data)))
         })
     }
 
@@ -645,7 +645,7 @@ impl Nmpc {
         let n = slf.n;
         let m = nmpc_ref(&slf)?;
         let data: Vec<f64> = m.inputs().iter().flat_map(|v| v.iter().copied()).collect();
-        Ok(rows_out(py, n, 4, data))
+        Ok(rows_out(py, n, 4, &data))
     }
 
     /// Replaces the warm start (N, 4) (projected on the box).
@@ -669,7 +669,7 @@ impl Nmpc {
             .iter()
             .flat_map(|v| v.iter().copied())
             .collect();
-        Ok(rows_out(py, n + 1, 12, data))
+        Ok(rows_out(py, n + 1, 12, &data))
     }
 
     /// The report of the last solve (dict, see :meth:`solve`).
@@ -716,7 +716,7 @@ impl Nmpc {
             ));
         };
         let data: Vec<f64> = scaling.iter().flat_map(|v| v.iter().copied()).collect();
-        Ok(rows_out(py, n, 4, data))
+        Ok(rows_out(py, n, 4, &data))
     }
 
     /// Diagnostics of the last solve (same as :attr:`Controller.diagnostics`).

@@ -603,7 +603,7 @@ impl Trajectory {
                 for r in &rs {
                     v.extend_from_slice(f(r).as_slice());
                 }
-                rows_out(py, n, 3, v)
+                rows_out(py, n, 3, &v)
             };
             d.set_item("time", vec1_out(py, ts.clone()))?;
             d.set_item("position", three(|r| r.position))?;

@@ -185,20 +185,20 @@ impl TvLqr {
     /// The gains K_k on the grid (N, 4, 12).
     #[getter]
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let flat = rows_out(py, self.n, 48, self.gains.clone());
+        let flat = rows_out(py, self.n, 48, &self.gains);
         flat.call_method1("reshape", ((self.n, 4, 12),))
     }
 
     /// Nominal states on the grid (N, 12).
     #[getter]
     fn nominal_states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_out(py, self.n, 12, self.states.clone())
+        rows_out(py, self.n, 12, &self.states)
     }
 
     /// Nominal commanded wrenches on the grid (N, 4).
     #[getter]
     fn nominal_wrenches<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_out(py, self.n, 4, self.wrenches.clone())
+        rows_out(py, self.n, 4, &self.wrenches)
     }
 
     /// How the synthesis went: ``functional`` (eq. 18 per accepted

@@ -373,7 +373,7 @@ impl VecPlant {
         for o in &outs {
             obs.extend_from_slice(&o.obs);
         }
-        Ok(rows_out(py, outs.len(), OBS, obs).into_any())
+        Ok(rows_out(py, outs.len(), OBS, &obs).into_any())
     }
 
     /// One environment step of every vehicle (see the class).
@@ -480,7 +480,7 @@ impl VecPlant {
         let trunc: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
         let reason: Vec<u8> = outs.iter().map(|o| o.reason).collect();
         Ok((
-            rows_out(py, n, OBS, obs).into_any(),
+            rows_out(py, n, OBS, &obs).into_any(),
             vec1_out(py, reward),
             PyArray1::from_vec(py, term),
             PyArray1::from_vec(py, trunc),
@@ -499,7 +499,7 @@ impl VecPlant {
             d.extend_from_slice(&[q.w, q.i, q.j, q.k]);
             d.extend_from_slice(v.x.rates.as_slice());
         }
-        rows_out(py, self.vehicles.len(), 13, d).into_any()
+        rows_out(py, self.vehicles.len(), 13, &d).into_any()
     }
 
     /// The rotor speeds (n, 4), rad/s.
@@ -509,7 +509,7 @@ impl VecPlant {
             .iter()
             .flat_map(|v| v.w.iter().copied())
             .collect();
-        rows_out(py, self.vehicles.len(), 4, d).into_any()
+        rows_out(py, self.vehicles.len(), 4, &d).into_any()
     }
 
     /// Each vehicle's time in its episode (n,), s.

@@ -132,7 +132,7 @@ pub(super) fn out_batch<'py, const N: usize>(
             for r in &rows {
                 data.extend_from_slice(r.as_slice());
             }
-            rows_out(py, k, N, data).into_any()
+            rows_out(py, k, N, &data).into_any()
         }
     }
 }
@@ -343,7 +343,7 @@ pub fn rk4_rollout<'py>(
             }
             Ok(data)
         });
-        Ok(rows_out(py, n + 1, 12, data.map_err(errors::model)?))
+        Ok(rows_out(py, n + 1, 12, &data.map_err(errors::model)?))
     })
 }
 

@@ -40,7 +40,7 @@ impl SimResult {
         for x in s {
             data.extend_from_slice(&f(x));
         }
-        rows_out(py, s.len(), N, data).unbind()
+        rows_out(py, s.len(), N, &data).unbind()
     }
     fn col(&self, py: Python<'_>, f: impl Fn(&quad_sim::Sample) -> f64) -> Py<PyArray1<f64>> {
         vec1_out(py, self.run.series.samples.iter().map(f).collect()).unbind()
