@@ -70,18 +70,19 @@ fn spd_sweep<T: RealField + Copy, const N: usize, I: Isa>(
 }
 
 /// `out = s * (a b)` row by row (`out[i] = s sum_k a[i][k] b[k]`), with
-/// `b`'s rows read from column `off` of a wider array.
+/// `a`'s rows read from its first `N` columns and `b`'s from column `off`,
+/// either of a wider array.
 #[inline(always)]
-fn product<T: RealField + Copy, const N: usize, const W: usize, I: Isa>(
+fn product<T: RealField + Copy, const N: usize, const V: usize, const W: usize, I: Isa>(
     out: &mut [[T; N]; N],
-    a: &[[T; N]; N],
+    a: &[[T; V]],
     b: &[[T; W]],
     off: usize,
     s: T,
 ) {
     for (orow, arow) in out.iter_mut().zip(a) {
         let mut acc = [T::zero(); N];
-        for (&aik, brow) in arow.iter().zip(b) {
+        for (&aik, brow) in arow[..N].iter().zip(b) {
             // Exact, and the early iterates of hover-like systems are sparse.
             if aik == T::zero() {
                 continue;
@@ -133,16 +134,12 @@ pub(super) fn quasidefinite_inverse<T: RealField + Copy, const N: usize, const D
         }
     }
     spd_sweep::<T, N, I>(&mut e, piv_tol, &mut det)?;
-    // M = F E^-1 = -F e, F = Z21.
-    let mut f = [[T::zero(); N]; N];
-    for (frow, zrow) in f.iter_mut().zip(bottom) {
-        frow.copy_from_slice(&zrow[..N]);
-    }
+    // M = F E^-1 = -F e, F = Z21 (the bottom rows' first N columns).
     let mut m = [[T::zero(); N]; N];
-    product::<T, N, N, I>(&mut m, &f, &e, 0, -T::one());
+    product::<T, N, D, N, I>(&mut m, bottom, &e, 0, -T::one());
     // S = G + M F', with F' = Z12 (rows of the top, from column N).
     let mut s = [[T::zero(); N]; N];
-    product::<T, N, D, I>(&mut s, &m, top, N, T::one());
+    product::<T, N, N, D, I>(&mut s, &m, top, N, T::one());
     for (srow, zrow) in s.iter_mut().zip(bottom) {
         for (sv, &g) in srow.iter_mut().zip(&zrow[N..]) {
             *sv += g;
@@ -151,7 +148,7 @@ pub(super) fn quasidefinite_inverse<T: RealField + Copy, const N: usize, const D
     spd_sweep::<T, N, I>(&mut s, piv_tol, &mut det)?;
     // Nm = S^-1 M = -s M.
     let mut nm = [[T::zero(); N]; N];
-    product::<T, N, N, I>(&mut nm, &s, &m, 0, -T::one());
+    product::<T, N, N, N, I>(&mut nm, &s, &m, 0, -T::one());
     // w = -z^-1 = [E^-1 - M' Nm, -Nm'; -Nm, -S^-1] = [-e - M' Nm, -Nm'; -Nm, s],
     // with the squares of its entries summed for the probe.
     let mut n11 = [T::zero(); N];
