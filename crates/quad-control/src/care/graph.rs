@@ -3,7 +3,8 @@
 //! and the certificate that the sign gives for the closed loop.
 
 use super::block::Data;
-use super::dense::{self, c, lstsq, norm2, sqrt, symmetrize, Norm};
+use super::dense::{self, c, norm2, sqrt, symmetrize, Norm};
+use super::lstsq::lstsq;
 use super::sign::{hamiltonian_sign, SignCfg, SignFail};
 use super::{CareError, CareOptions, Stage};
 use nalgebra::RealField;

@@ -33,8 +33,9 @@
 #![allow(unsafe_code)]
 
 use super::block::{solve_block_body, BlockStats, Indices, Sink, Source};
-use super::dense::{lstsq_body, Isa, MMAX};
+use super::dense::{Isa, MMAX};
 use super::gain::Gain;
+use super::lstsq::lstsq_body;
 use super::sign::{hamiltonian_sign_body, SignCfg, SignEnd, SignFail};
 use super::CareError;
 use super::{CareOptions, CareSolution};

@@ -356,6 +356,7 @@ mod gain;
 mod graph;
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod isa;
+mod lstsq;
 mod lyapunov;
 mod partition;
 mod quasidef;

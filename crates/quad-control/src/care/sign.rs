@@ -48,7 +48,7 @@
 //! against the accuracy of the sweep (blocks of 6 states or more).
 //! Dense 12 x 4, interleaved minima:
 //! 14.9 -> 13.7 us (criterion medians 15.7 -> 14.6 us). With the
-//! extraction's least squares by rows (`dense::lstsq`), norms without a
+//! extraction's least squares by rows (`lstsq::lstsq`), norms without a
 //! division per entry and the evaluation in the vector instance (issue
 //! 21's seventh session), the profile of the dense solve (`perf record`,
 //! samples): the five block inverses 37 %, the first iterate's pivoted
