@@ -12,9 +12,10 @@ use numpy::{PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use quad_control::care::{self as rcare, CareError as RustCareError, CareOptions, SignScaling};
 
-/// The largest problem: 12 states, 4 inputs.
+/// The most states of the instance table below (`solver_for`).
 const N_MAX: usize = 12;
-const M_MAX: usize = 4;
+/// The most inputs the solver takes.
+const M_MAX: usize = rcare::MAX_INPUTS;
 
 /// The solution in row-major form, in fixed buffers (a solve called in a
 /// loop allocates nothing on the Rust side but its result's arrays).

@@ -80,6 +80,7 @@ fn product<T: RealField + Copy, const N: usize, const V: usize, const W: usize, 
     off: usize,
     s: T,
 ) {
+    const { assert!(V >= N) };
     for (orow, arow) in out.iter_mut().zip(a) {
         let mut acc = [T::zero(); N];
         for (&aik, brow) in arow[..N].iter().zip(b) {
